@@ -11,7 +11,7 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -112,6 +112,100 @@ class Disturbance(_Section):
     wind_drag_coefficient: float = Pos
     wind_area_m2: float = Pos
     air_density_kg_m3: float = Pos
+    # issue 13: wind as a torque about the elevation axis (see plant/wind.py)
+    wind_lever_m: float = Field(default=0.14, ge=-5, le=5, allow_inf_nan=False)
+    wind_model: Literal["physical", "thesis-4.13"] = "physical"
+
+
+class Dynamics(_Section):
+    """Rigid-body dynamics of the elevation axis (plant/lagrange.py, plant/friction.py).
+
+    ``moment_arm``: "lagrange" (the virtual-work arm dtheta1/dx = 1/(L1 sin(theta1 - thetaA)),
+    SPEC 5.3) or "thesis-eq-3.18" (the thesis's printed arm L1 cos(theta_a + theta_b), singular
+    near 137 deg; kept to reproduce its figures).  ``deadzone_position_bits``: where the dead
+    zone of [friction] was measured (P-control stall test); friction there = dead zone minus
+    gravity.  ``back_drivable`` false: a self-locking screw jack that holds any static load up
+    to ``holding_force_n`` with no drive."""
+
+    moment_arm: Literal["lagrange", "thesis-eq-3.18"] = "lagrange"
+    deadzone_position_bits: float = Field(default=2100.0, ge=0, allow_inf_nan=False)
+    back_drivable: bool = False
+    holding_force_n: float = Field(default=5560.0, gt=0, le=1e6, allow_inf_nan=False)
+
+
+class Loop(_Section):
+    """The default closed loop of every command (simulate, montecarlo, point --simulate, serve).
+
+    Field names are those of :class:`~vsatctl.control.pid.ControllerSpec` (``controller`` is its
+    ``kind``), :class:`~vsatctl.control.trajectory.TrajectorySpec` (``trajectory`` "trapezoid"
+    or "none"), :class:`~vsatctl.sim.scenario.Scenario` (``plant``) and
+    :class:`~vsatctl.plant.effects.HardwareEffects`.  Unset gains take the kind's thesis values.
+    Built-in: the thesis's tuned loop (PI 2.4/5, trapezoid V = A = 350, correction 1.5)."""
+
+    controller: str = "pi"
+    kp: float | None = Field(default=None, allow_inf_nan=False)
+    ki: float | None = Field(default=None, allow_inf_nan=False)
+    kd: float | None = Field(default=None, allow_inf_nan=False)
+    acc_limit: float | None = Field(default=None, allow_inf_nan=False)
+    trajectory: Literal["trapezoid", "none"] = "trapezoid"
+    vmax_bits_s: float = Field(default=350.0, allow_inf_nan=False)
+    accel_bits_s2: float = Field(default=350.0, allow_inf_nan=False)
+    decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
+    stop_rule: str = "exact"
+    plant: Literal["actuator", "linearized", "nonlinear", "flexible"] = "actuator"
+    saturation: bool = True
+    current_limit: bool = True
+    deadzone: bool = True
+    friction: bool = True
+    gravity: str = "linkage"
+    integer_pwm: bool = True
+    integer_bits: bool = True
+    delay: bool = False
+    correction: float = Field(default=1.5, allow_inf_nan=False)
+    stall_stop_s: float | None = Field(default=None, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _specs(self) -> Loop:
+        self.controller_spec()
+        self.trajectory_spec()
+        self.effects()
+        return self
+
+    def controller_spec(self):
+        """The :class:`ControllerSpec` of this loop."""
+        from .control.pid import ControllerSpec
+
+        gains = {k: getattr(self, k) for k in ("kp", "ki", "kd", "acc_limit")}
+        return ControllerSpec(self.controller, **{k: v for k, v in gains.items() if v is not None})
+
+    def trajectory_spec(self):
+        """The :class:`TrajectorySpec` of this loop, or None (``trajectory = "none"``)."""
+        from .control.trajectory import TrajectorySpec
+
+        if self.trajectory == "none":
+            return None
+        return TrajectorySpec(
+            self.vmax_bits_s, self.accel_bits_s2, self.decel_bits_s2, self.stop_rule
+        )
+
+    def effects(self):
+        """The :class:`HardwareEffects` of this loop."""
+        from .plant.effects import HardwareEffects
+
+        names = (
+            "saturation current_limit deadzone friction gravity integer_pwm integer_bits delay "
+            "correction stall_stop_s"
+        ).split()
+        return HardwareEffects(**{k: getattr(self, k) for k in names})
+
+    def scenario_fields(self) -> dict[str, Any]:
+        """``controller``, ``trajectory``, ``plant`` and ``effects`` for a Scenario."""
+        return {
+            "controller": self.controller_spec(),
+            "trajectory": self.trajectory_spec(),
+            "plant": self.plant,
+            "effects": self.effects(),
+        }
 
 
 class Azimuth(_Section):
@@ -174,10 +268,13 @@ class Profile(_Section):
     azimuth: Azimuth = Azimuth()
     park: Park = Park()
     server: Server = Server()
+    dynamics: Dynamics = Field(default_factory=Dynamics)
+    loop: Loop = Field(default_factory=Loop)
 
     @model_validator(mode="after")
     def _geometry(self) -> Profile:
         _check_geometry(self)
+        _check_deadzone_position(self)
         return self
 
     @property
@@ -185,14 +282,15 @@ class Profile(_Section):
         return self.meta.name
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        return self.model_dump()
+        """Sections of fields; unset optional fields (None) are left out, as in TOML."""
+        return self.model_dump(exclude_none=True)
 
     def replace(self, **sections: dict[str, Any]) -> Profile:
         """Return a new validated profile with some fields changed.
 
         ``profile.replace(actuator={"model_gain_c": 1.4})`` changes one field of one section.
         """
-        data = self.model_dump()
+        data = self.model_dump(exclude_none=True)
         for section, fields in sections.items():
             if section not in data:
                 raise ProfileError(f"unknown profile section {section!r}")
@@ -248,6 +346,22 @@ def _check_geometry(p: Profile) -> None:
                 f"0..{top:.4f} m (stroke_max_m {lk.stroke_max_m:g}, lock at {lock:.4f} m "
                 f"less lock_margin_m {lk.lock_margin_m:g})"
             )
+
+
+def _check_deadzone_position(p: Profile) -> None:
+    """The dead zone's measurement position must be a reading inside the operating range."""
+    pos = p.dynamics.deadzone_position_bits
+    bpm = p.sensor.counts_per_in * 100.0 / 2.54  # Kin Kpot (units.py imports this module)
+    g = linkage_geometry(p)
+    lo, hi = (
+        float(lm.stroke_from_elevation_m(g, math.radians(e))) * bpm
+        for e in (p.limits.elevation_min_deg, p.limits.elevation_max_deg)
+    )
+    if not lo <= pos <= hi:
+        raise ValueError(
+            f"dynamics.deadzone_position_bits = {pos:g} must lie in the operating range "
+            f"{lo:.1f}..{hi:.1f} BITS"
+        )
 
 
 def _format_validation_error(err: ValidationError, source: str) -> str:
