@@ -50,7 +50,13 @@ def test_dotted_keys_fall_back_to_clean_toml(tmp_path):
     lines = []
     for section, fields in data.items():
         for k, v in fields.items():
-            val = f'"{v}"' if isinstance(v, str) else str(v).lower() if isinstance(v, bool) else repr(v)
+            val = (
+                f'"{v}"'
+                if isinstance(v, str)
+                else str(v).lower()
+                if isinstance(v, bool)
+                else repr(v)
+            )
             lines.append(f"{section}.{k} = {val}")
     dotted = tmp_path / "dotted.toml"
     dotted.write_text("\n".join(lines) + "\n")
