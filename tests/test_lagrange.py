@@ -10,8 +10,8 @@ from scipy.integrate import solve_ivp
 
 from vsatctl import linkage_math as lm
 from vsatctl.errors import ConfigError, OutOfRangeError
-from vsatctl.plant import make_plant
 from vsatctl.plant import lagrange as L
+from vsatctl.plant import make_plant
 from vsatctl.plant.lagrange import NonlinearDynamics
 
 BITS_PER_M = 1024 * 100 / 2.54  # SPEC 4
@@ -158,10 +158,11 @@ def test_mass_and_damping_exceed_the_actuator_alone_and_grow_towards_the_lock(dy
 
 # --- (c) small-signal linearisation against SPEC 5.2 ---------------------------------------------
 def test_linearisation_at_xm0_reproduces_the_linearised_plant(dyn, profile):
-    # SPEC 5.2: K1 = Jeq + k Ma Ra^2, K2 = Beq + k Ba, K3 = (g/(L1 A1)) Mm - g k Ma Ra, k = 1/(A1 L1^2)
+    # SPEC 5.2: K1 = Jeq + k Ma Ra^2, K2 = Beq + k Ba, K3 = (g/(L1 A1)) Mm - g k Ma Ra,
+    # k = 1/(A1 L1^2)
     # (plant/linearized.py).  The thesis uses the arc length x ~ L1 theta_b for one factor of the
     # arm (1/L1) and 1/(L1 A1) for the other; Lagrange has theta1' = 1/(L1 sin phi) twice, and
-    # sin phi(x_m0) = 0.99385 ~ A1 = 0.99386.  So the linkage parts agree within 1/A1 - 1 = 0.6 %
+    # sin phi(x_m0) = 0.99382 ~ A1 = 0.99380.  So the linkage parts agree within 1/A1 - 1 = 0.6 %
     # and K1, K2 (dominated by Jeq, Beq) within 0.01 %.
     c = make_plant("linearized", profile).coefficients()
     k1, k2, k3 = dyn.linearize()
@@ -171,7 +172,7 @@ def test_linearisation_at_xm0_reproduces_the_linearised_plant(dyn, profile):
     assert k2 == pytest.approx(c.k2_n_s_per_m, rel=1e-4)
     assert k3 == pytest.approx(c.k3_n_per_m, rel=0.01)  # -2859.5 vs -2842.3 N/m
     assert k3 < 0  # the unstable open-loop root SPEC 5.2 must report
-    # Ma Ra^2 theta1'^2 + Mm cot^2(phi) = 51.7 kg against k Ma Ra^2 = 51.3 kg
+    # Ma Ra^2 theta1'^2 + Mm cot^2(phi) = 51.8 kg against k Ma Ra^2 = 51.3 kg
     assert k1 - jeq == pytest.approx(c.k1_kg - jeq, rel=0.01)
     assert k2 - beq == pytest.approx(c.k2_n_s_per_m - beq, rel=0.01)
     # the explanation: Lagrange / thesis = 1/(L1 A1 theta1'(x_m0)) ... squared vs once
