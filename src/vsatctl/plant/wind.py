@@ -5,7 +5,7 @@ onto the reflector face (V > 0: from the direction the antenna points).  The ref
 flat plate of area A and drag coefficient c_d; the force normal to it is the dynamic pressure
 times c_d times the area projected normal to the wind, which follows the elevation:
 
-    F_n = 1/2 rho V|V| c_d A cos(elevation)         (SF1200 face-on: 48 N at 7 m/s, 265 N at 15)
+    F_n = 1/2 rho V|V| c_d A cos(elevation)         (SF1200 face-on: 57.6 N at 7 m/s, 264.6 N at 15)
 
 It acts through the centre of pressure, ``wind_lever_m`` (a profile assumption) from the
 elevation axis perpendicular to the boresight, positive above it; its torque about the axis is
@@ -73,7 +73,7 @@ def _out(x):
 def wind_force_n(speed_m_s, profile: Profile, elevation_deg=0.0, *, model: str | None = None):
     """Wind force on the reflector [N], normal to it, for a wind ``speed_m_s`` onto its face.
 
-    Physical: 1/2 rho V|V| c_d A cos(elevation) (``elevation_deg`` 0 = face-on; SF1200: 48.0 N
+    Physical: 1/2 rho V|V| c_d A cos(elevation) (``elevation_deg`` 0 = face-on; SF1200: 57.6 N
     at 7 m/s, 264.6 N at 15 m/s).  ``model="thesis-4.13"``: the thesis's quoted values,
     600 N (V / 15)^2 (130.7 N at 7 m/s), independent of the elevation.  ``model`` None takes
     the profile's ``disturbance.wind_model``.
