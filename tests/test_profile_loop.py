@@ -1,0 +1,90 @@
+"""The profile's [loop] (every command's default loop) and [dynamics] sections (issue 13)."""
+
+import dataclasses
+import tomllib
+
+import pytest
+
+from vsatctl import ProfileError
+from vsatctl.control.pid import ControllerSpec
+from vsatctl.control.trajectory import TrajectorySpec
+from vsatctl.plant.effects import HardwareEffects
+from vsatctl.profile import Loop, builtin_profile_text, profile_from_dict
+from vsatctl.sim.scenario import Scenario
+
+
+def test_builtin_loop_is_the_thesiss_tuned_loop(profile):
+    # SPEC 10 / thesis 4.3: PI Kp 2.4, Ki 5, trapezoid V = A = 350, correction gain 1.5
+    f = profile.loop.scenario_fields()
+    assert f["controller"] == ControllerSpec("pi", kp=2.4, ki=5.0)
+    assert f["trajectory"] == TrajectorySpec(350.0, 350.0)
+    assert f["plant"] == "actuator"
+    assert f["effects"] == HardwareEffects(correction=1.5, gravity="linkage")
+    tuned = Scenario.tuned(1000, 4000)
+    assert (tuned.controller, tuned.trajectory) == (f["controller"], f["trajectory"])
+    sv = profile.server
+    assert (sv.controller_kp, sv.controller_ki, sv.correction) == (2.4, 5.0, 1.5)
+    assert Scenario(**f).effects.correction == 1.5
+
+
+def test_loop_field_names_are_those_of_the_specs():
+    names = set()
+    for cls in (ControllerSpec, TrajectorySpec, HardwareEffects, Scenario):
+        names |= {f.name for f in dataclasses.fields(cls)}
+    assert set(Loop.model_fields) <= names  # "controller" and "trajectory" are Scenario's
+
+
+def test_builtin_dynamics_and_wind_fields(profile):
+    d = profile.dynamics
+    assert (d.moment_arm, d.deadzone_position_bits, d.back_drivable) == ("lagrange", 2100.0, False)
+    assert d.holding_force_n == 5560.0  # = KM x current_max_a (assumption)
+    assert (profile.disturbance.wind_lever_m, profile.disturbance.wind_model) == (0.14, "physical")
+    text = builtin_profile_text()
+    for key in ("holding_force_n", "wind_lever_m"):  # marked assumptions in the TOML
+        before = text[: text.index(f"\n{key} =")]
+        assert "ASSUMPTION" in before[before.rindex("\n\n") :] or "ASSUMPTION" in before[-400:]
+
+
+def test_a_profile_without_the_new_sections_loads_with_the_builtin_defaults(profile):
+    data = tomllib.loads(builtin_profile_text())
+    for section in ("loop", "dynamics"):
+        del data[section]
+    for key in ("wind_lever_m", "wind_model"):
+        del data["disturbance"][key]
+    p = profile_from_dict(data, source="old.toml")
+    assert p.loop.scenario_fields() == profile.loop.scenario_fields()
+    assert p.dynamics == profile.dynamics
+    assert p.disturbance == profile.disturbance
+
+
+@pytest.mark.parametrize(
+    ("section", "changes", "message"),
+    [
+        ("loop", {"controller": "pd"}, "controller must be one of"),
+        ("loop", {"kp": -1.0}, "kp must be a finite number >= 0"),
+        ("loop", {"kd": 0.5}, "kd does not apply to a pi controller"),
+        ("loop", {"trajectory": "s-curve"}, "loop.trajectory"),
+        ("loop", {"vmax_bits_s": 0.0}, "vmax_bits_s must be within"),
+        ("loop", {"gravity": "on"}, "gravity must be off, constant or linkage"),
+        ("loop", {"correction": 20.0}, "correction must be within 0.1..10"),
+        ("loop", {"plant": "rigid"}, "loop.plant"),
+        ("loop", {"stall_stop_s": -1.0}, "stall_stop_s must be within"),
+        ("dynamics", {"moment_arm": "newton"}, "'lagrange' or 'thesis-eq-3.18'"),
+        ("dynamics", {"deadzone_position_bits": 8000.0}, "must lie in the operating range"),
+        ("dynamics", {"holding_force_n": 0.0}, "dynamics.holding_force_n"),
+        ("dynamics", {"back_drivable": "maybe"}, "dynamics.back_drivable"),
+        ("disturbance", {"wind_lever_m": 9.0}, "disturbance.wind_lever_m"),
+        ("disturbance", {"wind_model": "gust"}, "'physical' or 'thesis-4.13'"),
+    ],
+)
+def test_bad_fields_are_named_with_the_reason(profile, section, changes, message):
+    with pytest.raises(ProfileError, match=message):
+        profile.replace(**{section: changes})
+
+
+def test_loop_variants_build_their_specs(profile):
+    p = profile.replace(loop={"controller": "pid", "kd": 0.3, "trajectory": "none"})
+    f = p.loop.scenario_fields()
+    assert f["controller"].kind == "pid" and f["controller"].kd == 0.3
+    assert f["trajectory"] is None
+    assert "kd" not in profile.to_dict()["loop"]  # unset optional fields are left out
