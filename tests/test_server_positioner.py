@@ -321,7 +321,8 @@ def test_a_profile_without_the_server_sections_gets_the_documented_defaults(tmp_
         lines.append(f"[{section}]")
         lines += [f"{k} = {v!r}".replace("'", '"') for k, v in fields.items()]
     path = tmp_path / "old.toml"
-    path.write_text("\n".join(lines) + "\n")
+    text = "\n".join(lines) + "\n"  # TOML booleans ([loop], [dynamics]) are lower case
+    path.write_text(text.replace("= True", "= true").replace("= False", "= false"))
     old, new = load_profile(path), load_profile()
     assert (old.azimuth, old.park, old.server) == (new.azimuth, new.park, new.server)
 
