@@ -246,8 +246,8 @@ def test_load_sign_behind_the_reflector_pulls_the_actuator_out_at_medium_elevati
 
 def test_load_inertia_enters_the_mass_and_its_derivative(dyn):
     def load(x):
-        th1, _, arm, darm = L.arm_terms(x, dyn.params)
-        return L.load_terms(th1, arm, darm, 14.0, 0.14, dyn.params), arm
+        cel, _, arm, darm = L.arm_terms(x, dyn.params)
+        return L.load_terms(cel, arm, darm, 14.0, 0.14, dyn.params), arm
 
     x, h = 0.15, 1e-6
     (m, dm, _), arm = load(x)

@@ -47,6 +47,7 @@ import math
 
 import numpy as np
 
+from .. import linkage_math as lm
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
@@ -82,11 +83,19 @@ WIND_MODE = 16  # 0 = physical, 1 = thesis-4.13
 WIND_THESIS = 17  # the thesis's F / V^2 [N s^2/m^2]
 REFLECTOR_LEVER = 18  # added-load lever arms [m] (profile [disturbance])
 FEEDHORN_LEVER = 19
-N_PARAMS = 20
+# derived constants (so that a pose needs two square roots and no trigonometry)
+L0 = 20  # sqrt(C1^2 + C2^2) [m]
+COS_T0 = 21  # cos, sin of atan2(C2, C1)
+SIN_T0 = 22
+COS_REF = 23  # cos, sin of TH1_REF
+SIN_REF = 24
+COS_OFF = 25  # cos, sin of EL_OFFSET
+SIN_OFF = 26
+N_PARAMS = 27
 
 
 def axis_params(profile: Profile, *, moment_arm: str | None = None) -> np.ndarray:
-    """The flat parameter array of the scalar functions, from a profile."""
+    """The flat float64 parameter array of the scalar functions, from a profile."""
     arm = profile.dynamics.moment_arm if moment_arm is None else moment_arm
     if arm not in MOMENT_ARMS:
         raise ConfigError(f"moment_arm must be one of {', '.join(MOMENT_ARMS)}; got {arm!r}")
@@ -106,38 +115,81 @@ def axis_params(profile: Profile, *, moment_arm: str | None = None) -> np.ndarra
     p[WIND_MODE] = 0.0 if d.wind_model == "physical" else 1.0
     p[WIND_THESIS] = THESIS_COEFF_N_S2_M2
     p[REFLECTOR_LEVER], p[FEEDHORN_LEVER] = d.reflector_load_lever_m, d.feedhorn_load_lever_m
-    p[TH1_REF] = crank_terms(profile.linkage.lumped_mass_stroke_m, p)[0]
+    p[L0] = math.hypot(g.c1, g.c2)
+    p[COS_T0], p[SIN_T0] = g.c1 / p[L0], g.c2 / p[L0]
+    p[COS_OFF], p[SIN_OFF] = math.cos(p[EL_OFFSET]), math.sin(p[EL_OFFSET])
+    ref = float(lm.crank_angle_rad(g, profile.linkage.lumped_mass_stroke_m))
+    p[TH1_REF], p[COS_REF], p[SIN_REF] = ref, math.cos(ref), math.sin(ref)
     return p
 
 
 # --- scalar primitives (numba) ---------------------------------------------------------------
 @njit(cache=True, nogil=True)
+def pose(x, prm):
+    """The pose at stroke ``x`` without trigonometry: (cos theta1, sin theta1, cos thetaA,
+    sin thetaA, dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2]).
+
+    theta1 = atan2(C2, C1) + acos(u) (SPEC 3), so cos/sin theta1 follow from u and
+    sqrt(1 - u^2); thetaA from the actuator vector (C1 - L1 cos theta1, C2 - L1 sin theta1),
+    whose length is LR + x."""
+    l1, r = prm[L1], prm[L0]
+    s = prm[LR] + x
+    u = (r * r + l1 * l1 - s * s) / (2.0 * l1 * r)
+    u = max(-1.0, min(1.0, u))
+    sb = math.sqrt(1.0 - u * u)
+    ct = prm[COS_T0] * u - prm[SIN_T0] * sb
+    st = prm[SIN_T0] * u + prm[COS_T0] * sb
+    ca = (prm[C1] - l1 * ct) / s
+    sa = (prm[C2] - l1 * st) / s
+    sphi = st * ca - ct * sa  # sin(theta1 - thetaA) > 0 up to the lock
+    cphi = ct * ca + st * sa
+    d1 = 1.0 / (l1 * sphi)
+    da = -cphi / (s * sphi)  # dthetaA/dx
+    d2 = -l1 * cphi * (d1 - da) * d1 * d1
+    return ct, st, ca, sa, d1, d2
+
+
+@njit(cache=True, nogil=True)
 def crank_terms(x, prm):
     """theta1, thetaA [rad], dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2] at stroke ``x``."""
-    c1, c2, l1, lr = prm[C1], prm[C2], prm[L1], prm[LR]
-    r2 = c1 * c1 + c2 * c2
-    s = lr + x
-    u = (r2 + l1 * l1 - s * s) / (2.0 * l1 * math.sqrt(r2))
-    u = max(-1.0, min(1.0, u))
-    th1 = math.atan2(c2, c1) + math.acos(u)
-    tha = math.atan2(c2 - l1 * math.sin(th1), c1 - l1 * math.cos(th1))
-    phi = th1 - tha
-    sp, cp = math.sin(phi), math.cos(phi)
-    d1 = 1.0 / (l1 * sp)
-    da = -cp / (s * sp)
-    d2 = -l1 * cp * (d1 - da) * d1 * d1
-    return th1, tha, d1, d2
+    ct, st, ca, sa, d1, d2 = pose(x, prm)
+    return math.atan2(st, ct), math.atan2(sa, ca), d1, d2
+
+
+@njit(cache=True, nogil=True)
+def pose_terms(ct, st, ca, sa, d1, d2, prm):
+    """The terms of the moment-arm mode from one :func:`pose`:
+    (M [kg], dM/dx [kg/m], gravity [N], arm [rad/m], darm/dx [rad/m^2], B [N s/m])."""
+    ma, ra, mm, l1, g = prm[MA], prm[RA], prm[MM], prm[L1], prm[GRAV]
+    stb = st * prm[COS_REF] - ct * prm[SIN_REF]  # sin(theta_b)
+    if prm[ARM_MODE] == 0.0:
+        i_sum = ma * ra * ra + mm * l1 * l1
+        mass = prm[JEQ] + i_sum * d1 * d1 - mm
+        dmass = 2.0 * i_sum * d1 * d2
+        grav = g * (ma * ra * stb + mm * l1 * ct) * d1
+        damp = prm[BEQ] + prm[BA] * d1 * d1
+        return mass, dmass, grav, d1, d2, damp
+    ctb = ct * prm[COS_REF] + st * prm[SIN_REF]
+    den = ca * ctb - sa * stb  # cos(theta_a + theta_b): thesis eq. 3.18, as printed
+    mass = prm[JEQ] + ma * ra * ra / (l1 * l1 * den)
+    grav = -(mm * l1 - ma * ra) * g * stb / (l1 * den)
+    damp = prm[BEQ] + prm[BA] / (l1 * l1 * den)
+    return mass, 0.0, grav, 1.0 / (l1 * den), 0.0, damp
+
+
+@njit(cache=True, nogil=True)
+def cos_elevation(ct, st, prm):
+    """cos(elevation) = cos(theta1 + EL_OFFSET) from cos/sin theta1."""
+    return ct * prm[COS_OFF] - st * prm[SIN_OFF]
 
 
 @njit(cache=True, nogil=True)
 def arm_terms(x, prm):
-    """theta1, thetaA, the arm dtheta/dx of the moment-arm mode [rad/m] and its derivative
-    (0 for the thesis's form, which has no velocity-squared term)."""
-    th1, tha, d1, d2 = crank_terms(x, prm)
-    if prm[ARM_MODE] == 0.0:
-        return th1, tha, d1, d2
-    den = math.cos(tha + th1 - prm[TH1_REF])
-    return th1, tha, 1.0 / (prm[L1] * den), 0.0
+    """(cos elevation, sin(theta1 + thetaA), arm [rad/m], darm/dx [rad/m^2]) at ``x``; the
+    arm is that of the moment-arm mode (its derivative 0 for the thesis's form)."""
+    ct, st, ca, sa, d1, d2 = pose(x, prm)
+    _, _, _, arm, darm, _ = pose_terms(ct, st, ca, sa, d1, d2, prm)
+    return cos_elevation(ct, st, prm), st * ca + ct * sa, arm, darm
 
 
 @njit(cache=True, nogil=True)
@@ -147,47 +199,33 @@ def lagrange_terms(x, prm):
     Gravity is the generalized force of the lumped masses (positive = extending); the arm
     turns a torque about the elevation axis into a force on the actuator.
     """
-    th1, tha, d1, d2 = crank_terms(x, prm)
-    ma, ra, mm, l1, g = prm[MA], prm[RA], prm[MM], prm[L1], prm[GRAV]
-    tb = th1 - prm[TH1_REF]
-    if prm[ARM_MODE] == 0.0:
-        i_sum = ma * ra * ra + mm * l1 * l1
-        mass = prm[JEQ] + i_sum * d1 * d1 - mm
-        dmass = 2.0 * i_sum * d1 * d2
-        grav = g * (ma * ra * math.sin(tb) + mm * l1 * math.cos(th1)) * d1
-        damp = prm[BEQ] + prm[BA] * d1 * d1
-        return mass, dmass, grav, d1, damp
-    den = math.cos(tha + tb)  # thesis eq. 3.18, as printed
-    mass = prm[JEQ] + ma * ra * ra / (l1 * l1 * den)
-    grav = -(mm * l1 - ma * ra) * g * math.sin(tb) / (l1 * den)
-    damp = prm[BEQ] + prm[BA] / (l1 * l1 * den)
-    return mass, 0.0, grav, 1.0 / (l1 * den), damp
+    ct, st, ca, sa, d1, d2 = pose(x, prm)
+    mass, dmass, grav, arm, _, damp = pose_terms(ct, st, ca, sa, d1, d2, prm)
+    return mass, dmass, grav, arm, damp
 
 
 @njit(cache=True, nogil=True)
-def load_terms(crank_rad, arm, darm, load_kg, lever_m, prm):
+def load_terms(cos_el, arm, darm, load_kg, lever_m, prm):
     """(mass [kg], dmass/dx [kg/m], force [N]) of an added point load ``load_kg`` at
     ``lever_m`` behind the reflector along the boresight (profile [disturbance] levers;
     negative = in front, e.g. on the feedhorn): height -lever sin(elevation), so its
     generalized force is m g lever cos(elevation) arm, and its inertia m lever^2 arm^2."""
-    el = crank_rad + prm[EL_OFFSET]
     i_load = load_kg * lever_m * lever_m
     return (
         i_load * arm * arm,
         2.0 * i_load * arm * darm,
-        load_kg * prm[GRAV] * lever_m * math.cos(el) * arm,
+        load_kg * prm[GRAV] * lever_m * cos_el * arm,
     )
 
 
 @njit(cache=True, nogil=True)
-def wind_force(crank_rad, coupler_rad, arm, wind_m_s, prm):
+def wind_force(cos_el, sin_th1_tha, arm, wind_m_s, prm):
     """Generalized force of the wind on the actuator [N] (plant/wind.py)."""
     if wind_m_s == 0.0:
         return 0.0
     if prm[WIND_MODE] == 0.0:
-        el = crank_rad + prm[EL_OFFSET]
-        return wind_torque_scalar(el, wind_m_s, prm[WIND_Q], prm[WIND_LEVER]) * arm
-    return wind_thesis_force_scalar(crank_rad, coupler_rad, wind_m_s, prm[WIND_THESIS])
+        return wind_torque_scalar(cos_el, wind_m_s, prm[WIND_Q], prm[WIND_LEVER]) * arm
+    return wind_thesis_force_scalar(sin_th1_tha, wind_m_s, prm[WIND_THESIS])
 
 
 @njit(cache=True, nogil=True)
@@ -195,15 +233,17 @@ def axis_terms(x, prm, gravity_on, load_kg, load_lever_m, wind_m_s):
     """Everything the body advance needs at stroke ``x``, from one pose solution:
     (M [kg], dM/dx [kg/m], external force [N], B [N s/m]); the external force is gravity
     (when ``gravity_on``) + the added load + the wind, positive = extending."""
-    mass, dmass, grav, arm, damp = lagrange_terms(x, prm)
-    th1, tha, arm, darm = arm_terms(x, prm)
+    ct, st, ca, sa, d1, d2 = pose(x, prm)
+    mass, dmass, grav, arm, darm, damp = pose_terms(ct, st, ca, sa, d1, d2, prm)
     force = grav if gravity_on else 0.0
-    if load_kg != 0.0:
-        m_l, dm_l, f_l = load_terms(th1, arm, darm, load_kg, load_lever_m, prm)
-        mass += m_l
-        dmass += dm_l
-        force += f_l
-    force += wind_force(th1, tha, arm, wind_m_s, prm)
+    if load_kg != 0.0 or wind_m_s != 0.0:
+        cel = cos_elevation(ct, st, prm)
+        if load_kg != 0.0:
+            m_l, dm_l, f_l = load_terms(cel, arm, darm, load_kg, load_lever_m, prm)
+            mass += m_l
+            dmass += dm_l
+            force += f_l
+        force += wind_force(cel, st * ca + ct * sa, arm, wind_m_s, prm)
     return mass, dmass, force, damp
 
 
@@ -226,9 +266,9 @@ def _terms_array(xs, prm, out):
 @njit(cache=True, nogil=True)
 def _forces_array(xs, prm, load_kg, lever_m, wind_m_s, out):
     for i in range(xs.size):
-        th1, tha, arm, darm = arm_terms(xs[i], prm)
-        out[i, 0] = load_terms(th1, arm, darm, load_kg, lever_m, prm)[2]
-        out[i, 1] = wind_force(th1, tha, arm, wind_m_s, prm)
+        cel, s_tt, arm, darm = arm_terms(xs[i], prm)
+        out[i, 0] = load_terms(cel, arm, darm, load_kg, lever_m, prm)[2]
+        out[i, 1] = wind_force(cel, s_tt, arm, wind_m_s, prm)
 
 
 def _out(x):
@@ -303,8 +343,6 @@ class NonlinearDynamics:
         Mm at the actuator-crank joint (LR + x) e^(j thetaA)."""
         xs, shape = self._strokes(stroke_m)
         p, g = self.params, self.linkage.geometry
-        from .. import linkage_math as lm
-
         th1 = lm.crank_angle_rad(g, xs)
         tha = lm.coupler_angle_rad(g, th1)
         ang_a = th1 + 0.5 * np.pi - p[TH1_REF]
@@ -386,8 +424,11 @@ __all__ = [
     "arm_terms",
     "axis_params",
     "axis_terms",
+    "cos_elevation",
     "crank_terms",
     "lagrange_terms",
     "load_terms",
+    "pose",
+    "pose_terms",
     "wind_force",
 ]

@@ -25,8 +25,6 @@ force taken perpendicular to the crank and always extending.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from ..errors import ConfigError, require_finite
@@ -40,17 +38,17 @@ WIND_MODELS = ("physical", "thesis-4.13")
 
 
 @njit(cache=True, nogil=True)
-def wind_torque_scalar(elevation_rad, speed_m_s, half_rho_cd_a, lever_m):
+def wind_torque_scalar(cos_elevation, speed_m_s, half_rho_cd_a, lever_m):
     """Torque [N m] about the elevation axis of the physical model (one scalar)."""
-    c = math.cos(elevation_rad)
+    c = cos_elevation
     return lever_m * half_rho_cd_a * speed_m_s * abs(speed_m_s) * c * abs(c)
 
 
 @njit(cache=True, nogil=True)
-def wind_thesis_force_scalar(crank_rad, coupler_rad, speed_m_s, coeff_n_s2_m2):
-    """The thesis's wind force on the actuator [N]: F cos(90 deg - theta1 - thetaA)."""
-    f = coeff_n_s2_m2 * speed_m_s * abs(speed_m_s)
-    return f * math.cos(0.5 * math.pi - crank_rad - coupler_rad)
+def wind_thesis_force_scalar(sin_crank_plus_coupler, speed_m_s, coeff_n_s2_m2):
+    """The thesis's wind force on the actuator [N]: F cos(90 deg - theta1 - thetaA), i.e.
+    F sin(theta1 + thetaA)."""
+    return coeff_n_s2_m2 * speed_m_s * abs(speed_m_s) * sin_crank_plus_coupler
 
 
 def half_rho_cd_area(profile: Profile) -> float:
