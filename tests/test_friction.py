@@ -1,12 +1,10 @@
 """Friction and gravity consistent by construction; the self-locking screw jack (issue 13)."""
 
-import math
-
 import numpy as np
 import pytest
 
+from _body_oracle import advance as _advance
 from vsatctl.errors import ConfigError
-from vsatctl.plant import lagrange as L
 from vsatctl.plant.friction import JackFriction, effective_band, stays_at_rest
 from vsatctl.plant.lagrange import NonlinearDynamics
 
@@ -100,27 +98,6 @@ def test_a_dead_zone_smaller_than_gravity_is_refused(profile):
 
 
 # --- a standalone closed-loop check (test oracle: a minimal P loop on the new physics) ---------
-def _advance(x, v, drive, dt, prm, band, hold, locking):
-    """Exact solution of M v' = F - B v - s f over dt with M, B, F frozen; stops exactly."""
-    mass, dmass, ext, damp = L.axis_terms(x, prm, True, 0.0, 0.0, 0.0)
-    up, down = effective_band(ext, band[0], band[1], hold, locking)
-    force = drive + ext - 0.5 * dmass * v * v
-    if v == 0.0:
-        if down <= force <= up:
-            return x, 0.0
-        sgn = 1.0 if force > 0 else -1.0
-    else:
-        sgn = 1.0 if v > 0 else -1.0
-    f_net = force - (up if sgn > 0 else down)
-    rate, v_inf = damp / mass, f_net / damp
-    decay = math.exp(-rate * dt)
-    v_end = v_inf + (v - v_inf) * decay
-    if v_end * sgn < 0.0:  # stops inside the step
-        t0 = -math.log(v_inf / (v_inf - v)) / rate
-        return x + v_inf * t0 + (v - v_inf) * (1 - math.exp(-rate * t0)) / rate, 0.0
-    return x + v_inf * dt + (v - v_inf) * (1 - decay) / rate, v_end
-
-
 def _p_loop(jack, start_bits, target_bits, kp=1.0, duration_s=10.0, n_sub=10):
     prm, band = jack.dynamics.params, jack.band_n
     x, v, u = start_bits / BITS_PER_M, 0.0, 0.0

@@ -283,3 +283,26 @@ def test_profile_selects_the_moment_arm(profile):
     assert NonlinearDynamics(p).moment_arm == "thesis-eq-3.18"
     assert NonlinearDynamics(profile).moment_arm == "lagrange"
     assert math.isclose(NonlinearDynamics(p).gravity_force_n(0.187189), 791.14, abs_tol=0.05)
+
+
+@pytest.mark.parametrize(("sub_step_s", "tol_bits"), [(0.001, 0.05), (0.01, 0.5)])
+def test_forces_frozen_over_a_plant_sub_step_match_an_adaptive_integrator(
+    dyn, sub_step_s, tol_bits
+):
+    # the kernel's recipe (tests/_body_oracle.py: M, Q, B and -1/2 M' v^2 frozen over a
+    # sub-step, exact exponential in between) against solve_ivp of the full equation, for a
+    # 3-s push of 150 bits (x 12.2 N) from 6000 BITS with gravity, no friction.  Measured: 0.022
+    # BITS at 1 ms, 0.22 BITS at 10 ms after 1000 BITS (first order in the sub-step).
+    from _body_oracle import advance
+
+    drive, x0, t_end = 150 * 12.2169, 6000 / BITS_PER_M, 3.0
+
+    def rhs(t, y):
+        return [y[1], L.acceleration(y[0], y[1], drive, dyn.params, True, 0.0, 0.0, 0.0)]
+
+    ref = solve_ivp(rhs, (0, t_end), [x0, 0.0], method="DOP853", rtol=1e-12, atol=1e-15)
+    x, v = x0, 0.0
+    for _ in range(round(t_end / sub_step_s)):
+        x, v = advance(x, v, drive, sub_step_s, dyn.params, (0.0, 0.0), 1.0, False)
+    assert ref.y[0, -1] * BITS_PER_M > 6900  # it moved about 1000 BITS
+    assert abs(x - ref.y[0, -1]) * BITS_PER_M < tol_bits
