@@ -276,6 +276,12 @@ def test_out_of_range_and_bad_options_are_refused(dyn, profile):
         dyn.effective_mass_kg(float("nan"))
     with pytest.raises(ConfigError, match="moment_arm must be one of"):
         NonlinearDynamics(profile, moment_arm="newton")
+    with pytest.raises(ConfigError, match="load_kg must be a number within 0..200 kg"):
+        dyn.load_force_n(0.1, -3.0)
+    with pytest.raises(ConfigError, match="wind_m_s must be a number within -60..60"):
+        dyn.wind_force_n(0.1, float("inf"))
+    with pytest.raises(OutOfRangeError, match="velocity_m_s must be a finite number"):
+        dyn.acceleration_m_s2(0.1, float("nan"))
 
 
 def test_profile_selects_the_moment_arm(profile):

@@ -48,7 +48,7 @@ import math
 import numpy as np
 
 from .. import linkage_math as lm
-from ..errors import ConfigError
+from ..errors import ConfigError, is_number, require_finite
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
 from ._jit import njit
@@ -275,6 +275,11 @@ def _out(x):
     return float(x) if np.ndim(x) == 0 else x
 
 
+def _scalar_in(name, value, lo, hi, unit):
+    if not (is_number(value) and lo <= value <= hi):
+        raise ConfigError(f"{name} must be a number within {lo:g}..{hi:g} {unit}, got {value!r}")
+
+
 class NonlinearDynamics:
     """The elevation axis's rigid-body dynamics for one profile, vectorised over strokes.
 
@@ -354,6 +359,7 @@ class NonlinearDynamics:
     def load_force_n(self, stroke_m, load_kg: float, at: str = "reflector"):
         """Generalized force of an added load [N] (positive = extending)."""
         lever = self._lever(at)
+        _scalar_in("load_kg", load_kg, 0.0, 200.0, "kg")
         xs, shape = self._strokes(stroke_m)
         out = np.empty((xs.size, 2))
         _forces_array(xs, self.params, float(load_kg), lever, 0.0, out)
@@ -361,6 +367,7 @@ class NonlinearDynamics:
 
     def wind_force_n(self, stroke_m, wind_m_s: float):
         """Generalized force of the wind on the actuator [N] (positive = extending)."""
+        _scalar_in("wind_m_s", wind_m_s, -60.0, 60.0, "m/s")
         xs, shape = self._strokes(stroke_m)
         out = np.empty((xs.size, 2))
         _forces_array(xs, self.params, 0.0, 0.0, float(wind_m_s), out)
@@ -374,8 +381,8 @@ class NonlinearDynamics:
     def acceleration_m_s2(self, stroke_m, velocity_m_s, drive_n=0.0, *, gravity=True):
         """x'' without friction under a drive force (vectorised over stroke and velocity)."""
         xs, shape = self._strokes(stroke_m)
-        v = np.broadcast_to(np.asarray(velocity_m_s, float), shape).ravel()
-        f = np.broadcast_to(np.asarray(drive_n, float), shape).ravel()
+        v = np.broadcast_to(require_finite("velocity_m_s", velocity_m_s), shape).ravel()
+        f = np.broadcast_to(require_finite("drive_n", drive_n), shape).ravel()
         a = np.array(
             [
                 acceleration(xs[i], v[i], f[i], self.params, gravity, 0.0, 0.0, 0.0)
