@@ -43,7 +43,9 @@ def test_crank_derivatives_equal_numerical_derivatives_of_the_forward_kinematics
     d1 = (th(x + h1) - th(x - h1)) / (2 * h1)
     d2 = (th(x + h2) - 2 * th(x) + th(x - h2)) / h2**2
     assert dyn.crank_rate_per_stroke_rad_per_m(x) == pytest.approx(d1, rel=1e-6)
-    assert dyn.crank_curvature_rad_per_m2(x) == pytest.approx(d2, rel=1e-3)
+    # where theta1'' crosses zero the difference quotient's round-off (~4 eps |theta1| / h2^2,
+    # about 2e-5 rad/m^2) dominates: an absolute floor of 5e-5 beside the relative 1e-3
+    assert dyn.crank_curvature_rad_per_m2(x) == pytest.approx(d2, rel=1e-3, abs=5e-5)
 
 
 @settings(max_examples=40, deadline=None)
