@@ -158,6 +158,21 @@ class Server(_Section):
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
 
 
+class Firmware(_Section):
+    """``vsatctl firmware``: the generated ATmega64 controller.  ASSUMPTION (the source does
+    not say how the 13-bit potentiometer reaches the MCU): an external 13-bit SPI ADC read by
+    the ATmega64's SPI master, one 16-bit frame per period, MSB first, the count in the low 13
+    bits.  The stall stop time is also an assumption (the source names the feature only)."""
+
+    sensor_interface: str = Field(default="spi-adc", pattern="^spi-adc$")
+    sensor_spi_clock_hz: float = Field(default=1e6, gt=0, le=8e6, allow_inf_nan=False)
+    stall_stop_s: float = Field(default=2.0, ge=0, le=600, allow_inf_nan=False)  # 0 = off
+    trajectory_stop_rule: str = Field(default="exact", pattern="^(exact|thesis)$")
+    flash_budget_bytes: int = Field(default=16384, gt=0, le=65536)
+    ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
+    cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
+
+
 class Profile(_Section):
     """A validated antenna profile.  Immutable; build variants with :meth:`replace`."""
 
@@ -174,6 +189,7 @@ class Profile(_Section):
     azimuth: Azimuth = Azimuth()
     park: Park = Park()
     server: Server = Server()
+    firmware: Firmware = Firmware()
 
     @model_validator(mode="after")
     def _geometry(self) -> Profile:

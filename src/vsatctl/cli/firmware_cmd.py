@@ -1,0 +1,126 @@
+"""``vsatctl firmware``: generate, build, SIL and PIL of the ATmega64 controller."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .common import JsonOpt, PlotOpt, ProfileOpt, check_out_path, emit_json, get_profile, stdout
+
+app = typer.Typer(
+    help="The ATmega64 controller in C: generate, build, prove it bit-exact (SIL, PIL).",
+    no_args_is_help=True,
+    rich_markup_mode=None,
+    add_completion=False,
+)
+
+OutOpt = Annotated[
+    Path, typer.Option("--out", help="Folder of the generated sources and the build.")
+]
+DEFAULT_OUT = Path("vsat-firmware")
+
+
+def _loop(profile_path: Path | None):
+    from ..firmware.params import firmware_loop
+
+    return firmware_loop(get_profile(profile_path)), str(profile_path or "built-in")
+
+
+@app.command("generate")
+def generate_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonOpt = False):
+    """Write the C99 sources, the constants header and the Makefile of the profile's loop."""
+    from ..firmware.generate import generate
+
+    fl, src = _loop(profile)
+    tree = generate(fl, out, profile_source=src)
+    if json:
+        emit_json(tree.to_dict())
+        return
+    stdout.print(f"{fl.controller.label()} for the ATmega64, {len(tree.files)} files in {out}:")
+    stdout.print("  " + " ".join(tree.files))
+    stdout.print(f"build: make -C {out}   (or: vsatctl firmware build --out {out})")
+
+
+@app.command("build")
+def build_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonOpt = False):
+    """Build with avr-gcc -mmcu=atmega64 -Os; flash and RAM against the profile's budgets."""
+    from ..firmware.build import build, check_budgets
+
+    fl, src = _loop(profile)
+    res = build(fl, out, profile_source=src, check_budget=False)
+    if json:
+        emit_json(res.to_dict())
+    else:
+        stdout.print(f"{res.elf} (avr-gcc -mmcu=atmega64 -Os, {res.warnings} warnings)")
+        stdout.print(
+            f"flash {res.flash_bytes} B = {res.flash_pct:.1f} % of 64 KiB "
+            f"(budget {res.flash_budget_bytes} B)"
+        )
+        stdout.print(
+            f"RAM   {res.ram_bytes} B = {res.ram_pct:.1f} % of 4 KiB "
+            f"(budget {res.ram_budget_bytes} B, static data without the stack)"
+        )
+    check_budgets(res)
+
+
+@app.command("sil")
+def sil_cmd(
+    profile: ProfileOpt = None,
+    n: Annotated[
+        int, typer.Option("--n", help="Vectors per controller kind.", min=1, max=10_000_000)
+    ] = 100_000,
+    seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 1,
+    json: JsonOpt = False,
+):
+    """Control core on the host C compiler against the Python fixed-point blocks."""
+    from ..firmware.sil import run_sil
+
+    res = run_sil(get_profile(profile), n=n, seed=seed)
+    if json:
+        emit_json(res.to_dict())
+    else:
+        stdout.print(res.summary())
+    if res.mismatches:
+        raise typer.Exit(1)
+
+
+@app.command("pil")
+def pil_cmd(
+    start: Annotated[float, typer.Option("--from", help="Start position [BITS].")] = 1000.0,
+    target: Annotated[float, typer.Option("--to", help="Target position [BITS].")] = 4000.0,
+    duration: Annotated[
+        float, typer.Option("--duration", help="Simulated time [s].", min=0.01, max=600)
+    ] = 15.0,
+    profile: ProfileOpt = None,
+    out: OutOpt = DEFAULT_OUT,
+    json: JsonOpt = False,
+    plot: PlotOpt = None,
+    csv: Annotated[Path | None, typer.Option("--csv", help="Write the time series.")] = None,
+):
+    """The AVR build on simavr in closed loop with the plant, against simulate --fixed-point."""
+    from ..firmware.pil import run_pil
+
+    if csv is not None:
+        check_out_path(csv, "--csv")
+    prof = get_profile(profile)
+    res = run_pil(
+        prof,
+        start,
+        target,
+        duration_s=duration,
+        out_dir=out,
+        profile_source=str(profile or "built-in"),
+    )
+    if csv is not None:
+        res.write_csv(csv)
+    if plot is not None:
+        from ..firmware.pil import plot_pil
+
+        plot_pil(res, plot)
+    if json:
+        emit_json(res.to_dict())
+    else:
+        stdout.print(res.summary())
+    res.check_budget()

@@ -1,0 +1,167 @@
+"""``vsatctl firmware generate``: the C99 tree of the ATmega64 controller.
+
+The control core, board layer and main are fixed sources (templates/); the constants header,
+the loop parameters and the Makefile are rendered from the profile with ``string.Template``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from string import Template
+
+from ..errors import ConfigError
+from ..kinematics import ElevationLinkage
+from .params import ACC_GUARD_Q, KIND_LAYOUT, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
+
+STATIC = ("vsat_control.h", "vsat_control.c", "vsat_board.h", "vsat_board.c", "main.c")
+RENDERED = {
+    "vsat_config.h.in": "vsat_config.h",
+    "vsat_params.c.in": "vsat_params.c",
+    "Makefile.in": "Makefile",
+}
+CORE_SOURCES = ("vsat_control.c",)  # what the host SIL build compiles
+#: compiler flags of the AVR build (the Makefile and `vsatctl firmware build` use these)
+AVR_CFLAGS = (
+    "-std=c99",
+    "-Os",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-ffunction-sections",
+    "-fdata-sections",
+)
+AVR_LDFLAGS = ("-Wl,--gc-sections",)
+KIND_ENUM = {
+    "none": "VSAT_KIND_NONE",
+    "p": "VSAT_KIND_P",
+    "lead": "VSAT_KIND_LEAD",
+    "pi": "VSAT_KIND_PI",
+    "pid": "VSAT_KIND_PID",
+}
+
+
+def template_text(name: str) -> str:
+    return resources.files(__package__).joinpath("templates", name).read_text(encoding="utf-8")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, (tuple, list)):
+        return "(" + ", ".join(_fmt(x) for x in v) + ")"
+    return f"{v:.6g}" if isinstance(v, float) else str(v)
+
+
+def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
+    """The template fields: every constant with the profile value it comes from."""
+    p, c, t = fl.profile, fl.ctrl, fl.traj
+    spr, spi2x = SPI_DIVIDERS[fl.spi_divider]
+    lk = ElevationLinkage(p)
+    lo_b, hi_b = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
+    src = c.source
+    sec = "(none)"
+    d = {
+        "profile_name": p.name,
+        "profile_source": profile_source,
+        "mcu": p.controller.mcu or "ATmega64",
+        "mcu_gcc": "atmega64",
+        "cflags": " ".join(AVR_CFLAGS),
+        "ldflags": " ".join(AVR_LDFLAGS),
+        "clock_hz": fl.clock_hz,
+        "rate_hz": fl.rate_hz,
+        "period_s": _fmt(p.controller.period_s),
+        "period_us": round(1e6 / fl.rate_hz),
+        "scale": fl.scale,
+        "q": fl.q,
+        "timer3_cs": PRESCALERS.index(fl.timer3_prescaler) + 1,
+        "timer3_prescaler": fl.timer3_prescaler,
+        "timer3_top": fl.timer3_top,
+        "adc_bits": fl.adc_bits,
+        "adc_max": 2**fl.adc_bits - 1,
+        "counts_per_in": _fmt(p.sensor.counts_per_in),
+        "sensor_interface": p.firmware.sensor_interface,
+        "spi_divider": fl.spi_divider,
+        "spi_hz": fl.clock_hz // fl.spi_divider,
+        "spi_limit_hz": _fmt(p.firmware.sensor_spi_clock_hz),
+        "spcr_rate": " | ".join([f"_BV(SPR{i})" for i in (1, 0) if spr >> i & 1] or ["0"]),
+        "spsr_rate": "_BV(SPI2X)" if spi2x else "0",
+        "u_max": fl.u_max,
+        "limit_lo": fl.limit_lo,
+        "limit_hi": fl.limit_hi,
+        "limit_lo_deg": _fmt(fl.limit_lo_deg),
+        "limit_hi_deg": _fmt(fl.limit_hi_deg),
+        "limit_lo_bits": f"{lo_b:.2f}",
+        "limit_hi_bits": f"{hi_b:.2f}",
+        "stall_s": _fmt(p.firmware.stall_stop_s),
+        "stall_periods": fl.stall_periods,
+        "acc_guard_q": ACC_GUARD_Q,
+        "acc_guard_counts": f"{ACC_GUARD_Q / fl.q:.3g}",
+        "loop_label": fl.controller.label()
+        + (
+            ""
+            if fl.trajectory is None
+            else f", trapezoid V={fl.trajectory.vmax_bits_s:g} A={fl.trajectory.accel_bits_s2:g} "
+            f"D={fl.trajectory.decel:g} BITS/s(^2)"
+        ),
+        "kind_enum": KIND_ENUM[c.kind],
+        "has_lpf": int(c.has_lpf),
+        "has_notch": int(c.has_notch),
+        "kp": c.kp,
+        "kp_src": _fmt(src.get("kp", sec)),
+        "kit": c.kit,
+        "kit_src": _fmt(src.get("ki T", sec)),
+        "kd": c.kd,
+        "kd_src": _fmt(src.get("kd", sec)),
+        "lead_b0": c.lead[0],
+        "lead_b1": c.lead[1],
+        "lead_a1": c.lead[2],
+        "lead_src": _fmt(src.get("lead b0, b1, a1", sec)),
+        "acc_limit_q": f"{c.acc_limit_q}LL" if "acc_limit" in src else "VSAT_ACC_GUARD_Q",
+        "acc_src": (
+            f"acc_limit = {src['acc_limit']:g} counts"
+            if "acc_limit" in src
+            else "no acc_limit: the overflow guard"
+        ),
+        "lpf": ", ".join(str(v) for v in c.lpf),
+        "lpf_src": _fmt(src.get("lpf b, a", sec)),
+        "notch": ", ".join(str(v) for v in c.notch),
+        "notch_src": _fmt(src.get("notch b, a", sec)),
+        "has_traj": int(t is not None),
+        "vmax": 0 if t is None else t.vmax,
+        "vmax_src": "-" if t is None else _fmt(fl.trajectory.vmax_bits_s),
+        "accel": 0 if t is None else t.accel,
+        "decel": 0 if t is None else t.decel,
+        "thesis_rule": 0 if t is None else int(t.thesis_rule),
+        "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
+    }
+    assert fl.controller.kind in KIND_LAYOUT
+    return {k: str(v) for k, v in d.items()}
+
+
+@dataclass(frozen=True)
+class GeneratedTree:
+    out_dir: Path
+    files: tuple[str, ...]
+
+    def to_dict(self) -> dict:
+        return {"out_dir": str(self.out_dir), "files": list(self.files)}
+
+
+def generate(
+    fl: FirmwareLoop, out_dir: str | Path, *, profile_source: str = "built-in"
+) -> GeneratedTree:
+    """Write the firmware tree of ``fl`` into ``out_dir`` (created; files overwritten)."""
+    out = Path(out_dir)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
+    subs = substitutions(fl, profile_source)
+    files = []
+    for name in STATIC:
+        (out / name).write_text(template_text(name), encoding="utf-8")
+        files.append(name)
+    for tmpl, name in RENDERED.items():
+        (out / name).write_text(Template(template_text(tmpl)).substitute(subs), encoding="utf-8")
+        files.append(name)
+    return GeneratedTree(out, tuple(sorted(files)))

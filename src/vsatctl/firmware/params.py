@@ -1,0 +1,278 @@
+"""The integer parameters of the generated firmware, derived from a profile and a loop.
+
+The Python fixed-point blocks (``vsatctl.control``) are the definition: every coefficient here
+is theirs, quantised by the same ``quantize_coefficient`` and multiplied by the scale, so the C
+computes with exactly the numbers the simulator uses.  Units: counts (potentiometer BITS), q =
+1/rate^2 of a count (the trajectory's exact step), speeds in 1/rate counts/s.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control import (
+    ControllerSpec,
+    LeadController,
+    TrajectorySpec,
+    lowpass_coefficients,
+    notch_coefficients,
+)
+from ..control.fixedpoint import quantize_coefficient
+from ..control.pid import discretize
+from ..errors import ConfigError
+from ..kinematics import ElevationLinkage
+from ..profile import Profile
+
+KIND_CODES = {"none": 0, "p": 1, "lead": 2, "pi": 3, "pid": 4}
+#: ControllerSpec kind -> (core kind, low-pass, notch)
+KIND_LAYOUT = {
+    "p": ("p", False, False),
+    "lead": ("lead", False, False),
+    "pi": ("pi", False, False),
+    "pid": ("pid", False, False),
+    "pi-notch": ("pi", False, True),
+    "pid-lpf": ("pid", True, False),
+    "notch": ("none", False, True),
+}
+PRESCALERS = (1, 8, 64, 256, 1024)  # Timer3 clock select 1..5
+SPI_DIVIDERS = {2: (0, 1), 4: (0, 0), 8: (1, 1), 16: (1, 0), 32: (2, 1), 64: (2, 0), 128: (3, 0)}
+INT64_HEADROOM = 2**62
+#: accumulator guard when the loop has no accumulated-error limit: 2^40 q = 1.1e8 counts at
+#: 100 Hz (3 h of full-scale error); every product stays below 2^62 for gains within the check
+ACC_GUARD_Q = 2**40
+
+
+def _coef(value: float, scale: int) -> int:
+    """The firmware integer of a coefficient: the simulator's quantised value times scale."""
+    return int(round(quantize_coefficient(float(value), scale) * scale))
+
+
+@dataclass(frozen=True)
+class CtrlParams:
+    """The C ``vsat_ctrl_params_t`` of one controller."""
+
+    kind: str
+    has_lpf: bool = False
+    has_notch: bool = False
+    kp: int = 0
+    kit: int = 0
+    kd: int = 0
+    lead: tuple[int, int, int] = (0, 0, 0)  # b0, b1, a1
+    acc_limit_q: int = ACC_GUARD_Q
+    lpf: tuple[int, int, int, int, int] = (0, 0, 0, 0, 0)  # b0 b1 b2 a1 a2
+    notch: tuple[int, int, int, int, int] = (0, 0, 0, 0, 0)
+    source: dict = field(default_factory=dict)  # the float values, for the header comments
+
+    def flat(self) -> list[int]:
+        """The struct as a flat list (the order of the SIL shim)."""
+        return [
+            KIND_CODES[self.kind],
+            int(self.has_lpf),
+            int(self.has_notch),
+            self.kp,
+            self.kit,
+            self.kd,
+            *self.lead,
+            self.acc_limit_q,
+            *self.lpf,
+            *self.notch,
+        ]
+
+
+def _biquad(b, a, scale: int) -> tuple[int, int, int, int, int]:
+    return (*(_coef(v, scale) for v in b), *(_coef(v, scale) for v in a[1:]))
+
+
+def ctrl_params(spec: ControllerSpec, dt_s: float, scale: int, q: int) -> CtrlParams:
+    """The integer controller of ``spec`` (a fixed-point :class:`ControllerSpec`)."""
+    core, has_lpf, has_notch = KIND_LAYOUT[spec.kind]
+    kw: dict = {"kind": core, "has_lpf": has_lpf, "has_notch": has_notch, "source": {}}
+    src = kw["source"]
+    if core in ("p", "pi", "pid"):
+        kw["kp"], src["kp"] = _coef(spec.kp, scale), spec.kp
+    if core in ("pi", "pid"):
+        kw["kit"], src["ki T"] = _coef(spec.ki * dt_s, scale), spec.ki * dt_s
+    if core == "pid":
+        kw["kd"], src["kd"] = _coef(spec.kd, scale), spec.kd
+    if core == "lead":
+        k, z, p = spec.lead
+        d = discretize(LeadController(k, z, p, dt_s).continuous_tf(), dt_s, spec.method)
+        num, den = np.atleast_1d(d.num[0][0]), np.atleast_1d(d.den[0][0])
+        num, den = num / den[0], den / den[0]
+        if len(den) != 2 or len(num) > 2:
+            raise ConfigError(f"the firmware's lead is first order; {spec.method} gave {d}")
+        num = np.concatenate([np.zeros(2 - len(num)), num])
+        kw["lead"] = (_coef(num[0], scale), _coef(num[1], scale), _coef(den[1], scale))
+        src["lead b0, b1, a1"] = (float(num[0]), float(num[1]), float(den[1]))
+    if spec.acc_limit is not None:
+        lim_q = spec.acc_limit * q
+        if abs(lim_q - round(lim_q)) > 1e-6:
+            raise ConfigError(
+                f"acc_limit must be a multiple of 1/{q} BITS for the firmware, "
+                f"got {spec.acc_limit:g}"
+            )
+        kw["acc_limit_q"], src["acc_limit"] = int(round(lim_q)), spec.acc_limit
+    if has_lpf:
+        b, a = lowpass_coefficients(spec.lpf[0], spec.lpf[1], dt_s)
+        kw["lpf"], src["lpf b, a"] = _biquad(b, a, scale), (b.tolist(), a.tolist())
+    if has_notch:
+        n1, n2 = spec.notch_poles
+        b, a = notch_coefficients(spec.notch[0], spec.notch[1], n1, n2, dt_s)
+        kw["notch"], src["notch b, a"] = _biquad(b, a, scale), (b.tolist(), a.tolist())
+    cp = CtrlParams(**kw)
+    _check_headroom(cp, dt_s, q)
+    return cp
+
+
+def _check_headroom(cp: CtrlParams, dt_s: float, q: int, e_max_counts: int = 2**16) -> None:
+    """Every int64 product of the core stays below 2^62 for errors within the sensor range."""
+    e = e_max_counts * q
+    fs = round(1 / dt_s)
+    worst = (abs(cp.kp) + abs(cp.kit)) * e + abs(cp.kit) * cp.acc_limit_q
+    worst += abs(cp.kd) * 2 * e * fs + sum(abs(v) for v in cp.lead[:2]) * e
+    worst += sum(abs(v) for v in cp.lpf[:3]) * 2 * e * fs + sum(abs(v) for v in cp.notch[:3]) * e
+    if worst >= INT64_HEADROOM:
+        raise ConfigError(
+            "controller gains too large for the firmware's 64-bit fixed point "
+            f"(worst intermediate {worst:.3g} >= 2^62); lower the gains or set acc_limit"
+        )
+
+
+@dataclass(frozen=True)
+class TrajParams:
+    vmax: int  # Vmax x rate
+    accel: int
+    decel: int
+    thesis_rule: bool
+
+    def flat(self) -> list[int]:
+        return [self.vmax, self.accel, self.decel, int(self.thesis_rule)]
+
+
+def traj_params(spec: TrajectorySpec, rate_hz: int) -> TrajParams:
+    """The integer trapezoid; the firmware needs whole counts/s and counts/s^2."""
+    vals = {"vmax_bits_s": spec.vmax_bits_s, "accel_bits_s2": spec.accel_bits_s2}
+    vals["decel_bits_s2"] = spec.decel
+    for name, v in vals.items():
+        if v != int(v):
+            raise ConfigError(f"{name} must be a whole number of BITS for the firmware, got {v:g}")
+    tp = TrajParams(
+        int(spec.vmax_bits_s) * rate_hz,
+        int(vals["accel_bits_s2"]),
+        int(spec.decel),
+        spec.stop_rule == "thesis",
+    )
+    if tp.vmax**2 * (tp.accel + tp.decel) >= INT64_HEADROOM:
+        raise ConfigError("trajectory limits too large for the firmware's 64-bit arithmetic")
+    return tp
+
+
+@dataclass(frozen=True)
+class FirmwareLoop:
+    """Everything the generated firmware needs, in integers, with the sources beside."""
+
+    profile: Profile
+    controller: ControllerSpec
+    trajectory: TrajectorySpec | None
+    rate_hz: int
+    scale: int
+    q: int
+    clock_hz: int
+    adc_bits: int
+    u_max: int
+    limit_lo: int
+    limit_hi: int
+    limit_lo_deg: float
+    limit_hi_deg: float
+    stall_periods: int
+    timer3_prescaler: int
+    timer3_top: int
+    spi_divider: int
+    ctrl: CtrlParams
+    traj: TrajParams | None
+
+    @property
+    def period_s(self) -> float:
+        return 1.0 / self.rate_hz
+
+    @property
+    def cycles_per_period(self) -> int:
+        return self.clock_hz // self.rate_hz
+
+
+def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec]:
+    """The loop a profile defines (its [server] section, as `vsatctl serve` runs it)."""
+    s = profile.server
+    spec = ControllerSpec("pi", kp=s.controller_kp, ki=s.controller_ki, fixed_point=True)
+    traj = TrajectorySpec(
+        s.trajectory_vmax_bits_s,
+        s.trajectory_accel_bits_s2,
+        s.trajectory_decel_bits_s2,
+        stop_rule=profile.firmware.trajectory_stop_rule,
+    )
+    return spec, traj
+
+
+def firmware_loop(
+    profile: Profile,
+    controller: ControllerSpec | None = None,
+    trajectory: TrajectorySpec | None | str = "profile",
+) -> FirmwareLoop:
+    """The integer firmware of ``profile``'s loop (or of the given controller/trajectory)."""
+    spec0, traj0 = profile_loop(profile)
+    spec = controller or spec0
+    traj = traj0 if trajectory == "profile" else trajectory
+    c = profile.controller
+    rate = round(1.0 / c.period_s)
+    if abs(rate * c.period_s - 1.0) > 1e-9 or not 1 <= rate <= 500:
+        raise ConfigError(
+            f"the firmware needs a whole control rate of 1..500 Hz, got period {c.period_s:g} s"
+        )
+    clock = int(c.clock_hz)
+    if clock != c.clock_hz or not 1e6 <= clock <= 20e6:
+        raise ConfigError(
+            f"clock_hz must be a whole 1..20 MHz for the ATmega64, got {c.clock_hz:g}"
+        )
+    timer = [(ps, clock // (ps * rate)) for ps in PRESCALERS if clock % (ps * rate) == 0]
+    timer = [(ps, n) for ps, n in timer if n <= 65536]
+    if not timer:
+        raise ConfigError(f"no Timer3 prescaler gives exactly {rate} Hz from {clock} Hz")
+    spi_hz = profile.firmware.sensor_spi_clock_hz
+    spi = [d for d in sorted(SPI_DIVIDERS) if clock / d <= spi_hz]
+    if not spi:
+        raise ConfigError(f"sensor_spi_clock_hz {spi_hz:g} is below F_CPU/128")
+    if profile.sensor.adc_resolution_bits > 15:
+        raise ConfigError("the firmware reads the sensor in one 16-bit frame: at most 15 bits")
+    lk = ElevationLinkage(profile)
+    lo_b, hi_b = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
+    lo, hi = math.ceil(lo_b - 1e-9), math.floor(hi_b + 1e-9)
+    q = rate * rate
+    stall_s = profile.firmware.stall_stop_s
+    stall = math.ceil(stall_s * rate - 1e-9) if stall_s > 0 else 0
+    if stall > 65535:
+        raise ConfigError(f"stall_stop_s must be below {65535 / rate:g} s at {rate} Hz")
+    fspec = ControllerSpec(**{**spec.to_dict(), "fixed_point": True})
+    return FirmwareLoop(
+        profile=profile,
+        controller=fspec,
+        trajectory=traj,
+        rate_hz=rate,
+        scale=c.fixed_point_scale,
+        q=q,
+        clock_hz=clock,
+        adc_bits=profile.sensor.adc_resolution_bits,
+        u_max=int(profile.limits.u_max_bits),
+        limit_lo=lo,
+        limit_hi=hi,
+        limit_lo_deg=float(lk.operating_range_deg[0]),
+        limit_hi_deg=float(lk.operating_range_deg[1]),
+        stall_periods=stall,
+        timer3_prescaler=timer[0][0],
+        timer3_top=timer[0][1] - 1,
+        spi_divider=spi[0],
+        ctrl=ctrl_params(fspec, c.period_s, c.fixed_point_scale, q),
+        traj=None if traj is None else traj_params(traj, rate),
+    )
