@@ -82,7 +82,7 @@ def sil_cmd(
         emit_json(res.to_dict())
     else:
         stdout.print(res.summary())
-    if res.mismatches:
+    if res.unexplained:
         raise typer.Exit(1)
 
 

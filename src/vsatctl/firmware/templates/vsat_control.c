@@ -16,8 +16,15 @@ uint32_t vsat_rounding_ties;
             vsat_rounding_ties++; \
         } \
     } while (0)
+#define VSAT_TRACE_EQUAL(a, b) \
+    do { \
+        if ((a) == (b)) { \
+            vsat_rounding_ties++; \
+        } \
+    } while (0)
 #else
 #define VSAT_TRACE_TIE(mag, den) ((void)0)
+#define VSAT_TRACE_EQUAL(a, b) ((void)0)
 #endif
 
 /* num / den rounded to the nearest integer, halves away from zero (den > 0). */
@@ -68,6 +75,7 @@ void vsat_ctrl_reset(vsat_ctrl_state_t *s)
     s->xd_q = 0;
     s->lead_e1_q = 0;
     s->lead_u1 = 0;
+    s->inner = 0;
     biquad_reset(&s->lpf);
     biquad_reset(&s->notch);
 }
@@ -99,7 +107,8 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
         /* u(k) = Kp e(k) + Kd (e(k)/T - xD(k)) + Ki T (e(k) + xI(k)), xD(k+1) = e(k)/T */
         d_q = e * VSAT_RATE_HZ - s->xd_q;
         if (p->has_lpf) {
-            d_q = biquad_step(&p->lpf, &s->lpf, d_q) * VSAT_Q;
+            s->inner = biquad_step(&p->lpf, &s->lpf, d_q);
+            d_q = s->inner * VSAT_Q;
         }
         u = div_round((int64_t)p->kp * e + (int64_t)p->kd * d_q
                           + (int64_t)p->kit * (e + s->acc_q),
@@ -111,6 +120,7 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
         break;
     }
     if (p->has_notch) {
+        s->inner = u;
         u = biquad_step(&p->notch, &s->notch, p->kind == VSAT_KIND_NONE ? e : u * VSAT_Q);
     }
     return u;
@@ -129,6 +139,7 @@ void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start,
     t->dist0_q = (target >= start ? target - start : start - target) * VSAT_Q;
     /* distance to reach Vmax and stop again: Vmax^2/2A + Vmax^2/2D */
     t->short_move = (2 * a * d * t->dist0_q < v2 * (a + d)) ? 1u : 0u;
+    VSAT_TRACE_EQUAL(2 * a * d * t->dist0_q, v2 * (a + d));
     t->done = (t->dist0_q == 0) ? 1u : 0u;
 }
 
@@ -147,12 +158,16 @@ int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t)
     t->direction = (remaining > 0) ? 1 : -1;
     dist = (remaining > 0) ? remaining : -(int64_t)remaining;
     speed = (int64_t)t->velocity * t->direction;
-    if (p->thesis_rule) {
-        braking = t->short_move ? (2 * dist <= t->dist0_q)
-                                : (2 * (int64_t)p->decel * dist <= (int64_t)p->vmax * p->vmax);
+    if (p->thesis_rule && t->short_move) {
+        braking = 2 * dist <= t->dist0_q; /* the midpoint */
+        VSAT_TRACE_EQUAL(2 * dist, t->dist0_q);
+    } else if (p->thesis_rule) {
+        braking = 2 * (int64_t)p->decel * dist <= (int64_t)p->vmax * p->vmax;
+        VSAT_TRACE_EQUAL(2 * (int64_t)p->decel * dist, (int64_t)p->vmax * p->vmax);
     } else {
         /* dist <= V^2/2D + V T/2, multiplied by 2D (in q and 1/VSAT_RATE_HZ counts/s) */
         braking = 2 * (int64_t)p->decel * dist <= speed * speed + (int64_t)p->decel * speed;
+        VSAT_TRACE_EQUAL(2 * (int64_t)p->decel * dist, speed * speed + (int64_t)p->decel * speed);
     }
     if (braking) {
         next = speed - p->decel;

@@ -56,6 +56,8 @@ typedef struct {
     int64_t lead_u1;
     vsat_biquad_t lpf;
     vsat_biquad_t notch;
+    int64_t inner; /* telemetry: the filtered derivative (PID + low-pass) or the output
+                    * before the notch */
 } vsat_ctrl_state_t;
 
 /* Trapezoid: speeds in 1/VSAT_RATE_HZ counts/s, so that one period's step is the speed in q. */
@@ -109,7 +111,8 @@ uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t t
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts);
 
 #ifdef VSAT_SIL_TRACE
-extern uint32_t vsat_rounding_ties; /* host test build only: roundings of an exact half */
+extern uint32_t vsat_rounding_ties; /* host test build only: roundings of an exact half and
+                                     * trajectory decisions taken at an exact equality */
 #endif
 
 #endif /* VSAT_CONTROL_H */

@@ -1,0 +1,369 @@
+"""``vsatctl firmware sil``: the generated control core, compiled with the host C compiler,
+against the Python fixed-point blocks on the same error sequences (software in the loop).
+
+The core is loaded with ctypes (the standard library: cffi is not a dependency of vsatctl and
+the interface is four plain functions).  The C runs a whole sequence per call; the Python
+blocks step the same errors one by one.  Sequences: random (whole counts, 1/Q fractions, random
+walks), edge cases (saturating errors, sign changes, +/-1, +/-255, +/-256, the sensor's full
+scale, the int32 limits of the error input, long one-signed runs that wind the accumulator up
+to and through its limit, targets at the operating limits) and errors recorded from simulated
+fixed-point moves.  Trapezoids: random, short, at-the-limit and asymmetric moves, both stop
+rules.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import tempfile
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
+from ..control.pid import KINDS
+from ..profile import Profile
+from .generate import generate, template_text
+from .params import FirmwareLoop, ctrl_params, firmware_loop, traj_params
+from .toolchain import host_cc, run
+
+HOST_CFLAGS = (
+    "-std=c99",
+    "-O2",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-shared",
+    "-fPIC",
+    "-DVSAT_SIL_TRACE",
+)
+INT32_MAX = 2**31 - 1
+
+
+# --- the C side ----------------------------------------------------------------------------
+@cache
+def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
+    """Compile vsat_control.c + the SIL shim into a shared library (cached per config)."""
+    d = Path(tempfile.mkdtemp(prefix=f"vsat-sil-{tree_key[:8]}-"))
+    for name in ("vsat_control.h", "vsat_control.c", "sil_shim.c"):
+        (d / name).write_text(template_text(name), encoding="utf-8")
+    (d / "vsat_config.h").write_text(config_h, encoding="utf-8")
+    lib = d / "libvsat_sil.so"
+    run(
+        [host_cc(), *HOST_CFLAGS, "-o", str(lib), "vsat_control.c", "sil_shim.c"],
+        "host cc (SIL)",
+        cwd=d,
+    )
+    so = ctypes.CDLL(str(lib))
+    i64p, i32p, u8p = (ctypes.POINTER(t) for t in (ctypes.c_int64, ctypes.c_int32, ctypes.c_uint8))
+    so.vsat_sil_ctrl.argtypes = [i64p, i32p, u8p, i64p, i64p, u8p, ctypes.c_size_t]
+    so.vsat_sil_ctrl.restype = None
+    so.vsat_sil_traj.argtypes = [i64p, ctypes.c_int32, ctypes.c_int32, i32p, u8p, ctypes.c_size_t]
+    so.vsat_sil_traj.restype = ctypes.c_size_t
+    return so
+
+
+def core_library(fl: FirmwareLoop) -> ctypes.CDLL:
+    """The host build of the control core with ``fl``'s constants header."""
+    with tempfile.TemporaryDirectory() as d:
+        generate(fl, d)
+        config_h = (Path(d) / "vsat_config.h").read_text(encoding="utf-8")
+    return _compile(hashlib.sha256(config_h.encode()).hexdigest(), config_h)
+
+
+def _ptr(a: np.ndarray, ctype):
+    return a.ctypes.data_as(ctypes.POINTER(ctype))
+
+
+def c_controller(lib, flat: list[int], error_q: np.ndarray, reset: np.ndarray):
+    """Run the C controller over a sequence: (u, inner, ties) arrays (inner: the filtered
+    derivative of a PID with low-pass, or the output before a notch)."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    e = np.ascontiguousarray(error_q, dtype=np.int32)
+    r = np.ascontiguousarray(reset, dtype=np.uint8)
+    u = np.empty(len(e), dtype=np.int64)
+    inner = np.empty(len(e), dtype=np.int64)
+    ties = np.empty(len(e), dtype=np.uint8)
+    lib.vsat_sil_ctrl(
+        _ptr(f, ctypes.c_int64),
+        _ptr(e, ctypes.c_int32),
+        _ptr(r, ctypes.c_uint8),
+        _ptr(u, ctypes.c_int64),
+        _ptr(inner, ctypes.c_int64),
+        _ptr(ties, ctypes.c_uint8),
+        len(e),
+    )
+    return u, inner, ties
+
+
+def c_trajectory(lib, flat: list[int], start: int, target: int, max_steps: int):
+    """The C trapezoid's desired positions [q] per period, and whether a decision up to that
+    period was taken at an exact equality."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    out = np.empty(max_steps, dtype=np.int32)
+    ties = np.empty(max_steps, dtype=np.uint8)
+    n = lib.vsat_sil_traj(
+        _ptr(f, ctypes.c_int64),
+        int(start),
+        int(target),
+        _ptr(out, ctypes.c_int32),
+        _ptr(ties, ctypes.c_uint8),
+        max_steps,
+    )
+    return out[:n], ties[:n]
+
+
+# --- the sequences -------------------------------------------------------------------------
+def recorded_errors(profile: Profile, fl: FirmwareLoop) -> list[np.ndarray]:
+    """Error sequences [BITS] recorded from simulated fixed-point moves of the profile."""
+    from ..sim import Scenario, Simulator
+
+    sim = Simulator(profile)
+    spec, traj = fl.controller, fl.trajectory
+    lo, hi = fl.limit_lo, fl.limit_hi
+    moves = [(1000, 4000, traj), (1000, 1100, None), (4000, hi, traj), (3000, lo, None)]
+    out = []
+    for a, b, tr in moves:
+        r = sim.run(Scenario.tuned(a, b, controller=spec, trajectory=tr))
+        out.append(np.asarray(r.error_bits))
+    return out
+
+
+def error_sequences(n: int, rng: np.random.Generator, fl: FirmwareLoop, recorded: list[np.ndarray]):
+    """At least ``n`` errors [q] with reset flags and the name of each vector's family."""
+    q, emax = fl.q, 2**fl.adc_bits - 1
+    segs: list[tuple[str, np.ndarray]] = []
+    for e in recorded:
+        segs.append(("recorded", np.rint(e * q).astype(np.int64)))
+    const = 3000
+    for v in (emax, -emax, 255, -255, 1):
+        segs.append(("saturation/accumulator", np.full(const, v * q)))
+    for v in (1, 255, 256, emax):
+        segs.append(("sign changes", np.tile([v * q, -v * q], 500)))
+    segs.append(("int32 limits", np.tile([INT32_MAX, -INT32_MAX, INT32_MAX, 0], 50)))
+    segs.append(
+        (
+            "one-signed run and unwind",
+            np.concatenate([np.full(2000, emax * q), np.full(4000, -emax * q)]),
+        )
+    )
+    segs.append(("small fractions", np.arange(-500, 501)))
+    segs.append(("ties", np.repeat(np.arange(-400, 401), 3) * q // 2))
+    for lim in (fl.limit_lo, fl.limit_hi):
+        counts = lim + rng.integers(-40, 41, 1000)
+        segs.append(("targets at the limits", (lim - counts) * q))
+    total = sum(len(s) for _, s in segs)
+    while total < n:
+        length = int(rng.integers(1, 2000))
+        kind = int(rng.integers(0, 3))
+        if kind == 0:
+            s = ("random counts", rng.integers(-emax, emax + 1, length) * q)
+        elif kind == 1:
+            s = ("random fractions", rng.integers(-emax * q, emax * q + 1, length))
+        else:
+            walk = np.clip(np.cumsum(rng.normal(0, 40, length)), -emax, emax)
+            s = ("random walk", np.rint(walk * q).astype(np.int64))
+        segs.append(s)
+        total += length
+    errors = np.concatenate([s for _, s in segs]).astype(np.int64)
+    reset = np.concatenate([np.r_[1, np.zeros(len(s) - 1)] for _, s in segs]).astype(np.uint8)
+    family = np.concatenate([np.full(len(s), i) for i, (_, s) in enumerate(segs)])
+    names = [name for name, _ in segs]
+    return errors, reset, family, names
+
+
+# --- comparison ----------------------------------------------------------------------------
+@dataclass
+class SilResult:
+    """``mismatches`` counts every vector where the C and the Python blocks differ.  Each is
+    classified: ``at_exact_half`` (the exact value is k + 1/2: the C rounds it away from zero as
+    the x100 integer arithmetic does, the Python blocks' binary floating point landed a hair
+    below .5), ``after_divergence`` (a later output of a recursive block whose state carries
+    such a half) or ``unexplained`` (a real difference: must be 0)."""
+
+    vectors: int = 0
+    mismatches: int = 0
+    first_mismatch: dict | None = None
+    causes: dict = field(
+        default_factory=lambda: {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
+    )
+    per_kind: dict = field(default_factory=dict)
+    compiler: str = ""
+
+    @property
+    def unexplained(self) -> int:
+        return self.causes["unexplained"]
+
+    def to_dict(self) -> dict:
+        return {
+            "vectors": self.vectors,
+            "mismatches": self.mismatches,
+            "first_mismatch": self.first_mismatch,
+            "unexplained_mismatches": self.unexplained,
+            "mismatch_causes": self.causes,
+            "per_kind": self.per_kind,
+            "compiler": self.compiler,
+            "binding": "ctypes",
+        }
+
+    def summary(self) -> str:
+        lines = [
+            f"SIL: control core ({self.compiler}, ctypes) against the Python fixed-point blocks"
+        ]
+        for k, v in self.per_kind.items():
+            lines.append(
+                f"  {k:<22} {v['vectors']:>9,} vectors  {v['mismatches']:>6} mismatches"
+                f"  ({v['unexplained']} unexplained)"
+            )
+        lines.append(
+            f"  {'total':<22} {self.vectors:>9,} vectors  {self.mismatches:>6} mismatches"
+            f"  ({self.unexplained} unexplained)"
+        )
+        if self.first_mismatch:
+            lines.append(f"first mismatch: {self.first_mismatch}")
+        c = self.causes
+        if c["at_exact_half"] or c["after_divergence"]:
+            lines.append(
+                f"{c['at_exact_half']} mismatches round an exact half (the C away from zero, as "
+                "the x100 integer arithmetic; the Python blocks' binary floating point lands "
+                f"below .5), {c['after_divergence']} follow one in a recursive block's state"
+            )
+        return "\n".join(lines)
+
+    def add(self, kind: str, vectors: int, mism: int, first: dict | None, causes: dict) -> None:
+        self.vectors += vectors
+        self.mismatches += mism
+        for key, v in causes.items():
+            self.causes[key] += v
+        self.per_kind[kind] = {
+            "vectors": vectors,
+            "mismatches": mism,
+            "unexplained": causes["unexplained"],
+        }
+        if first is not None and self.first_mismatch is None:
+            self.first_mismatch = first
+
+
+def sil_specs() -> dict[str, ControllerSpec]:
+    """Every controller kind of the fixed-point mode (thesis gains), plus anti-windup."""
+    specs = {k: ControllerSpec(k, fixed_point=True) for k in KINDS}
+    specs["pi acc_limit 500"] = ControllerSpec("pi", acc_limit=500.0, fixed_point=True)
+    specs["pid-lpf acc_limit 300"] = ControllerSpec("pid-lpf", acc_limit=300.0, fixed_point=True)
+    specs["lead tustin"] = ControllerSpec("lead", method="tustin", fixed_point=True)
+    return specs
+
+
+def compare_controller(
+    lib, spec: ControllerSpec, fl: FirmwareLoop, errors, reset, family, names
+) -> tuple[int, int, dict | None, int]:
+    dt, scale, q = fl.period_s, fl.scale, fl.q
+    cp = ctrl_params(spec, dt, scale, q)
+    u_c, inner_c, ties = c_controller(lib, cp.flat(), errors, reset)
+    block = build_controller(spec, dt, scale=scale)
+    step, rst = block.step, block.reset
+    e_bits = (errors / q).tolist()
+    u_py = np.empty(len(errors))
+    inner_py = np.zeros(len(errors))
+    # the inner signal the Python blocks expose: the PID's filtered derivative, the chain's
+    # output before the notch
+    inner = (
+        "derivative" if cp.has_lpf else "pre_filter" if cp.has_notch and cp.kind != "none" else None
+    )
+    for k, (e, r) in enumerate(zip(e_bits, reset.tolist(), strict=True)):
+        if r:
+            rst()
+        u_py[k] = step(e)
+        if inner is not None:
+            inner_py[k] = getattr(block, inner)
+    if inner is None:
+        inner_c = inner_py
+    bad = np.flatnonzero((u_py != u_c) | (inner_py != inner_c))
+    # classify: an exact half the C rounded away from zero and Python's float did not, or a
+    # later output of a recursive block (lead, notch, low-pass) whose state carries it
+    recursive = cp.kind == "lead" or cp.has_lpf or cp.has_notch
+    segment = np.cumsum(reset) - 1
+    diverged: set[int] = set()
+    counts = {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
+    first = None
+    for k in bad.tolist():
+        if ties[k]:
+            cls = "at_exact_half"
+            diverged.add(int(segment[k]))
+        elif recursive and int(segment[k]) in diverged:
+            cls = "after_divergence"
+        else:
+            cls = "unexplained"
+        counts[cls] += 1
+        if first is None:
+            first = {
+                "kind": spec.label(),
+                "vector": k,
+                "family": names[family[k]],
+                "error_bits": float(e_bits[k]),
+                "u_c": int(u_c[k]),
+                "u_python": float(u_py[k]),
+                "cause": cls,
+            }
+    return len(errors), len(bad), first, counts
+
+
+def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
+    """C and Python trapezoids period by period: (vectors, mismatches, first, causes).  The
+    periods of a move after a decision taken at an exact equality (where the Python float
+    comparison may go the other way) are ``at_exact_half``."""
+    lo, hi = fl.limit_lo, fl.limit_hi
+    specs = [fl.trajectory or TrajectorySpec()] + [
+        TrajectorySpec(v, a, d, stop_rule=rule)
+        for v, a, d in ((350, 350, None), (500, 400, 200), (350, 200, 200), (100, 1000, 50))
+        for rule in ("exact", "thesis")
+    ]
+    vectors, mism, first = 0, 0, None
+    causes = {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
+    moves = [(lo, hi), (hi, lo), (lo, lo + 1), (hi, hi - 7), (1000, 4000), (2000, 2000)]
+    while vectors < n:
+        for spec in specs:
+            tp = traj_params(spec, fl.rate_hz)
+            gen = TrapezoidTrajectory(spec, fl.period_s)
+            for a, b in moves:
+                py = gen.sample(a, b).position_bits[1:]
+                c, ties = c_trajectory(lib, tp.flat(), a, b, max(len(py) + 10, 10))
+                m = max(len(py), len(c), 1)
+                vectors += m
+                # after its last step a trapezoid holds the target (the Python float position
+                # may take one more period to land on it exactly: same desired position)
+                py_q = np.full(m, b * fl.q, dtype=np.int64)
+                py_q[: len(py)] = np.rint(py * fl.q)
+                c_q = np.full(m, b * fl.q, dtype=np.int64)
+                c_q[: len(c)] = c
+                if not (
+                    np.array_equal(py_q, c_q) and np.all(np.abs(py * fl.q - py_q[: len(py)]) < 1e-3)
+                ):
+                    mism += 1
+                    if first is None:
+                        k = int(np.flatnonzero(py_q != c_q)[0]) if len(py) else 0
+                        first = {
+                            "kind": f"trapezoid {spec}",
+                            "move": [a, b],
+                            "period": k,
+                            "cause": "unexplained",
+                        }
+            moves = [tuple(int(v) for v in rng.integers(lo, hi + 1, 2)) for _ in range(8)]
+            short = int(rng.integers(lo, hi - 60))
+            moves += [(short, short + int(rng.integers(1, 60)))]
+    return vectors, mism, first, causes
+
+
+def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
+    """Every controller kind over at least ``n`` vectors, and the trapezoids over ``n``
+    periods, C against Python."""
+    fl = firmware_loop(profile)
+    lib = core_library(fl)
+    rng = np.random.default_rng(seed)
+    errors, reset, family, names = error_sequences(n, rng, fl, recorded_errors(profile, fl))
+    res = SilResult(compiler=Path(host_cc()).name)
+    for name, spec in sil_specs().items():
+        res.add(name, *compare_controller(lib, spec, fl, errors, reset, family, names))
+    res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
+    return res

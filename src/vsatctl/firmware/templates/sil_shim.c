@@ -1,0 +1,77 @@
+/*
+ * sil_shim.c - host-only entry points of the software-in-the-loop test (not part of the
+ * firmware): run the control core over whole sequences so that Python calls C once per batch.
+ */
+#include <stddef.h>
+
+#include "vsat_control.h"
+
+static void ctrl_params_from(const int64_t *f, vsat_ctrl_params_t *p)
+{
+    p->kind = (uint8_t)f[0];
+    p->has_lpf = (uint8_t)f[1];
+    p->has_notch = (uint8_t)f[2];
+    p->kp = (int32_t)f[3];
+    p->kit = (int32_t)f[4];
+    p->kd = (int32_t)f[5];
+    p->lead_b0 = (int32_t)f[6];
+    p->lead_b1 = (int32_t)f[7];
+    p->lead_a1 = (int32_t)f[8];
+    p->acc_limit_q = f[9];
+    p->lpf.b0 = (int32_t)f[10];
+    p->lpf.b1 = (int32_t)f[11];
+    p->lpf.b2 = (int32_t)f[12];
+    p->lpf.a1 = (int32_t)f[13];
+    p->lpf.a2 = (int32_t)f[14];
+    p->notch.b0 = (int32_t)f[15];
+    p->notch.b1 = (int32_t)f[16];
+    p->notch.b2 = (int32_t)f[17];
+    p->notch.a1 = (int32_t)f[18];
+    p->notch.a2 = (int32_t)f[19];
+}
+
+/* n controller steps; reset[k] != 0 clears the state before step k.  ties[k] counts the
+ * roundings of an exact half in step k. */
+void vsat_sil_ctrl(const int64_t *flat, const int32_t *error_q, const uint8_t *reset,
+                   int64_t *u, int64_t *inner, uint8_t *ties, size_t n)
+{
+    vsat_ctrl_params_t p;
+    vsat_ctrl_state_t s;
+    size_t k;
+
+    ctrl_params_from(flat, &p);
+    vsat_ctrl_reset(&s);
+    for (k = 0; k < n; k++) {
+        uint32_t before = vsat_rounding_ties;
+        if (reset[k]) {
+            vsat_ctrl_reset(&s);
+        }
+        u[k] = vsat_ctrl_step(&p, &s, error_q[k]);
+        inner[k] = s.inner;
+        ties[k] = (uint8_t)(vsat_rounding_ties - before);
+    }
+}
+
+/* One trapezoid from start to target (counts): the desired positions (q) of each period until
+ * the target is reached, at most max_steps; returns how many were written.  ties: decisions
+ * taken at an exact equality (in the reset and up to each period). */
+size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t *position_q,
+                     uint8_t *ties, size_t max_steps)
+{
+    vsat_traj_params_t p;
+    vsat_traj_t t;
+    size_t k = 0;
+
+    p.vmax = (int32_t)flat[0];
+    p.accel = (int32_t)flat[1];
+    p.decel = (int32_t)flat[2];
+    p.thesis_rule = (uint8_t)flat[3];
+    uint32_t before = vsat_rounding_ties;
+
+    vsat_traj_reset(&p, &t, start, target);
+    while (k < max_steps && !t.done) {
+        position_q[k] = vsat_traj_step(&p, &t);
+        ties[k++] = (uint8_t)(vsat_rounding_ties != before);
+    }
+    return k;
+}
