@@ -62,6 +62,9 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_ctrl.restype = None
     so.vsat_sil_traj.argtypes = [i64p, ctypes.c_int32, ctypes.c_int32, i32p, u8p, ctypes.c_size_t]
     so.vsat_sil_traj.restype = ctypes.c_size_t
+    u16p, i16p = ctypes.POINTER(ctypes.c_uint16), ctypes.POINTER(ctypes.c_int16)
+    so.vsat_sil_loop.argtypes = [i64p, i64p, i64p, ctypes.c_int16, u16p, i16p, u8p, ctypes.c_size_t]
+    so.vsat_sil_loop.restype = None
     return so
 
 
@@ -113,6 +116,31 @@ def c_trajectory(lib, flat: list[int], start: int, target: int, max_steps: int):
         max_steps,
     )
     return out[:n], ties[:n]
+
+
+def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
+    """The host build of the whole loop over recorded sensor readings: (u, ties) per period
+    (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
+    cf = np.ascontiguousarray(fl.ctrl.flat(), dtype=np.int64)
+    tf = np.ascontiguousarray(fl.traj.flat() if fl.traj else [0, 0, 0, 0], dtype=np.int64)
+    lf = np.ascontiguousarray(
+        [int(fl.traj is not None), fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods],
+        dtype=np.int64,
+    )
+    c = np.ascontiguousarray(counts, dtype=np.uint16)
+    u = np.empty(len(c), dtype=np.int16)
+    ties = np.empty(len(c), dtype=np.uint8)
+    lib.vsat_sil_loop(
+        _ptr(cf, ctypes.c_int64),
+        _ptr(tf, ctypes.c_int64),
+        _ptr(lf, ctypes.c_int64),
+        int(target),
+        _ptr(c, ctypes.c_uint16),
+        _ptr(u, ctypes.c_int16),
+        _ptr(ties, ctypes.c_uint8),
+        len(c),
+    )
+    return u, ties
 
 
 # --- the sequences -------------------------------------------------------------------------

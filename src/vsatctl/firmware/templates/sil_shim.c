@@ -75,3 +75,33 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
     }
     return k;
 }
+
+/* The whole loop over recorded sensor readings, as the control interrupt runs it: a move to
+ * target from the first reading, then one vsat_loop_step per period.  loop_flat: has_traj,
+ * u_max, limit_lo, limit_hi, stall_periods. */
+void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int64_t *loop_flat,
+                   int16_t target, const uint16_t *counts, int16_t *u, uint8_t *ties, size_t n)
+{
+    vsat_loop_params_t p;
+    vsat_loop_t l;
+    size_t k;
+
+    ctrl_params_from(ctrl_flat, &p.ctrl);
+    p.traj.vmax = (int32_t)traj_flat[0];
+    p.traj.accel = (int32_t)traj_flat[1];
+    p.traj.decel = (int32_t)traj_flat[2];
+    p.traj.thesis_rule = (uint8_t)traj_flat[3];
+    p.has_traj = (uint8_t)loop_flat[0];
+    p.u_max = (int16_t)loop_flat[1];
+    p.limit_lo = (int16_t)loop_flat[2];
+    p.limit_hi = (int16_t)loop_flat[3];
+    p.stall_periods = (uint16_t)loop_flat[4];
+    for (k = 0; k < n; k++) {
+        uint32_t before = vsat_rounding_ties;
+        if (k == 0) {
+            (void)vsat_loop_command(&p, &l, target, counts[0]);
+        }
+        u[k] = vsat_loop_step(&p, &l, counts[k]);
+        ties[k] = (uint8_t)(vsat_rounding_ties - before);
+    }
+}

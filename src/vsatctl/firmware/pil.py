@@ -1,0 +1,540 @@
+"""``vsatctl firmware pil``: the AVR build on an emulated MCU in closed loop with the plant
+(processor in the loop), compared with ``vsatctl simulate --fixed-point`` of the same move.
+
+simavr has no ATmega64 core: the ELF built with ``-mmcu=atmega64`` runs on its ``atmega128``
+core, the same AVR core and I/O map (SPI, Timer1, Timer3, ports) with twice the flash.  Each
+control period the plant's position reaches the firmware through the emulated SPI (the
+harness is the position ADC), and the firmware's Timer1 compare value (OCR1A) and DIR pin give
+the command that drives the plant for the period.
+
+The plant side is the simulator's own closed-loop step, reached through ONE adapter,
+:func:`plant_period`; everything else here is the emulator and the bookkeeping.
+"""
+
+from __future__ import annotations
+
+import csv
+import ctypes
+import hashlib
+import math
+import subprocess
+import tempfile
+import time
+from dataclasses import dataclass, field
+from functools import cache
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ConfigError, VsatctlError
+from ..profile import Profile
+from .build import BuildResult, build
+from .generate import template_text
+from .params import FirmwareLoop, firmware_loop
+from .toolchain import BudgetError, avr_tools, host_cc, run, simavr_flags
+
+EMULATED_MCU = "atmega128 (simavr): the ATmega64's AVR core and I/O map, twice the flash"
+RAMEND = 0x10FF  # ATmega64 and ATmega128
+DATA_OFFSET = 0x800000  # avr-nm's data-space addresses
+
+
+# --- the plant adapter (the only use of the simulator's internals) --------------------------
+class _FirmwareCommand:
+    """Stands in for the simulated loop's controller: returns the firmware's command."""
+
+    u_bits = 0.0
+
+    def step(self, error: float) -> float:
+        return self.u_bits
+
+    def reset(self) -> None:
+        pass
+
+
+def plant_loop(profile: Profile, scenario):
+    """The simulator's closed loop of ``scenario`` with its controller replaced by the
+    firmware's command (the controller, trajectory and stall stop run in the firmware)."""
+    from ..sim import Simulator
+
+    loop = Simulator(profile).loop(scenario)
+    loop.controller = _FirmwareCommand()
+    return loop
+
+
+def plant_period(loop, u_applied_bits: int) -> float:
+    """Advance the plant one control period under the firmware's PWM command; returns the
+    potentiometer reading [BITS] at the start of the next period.
+
+    Implemented on today's ``sim.engine.ClosedLoop.step`` (its rounding, saturation, delay,
+    current limit, correction gain, friction, dead zone, end stops and plant integration)
+    with the controller replaced by the command; switch it to the shared one-step kernel
+    when that lands."""
+    loop.controller.u_bits = float(u_applied_bits)
+    loop.step()
+    return loop.position_bits
+
+
+# --- the emulator --------------------------------------------------------------------------
+@cache
+def _harness() -> ctypes.CDLL:
+    d = Path(tempfile.mkdtemp(prefix="vsat-pil-"))
+    src = d / "pil_harness.c"
+    src.write_text(template_text("pil_harness.c"), encoding="utf-8")
+    flags = simavr_flags()
+    cflags = [f for f in flags if not f.startswith("-l")]
+    libs = [f for f in flags if f.startswith("-l")]
+    lib = d / "libvsat_pil.so"
+    run(
+        [
+            host_cc(),
+            "-std=c99",
+            "-D_GNU_SOURCE",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-shared",
+            "-fPIC",
+            *cflags,
+            "-o",
+            str(lib),
+            str(src),
+            *libs,
+        ],
+        "host cc (PIL harness)",
+    )
+    so = ctypes.CDLL(str(lib))
+    so.pil_open.restype = ctypes.c_void_p
+    so.pil_open.argtypes = [
+        ctypes.c_char_p,
+        ctypes.c_uint32,
+        ctypes.c_uint8,
+        ctypes.c_char_p,
+        ctypes.c_size_t,
+    ]
+    so.pil_boot.argtypes = [ctypes.c_void_p, ctypes.c_uint64]
+    so.pil_write.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16]
+    so.pil_write.restype = None
+    so.pil_period.argtypes = [
+        ctypes.c_void_p,
+        ctypes.c_uint16,
+        ctypes.POINTER(ctypes.c_int16),
+        ctypes.POINTER(ctypes.c_uint32),
+        ctypes.c_uint64,
+    ]
+    so.pil_sp_min.argtypes = [ctypes.c_void_p]
+    so.pil_sp_min.restype = ctypes.c_uint16
+    so.pil_cycle.argtypes = [ctypes.c_void_p]
+    so.pil_cycle.restype = ctypes.c_uint64
+    so.pil_close.argtypes = [ctypes.c_void_p]
+    so.pil_close.restype = None
+    return so
+
+
+def _symbol(elf: Path, name: str, avr_nm: str) -> int:
+    """Data-space address of a firmware variable (from the ELF's symbol table)."""
+    out = subprocess.run([avr_nm, str(elf)], capture_output=True, text=True, check=True).stdout
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[2] == name:
+            return int(parts[0], 16) - DATA_OFFSET
+    raise VsatctlError(f"{elf}: no symbol {name}")
+
+
+def _vector(avr_gcc: str, name: str = "TIMER3_COMPA_vect_num") -> int:
+    """The control interrupt's vector number, from avr-libc's ATmega64 header."""
+    out = run(
+        [avr_gcc, "-mmcu=atmega64", "-E", "-dM", "-x", "c", "/dev/null", "-include", "avr/io.h"],
+        "avr-gcc -E",
+    )
+    for line in out.splitlines():
+        parts = line.split()
+        if len(parts) == 3 and parts[1] == name:
+            return int(parts[2])
+    raise VsatctlError(f"avr-libc does not define {name}")
+
+
+class EmulatedController:
+    """The firmware ELF on simavr: :meth:`period` feeds one sensor reading and returns the
+    command and the control interrupt's cycles."""
+
+    def __init__(self, elf: Path, fl: FirmwareLoop):
+        tools = avr_tools()
+        self.lib = _harness()
+        self.fl = fl
+        err = ctypes.create_string_buffer(256)
+        h = self.lib.pil_open(
+            str(elf).encode(), fl.clock_hz, _vector(tools["avr-gcc"]), err, len(err)
+        )
+        if not h:
+            raise VsatctlError(f"simavr: {err.value.decode()}")
+        self.h = ctypes.c_void_p(h)
+        self.command_addr = _symbol(elf, "vsat_command", tools["avr-nm"])
+        if self.lib.pil_boot(self.h, fl.cycles_per_period) != 0:
+            raise VsatctlError("the firmware did not reach its idle loop within one period")
+        self.seq = 0
+        self._u, self._c = ctypes.c_int16(), ctypes.c_uint32()
+
+    def command(self, target_counts: int) -> None:
+        """Post a move request in the firmware's mailbox (as a command interface would)."""
+        self.seq = (self.seq + 1) & 0xFF
+        tgt = int(target_counts).to_bytes(2, "little", signed=True)
+        self.lib.pil_write(self.h, self.command_addr + 1, tgt, 2)
+        self.lib.pil_write(self.h, self.command_addr, bytes([self.seq]), 1)
+
+    def period(self, counts: int) -> tuple[int, int]:
+        r = self.lib.pil_period(
+            self.h,
+            int(counts),
+            ctypes.byref(self._u),
+            ctypes.byref(self._c),
+            3 * self.fl.cycles_per_period,
+        )
+        if r == -1:
+            raise VsatctlError("the emulated MCU stopped (crash or sleep with interrupts off)")
+        if r == -2:
+            raise VsatctlError("no control interrupt within 3 periods: the timer is not running")
+        return self._u.value, self._c.value
+
+    @property
+    def stack_bytes(self) -> int:
+        return RAMEND - self.lib.pil_sp_min(self.h)
+
+    @property
+    def cycles(self) -> int:
+        return self.lib.pil_cycle(self.h)
+
+    def close(self) -> None:
+        if self.h:
+            self.lib.pil_close(self.h)
+            self.h = None
+
+
+#: why the firmware may differ from the simulation (anything else is "unexplained")
+CAUSES = {
+    "exact half": "the exact value is k + 1/2 (or a trajectory decision is an exact equality): "
+    "the firmware rounds it away from zero as the x100 integer arithmetic does; the "
+    "simulator's binary floating point lands on the other side",
+    "operating limit": "the antenna is past an operating limit, where the firmware never "
+    "drives further out (the simulator has no such guard)",
+    "unexplained": "a real difference between the firmware and the simulation",
+}
+
+
+# --- the comparison ------------------------------------------------------------------------
+@dataclass
+class PilResult:
+    start_bits: float
+    target_bits: float
+    time_s: np.ndarray
+    position_bits: np.ndarray  # the sensor readings the firmware got
+    u_applied_bits: np.ndarray  # its commands
+    isr_cycles: np.ndarray
+    sim_position_bits: np.ndarray  # simulate --fixed-point of the same scenario
+    sim_u_applied_bits: np.ndarray
+    max_abs_diff_deg: float
+    build: BuildResult
+    stack_bytes: int
+    cycles_per_period: int
+    cpu_budget_pct: float
+    wall_s: float
+    host_u_applied_bits: np.ndarray | None = None  # the host build of the core, same readings
+    first_divergence: dict | None = None
+    metrics: dict = field(default_factory=dict)
+    scenario_label: str = ""
+    equivalent_command: str = ""
+
+    @property
+    def max_abs_diff_bits(self) -> float:
+        return float(np.max(np.abs(self.position_bits - self.sim_position_bits)))
+
+    @property
+    def cpu_load_pct(self) -> float:
+        return 100.0 * int(self.isr_cycles.max()) / self.cycles_per_period
+
+    def to_dict(self) -> dict:
+        return {
+            "emulated_mcu": EMULATED_MCU,
+            "start_bits": self.start_bits,
+            "target_bits": self.target_bits,
+            "periods": len(self.time_s),
+            "max_abs_diff_bits": self.max_abs_diff_bits,
+            "max_abs_diff_deg": self.max_abs_diff_deg,
+            "max_abs_diff_u_bits": float(
+                np.max(np.abs(self.u_applied_bits - self.sim_u_applied_bits))
+            ),
+            "max_abs_diff_u_vs_host_core_bits": float(
+                np.max(np.abs(self.u_applied_bits - self.host_u_applied_bits))
+            ),
+            "first_divergence": self.first_divergence,
+            "isr_cycles_min": int(self.isr_cycles.min()),
+            "isr_cycles_max": int(self.isr_cycles.max()),
+            "isr_us_max": 1e6
+            * int(self.isr_cycles.max())
+            * self.build_period_s
+            / self.cycles_per_period,
+            "cpu_load_pct": self.cpu_load_pct,
+            "cpu_budget_pct": self.cpu_budget_pct,
+            "flash_bytes": self.build.flash_bytes,
+            "ram_bytes": self.build.ram_bytes,
+            "stack_high_water_bytes": self.stack_bytes,
+            "ram_with_stack_bytes": self.build.ram_bytes + self.stack_bytes,
+            "wall_s": self.wall_s,
+            "metrics": self.metrics,
+            "scenario": self.scenario_label,
+            "compared_with": self.equivalent_command,
+        }
+
+    build_period_s: float = 0.01
+
+    def summary(self) -> str:
+        d = self.to_dict()
+        m = self.metrics
+        return "\n".join(
+            [
+                f"PIL {self.start_bits:g} -> {self.target_bits:g} BITS, {self.scenario_label}",
+                f"emulated MCU: {EMULATED_MCU} (ELF built for the ATmega64)",
+                f"compared with: {self.equivalent_command}",
+                f"max |position difference| {d['max_abs_diff_bits']:g} BITS "
+                f"({d['max_abs_diff_deg']:.3g} deg), max |u difference| "
+                f"{d['max_abs_diff_u_bits']:g} bits over {d['periods']} periods",
+                f"control ISR {d['isr_cycles_min']}..{d['isr_cycles_max']} cycles "
+                f"(max {d['isr_us_max']:.0f} us), CPU load {d['cpu_load_pct']:.2f} % "
+                f"(budget {self.cpu_budget_pct:g} %)",
+                f"flash {d['flash_bytes']} B, RAM {d['ram_bytes']} B static + "
+                f"{d['stack_high_water_bytes']} B stack high-water mark",
+                f"AVR build vs the host build of the core: max |u difference| "
+                f"{d['max_abs_diff_u_vs_host_core_bits']:g} bits",
+                *(
+                    [f"first divergence from the simulation: {self.first_divergence}"]
+                    if self.first_divergence
+                    else []
+                ),
+                f"move: overshoot {m['overshoot_pct']:.3g} %, "
+                f"settling {m['settling_time_s']:.3g} s, "
+                f"final {m['final_bits']:g} BITS, steady-state error "
+                f"{m['steady_state_error_bits']:g} BITS",
+                f"wall time {self.wall_s:.2f} s",
+            ]
+        )
+
+    def check_budget(self) -> None:
+        if self.cpu_load_pct > self.cpu_budget_pct:
+            raise BudgetError(
+                f"control ISR uses {self.cpu_load_pct:.2f} % of the period, over the "
+                f"[firmware] cpu_budget_pct {self.cpu_budget_pct:g} %"
+            )
+
+    def write_csv(self, path: Path) -> None:
+        with open(path, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(
+                [
+                    "time_s",
+                    "position_bits",
+                    "sim_position_bits",
+                    "u_applied_bits",
+                    "sim_u_applied_bits",
+                    "isr_cycles",
+                ]
+            )
+            for row in zip(
+                self.time_s,
+                self.position_bits,
+                self.sim_position_bits,
+                self.u_applied_bits,
+                self.sim_u_applied_bits,
+                self.isr_cycles,
+                strict=True,
+            ):
+                w.writerow([f"{row[0]:.4f}", *(f"{v:g}" for v in row[1:])])
+
+
+def pil_scenario(
+    fl: FirmwareLoop,
+    start_bits: float,
+    target_bits: float,
+    duration_s: float,
+    *,
+    stall: bool = True,
+):
+    """The simulated scenario equal to the firmware's loop (fixed point, the profile's plant
+    and correction gain, the firmware's stall stop)."""
+    from ..plant.effects import HardwareEffects
+    from ..sim import Scenario
+
+    p = fl.profile
+    stall_s = p.firmware.stall_stop_s if (stall and fl.stall_periods) else None
+    return Scenario(
+        start_bits=float(start_bits),
+        target_bits=float(target_bits),
+        controller=fl.controller,
+        trajectory=fl.trajectory,
+        plant=p.server.plant,
+        effects=HardwareEffects(correction=p.server.correction, stall_stop_s=stall_s),
+        duration_s=duration_s,
+        label="firmware loop",
+    )
+
+
+def _equivalent_command(fl: FirmwareLoop, start, target, duration) -> str:
+    c, t, p = fl.controller, fl.trajectory, fl.profile
+    cmd = (
+        f"vsatctl simulate --from {start:g} --to {target:g} --duration {duration:g} "
+        f"--fixed-point --controller {c.kind} --kp {c.kp:g} --ki {c.ki:g}"
+    )
+    if t is not None:
+        cmd += (
+            f" --trajectory trapezoid --vmax {t.vmax_bits_s:g} --accel {t.accel_bits_s2:g}"
+            f" --decel {t.decel:g} --stop-rule {t.stop_rule}"
+        )
+    cmd += f" --correction {p.server.correction:g} --plant {p.server.plant}"
+    if fl.stall_periods:
+        cmd += f" --stall-stop {p.firmware.stall_stop_s:g}"
+    return cmd
+
+
+def run_pil(
+    profile: Profile,
+    start_bits: float,
+    target_bits: float,
+    *,
+    duration_s: float = 15.0,
+    out_dir: str | Path | None = None,
+    profile_source: str = "built-in",
+) -> PilResult:
+    """Build the profile's firmware, run ``start -> target`` on the emulated MCU against the
+    plant, and simulate the same scenario in fixed point."""
+    from ..kinematics import ElevationLinkage
+    from ..sim import Simulator, step_metrics
+
+    for name, v in (("--from", start_bits), ("--to", target_bits)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v == int(v)):
+            raise ConfigError(
+                f"{name} must be a whole number of BITS (the firmware's counts), got {v!r}"
+            )
+    fl = firmware_loop(profile)
+    scenario = pil_scenario(fl, start_bits, target_bits, duration_s)
+    lk = ElevationLinkage(profile)
+    scenario.check_range(lk)
+    if not fl.limit_lo <= target_bits <= fl.limit_hi:
+        raise ConfigError(
+            f"--to must be within the firmware's limits {fl.limit_lo}.."
+            f"{fl.limit_hi} counts, got {target_bits:g}"
+        )
+    out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="vsat-fw-"))
+    b = build(fl, out, profile_source=profile_source)
+    ref = Simulator(profile).run(scenario)
+    n = len(ref.time_s)
+    t0 = time.perf_counter()
+    mcu = EmulatedController(b.elf, fl)
+    try:
+        loop = plant_loop(
+            profile, pil_scenario(fl, start_bits, target_bits, duration_s, stall=False)
+        )
+        mcu.command(int(target_bits))
+        pos = np.empty(n)
+        u = np.empty(n)
+        cyc = np.empty(n, dtype=np.int64)
+        counts = loop.position_bits
+        for k in range(n):
+            pos[k] = counts
+            u[k], cyc[k] = mcu.period(int(counts))
+            counts = plant_period(loop, int(u[k]))
+        stack = mcu.stack_bytes
+    finally:
+        mcu.close()
+    wall = time.perf_counter() - t0
+    # the host build of the same core over the firmware's own sensor readings: equal to the
+    # AVR build period by period; where the simulation first differs, why
+    from .sil import c_loop, core_library
+
+    host_u, ties = c_loop(core_library(fl), fl, int(target_bits), pos.astype(np.uint16))
+    first = None
+    sim_u = np.asarray(ref.u_applied_bits, dtype=float)
+    bad = np.flatnonzero((u != sim_u) | (pos != np.asarray(ref.position_bits)))
+    if len(bad):
+        k = int(bad[0])
+        past = pos[k] > fl.limit_hi or pos[k] < fl.limit_lo
+        cause = "exact half" if ties[k] else "operating limit" if past else "unexplained"
+        first = {
+            "period": k,
+            "time_s": float(ref.time_s[k]),
+            "u_firmware": float(u[k]),
+            "u_simulation": float(sim_u[k]),
+            "cause": cause,
+            "explanation": CAUSES[cause],
+        }
+    to_deg = _elevation(lk)
+    metrics = step_metrics(
+        ref.time_s,
+        pos,
+        start_bits,
+        target_bits,
+        u,
+        u,
+        np.zeros(n),
+        u_max=fl.u_max,
+        dt_s=fl.period_s,
+    ).to_dict()
+    metrics.pop("residual_deflection_mm", None)
+    return PilResult(
+        start_bits=float(start_bits),
+        target_bits=float(target_bits),
+        time_s=np.asarray(ref.time_s),
+        position_bits=pos,
+        u_applied_bits=u,
+        isr_cycles=cyc,
+        sim_position_bits=np.asarray(ref.position_bits, dtype=float),
+        sim_u_applied_bits=np.asarray(ref.u_applied_bits, dtype=float),
+        max_abs_diff_deg=float(np.max(np.abs(to_deg(pos) - to_deg(ref.position_bits)))),
+        build=b,
+        stack_bytes=stack,
+        cycles_per_period=fl.cycles_per_period,
+        cpu_budget_pct=profile.firmware.cpu_budget_pct,
+        wall_s=wall,
+        metrics=metrics,
+        scenario_label=scenario.controller.label()
+        + ("" if fl.trajectory is None else f" + trapezoid {fl.trajectory.vmax_bits_s:g}")
+        + f", correction {profile.server.correction:g}, {profile.server.plant} plant",
+        equivalent_command=_equivalent_command(fl, start_bits, target_bits, duration_s),
+        build_period_s=fl.period_s,
+        host_u_applied_bits=host_u.astype(float),
+        first_divergence=first,
+    )
+
+
+def _elevation(lk):
+    bpm = lk.units.bits_per_m
+
+    def f(bits):
+        s = np.clip(np.asarray(bits, dtype=float) / bpm, *lk.mechanical_stroke_range_m)
+        return np.asarray(lk.elevation_deg(s, limits="mechanical"), dtype=float)
+
+    return f
+
+
+def plot_pil(res: PilResult, path: Path) -> None:
+    """Position and command of the emulated firmware over the simulation's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(2, 1, sharex=True, figsize=(8, 6))
+    a.plot(res.time_s, res.sim_position_bits, label="simulate --fixed-point", lw=2.5, alpha=0.5)
+    a.plot(res.time_s, res.position_bits, "--", label="firmware on simavr (PIL)")
+    a.set_ylabel("position [BITS]")
+    a.legend()
+    b.plot(res.time_s, res.sim_u_applied_bits, lw=2.5, alpha=0.5, label="simulation")
+    b.plot(res.time_s, res.u_applied_bits, "--", label="firmware")
+    b.set_ylabel("u applied [PWM bits]")
+    b.set_xlabel("time [s]")
+    fig.suptitle(f"PIL: max |diff| {res.max_abs_diff_bits:g} BITS, CPU {res.cpu_load_pct:.2f} %")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def firmware_hash(fl: FirmwareLoop) -> str:
+    return hashlib.sha256(repr(fl.ctrl).encode()).hexdigest()[:12]

@@ -1,0 +1,216 @@
+/*
+ * pil_harness.c - processor-in-the-loop harness of vsatctl (host only, links libsimavr).
+ *
+ * Runs the firmware ELF (built with -mmcu=atmega64) on simavr's atmega128 core: the same AVR
+ * core and the same I/O map (SPI, Timer1, Timer3, PORTB at the same addresses) with twice the
+ * flash.  The harness is the position ADC on the SPI bus (it answers the 16-bit frame with the
+ * count the caller gives for this period) and reads the motor command from the Timer1 compare
+ * register OCR1A and the DIR pin PB6.  It times the control interrupt from its entry to its
+ * reti and records the lowest stack pointer.
+ */
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "avr_ioport.h"
+#include "avr_spi.h"
+#include "sim_avr.h"
+#include "sim_elf.h"
+#include "sim_interrupts.h"
+#include "sim_irq.h"
+
+/* ATmega64 = ATmega128 data-space addresses (I/O address + 0x20, datasheet register map) */
+#define ADDR_OCR1AL 0x4A
+#define ADDR_OCR1AH 0x4B
+#define ADDR_PORTB 0x38
+#define ADDR_SPL 0x5D
+#define ADDR_SPH 0x5E
+#define DIR_BIT 6
+
+typedef struct {
+    avr_t *avr;
+    avr_irq_t *spi_in;
+    uint16_t counts;    /* the sensor value of this period */
+    uint8_t frame_byte; /* byte index within the SPI frame */
+    uint64_t isr_entry;
+    uint32_t isr_cycles; /* the last control interrupt, entry to reti */
+    uint32_t isr_done;   /* control interrupts completed */
+    uint16_t sp_min;
+} pil_t;
+
+static void no_sleep(avr_t *avr, avr_cycle_count_t how_long)
+{
+    (void)avr;
+    (void)how_long; /* emulated time advances; wall time does not wait */
+}
+
+static void on_chip_select(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    if (value == 0) {
+        ((pil_t *)param)->frame_byte = 0;
+    }
+}
+
+static void on_spi_byte(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    pil_t *h = (pil_t *)param;
+    uint8_t reply = (h->frame_byte == 0) ? (uint8_t)(h->counts >> 8) : (uint8_t)(h->counts & 0xFF);
+
+    (void)irq;
+    (void)value;
+    h->frame_byte++;
+    avr_raise_irq(h->spi_in, reply);
+}
+
+static void on_isr(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    pil_t *h = (pil_t *)param;
+
+    (void)irq;
+    if (value) {
+        h->isr_entry = h->avr->cycle;
+    } else {
+        h->isr_cycles = (uint32_t)(h->avr->cycle - h->isr_entry);
+        h->isr_done++;
+    }
+}
+
+static void track_sp(pil_t *h)
+{
+    uint16_t sp = (uint16_t)(h->avr->data[ADDR_SPL] | (h->avr->data[ADDR_SPH] << 8));
+    if (sp < h->sp_min) {
+        h->sp_min = sp;
+    }
+}
+
+/* Load the ELF; 0 on failure (a message in err).  simavr's start-up chatter goes to
+ * /dev/null so that the caller's stdout stays clean. */
+pil_t *pil_open(const char *elf, uint32_t frequency, uint8_t vector, char *err, size_t errlen)
+{
+    elf_firmware_t fw;
+    pil_t *h = calloc(1, sizeof *h);
+    int saved = dup(1);
+    FILE *devnull = fopen("/dev/null", "w");
+    avr_irq_t *irq;
+
+    if (h == NULL) {
+        snprintf(err, errlen, "out of memory");
+        return NULL;
+    }
+    fflush(stdout);
+    if (devnull != NULL) {
+        dup2(fileno(devnull), 1);
+    }
+    memset(&fw, 0, sizeof fw);
+    if (elf_read_firmware(elf, &fw) != 0) {
+        snprintf(err, errlen, "cannot read %s", elf);
+        goto fail;
+    }
+    h->avr = avr_make_mcu_by_name("atmega128");
+    if (h->avr == NULL) {
+        snprintf(err, errlen, "simavr has no atmega128 core");
+        goto fail;
+    }
+    avr_init(h->avr);
+    avr_load_firmware(h->avr, &fw);
+    h->avr->frequency = frequency;
+    h->avr->sleep = no_sleep;
+    h->avr->log = 0;
+    h->sp_min = 0xFFFF;
+    h->spi_in = avr_io_getirq(h->avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_INPUT);
+    avr_irq_register_notify(avr_io_getirq(h->avr, AVR_IOCTL_SPI_GETIRQ(0), SPI_IRQ_OUTPUT),
+                            on_spi_byte, h);
+    avr_irq_register_notify(avr_io_getirq(h->avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 0),
+                            on_chip_select, h);
+    irq = avr_get_interrupt_irq(h->avr, vector);
+    if (irq == NULL || h->spi_in == NULL) {
+        snprintf(err, errlen, "simavr atmega128 core lacks the SPI or vector %u", vector);
+        goto fail;
+    }
+    avr_irq_register_notify(irq + AVR_INT_IRQ_RUNNING, on_isr, h);
+    fflush(stdout);
+    dup2(saved, 1);
+    close(saved);
+    if (devnull != NULL) {
+        fclose(devnull);
+    }
+    return h;
+fail:
+    fflush(stdout);
+    dup2(saved, 1);
+    close(saved);
+    if (devnull != NULL) {
+        fclose(devnull);
+    }
+    free(h);
+    return NULL;
+}
+
+/* Run until the firmware first sleeps (start-up done, RAM initialised); -1 if it never does. */
+int pil_boot(pil_t *h, uint64_t max_cycles)
+{
+    uint64_t end = h->avr->cycle + max_cycles;
+    while (h->avr->cycle < end) {
+        int state = avr_run(h->avr);
+        track_sp(h);
+        if (state == cpu_Sleeping) {
+            return 0;
+        }
+        if (state == cpu_Done || state == cpu_Crashed) {
+            return -1;
+        }
+    }
+    return -1;
+}
+
+void pil_write(pil_t *h, uint16_t addr, const uint8_t *data, uint16_t n)
+{
+    memcpy(h->avr->data + addr, data, n);
+}
+
+/* One control period: the sensor answers with counts until the control interrupt has run
+ * once; then the motor command.  0 on success, -1 if the firmware stopped, -2 if no
+ * interrupt came within max_cycles. */
+int pil_period(pil_t *h, uint16_t counts, int16_t *u, uint32_t *isr_cycles, uint64_t max_cycles)
+{
+    uint32_t want = h->isr_done + 1;
+    uint64_t end = h->avr->cycle + max_cycles;
+    uint16_t duty;
+
+    h->counts = counts;
+    while (h->isr_done < want) {
+        int state = avr_run(h->avr);
+        track_sp(h);
+        if (state == cpu_Done || state == cpu_Crashed) {
+            return -1;
+        }
+        if (h->avr->cycle > end) {
+            return -2;
+        }
+    }
+    duty = (uint16_t)(h->avr->data[ADDR_OCR1AL] | (h->avr->data[ADDR_OCR1AH] << 8));
+    *u = (h->avr->data[ADDR_PORTB] & (1u << DIR_BIT)) ? (int16_t)duty : (int16_t)-duty;
+    *isr_cycles = h->isr_cycles;
+    return 0;
+}
+
+uint16_t pil_sp_min(const pil_t *h)
+{
+    return h->sp_min;
+}
+
+uint64_t pil_cycle(const pil_t *h)
+{
+    return h->avr->cycle;
+}
+
+void pil_close(pil_t *h)
+{
+    if (h != NULL) {
+        avr_terminate(h->avr);
+        free(h);
+    }
+}
