@@ -365,17 +365,21 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
                 py_q[: len(py)] = np.rint(py * fl.q)
                 c_q = np.full(m, b * fl.q, dtype=np.int64)
                 c_q[: len(c)] = c
-                if not (
-                    np.array_equal(py_q, c_q) and np.all(np.abs(py * fl.q - py_q[: len(py)]) < 1e-3)
-                ):
-                    mism += 1
+                bad = np.flatnonzero(py_q != c_q)
+                if len(py) and np.any(np.abs(py * fl.q - py_q[: len(py)]) > 1e-3):
+                    bad = np.union1d(bad, [0])  # a Python position off the q grid
+                if len(bad):
+                    mism += len(bad)
+                    k = int(bad[0])
+                    exact = len(c) > 0 and bool(ties[min(k, len(c) - 1)])
+                    cls = "at_exact_half" if exact else "unexplained"
+                    causes[cls] += len(bad)
                     if first is None:
-                        k = int(np.flatnonzero(py_q != c_q)[0]) if len(py) else 0
                         first = {
                             "kind": f"trapezoid {spec}",
                             "move": [a, b],
                             "period": k,
-                            "cause": "unexplained",
+                            "cause": cls,
                         }
             moves = [tuple(int(v) for v in rng.integers(lo, hi + 1, 2)) for _ in range(8)]
             short = int(rng.integers(lo, hi - 60))

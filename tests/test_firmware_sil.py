@@ -1,0 +1,231 @@
+"""SIL: the generated control core (host cc) against the Python fixed-point blocks, and against
+an exact-integer oracle of the same difference equations."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vsatctl.control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
+from vsatctl.firmware import sil
+from vsatctl.firmware.params import ctrl_params, firmware_loop, traj_params
+from vsatctl.firmware.toolchain import ToolchainError, host_cc
+
+try:
+    host_cc()
+except ToolchainError as exc:  # pragma: no cover - depends on the machine
+    pytest.skip(str(exc), allow_module_level=True)
+
+
+@pytest.fixture(scope="module")
+def fl(profile):
+    return firmware_loop(profile)
+
+
+@pytest.fixture(scope="module")
+def lib(fl):
+    return sil.core_library(fl)
+
+
+@pytest.fixture(scope="module")
+def sil_result(profile):
+    return sil.run_sil(profile, n=100_000, seed=7)
+
+
+# --- exact oracle (test only): the difference equations of vsatctl.control in integers ------
+def rdiv(num: int, den: int) -> int:
+    """num/den rounded half away from zero, exactly."""
+    q = (2 * abs(num) + den) // (2 * den)
+    return q if num >= 0 else -q
+
+
+class ExactCore:
+    """The x100 fixed-point equations of the Python blocks (pid.py, filters.py docstrings),
+    evaluated in exact integers; errors in q = 1/rate^2 counts."""
+
+    def __init__(self, cp, rate: int, q: int, scale: int):
+        self.cp, self.rate, self.q, self.den = cp, rate, q, scale * q
+        self.reset()
+
+    def reset(self):
+        self.acc = self.xd = self.e1 = self.u1 = 0
+        self.lpf = [0, 0, 0, 0]
+        self.notch = [0, 0, 0, 0]
+
+    def _biquad(self, c, st_, r):
+        r1, r2, y1, y2 = st_
+        y = rdiv(c[0] * r + c[1] * r1 + c[2] * r2 - (c[3] * y1 + c[4] * y2) * self.q, self.den)
+        st_[:] = [r, r1, y, y1]
+        return y
+
+    def step(self, e: int) -> int:
+        cp, u = self.cp, 0
+        lim = cp.acc_limit_q
+        if cp.kind == "p":
+            u = rdiv(cp.kp * e, self.den)
+        elif cp.kind == "lead":
+            b0, b1, a1 = cp.lead
+            u = rdiv(b0 * e + b1 * self.e1 - a1 * self.u1 * self.q, self.den)
+            self.e1, self.u1 = e, u
+        elif cp.kind in ("pi", "pid"):
+            d = e * self.rate - self.xd
+            if cp.has_lpf:
+                d = self._biquad(cp.lpf, self.lpf, d) * self.q
+            u = rdiv(cp.kp * e + cp.kd * d + cp.kit * (e + self.acc), self.den)
+            self.xd = e * self.rate
+            self.acc = max(-lim, min(lim, self.acc + e))
+        if cp.has_notch:
+            u = self._biquad(cp.notch, self.notch, e if cp.kind == "none" else u * self.q)
+        return u
+
+
+SPECS = sil.sil_specs()
+
+
+@pytest.mark.parametrize("name", list(SPECS))
+def test_core_equals_exact_integer_oracle(name, fl, lib):
+    """C == the exact x100 arithmetic on every vector, exact halves included (0 mismatches)."""
+    rng = np.random.default_rng(3)
+    errors, reset, _, _ = sil.error_sequences(20_000, rng, fl, [])
+    cp = ctrl_params(SPECS[name], fl.period_s, fl.scale, fl.q)
+    u_c, _, _ = sil.c_controller(lib, cp.flat(), errors, reset)
+    oracle = ExactCore(cp, fl.rate_hz, fl.q, fl.scale)
+    u_x = np.empty(len(errors), dtype=np.int64)
+    for k, (e, r) in enumerate(zip(errors.tolist(), reset.tolist(), strict=True)):
+        if r:
+            oracle.reset()
+        u_x[k] = oracle.step(e)
+    assert np.array_equal(u_c, u_x)
+
+
+def test_sil_every_kind_100k_vectors_no_unexplained_mismatch(sil_result):
+    d = sil_result.to_dict()
+    assert set(d) >= {"vectors", "mismatches", "first_mismatch"}
+    kinds = set(d["per_kind"])
+    assert {"p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch", "trapezoid"} <= kinds
+    for k, v in d["per_kind"].items():
+        assert v["vectors"] >= 100_000, k
+        assert v["unexplained"] == 0, (k, d["first_mismatch"])
+    assert d["unexplained_mismatches"] == 0
+    c = d["mismatch_causes"]
+    assert c["at_exact_half"] + c["after_divergence"] + c["unexplained"] == d["mismatches"]
+    # P and PID (no recursion) on these vectors: bit-exact outright
+    assert d["per_kind"]["p"]["mismatches"] == 0
+
+
+def test_exact_half_classification_is_true(fl, lib):
+    """Every PI mismatch is an exact half: the exact value is k + 1/2, the C rounds it away
+    from zero, the Python block's float rounds it the other way."""
+    spec = ControllerSpec("pi", kp=2.4, ki=5.0, fixed_point=True)
+    cp = ctrl_params(spec, fl.period_s, fl.scale, fl.q)
+    rng = np.random.default_rng(11)
+    errors = rng.integers(-8191, 8192, 50_000) * fl.q
+    reset = np.zeros(len(errors), dtype=np.uint8)
+    reset[0] = 1
+    u_c, _, ties = sil.c_controller(lib, cp.flat(), errors, reset)
+    block = build_controller(spec, fl.period_s)
+    acc, bad = 0, 0
+    for k, e in enumerate(errors.tolist()):
+        u_py = block.step(e / fl.q)
+        exact = Fraction(cp.kp * e + cp.kit * (e + acc), fl.scale * fl.q)
+        acc += e
+        if u_py != u_c[k]:
+            bad += 1
+            assert exact.denominator == 2 and ties[k]
+            assert abs(u_c[k]) == abs(exact) + Fraction(1, 2)  # away from zero
+            assert abs(u_py - u_c[k]) == 1
+    assert bad > 0  # the float oracle does misround some halves (PI 2.4/5 on whole counts)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    kind=st.sampled_from(["p", "pi", "pid"]),
+    kp=st.integers(0, 1000).map(lambda v: v / 100),
+    ki=st.integers(1, 2000).map(lambda v: v / 100),
+    errors=st.lists(st.integers(-8191 * 10_000, 8191 * 10_000), min_size=1, max_size=200),
+)
+def test_core_matches_python_blocks_except_at_exact_halves(kind, kp, ki, errors, fl, lib):
+    """Implementation equality (hypothesis): every difference is a rounding of an exact half."""
+    kw = {"kp": kp if kp or kind == "p" else 0.01}
+    if kind == "p" and kw["kp"] == 0:
+        kw["kp"] = 0.01
+    if kind != "p":
+        kw["ki"] = ki
+    spec = ControllerSpec(kind, fixed_point=True, **kw)
+    cp = ctrl_params(spec, fl.period_s, fl.scale, fl.q)
+    e = np.array(errors, dtype=np.int64)
+    reset = np.zeros(len(e), dtype=np.uint8)
+    reset[0] = 1
+    u_c, _, ties = sil.c_controller(lib, cp.flat(), e, reset)
+    block = build_controller(spec, fl.period_s)
+    for k, v in enumerate(errors):
+        if block.step(v / fl.q) != u_c[k]:
+            assert ties[k], (spec, k)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    start=st.integers(159, 7546),
+    target=st.integers(159, 7546),
+    vmax=st.integers(10, 1000),
+    accel=st.integers(10, 2000),
+    decel=st.integers(10, 2000),
+    rule=st.sampled_from(["exact", "thesis"]),
+)
+def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, lib):
+    """C trapezoid == Python trapezoid, period by period, on the 1/rate^2 grid (until a
+    decision taken at an exact equality, where the float comparison may go either way)."""
+    spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
+    py = TrapezoidTrajectory(spec, fl.period_s).sample(start, target).position_bits[1:]
+    c, ties = sil.c_trajectory(
+        lib, traj_params(spec, fl.rate_hz).flat(), start, target, len(py) + 10
+    )
+    m = max(len(py), len(c))
+    py_q = np.full(m, target * fl.q)
+    py_q[: len(py)] = np.rint(py * fl.q)
+    c_q = np.full(m, target * fl.q)
+    c_q[: len(c)] = c
+    bad = np.flatnonzero(py_q != c_q)
+    if len(bad):
+        assert ties[min(bad[0], len(c) - 1)]
+    assert c_q[-1] == target * fl.q  # reaches the target exactly
+
+
+def test_loop_saturates_stops_at_limits_and_stalls(fl, lib):
+    """The loop's guards: |u| <= u_max, never drives outward past a limit, stall stop."""
+    n = 400
+    hi = fl.limit_hi
+    # held far below the target: saturates at +u_max
+    u, _ = sil.c_loop(lib, fl, 4000, np.full(n, 1000))
+    assert u.max() == fl.u_max and u.min() >= -fl.u_max
+    # the sensor reads past the upper limit while the target is at it: never drives outward
+    u, _ = sil.c_loop(lib, fl, hi, np.r_[np.full(10, hi - 300), np.full(n, hi + 5)])
+    assert np.all(u[10:] <= 0)
+    # no movement for stall_periods off target: the drive goes to zero and stays there
+    u, _ = sil.c_loop(lib, fl, 2000, np.full(fl.stall_periods + 50, 1990))
+    assert u[fl.stall_periods - 1] > 0 and np.all(u[fl.stall_periods :] == 0)
+
+
+def test_cli_sil_json(run_cli):
+    code, out = run_cli(["firmware", "sil", "--n", "2000", "--json"])
+    assert code == 0
+    import json
+
+    d = json.loads(out)
+    assert d["vectors"] >= 2000 * 10 and d["unexplained_mismatches"] == 0
+    assert "first_mismatch" in d and "mismatches" in d
+
+
+@pytest.fixture
+def run_cli(capsys):
+    from vsatctl.cli.main import main
+
+    def run(args):
+        code = main(args)
+        return code, capsys.readouterr().out
+
+    return run
