@@ -1,0 +1,55 @@
+"""Firmware figures: AVR build size, SIL throughput, PIL wall time of the 15-s benchmark move.
+
+Issue 16 targets: flash <= 16 KiB, RAM <= 1 KiB, SIL >= 100 000 vectors per controller kind in
+seconds, a 15-s PIL move in <= 5 s of wall time, CPU load < 10 %.  Prints figures; asserts
+nothing (shared, noisy machines).
+Run: python benchmarks/bench_firmware.py
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+
+from vsatctl.firmware.build import build
+from vsatctl.firmware.params import firmware_loop
+from vsatctl.firmware.pil import run_pil
+from vsatctl.firmware.sil import run_sil
+from vsatctl.profile import load_profile
+
+
+def main() -> None:
+    profile = load_profile()
+    out = tempfile.mkdtemp(prefix="bench-fw-")
+    t0 = time.perf_counter()
+    b = build(firmware_loop(profile), out)
+    print(
+        f"build: {time.perf_counter() - t0:.2f} s, flash {b.flash_bytes} B "
+        f"({b.flash_pct:.1f} % of 64 KiB), RAM {b.ram_bytes} B ({b.ram_pct:.1f} % of 4 KiB)"
+    )
+
+    t0 = time.perf_counter()
+    s = run_sil(profile, n=100_000)
+    dt = time.perf_counter() - t0
+    print(
+        f"SIL: {s.vectors:,} vectors over {len(s.per_kind)} kinds in {dt:.2f} s "
+        f"({s.vectors / dt:,.0f} vectors/s incl. the host compile), {s.mismatches} mismatches "
+        f"vs the Python blocks, {s.unexplained} unexplained"
+    )
+
+    run_pil(profile, 1000, 4000, out_dir=out)  # warm-up: harness compile
+    walls = []
+    for _ in range(3):
+        r = run_pil(profile, 1000, 4000, out_dir=out)
+        walls.append(r.wall_s)
+    d = r.to_dict()
+    print(
+        f"PIL 15-s move 1000 -> 4000: wall {min(walls):.2f} s (emulator + plant, best of 3), "
+        f"ISR {d['isr_cycles_min']}..{d['isr_cycles_max']} cycles, CPU load "
+        f"{d['cpu_load_pct']:.2f} %, stack {d['stack_high_water_bytes']} B, "
+        f"max |diff| {d['max_abs_diff_bits']:g} BITS vs simulate --fixed-point"
+    )
+
+
+if __name__ == "__main__":
+    main()
