@@ -69,7 +69,7 @@ def build_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonO
 def sil_cmd(
     profile: ProfileOpt = None,
     n: Annotated[
-        int, typer.Option("--n", help="Vectors per controller kind.", min=1, max=10_000_000)
+        int, typer.Option("--n", help="Vectors per controller kind.", min=1, max=2_000_000)
     ] = 100_000,
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 1,
     json: JsonOpt = False,

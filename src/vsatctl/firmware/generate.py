@@ -13,7 +13,7 @@ from string import Template
 
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
-from .params import ACC_GUARD_Q, KIND_LAYOUT, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
+from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
 STATIC = ("vsat_control.h", "vsat_control.c", "vsat_board.h", "vsat_board.c", "main.c")
 RENDERED = {
@@ -134,7 +134,6 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "thesis_rule": 0 if t is None else int(t.thesis_rule),
         "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
     }
-    assert fl.controller.kind in KIND_LAYOUT
     return {k: str(v) for k, v in d.items()}
 
 
@@ -156,7 +155,9 @@ def generate(
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ConfigError(f"--out {out}: cannot create the folder ({exc.strerror})") from None
-    subs = substitutions(fl, profile_source)
+    subs = substitutions(
+        fl, "the built-in profile" if profile_source == "built-in" else f"profile {profile_source}"
+    )
     files = []
     for name in STATIC:
         (out / name).write_text(template_text(name), encoding="utf-8")

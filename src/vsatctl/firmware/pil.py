@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import ctypes
-import hashlib
 import math
 import subprocess
 import tempfile
@@ -534,7 +533,3 @@ def plot_pil(res: PilResult, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
-
-
-def firmware_hash(fl: FirmwareLoop) -> str:
-    return hashlib.sha256(repr(fl.ctrl).encode()).hexdigest()[:12]
