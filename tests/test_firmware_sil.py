@@ -181,9 +181,7 @@ def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, l
     decision taken at an exact equality, where the float comparison may go either way)."""
     spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
     py = TrapezoidTrajectory(spec, fl.period_s).sample(start, target).position_bits[1:]
-    c, ties = sil.c_trajectory(
-        lib, traj_params(spec, fl.rate_hz).flat(), start, target, len(py) + 10
-    )
+    c, ties = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, 100_000)
     m = max(len(py), len(c))
     py_q = np.full(m, target * fl.q)
     py_q[: len(py)] = np.rint(py * fl.q)

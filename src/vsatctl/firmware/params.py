@@ -250,6 +250,11 @@ def firmware_loop(
     lo_b, hi_b = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
     lo, hi = math.ceil(lo_b - 1e-9), math.floor(hi_b + 1e-9)
     q = rate * rate
+    if (2**profile.sensor.adc_resolution_bits) * q >= 2**31:
+        raise ConfigError(
+            f"a {rate} Hz control rate puts the sensor range beyond the firmware's 32-bit "
+            "positions (1/rate^2 of a count); use a rate of at most 500 Hz with a 13-bit sensor"
+        )
     stall_s = profile.firmware.stall_stop_s
     stall = math.ceil(stall_s * rate - 1e-9) if stall_s > 0 else 0
     if stall > 65535:
