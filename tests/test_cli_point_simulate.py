@@ -15,18 +15,8 @@ def run(capsys, *args):
 
 def test_point_simulate_runs_the_elevation_move_to_the_target(capsys, tmp_path):
     png = tmp_path / "move.png"
-    code, out, err = run(
-        capsys,
-        *SITE,
-        "--sat",
-        "-101",
-        "--simulate",
-        "--from-bits",
-        "1000",
-        "--plot",
-        str(png),
-        "--json",
-    )
+    code, out, err = run(capsys, *SITE, "--sat", "-101", "--simulate", "--from-bits", "1000",
+                         "--plot", str(png), "--json")
     assert code == 0, err
     d = json.loads(out)
     move = d["simulation"]

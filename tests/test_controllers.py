@@ -203,15 +203,12 @@ def test_a_filter_given_to_its_base_controller_selects_the_filtered_kind():
     assert ControllerSpec("notch").label() == "NOTCH wn=16 zeta=0.05 poles=20,20"
 
 
-@pytest.mark.parametrize(
-    "kwargs, message",
-    [
-        ({"kind": "p", "ki": 2.0}, "ki does not apply to a p controller"),
-        ({"kind": "lead", "kp": 2.0}, "kp does not apply to a lead controller"),
-        ({"kind": "pi", "kd": 0.1}, "kd does not apply to a pi controller"),
-        ({"kind": "pi", "lead": (1, 2, 3)}, "lead does not apply"),
-    ],
-)
+@pytest.mark.parametrize("kwargs, message", [
+    ({"kind": "p", "ki": 2.0}, "ki does not apply to a p controller"),
+    ({"kind": "lead", "kp": 2.0}, "kp does not apply to a lead controller"),
+    ({"kind": "pi", "kd": 0.1}, "kd does not apply to a pi controller"),
+    ({"kind": "pi", "lead": (1, 2, 3)}, "lead does not apply"),
+])
 def test_settings_a_controller_does_not_use_are_refused(kwargs, message):
     with pytest.raises(ConfigError, match=message):
         ControllerSpec(**kwargs)

@@ -63,29 +63,13 @@ def test_report_has_every_section_and_a_verdict(report):
     res, _ = report
     data = json.loads(res.report_json.read_text())
     keys = list(data["sections"])
-    for key in (
-        "profile",
-        "kinematics",
-        "identification",
-        "models",
-        "uncompensated",
-        "pi_design",
-        "trajectory",
-        "disturbances",
-        "filters",
-        "filter_design",
-        "robustness",
-        "pointing",
-        "verdict",
-    ):
+    for key in ("profile", "kinematics", "identification", "models", "uncompensated",
+                "pi_design", "trajectory", "disturbances", "filters", "filter_design",
+                "robustness", "pointing", "verdict"):
         assert key in keys
     verdict = data["sections"]["verdict"]["data"]
-    assert verdict["recommended"] in {
-        "PI (no trajectory)",
-        "PI + trapezoid",
-        "PI-notch + trapezoid",
-        "PID-LPF + trapezoid",
-    }
+    assert verdict["recommended"] in {"PI (no trajectory)", "PI + trapezoid",
+                                      "PI-notch + trapezoid", "PID-LPF + trapezoid"}
     assert len(verdict["rows"]) == 4
 
 
@@ -98,8 +82,7 @@ def test_report_thesis_cells_are_the_analysis_api_cells(report):
     for key in ("table_4_1", "table_4_2", "table_4_3"):
         assert [c["match"] for c in data[key]] == [c.match for c in api[key].cells]
         assert data[key][0]["computed"] == pytest.approx(
-            json.loads(json.dumps(api[key].cells[0].to_dict()))["computed"]
-        )
+            json.loads(json.dumps(api[key].cells[0].to_dict()))["computed"])
 
 
 @pytest.mark.slow
