@@ -1,0 +1,216 @@
+"""Anti-windup of the PI/PID integrator (issue 14, item 2).
+
+The firmware's PI is u(k) = Kp e(k) + Ki T (e(k) + x(k)), x(k+1) = x(k) + e(k) (SPEC 6); the
+integral's contribution is I(k) = Ki T x(k).  :func:`integrator_update` is the one update of x
+every PI/PID calls after the drive has been saturated:
+
+* ``none`` (0): x + e.
+* ``clamp-sum`` (1): x + e clamped to |x| <= limit (today's accumulated-error limit
+  ``--acc-limit``: it bounds the error sum, so the integral can supply only Ki T limit bits).
+* ``conditional`` (2): conditional integration -- x is frozen while the command is saturated
+  and the error would drive it further into saturation (e u_cmd > 0); and the integral's
+  contribution itself is bounded, |Ki T x| <= u_max (``limit`` = u_max / (Ki T)).
+* ``back-calculation`` (3): the integral is pulled back by the saturation excess,
+  I(k+1) = I(k) + Ki T e(k) + Kt T (u_sat - u_cmd), i.e.
+  x(k+1) = x(k) + e(k) + (Kt / Ki) (u_sat - u_cmd), with the same bound |Ki T x| <= u_max.
+  Kt [1/s] is the tracking gain (1/Tt; a usual choice is Kt = Ki / Kp = 1/Ti).
+
+Loop order (one controller period): e = r - y; u_cmd = C(e, x) + u_ff; u_sat = sat(u_cmd)
+(the drive chain's ±u_max, and the integer PWM); x <- integrator_update(x, e, u_cmd, u_sat,...);
+u_sat goes to the delay / plant.  ``u_sat`` is the saturation the controller can know (the
+input limit), not the plant's dead zone.
+
+Fixed point (firmware x100): errors are integer BITS, x is an integer sum; Kt/Ki is quantised
+to 0.01 and the back-calculation correction is rounded to an integer; the bound u_max/(Ki T)
+is rounded down.  Difference from the float form after one update: 0 for none, clamp-sum and
+conditional with integer inputs; for back-calculation |dx| <= 0.5 + 0.005 |u_sat - u_cmd|
+(plus the floor of the bound, < 1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+from ..errors import ConfigError, is_number
+from ._jit import njit, round_fw
+from .fixedpoint import quantize_coefficient
+
+MODES = ("none", "clamp-sum", "conditional", "back-calculation")
+NONE, CLAMP_SUM, CONDITIONAL, BACK_CALCULATION = 0, 1, 2, 3
+
+
+@njit(cache=True)
+def integrator_update(
+    acc: float,
+    error: float,
+    u_cmd: float,
+    u_sat: float,
+    mode: int,
+    limit: float,
+    kt_over_ki: float,
+    fixed_point: bool,
+) -> float:
+    """x(k+1) from x(k) = ``acc``, e(k), the unsaturated command and the saturated one.
+
+    ``limit``: the accumulated-error limit for clamp-sum, u_max / (Ki T) for conditional and
+    back-calculation (inf: none).  ``kt_over_ki``: Kt / Ki (back-calculation only)."""
+    if mode == 2:  # conditional: freeze while saturated in the error's direction
+        if u_sat != u_cmd and error * u_cmd > 0.0:
+            new = acc
+        else:
+            new = acc + error
+    elif mode == 3:
+        corr = kt_over_ki * (u_sat - u_cmd)
+        if fixed_point:
+            corr = round_fw(corr)
+        new = acc + error + corr
+    else:
+        new = acc + error
+    if mode != 0:
+        if new > limit:
+            new = limit
+        elif new < -limit:
+            new = -limit
+    return new
+
+
+@njit(cache=True)
+def pi_step(
+    state,
+    error: float,
+    u_ff: float,
+    kp: float,
+    kit: float,
+    u_max: float,
+    mode: int,
+    limit: float,
+    kt_over_ki: float,
+    fixed_point: bool,
+) -> float:
+    """One PI period with feed-forward and anti-windup; ``state[0]`` = x (accumulated error),
+    ``state[1]`` = the last u_cmd (unsaturated, for telemetry).  Returns u_sat [bits]."""
+    acc = state[0]
+    u = kp * error + kit * (error + acc)
+    if fixed_point:
+        u = round_fw(u)
+    u_cmd = u + u_ff
+    if fixed_point:
+        u_cmd = round_fw(u_cmd)
+    u_sat = u_cmd
+    if u_sat > u_max:
+        u_sat = u_max
+    elif u_sat < -u_max:
+        u_sat = -u_max
+    state[0] = integrator_update(acc, error, u_cmd, u_sat, mode, limit, kt_over_ki, fixed_point)
+    state[1] = u_cmd
+    return u_sat
+
+
+@dataclass(frozen=True)
+class AntiWindupSpec:
+    """How the integrator is kept from winding up; ``acc_limit`` for clamp-sum [BITS],
+    ``kt_per_s`` for back-calculation (None: Ki / Kp)."""
+
+    mode: str = "conditional"
+    acc_limit: float | None = None
+    kt_per_s: float | None = None
+
+    def __post_init__(self):
+        if self.mode not in MODES:
+            raise ConfigError(f"anti-windup must be one of {', '.join(MODES)}; got {self.mode!r}")
+        if self.mode == "clamp-sum":
+            if self.acc_limit is None:
+                raise ConfigError("anti-windup clamp-sum needs acc_limit (BITS, > 0)")
+        elif self.acc_limit is not None:
+            raise ConfigError(f"acc_limit applies to anti-windup clamp-sum only, not {self.mode}")
+        if self.acc_limit is not None and not (is_number(self.acc_limit) and 0 < self.acc_limit <= 1e9):
+            raise ConfigError(f"acc_limit must be within 0..1e9 BITS (exclusive of 0), got {self.acc_limit!r}")
+        if self.kt_per_s is not None:
+            if self.mode != "back-calculation":
+                raise ConfigError(f"kt applies to anti-windup back-calculation only, not {self.mode}")
+            if not (is_number(self.kt_per_s) and 0 < self.kt_per_s <= 1e4):
+                raise ConfigError(f"kt must be within 0..1e4 1/s (exclusive of 0), got {self.kt_per_s!r}")
+
+    @property
+    def code(self) -> int:
+        return MODES.index(self.mode)
+
+    def parameters(
+        self, kp: float, ki: float, dt_s: float, u_max_bits: float, *, fixed_point=False, scale=100
+    ) -> tuple[int, float, float]:
+        """(mode, limit, kt_over_ki) as :func:`integrator_update` takes them."""
+        kit = ki * dt_s
+        if fixed_point:
+            kit = quantize_coefficient(kit, scale)
+        if self.mode == "clamp-sum":
+            limit = float(self.acc_limit)
+        elif self.mode in ("conditional", "back-calculation") and kit > 0:
+            limit = u_max_bits / kit
+            if fixed_point:
+                limit = float(math.floor(limit))
+        else:
+            limit = math.inf
+        kt_ki = 0.0
+        if self.mode == "back-calculation" and ki > 0:
+            kt = ki / kp if (self.kt_per_s is None and kp > 0) else (self.kt_per_s or 1.0)
+            kt_ki = kt / ki
+            if fixed_point:
+                kt_ki = quantize_coefficient(kt_ki, scale)
+        return self.code, limit, kt_ki
+
+    def to_dict(self) -> dict:
+        return {k: v for k, v in asdict(self).items() if v is not None}
+
+
+class AntiWindupPI:
+    """The firmware PI with feed-forward input and anti-windup: ``reset()``,
+    ``step(error, u_ff=0) -> u_sat``; ``acc`` and ``u_cmd`` after each step."""
+
+    def __init__(
+        self,
+        kp: float,
+        ki: float,
+        dt_s: float = 0.01,
+        *,
+        anti_windup: AntiWindupSpec | None = None,
+        u_max_bits: float = 255.0,
+        fixed_point: bool = False,
+        scale: int = 100,
+    ):
+        self.kp, self.ki, self.dt_s = float(kp), float(ki), float(dt_s)
+        self.anti_windup = anti_windup or AntiWindupSpec()
+        self.u_max_bits, self.fixed_point = float(u_max_bits), bool(fixed_point)
+        q = (lambda c: quantize_coefficient(c, scale)) if fixed_point else (lambda c: c)
+        self._kp, self._kit = q(self.kp), q(self.ki * self.dt_s)
+        self._aw = self.anti_windup.parameters(
+            self.kp, self.ki, self.dt_s, self.u_max_bits, fixed_point=fixed_point, scale=scale
+        )
+        import numpy as np
+
+        self._state = np.zeros(2)
+
+    def __repr__(self):
+        return (
+            f"<AntiWindupPI kp={self.kp:g} ki={self.ki:g} T={self.dt_s:g} s "
+            f"{self.anti_windup.mode}{' fixed' if self.fixed_point else ''}>"
+        )
+
+    def reset(self) -> None:
+        self._state[:] = 0.0
+
+    @property
+    def acc(self) -> float:
+        return float(self._state[0])
+
+    @property
+    def u_cmd(self) -> float:
+        return float(self._state[1])
+
+    def step(self, error: float, u_ff: float = 0.0) -> float:
+        return float(
+            pi_step(
+                self._state, float(error), float(u_ff), self._kp, self._kit, self.u_max_bits,
+                *self._aw, self.fixed_point,
+            )
+        )  # fmt: skip

@@ -1,0 +1,322 @@
+"""Jerk-limited (S-curve) trajectory, one controller period at a time (issue 14, item 3).
+
+Construction (so the limits hold by design, not by tuning):
+
+1. An inner velocity-level generator (a trapezoid on (P, V) like :mod:`.trajectory`, rule
+   "exact") moves toward the target with |V| <= Vmax and |dV| <= A T per period, decelerating
+   when the remaining distance is within V^2/(2A) + V T/2, creeping in at A T and landing
+   exactly on the target.  Two extra rules: (a) it never accelerates to a speed it could not
+   stop from after coasting N periods (V^2/(2A) + (N + 1.5) V T <= remaining, which also sizes
+   short moves that reach neither Vmax nor A), and (b) its acceleration never changes sign
+   without N periods of zero acceleration in between (a retarget that reverses the move waits
+   those N periods too).
+2. The output is the moving average of the inner position over the last N periods,
+   N = ceil(A / (J T)).  The average of |V| <= Vmax is <= Vmax, of |A| <= A is <= A, and the
+   output's jerk is (a[k] - a[k-N]) / (N T), which by rule (b) never takes opposite signs, so
+   |jerk| <= A / (N T) <= J.  Averaging a monotone path keeps it monotone, and once the inner
+   generator has been on the target for N periods the output *is* the target (exact arrival).
+
+For a move that reaches A and Vmax the duration is D/V + V/A + N T, i.e. the time-optimal
+S-curve D/V + V/A + A/J rounded up to whole periods (the trapezoid filtered by a box of A/J).
+
+State (a float array of ``STATE_HEAD + N``, :func:`scurve_state`):
+  0 P (inner position)  1 V (inner velocity)  2 sign of the last non-zero inner acceleration
+  3 periods since it  4 running sum of the window  5 window head  6 target  7 output P
+  8 output V  9 output A  10 periods the inner generator has sat on target  11 N
+  12 spare  13 the unrounded average  14..15 spare; then the window of N inner positions.
+
+Fixed point (firmware x100): V and A are quantised to 0.01 and the reference handed to the
+controller is rounded to a hundredth of a BIT (the firmware's x100 value); the generator's own
+state stays in floating point, so the output is within 0.005 BIT (plus the effect of quantising
+V and A) of the float form, and arrives on the target exactly (a whole-BIT target).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..errors import ConfigError, is_number
+from ._jit import njit, round_fw
+from .fixedpoint import quantize_coefficient
+from .trajectory import TrajectorySamples
+
+STATE_HEAD = 16
+MAX_WINDOW = 2000  # periods (20 s at T = 0.01 s): bounds the state, so J >= A / (2000 T)
+#: measured bound on |P_fixed - P_float| over a move (tests/test_scurve.py draws moves)
+FIXED_POINT_BOUND_BITS = 0.005
+
+
+@njit(cache=True)
+def _allowed(sign: float, last_sign: float, zero_count: float, n: float) -> bool:
+    return sign == last_sign or last_sign == 0.0 or zero_count >= n
+
+
+@njit(cache=True)
+def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool) -> None:
+    """At rest at ``start_bits``, heading for ``target_bits``."""
+    n = int(state[11])
+    p = start_bits
+    state[0] = p
+    state[1] = 0.0
+    state[2] = 0.0
+    state[3] = 0.0
+    for i in range(n):
+        state[STATE_HEAD + i] = p
+    state[4] = p * n
+    state[5] = 0.0
+    state[6] = target_bits
+    state[7] = round_fw(start_bits * 100.0) / 100.0 if fixed_point else start_bits
+    state[8] = 0.0
+    state[9] = 0.0
+    state[10] = 0.0
+    state[13] = p
+
+
+@njit(cache=True)
+def scurve_retarget(state, target_bits: float, fixed_point: bool) -> None:
+    """A new target mid-move: the motion continues from the present state (no jump)."""
+    state[6] = target_bits
+    state[10] = 0.0
+
+
+@njit(cache=True)
+def _dmin(v: float, at: float, dt_s: float) -> float:
+    """Shortest distance to stop from speed v decelerating by at a period (speeds v - at,
+    v - 2 at, ... > 0, then 0)."""
+    if v <= at:
+        return 0.0
+    m = math.floor(v / at)
+    if m * at >= v:
+        m -= 1.0
+    return dt_s * (m * v - at * m * (m + 1.0) / 2.0)
+
+
+@njit(cache=True)
+def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float) -> float:
+    """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none)."""
+    if periods * hi * dt_s + _dmin(hi, at, dt_s) <= dist:
+        return hi
+    a, b = lo, hi
+    for _ in range(60):
+        mid = 0.5 * (a + b)
+        if periods * mid * dt_s + _dmin(mid, at, dt_s) <= dist:
+            a = mid
+        else:
+            b = mid
+        if b - a <= 1e-12 * (1.0 + b):
+            break
+    return a
+
+
+@njit(cache=True)
+def scurve_step(state, vmax: float, amax: float, dt_s: float, fixed_point: bool) -> float:
+    """Advance one period; returns the desired position [BITS] (velocity in state[8],
+    acceleration in state[9], BITS/s and BITS/s^2).  ``vmax``, ``amax`` in BITS/s(^2)
+    (quantised to 0.01 by the caller in fixed point)."""
+    n = state[11]
+    vm = vmax
+    at = amax * dt_s
+    p = state[0]
+    v = state[1]
+    tgt = state[6]
+    rem = tgt - p
+    acc_sign = 0.0
+    if rem == 0.0 and v == 0.0:
+        new_v = 0.0
+        state[10] += 1.0
+    else:
+        if rem > 0.0:
+            d = 1.0
+        elif rem < 0.0:
+            d = -1.0
+        else:
+            d = -1.0 if v > 0.0 else 1.0
+        s = v * d
+        dist = abs(rem)
+        if s < 0.0:  # moving away from the target: brake (acceleration toward it)
+            if _allowed(d, state[2], state[3], n):
+                hi = min(s + at, vm)
+                if hi > 0.0:
+                    new_s = _largest(0.0, hi, n + 1.0, dist, at, dt_s)
+                else:
+                    new_s = hi
+            else:
+                new_s = s
+        elif s * dt_s + _dmin(s, at, dt_s) > dist:  # coasting on would overrun: brake
+            if _allowed(-d, state[2], state[3], n):
+                new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, dt_s)
+            else:
+                new_s = s
+        else:
+            hi = min(s + at, vm)
+            new_s = s
+            if hi > s and _allowed(d, state[2], state[3], n):
+                # never faster than a speed it can coast N periods at and still stop from
+                new_s = max(s, _largest(s, hi, n + 1.0, dist, at, dt_s))
+        step = new_s * dt_s
+        if new_s >= 0.0 and step >= dist * (1.0 - 1e-12):
+            dv = (dist / dt_s) * d - v
+            p = tgt
+            new_v = 0.0
+        else:
+            dv = d * new_s - v
+            p = p + d * step
+            new_v = d * new_s
+        if dv > 1e-12 * at:
+            acc_sign = 1.0
+        elif dv < -1e-12 * at:
+            acc_sign = -1.0
+    if new_v == 0.0 and v != 0.0:
+        acc_sign = -1.0 if v > 0.0 else 1.0
+    # the sign of the (implied) acceleration of this period, for rule (b)
+    if acc_sign != 0.0:
+        state[2] = acc_sign
+        state[3] = 0.0
+    else:
+        state[3] += 1.0
+    if p != state[0] or new_v != 0.0:
+        state[10] = 0.0
+    state[0] = p
+    state[1] = new_v
+    # the moving average over the last N inner positions
+    ni = int(n)
+    head = int(state[5])
+    old = state[STATE_HEAD + head]
+    state[STATE_HEAD + head] = p
+    state[4] += p - old
+    head += 1
+    if head >= ni:
+        head = 0
+        total = 0.0
+        for i in range(ni):
+            total += state[STATE_HEAD + i]
+        state[4] = total  # re-summed once per window: no drift
+    state[5] = head
+    mean = state[4] / n
+    if state[10] >= n:
+        mean = tgt
+    out = round_fw(mean * 100.0) / 100.0 if fixed_point else mean
+    if state[10] >= n:
+        out = tgt
+    # velocity and acceleration of the unrounded average (what the feed-forward wants)
+    v_out = (mean - state[13]) / dt_s
+    state[13] = mean
+    state[9] = (v_out - state[8]) / dt_s
+    state[8] = v_out
+    state[7] = out
+    return out
+
+
+def window_periods(amax_bits_s2: float, jerk_bits_s3: float, dt_s: float) -> int:
+    """N = ceil(A / (J T)) (at least 1)."""
+    x = amax_bits_s2 / (jerk_bits_s3 * dt_s)
+    return max(1, int(math.ceil(x - 1e-9)))
+
+
+def scurve_state(n: int) -> np.ndarray:
+    s = np.zeros(STATE_HEAD + n)
+    s[11] = n
+    return s
+
+
+@dataclass(frozen=True)
+class SCurveSpec:
+    """S-curve limits: speed [BITS/s], acceleration [BITS/s^2], jerk [BITS/s^3]."""
+
+    vmax_bits_s: float = 350.0
+    accel_bits_s2: float = 350.0
+    jerk_bits_s3: float = 3500.0
+    fixed_point: bool = False
+
+    def __post_init__(self):
+        for name in ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3"):
+            v = getattr(self, name)
+            if not (is_number(v) and 0 < v <= 1e7):
+                raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
+
+    def window(self, dt_s: float) -> int:
+        n = window_periods(self.accel_bits_s2, self.jerk_bits_s3, dt_s)
+        if n > MAX_WINDOW:
+            raise ConfigError(
+                f"jerk must be >= accel / ({MAX_WINDOW} T) = "
+                f"{self.accel_bits_s2 / (MAX_WINDOW * dt_s):g} BITS/s^3 at T = {dt_s:g} s, "
+                f"got {self.jerk_bits_s3:g}"
+            )
+        return n
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+class SCurveTrajectory:
+    """``reset(start, target)``, ``retarget(target)``, ``step() -> P_desired`` per period;
+    ``velocity``, ``acceleration`` and ``done`` after each step."""
+
+    def __init__(self, spec: SCurveSpec, dt_s: float = 0.01):
+        if not (is_number(dt_s) and 1e-5 <= dt_s <= 1):
+            raise ConfigError(f"dt_s must be within 1e-5..1 s, got {dt_s!r}")
+        self.spec, self.dt_s = spec, float(dt_s)
+        self.window = spec.window(self.dt_s)
+        self._s = scurve_state(self.window)
+        v, a = spec.vmax_bits_s, spec.accel_bits_s2
+        if spec.fixed_point:
+            v, a = quantize_coefficient(v, 100), quantize_coefficient(a, 100)
+        self._limits = (v, a)
+        self.reset(0.0, 0.0)
+
+    def __repr__(self):
+        s = self.spec
+        return (
+            f"<SCurveTrajectory V={s.vmax_bits_s:g} A={s.accel_bits_s2:g} J={s.jerk_bits_s3:g} "
+            f"N={self.window} T={self.dt_s:g} s{' fixed' if s.fixed_point else ''}>"
+        )
+
+    def reset(self, start_bits: float, target_bits: float) -> None:
+        scurve_reset(self._s, float(start_bits), float(target_bits), self.spec.fixed_point)
+
+    def retarget(self, target_bits: float) -> None:
+        scurve_retarget(self._s, float(target_bits), self.spec.fixed_point)
+
+    def step(self) -> float:
+        s = self.spec
+        return float(scurve_step(self._s, *self._limits, self.dt_s, s.fixed_point))
+
+    @property
+    def position(self) -> float:
+        return float(self._s[7])
+
+    @property
+    def velocity(self) -> float:
+        return float(self._s[8])
+
+    @property
+    def acceleration(self) -> float:
+        return float(self._s[9])
+
+    @property
+    def done(self) -> bool:
+        return bool(self._s[10] >= self._s[11])
+
+    def sample(
+        self, start_bits: float, target_bits: float, *, max_time_s: float = 3600.0
+    ) -> TrajectorySamples:
+        """The whole profile (for plots and tests); ends when the output sits on target."""
+        self.reset(start_bits, target_bits)
+        t, p, v, a = [0.0], [self.position], [0.0], [0.0]
+        for k in range(1, int(max_time_s / self.dt_s) + 1):
+            p.append(self.step())
+            v.append(self.velocity)
+            a.append(self.acceleration)
+            t.append(k * self.dt_s)
+            if self.done:
+                break
+        return TrajectorySamples(np.array(t), np.array(p), np.array(v), np.array(a))
+
+    def duration_s(self, start_bits: float, target_bits: float) -> float:
+        """Time until the output reaches the target (the last period that moves it)."""
+        smp = self.sample(start_bits, target_bits)
+        moving = np.flatnonzero(smp.position_bits != smp.position_bits[-1])
+        return float(smp.time_s[moving[-1] + 1]) if moving.size else 0.0
