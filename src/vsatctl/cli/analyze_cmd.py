@@ -25,7 +25,16 @@ from ..analysis import (
 from ..analysis.lti import conjugate_groups, format_complex, format_factored
 from ..control import ControllerSpec
 from ..errors import ConfigError
-from .common import JsonOpt, ProfileOpt, emit_json, fmt, get_profile, parse_floats, stdout
+from .common import (
+    JsonOpt,
+    PlotOpt,
+    ProfileOpt,
+    emit_json,
+    fmt,
+    get_profile,
+    parse_floats,
+    stdout,
+)
 
 Opt = typer.Option
 S = str | None
@@ -176,6 +185,13 @@ def analyze(
         bool,
         Opt("--thesis-tables", help="Recompute the thesis's tables: computed beside printed."),
     ] = False,
+    frequency: Annotated[
+        bool, Opt("--frequency", help="Closed-loop frequency analysis per elevation.")
+    ] = False,
+    elevations: Annotated[
+        S, Opt("--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
+    ] = None,
+    plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
@@ -228,6 +244,14 @@ def analyze(
         disc = DiscreteSpec(dt, plant_method or "zoh", controller_method or "backward_euler")
     band = _number("--settling-band", settling_band)
     limits = tuple(parse_floats("--rise-limits", rise_limits, (2,))) if rise_limits else None
+    if frequency or elevations is not None or plot is not None:
+        from .analyze_frequency import run_frequency
+
+        if not frequency or plant != "actuator":
+            raise ConfigError("--elevations and --plot go with --frequency (which uses its own plant)")
+        run_frequency(spec, prof, elevations=elevations, plot=plot, json=json, dt_s=dt,
+                      delay_order=_delay_order(delay))  # fmt: skip
+        return
     a = analyze_loop(
         plant,
         spec,

@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "montecarlo": ("montecarlo_cmd", "montecarlo", "command"),
     "bench": ("bench_cmd", "bench", "command"),
     "serve": ("serve_cmd", "serve", "command"),
+    "shaper": ("shaper_cmd", "shaper", "command"),
 }
 
 

@@ -157,7 +157,7 @@ def scurve_step(state, vmax: float, amax: float, dt_s: float, fixed_point: bool)
                 # never faster than a speed it can coast N periods at and still stop from
                 new_s = max(s, _largest(s, hi, n + 1.0, dist, at, dt_s))
         step = new_s * dt_s
-        if new_s >= 0.0 and step >= dist * (1.0 - 1e-12):
+        if new_s >= 0.0 and step >= dist - 1e-11 * (1.0 + abs(tgt)):
             dv = (dist / dt_s) * d - v
             p = tgt
             new_v = 0.0

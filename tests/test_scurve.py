@@ -1,0 +1,94 @@
+"""Jerk-limited S-curve trajectory (issue 14 item 3)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from vsatctl.control.scurve import FIXED_POINT_BOUND_BITS, SCurveSpec, SCurveTrajectory
+from vsatctl.errors import ConfigError
+
+T = 0.01
+TOL = 1e-6  # relative slack on the limits for floating-point round-off
+
+
+def _limits_hold(smp, spec, q=0.0):
+    v, a = spec.vmax_bits_s + q, spec.accel_bits_s2 + q
+    jerk = np.diff(smp.acceleration_bits_s2) / T
+    assert np.abs(smp.velocity_bits_s).max() <= v * (1 + TOL)
+    assert np.abs(smp.acceleration_bits_s2).max() <= a * (1 + TOL)
+    assert np.abs(jerk).max() <= spec.jerk_bits_s3 * (1 + TOL) + (q / T if q else 0.0)
+
+
+def test_long_move_duration_is_the_time_optimal_s_curve_in_whole_periods():
+    # D/V + V/A + A/J = 3000/350 + 1 + 0.1 = 9.671 s (reaches V and A)
+    tr = SCurveTrajectory(SCurveSpec(350, 350, 3500))
+    assert tr.duration_s(1000, 4000) == pytest.approx(3000 / 350 + 1 + 0.1, abs=2 * T)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    st.floats(20, 600), st.floats(20, 600), st.floats(0.02, 1.5),
+    st.floats(0, 8000), st.floats(-4000, 4000).filter(lambda d: abs(d) > 1e-3),
+)  # fmt: skip
+def test_never_exceeds_v_a_j_arrives_exactly_and_is_monotone(v, a, tj, start, dist):
+    spec = SCurveSpec(v, a, a / tj)
+    tr = SCurveTrajectory(spec)
+    smp = tr.sample(start, start + dist, max_time_s=200)
+    assert smp.position_bits[-1] == start + dist  # exact arrival
+    assert tr.done
+    steps = np.diff(smp.position_bits) * np.sign(dist)
+    assert steps.min() >= -1e-9  # monotone
+    _limits_hold(smp, spec)
+
+
+def test_short_moves_reach_neither_vmax_nor_amax():
+    spec = SCurveSpec(350, 350, 3500)
+    smp = SCurveTrajectory(spec).sample(2000, 2003)
+    assert smp.position_bits[-1] == 2003
+    assert np.abs(smp.velocity_bits_s).max() < 350 * 0.2
+    assert np.abs(smp.acceleration_bits_s2).max() < 350
+    _limits_hold(smp, spec)
+
+
+def test_both_directions_are_mirror_images():
+    tr = SCurveTrajectory(SCurveSpec(300, 200, 1000))
+    up = tr.sample(1000, 2500).position_bits - 1000
+    down = 2500 - tr.sample(2500, 1000).position_bits
+    assert np.allclose(up, down, atol=1e-9)
+
+
+def test_retarget_mid_move_keeps_the_limits_and_arrives():
+    spec = SCurveSpec(350, 350, 3500)
+    tr = SCurveTrajectory(spec)
+    tr.reset(1000, 4000)
+    p, v, a = [], [], []
+    for k in range(3000):
+        if k == 300:
+            tr.retarget(1500)  # reverse while cruising up
+        p.append(tr.step())
+        v.append(tr.velocity)
+        a.append(tr.acceleration)
+    assert p[-1] == 1500
+    assert max(map(abs, v)) <= 350 * (1 + TOL)
+    assert max(map(abs, a)) <= 350 * (1 + TOL)
+    assert np.abs(np.diff(a) / T).max() <= 3500 * (1 + TOL)
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 8000), st.integers(-3000, 3000).filter(lambda d: d != 0))
+def test_fixed_point_within_its_bound_of_the_float_form(start, dist):
+    spec = dict(vmax_bits_s=350, accel_bits_s2=350, jerk_bits_s3=3500)
+    fl = SCurveTrajectory(SCurveSpec(**spec)).sample(start, start + dist)
+    fx = SCurveTrajectory(SCurveSpec(**spec, fixed_point=True)).sample(start, start + dist)
+    assert len(fl.time_s) == len(fx.time_s)  # V, A exact in 0.01: same generator
+    assert np.abs(fx.position_bits - fl.position_bits).max() <= FIXED_POINT_BOUND_BITS + 1e-9
+    assert np.allclose(fx.position_bits * 100, np.round(fx.position_bits * 100), atol=1e-6)
+    assert fx.position_bits[-1] == start + dist
+
+
+def test_too_low_a_jerk_and_bad_limits_are_errors():
+    with pytest.raises(ConfigError, match="jerk must be >="):
+        SCurveTrajectory(SCurveSpec(350, 350, 1.0))
+    with pytest.raises(ConfigError):
+        SCurveSpec(vmax_bits_s=-1)
