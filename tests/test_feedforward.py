@@ -42,9 +42,7 @@ def test_gain_zero_is_off_and_gain_scales():
 
 
 @settings(max_examples=300, deadline=None)
-@given(
-    st.floats(-600, 600), st.floats(-2000, 2000), st.floats(0, 3), st.booleans()
-)
+@given(st.floats(-600, 600), st.floats(-2000, 2000), st.floats(0, 3), st.booleans())
 def test_fixed_point_within_its_stated_bound_of_the_float_form(v, a, k, comp):
     fl = FeedForwardSpec(gain=k, deadzone_compensation=comp)
     fp = FeedForwardSpec(gain=k, deadzone_compensation=comp, fixed_point=True)
@@ -57,7 +55,9 @@ def test_vectorised_equals_scalar_calls():
     spec = FeedForwardSpec()
     v, a = np.linspace(-400, 400, 7), np.linspace(300, -300, 7)
     ff = FeedForward(spec)
-    assert np.array_equal(feedforward_bits(v, a, spec), [ff.step(x, y) for x, y in zip(v, a)])
+    assert np.array_equal(
+        feedforward_bits(v, a, spec), [ff.step(x, y) for x, y in zip(v, a, strict=True)]
+    )
 
 
 @pytest.mark.parametrize("kw", [{"gain": -1}, {"gain": float("nan")}, {"a_per_s": 0},

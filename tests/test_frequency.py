@@ -15,6 +15,7 @@ from vsatctl.errors import ConfigError
 from vsatctl.kinematics import ElevationLinkage
 from vsatctl.plant import make_plant
 
+
 def test_linkage_plant_at_xm0_reproduces_the_linearised_k1_k3():
     # SPEC 5.2: K1, K3 at xm0 = 0.0826 m (arc approximation there; 1 % tolerance)
     prof = load_profile()

@@ -45,7 +45,10 @@ def test_residual_formula_against_a_simulated_oscillator():
     wn = 1.1 * sp.wn_rad_s()
     wd = wn * math.sqrt(1 - 0.01)
     tt = t[-1] + np.linspace(0, 2, 4001)
-    y = sum(ai * np.exp(-0.1 * wn * (tt - ti)) * np.sin(wd * (tt - ti)) for ai, ti in zip(a, t))
+    y = sum(
+        ai * np.exp(-0.1 * wn * (tt - ti)) * np.sin(wd * (tt - ti))
+        for ai, ti in zip(a, t, strict=True)
+    )
     ref = np.exp(-0.1 * wn * (tt - t[0])) * np.sin(wd * (tt - t[0]))
     env = np.exp(-0.1 * wn * (tt - t[-1]))
     ratio = np.abs(y / env).max() / np.abs(ref / np.exp(-0.1 * wn * (tt - t[0]))).max()

@@ -61,7 +61,9 @@ class ActuatorLimits:
                 f"friction_down_bits must be within -{self.u_max_bits:g}..0, got "
                 f"{self.friction_down_bits!r}"
             )
-        if self.vmax_bits_s is not None and not (is_number(self.vmax_bits_s) and self.vmax_bits_s > 0):
+        if self.vmax_bits_s is not None and not (
+            is_number(self.vmax_bits_s) and self.vmax_bits_s > 0
+        ):
             raise ConfigError(f"vmax_bits_s must be > 0 BITS/s, got {self.vmax_bits_s!r}")
 
     @classmethod

@@ -248,7 +248,9 @@ def analyze(
         from .analyze_frequency import run_frequency
 
         if not frequency or plant != "actuator":
-            raise ConfigError("--elevations and --plot go with --frequency (which uses its own plant)")
+            raise ConfigError(
+                "--elevations and --plot go with --frequency (which uses its own plant)"
+            )
         run_frequency(spec, prof, elevations=elevations, plot=plot, json=json, dt_s=dt,
                       delay_order=_delay_order(delay))  # fmt: skip
         return

@@ -22,7 +22,16 @@ def run_frequency(spec, prof, *, elevations: str | None, plot: Path | None, json
         return
     t = Table(title=f"{res.controller}: closed loop per elevation (plant linearised there, "
                     f"delay {res.delay_s:g} s)")  # fmt: skip
-    for c in ("elevation [deg]", "bandwidth [Hz]", "Ms", "Mt", "GM [dB]", "PM [deg]", "DM [s]", "stable"):
+    for c in (
+        "elevation [deg]",
+        "bandwidth [Hz]",
+        "Ms",
+        "Mt",
+        "GM [dB]",
+        "PM [deg]",
+        "DM [s]",
+        "stable",
+    ):
         t.add_column(c, justify="right")
     for p in res.points:
         t.add_row(*(fmt(v) for v in (p.elevation_deg, p.bandwidth_hz, p.ms, p.mt, p.gain_margin_db,

@@ -124,13 +124,21 @@ class AntiWindupSpec:
                 raise ConfigError("anti-windup clamp-sum needs acc_limit (BITS, > 0)")
         elif self.acc_limit is not None:
             raise ConfigError(f"acc_limit applies to anti-windup clamp-sum only, not {self.mode}")
-        if self.acc_limit is not None and not (is_number(self.acc_limit) and 0 < self.acc_limit <= 1e9):
-            raise ConfigError(f"acc_limit must be within 0..1e9 BITS (exclusive of 0), got {self.acc_limit!r}")
+        if self.acc_limit is not None and not (
+            is_number(self.acc_limit) and 0 < self.acc_limit <= 1e9
+        ):
+            raise ConfigError(
+                f"acc_limit must be within 0..1e9 BITS (exclusive of 0), got {self.acc_limit!r}"
+            )
         if self.kt_per_s is not None:
             if self.mode != "back-calculation":
-                raise ConfigError(f"kt applies to anti-windup back-calculation only, not {self.mode}")
+                raise ConfigError(
+                    f"kt applies to anti-windup back-calculation only, not {self.mode}"
+                )
             if not (is_number(self.kt_per_s) and 0 < self.kt_per_s <= 1e4):
-                raise ConfigError(f"kt must be within 0..1e4 1/s (exclusive of 0), got {self.kt_per_s!r}")
+                raise ConfigError(
+                    f"kt must be within 0..1e4 1/s (exclusive of 0), got {self.kt_per_s!r}"
+                )
 
     @property
     def code(self) -> int:

@@ -85,7 +85,9 @@ class FeedForwardSpec:
             if not (is_number(v) and 0 < v <= 1e6):
                 raise ConfigError(f"{name} must be within 0..1e6 (exclusive of 0), got {v!r}")
         if not (is_number(self.deadzone_up_bits) and 0 <= self.deadzone_up_bits <= 255):
-            raise ConfigError(f"deadzone_up_bits must be within 0..255, got {self.deadzone_up_bits!r}")
+            raise ConfigError(
+                f"deadzone_up_bits must be within 0..255, got {self.deadzone_up_bits!r}"
+            )
         if not (is_number(self.deadzone_down_bits) and -255 <= self.deadzone_down_bits <= 0):
             raise ConfigError(
                 f"deadzone_down_bits must be within -255..0, got {self.deadzone_down_bits!r}"
@@ -134,21 +136,29 @@ class FeedForward:
         s = self.spec
         return (
             f"<FeedForward K={s.gain:g} c={s.c_bits_per_bit_s:g} a={s.a_per_s:g} "
-            f"dz=+{s.deadzone_up_bits:g}/{s.deadzone_down_bits:g}{' fixed' if s.fixed_point else ''}>"
+            f"dz=+{s.deadzone_up_bits:g}/{s.deadzone_down_bits:g}"
+            f"{' fixed' if s.fixed_point else ''}>"
         )
 
     def reset(self) -> None:
         pass
 
     def step(self, v_bits_s: float, a_bits_s2: float) -> float:
-        return float(feedforward_step(float(v_bits_s), float(a_bits_s2), *self._c, self.spec.fixed_point))
+        return float(
+            feedforward_step(float(v_bits_s), float(a_bits_s2), *self._c, self.spec.fixed_point)
+        )
 
 
 def feedforward_bits(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
     """Vectorised u_ff over arrays of desired velocity and acceleration."""
     v, a = np.broadcast_arrays(np.asarray(v_bits_s, float), np.asarray(a_bits_s2, float))
     c = spec.coefficients()
-    out = np.array([feedforward_step(float(x), float(y), *c, spec.fixed_point) for x, y in zip(v.ravel(), a.ravel())])
+    out = np.array(
+        [
+            feedforward_step(float(x), float(y), *c, spec.fixed_point)
+            for x, y in zip(v.ravel(), a.ravel(), strict=True)
+        ]
+    )
     out = out.reshape(v.shape)
     return float(out) if out.ndim == 0 else out
 
@@ -160,6 +170,8 @@ def fixed_point_bound(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
     u = np.abs(np.asarray(feedforward_bits(v_bits_s, a_bits_s2, float_spec), float))
     k = abs(spec.gain)
     base = u / k if k else 0.0 * u
-    dz = max(abs(spec.deadzone_up_bits - round(spec.deadzone_up_bits)),
-             abs(spec.deadzone_down_bits - round(spec.deadzone_down_bits)))
+    dz = max(
+        abs(spec.deadzone_up_bits - round(spec.deadzone_up_bits)),
+        abs(spec.deadzone_down_bits - round(spec.deadzone_down_bits)),
+    )
     return 0.5 + (k + 0.005) * (0.005 * (v + a) + dz) + 0.005 * base + 1e-9

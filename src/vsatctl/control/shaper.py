@@ -21,12 +21,12 @@ n + 1 (n = floor(t_i / T)) is split between them in proportion (n + 1 - t_i/T, t
 linear-interpolation fractional delay, which keeps each impulse's amplitude and mean time exact
 (plain rounding to the nearest period moves a time by up to T/2 = 5 ms -- 3.7 ms for the
 feedhorn's Td/2 = 196 ms -- and leaves about 3 % residual at the nominal frequency).  Every
-residual this module reports for a ``dt_s`` uses those discrete taps -- the shaper that runs.  The step
-primitive :func:`shaper_step` is an FIR over the last n_max + 1 reference samples.
+residual this module reports for a ``dt_s`` uses those discrete taps -- the shaper that runs.
+The step primitive :func:`shaper_step` is an FIR over the last n_max + 1 reference samples.
 
 Fixed point (firmware x100): amplitudes are quantised to 0.01 with their sum kept exactly 1 (the
 rounding remainder goes to the largest impulse) and the output is rounded to a hundredth of a
-BIT, so a constant reference passes unchanged and |r_fp - r_float| <= 0.005 sum|A_i - q(A_i)| |r|
+BIT, so a constant reference passes unchanged and |r_fp - r_float| <= sum|A_i - q(A_i)| max|r|
 + 0.005 (see :func:`fixed_point_bound`).
 """
 
@@ -51,7 +51,9 @@ def continuous_impulses(kind: str, freq_hz: float, zeta: float) -> tuple[np.ndar
     if not (is_number(freq_hz) and 0.01 <= freq_hz <= 1000):
         raise ConfigError(f"shaper frequency must be within 0.01..1000 Hz, got {freq_hz!r}")
     if not (is_number(zeta) and 0 <= zeta < 1):
-        raise ConfigError(f"shaper damping ratio must be within 0..1 (exclusive of 1), got {zeta!r}")
+        raise ConfigError(
+            f"shaper damping ratio must be within 0..1 (exclusive of 1), got {zeta!r}"
+        )
     td = 1.0 / freq_hz
     r = math.sqrt(1.0 - zeta * zeta)
     k = math.exp(-zeta * math.pi / r)
@@ -239,7 +241,9 @@ class InputShaper:
         self._s[0] = 0.0
 
     def step(self, r_bits: float) -> float:
-        return float(shaper_step(self._s, float(r_bits), self.taps, self.amps, self.spec.fixed_point))
+        return float(
+            shaper_step(self._s, float(r_bits), self.taps, self.amps, self.spec.fixed_point)
+        )
 
 
 def fixed_point_bound(spec: ShaperSpec, r_bits, dt_s: float = 0.01):
@@ -263,7 +267,9 @@ class ShaperRow:
         return dict(self.__dict__)
 
 
-def compare_shapers(freq_hz: float, zeta: float, dt_s: float = 0.01, kinds=KINDS) -> list[ShaperRow]:
+def compare_shapers(
+    freq_hz: float, zeta: float, dt_s: float = 0.01, kinds=KINDS
+) -> list[ShaperRow]:
     """Per shaper: the time it adds and its residual at 0 and +/-20 % frequency error (and the
     worst within +/-20 %), with the impulse times quantised to ``dt_s``."""
     rows = []

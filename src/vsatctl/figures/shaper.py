@@ -18,7 +18,9 @@ def plot_shapers(specs, path: Path, dt_s: float = 0.01) -> Path:
     ax.set_ylim(0, 60)
     ax.grid(True, alpha=0.3)
     ax.legend()
-    ax.set_title(f"input shapers at {specs[0].freq_hz:.3g} Hz, zeta {specs[0].zeta:g} (T = {dt_s:g} s)")
+    ax.set_title(
+        f"input shapers at {specs[0].freq_hz:.3g} Hz, zeta {specs[0].zeta:g} (T = {dt_s:g} s)"
+    )
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
