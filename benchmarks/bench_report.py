@@ -17,8 +17,10 @@ def main() -> None:
     t0 = time.perf_counter()
     res = build_report(out)
     total = time.perf_counter() - t0
-    print(f"report: {total:.1f} s wall ({res.n_figures} figures, {res.n_tables} tables) "
-          f"-> {res.index_html}")
+    print(
+        f"report: {total:.1f} s wall ({res.n_figures} figures, {res.n_tables} tables) "
+        f"-> {res.index_html}"
+    )
     for key, s in sorted(res.section_seconds.items(), key=lambda kv: -kv[1]):
         print(f"  {key:15s} {s:6.2f} s")
 
