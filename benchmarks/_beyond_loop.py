@@ -86,6 +86,7 @@ class Loop:
     anti_windup: str = "none"
     trajectory: str = "trapezoid"  # or scurve
     vmax: float = 350.0
+    vmax_down: float | None = None
     accel: float = 350.0
     jerk: float = 3500.0
     shaper: str | None = None
@@ -120,7 +121,9 @@ def run_move(
     cl = sim.loop(sc)
     dt = cl.T
     if loop.trajectory == "scurve":
-        traj = SCurveTrajectory(SCurveSpec(loop.vmax, loop.accel, loop.jerk), dt)
+        traj = SCurveTrajectory(
+            SCurveSpec(loop.vmax, loop.accel, loop.jerk, vmax_down_bits_s=loop.vmax_down), dt
+        )
     else:
         traj = TrapezoidTrajectory(TrajectorySpec(loop.vmax, loop.accel), dt)
     kw = {} if loop.shaper_zeta is None else {"zeta": loop.shaper_zeta}

@@ -43,10 +43,10 @@ def _per_call(fn, n=20000):
 
 LOOPS = (
     Loop(label="thesis: PI 2.4/5 + trapezoid 350/350"),
-    Loop(8, 5, 1, "conditional", "scurve", 500, 2000, 2000 / 0.15, "mzv", 0.05,
-         label="fast: FF 1 + PI 8/5 conditional + S-curve 500/2000/13333 + MZV"),
-    Loop(8, 5, 1, "conditional", "scurve", 500, 1200, 6000, "2hump-ei", 0.05,
-         label="smooth: FF 1 + PI 8/5 conditional + S-curve 500/1200/6000 + 2-hump EI"),
+    Loop(8, 5, 1, "conditional", "scurve", 500, 530, 2000, 2000 / 0.15, "mzv", 0.05,
+         label="fast: FF 1 + PI 8/5 conditional + S-curve 500(530 down)/2000/13333 + MZV"),
+    Loop(8, 5, 1, "conditional", "scurve", 500, 530, 1200, 6000, "2hump-ei", 0.05,
+         label="smooth: FF 1 + PI 8/5 conditional + S-curve 500(530)/1200/6000 + 2-hump EI"),
 )  # fmt: skip
 
 

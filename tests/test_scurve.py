@@ -92,3 +92,12 @@ def test_too_low_a_jerk_and_bad_limits_are_errors():
         SCurveTrajectory(SCurveSpec(350, 350, 1.0))
     with pytest.raises(ConfigError):
         SCurveSpec(vmax_bits_s=-1)
+
+
+def test_faster_down_than_up_when_asked():
+    spec = SCurveSpec(500, 2000, 20000, vmax_down_bits_s=530)
+    tr = SCurveTrajectory(spec)
+    up, down = tr.sample(1000, 4000), tr.sample(4000, 1000)
+    assert np.abs(up.velocity_bits_s).max() == pytest.approx(500)
+    assert np.abs(down.velocity_bits_s).max() == pytest.approx(530)
+    assert down.position_bits[-1] == 1000 and len(down.time_s) < len(up.time_s)

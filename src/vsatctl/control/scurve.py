@@ -112,12 +112,14 @@ def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s:
 
 
 @njit(cache=True)
-def scurve_step(state, vmax: float, amax: float, dt_s: float, fixed_point: bool) -> float:
+def scurve_step(
+    state, vmax: float, vmax_down: float, amax: float, dt_s: float, fixed_point: bool
+) -> float:
     """Advance one period; returns the desired position [BITS] (velocity in state[8],
-    acceleration in state[9], BITS/s and BITS/s^2).  ``vmax``, ``amax`` in BITS/s(^2)
-    (quantised to 0.01 by the caller in fixed point)."""
+    acceleration in state[9], BITS/s and BITS/s^2).  ``vmax`` (moving up), ``vmax_down``
+    (moving down: the actuator is faster down, SPEC 5 dead zone -15 vs +30), ``amax`` in
+    BITS/s(^2), quantised to 0.01 by the caller in fixed point."""
     n = state[11]
-    vm = vmax
     at = amax * dt_s
     p = state[0]
     v = state[1]
@@ -136,6 +138,7 @@ def scurve_step(state, vmax: float, amax: float, dt_s: float, fixed_point: bool)
             d = -1.0 if v > 0.0 else 1.0
         s = v * d
         dist = abs(rem)
+        vm = vmax if d > 0.0 else vmax_down
         if s < 0.0:  # moving away from the target: brake (acceleration toward it)
             if _allowed(d, state[2], state[3], n):
                 hi = min(s + at, vm)
@@ -224,16 +227,24 @@ def scurve_state(n: int) -> np.ndarray:
 
 @dataclass(frozen=True)
 class SCurveSpec:
-    """S-curve limits: speed [BITS/s], acceleration [BITS/s^2], jerk [BITS/s^3]."""
+    """S-curve limits: speed [BITS/s], acceleration [BITS/s^2], jerk [BITS/s^3]; the speed
+    moving down ``vmax_down_bits_s`` (None: the same as up)."""
 
     vmax_bits_s: float = 350.0
     accel_bits_s2: float = 350.0
     jerk_bits_s3: float = 3500.0
     fixed_point: bool = False
+    vmax_down_bits_s: float | None = None
+
+    @property
+    def vmax_down(self) -> float:
+        return self.vmax_bits_s if self.vmax_down_bits_s is None else self.vmax_down_bits_s
 
     def __post_init__(self):
-        for name in ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3"):
+        for name in ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3", "vmax_down_bits_s"):
             v = getattr(self, name)
+            if v is None:
+                continue
             if not (is_number(v) and 0 < v <= 1e7):
                 raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
 
@@ -261,10 +272,10 @@ class SCurveTrajectory:
         self.spec, self.dt_s = spec, float(dt_s)
         self.window = spec.window(self.dt_s)
         self._s = scurve_state(self.window)
-        v, a = spec.vmax_bits_s, spec.accel_bits_s2
+        v, vd, a = spec.vmax_bits_s, spec.vmax_down, spec.accel_bits_s2
         if spec.fixed_point:
-            v, a = quantize_coefficient(v, 100), quantize_coefficient(a, 100)
-        self._limits = (v, a)
+            v, vd, a = (quantize_coefficient(x, 100) for x in (v, vd, a))
+        self._limits = (v, vd, a)
         self.reset(0.0, 0.0)
 
     def __repr__(self):
