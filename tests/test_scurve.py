@@ -34,7 +34,7 @@ def test_long_move_duration_is_the_time_optimal_s_curve_in_whole_periods():
 def test_never_exceeds_v_a_j_arrives_exactly_and_is_monotone(v, a, tj, start, dist):
     spec = SCurveSpec(v, a, a / tj)
     tr = SCurveTrajectory(spec)
-    smp = tr.sample(start, start + dist, max_time_s=200)
+    smp = tr.sample(start, start + dist, max_time_s=abs(dist) / v + v / a + tj + 5)
     assert smp.position_bits[-1] == start + dist  # exact arrival
     assert tr.done
     steps = np.diff(smp.position_bits) * np.sign(dist)
