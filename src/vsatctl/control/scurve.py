@@ -2,14 +2,15 @@
 
 Construction (so the limits hold by design, not by tuning):
 
-1. An inner velocity-level generator (a trapezoid on (P, V) like :mod:`.trajectory`, rule
-   "exact") moves toward the target with |V| <= Vmax and |dV| <= A T per period, decelerating
-   when the remaining distance is within V^2/(2A) + V T/2, creeping in at A T and landing
-   exactly on the target.  Two extra rules: (a) it never accelerates to a speed it could not
-   stop from after coasting N periods (V^2/(2A) + (N + 1.5) V T <= remaining, which also sizes
-   short moves that reach neither Vmax nor A), and (b) its acceleration never changes sign
-   without N periods of zero acceleration in between (a retarget that reverses the move waits
-   those N periods too).
+1. An inner velocity-level generator moves toward the target with |V| <= Vmax and
+   |dV| <= A T per period.  It brakes when coasting one more period would leave less than
+   the shortest discrete stopping distance D(V) = T (m V - A T m (m + 1)/2), m = floor(V/(A T)),
+   and while braking takes the largest speed in [V - A T, V] it can still stop from, so it
+   lands on the target with every speed step <= A T.  Two extra rules: (a) it never
+   accelerates to a speed it could not stop from after coasting N periods
+   ((N + 1) V T + D(V) <= remaining, which also sizes short moves that reach neither Vmax
+   nor A), and (b) its acceleration never changes sign without N periods of zero
+   acceleration in between (a retarget that reverses the move waits those N periods too).
 2. The output is the moving average of the inner position over the last N periods,
    N = ceil(A / (J T)).  The average of |V| <= Vmax is <= Vmax, of |A| <= A is <= A, and the
    output's jerk is (a[k] - a[k-N]) / (N T), which by rule (b) never takes opposite signs, so
