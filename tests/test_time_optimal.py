@@ -74,3 +74,14 @@ def test_bad_input():
         time_optimal_s(float("nan"), LIM)
     with pytest.raises(ConfigError):
         ActuatorLimits(friction_up_bits=300)
+
+
+def test_time_ratio_of_the_thesis_loop():
+    # issue 14: the thesis's PI settles the benchmark move in 10.8 s against 5.99 s (+80 %)
+    from vsatctl.analysis.time_optimal import time_ratio
+
+    assert time_ratio(10.8, 1000, 4000, LIM) == pytest.approx(10.8 / 5.992, rel=1e-3)
+    assert np.isnan(time_ratio(1.0, 2000, 2000, LIM))
+    assert np.isnan(time_ratio(float("nan"), 1000, 4000, LIM))
+    r = time_ratio([6.0, 6.0], [1000, 4000], [4000, 1000], LIM)
+    assert r[1] > r[0]  # the down move has the lower bound

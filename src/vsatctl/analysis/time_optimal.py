@@ -161,3 +161,16 @@ def time_optimal_s(distance_bits, limits: ActuatorLimits | None = None, *, profi
         raise ConfigError("distance_bits must be finite numbers")
     out = np.array([bang_bang(float(x), limits).time_s for x in arr.ravel()]).reshape(arr.shape)
     return float(out) if out.ndim == 0 else out
+
+
+def time_ratio(settling_abs_s, start_bits, target_bits, limits: ActuatorLimits | None = None,
+               *, profile=None):  # fmt: skip
+    """``settling_abs_s`` over the time-optimal bound of the move start -> target (the
+    ``time_ratio`` of ``simulate --json``; 1.0 would be a loop as fast as physics allows).
+    NaN where the move is empty or the settling time is NaN (never settled).  Vectorised."""
+    s = np.asarray(settling_abs_s, dtype=float)
+    d = np.asarray(target_bits, dtype=float) - np.asarray(start_bits, dtype=float)
+    bound = np.asarray(time_optimal_s(d, limits, profile=profile), dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = np.where(bound > 0, s / np.where(bound > 0, bound, 1.0), np.nan)
+    return float(out) if out.ndim == 0 else out
