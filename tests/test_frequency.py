@@ -87,3 +87,9 @@ def test_cli_table_and_errors(capsys):
     assert "elevation" in capsys.readouterr().err
     with pytest.raises(ConfigError):
         analyze_frequency("pi", plant="nonlinear")
+
+
+def test_frequency_refuses_options_it_would_ignore(capsys):
+    assert main(["analyze", "pi", "--frequency", "--discrete"]) == 2
+    assert "--frequency takes no" in capsys.readouterr().err
+    assert main(["analyze", "pi", "--frequency", "--elevations", ""]) == 2

@@ -25,16 +25,8 @@ from ..analysis import (
 from ..analysis.lti import conjugate_groups, format_complex, format_factored
 from ..control import ControllerSpec
 from ..errors import ConfigError
-from .common import (
-    JsonOpt,
-    PlotOpt,
-    ProfileOpt,
-    emit_json,
-    fmt,
-    get_profile,
-    parse_floats,
-    stdout,
-)
+from . import common as _common  # PlotOpt of issue 14's --frequency hook
+from .common import JsonOpt, ProfileOpt, emit_json, fmt, get_profile, parse_floats, stdout
 
 Opt = typer.Option
 S = str | None
@@ -191,7 +183,7 @@ def analyze(
     elevations: Annotated[
         S, Opt("--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
     ] = None,
-    plot: PlotOpt = None,
+    plot: _common.PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
@@ -247,9 +239,12 @@ def analyze(
     if frequency or elevations is not None or plot is not None:
         from .analyze_frequency import run_frequency
 
-        if not frequency or plant != "actuator":
+        if not frequency:
+            raise ConfigError("--elevations and --plot go with --frequency")
+        if plant != "actuator" or disc or band is not None or limits or feedhorn_zeta:
             raise ConfigError(
-                "--elevations and --plot go with --frequency (which uses its own plant)"
+                "--frequency takes no --plant, --discrete, --settling-band, --rise-limits or "
+                "--feedhorn-zeta: it linearises the linkage-loaded actuator at each elevation"
             )
         run_frequency(spec, prof, elevations=elevations, plot=plot, json=json, dt_s=dt,
                       delay_order=_delay_order(delay))  # fmt: skip
