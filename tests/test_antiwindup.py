@@ -94,3 +94,16 @@ def test_bad_settings():
         AntiWindupSpec("conditional", acc_limit=10)
     with pytest.raises(ConfigError):
         AntiWindupSpec("back-calculation", kt_per_s=-1)
+
+
+def test_clamp_sum_caps_the_integral_where_conditional_does_not():
+    # issue 14: --acc-limit clamps the error sum, so the integral supplies at most Ki T limit
+    # bits (5 bits with limit 100); the cruise needs ~185 bits, which conditional integration
+    # (whose bound is on the integral itself, u_max) can hold
+    clamp = AntiWindupPI(0.0, 5.0, anti_windup=AntiWindupSpec("clamp-sum", acc_limit=100.0))
+    cond = AntiWindupPI(0.0, 5.0, anti_windup=AntiWindupSpec("conditional"))
+    for _ in range(1000):
+        clamp.step(1.0)
+        cond.step(1.0)
+    assert 0.05 * clamp.acc == pytest.approx(5.0)
+    assert 0.05 * cond.acc >= 185.0
