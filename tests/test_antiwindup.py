@@ -102,7 +102,7 @@ def test_clamp_sum_caps_the_integral_where_conditional_does_not():
     # (whose bound is on the integral itself, u_max) can hold
     clamp = AntiWindupPI(0.0, 5.0, anti_windup=AntiWindupSpec("clamp-sum", acc_limit=100.0))
     cond = AntiWindupPI(0.0, 5.0, anti_windup=AntiWindupSpec("conditional"))
-    for _ in range(1000):
+    for _ in range(5000):
         clamp.step(1.0)
         cond.step(1.0)
     assert 0.05 * clamp.acc == pytest.approx(5.0)
