@@ -22,9 +22,11 @@ input limit), not the plant's dead zone.
 
 Fixed point (firmware x100): errors are integer BITS, x is an integer sum; Kt/Ki is quantised
 to 0.01 and the back-calculation correction is rounded to an integer; the bound u_max/(Ki T)
-is rounded down.  Difference from the float form after one update: 0 for none, clamp-sum and
-conditional with integer inputs; for back-calculation |dx| <= 0.5 + 0.005 |u_sat - u_cmd|
-(plus the floor of the bound, < 1).
+is rounded down.  With integer errors and gains exact in 0.01 (PI 2.4/5: Kp 2.4, Ki T 0.05) the
+fixed-point x equals the float x for none, clamp-sum and conditional, except where rounding u
+to an integer moves it across the saturation limit (|u| within 1 of u_max); u itself differs
+by at most the two roundings (<= 1 bit).  For back-calculation each update differs by
+<= 0.5 + 0.005 |u_sat - u_cmd| (tests/test_antiwindup.py).
 """
 
 from __future__ import annotations
