@@ -107,3 +107,16 @@ def test_clamp_sum_caps_the_integral_where_conditional_does_not():
         cond.step(1.0)
     assert 0.05 * clamp.acc == pytest.approx(5.0)
     assert 0.05 * cond.acc >= 185.0
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(-5000, 5000), st.integers(-3000, 3000), st.integers(-3000, 3000))
+def test_back_calculation_fixed_point_update_bound(acc, e, u):
+    spec = AntiWindupSpec("back-calculation")
+    fl = spec.parameters(2.4, 5.0, 0.01, 255.0)
+    fx = spec.parameters(2.4, 5.0, 0.01, 255.0, fixed_point=True)
+    sat = max(-255.0, min(255.0, float(u)))
+    a = integrator_update(float(acc), float(e), float(u), sat, fl[0], math.inf, fl[2], False)
+    b = integrator_update(float(acc), float(e), float(u), sat, fx[0], math.inf, fx[2], True)
+    assert b == round(b)
+    assert abs(a - b) <= 0.5 + 0.005 * abs(sat - u) + 1e-9
