@@ -88,6 +88,24 @@ def closed_loop(prof, lim) -> None:
                   f"{max(t.overshoot_deg for t in ts):.3f} deg")  # fmt: skip
 
 
+def feedhorn_by_shaper(prof) -> None:
+    """Issue 14 item 6: the feedhorn residual for the trapezoid, the S-curve and each shaper
+    (flexible plant, every effect, 1000 -> 4000; fast loop's S-curve 500/2000/13333)."""
+    sim = Simulator(prof)
+    full = HardwareEffects(correction=1.5, delay=True)
+    rows = [("thesis trapezoid 350/350", Loop())]
+    rows.append(("FF+PI 8/5 trapezoid 500/2000", Loop(8, 5, 1, "conditional", "trapezoid", 500,
+                                                      None, 2000)))  # fmt: skip
+    for sh in (None, "zv", "zvd", "mzv", "ei", "2hump-ei"):
+        rows.append((f"FF+PI 8/5 S-curve + {sh or 'no shaper'}",
+                     Loop(8, 5, 1, "conditional", "scurve", 500, 530, 2000, 2000 / 0.15, sh,
+                          0.05)))  # fmt: skip
+    for label, loop in rows:
+        m = run_move(loop, 1000, 4000, plant="flexible", sim=sim, effects=full)
+        print(f"  {label:36s} feedhorn_residual_mm {m.feedhorn_residual_mm:.4f} "
+              f"settling_abs_s {m.settling_abs_s:.2f} planned {m.planned_s:.2f} s")  # fmt: skip
+
+
 def main() -> None:
     prof = load_profile()
     lim = ActuatorLimits.from_profile(prof, correction=1.5)
@@ -110,6 +128,8 @@ def main() -> None:
               f"Ms {p.ms:.3f} Mt {p.mt:.3f} GM {p.gain_margin_db:.1f} dB PM "
               f"{p.phase_margin_deg:.1f} deg")  # fmt: skip
     closed_loop(prof, lim)
+    print("feedhorn residual (max |tip deflection| over 3 s after the planned move):")
+    feedhorn_by_shaper(prof)
     ff = FeedForward(FeedForwardSpec.from_profile(prof, correction=1.5))
     pi = AntiWindupPI(2.4, 5.0, anti_windup=AntiWindupSpec("conditional"))
     sc = SCurveTrajectory(SCurveSpec(350, 350, 3500))
