@@ -87,6 +87,26 @@ def test_fixed_point_within_its_bound_of_the_float_form(start, dist):
     assert fx.position_bits[-1] == start + dist
 
 
+@settings(max_examples=60, deadline=None)
+@given(
+    st.floats(20, 600), st.floats(20, 600), st.floats(0.02, 1.0),
+    st.integers(0, 8000), st.integers(-3000, 3000).filter(lambda d: d != 0),
+)  # fmt: skip
+def test_fixed_point_runs_on_whole_numbers_within_the_limits(v, a, tj, start, dist):
+    spec = SCurveSpec(v, a, a / tj, fixed_point=True)
+    tr = SCurveTrajectory(spec)
+    tr.reset(start, start + dist)
+    for _ in range(int((abs(dist) / v + v / a + tj + 5) / T)):
+        tr.step()
+        assert tr._s[0] == round(tr._s[0]) and tr._s[1] == round(tr._s[1])  # 1e-4 BIT, 0.01 BIT/s
+        if tr.done:
+            break
+    smp = tr.sample(start, start + dist, max_time_s=abs(dist) / v + v / a + tj + 5)
+    assert smp.position_bits[-1] == start + dist
+    assert np.diff(smp.position_bits * np.sign(dist)).min() >= 0
+    _limits_hold(smp, spec)
+
+
 def test_too_low_a_jerk_and_bad_limits_are_errors():
     with pytest.raises(ConfigError, match="jerk must be >="):
         SCurveTrajectory(SCurveSpec(350, 350, 1.0))

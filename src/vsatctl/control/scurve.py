@@ -22,14 +22,19 @@ S-curve D/V + V/A + A/J rounded up to whole periods (the trapezoid filtered by a
 
 State (a float array of ``STATE_HEAD + N``, :func:`scurve_state`):
   0 P (inner position)  1 V (inner velocity)  2 sign of the last non-zero inner acceleration
-  3 periods since it  4 running sum of the window  5 window head  6 target  7 output P
-  8 output V  9 output A  10 periods the inner generator has sat on target  11 N
-  12 spare  13 the unrounded average  14..15 spare; then the window of N inner positions.
+  3 periods since it  4 running sum of the window  5 window head  6 target (in P's units)
+  7 output P [BITS]  8 output V [BITS/s]  9 output A [BITS/s^2]  10 periods the inner
+  generator has sat on target  11 N  12 spare  13 the unrounded average (P's units)
+  14..15 spare; then the window of N inner positions.  P's units: BITS, or 1e-4 BIT in fixed
+  point (V: 0.01 BIT/s).
 
-Fixed point (firmware x100): V and A are quantised to 0.01 and the reference handed to the
-controller is rounded to a hundredth of a BIT (the firmware's x100 value); the generator's own
-state stays in floating point, so the output is within 0.005 BIT (plus the effect of quantising
-V and A) of the float form, and arrives on the target exactly (a whole-BIT target).
+Fixed point (firmware x100): the generator runs on whole numbers -- positions in 1e-4 BIT
+(8191 BITS fit an int32), speeds in 0.01 BIT/s, A T and Vmax rounded *down* to whole units (so
+the limits still hold), the stopping-distance search over whole speeds -- and the reference it
+hands the controller is rounded to 0.01 BIT (the firmware's x100 value).  At T = 0.01 s every
+position step is a whole number of units, so the window sum is exact.  The output stays within
+:data:`FIXED_POINT_BOUND_BITS` of the float form (tests/test_scurve.py draws moves) and arrives
+on the target exactly.
 """
 
 from __future__ import annotations
@@ -41,13 +46,16 @@ import numpy as np
 
 from ..errors import ConfigError, is_number
 from ._jit import njit, round_fw
-from .fixedpoint import quantize_coefficient
 from .trajectory import TrajectorySamples
 
 STATE_HEAD = 16
+P_UNITS = 10000.0  # fixed point: positions in 1e-4 BIT (an int32 holds 8191 BITS)
+V_UNITS = 100.0  # fixed point: speeds in 0.01 BIT/s (the firmware's x100)
 MAX_WINDOW = 2000  # periods (20 s at T = 0.01 s): bounds the state, so J >= A / (2000 T)
-#: measured bound on |P_fixed - P_float| over a move (tests/test_scurve.py draws moves)
-FIXED_POINT_BOUND_BITS = 0.005
+#: bound on |P_fixed - P_float| over a move with V and A whole in 0.01 units: the output's
+#: rounding to 0.01 BIT plus whole-speed steps in short moves (measured worst 0.0064 BIT over
+#: every move of 1..200 BITS and up to 3000 BITS both ways at 350/350/3500; tests draw more)
+FIXED_POINT_BOUND_BITS = 0.01
 
 
 @njit(cache=True)
@@ -59,7 +67,7 @@ def _allowed(sign: float, last_sign: float, zero_count: float, n: float) -> bool
 def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool) -> None:
     """At rest at ``start_bits``, heading for ``target_bits``."""
     n = int(state[11])
-    p = start_bits
+    p = round_fw(start_bits * P_UNITS) if fixed_point else start_bits
     state[0] = p
     state[1] = 0.0
     state[2] = 0.0
@@ -68,7 +76,7 @@ def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool
         state[STATE_HEAD + i] = p
     state[4] = p * n
     state[5] = 0.0
-    state[6] = target_bits
+    state[6] = round_fw(target_bits * P_UNITS) if fixed_point else target_bits
     state[7] = round_fw(start_bits * 100.0) / 100.0 if fixed_point else start_bits
     state[8] = 0.0
     state[9] = 0.0
@@ -79,7 +87,7 @@ def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool
 @njit(cache=True)
 def scurve_retarget(state, target_bits: float, fixed_point: bool) -> None:
     """A new target mid-move: the motion continues from the present state (no jump)."""
-    state[6] = target_bits
+    state[6] = round_fw(target_bits * P_UNITS) if fixed_point else target_bits
     state[10] = 0.0
 
 
@@ -96,10 +104,22 @@ def _dmin(v: float, at: float, dt_s: float) -> float:
 
 
 @njit(cache=True)
-def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float) -> float:
-    """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none)."""
+def _largest(
+    lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float, whole: bool
+) -> float:
+    """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none); a whole
+    number when ``whole`` (fixed point: lo, hi and at are whole then)."""
     if periods * hi * dt_s + _dmin(hi, at, dt_s) <= dist:
         return hi
+    if whole:
+        a, b = lo, hi  # f(a) <= dist < f(b)
+        while b - a > 1.0:
+            mid = math.floor(0.5 * (a + b))
+            if periods * mid * dt_s + _dmin(mid, at, dt_s) <= dist:
+                a = mid
+            else:
+                b = mid
+        return a
     a, b = lo, hi
     for _ in range(60):
         mid = 0.5 * (a + b)
@@ -121,7 +141,15 @@ def scurve_step(
     (moving down: the actuator is faster down, SPEC 5 dead zone -15 vs +30), ``amax`` in
     BITS/s(^2), quantised to 0.01 by the caller in fixed point."""
     n = state[11]
-    at = amax * dt_s
+    if fixed_point:  # whole units: positions 1e-4 BIT, speeds 0.01 BIT/s
+        ts = dt_s * (P_UNITS / V_UNITS)  # position units per (speed unit x period)
+        # rounded down, so the limits hold in fixed point too
+        at = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
+        vmax = math.floor(vmax * V_UNITS + 1e-9)
+        vmax_down = math.floor(vmax_down * V_UNITS + 1e-9)
+    else:
+        ts = dt_s
+        at = amax * dt_s
     p = state[0]
     v = state[1]
     tgt = state[6]
@@ -144,14 +172,14 @@ def scurve_step(
             if _allowed(d, state[2], state[3], n):
                 hi = min(s + at, vm)
                 if hi > 0.0:
-                    new_s = _largest(0.0, hi, n + 1.0, dist, at, dt_s)
+                    new_s = _largest(0.0, hi, n + 1.0, dist, at, ts, fixed_point)
                 else:
                     new_s = hi
             else:
                 new_s = s
-        elif s * dt_s + _dmin(s, at, dt_s) > dist:  # coasting on would overrun: brake
+        elif s * ts + _dmin(s, at, ts) > dist:  # coasting on would overrun: brake
             if _allowed(-d, state[2], state[3], n):
-                new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, dt_s)
+                new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, ts, fixed_point)
             else:
                 new_s = s
         else:
@@ -159,10 +187,12 @@ def scurve_step(
             new_s = s
             if hi > s and _allowed(d, state[2], state[3], n):
                 # never faster than a speed it can coast N periods at and still stop from
-                new_s = max(s, _largest(s, hi, n + 1.0, dist, at, dt_s))
-        step = new_s * dt_s
+                new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts, fixed_point))
+        step = new_s * ts
+        if fixed_point:
+            step = round_fw(step)
         if new_s >= 0.0 and step >= dist - 1e-11 * (1.0 + abs(tgt)):
-            dv = (dist / dt_s) * d - v
+            dv = (dist / ts) * d - v
             p = tgt
             new_v = 0.0
         else:
@@ -202,11 +232,16 @@ def scurve_step(
     mean = state[4] / n
     if state[10] >= n:
         mean = tgt
-    out = round_fw(mean * 100.0) / 100.0 if fixed_point else mean
-    if state[10] >= n:
-        out = tgt
+    if fixed_point:
+        out = round_fw(mean / (P_UNITS / 100.0)) / 100.0  # the x100 reference
+        if state[10] >= n:
+            out = tgt / P_UNITS
+    else:
+        out = tgt if state[10] >= n else mean
     # velocity and acceleration of the unrounded average (what the feed-forward wants)
     v_out = (mean - state[13]) / dt_s
+    if fixed_point:
+        v_out = v_out / P_UNITS
     state[13] = mean
     state[9] = (v_out - state[8]) / dt_s
     state[8] = v_out
@@ -273,10 +308,7 @@ class SCurveTrajectory:
         self.spec, self.dt_s = spec, float(dt_s)
         self.window = spec.window(self.dt_s)
         self._s = scurve_state(self.window)
-        v, vd, a = spec.vmax_bits_s, spec.vmax_down, spec.accel_bits_s2
-        if spec.fixed_point:
-            v, vd, a = (quantize_coefficient(x, 100) for x in (v, vd, a))
-        self._limits = (v, vd, a)
+        self._limits = (spec.vmax_bits_s, spec.vmax_down, spec.accel_bits_s2)
         self.reset(0.0, 0.0)
 
     def __repr__(self):
