@@ -158,6 +158,42 @@ class Server(_Section):
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
 
 
+class Specs(_Section):
+    """Pointing specs in physical units (``vsatctl tune``, :mod:`vsatctl.design.specs`) and the
+    beam model that turns a pointing error into dB of loss.  ASSUMPTION: the source gives the
+    dish diameter (1.2 m) but no frequencies; the Tx/Rx bands are typical Ku-band VSAT ones
+    (Tx 14.0-14.5 GHz, Rx 10.7-12.75 GHz).  Defaults = built-in profile."""
+
+    dish_diameter_m: float = Field(default=1.2, gt=0, le=100, allow_inf_nan=False)
+    tx_freq_low_ghz: float = Field(default=14.0, gt=0, le=300, allow_inf_nan=False)
+    tx_freq_high_ghz: float = Field(default=14.5, gt=0, le=300, allow_inf_nan=False)
+    rx_freq_low_ghz: float = Field(default=10.7, gt=0, le=300, allow_inf_nan=False)
+    rx_freq_high_ghz: float = Field(default=12.75, gt=0, le=300, allow_inf_nan=False)
+    beamwidth_factor_deg: float = Field(default=70.0, gt=0, le=200, allow_inf_nan=False)
+    loss_coefficient_db: float = Field(default=12.0, gt=0, le=100, allow_inf_nan=False)
+    final_error_max_deg: float = Field(default=0.1, gt=0, le=90, allow_inf_nan=False)
+    overshoot_max_deg: float = Field(default=0.2, gt=0, le=90, allow_inf_nan=False)
+    transmit_error_deg: float = Field(default=0.2, gt=0, le=90, allow_inf_nan=False)
+    transmit_inhibit_deg: float = Field(default=0.5, gt=0, le=90, allow_inf_nan=False)
+    settling_band_deg: float = Field(default=0.05, gt=0, le=90, allow_inf_nan=False)
+    windup_u_bits: float = Field(default=255.0, gt=0, le=1e6, allow_inf_nan=False)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> Specs:
+        for band in ("tx", "rx"):
+            lo, hi = getattr(self, f"{band}_freq_low_ghz"), getattr(self, f"{band}_freq_high_ghz")
+            if lo > hi:
+                raise ValueError(
+                    f"{band}_freq_low_ghz ({lo:g}) must not exceed {band}_freq_high_ghz ({hi:g})"
+                )
+        if self.transmit_error_deg > self.transmit_inhibit_deg:
+            raise ValueError(
+                f"transmit_error_deg ({self.transmit_error_deg:g}) must not exceed "
+                f"transmit_inhibit_deg ({self.transmit_inhibit_deg:g})"
+            )
+        return self
+
+
 class Profile(_Section):
     """A validated antenna profile.  Immutable; build variants with :meth:`replace`."""
 
@@ -174,6 +210,7 @@ class Profile(_Section):
     azimuth: Azimuth = Azimuth()
     park: Park = Park()
     server: Server = Server()
+    specs: Specs = Specs()
 
     @model_validator(mode="after")
     def _geometry(self) -> Profile:

@@ -23,6 +23,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "filter": ("filter_cmd", "app", "group"),
     "identify": ("identify_cmd", "app", "group"),
     "montecarlo": ("montecarlo_cmd", "montecarlo", "command"),
+    "tune": ("tune_cmd", "tune", "command"),
     "bench": ("bench_cmd", "bench", "command"),
     "serve": ("serve_cmd", "serve", "command"),
 }

@@ -1,0 +1,226 @@
+"""`vsatctl tune`: robust automatic design of the loop against the physical specs (issue 15)."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.table import Table
+
+from ..errors import ConfigError
+from .common import (
+    JsonOpt,
+    PlotOpt,
+    ProfileOpt,
+    check_out_path,
+    emit_json,
+    fmt,
+    get_profile,
+    stderr,
+    stdout,
+)
+
+Opt = typer.Option
+F = float | None
+
+#: spec options -> PhysicalSpecs fields
+SPEC_OPTIONS = {
+    "final_error_deg": "final_error_max_deg",
+    "overshoot_deg": "overshoot_max_deg",
+    "transmit_deg": "transmit_error_deg",
+    "inhibit_deg": "transmit_inhibit_deg",
+    "band_deg": "settling_band_deg",
+    "max_overshoot_pct": "max_overshoot_pct",
+    "max_transmit_s": "max_time_to_transmit_s",
+}
+
+
+def tune(
+    budget: Annotated[int, Opt("--budget", help="Candidate evaluations.")] = 200,
+    seed: Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")] = 0,
+    n: Annotated[int, Opt("--n", help="Monte-Carlo samples per candidate.")] = 1000,
+    verify_n: Annotated[
+        int, Opt("--verify-n", help="Fresh Monte-Carlo samples to verify the winner.")
+    ] = 20000,
+    max_failure_pct: Annotated[
+        float, Opt("--max-failure-pct", help="Constraint: Monte-Carlo failure rate [%].")
+    ] = 1.0,
+    workers: Annotated[
+        int | None, Opt("--workers", help="Local threads (default: the available cores).")
+    ] = None,
+    scheduler: Annotated[
+        str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
+    ] = None,
+    settle_window: Annotated[
+        float, Opt("--settle-window", help="Simulated time after the planned move [s].")
+    ] = 10.0,
+    final_error_deg: Annotated[
+        F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
+    ] = None,
+    overshoot_deg: Annotated[
+        F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
+    ] = None,
+    transmit_deg: Annotated[
+        F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
+    ] = None,
+    inhibit_deg: Annotated[
+        F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
+    ] = None,
+    band_deg: Annotated[
+        F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")
+    ] = None,
+    max_overshoot_pct: Annotated[
+        F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
+    ] = None,
+    max_transmit_s: Annotated[
+        F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")
+    ] = None,
+    write_profile: Annotated[
+        Path | None,
+        Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
+    ] = None,
+    plot: PlotOpt = None,
+    profile: ProfileOpt = None,
+    json: JsonOpt = False,
+) -> None:
+    """Tune the loop (controller kind and gains, accumulated-error limit, trajectory limits):
+    minimise the mean time to transmit over representative moves subject to the Monte-Carlo
+    failure rate against the physical specs (nonlinear plant, every effect, default spread),
+    then verify the winner on a fresh larger sample with a 95 % confidence interval."""
+    from ..design.specs import PhysicalSpecs
+    from ..design.tune import tune as run_tune
+    from ..design.tune import write_profile as write_loop
+
+    prof = get_profile(profile)
+    given = {
+        "final_error_deg": final_error_deg,
+        "overshoot_deg": overshoot_deg,
+        "transmit_deg": transmit_deg,
+        "inhibit_deg": inhibit_deg,
+        "band_deg": band_deg,
+        "max_overshoot_pct": max_overshoot_pct,
+        "max_transmit_s": max_transmit_s,
+    }
+    overrides = {SPEC_OPTIONS[k]: v for k, v in given.items() if v is not None}
+    specs = PhysicalSpecs.from_profile(prof, **overrides)
+    if not (0 < max_failure_pct < 100):
+        raise ConfigError(
+            f"--max-failure-pct must be within 0..100 (exclusive), got {max_failure_pct:g}"
+        )
+    if write_profile is not None:
+        check_out_path(write_profile, "--write-profile")
+    kw = dict(
+        budget=budget,
+        seed=seed,
+        n=n,
+        verify_n=verify_n,
+        max_failure_rate=max_failure_pct / 100.0,
+        specs=specs,
+        profile=prof,
+        settle_window_s=settle_window,
+        workers=workers,
+        scheduler=scheduler,
+    )
+    show = not json or sys.stderr.isatty()
+    t0 = time.perf_counter()
+    if show:
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+        bar = Progress(
+            "[progress.description]{task.description}",
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=stderr,
+            transient=json,
+        )
+        tasks: dict[str, int] = {}
+
+        def progress(stage: str, done: int, total: int) -> None:
+            # starts with the first finished trial, after every input was validated
+            if not tasks:
+                bar.start()
+            if stage not in tasks:
+                tasks[stage] = bar.add_task(stage, total=total)
+            bar.update(tasks[stage], completed=done, total=total)
+
+        try:
+            result = run_tune(**kw, progress=progress)
+        finally:
+            bar.stop()
+    else:
+        result = run_tune(**kw)
+    elapsed = time.perf_counter() - t0
+    if write_profile is not None:
+        write_loop(result, write_profile, profile)
+    if plot is not None:
+        from ..figures.tune import write_tune_figure
+
+        write_tune_figure(result, plot)
+    if json:
+        emit_json(result.to_dict())
+        return
+    _print(result.to_dict(), prof.name)
+    stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
+    for path in (write_profile, plot):
+        if path is not None:
+            stdout.print(f"wrote {path}")
+
+
+def _rate(r: float, ci=None) -> str:
+    s = f"{100 * r:.2f} %"
+    if ci is not None:
+        s += f" [{100 * ci[0]:.2f}, {100 * ci[1]:.2f}]"
+    return s
+
+
+def _print(d: dict, profile_name: str) -> None:
+    lim = d["max_failure_rate"]
+    if d["verified"]:
+        head = f"tuned loop ({profile_name}): passes, verified on {d['verify_n']} fresh samples"
+    elif d["feasible"]:
+        head = "tuned loop: met the limit on the tuning sample but NOT on the verification"
+    else:
+        head = f"NO candidate met the failure limit of {_rate(lim)}: lowest failure rate shown"
+    t = Table(title=head, header_style="bold")
+    for col in ("loop", "time to transmit [s]", "failure rate [95 % CI]", "failures by spec"):
+        t.add_column(col)
+    for name, row in (("tuned", d), ("thesis (baseline)", d["baseline"])):
+        spec = ", ".join(f"{k} {v}" for k, v in row["by_spec"].items() if k != "any")
+        t.add_row(
+            f"{name}: {row['label']}",
+            fmt(row["objective_s"]),
+            _rate(row["failure_rate"], row["failure_rate_ci95"]),
+            spec,
+        )
+    stdout.print(t)
+    if d["improvement_pct"] is not None:
+        stdout.print(f"time to transmit {d['improvement_pct']:.1f} % below the thesis's loop")
+    m = Table(title="tuned loop on the representative moves (nominal plant)", header_style="bold")
+    for col in ("move [deg]", "transmit [s]", "settle [s]", "overshoot [deg]", "final [deg]"):
+        m.add_column(col, justify="right")
+    for row in d["moves"]:
+        m.add_row(
+            f"{row['start_deg']:g} -> {row['target_deg']:g}",
+            *(
+                fmt(row[k]) if row[k] is not None else "not reached"
+                for k in (
+                    "time_to_transmit_s",
+                    "settling_abs_s",
+                    "overshoot_deg",
+                    "final_error_deg",
+                )
+            ),
+        )
+    stdout.print(m)
+    p = Table(title="Pareto front (tuning sample)", header_style="bold")
+    for col in ("trial", "time to transmit [s]", "failure rate", "loop"):
+        p.add_column(col)
+    for row in d["pareto"]:
+        p.add_row(
+            str(row["number"]), fmt(row["objective_s"]), _rate(row["failure_rate"]), row["label"]
+        )
+    stdout.print(p)

@@ -1,0 +1,497 @@
+"""Robust automatic design of the elevation loop (``vsatctl tune``, issue 15).
+
+The objective is the mean time to transmit over the representative moves
+(:data:`~vsatctl.design.evaluate.REPRESENTATIVE_MOVES_DEG`, nominal plant), minimised subject
+to the Monte-Carlo failure rate against the physical specs (:mod:`.specs`) being at most
+``max_failure_rate`` on ``n`` samples of the default spread (nonlinear plant, every hardware
+effect, gravity through the linkage, correction 1.5).  Every candidate sees the same samples
+(common random numbers), so two candidates differ by their loops, not by their luck.
+
+The optimiser is Optuna's TPE sampler with its constraint handling (c-TPE): it is well kept,
+handles the conditional space (a derivative gain exists only for PID kinds, trajectory limits
+only with a trajectory) natively, and with a seed and sequential trials it is deterministic,
+so the same command gives the same result.  (scipy.optimize has no method for a mixed,
+conditional, noisy-but-deterministic black box under a constraint; differential evolution
+would need several times the budget.)  The thesis's loop is the first trial.
+
+The winner is the feasible trial with the lowest objective; it is re-verified on a fresh,
+larger sample (a different seed stream), with the Wilson score 95 % interval of its failure
+rate (scipy.stats.binomtest; Wilson rather than Clopper-Pearson because it is not
+conservative by construction and its coverage is close to 95 % at small rates).  If the
+winner fails its verification, the next feasible trials are verified, up to
+``max_verifications`` in all.  The baseline (the thesis's loop) is judged on the same moves
+and the same verification sample.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import ConfigError, is_number
+from ..profile import Profile, load_profile
+from ..sim.batch import default_workers, warm_up
+from ..sim.montecarlo import SpreadSpec
+from .evaluate import (
+    REPRESENTATIVE_MOVES_DEG,
+    MovesOutcome,
+    SampleOutcome,
+    evaluate_moves,
+    evaluate_sample,
+)
+from .space import BASELINE, BASELINE_PARAMS, SEARCH_SPACE, Dim, Loop, loop_from_params
+from .specs import PhysicalSpecs
+
+DEFAULT_BUDGET = 200
+DEFAULT_N = 1000
+DEFAULT_VERIFY_N = 20_000
+DEFAULT_MAX_FAILURE_RATE = 0.01
+
+Progress = Callable[[str, int, int], None]
+
+
+def wilson_ci95(failures: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial rate (scipy.stats.binomtest)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(failures), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+# --- where the chunks run --------------------------------------------------------------------
+def _dask_client(scheduler):
+    try:
+        from distributed import Client
+    except ImportError:  # pragma: no cover - dask is in the 'distributed' and 'test' extras
+        raise ConfigError(
+            "--scheduler needs Dask: pip install 'vsatctl[distributed]' (dask[distributed])"
+        ) from None
+    if isinstance(scheduler, Client):
+        return scheduler, False
+    if not isinstance(scheduler, str) or not scheduler.strip():
+        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got {scheduler!r}")
+    try:
+        return Client(scheduler, timeout="10s"), True
+    except (OSError, TimeoutError, ValueError) as err:
+        raise ConfigError(
+            f"cannot connect to the Dask scheduler {scheduler!r} (expected tcp://HOST:PORT): {err}"
+        ) from None
+
+
+@contextmanager
+def chunk_mapper(workers: int | None = None, scheduler=None) -> Iterator[Callable]:
+    """``mapper(fn, tasks) -> [fn(t) for t in tasks]`` on local threads or a Dask cluster."""
+    if scheduler is not None:
+        client, own = _dask_client(scheduler)
+        try:
+
+            def dask_map(fn, tasks):
+                futures = client.map(fn, tasks, pure=False)
+                return client.gather(futures)
+
+            yield dask_map
+        finally:
+            if own:
+                client.close()
+        return
+    workers = default_workers() if workers is None else workers
+    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
+        raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
+    warm_up()
+    if workers == 1:
+        yield lambda fn, tasks: [fn(t) for t in tasks]
+        return
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        yield lambda fn, tasks: list(pool.map(fn, tasks))
+
+
+# --- results ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Trial:
+    """One evaluated candidate (rates on the tuning sample)."""
+
+    number: int
+    params: dict
+    loop: Loop
+    objective_s: float
+    failure_rate: float
+    by_spec: dict
+
+    def feasible(self, limit: float) -> bool:
+        return self.failure_rate <= limit
+
+    def to_dict(self, limit: float) -> dict:
+        return {
+            "number": self.number,
+            "objective_s": self.objective_s,
+            "failure_rate": self.failure_rate,
+            "feasible": self.feasible(limit),
+            "by_spec": self.by_spec,
+            "params": self.params,
+            "label": self.loop.label(),
+        }
+
+
+@dataclass(frozen=True)
+class Verified:
+    """A loop on the representative moves and on the verification sample."""
+
+    loop: Loop
+    moves: MovesOutcome
+    sample: SampleOutcome
+
+    @property
+    def ci95(self) -> tuple[float, float]:
+        return wilson_ci95(self.sample.count, self.sample.n)
+
+    def to_dict(self) -> dict:
+        return {
+            "loop": self.loop.to_dict(),
+            "label": self.loop.label(),
+            "objective_s": self.moves.objective_s,
+            "failure_rate": self.sample.rate,
+            "failure_rate_ci95": list(self.ci95),
+            "by_spec": self.sample.by_spec(),
+            "windup": int(self.sample.windup.sum()),
+            "summary": self.sample.summary(),
+            "moves": self.moves.to_dict()["moves"],
+        }
+
+
+@dataclass(frozen=True)
+class TuneResult:
+    """The outcome of a tuning run; ``to_dict()`` is the CLI's JSON."""
+
+    winner: Verified
+    winner_trial: int
+    feasible: bool
+    verified: bool
+    baseline: Verified
+    trials: tuple[Trial, ...]
+    verifications: tuple[dict, ...]
+    config: dict
+
+    @property
+    def limit(self) -> float:
+        return self.config["max_failure_rate"]
+
+    def pareto(self) -> list[Trial]:
+        """Trials no other trial beats on both time and failure rate (by objective)."""
+        pts = sorted(self.trials, key=lambda t: (t.objective_s, t.failure_rate, t.number))
+        front, best_rate = [], math.inf
+        for t in pts:
+            if t.failure_rate < best_rate:
+                front.append(t)
+                best_rate = t.failure_rate
+        return front
+
+    def to_dict(self) -> dict:
+        w, b = self.winner.to_dict(), self.baseline.to_dict()
+        gain = 100.0 * (1.0 - w["objective_s"] / b["objective_s"]) if b["objective_s"] else None
+        return {
+            "objective": "mean time to transmit over the representative moves [s]",
+            "objective_s": w["objective_s"],
+            "failure_rate": w["failure_rate"],
+            "failure_rate_ci95": w["failure_rate_ci95"],
+            "ci_method": "wilson",
+            "max_failure_rate": self.limit,
+            "feasible": self.feasible,
+            "verified": self.verified,
+            "improvement_pct": gain,
+            "loop": w["loop"],
+            "label": w["label"],
+            "winner_trial": self.winner_trial,
+            "by_spec": w["by_spec"],
+            "windup": w["windup"],
+            "summary": w["summary"],
+            "moves": w["moves"],
+            "verifications": list(self.verifications),
+            "trials": [t.to_dict(self.limit) for t in self.trials],
+            "pareto": [
+                {
+                    "number": t.number,
+                    "objective_s": t.objective_s,
+                    "failure_rate": t.failure_rate,
+                    "label": t.loop.label(),
+                    "loop": t.loop.to_dict(),
+                }
+                for t in self.pareto()
+            ],
+            "baseline": b,
+            **self.config,
+        }
+
+
+# --- the search ------------------------------------------------------------------------------
+def _suggest(trial, space: tuple[Dim, ...]) -> dict:
+    params: dict = {}
+    for d in space:
+        if not d.applies(params):
+            continue
+        if d.choices is not None:
+            params[d.name] = trial.suggest_categorical(d.name, list(d.choices))
+        else:
+            params[d.name] = trial.suggest_float(d.name, d.low, d.high, log=d.log)
+    return params
+
+
+def _check_int(name: str, v, lo: int, hi: int) -> int:
+    if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi):
+        raise ConfigError(f"{name} must be an integer within {lo}..{hi}, got {v!r}")
+    return v
+
+
+def tune(
+    *,
+    budget: int = DEFAULT_BUDGET,
+    seed: int = 0,
+    n: int = DEFAULT_N,
+    verify_n: int = DEFAULT_VERIFY_N,
+    max_failure_rate: float = DEFAULT_MAX_FAILURE_RATE,
+    specs: PhysicalSpecs | None = None,
+    profile: Profile | None = None,
+    spread: SpreadSpec | None = None,
+    space: tuple[Dim, ...] = SEARCH_SPACE,
+    moves_deg=REPRESENTATIVE_MOVES_DEG,
+    settle_window_s: float = 10.0,
+    workers: int | None = None,
+    scheduler=None,
+    max_verifications: int = 3,
+    progress: Progress | None = None,
+) -> TuneResult:
+    """Find the loop with the shortest mean time to transmit whose Monte-Carlo failure rate
+    stays within ``max_failure_rate``.
+
+    Parameters
+    ----------
+    budget : candidate evaluations (trials), 1 .. 10 000; the thesis's loop is the first.
+    seed : the result depends on it (sampler, tuning and verification samples) and on the
+        other arguments, never on ``workers`` or ``scheduler``.
+    n, verify_n : Monte-Carlo samples per candidate and for the verification.
+    max_failure_rate : the constraint, a fraction (0.01 = 1 %).
+    specs : the physical specs (default: the profile's ``[specs]``).
+    spread : what varies (default: the Monte-Carlo's default spread).
+    space : the search space (default :data:`~vsatctl.design.space.SEARCH_SPACE`).
+    workers, scheduler : local threads, or a Dask scheduler address / ``distributed.Client``.
+    progress : ``progress(stage, done, total)`` with stage "tune" or "verify".
+    """
+    _check_int("budget", budget, 1, 10_000)
+    _check_int("seed", seed, 0, 2**31 - 1)
+    _check_int("n", n, 1, 1_000_000)
+    _check_int("verify_n", verify_n, 1, 10_000_000)
+    _check_int("max_verifications", max_verifications, 1, 100)
+    if not (is_number(max_failure_rate) and 0 < max_failure_rate < 1):
+        raise ConfigError(
+            f"max_failure_rate must be a fraction within 0..1 (exclusive), got {max_failure_rate!r}"
+        )
+    if not (is_number(settle_window_s) and 0 < settle_window_s <= 600):
+        raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
+    prof = profile or load_profile()
+    specs = specs or PhysicalSpecs.from_profile(prof)
+    resolved = (spread or SpreadSpec()).resolve(prof)
+    tune_seed, verify_seed = 2 * seed, 2 * seed + 1  # two disjoint sample streams
+    try:
+        import optuna
+    except ImportError:  # pragma: no cover - a dependency of vsatctl
+        raise ConfigError("vsatctl tune needs optuna: pip install optuna") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    records: list[Trial] = []
+    with chunk_mapper(workers, scheduler) as mapper:
+
+        def judge(loop: Loop, sample_n: int, sample_seed: int) -> SampleOutcome:
+            return evaluate_sample(
+                loop,
+                prof,
+                specs,
+                n=sample_n,
+                seed=sample_seed,
+                spread=resolved,
+                mapper=mapper,
+                settle_window_s=settle_window_s,
+            )
+
+        def moves(loop: Loop) -> MovesOutcome:
+            return evaluate_moves(
+                loop,
+                prof,
+                specs,
+                moves_deg=moves_deg,
+                settle_window_s=settle_window_s,
+                workers=1 if workers is None else workers,
+            )
+
+        def objective(trial) -> float:
+            params = _suggest(trial, space)
+            loop = loop_from_params(params, space=space)
+            obj = moves(loop).objective_s
+            s = judge(loop, n, tune_seed)
+            trial.set_user_attr("constraint", s.rate - max_failure_rate)
+            records.append(Trial(trial.number, params, loop, obj, s.rate, s.by_spec()))
+            if progress is not None:
+                progress("tune", len(records), budget)
+            return obj
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # Optuna's ExperimentalWarning (constraints, group)
+            sampler = optuna.samplers.TPESampler(
+                seed=seed,
+                multivariate=True,
+                group=True,
+                n_startup_trials=max(5, min(20, budget // 5)),
+                constraints_func=lambda t: (t.user_attrs["constraint"],),
+            )
+            study = optuna.create_study(direction="minimize", sampler=sampler)
+            names = {d.name for d in space}
+            study.enqueue_trial({k: v for k, v in BASELINE_PARAMS.items() if k in names})
+            study.optimize(objective, n_trials=budget, n_jobs=1, catch=())
+        feasible = sorted(
+            (t for t in records if t.feasible(max_failure_rate)),
+            key=lambda t: (t.objective_s, t.number),
+        )
+        # no feasible trial: the lowest failure rate is the best there is (reported as such)
+        ranked = feasible or sorted(records, key=lambda t: (t.failure_rate, t.objective_s))
+        tries = ranked[:max_verifications] if feasible else ranked[:1]
+        steps = len(tries) + 1
+        done = 0
+        verifications: list[dict] = []
+        winner = winner_trial = None
+        verified = False
+        for t in tries:
+            v = Verified(t.loop, moves(t.loop), judge(t.loop, verify_n, verify_seed))
+            done += 1
+            if progress is not None:
+                progress("verify", done, steps)
+            verifications.append(
+                {
+                    "trial": t.number,
+                    "failure_rate": v.sample.rate,
+                    "failure_rate_ci95": list(v.ci95),
+                }
+            )
+            if winner is None or v.sample.rate < winner.sample.rate:
+                winner, winner_trial = v, t.number
+            if feasible and v.sample.rate <= max_failure_rate:
+                winner, winner_trial, verified = v, t.number, True
+                break
+        baseline = Verified(BASELINE, moves(BASELINE), judge(BASELINE, verify_n, verify_seed))
+        if progress is not None:
+            progress("verify", steps, steps)
+    config = {
+        "budget": budget,
+        "seed": seed,
+        "n": n,
+        "verify_n": verify_n,
+        "max_failure_rate": max_failure_rate,
+        "settle_window_s": settle_window_s,
+        "optimizer": f"optuna {optuna.__version__} TPESampler(multivariate, constraints)",
+        "specs": specs.to_dict(),
+        "search_space": [d.to_dict() for d in space],
+        "representative_moves_deg": [list(m) for m in moves_deg],
+        "profile": prof.name,
+    }
+    return TuneResult(
+        winner=winner,
+        winner_trial=winner_trial,
+        feasible=bool(feasible),
+        verified=verified,
+        baseline=baseline,
+        trials=tuple(records),
+        verifications=tuple(verifications),
+        config=config,
+    )
+
+
+# --- the winning loop in a profile copy ------------------------------------------------------
+def loop_table(loop: Loop) -> dict:
+    """The loop as a TOML table (``[loop]`` with ``plant`` and the sub-tables ``controller``,
+    ``trajectory`` (absent: no trajectory) and ``effects``, each with the field names of
+    ControllerSpec, TrajectorySpec and HardwareEffects; None values are left out)."""
+
+    def clean(d: dict) -> dict:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items() if v is not None}
+
+    out: dict = {"plant": loop.plant, "controller": clean(loop.controller.to_dict())}
+    if loop.trajectory is not None:
+        out["trajectory"] = clean(loop.trajectory.to_dict())
+    out["effects"] = clean(loop.effects.to_dict())
+    return out
+
+
+def loop_from_table(table: dict) -> Loop:
+    """The inverse of :func:`loop_table` (unknown fields are errors, named)."""
+    from ..control.pid import ControllerSpec
+    from ..control.trajectory import TrajectorySpec
+    from ..plant.effects import HardwareEffects
+
+    extra = set(table) - {"plant", "controller", "trajectory", "effects"}
+    if extra:
+        raise ConfigError(f"[loop]: unknown key(s) {', '.join(sorted(extra))}")
+    try:
+        c = dict(table.get("controller", {}))
+        for k in ("lead", "notch", "notch_poles", "lpf"):
+            if k in c:
+                c[k] = tuple(c[k])
+        ctrl = ControllerSpec(**c)
+        tr = TrajectorySpec(**table["trajectory"]) if "trajectory" in table else None
+        fx = HardwareEffects(**table.get("effects", {}))
+    except TypeError as err:
+        raise ConfigError(f"[loop]: {err}") from None
+    return Loop(ctrl, tr, plant=table.get("plant", "nonlinear"), effects=fx)
+
+
+def write_profile(result: TuneResult, path: str | Path, source: str | Path | None = None) -> Path:
+    """Write a copy of the profile (``source``, default the built-in one) with the winning
+    loop as its ``[loop]`` table, comments kept (tomlkit)."""
+    import tomlkit
+
+    from ..profile import builtin_profile_text
+
+    text = builtin_profile_text() if source is None else Path(source).read_text("utf-8")
+    doc = tomlkit.parse(text)
+    w = result.winner
+    tbl = tomlkit.table()
+    tbl.comment(
+        f"written by vsatctl tune (seed {result.config['seed']}, budget "
+        f"{result.config['budget']}): mean time to transmit {w.moves.objective_s:.3f} s, "
+        f"failure rate {100 * w.sample.rate:.2f} % of {w.sample.n}"
+    )
+    data = loop_table(w.loop)
+    for key, value in data.items():
+        if isinstance(value, dict):
+            sub = tomlkit.table()
+            for k, v in value.items():
+                sub.add(k, v)
+            tbl.add(key, sub)
+        else:
+            tbl.add(key, value)
+    if "loop" in doc:
+        doc["loop"] = tbl
+    else:
+        doc.add(tomlkit.nl())
+        doc.add("loop", tbl)
+    out = Path(path)
+    try:
+        out.write_text(tomlkit.dumps(doc), "utf-8")
+    except OSError as err:
+        raise ConfigError(f"--write-profile {out}: cannot write ({err.strerror})") from None
+    return out
+
+
+__all__ = [
+    "DEFAULT_BUDGET",
+    "DEFAULT_MAX_FAILURE_RATE",
+    "DEFAULT_N",
+    "DEFAULT_VERIFY_N",
+    "TuneResult",
+    "chunk_mapper",
+    "loop_from_table",
+    "loop_table",
+    "tune",
+    "wilson_ci95",
+    "write_profile",
+]
