@@ -197,8 +197,10 @@ def _print(d: dict, profile_name: str) -> None:
             spec,
         )
     stdout.print(t)
-    if d["improvement_pct"] is not None:
-        stdout.print(f"time to transmit {d['improvement_pct']:.1f} % below the thesis's loop")
+    gain = d["improvement_pct"]
+    if gain is not None:
+        side = "below" if gain >= 0 else "above"
+        stdout.print(f"mean time to transmit {abs(gain):.1f} % {side} the thesis's loop's")
     m = Table(title="tuned loop on the representative moves (nominal plant)", header_style="bold")
     for col in ("move [deg]", "transmit [s]", "settle [s]", "overshoot [deg]", "final [deg]"):
         m.add_column(col, justify="right")

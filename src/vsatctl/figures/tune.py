@@ -19,7 +19,7 @@ def plot_tune(result):
     ok = rate <= lim * 100.0
     ax.scatter(rate[~ok], obj[~ok], s=14, color="0.6", label="candidate over the limit")
     ax.scatter(rate[ok], obj[ok], s=18, color="C0", label="candidate within the limit")
-    front = result.pareto()
+    front = sorted(result.pareto(), key=lambda t: t.failure_rate)
     ax.step(
         [t.failure_rate * 100.0 for t in front],
         [t.objective_s for t in front],
@@ -30,7 +30,8 @@ def plot_tune(result):
     )
     ax.axvline(lim * 100.0, color="C3", ls="--", lw=1.2, label=f"limit {100 * lim:g} %")
     b, w = result.baseline, result.winner
-    for v, name, color in ((b, "thesis loop", "C1"), (w, "tuned (verified)", "C2")):
+    tuned = "tuned (verified)" if result.verified else "tuned (NOT verified)"
+    for v, name, color in ((b, "thesis loop", "C1"), (w, tuned, "C2")):
         lo, hi = v.ci95
         r = v.sample.rate * 100.0
         ax.errorbar(
