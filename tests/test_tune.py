@@ -212,3 +212,43 @@ def test_cli_json_contract_plot_and_profile(capsys, tmp_path):
 def test_cli_bad_options_exit_2_with_one_line(capsys, args, text):
     code, out, err = run(capsys, "tune", *args)
     assert code == 2 and text in err and len(err.strip().splitlines()) == 1
+
+
+def test_cli_scheduler_gives_the_local_result(capsys):
+    distributed = pytest.importorskip("distributed")
+    args = ["tune", "--budget", "2", "--n", "256", "--verify-n", "256", "--seed", "3", "--json"]
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        dashboard_address=None,
+    ) as cluster:
+        code, out, err = run(capsys, *args, "--scheduler", cluster.scheduler_address)
+    assert code == 0, err
+    code, local, _ = run(capsys, *args)
+    assert out == local
+    code, _, err = run(capsys, *args, "--scheduler", "   ")
+    assert code == 2 and "scheduler must be an address" in err
+
+
+def test_subprocess_smoke():
+    import subprocess
+    import sys
+
+    cmd = [
+        sys.executable,
+        "-m",
+        "vsatctl",
+        "tune",
+        "--budget",
+        "1",
+        "--n",
+        "256",
+        "--verify-n",
+        "256",
+        "--json",
+    ]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["trials"][0]["params"] == BASELINE_PARAMS
