@@ -252,3 +252,21 @@ def test_subprocess_smoke():
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert json.loads(p.stdout)["trials"][0]["params"] == BASELINE_PARAMS
+
+
+def test_physical_montecarlo_reports_per_spec_any_and_db():
+    from vsatctl.design.evaluate import run_physical_montecarlo
+
+    d = run_physical_montecarlo(256, seed=1, workers=1).to_dict(SPECS)
+    f = d["failures"]
+    assert set(f["by_spec"]) == {"final_error", "overshoot", "time_to_transmit", "settling", "any"}
+    assert f["by_spec"]["any"] == f["count"] <= 256  # never the sum of the columns
+    assert f["rate_ci95"][0] <= f["rate"] <= f["rate_ci95"][1]
+    for k in ("overshoot_db", "final_error_db", "time_to_transmit_s", "inhibit_s"):
+        assert k in d["summary"]
+    # dB follows deg through the beam model: the extremes map onto each other (monotone map)
+    s = d["summary"]
+    for q in ("min", "max"):
+        assert s["overshoot_db"][q] == pytest.approx(SPECS.beam.loss_db(s["overshoot_deg"][q]))
+    with pytest.raises(ConfigError, match="n must be an integer"):
+        run_physical_montecarlo(0)

@@ -18,19 +18,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant.disturbances import Disturbances
-from ..profile import Profile
+from ..profile import Profile, load_profile
 from ..sim.batch import simulate_batch
 from ..sim.montecarlo import (
     BLOCK,
     SAMPLED_PARAMS,
     FailureSpecs,
     MonteCarloJob,
+    SpreadSpec,
     move_time_s,
     sample,
 )
-from .space import Loop
+from .space import BASELINE, Loop
 from .specs import PhysicalSpecs, SpecEvaluation, evaluate_series
 
 #: The representative moves of the objective [deg]: small (2 deg) and large, up and down, at
@@ -52,7 +54,9 @@ SERIES_CHUNK = 128
 #: metrics a Monte-Carlo chunk sends back
 KEPT = (
     "final_error_deg",
+    "final_error_db",
     "overshoot_deg",
+    "overshoot_db",
     "time_to_transmit_s",
     "inhibit_s",
     "settling_abs_s",
@@ -288,6 +292,34 @@ class SampleOutcome:
             }
         return out
 
+    def to_dict(self, specs: PhysicalSpecs | None = None) -> dict:
+        """``failures`` (count, rate, its Wilson 95 % interval, ``by_spec`` with ``any``),
+        ``windup`` (runs whose calculated input exceeded the windup level: reported, not
+        failed) and ``summary`` (per metric, in deg, dB and s)."""
+        f = {
+            "count": self.count,
+            "rate": self.rate,
+            "rate_ci95": list(wilson_ci95(self.count, self.n)),
+            "by_spec": self.by_spec(),
+        }
+        if specs is not None:
+            f["specs"] = specs.describe()
+        return {
+            "n": self.n,
+            "seed": self.seed,
+            "failures": f,
+            "windup": int(np.count_nonzero(self.windup)),
+            "summary": self.summary(),
+        }
+
+
+def wilson_ci95(failures: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial rate (scipy.stats.binomtest)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(failures), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
 
 MapFn = Callable[[Callable, list], list]
 
@@ -322,6 +354,50 @@ def evaluate_sample(
     )
 
 
+def run_physical_montecarlo(
+    n: int,
+    *,
+    loop: Loop = BASELINE,
+    seed: int = 0,
+    specs: PhysicalSpecs | None = None,
+    profile: Profile | None = None,
+    spread: SpreadSpec | None = None,
+    settle_window_s: float = 10.0,
+    workers: int | None = None,
+    scheduler=None,
+) -> SampleOutcome:
+    """A Monte-Carlo of ``loop`` (default: the thesis's) judged against the physical specs:
+    the same samples as ``run_montecarlo(n, seed=seed)`` (its sampler, its default spread),
+    failures per spec and "any", and the distributions in deg and dB.
+
+    Examples
+    --------
+    >>> r = run_physical_montecarlo(256, seed=1)
+    >>> sorted(r.to_dict()["failures"]["by_spec"])[:2]
+    ['any', 'final_error']
+    """
+    from .parallel import chunk_mapper
+
+    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
+        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    prof = profile or load_profile()
+    specs = specs or PhysicalSpecs.from_profile(prof)
+    resolved = (spread or SpreadSpec()).resolve(prof)
+    with chunk_mapper(workers, scheduler) as mapper:
+        return evaluate_sample(
+            loop,
+            prof,
+            specs,
+            n=n,
+            seed=seed,
+            spread=resolved,
+            mapper=mapper,
+            settle_window_s=settle_window_s,
+        )
+
+
 __all__ = [
     "REPRESENTATIVE_MOVES_DEG",
     "ChunkTask",
@@ -331,4 +407,6 @@ __all__ = [
     "evaluate_sample",
     "plan_s",
     "run_chunk_task",
+    "run_physical_montecarlo",
+    "wilson_ci95",
 ]

@@ -27,15 +27,12 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable, Iterator
-from concurrent.futures import ThreadPoolExecutor
-from contextlib import contextmanager
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, is_number
 from ..profile import Profile, load_profile
-from ..sim.batch import default_workers, warm_up
 from ..sim.montecarlo import SpreadSpec
 from .evaluate import (
     REPRESENTATIVE_MOVES_DEG,
@@ -43,7 +40,9 @@ from .evaluate import (
     SampleOutcome,
     evaluate_moves,
     evaluate_sample,
+    wilson_ci95,
 )
+from .parallel import chunk_mapper
 from .space import BASELINE, BASELINE_PARAMS, SEARCH_SPACE, Dim, Loop, loop_from_params
 from .specs import PhysicalSpecs
 
@@ -53,61 +52,6 @@ DEFAULT_VERIFY_N = 20_000
 DEFAULT_MAX_FAILURE_RATE = 0.01
 
 Progress = Callable[[str, int, int], None]
-
-
-def wilson_ci95(failures: int, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a binomial rate (scipy.stats.binomtest)."""
-    from scipy.stats import binomtest
-
-    ci = binomtest(int(failures), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
-    return float(ci.low), float(ci.high)
-
-
-# --- where the chunks run --------------------------------------------------------------------
-def _dask_client(scheduler):
-    try:
-        from distributed import Client
-    except ImportError:  # pragma: no cover - dask is in the 'distributed' and 'test' extras
-        raise ConfigError(
-            "--scheduler needs Dask: pip install 'vsatctl[distributed]' (dask[distributed])"
-        ) from None
-    if isinstance(scheduler, Client):
-        return scheduler, False
-    if not isinstance(scheduler, str) or not scheduler.strip():
-        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got {scheduler!r}")
-    try:
-        return Client(scheduler, timeout="10s"), True
-    except (OSError, TimeoutError, ValueError) as err:
-        raise ConfigError(
-            f"cannot connect to the Dask scheduler {scheduler!r} (expected tcp://HOST:PORT): {err}"
-        ) from None
-
-
-@contextmanager
-def chunk_mapper(workers: int | None = None, scheduler=None) -> Iterator[Callable]:
-    """``mapper(fn, tasks) -> [fn(t) for t in tasks]`` on local threads or a Dask cluster."""
-    if scheduler is not None:
-        client, own = _dask_client(scheduler)
-        try:
-
-            def dask_map(fn, tasks):
-                futures = client.map(fn, tasks, pure=False)
-                return client.gather(futures)
-
-            yield dask_map
-        finally:
-            if own:
-                client.close()
-        return
-    workers = default_workers() if workers is None else workers
-    if not (isinstance(workers, int) and not isinstance(workers, bool) and workers >= 1):
-        raise ConfigError(f"workers must be an integer >= 1, got {workers!r}")
-    warm_up()
-    if workers == 1:
-        yield lambda fn, tasks: [fn(t) for t in tasks]
-        return
-    with ThreadPoolExecutor(max_workers=workers) as pool:
-        yield lambda fn, tasks: list(pool.map(fn, tasks))
 
 
 # --- results ---------------------------------------------------------------------------------
