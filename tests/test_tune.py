@@ -207,6 +207,7 @@ def test_cli_json_contract_plot_and_profile(capsys, tmp_path):
         (["--budget", "0"], "budget must be an integer within 1..10000"),
         (["--band-deg", "-1"], "settling_band_deg must be a number > 0"),
         (["--plot", "x.pdf"], "use .png or .svg"),
+        (["--plant", "rigid"], "plant must be one of"),
     ],
 )
 def test_cli_bad_options_exit_2_with_one_line(capsys, args, text):

@@ -54,6 +54,9 @@ def tune(
     scheduler: Annotated[
         str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
     ] = None,
+    plant: Annotated[
+        str, Opt("--plant", help="Plant of every candidate: nonlinear or flexible.")
+    ] = "nonlinear",
     settle_window: Annotated[
         float, Opt("--settle-window", help="Simulated time after the planned move [s].")
     ] = 10.0,
@@ -121,6 +124,7 @@ def tune(
         specs=specs,
         profile=prof,
         settle_window_s=settle_window,
+        plant=plant,
         workers=workers,
         scheduler=scheduler,
     )
@@ -186,16 +190,21 @@ def _print(d: dict, profile_name: str) -> None:
     else:
         head = f"NO candidate met the failure limit of {_rate(lim)}: lowest failure rate shown"
     t = Table(title=head, header_style="bold")
-    for col in ("loop", "time to transmit [s]", "failure rate [95 % CI]", "failures by spec"):
-        t.add_column(col)
-    for name, row in (("tuned", d), ("thesis (baseline)", d["baseline"])):
-        spec = ", ".join(f"{k} {v}" for k, v in row["by_spec"].items() if k != "any")
-        t.add_row(
-            f"{name}: {row['label']}",
-            fmt(row["objective_s"]),
-            _rate(row["failure_rate"], row["failure_rate_ci95"]),
-            spec,
-        )
+    t.add_column("")
+    t.add_column("tuned")
+    t.add_column("thesis (baseline)")
+    base = d["baseline"]
+    t.add_row("loop", d["label"], base["label"])
+    t.add_row("mean time to transmit [s]", fmt(d["objective_s"]), fmt(base["objective_s"]))
+    t.add_row(
+        f"failure rate, {d['verify_n']} runs [95 % CI]",
+        _rate(d["failure_rate"], d["failure_rate_ci95"]),
+        _rate(base["failure_rate"], base["failure_rate_ci95"]),
+    )
+    for name in d["by_spec"]:
+        label = "failed any spec" if name == "any" else f"failed {name.replace('_', ' ')}"
+        t.add_row(label, str(d["by_spec"][name]), str(base["by_spec"][name]))
+    t.add_row("calculated input above 255 (windup)", str(d["windup"]), str(base["windup"]))
     stdout.print(t)
     gain = d["improvement_pct"]
     if gain is not None:

@@ -32,6 +32,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, is_number
+from ..plant import PLANTS
 from ..profile import Profile, load_profile
 from ..sim.montecarlo import SpreadSpec
 from .evaluate import (
@@ -43,7 +44,7 @@ from .evaluate import (
     wilson_ci95,
 )
 from .parallel import chunk_mapper
-from .space import BASELINE, BASELINE_PARAMS, SEARCH_SPACE, Dim, Loop, loop_from_params
+from .space import BASELINE_PARAMS, SEARCH_SPACE, Dim, Loop, loop_from_params
 from .specs import PhysicalSpecs
 
 DEFAULT_BUDGET = 200
@@ -201,6 +202,7 @@ def tune(
     profile: Profile | None = None,
     spread: SpreadSpec | None = None,
     space: tuple[Dim, ...] = SEARCH_SPACE,
+    plant: str = "nonlinear",
     moves_deg=REPRESENTATIVE_MOVES_DEG,
     settle_window_s: float = 10.0,
     workers: int | None = None,
@@ -221,6 +223,9 @@ def tune(
     specs : the physical specs (default: the profile's ``[specs]``).
     spread : what varies (default: the Monte-Carlo's default spread).
     space : the search space (default :data:`~vsatctl.design.space.SEARCH_SPACE`).
+    plant : the plant every candidate and the baseline run on ("nonlinear", the sweep's, or
+        "flexible"); the effects are the sweep's (every effect, gravity through the linkage,
+        correction 1.5).
     workers, scheduler : local threads, or a Dask scheduler address / ``distributed.Client``.
     progress : ``progress(stage, done, total)`` with stage "tune" or "verify".
     """
@@ -235,6 +240,8 @@ def tune(
         )
     if not (is_number(settle_window_s) and 0 < settle_window_s <= 600):
         raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
+    if plant not in PLANTS:
+        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {plant!r}")
     prof = profile or load_profile()
     specs = specs or PhysicalSpecs.from_profile(prof)
     resolved = (spread or SpreadSpec()).resolve(prof)
@@ -271,7 +278,7 @@ def tune(
 
         def objective(trial) -> float:
             params = _suggest(trial, space)
-            loop = loop_from_params(params, space=space)
+            loop = loop_from_params(params, space=space, plant=plant)
             obj = moves(loop).objective_s
             s = judge(loop, n, tune_seed)
             trial.set_user_attr("constraint", s.rate - max_failure_rate)
@@ -322,7 +329,8 @@ def tune(
             if feasible and v.sample.rate <= max_failure_rate:
                 winner, winner_trial, verified = v, t.number, True
                 break
-        baseline = Verified(BASELINE, moves(BASELINE), judge(BASELINE, verify_n, verify_seed))
+        base = loop_from_params(BASELINE_PARAMS, plant=plant)
+        baseline = Verified(base, moves(base), judge(base, verify_n, verify_seed))
         if progress is not None:
             progress("verify", steps, steps)
     config = {
@@ -332,6 +340,7 @@ def tune(
         "verify_n": verify_n,
         "max_failure_rate": max_failure_rate,
         "settle_window_s": settle_window_s,
+        "plant": plant,
         "optimizer": f"optuna {optuna.__version__} TPESampler(multivariate, constraints)",
         "specs": specs.to_dict(),
         "search_space": [d.to_dict() for d in space],
