@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vsatctl.design.specs import CORE_SPECS, PhysicalSpecs, evaluate_metrics, evaluate_series
 from vsatctl.errors import ConfigError
@@ -221,3 +223,58 @@ def test_batch_metrics_and_the_series_agree_on_a_simulated_move():
         np.testing.assert_allclose(met.metrics[k], ser.metrics[k], rtol=1e-9, atol=1e-9, err_msg=k)
     # the thesis's PI overshoots every one of these moves by more than 0.2 deg
     assert ser.by_spec()["overshoot"] == 3
+
+
+# --- implementation equality: the vectorised evaluator against a plain-Python oracle ----------
+def _oracle(path_bits, start, target, dt, specs):
+    el_t = float(LK.elevation_from_bits(target))
+    e = [float(LK.elevation_from_bits(p, limits="mechanical")) - el_t for p in path_bits]
+    sgn = (target > start) - (target < start)
+    over = max(abs(x) for x in e) if sgn == 0 else max(0.0, max(sgn * x for x in e))
+
+    def settle(outside):
+        idx = [i for i, o in enumerate(outside) if o]
+        if not idx:
+            return 0.0
+        return math.nan if idx[-1] == len(e) - 1 else (idx[-1] + 1) * dt
+
+    return {
+        "final_error_deg": e[-1],
+        "overshoot_deg": over,
+        "time_to_transmit_s": settle([abs(x) >= specs.transmit_error_deg for x in e]),
+        "settling_abs_s": settle([abs(x) > specs.settling_band_deg for x in e]),
+        "inhibit_s": dt * sum(abs(x) > specs.transmit_inhibit_deg for x in e),
+    }
+
+
+LO, HI = (s * LK.units.bits_per_m for s in LK.operating_stroke_range_m)
+row = st.tuples(
+    st.floats(LO, HI),  # start
+    st.floats(LO, HI),  # target
+    st.lists(st.floats(-30.0, 30.0), min_size=1, max_size=30),  # steps of a walk [BITS]
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(rows=st.lists(row, min_size=1, max_size=4), same=st.booleans())
+def test_vectorised_evaluator_equals_the_plain_python_oracle(rows, same):
+    paths, starts, targets = [], [], []
+    for start, target, steps in rows:
+        if same:
+            target = start  # moves of zero length too
+        p = np.clip(target + np.cumsum(steps), LO, HI)  # a walk around the target
+        paths.append(p)
+        starts.append(start)
+        targets.append(target)
+    pos = np.full((len(rows), max(p.size for p in paths)), np.nan)
+    for i, p in enumerate(paths):
+        pos[i, : p.size] = p
+    ev = evaluate_series(pos, starts, targets, dt_s=0.01, specs=SPECS)
+    for i, p in enumerate(paths):
+        ref = _oracle(p.tolist(), starts[i], targets[i], 0.01, SPECS)
+        for k, v in ref.items():
+            got = float(ev.metrics[k][i])
+            if math.isnan(v):
+                assert math.isnan(got), k
+            else:
+                assert got == pytest.approx(v, abs=1e-9), k

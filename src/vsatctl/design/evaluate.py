@@ -271,25 +271,16 @@ class SampleOutcome:
         return out
 
     def summary(self) -> dict:
-        """min / p50 / p95 / max per metric (None where some run never reached it)."""
+        """min / p50 / p95 / max per metric (|final error|); a run that never reached a value
+        sorts last, and a quantile it decides is None ("not reached")."""
         out = {}
         for k, v in self.metrics.items():
-            x = np.abs(v) if k == "final_error_deg" else v
-            if np.any(np.isnan(x)):
-                q = [float(np.nanmin(x)) if np.any(~np.isnan(x)) else None, None, None, None]
-                miss = int(np.count_nonzero(np.isnan(x)))
-                if miss / x.size <= 0.5:
-                    q[1] = float(np.quantile(np.where(np.isnan(x), np.inf, x), 0.5))
-                out[k] = {"min": q[0], "p50": q[1], "p95": None, "max": None, "not_reached": miss}
-                continue
-            p50, p95 = np.quantile(x, [0.5, 0.95])
-            out[k] = {
-                "min": float(np.min(x)),
-                "p50": float(p50),
-                "p95": float(p95),
-                "max": float(np.max(x)),
-                "not_reached": 0,
-            }
+            x = np.where(np.isnan(v), np.inf, np.abs(v) if k.startswith("final_error") else v)
+            with np.errstate(invalid="ignore"):  # inf - inf between two unreached runs
+                q = np.quantile(x, [0.0, 0.5, 0.95, 1.0])
+            vals = [float(y) if np.isfinite(y) else None for y in q]
+            out[k] = dict(zip(("min", "p50", "p95", "max"), vals, strict=True))
+            out[k]["not_reached"] = int(np.count_nonzero(np.isnan(v)))
         return out
 
     def to_dict(self, specs: PhysicalSpecs | None = None) -> dict:
