@@ -94,6 +94,7 @@ def tune(
     failure rate against the physical specs (nonlinear plant, every effect, default spread),
     then verify the winner on a fresh larger sample with a 95 % confidence interval."""
     from ..design.specs import PhysicalSpecs
+    from ..design.tune import profile_has_loop
     from ..design.tune import tune as run_tune
     from ..design.tune import write_profile as write_loop
 
@@ -172,6 +173,12 @@ def tune(
     for path in (write_profile, plot):
         if path is not None:
             stdout.print(f"wrote {path}")
+    if write_profile is not None and not profile_has_loop():
+        stdout.print(
+            "note: this vsatctl's profile model has no [loop] section yet, so the copy is not "
+            "loadable with --profile; its [loop] uses the field names of ControllerSpec, "
+            "TrajectorySpec and HardwareEffects"
+        )
 
 
 def _rate(r: float, ci=None) -> str:

@@ -397,12 +397,21 @@ def loop_from_table(table: dict) -> Loop:
     return Loop(ctrl, tr, plant=table.get("plant", "nonlinear"), effects=fx)
 
 
+def profile_has_loop() -> bool:
+    """Whether the profile model has a ``[loop]`` section (then a written copy is validated
+    as a profile; until then its ``[loop]`` is only read by :func:`loop_from_table`)."""
+    return "loop" in Profile.model_fields
+
+
 def write_profile(result: TuneResult, path: str | Path, source: str | Path | None = None) -> Path:
     """Write a copy of the profile (``source``, default the built-in one) with the winning
-    loop as its ``[loop]`` table, comments kept (tomlkit)."""
+    loop as its ``[loop]`` table, comments kept (tomlkit).  When the profile model has a
+    ``[loop]`` section the copy is validated as a profile before it is written."""
+    import tomllib
+
     import tomlkit
 
-    from ..profile import builtin_profile_text
+    from ..profile import builtin_profile_text, profile_from_dict
 
     text = builtin_profile_text() if source is None else Path(source).read_text("utf-8")
     doc = tomlkit.parse(text)
@@ -428,8 +437,11 @@ def write_profile(result: TuneResult, path: str | Path, source: str | Path | Non
         doc.add(tomlkit.nl())
         doc.add("loop", tbl)
     out = Path(path)
+    text = tomlkit.dumps(doc)
+    if profile_has_loop():
+        profile_from_dict(tomllib.loads(text), source=str(out))
     try:
-        out.write_text(tomlkit.dumps(doc), "utf-8")
+        out.write_text(text, "utf-8")
     except OSError as err:
         raise ConfigError(f"--write-profile {out}: cannot write ({err.strerror})") from None
     return out
@@ -444,6 +456,7 @@ __all__ = [
     "chunk_mapper",
     "loop_from_table",
     "loop_table",
+    "profile_has_loop",
     "tune",
     "wilson_ci95",
     "write_profile",
