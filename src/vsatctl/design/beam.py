@@ -4,8 +4,11 @@ For a uniformly illuminated-to-tapered parabolic reflector the half-power beamwi
 theta_3dB ~ k lambda / D with k ~ 70 deg (the usual rule of thumb for VSAT dishes), and the
 main lobe is close to Gaussian, so a pointing error theta costs
 L = 12 (theta / theta_3dB)^2 dB (3 dB at theta = theta_3dB / 2, the half-power point:
-12 * 0.25 = 3).  The profile's ``[specs]`` section holds the dish diameter, the Tx/Rx bands
-(typical Ku-band values: a profile assumption) and both coefficients.
+12 * 0.25 = 3).  The rule describes the main lobe only (about theta < theta_3dB, where it
+gives up to 12 dB); beyond it the dish is off the satellite and the number only says so (it is
+not clipped: a 4 deg overshoot at 14.5 GHz reads 132 dB).  The profile's ``[specs]`` section
+holds the dish diameter, the Tx/Rx bands (typical Ku-band values: a profile assumption) and
+both coefficients.
 """
 
 from __future__ import annotations
