@@ -147,6 +147,12 @@ class Loop(_Section):
     ki: float | None = Field(default=None, allow_inf_nan=False)
     kd: float | None = Field(default=None, allow_inf_nan=False)
     acc_limit: float | None = Field(default=None, allow_inf_nan=False)
+    lead: tuple[float, float, float] | None = None  # K, z, p
+    notch: tuple[float, float] | None = None  # wn [rad/s], zeta
+    notch_poles: tuple[float, float] | None = None  # n1, n2 [rad/s]
+    lpf: tuple[float, float] | None = None  # wc [rad/s], zeta
+    method: str = "backward_euler"  # discretisation of the lead
+    fixed_point: bool = False
     trajectory: Literal["trapezoid", "none"] = "trapezoid"
     vmax_bits_s: float = Field(default=350.0, allow_inf_nan=False)
     accel_bits_s2: float = Field(default=350.0, allow_inf_nan=False)
@@ -161,6 +167,7 @@ class Loop(_Section):
     integer_pwm: bool = True
     integer_bits: bool = True
     delay: bool = False
+    end_stops: bool = True
     correction: float = Field(default=1.5, allow_inf_nan=False)
     stall_stop_s: float | None = Field(default=None, allow_inf_nan=False)
 
@@ -175,8 +182,14 @@ class Loop(_Section):
         """The :class:`ControllerSpec` of this loop."""
         from .control.pid import ControllerSpec
 
-        gains = {k: getattr(self, k) for k in ("kp", "ki", "kd", "acc_limit")}
-        return ControllerSpec(self.controller, **{k: v for k, v in gains.items() if v is not None})
+        names = ("kp", "ki", "kd", "acc_limit", "lead", "notch", "notch_poles", "lpf")
+        gains = {k: getattr(self, k) for k in names}
+        return ControllerSpec(
+            self.controller,
+            **{k: v for k, v in gains.items() if v is not None},
+            method=self.method,
+            fixed_point=self.fixed_point,
+        )
 
     def trajectory_spec(self):
         """The :class:`TrajectorySpec` of this loop, or None (``trajectory = "none"``)."""
@@ -194,7 +207,7 @@ class Loop(_Section):
 
         names = (
             "saturation current_limit deadzone friction gravity integer_pwm integer_bits delay "
-            "correction stall_stop_s"
+            "end_stops correction stall_stop_s"
         ).split()
         return HardwareEffects(**{k: getattr(self, k) for k in names})
 
@@ -265,6 +278,7 @@ class Firmware(_Section):
     flash_budget_bytes: int = Field(default=16384, gt=0, le=65536)
     ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
     cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
+
 
 class Specs(_Section):
     """Pointing specs in physical units (``vsatctl tune``, :mod:`vsatctl.design.specs`) and the

@@ -361,40 +361,39 @@ def tune(
 
 # --- the winning loop in a profile copy ------------------------------------------------------
 def loop_table(loop: Loop) -> dict:
-    """The loop as a TOML table (``[loop]`` with ``plant`` and the sub-tables ``controller``,
-    ``trajectory`` (absent: no trajectory) and ``effects``, each with the field names of
-    ControllerSpec, TrajectorySpec and HardwareEffects; None values are left out)."""
-
-    def clean(d: dict) -> dict:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items() if v is not None}
-
-    out: dict = {"plant": loop.plant, "controller": clean(loop.controller.to_dict())}
-    if loop.trajectory is not None:
-        out["trajectory"] = clean(loop.trajectory.to_dict())
-    out["effects"] = clean(loop.effects.to_dict())
-    return out
+    """The loop as the profile's flat ``[loop]`` table (:class:`vsatctl.profile.Loop`:
+    ``controller`` is the kind, then the ControllerSpec, TrajectorySpec and HardwareEffects
+    field names; ``trajectory = "none"`` for no trajectory; None values are left out)."""
+    c = loop.controller.to_dict()
+    out: dict = {"controller": c.pop("kind")}
+    out.update(c)
+    if loop.trajectory is None:
+        out["trajectory"] = "none"
+    else:
+        out["trajectory"] = "trapezoid"
+        out.update(loop.trajectory.to_dict())
+    out["plant"] = loop.plant
+    out.update(loop.effects.to_dict())
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items() if v is not None}
 
 
 def loop_from_table(table: dict) -> Loop:
-    """The inverse of :func:`loop_table` (unknown fields are errors, named)."""
-    from ..control.pid import ControllerSpec
-    from ..control.trajectory import TrajectorySpec
-    from ..plant.effects import HardwareEffects
+    """The inverse of :func:`loop_table`, validated as the profile's ``[loop]`` (unknown
+    fields are errors, named)."""
+    from pydantic import ValidationError
 
-    extra = set(table) - {"plant", "controller", "trajectory", "effects"}
-    if extra:
-        raise ConfigError(f"[loop]: unknown key(s) {', '.join(sorted(extra))}")
+    from ..profile import Loop as ProfileLoop
+
     try:
-        c = dict(table.get("controller", {}))
-        for k in ("lead", "notch", "notch_poles", "lpf"):
-            if k in c:
-                c[k] = tuple(c[k])
-        ctrl = ControllerSpec(**c)
-        tr = TrajectorySpec(**table["trajectory"]) if "trajectory" in table else None
-        fx = HardwareEffects(**table.get("effects", {}))
+        f = ProfileLoop(**table).scenario_fields()
+    except ValidationError as err:
+        e = err.errors()[0]
+        where = ".".join(str(p) for p in e["loc"])
+        what = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
+        raise ConfigError(f"[loop].{where}: {what}") from None
     except TypeError as err:
         raise ConfigError(f"[loop]: {err}") from None
-    return Loop(ctrl, tr, plant=table.get("plant", "nonlinear"), effects=fx)
+    return Loop(f["controller"], f["trajectory"], plant=f["plant"], effects=f["effects"])
 
 
 def profile_has_loop() -> bool:
