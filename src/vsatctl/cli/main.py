@@ -7,24 +7,86 @@ import sys
 from typing import Annotated
 
 import typer
+from typer._click.utils import make_default_short_help
 from typer.core import TyperGroup
 
 from ..errors import VsatctlError
 
-#: command -> (module, attribute, "group" | "command"), in the order ``--help`` lists them.
-#: Modules are imported when their command runs, so a command pays only for what it uses.
-COMMANDS: dict[str, tuple[str, str, str]] = {
-    "report": ("report_cmd", "report", "command"),
-    "profile": ("profile_cmd", "app", "group"),
-    "kinematics": ("kinematics_cmd", "app", "group"),
-    "point": ("point_cmd", "point", "command"),
-    "simulate": ("simulate_cmd", "simulate", "command"),
-    "analyze": ("analyze_cmd", "analyze", "command"),
-    "filter": ("filter_cmd", "app", "group"),
-    "identify": ("identify_cmd", "app", "group"),
-    "montecarlo": ("montecarlo_cmd", "montecarlo", "command"),
-    "bench": ("bench_cmd", "bench", "command"),
-    "serve": ("serve_cmd", "serve", "command"),
+#: command -> (module, attribute, "group" | "command", one-line help), in the order ``--help``
+#: lists them.  Modules are imported when their command runs, so a command pays only for what
+#: it uses and ``vsatctl --help`` imports none of them (a test keeps the help lines equal to the
+#: commands' own).
+COMMANDS: dict[str, tuple[str, str, str, str]] = {
+    "report": (
+        "report_cmd",
+        "report",
+        "command",
+        "Write DIR/index.html (figures in DIR/fig) and DIR/report.json: the whole design study.",
+    ),
+    "profile": (
+        "profile_cmd",
+        "app",
+        "group",
+        "Show or export the antenna profile.",
+    ),
+    "kinematics": (
+        "kinematics_cmd",
+        "app",
+        "group",
+        "Stroke <-> BITS <-> elevation: one pose, or the full-range table and figures.",
+    ),
+    "point": (
+        "point_cmd",
+        "point",
+        "command",
+        "Point at a geostationary satellite: azimuth, elevation, skew, stroke and BITS.",
+    ),
+    "simulate": (
+        "simulate_cmd",
+        "simulate",
+        "command",
+        "Simulate a closed-loop elevation move with the real hardware effects.",
+    ),
+    "analyze": (
+        "analyze_cmd",
+        "analyze",
+        "command",
+        "Root locus, eigenvalues, step characteristics, margins, Pade delay and z-plane "
+        "poles of one loop -- or, with --thesis-tables, every thesis table recomputed.",
+    ),
+    "filter": (
+        "filter_cmd",
+        "app",
+        "group",
+        "Notch and 2nd-order low-pass filters: continuous G(s) and the backward-Euler "
+        "difference equation (b, a with a[0] = 1).",
+    ),
+    "identify": (
+        "identify_cmd",
+        "app",
+        "group",
+        "Identify model parameters from logged CSV data (open-loop step, feedhorn mode, "
+        "dead zone, noise spectrum).",
+    ),
+    "montecarlo": (
+        "montecarlo_cmd",
+        "montecarlo",
+        "command",
+        "Monte-Carlo robustness: simulate N sampled scenarios, report distributions, "
+        "failures against the specs and the worst cases.",
+    ),
+    "bench": (
+        "bench_cmd",
+        "bench",
+        "command",
+        "Benchmark the simulator: one move against python-control, batch throughput, memory.",
+    ),
+    "serve": (
+        "serve_cmd",
+        "serve",
+        "command",
+        "Run the antenna as a Hamlib rotctld positioner (rotctl -m 2, Gpredict) in real time.",
+    ),
 }
 
 
@@ -37,7 +99,7 @@ class LazyGroup(TyperGroup):
     def get_command(self, ctx: typer.Context, name: str):
         if name not in COMMANDS:
             return None
-        module, attr, kind = COMMANDS[name]
+        module, attr, kind, _help = COMMANDS[name]
         obj = getattr(importlib.import_module(f"{__package__}.{module}"), attr)
         if kind == "group":
             cmd = typer.main.get_command(obj)
@@ -47,6 +109,13 @@ class LazyGroup(TyperGroup):
             cmd = typer.main.get_command(single)
         cmd.name = name
         return cmd
+
+    def format_commands(self, ctx: typer.Context, formatter) -> None:
+        """List the commands from the table above, without importing their modules."""
+        limit = formatter.width - 6 - max(len(n) for n in COMMANDS)
+        rows = [(n, make_default_short_help(COMMANDS[n][3], limit)) for n in COMMANDS]
+        with formatter.section("Commands"):
+            formatter.write_dl(rows)
 
 
 app = typer.Typer(
