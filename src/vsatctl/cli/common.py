@@ -44,8 +44,15 @@ PlotOpt = Annotated[
     typer.Option("--plot", help="Write a figure (PNG or SVG by extension).", callback=_check_plot),
 ]
 
-stdout = Console(highlight=False)
-stderr = Console(stderr=True, highlight=False)
+def _console(err: bool = False) -> Console:
+    """Piped output is not cut to 80 columns: a table keeps every number whole."""
+    stream = sys.stderr if err else sys.stdout
+    tty = hasattr(stream, "isatty") and stream.isatty()
+    return Console(stderr=err, highlight=False, width=None if tty else 10_000)
+
+
+stdout = _console()
+stderr = _console(err=True)
 
 
 def get_profile(path: Path | None) -> Profile:
@@ -73,7 +80,7 @@ def kv_table(title: str, rows: list[tuple[str, Any, str]], digits: int = 5) -> T
     """A two/three column table of (quantity, value, unit)."""
     t = Table(title=title, show_header=True, header_style="bold")
     t.add_column("quantity")
-    t.add_column("value", justify="right")
+    t.add_column("value", justify="right", overflow="fold")
     t.add_column("unit")
     for name, value, unit in rows:
         t.add_row(name, fmt(value, digits), unit)

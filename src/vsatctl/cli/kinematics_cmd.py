@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -106,7 +107,10 @@ def table(
     radius: Annotated[
         float, typer.Option("--radius", help="End-point distance R from the crank joint [m].")
     ] = 1.0,
-    out: Annotated[Path | None, typer.Option("--out", help="Write the table as CSV.")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option("--csv", "--out", help="Write the table as CSV ('-' for stdout)."),
+    ] = None,
     plot_dir: Annotated[
         Path | None,
         typer.Option(
@@ -121,8 +125,15 @@ def table(
     linkage = ElevationLinkage(prof)
     sw = sweep(linkage, step_deg=step_deg, stroke_rate_m_s=stroke_rate, radius_m=radius)
     rows = sw.rows()
+    if out is not None and str(out) == "-":
+        if json:
+            raise ConfigError("--csv - and --json both write stdout; choose one")
+        w = csv.DictWriter(sys.stdout, fieldnames=sw.COLUMNS, lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+        return
     if out is not None:
-        check_out_path(out, "--out")
+        check_out_path(out, "--csv")
         with out.open("w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=sw.COLUMNS)
             w.writeheader()
@@ -165,7 +176,7 @@ def table(
             "in_range",
         )
         for c in cols:
-            t.add_column(c, justify="right")
+            t.add_column(c, justify="right", overflow="fold")  # never "0.001…"
         for r in rows:
             t.add_row(*(fmt(r[c], 5) for c in cols))
         stdout.print(t)
