@@ -117,8 +117,7 @@ def test_plant_transfer_function_and_zeros_options(capsys):
     assert code == 0 and (spec["kp"], spec["ki"], spec["kd"]) == (30.0, 125.0, 1.0)
     code, out, _ = run(capsys, "analyze", "pi", "--zeros", "2", "--kp", "2.5", "--json")
     assert json.loads(out)["controller"]["spec"]["ki"] == 5.0
-    # pid --lpf means pid-lpf; pi --notch means pi-notch
-    code, out, _ = run(capsys, "analyze", "pid", "--lpf", "82,0.7", "--json")
+    code, out, _ = run(capsys, "analyze", "pid-lpf", "--lpf", "82,0.7", "--json")
     assert json.loads(out)["controller"]["spec"]["kind"] == "pid-lpf"
 
 
@@ -137,7 +136,13 @@ def test_plot_dir_writes_the_figures(capsys, tmp_path):
     "args, message",
     [
         (["analyze", "pi", "--kp", "-1"], "--kp must be >= 0"),
-        (["analyze", "pi", "--kp", "abc"], "--kp must be a number"),
+        (["analyze", "pi", "--notch", "16,0.05"], "--notch needs the pi-notch controller"),
+        (["analyze", "pi", "--notch-poles", "20"], "--notch-poles needs the pi-notch"),
+        (["analyze", "pid", "--lpf", "82,0.7"], "--lpf needs the pid-lpf controller"),
+        (["analyze", "pi", "--settling-band", "0.05"], "--band-pct 5"),
+        (["analyze", "pi", "--band-pct", "150"], "--band-pct must be within"),
+        (["analyze", "pi", "--export", "scilab"], "--export must be one of"),
+        (["analyze", "pi", "--export", "matlab", "--json"], "choose one"),
         (["analyze", "pi", "--ki", "inf"], "finite"),
         (["analyze", "pi", "--plant", "1,2,3/1,2"], "improper"),
         (["analyze", "pi", "--plant", "30/x"], "NUM/DEN"),
@@ -227,3 +232,54 @@ def test_console_script_runs_as_a_real_process():
         timeout=120,
     )
     assert r.returncode == 2 and r.stdout == "" and r.stderr.strip().count("\n") == 0
+
+
+def test_kp_is_a_float_option_like_simulate(capsys):
+    code, out, _ = run(capsys, "analyze", "pi", "--kp", "2.4", "--ki", "5", "--json")
+    assert code == 0 and json.loads(out)["controller"]["spec"]["kp"] == 2.4
+
+
+def test_band_pct_sets_the_settling_band_in_percent(capsys):
+    code, out, _ = run(capsys, "analyze", "pi", "--band-pct", "5", "--json")
+    d = json.loads(out)["step"]
+    assert code == 0 and d["settling_band"] == pytest.approx(0.05)
+    _, out2, _ = run(capsys, "analyze", "pi", "--json")
+    assert d["settling_time_s"] < json.loads(out2)["step"]["settling_time_s"]  # wider band
+
+
+def test_export_python_control_rebuilds_the_analysed_loop_exactly(capsys):
+    import control as ct
+    import numpy as np
+
+    args = ("analyze", "pi", "--kp", "2.4", "--ki", "5", "--discrete")
+    code, code_text, _ = run(capsys, *args, "--export", "python-control")
+    assert code == 0
+    ns: dict = {}
+    exec(code_text, ns)  # the exported script, as a user would run it
+    _, out, _ = run(capsys, *args, "--json")
+    d = json.loads(out)
+    poles = sorted(np.roots(ns["T"].den[0][0]), key=lambda z: (z.real, z.imag))
+    ref = sorted((complex(*p) for p in d["poles"]), key=lambda z: (z.real, z.imag))
+    np.testing.assert_allclose(poles, ref, rtol=1e-9)
+    assert ns["Tz"].dt == 0.01 and isinstance(ns["G"], ct.TransferFunction)
+    zpoles = np.sort_complex(np.roots(ns["Tz"].den[0][0]))
+    zref = np.sort_complex([complex(*p) for p in d["discrete"]["poles"]])
+    np.testing.assert_allclose(zpoles, zref, rtol=1e-9)
+
+
+def test_export_matlab_writes_tf_statements(capsys):
+    import re
+
+    code, text, _ = run(capsys, "analyze", "pi", "--kp", "2.4", "--ki", "5", "--export", "matlab")
+    assert code == 0
+    m = re.search(r"^T = tf\(\[([^\]]*)\], \[([^\]]*)\]\);$", text, re.M)
+    assert m is not None, text
+    assert [float(x) for x in m.group(1).split()] == [72.0, 150.0]  # Kp 30, Ki 30 (30 = c a)
+    assert [float(x) for x in m.group(2).split()] == [1.0, 20.0, 72.0, 150.0]
+
+
+def test_non_numeric_gain_is_refused_by_the_option_type_as_in_simulate(capsys):
+    for cmd in (["analyze", "pi"], ["simulate"]):
+        code, out, err = run(capsys, *cmd, "--kp", "abc")
+        assert code == 2 and out == "" and "Invalid value for '--kp'" in err
+        assert "Traceback" not in err

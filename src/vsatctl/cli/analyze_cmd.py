@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -29,6 +30,7 @@ from .common import JsonOpt, ProfileOpt, emit_json, fmt, get_profile, parse_floa
 
 Opt = typer.Option
 S = str | None
+F = float | None
 
 # which options each controller kind takes (anything else is an error, not silently ignored)
 _TAKES = {
@@ -52,7 +54,7 @@ _FLAG = {
 }
 
 
-def _number(flag: str, text: str | None, *, minimum: float | None = 0.0) -> float | None:
+def _number(flag: str, text: str | float | None, *, minimum: float | None = 0.0) -> float | None:
     """Parse one number; a non-numeric, non-finite or negative value is one clear line."""
     if text is None:
         return None
@@ -84,11 +86,19 @@ def _delay_order(text: str | None) -> int | None:
 
 
 def build_spec(kind: str, given: dict[str, Any]) -> ControllerSpec:
-    """The ControllerSpec the options describe (unset gains: the thesis's values)."""
-    if kind == "pid" and "lpf" in given:
-        kind = "pid-lpf"
-    if kind == "pi" and ("notch" in given or "notch_poles" in given):
-        kind = "pi-notch"
+    """The ControllerSpec the options describe (unset gains: the thesis's values for the
+    kind).  A filter given to its base kind is an error, never a silent switch of the kind (and
+    with it of the default gains)."""
+    for base, filters, filtered in (("pi", ("notch", "notch_poles"), "pi-notch"),
+                                    ("pid", ("lpf",), "pid-lpf")):  # fmt: skip
+        used = [_FLAG[f] for f in filters if f in given]
+        if kind == base and used:
+            raise ConfigError(
+                f"{used[0]} needs the {filtered} controller: give it explicitly with its gains, "
+                f"e.g. 'vsatctl analyze {filtered} --kp KP --ki KI"
+                + (" --kd KD" if base == "pid" else "")
+                + f" {used[0]} ...'"
+            )
     extra = sorted(set(given) - _TAKES[kind])
     if extra:
         flags = ", ".join(_FLAG[e] for e in extra)
@@ -124,9 +134,9 @@ def analyze(
             show_default=False,
         ),
     ] = None,
-    kp: Annotated[S, Opt("--kp", help="Proportional gain (default: the thesis's).")] = None,
-    ki: Annotated[S, Opt("--ki", help="Integral gain (1/s).")] = None,
-    kd: Annotated[S, Opt("--kd", help="Derivative gain (s).")] = None,
+    kp: Annotated[F, Opt("--kp", help="Proportional gain (default: the thesis's).")] = None,
+    ki: Annotated[F, Opt("--ki", help="Integral gain [1/s].")] = None,
+    kd: Annotated[F, Opt("--kd", help="Derivative gain [s].")] = None,
     lpf: Annotated[S, Opt("--lpf", help="Derivative low-pass WC,ZETA (rad/s, -).")] = None,
     notch: Annotated[S, Opt("--notch", help="Notch WN,ZETA (rad/s, -).")] = None,
     notch_poles: Annotated[
@@ -165,12 +175,20 @@ def analyze(
     controller_method: Annotated[
         S, Opt("--controller-method", help="Controller discretisation (default backward_euler).")
     ] = None,
-    settling_band: Annotated[
-        S, Opt("--settling-band", help="Settling band (default 0.02).")
+    band_pct: Annotated[
+        F, Opt("--band-pct", help="Settling band [% of the final value] (default 2).")
     ] = None,
+    settling_band: Annotated[S, Opt("--settling-band", hidden=True)] = None,
     rise_limits: Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")] = None,
     plot_dir: Annotated[
         Path | None, Opt("--plot-dir", help="Write the figures (PNG) into this directory.")
+    ] = None,
+    export: Annotated[
+        S,
+        Opt(
+            "--export",
+            help="Print the loop's transfer functions as code: python-control | matlab.",
+        ),
     ] = None,
     tables: Annotated[
         bool,
@@ -186,7 +204,7 @@ def analyze(
         "--notch-poles": notch_poles, "--lead": lead, "--zeros": zeros,
         "--feedhorn-zeta": feedhorn_zeta, "--delay": delay, "--T": period,
         "--plant-method": plant_method, "--controller-method": controller_method,
-        "--settling-band": settling_band, "--rise-limits": rise_limits,
+        "--band-pct": band_pct, "--rise-limits": rise_limits, "--export": export,
     }  # fmt: skip
     prof = get_profile(profile)
     if tables:
@@ -226,7 +244,14 @@ def analyze(
     disc = None
     if discrete or plant_method is not None or controller_method is not None:
         disc = DiscreteSpec(dt, plant_method or "zoh", controller_method or "backward_euler")
-    band = _number("--settling-band", settling_band)
+    if settling_band is not None:
+        raise ConfigError(
+            "--settling-band (a fraction) is now --band-pct (percent, as in simulate): "
+            f"--band-pct {_number('--settling-band', settling_band) * 100:g}"
+        )
+    band = _number("--band-pct", band_pct)
+    if band is not None and not 0 < band < 100:
+        raise ConfigError(f"--band-pct must be within 0..100 % (exclusive), got {band:g}")
     limits = tuple(parse_floats("--rise-limits", rise_limits, (2,))) if rise_limits else None
     a = analyze_loop(
         plant,
@@ -235,7 +260,7 @@ def analyze(
         dt_s=dt,
         delay_pade_order=_delay_order(delay),
         discrete=disc,
-        settling_band=0.02 if band is None else band,
+        settling_band=0.02 if band is None else band / 100,
         rise_limits=limits or (0.1, 0.9),
         feedhorn_zeta=_number("--feedhorn-zeta", feedhorn_zeta),
     )
@@ -244,6 +269,13 @@ def analyze(
         from ..figures.analysis import write_analysis_figures
 
         figures = write_analysis_figures(a, plot_dir)
+    if export is not None:
+        from ..export import loop_code
+
+        if json:
+            raise ConfigError("--export and --json both write stdout; choose one")
+        sys.stdout.write(loop_code(a, export.strip().lower()))
+        return
     if json:
         emit_json({**a.to_dict(), "figures": [str(f) for f in figures]})
         return
