@@ -145,5 +145,6 @@ def loop_code(analysis, fmt: str) -> str:
         num, den = _coeffs(sys)
         dt = "" if sys.dt in (None, 0) else f", {_num(sys.dt)}"
         lines.append(f"% {what}")
-        lines.append(f"{name} = tf([{' '.join(map(_num, num))}], [{' '.join(map(_num, den))}]{dt});")
+        n, d = " ".join(map(_num, num)), " ".join(map(_num, den))
+        lines.append(f"{name} = tf([{n}], [{d}]{dt});")
     return "\n".join(lines) + "\n"
