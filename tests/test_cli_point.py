@@ -166,9 +166,9 @@ def test_other_profile_changes_the_reachable_range(capsys, tmp_path):
     "args, message",
     [
         (["--site", "95,0", "--sat", "0"], "latitude_deg must be within -90..90 deg, got 95"),
-        (["--site", "abc", "--sat", "0"], "--site must be 2 or 3 comma-separated numbers"),
-        (["--site", "1,2,3,4", "--sat", "0"], "--site must be 2 or 3 comma-separated numbers"),
-        (["--site", "42", "--sat", "0"], "--site must be 2 or 3 comma-separated numbers"),
+        (["--site", "abc", "--sat", "0"], "--site must be LAT,LON[,H_M]"),
+        (["--site", "1,2,3,4", "--sat", "0"], "--site must be LAT,LON[,H_M]"),
+        (["--site", "42", "--sat", "0"], "--site must be LAT,LON[,H_M]"),
         (["--site", "nan,0", "--sat", "0"], "--site must be finite numbers"),
         (["--site", "40,0,1e7", "--sat", "0"], "height_m must be within -1000..100000 m"),
         (["--site", "40,0", "--sat", "xyz"], "--sat must be a longitude in degrees"),
@@ -218,3 +218,42 @@ def test_example_script_runs():
     assert r.returncode == 0 and r.stderr == ""
     assert "azimuth 190.939 deg, elevation 40.911 deg" in r.stdout
     assert "catalogue satellites reachable" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "site",
+    [
+        "42.0308N,93.6319W,300",
+        "42.0308n, 93.6319w, 300",
+        "42.0308,-93.6319,300",
+        "42.0308N,-93.6319",
+    ],
+)
+def test_site_accepts_hemisphere_letters_like_sat(capsys, site):
+    d = run_json(capsys, "point", "--site", site, "--sat", "101W")
+    ref = run_json(capsys, "point", "--site", "42.0308,-93.6319,300", "--sat", "-101")
+    tol = 0.01 if site.count(",") == 1 else 1e-12  # no height: 300 m lower, same look angles
+    assert d["azimuth_deg"] == pytest.approx(ref["azimuth_deg"], abs=tol)
+    assert d["elevation_deg"] == pytest.approx(ref["elevation_deg"], abs=tol)
+
+
+def test_site_south_and_east_are_negative_and_positive(capsys):
+    a = run_json(capsys, "point", "--site", "33.9S,18.4E", "--sat", "19.2E")
+    b = run_json(capsys, "point", "--site", "-33.9,18.4", "--sat", "19.2")
+    assert a["azimuth_deg"] == b["azimuth_deg"] and a["elevation_deg"] == b["elevation_deg"]
+
+
+@pytest.mark.parametrize("site", ["42.03X,1", "-42N,93W", "42N", "42N,93W,1,2"])
+def test_bad_site_is_one_line(capsys, site):
+    code, out, err = run(capsys, "point", "--site", site, "--sat", "101W")
+    assert code == 2 and "--site" in err and len(err.strip().splitlines()) == 1
+
+
+def test_simulate_prints_labelled_values_not_keys(capsys):
+    code, out, _ = run(
+        capsys, "point", "--site", "42.03N,93.63W", "--sat", "101W", "--simulate",
+        "--from-bits", "1000",
+    )  # fmt: skip
+    assert code == 0
+    assert "overshoot_pct" not in out and "settling_time_s" not in out
+    assert "settling time (2 % band)" in out and "steady-state error" in out

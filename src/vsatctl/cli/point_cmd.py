@@ -47,7 +47,8 @@ def point(
         str,
         typer.Option(
             "--site",
-            help="Site: geodetic LAT,LON[,H_M] (deg, east positive; height above WGS-84 [m]).",
+            help="Site: geodetic LAT,LON[,H_M] (deg, north and east positive, or 42.03N,93.63W; "
+            "height above WGS-84 [m]).",
             show_default=False,
         ),
     ],
@@ -107,9 +108,7 @@ def point(
         given.append("--all")
     if len(given) != 1:
         raise ConfigError("give exactly one of --sat LON, --sat-name NAME or --all")
-    lat, lon, *rest = parse_floats("--site", site, (2, 3))
-    height = rest[0] if rest else 0.0
-    check_site(lat, lon, height)
+    lat, lon, height = parse_site(site)
     attitude = None
     if heading is not None or pitch is not None or roll is not None or roll_euler:
         attitude = BaseAttitude(
@@ -137,21 +136,56 @@ def point(
         return
     _one_table(sol, (lat, lon, height), attitude)
     if move is not None:
+        band = f"{move['settling_band_pct']:g} % band"
         rows = [
-            (k, move[k], u)
-            for k, u in (
-                ("start_bits", "BITS"),
-                ("target_bits", "BITS"),
-                ("overshoot_pct", "%"),
-                ("settling_time_s", "s"),
-                ("steady_state_error_bits", "BITS"),
-                ("final_bits", "BITS"),
-                ("peak_u_bits", "bits"),
+            (label, move[k], u)
+            for label, k, u in (
+                ("start", "start_bits", "BITS"),
+                ("target", "target_bits", "BITS"),
+                ("overshoot", "overshoot_pct", "%"),
+                (f"settling time ({band})", "settling_time_s", "s"),
+                ("steady-state error", "steady_state_error_bits", "BITS"),
+                ("final position", "final_bits", "BITS"),
+                ("peak calculated input", "peak_u_bits", "bits"),
             )
         ]
         stdout.print(kv_table(f"elevation move ({move['label']})", rows))
         if plot is not None:
             stdout.print(f"wrote {plot}")
+
+
+def _coordinate(text: str, hemispheres: str, flag: str) -> float:
+    """'42.03', '42.03N' or '42.03S' (``hemispheres`` = the positive and negative letters)."""
+    t = text.strip().upper().replace("°", "")
+    sign = 1.0
+    if t[-1:] and t[-1] in hemispheres and not t[-2:-1].isalpha():  # "NAN" is not "NA" + N
+        sign = 1.0 if t[-1] == hemispheres[0] else -1.0
+        t = t[:-1].strip()
+        if t.startswith(("-", "+")):
+            t = "?"  # "-42N" is ambiguous
+    try:
+        v = float(t)
+    except ValueError:
+        raise ConfigError(
+            f"{flag} must be LAT,LON[,H_M] in degrees (42.03,-93.63 or 42.03N,93.63W), got {text!r}"
+        ) from None
+    if not math.isfinite(v):
+        raise ConfigError(f"{flag} must be finite numbers, got {text!r}")
+    return sign * v
+
+
+def parse_site(text: str) -> tuple[float, float, float]:
+    """--site LAT,LON[,H_M]: numbers (north/east positive) or with N/S and E/W letters."""
+    parts = [p for p in text.split(",")]
+    if len(parts) not in (2, 3):
+        raise ConfigError(
+            f"--site must be LAT,LON[,H_M] (42.03,-93.63 or 42.03N,93.63W,300), got {text!r}"
+        )
+    lat = _coordinate(parts[0], "NS", "--site")
+    lon = _coordinate(parts[1], "EW", "--site")
+    height = parse_floats("--site height", parts[2], (1,))[0] if len(parts) == 3 else 0.0
+    check_site(lat, lon, height)
+    return lat, lon, height
 
 
 def _simulate_move(sol, linkage: ElevationLinkage, from_bits: float, plot) -> dict:
