@@ -148,3 +148,20 @@ def loop_code(analysis, fmt: str) -> str:
         n, d = " ".join(map(_num, num)), " ".join(map(_num, den))
         lines.append(f"{name} = tf([{n}], [{d}]{dt});")
     return "\n".join(lines) + "\n"
+
+
+def mat_data(data: Any) -> dict[str, Any]:
+    """The .mat variables of a command's result: a SimResult (its series and metrics), a list of
+    SimResults (``runs``, one struct each), a Monte-Carlo result (the per-scenario ``values``
+    and its summary), anything with ``to_dict()``, or a mapping as it is."""
+    if isinstance(data, list | tuple):
+        if len(data) == 1:
+            return mat_data(data[0])
+        return {"runs": np.array([mat_data(r) for r in data], dtype=object)}
+    if hasattr(data, "series") and hasattr(data, "metrics"):
+        return sim_result_mat(data)
+    if hasattr(data, "values") and hasattr(data, "to_dict") and isinstance(data.values, dict):
+        return {**data.to_dict(), "values": {k: np.asarray(v) for k, v in data.values.items()}}
+    if hasattr(data, "to_dict"):
+        return data.to_dict()
+    return dict(data)

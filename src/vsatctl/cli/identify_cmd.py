@@ -28,6 +28,7 @@ from .common import (
     parse_floats,
     stdout,
 )
+from .mat_option import MatOpt, write_mat_option
 
 app = typer.Typer(
     rich_markup_mode=None,  # help texts hold units in brackets, not markup
@@ -108,6 +109,7 @@ def openloop(
         str, typer.Option("--u-col", help="Control-input column [bits], optional in the log.")
     ] = "u_bits",
     plot: PlotOpt = None,
+    mat: MatOpt = None,
     write_profile: WriteProfileOpt = None,
     force: ForceOpt = False,
     profile: ProfileOpt = None,
@@ -154,6 +156,7 @@ def openloop(
 
         return plot_openloop(res, steps, p)
 
+    write_mat_option(mat, res)
     figure = _plot(plot, draw)
     if json:
         emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
@@ -200,6 +203,7 @@ def mode(
     ] = "fit",
     time_col: TimeColOpt = TIME_COL,
     plot: PlotOpt = None,
+    mat: MatOpt = None,
     write_profile: WriteProfileOpt = None,
     force: ForceOpt = False,
     profile: ProfileOpt = None,
@@ -224,6 +228,7 @@ def mode(
 
         return plot_mode(log.time_s, log[column], res, p)
 
+    write_mat_option(mat, res)
     figure = _plot(plot, draw)
     if json:
         emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
@@ -285,6 +290,7 @@ def deadzone(
         str, typer.Option("--error-col", help="Error column [BITS].")
     ] = "error_bits",
     plot: PlotOpt = None,
+    mat: MatOpt = None,
     write_profile: WriteProfileOpt = None,
     force: ForceOpt = False,
     profile: ProfileOpt = None,
@@ -336,6 +342,7 @@ def deadzone(
 
         return plot_deadzone(logs, res, p, position_col=position_col, u_col=u_col)
 
+    write_mat_option(mat, res)
     figure = _plot(plot, draw)
     if json:
         emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
@@ -374,6 +381,7 @@ def spectrum(
     ] = None,
     time_col: TimeColOpt = TIME_COL,
     plot: PlotOpt = None,
+    mat: MatOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
@@ -395,6 +403,7 @@ def spectrum(
 
         return plot_spectrum(res, p)
 
+    write_mat_option(mat, res)
     figure = _plot(plot, draw)
     if json:
         emit_json({**res.to_dict(), "figure": figure})

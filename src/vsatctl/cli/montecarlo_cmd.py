@@ -24,6 +24,7 @@ from .common import (
     stderr,
     stdout,
 )
+from .mat_option import MatOpt, write_mat_option
 
 Opt = typer.Option
 F = float | None
@@ -112,6 +113,7 @@ def montecarlo(
     worst: Annotated[int, Opt("--worst", help="Worst cases to report.")] = 5,
     chunk_size: Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")] = 1024,
     plot: PlotOpt = None,
+    mat: MatOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
@@ -203,6 +205,7 @@ def montecarlo(
     else:
         result = run_montecarlo(n, **kw)
     elapsed = time.perf_counter() - t0
+    write_mat_option(mat, result)
     if plot is not None:
         from ..figures.montecarlo import write_montecarlo_figure
 

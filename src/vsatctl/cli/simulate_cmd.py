@@ -21,6 +21,7 @@ from .common import (
     get_profile,
     stdout,
 )
+from .mat_option import MatOpt, write_mat_option
 
 Opt = typer.Option
 F = float | None
@@ -84,6 +85,7 @@ def simulate(
         Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
     ] = None,
     csv: Annotated[Path | None, Opt("--csv", help="Write the time series as CSV.")] = None,
+    mat: MatOpt = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
@@ -116,6 +118,7 @@ def simulate(
         else:
             for i, r in enumerate(results, 1):
                 r.write_csv(csv.with_name(f"{csv.stem}_{i}{csv.suffix}"))
+    write_mat_option(mat, results)
     if plot is not None:
         from ..figures.sim import write_results_figure
 
@@ -136,5 +139,5 @@ def simulate(
     for key, name, unit in METRIC_ROWS:
         t.add_row(name.format(band=band_pct), *(fmt(s[key], 4) for s in summaries), unit)
     stdout.print(t)
-    for path in ([csv] if csv else []) + ([plot] if plot else []):
+    for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
         stdout.print(f"wrote {path}")
