@@ -11,17 +11,24 @@ def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=(7.5, 4.5), **kw):
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(nrows, ncols, figsize=figsize, **kw)
+    from .layout import DPI
+
+    fig, ax = plt.subplots(nrows, ncols, figsize=figsize, dpi=DPI, **kw)
     return fig, ax
 
 
 def save(fig, path: str | Path) -> Path:
-    """Save a figure (PNG or SVG by the extension) and close it."""
+    """Lay the figure out (:func:`vsatctl.figures.layout.finalize`), check its layout when a
+    check is collecting, save it (PNG or SVG by the extension) and close it."""
     import matplotlib.pyplot as plt
+
+    from .layout import DPI, finalize, record
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    fig.set_dpi(DPI)
+    finalize(fig)
+    record(path.stem, fig)
+    fig.savefig(path, dpi=DPI)
     plt.close(fig)
     return path

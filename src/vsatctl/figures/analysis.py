@@ -26,6 +26,7 @@ from ..analysis.locus import (
 )
 from ..analysis.lti import LoopAnalysis, analyze_loop
 from . import new_figure, save
+from .layout import avoid_points, legend_off_data, request_labels
 
 
 def _wrap(text: str, width: int = 90) -> str:
@@ -51,156 +52,149 @@ def _points_extent(points, pad=0.25, min_half_height=None):
     return (x0, x1), (-h, h)
 
 
-def _label_points(ax, points, fmt=pole_label, color="k", max_labels=14, placed=None, force=False):
-    """Write each point's value beside it (the upper member of a conjugate pair only),
-    trying a few offsets so that labels do not overlap those already ``placed``."""
-    placed = [] if placed is None else placed
-    fig = ax.figure
-    fig.canvas.draw_idle()
+def _label_points(ax, points, fmt=pole_label, color="k", force=False, skip=None):
+    """Ask for each point's value beside it (the upper member of a conjugate pair only; equal
+    printed values share one label: 'pole -20 (x3)'); :func:`layout.finalize` places them with
+    the real text extents, away from the markers and the other labels."""
     groups: dict[str, list] = {}
     for p in points:
         p = complex(p)
-        if p.imag < 0:
+        if p.imag < 0 or (skip is not None and skip(p)):
             continue
-        key = fmt(p)  # equal printed values share one label: 'pole -20 (x3)'
+        key = fmt(p)
         if key in groups:
             groups[key][1] += 1
         else:
             groups[key] = [p, 1]
-    x0, x1 = ax.get_xlim()
-    y0, y1 = ax.get_ylim()
-    for key, (p, n) in list(groups.items())[:max_labels]:
-        if not (x0 <= p.real <= x1 and y0 <= p.imag <= y1):
-            continue
-        text = key + (f" (x{n})" if n > 1 else "")
-        px, py = ax.transData.transform((p.real, p.imag))
-        w, h = 5.2 * len(text) + 6, 12
-        for dx, dy in ((5, 6), (5, -16), (-w - 5, 6), (-w - 5, -16), (5, 18), (5, -28)):
-            box = (px + dx, py + dy, px + dx + w, py + dy + h)
-            if not any(
-                box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3] for b in placed
-            ):
-                break
-        else:
-            if not force:
-                continue  # no free place: leave this one unlabelled rather than overprint
-        placed.append(box)
-        ax.annotate(
-            text,
-            (p.real, p.imag),
-            xytext=(dx, dy),
-            textcoords="offset points",
-            fontsize=7.5,
-            color=color,
-            bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
-        )
-    return placed
+    request_labels(
+        ax,
+        [
+            (p.real, p.imag, key + (f" (x{n})" if n > 1 else ""), color)
+            for key, (p, n) in groups.items()
+        ],
+        force=force,
+    )
 
 
-def _marker_boxes(ax, points, r: float = 6.0) -> list:
-    """Pixel boxes around plotted markers, so that labels avoid covering them."""
-    ax.figure.canvas.draw_idle()
-    out = []
-    for p in points:
-        p = complex(p)
-        px, py = ax.transData.transform((p.real, p.imag))
-        out.append((px - r, py - r, px + r, py + r))
-    return out
-
-
-def plot_root_locus(rl: RootLocus, ax=None, *, xlim=None, ylim=None, title=None):
-    """Loci (one colour per branch), open-loop poles x and zeros o, the chosen design's
-    closed-loop poles as filled squares with their values, break-away points as diamonds."""
-    fig = None
-    if ax is None:
-        fig, ax = new_figure(figsize=(7.5, 5.2))
-    interesting = [
-        *rl.open_loop_poles,
-        *rl.open_loop_zeros,
-        *rl.marked_poles,
-        *rl.breakaway_points,
-        *rl.cancelled,
-    ]
-    if rl.dt_s is not None:
-        xl, yl = (-1.25, 1.25), (-1.25, 1.25)
-    else:
-        xl, yl = _points_extent(interesting)
-    xl, yl = xlim or xl, ylim or yl
+def _draw_locus(ax, rl: RootLocus):
+    """Branches, open-loop poles and zeros, the chosen closed-loop poles, break-away points."""
     for j in range(rl.loci.shape[1]):
         br = rl.loci[:, j]
         ax.plot(br.real, br.imag, "-", color=_BRANCH[j % len(_BRANCH)], lw=1.4)
     if rl.dt_s is not None:
         th = np.linspace(0, 2 * np.pi, 400)
         ax.plot(np.cos(th), np.sin(th), "k--", lw=0.8, label="unit circle")
-    ax.plot(
-        rl.open_loop_poles.real,
-        rl.open_loop_poles.imag,
-        "x",
-        color="k",
-        ms=9,
-        mew=2,
-        label="open-loop poles",
-    )
+    p = rl.open_loop_poles
+    ax.plot(p.real, p.imag, "x", color="k", ms=9, mew=2, label="open-loop poles")
     if rl.open_loop_zeros.size:
-        ax.plot(
-            rl.open_loop_zeros.real,
-            rl.open_loop_zeros.imag,
-            "o",
-            mfc="none",
-            mec="k",
-            ms=8,
-            mew=1.5,
-            label="open-loop zeros",
-        )
-    ax.plot(
-        rl.marked_poles.real,
-        rl.marked_poles.imag,
-        "s",
-        color="C3",
-        ms=7,
-        label="closed-loop poles (chosen gains)",
-    )
+        z = rl.open_loop_zeros
+        ax.plot(z.real, z.imag, "o", mfc="none", mec="k", ms=8, mew=1.5, label="open-loop zeros")
+    m = rl.marked_poles
+    ax.plot(m.real, m.imag, "s", color="C3", ms=7, label="closed-loop poles (chosen gains)")
     if rl.cancelled:
         c = np.asarray(rl.cancelled)
         ax.plot(c.real, c.imag, "x", color="0.5", ms=9, mew=2)
-        ax.plot(
-            c.real,
-            c.imag,
-            "o",
-            mfc="none",
-            mec="0.5",
-            ms=10,
-            mew=1.5,
-            label="pole-zero cancellation",
-        )
+        ax.plot(c.real, c.imag, "o", mfc="none", mec="0.5", ms=10, mew=1.5,
+                label="pole-zero cancellation")  # fmt: skip
     if rl.breakaway_points:
         b = np.asarray(rl.breakaway_points)
         ax.plot(b.real, b.imag, "D", color="C2", ms=6, label="break-away / break-in")
     ax.axhline(0, color="0.5", lw=0.6)
     ax.axvline(0 if rl.dt_s is None else 1, color="0.5", lw=0.6)
+
+
+def _label_locus(ax, rl: RootLocus, skip=None):
+    pts = _interesting(rl)
+    avoid_points(ax, [q.real for q in pts], [q.imag for q in pts], 5.5)
+    _label_points(ax, rl.marked_poles, color="C3", force=True, skip=skip)
+    _label_points(ax, rl.open_loop_zeros, fmt=lambda z: "zero " + pole_label(z), color="0.35",
+                  force=True, skip=skip)  # fmt: skip
+    _label_points(ax, rl.breakaway_points, fmt=lambda z: "break " + pole_label(z), color="C2",
+                  force=True, skip=skip)  # fmt: skip
+    _label_points(ax, rl.open_loop_poles, fmt=lambda z: "pole " + pole_label(z), color="0.2",
+                  skip=skip)  # fmt: skip
+    _label_points(ax, rl.cancelled, fmt=lambda z: "cancelled " + pole_label(z), color="0.4",
+                  skip=skip)  # fmt: skip
+
+
+def _interesting(rl: RootLocus) -> list[complex]:
+    return [
+        complex(q)
+        for q in (
+            *rl.open_loop_poles,
+            *rl.open_loop_zeros,
+            *rl.marked_poles,
+            *rl.breakaway_points,
+            *rl.cancelled,
+        )
+        if np.isfinite(q)
+    ]
+
+
+def _dominant_cluster(rl: RootLocus, xl) -> list[complex] | None:
+    """The points around the dominant closed-loop poles when they crowd in a view that spans
+    far-away poles and zeros (a detail inset shows them), or None."""
+    marked = [abs(complex(q)) for q in rl.marked_poles if abs(complex(q)) > 0]
+    if not marked:
+        return None
+    radius = 3.0 * min(marked)
+    near = [q for q in _interesting(rl) if abs(q) <= radius]
+    span = xl[1] - xl[0]
+    ext = max(q.real for q in near) - min(q.real for q in near) if near else 0.0
+    return near if len(near) >= 3 and ext < 0.25 * span else None
+
+
+def plot_root_locus(rl: RootLocus, ax=None, *, xlim=None, ylim=None, title=None):
+    """Loci (one colour per branch), open-loop poles x and zeros o, the chosen design's
+    closed-loop poles as filled squares with their values, break-away points as diamonds.
+    When the dominant poles crowd near the origin of a wide view (and the function makes its
+    own figure), a detail panel beside it shows them."""
+    if rl.dt_s is not None:
+        xl, yl = (-1.25, 1.25), (-1.25, 1.25)
+    else:
+        xl, yl = _points_extent(_interesting(rl))
+    xl, yl = xlim or xl, ylim or yl
+    fig = None
+    cluster = None
+    if ax is None:
+        if rl.dt_s is None and not (xlim or ylim):
+            cluster = _dominant_cluster(rl, xl)
+        if cluster:
+            fig, (ax, detail) = new_figure(
+                1, 2, figsize=(12.5, 5.6), gridspec_kw={"width_ratios": [1.25, 1]}
+            )
+        else:
+            fig, ax = new_figure(figsize=(7.5, 5.2))
+    _draw_locus(ax, rl)
     ax.set_xlim(*xl)
     ax.set_ylim(*yl)
     if rl.dt_s is not None:
         ax.set_aspect("equal", adjustable="box")
-    placed = _marker_boxes(ax, interesting)
-    _label_points(ax, rl.marked_poles, color="C3", placed=placed, force=True)
-    _label_points(
-        ax, rl.open_loop_poles, fmt=lambda z: "pole " + pole_label(z), color="0.2", placed=placed
-    )
-    _label_points(
-        ax, rl.open_loop_zeros, fmt=lambda z: "zero " + pole_label(z), color="0.35", placed=placed
-    )
-    _label_points(
-        ax, rl.breakaway_points, fmt=lambda z: "break " + pole_label(z), color="C2", placed=placed
-    )
-    _label_points(
-        ax, rl.cancelled, fmt=lambda z: "cancelled " + pole_label(z), color="0.4", placed=placed
-    )
+    if cluster:
+        (cx0, cx1), (cy0, cy1) = _points_extent(cluster, pad=0.3)
+        _draw_locus(detail, rl)
+        detail.set_xlim(cx0, cx1)
+        detail.set_ylim(cy0, cy1)
+        detail.set_title("detail near the origin (grey box)", fontsize=9.5)
+        detail.set_xlabel("Real axis [1/s]")
+        detail.grid(True, alpha=0.3)
+        ax.indicate_inset([cx0, cy0, cx1 - cx0, cy1 - cy0], edgecolor="0.4")
+        _label_locus(detail, rl)
+
+        def in_detail(q):
+            return cx0 <= q.real <= cx1 and cy0 <= q.imag <= cy1
+
+        _label_locus(ax, rl, skip=in_detail)
+    else:
+        _label_locus(ax, rl)
     ax.set_xlabel("Real axis" + (" (z-plane)" if rl.dt_s is not None else " [1/s]"))
     ax.set_ylabel("Imaginary axis" + ("" if rl.dt_s is not None else " [rad/s]"))
-    ax.set_title(_wrap(title or f"Root locus: {rl.label}"), fontsize=9.5)
+    ax.set_title(_wrap(title or f"Root locus: {rl.label}", 70), fontsize=9.5)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower left" if rl.dt_s is not None else "best", fontsize=7.5, framealpha=0.85)
+    if cluster:
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.13), ncols=3, fontsize=7.5)
+    else:
+        legend_off_data(ax, framealpha=0.9)
     return fig, ax
 
 
@@ -232,24 +226,26 @@ def plot_pole_zero_map(pz: PoleZeroMap, ax=None, *, title=None, extra=None):
     else:
         ax.set_xlim(-1.15, 1.15)
         ax.set_ylim(-1.15, 1.15)
+    avoid_points(ax, [*pz.poles.real, *pz.zeros.real], [*pz.poles.imag, *pz.zeros.imag])
     _label_points(ax, pz.poles, fmt=lambda z: pole_label(z, 4), color="C3", force=True)
     plane = "s-plane" if pz.dt_s is None else f"z-plane, T = {pz.dt_s:g} s"
     ax.set_title(_wrap(title or f"Pole-zero map ({plane}): {pz.label}", 60), fontsize=9.5)
     ax.set_xlabel("Real axis" + (" [1/s]" if pz.dt_s is None else ""))
     ax.set_ylabel("Imaginary axis" + (" [rad/s]" if pz.dt_s is None else ""))
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=7.5)
+    legend_off_data(ax, fontsize=7.5)
     return fig, ax
 
 
 def plot_z_plane_zoom(pz: PoleZeroMap, ax, extra=None):
-    """A close-up of the z-plane around the poles (they crowd near z = 1 at T = 0.01 s)."""
+    """A close-up of the z-plane around the poles (they crowd near z = 1 at T = 0.01 s), with
+    room for the value labels."""
     plot_pole_zero_map(pz, ax, title=f"close-up near z = 1: {pz.label}", extra=extra)
     pts = np.asarray([*pz.poles], dtype=complex)
     if pts.size:
         x0, x1 = pts.real.min(), max(pts.real.max(), 1.0)
         h = max(np.abs(pts.imag).max(), 0.02)
-        pad = 0.15 * max(x1 - x0, 2 * h)
+        pad = 0.3 * max(x1 - x0, 2 * h)
         ax.set_xlim(x0 - pad, x1 + pad)
         ax.set_ylim(-h - pad, h + pad)
         ax.set_aspect("auto")
@@ -337,7 +333,7 @@ def plot_step_comparison(sc: StepComparison, ax=None, *, target: float = 1.0, ti
     ax.set_ylabel("amplitude (unit step)")
     ax.set_title(_wrap(title or sc.title), fontsize=9.5)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="lower right", fontsize=7.5)
+    legend_off_data(ax, loc="lower right", fontsize=7.5)
     return fig, ax
 
 
@@ -370,25 +366,17 @@ def plot_filter_response(fr: FilterResponse, axes=None, *, title=None):
         a.axvline(key, color="C3", lw=0.8, ls=":")
         a.axvline(math.pi / d.dt_s, color="k", lw=0.8, ls="-.")
         a.grid(True, which="both", alpha=0.3)
-    am.annotate(
-        f"{name} = {key:g} rad/s",
-        (key, am.get_ylim()[0]),
-        xytext=(4, 8),
-        textcoords="offset points",
-        fontsize=8,
-        color="C3",
-    )
-    am.annotate(
-        "Nyquist π/T",
-        (math.pi / d.dt_s, am.get_ylim()[0]),
-        xytext=(-62, 8),
-        textcoords="offset points",
-        fontsize=8,
-    )
+    from matplotlib.ticker import NullLocator
+
+    top = am.secondary_xaxis("top")  # the marked frequencies named above the plot, off the data
+    top.set_xticks([key, math.pi / d.dt_s], [f"{name} {key:g}", f"π/T {math.pi / d.dt_s:.3g}"])
+    top.tick_params(labelsize=8)
+    top.get_xticklabels()[0].set_color("C3")
+    top.xaxis.set_minor_locator(NullLocator())
     am.set_ylabel("magnitude [dB]")
     ap.set_ylabel("phase [deg]")
     ap.set_xlabel("frequency [rad/s]")
-    am.legend(fontsize=8, loc="best")
+    legend_off_data(am, fontsize=8)
     if title is None:
         title = f"{d.kind}: {d.continuous_text()}\n{d.difference_equation()}"
     am.set_title(title, fontsize=9)
@@ -457,6 +445,10 @@ def write_filter_figure(design, path) -> Path:
     return save(fig, path)
 
 
+#: Table 4-3's four gain sets (Kp, Ki); the thesis printed the last as 2.4 but computed 2.45
+TABLE_4_3_GAINS = ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.45, 5.0))
+
+
 def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[Path]:
     """The thesis's design figures recomputed: Figs 4.1, 4.4 (P and lead loci), 4.14 (PI steps),
     4.15-4.18 (PI loci), Table 4-3 z-plane, 5.10-5.12 (PI-notch), 5.23 (PID +- LPF), filters."""
@@ -489,16 +481,20 @@ def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[P
             title=f"Fig. {fig_no.replace('_', '.')}: root locus, {a.controller.label}",
         )
         paths.append(save(fig, d / f"fig_{fig_no}_root_locus_pi.{ext}"))
-    # Table 4-3: the z-plane poles, closed loop sampled vs firmware discretisation
-    fig, axes = new_figure(1, 2, figsize=(13, 5))
-    for ax, (kp, ki) in zip(axes, ((1.45, 5.0), (2.45, 5.0)), strict=True):
+    # Table 4-3: the z-plane poles of its four gain sets, closed loop sampled vs firmware
+    fig, axes = new_figure(2, 2, figsize=(12, 8.5))
+    for ax, (kp, ki) in zip(axes.ravel(), TABLE_4_3_GAINS, strict=True):
         a = analyze_loop(
             "actuator", ControllerSpec("pi", kp=kp, ki=ki), profile=profile, discrete=True
         )
-        pz = pole_zero_map(
-            a.discrete.closed_loop, f"Kp {kp:g} Ki {ki:g}: zoh plant + backward-Euler PI"
-        )
+        pz = pole_zero_map(a.discrete.closed_loop, f"Kp {kp:g}, Ki {ki:g}")
         plot_z_plane_zoom(pz, ax, extra=("Table 4-3 (e^{sT})", a.discrete.sampled_poles))
+        ax.set_title(f"Kp {kp:g}, Ki {ki:g}: close-up near z = 1", fontsize=9.5)
+    fig.suptitle(
+        "Table 4-3: closed-loop poles in the z-plane, zoh plant + backward-Euler PI "
+        f"(T = {a.dt_s:g} s), against e^(sT) of the continuous poles",
+        fontsize=10,
+    )
     paths.append(save(fig, d / f"table_4_3_z_plane.{ext}"))
     notch = [
         loop("flexible-thesis", ControllerSpec("pi-notch", kp=2.5, ki=4.0, notch_poles=(n, n)))
