@@ -14,6 +14,16 @@ from ..ident.modal import ModeResult
 from ..ident.spectrum import SpectrumResult, amplitude_spectrum
 from ..ident.step import OpenLoopResult, StepLog, openloop_step_bits
 from . import new_figure, save
+from .layout import avoid_points, legend_off_data, request_labels
+
+
+def source_label(source: str) -> str:
+    """A log's name for a legend: the file name, or the description of a synthetic log
+    ('<synthetic P-control step>' -> 'synthetic P-control step')."""
+    s = str(source)
+    if s.startswith("<") and s.endswith(">"):
+        return s[1:-1]
+    return Path(s).name
 
 
 def plot_openloop(result: OpenLoopResult, steps: Sequence[StepLog], path: str | Path) -> Path:
@@ -31,7 +41,7 @@ def plot_openloop(result: OpenLoopResult, steps: Sequence[StepLog], path: str | 
     for i, (st, run) in enumerate(zip(steps, result.runs, strict=False)):
         ax, axr = axes[0, i], axes[1, i]
         tau, y = st.tau_s, st.position_bits
-        ax.plot(tau, y, ".", ms=3, color="0.35", label=f"{Path(st.source).name}")
+        ax.plot(tau, y, ".", ms=3, color="0.35", label=source_label(st.source))
         tt = np.linspace(min(tau[0], 0.0), tau[-1], 400)
         # per-run thesis values; the lsq joint values (its per-run y(0) from the run's own fit)
         c, a = (run.c, run.a) if result.method == "thesis" else (result.c, result.a)
@@ -48,7 +58,7 @@ def plot_openloop(result: OpenLoopResult, steps: Sequence[StepLog], path: str | 
         ax.set_title(f"PWM {st.amp_bits:g} bits", fontsize=10)
         ax.set_ylabel("position [BITS]")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
+        legend_off_data(ax, fontsize=7, loc="upper left")
         axr.axhline(0, color="0.5", lw=0.8)
         axr.set_xlabel("time after the step [s]")
         axr.set_ylabel("residual [BITS]")
@@ -88,7 +98,7 @@ def plot_mode(log_t, log_x, result: ModeResult, path: str | Path) -> Path:
     ax.set_xlabel("time [s]")
     ax.set_ylabel(result.column or "signal")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper right")
+    legend_off_data(ax, fontsize=7, loc="upper right")
     f, amp, _ = amplitude_spectrum(t[m], x[m], pad_factor=16, detrend="constant")
     w = 2 * np.pi * f
     keep = w <= 4 * result.fft_wd_rad_s
@@ -99,18 +109,25 @@ def plot_mode(log_t, log_x, result: ModeResult, path: str | Path) -> Path:
     axf.set_xlabel("frequency [rad/s]")
     axf.set_ylabel("amplitude")
     axf.grid(True, alpha=0.3)
-    axf.legend(fontsize=7)
+    legend_off_data(axf, fontsize=7)
     return save(fig, path)
 
 
-def plot_spectrum(result: SpectrumResult, path: str | Path) -> Path:
+def plot_spectrum(result: SpectrumResult, path: str | Path, *, title: str | None = None) -> Path:
     """Amplitude spectrum with the dominant peaks and the suggested cutoff (Fig. 5.18)."""
     fig, ax = new_figure()
     ax.plot(result.freqs_hz, result.amplitude, lw=1, color="0.2")
     for f0, a0 in zip(result.peaks_hz, result.peak_amplitudes, strict=True):
         col = "C3" if f0 in result.high_peaks_hz else "C0"
         ax.plot([f0], [a0], "o", color=col, ms=4)
-        ax.annotate(f"{f0:.3g} Hz", (f0, a0), textcoords="offset points", xytext=(3, 4), fontsize=7)
+    avoid_points(ax, result.peaks_hz, result.peak_amplitudes, 3)
+    request_labels(
+        ax,
+        [
+            (f0, a0, f"{f0:.3g} Hz", "k")
+            for f0, a0 in zip(result.peaks_hz, result.peak_amplitudes, strict=True)
+        ],  # fmt: skip
+    )
     if np.isfinite(result.suggested_cutoff_hz):
         ax.axvline(
             result.suggested_cutoff_hz,
@@ -120,9 +137,9 @@ def plot_spectrum(result: SpectrumResult, path: str | Path) -> Path:
             label=f"suggested cutoff {result.suggested_cutoff_hz:.3g} Hz "
             f"({result.suggested_cutoff_rad_s:.3g} rad/s)",
         )
-        ax.legend(fontsize=8)
+        legend_off_data(ax, fontsize=8)
     what = f"d/dt {result.column}" if result.differentiated else result.column
-    ax.set_title(f"Amplitude spectrum of {what}")
+    ax.set_title(title or f"Amplitude spectrum of {what} ({source_label(result.source)})")
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("amplitude")
     ax.set_xlim(0, result.sample_rate_hz / 2)
@@ -137,6 +154,7 @@ def plot_deadzone(
     *,
     position_col: str = "position_bits",
     u_col: str = "u_bits",
+    title: str | None = None,
 ) -> Path:
     """Each step's position and (when logged) control input, with the stall marked."""
     fig, (ax, axu) = new_figure(2, 1, figsize=(8, 6), sharex=True)
@@ -144,15 +162,19 @@ def plot_deadzone(
         col = f"C{i}"
         t = log.time_s - log.time_s[0]
         y = log[position_col]
-        ax.plot(t, y - y[0], color=col, lw=1, label=f"{Path(log.source).name} ({run.direction})")
+        ax.plot(
+            t, y - y[0], color=col, lw=1, label=f"{run.direction} step: {source_label(log.source)}"
+        )
         ax.axvline(run.stall_from_s - log.time_s[0], color=col, ls=":", lw=0.8)
         if log.has(u_col):
             axu.plot(t, log[u_col], color=col, lw=1)
         axu.axhline(run.u_stall_bits, color=col, ls="--", lw=0.8)
-    ax.set_title(f"Dead zone: up {result.up_bits:.3g} bits, down {result.down_bits:.3g} bits")
+    ax.set_title(
+        title or f"Dead zone: up {result.up_bits:.3g} bits, down {result.down_bits:.3g} bits"
+    )
     ax.set_ylabel("position change [BITS]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
+    legend_off_data(ax, fontsize=7)
     axu.set_xlabel("time [s]")
     axu.set_ylabel("control input [bits]")
     axu.grid(True, alpha=0.3)

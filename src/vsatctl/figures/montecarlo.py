@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from . import new_figure, save
+from .layout import legend_off_data
 
 
 def _hist(ax, values, limit, label, unit, color="C0"):
@@ -22,7 +23,7 @@ def _hist(ax, values, limit, label, unit, color="C0"):
         ax.hist(finite, bins=bins, color=color, alpha=0.8)
     if limit is not None:
         ax.axvline(limit, color="C3", lw=1.2, ls="--", label=f"spec {limit:g} {unit}")
-        ax.legend(fontsize=7)
+        legend_off_data(ax, fontsize=7)
     missing = v.size - finite.size
     note = f" ({missing} not reached)" if missing else ""
     ax.set_xlabel(f"{label} [{unit}]{note}")
@@ -42,17 +43,24 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     ax = axes[1, 1]
     failed = v["score"] > 1
     move = np.abs(v["move_bits"])
-    ax.scatter(move[~failed], v["overshoot_pct"][~failed], s=4, color="C0", label="meets specs")
-    ax.scatter(move[failed], v["overshoot_pct"][failed], s=6, color="C3", label="fails")
+    n_fail = int(np.count_nonzero(failed))
+    # the failures first and small, the passing runs over them: the colour that dominates the
+    # picture is the one that dominates the sweep
+    ax.scatter(move[failed], v["overshoot_pct"][failed], s=3, color="C3", alpha=0.6,
+               label=f"fails ({n_fail}, {100 * n_fail / max(len(move), 1):.1f} %)")  # fmt: skip
+    ax.scatter(move[~failed], v["overshoot_pct"][~failed], s=3, color="C0", alpha=0.6,
+               label=f"meets specs ({len(move) - n_fail})")  # fmt: skip
     ax.set_xscale("log")
     ax.set_xlabel("|move| [BITS]")
     ax.set_ylabel("overshoot [%]")
     ax.grid(True, alpha=0.3, which="both")
-    ax.legend(fontsize=7)
+    legend_off_data(ax, fontsize=7, markerscale=3)
     ax = axes[1, 2]
     k = min(n_responses, len(result.worst))
     if k:
+        from ..kinematics import ElevationLinkage
         from ..sim.batch import simulate_batch
+        from .degrees import BitsDegrees, error_axis
 
         pairs = [result.worst_scenario(i) for i in range(k)]
         for i, (sc, prof) in enumerate(pairs):
@@ -61,8 +69,11 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
             if sc.trajectory is not None:
                 ax.plot(r.time_s, r.desired_bits - sc.target_bits, color=f"C{i}", lw=0.7, ls="--")
         ax.axhline(0.0, color="0.5", lw=0.8)
-        ax.legend(fontsize=7)
         ax.set_ylim(*_zoom(ax))
+        sc0, prof0 = pairs[0]
+        error_axis(ax, BitsDegrees(ElevationLinkage(prof0)), float(sc0.target_bits),
+                   label="position - target [deg] (worst 1)")  # fmt: skip
+        legend_off_data(ax, fontsize=7)
     ax.set_xlabel("time [s]")
     ax.set_ylabel("position - target [BITS] (dashed: desired)")
     ax.set_title("worst cases", fontsize=9)
@@ -71,18 +82,30 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     ctrl = result.config["controller"]["kind"].upper()
     fig.suptitle(
         title
-        or f"Monte-Carlo: {ctrl} on the {result.config['plant']} plant, n = {result.n}, "
-        f"seed {result.seed}: {100 * f['rate']:.2f} % fail the specs"
+        or f"Monte-Carlo: {ctrl}, {trajectory_text(result.config.get('trajectory'))}, on the "
+        f"{result.config['plant']} plant, n = {result.n}, seed {result.seed}: "
+        f"{100 * f['rate']:.2f} % fail the specs"
     )
     return fig
 
 
+def trajectory_text(traj: dict | None) -> str:
+    """'no trajectory' or 'trapezoid V 350, A 350[, D 100]' from a config's trajectory."""
+    if not traj:
+        return "no trajectory"
+    text = f"trapezoid V {traj['vmax_bits_s']:g}, A {traj['accel_bits_s2']:g}"
+    d = traj.get("decel_bits_s2")
+    return text + (f", D {d:g}" if d is not None and d != traj["accel_bits_s2"] else "")
+
+
 def _zoom(ax):
-    """Show the settling (a few times the largest overshoot), not the whole approach."""
+    """The plotted range of the responses with a margin (the approach and the settling both
+    shown; never wider than the data)."""
     ys = np.concatenate([ln.get_ydata() for ln in ax.get_lines() if len(ln.get_ydata()) > 2])
-    late = ys[np.isfinite(ys)]
-    span = max(10.0, 4 * float(np.max(np.abs(late[late > 0]))) if np.any(late > 0) else 10.0)
-    return -span, span
+    ys = ys[np.isfinite(ys)]
+    lo, hi = (float(ys.min()), float(ys.max())) if ys.size else (-10.0, 10.0)
+    pad = max(0.08 * (hi - lo), 2.0)
+    return lo - pad, hi + pad
 
 
 def write_montecarlo_figure(result, path: str | Path, title: str = "") -> Path:
