@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..figures import save
+from ..figures.layout import collect_layout
 from ..jsonable import to_jsonable
 from ..profile import Profile, load_profile
 from . import (
@@ -71,17 +72,21 @@ def build_report(
     ctx = ReportContext(load_profile() if profile is None else profile, fast=fast, fig_dir=fig_dir)
     sections: list[Section] = []
     timing: dict[str, float] = {}
-    for i, (key, label, builder) in enumerate(SECTIONS):
-        if progress:
-            progress(label, i, len(SECTIONS))
-        ts = time.perf_counter()
-        sec = builder(ctx)
-        for f in sec.figures:
-            if f.fig is not None:  # drawn in memory; otherwise the section wrote f.path itself
-                save(f.fig, fig_dir / f"{f.name}.png")
-                f.fig, f.path = None, f"fig/{f.name}.png"
-        sections.append(sec)
-        timing[key] = time.perf_counter() - ts
+    verdict_inputs: dict[str, dict] = {}
+    with collect_layout() as layout:
+        for i, (key, label, builder) in enumerate(SECTIONS):
+            if progress:
+                progress(label, i, len(SECTIONS))
+            ts = time.perf_counter()
+            sec = builder(ctx, verdict_inputs) if key == "verdict" else builder(ctx)
+            for cand, values in sec.verdict_input.items():
+                verdict_inputs.setdefault(cand, {}).update(values)
+            for f in sec.figures:
+                if f.fig is not None:  # drawn in memory; otherwise the section wrote f.path
+                    save(f.fig, fig_dir / f"{f.name}.png")
+                    f.fig, f.path = None, f"fig/{f.name}.png"
+            sections.append(sec)
+            timing[key] = time.perf_counter() - ts
     if progress:
         progress("writing", len(SECTIONS), len(SECTIONS))
     title = f"{ctx.profile.name} elevation axis — design report"
@@ -92,6 +97,8 @@ def build_report(
         "profile": ctx.profile.name,
         "seconds": seconds,
         "section_seconds": timing,
+        # the layout checks of every figure written (figures.layout): file stem -> problems
+        "figure_layout": {k: layout[k] for k in sorted(layout)},
         "sections": {s.key: s.to_dict() for s in sections},
     }
     rj = out / "report.json"

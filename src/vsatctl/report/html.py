@@ -12,14 +12,23 @@ CSS = """
 body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:1100px;
 margin:2em auto;padding:0 1em;color:#1b1f24;line-height:1.45}
 h1{margin-bottom:.2em} h2{border-bottom:2px solid #d0d7de;padding-bottom:.2em;margin-top:2em}
-nav ol{columns:2} table{border-collapse:collapse;margin:1em 0;font-size:.9em}
+nav ol{columns:2;column-gap:2.5em;padding-left:2em} nav li{break-inside:avoid}
+.tw{overflow-x:auto;max-width:100%;margin:1em 0}
+table{border-collapse:collapse;font-size:.9em}
 th,td{border:1px solid #d0d7de;padding:.25em .6em;text-align:right;vertical-align:top}
-th{background:#f6f8fa} td:first-child,th:first-child,td.t{text-align:left}
+th{background:#f6f8fa} th.t,td.t{text-align:left} td.t{overflow-wrap:anywhere;min-width:6em}
+p,figcaption,caption{overflow-wrap:anywhere}
+@media (max-width:640px){body{margin:1em auto;padding:0 .6em} nav ol{columns:1}
+h1{font-size:1.5em} table{font-size:.8em}}
 caption{font-weight:600;text-align:left;padding:.3em 0} figure{margin:1.2em 0}
 figure img{max-width:100%;border:1px solid #eaeef2} figcaption{font-size:.9em;color:#57606a}
 .note{font-size:.85em;color:#57606a} .verdict td.best{background:#dafbe1;font-weight:600}
 .meta{color:#57606a;font-size:.9em} code{background:#f6f8fa;padding:0 .2em}
 """
+
+
+#: values smaller than this are round-off of a zero (9.1e-13, -7.2e-16) and print as 0
+NOISE = 1e-9
 
 
 def fmt_cell(v) -> str:
@@ -30,7 +39,7 @@ def fmt_cell(v) -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             return "not reached"
-        if v == 0:
+        if abs(v) < NOISE:
             return "0"
         if abs(v) >= 1e4:
             return f"{v:,.0f}"
@@ -38,24 +47,38 @@ def fmt_cell(v) -> str:
     return html.escape(str(v))
 
 
+def _value(v):
+    return v["value"] if isinstance(v, dict) and "best" in v else v
+
+
+def _text_column(t: Table, j: int) -> bool:
+    """A column of words (left-aligned, header too); numbers and '—' align right."""
+    vals = [_value(r[j]) for r in t.rows if _value(r[j]) is not None]
+    return bool(vals) and all(isinstance(v, str) for v in vals)
+
+
 def _table(t: Table) -> str:
-    head = "".join(f"<th>{html.escape(c)}</th>" for c in t.columns)
+    text = [_text_column(t, j) for j in range(len(t.columns))]
+    head = "".join(
+        ('<th class="t">' if text[j] else "<th>") + f"{html.escape(c)}</th>"
+        for j, c in enumerate(t.columns)
+    )
     body = []
     for row in t.rows:
         cells = []
-        for v in row:
+        for j, v in enumerate(row):
+            cls = ["t"] if text[j] else []
             if isinstance(v, dict) and "best" in v:
-                cells.append(f'<td class="best">{fmt_cell(v["value"])}</td>')
-            elif isinstance(v, str):
-                cells.append(f'<td class="t">{fmt_cell(v)}</td>')
-            else:
-                cells.append(f"<td>{fmt_cell(v)}</td>")
+                cls.append("best")
+                v = v["value"]
+            attr = f' class="{" ".join(cls)}"' if cls else ""
+            cells.append(f"<td{attr}>{fmt_cell(v)}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
-    note = f'<p class="note">{t.note}</p>' if t.note else ""
+    note = f'<p class="note">{html.escape(t.note)}</p>' if t.note else ""
     cls = ' class="verdict"' if t.title.lower().startswith("verdict") else ""
     return (
-        f"<table{cls}><caption>{html.escape(t.title)}</caption><thead><tr>{head}</tr></thead>"
-        f"<tbody>{''.join(body)}</tbody></table>{note}"
+        f'<div class="tw"><table{cls}><caption>{html.escape(t.title)}</caption><thead><tr>'
+        f"{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>{note}"
     )
 
 

@@ -13,6 +13,8 @@ from ..figures.analysis import write_thesis_figures
 from .context import ReportContext
 from .model import Figure, Section, Table
 
+#: the thesis's four PI gain sets (Figs 4.15-4.18)
+PI_GAINS = ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.4, 5.0))
 PI_TABLES = ("spec_8", "lead", "table_4_1", "table_4_2", "table_4_3")
 FILTER_TABLES = ("eq_5_6_5_8", "table_5_1", "table_5_2", "filters", "table_5_3", "appendix_b")
 PI_FIGURES = {
@@ -27,7 +29,7 @@ PI_FIGURES = {
 }
 FILTER_FIGURES = {
     "fig_5_10_root_locus_pi_notch": "PI-notch root locus on the flexible plant (Fig. 5.10).",
-    "fig_5_11_root_locus_pi_notch": "PI-notch root locus, detail (Fig. 5.11).",
+    "fig_5_11_root_locus_pi_notch": "PI-notch root locus with the filter poles at -30 (Fig. 5.11).",
     "fig_5_12_pi_notch_steps": "PI-notch step responses (Fig. 5.12).",
     "fig_5_21_root_locus_pid_lpf": "PID with the low-pass: root locus (Fig. 5.21).",
     "fig_5_23_pid_lpf_steps": "PID with and without the low-pass (Fig. 5.23).",
@@ -36,25 +38,36 @@ FILTER_FIGURES = {
 }
 
 
+BOUNDS = ("<", ">", "≤", "≥")  # a printed bound ('<0.1') has no difference to compute
+
+
 def thesis_table(t: ThesisTable) -> Table:
-    rows = []
+    """A thesis table beside its recomputation; each distinct note once, numbered, below."""
+    rows, notes = [], []
     for c in t.cells:
         d = c.to_dict()
+        mark = ""
+        if c.note:
+            if c.note not in notes:
+                notes.append(c.note)
+            mark = f"[{notes.index(c.note) + 1}]"
+        bound = c.printed.strip().startswith(BOUNDS)
         rows.append(
             [
                 c.case,
                 c.quantity + (f" [{c.unit}]" if c.unit else ""),
                 c.printed,
                 _num(d["computed"]),
-                _num(d["difference"]),
+                None if bound else _num(d["difference"]),
                 "yes" if c.match else "no",
-                c.note,
+                mark,
             ]
         )
     setup = t.setup.rstrip(".") + "." if t.setup else ""
     note = f"{t.source}. {setup} {t.n_match} of {t.n_cells} printed cells reproduced."
     if t.notes:
         note += " " + " ".join(t.notes)
+    note += "".join(f" [{i}] {n}" for i, n in enumerate(notes, 1))
     return Table(
         t.title,
         ["case", "quantity", "printed", "computed", "difference", "match", "note"],
@@ -73,7 +86,7 @@ def _num(v):
 
 def _tables(ctx: ReportContext) -> dict[str, ThesisTable]:
     if "thesis_tables" not in ctx.cache:
-        ctx.cache["thesis_tables"] = {t.key: t for t in thesis_tables()}
+        ctx.cache["thesis_tables"] = {t.key: t for t in thesis_tables(ctx.profile)}
     return ctx.cache["thesis_tables"]
 
 
@@ -89,10 +102,16 @@ def _figure_list(ctx, captions: dict[str, str]) -> list[Figure]:
     return [Figure(k, cap, path=f"fig/{k}.png") for k, cap in captions.items() if k in made]
 
 
+def _plant_text(ctx: ReportContext) -> str:
+    act = ctx.profile.actuator
+    c, a = act.model_gain_c, act.model_pole_a_per_s
+    return f"{c * a:g}/(s (s + {a:g}))"
+
+
 def pi_design_section(ctx: ReportContext) -> Section:
-    tabs = _tables(ctx)
+    T = ctx.profile.controller.period_s
     rows = []
-    for kp, ki in ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.4, 5.0)):
+    for kp, ki in PI_GAINS:
         a = analyze_loop(
             "actuator", ControllerSpec("pi", kp=kp, ki=ki), profile=ctx.profile, discrete=True
         )
@@ -110,62 +129,89 @@ def pi_design_section(ctx: ReportContext) -> Section:
                 "yes" if a.discrete.stable else "no",
             ]
         )
-    matched = sum(tabs[k].n_match for k in PI_TABLES)
-    total = sum(tabs[k].n_cells for k in PI_TABLES)
+    text = [
+        f"The PI controller Kp (s + a1)/s puts a zero at -Ki/Kp: with the plant {_plant_text(ctx)} "
+        "the closed loop has a fast real pole and a complex pair whose damping the zero sets "
+        "(thesis 4.2). The four gain sets of the thesis are recomputed on python-control, "
+        "continuous and with the plant (zoh) and the controller (backward Euler, the "
+        f"firmware's) discretised at T = {T:g} s.",
+    ]
+    tables = [
+        Table(
+            "PI gain sets: continuous and discrete closed loop",
+            [
+                "gains",
+                "eigenvalues",
+                "overshoot [%]",
+                "rise 10-90 % [s]",
+                "settling 2 % [s]",
+                "phase margin [deg]",
+                "discrete poles (z)",
+                "max |z|",
+                "inside unit circle",
+            ],
+            rows,
+        )
+    ]
+    data = {}
+    if ctx.thesis_antenna:
+        tabs = _tables(ctx)
+        matched = sum(tabs[k].n_match for k in PI_TABLES)
+        total = sum(tabs[k].n_cells for k in PI_TABLES)
+        text.append(
+            f"{matched} of the {total} printed cells of the thesis's PI tables are reproduced to "
+            "the rounding it printed; each differing cell says why (the rows printed as Kp 2.4 "
+            "were computed with 2.45; Table 4-3 is the whole closed loop sampled with zoh)."
+        )
+        tables += [thesis_table(tabs[k]) for k in PI_TABLES]
+        data = {k: [c.to_dict() for c in tabs[k].cells] for k in PI_TABLES}
+    else:
+        text.append(NOT_THESIS)
     return Section(
         "pi_design",
         "PI design: root loci, eigenvalues and the z-plane",
-        [
-            "The PI controller Kp (s + a1)/s puts a zero at -Ki/Kp: with the plant 30/(s (s + 20)) "
-            "the closed loop has a fast real pole and a complex pair whose damping the zero sets "
-            "(thesis 4.2). The four gain sets of the thesis are recomputed on python-control, "
-            "continuous and with the plant (zoh) and the controller (backward Euler, the "
-            "firmware's) discretised at T = 0.01 s.",
-            f"{matched} of the {total} printed cells of the thesis's PI tables are reproduced to "
-            "the rounding it printed; each differing cell says why (the rows printed as Kp 2.4 were "
-            "computed with 2.45; Table 4-3 is the whole closed loop sampled with zoh).",
-        ],
-        tables=[
-            Table(
-                "PI gain sets: continuous and discrete closed loop",
-                [
-                    "gains",
-                    "eigenvalues",
-                    "overshoot [%]",
-                    "rise 10-90 % [s]",
-                    "settling 2 % [s]",
-                    "phase margin [deg]",
-                    "discrete poles (z)",
-                    "max |z|",
-                    "inside unit circle",
-                ],
-                rows,
-            )
-        ]
-        + [thesis_table(tabs[k]) for k in PI_TABLES],
+        text,
+        tables=tables,
         figures=_figure_list(ctx, PI_FIGURES),
-        data={k: [c.to_dict() for c in tabs[k].cells] for k in PI_TABLES},
+        data=data,
     )
 
 
+#: why a report of another antenna shows no thesis table
+NOT_THESIS = (
+    "The thesis's printed tables belong to its antenna (the built-in profile); this profile "
+    "differs, so they are not compared here (the report of the built-in profile compares them)."
+)
+
+
 def filter_tables_section(ctx: ReportContext) -> Section:
-    tabs = _tables(ctx)
-    matched = sum(tabs[k].n_match for k in FILTER_TABLES)
-    total = sum(tabs[k].n_cells for k in FILTER_TABLES)
+    text = [
+        "The flexible-feedhorn loop with the notch on the control input, the PID with and "
+        "without the low-pass on the differentiated error, and the Appendix-B gains from two "
+        "controller zeros, recomputed beside the thesis's printed values.",
+    ]
+    tables, data = [], {}
+    if ctx.thesis_antenna:
+        tabs = _tables(ctx)
+        matched = sum(tabs[k].n_match for k in FILTER_TABLES)
+        total = sum(tabs[k].n_cells for k in FILTER_TABLES)
+        text.append(
+            f"{matched} of the {total} printed cells are reproduced; the thesis's flexible "
+            "denominator (s^3 + 20 s^2 + 264.3 s + 5011) is not what its physical parameters "
+            "give (20.43, 265.4, 5120), which moves a few eigenvalues by about 1 %."
+        )
+        tables = [thesis_table(tabs[k]) for k in FILTER_TABLES]
+        data = {k: [c.to_dict() for c in tabs[k].cells] for k in FILTER_TABLES}
+    else:
+        text[0] = text[0].replace(", recomputed beside the thesis's printed values", "")
+        text.append(NOT_THESIS)
     return Section(
         "filter_design",
         "Flexible-plant design: PI-notch, PID with low-pass, Appendix B",
-        [
-            "The flexible-feedhorn loop with the notch on the control input, the PID with and "
-            "without the low-pass on the differentiated error, and the Appendix-B gains from two "
-            "controller zeros, recomputed beside the thesis's printed values.",
-            f"{matched} of the {total} printed cells are reproduced; the thesis's flexible "
-            "denominator (s^3 + 20 s^2 + 264.3 s + 5011) is not what its physical parameters give "
-            "(20.43, 265.4, 5120), which moves a few eigenvalues by about 1 %.",
-        ],
-        tables=[thesis_table(tabs[k]) for k in FILTER_TABLES],
+        text,
+        tables=tables,
         figures=_figure_list(ctx, FILTER_FIGURES),
-        data={k: [c.to_dict() for c in tabs[k].cells] for k in FILTER_TABLES},
+        data=data,
     )
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from ..control.pid import DEFAULT_GAINS
+import numpy as np
+
 from ..figures.ident import plot_deadzone, plot_mode, plot_openloop, plot_spectrum
 from ..ident import (
     analyse_spectrum,
@@ -15,10 +16,11 @@ from ..ident import (
     step_from_log,
     synthetic,
 )
-from .context import ReportContext
+from .context import CANDIDATES, ReportContext
 from .model import Figure, Section, Table
 
 NOISE_BITS = 0.5  # potentiometer noise of the synthetic logs [BITS rms]
+PWMS = (150, 200)  # open-loop step amplitudes of the synthetic logs [bits]
 
 
 def identification_section(ctx: ReportContext) -> Section:
@@ -34,7 +36,7 @@ def identification_section(ctx: ReportContext) -> Section:
             seed=pwm,
             source=f"synthetic PWM {pwm}",
         )
-        for pwm in (150, 200)
+        for pwm in PWMS
     ]
     steps = [step_from_log(g) for g in logs]
     lsq = identify_openloop(steps, prof, method="lsq")
@@ -61,11 +63,22 @@ def identification_section(ctx: ReportContext) -> Section:
         for i, s in enumerate((100.0, -100.0))
     ]
     dz = identify_deadzone([stall_estimate(g, kp=1.0) for g in dz_logs])
-    plot_deadzone(dz_logs, dz, fig_dir / "ident_deadzone.png")
+    plot_deadzone(
+        dz_logs,
+        dz,
+        fig_dir / "ident_deadzone.png",
+        title=f"Synthetic P-control steps (Kp 1) stall at the dead zone: identified up "
+        f"{dz.up_bits:.3g} bits, down {dz.down_bits:.3g} bits",
+    )
 
     tone = synthetic.multitone_log(noise=1.0, seed=5)
     spec = analyse_spectrum(tone.time_s, tone["signal"], source="synthetic", column="signal")
-    plot_spectrum(spec, fig_dir / "ident_spectrum.png")
+    plot_spectrum(
+        spec,
+        fig_dir / "ident_spectrum.png",
+        title="Amplitude spectrum of a synthetic multi-tone log: peaks and the suggested "
+        "low-pass cutoff",
+    )
 
     def ci(lo_hi):
         return f"{lo_hi[0]:.4g} .. {lo_hi[1]:.4g}"
@@ -90,7 +103,7 @@ def identification_section(ctx: ReportContext) -> Section:
         ["dead zone down [bits]", fr.deadzone_down_bits, dz.down_bits],
         [
             "suggested low-pass cutoff [Hz]",
-            DEFAULT_GAINS["pid-lpf"]["lpf"][0] / math.tau,
+            CANDIDATES["PID-LPF"].lpf[0] / math.tau,
             spec.suggested_cutoff_hz,
         ],
     ]
@@ -100,8 +113,10 @@ def identification_section(ctx: ReportContext) -> Section:
         [
             f"The actuator-only model BITS/bits = c a / (s (s + a)) with c = {c0:g}, a = {a0:g} "
             f"(Jeq {act.effective_mass_kg:g} kg, Beq {act.effective_damping_n_s_per_m:g} N s/m) is "
-            f"identified here from synthetic open-loop logs (PWM 150 and 200 bits, integer BITS, "
-            f"{NOISE_BITS} BITS noise at 100 Hz), as the thesis did from its bench tests (Table 3-3).",
+            f"identified here from synthetic open-loop logs (PWM {' and '.join(map(str, PWMS))} "
+            f"bits, integer BITS, {NOISE_BITS} BITS noise at "
+            f"{1 / float(np.median(np.diff(logs[0].time_s))):.0f} Hz), as the thesis did from its "
+            "bench tests (Table 3-3).",
             "The least-squares fit of the whole response gives the parameters with 95 % intervals; "
             "the thesis's slope/intercept method needs only a line fit but is less accurate on a. "
             "The feedhorn mode, the dead zone and the low-pass cutoff come from their own logs.",

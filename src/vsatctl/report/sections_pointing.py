@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from ..figures.sim import plot_results
 from ..pointing import point, survey
 from ..pointing.catalog import slot_text
@@ -22,6 +24,7 @@ def pointing_section(ctx: ReportContext) -> Section:
     reachable = 0
     for r in survey(lat, lon, h, linkage=ctx.linkage).rows():
         reachable += bool(r["in_range"])
+        bits = r["bits"]  # only a reachable satellite has a position (no "not reached" BITS)
         rows.append(
             [
                 r["satellite"],
@@ -29,11 +32,12 @@ def pointing_section(ctx: ReportContext) -> Section:
                 r["azimuth_deg"],
                 r["elevation_deg"],
                 r["skew_deg"],
-                r["bits"],
+                bits if r["in_range"] and bits is not None and math.isfinite(bits) else None,
                 "yes" if r["in_range"] else (r["reason"] or "no"),
             ]
         )
-    move = ctx.sim.run(Scenario.pointing_move(START_BITS, sol["bits"]))
+    start = ctx.thesis_bits(START_BITS)
+    move = ctx.sim.run(Scenario.pointing_move(start, sol["bits"]))
     target = move.scenario.target_bits
     slot = slot_text(SATELLITE_LON_DEG)
     m = move.metrics
@@ -46,7 +50,7 @@ def pointing_section(ctx: ReportContext) -> Section:
             f"{sol['range_km']:.0f} km, feed skew {sol['skew_deg']:+.2f} deg; the inverse "
             f"kinematics put the actuator at {sol['stroke_m']:.4f} m = {sol['bits']:.1f} BITS.",
             f"{reachable} of the {len(rows)} catalogue satellites are within the antenna's "
-            f"operating range from this site. The elevation move from {START_BITS:g} BITS to the "
+            f"operating range from this site. The elevation move from {start:g} BITS to the "
             f"{slot} target settles in {m.settling_time_s:.1f} s with {m.overshoot_pct:.1f} % "
             f"overshoot and ends {abs(m.steady_state_error_bits):.0f} BITS from it.",
         ],
@@ -71,7 +75,8 @@ def pointing_section(ctx: ReportContext) -> Section:
                 f"The elevation move to the {slot} satellite.",
                 plot_results(
                     [move],
-                    f"Move to {slot}: {START_BITS:g} -> {target:g} BITS "
+                    linkage=ctx.linkage,
+                    title=f"Move to {slot}: {start:g} -> {target:g} BITS "
                     f"({sol['elevation_deg']:.2f} deg)",
                 ),
             )

@@ -7,7 +7,7 @@ import math
 from ..control import ControllerSpec
 from ..figures.montecarlo import plot_montecarlo
 from ..sim.montecarlo import run_montecarlo
-from .context import CANDIDATES, CORRECTED, TRAJECTORY, ReportContext
+from .context import CANDIDATES, CORRECTED, LARGE, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
 from .sections_analysis import stability_margins
 
@@ -60,7 +60,6 @@ def robustness_section(ctx: ReportContext) -> Section:
                 plot_montecarlo(res, f"{label}: {n} scenarios (seed {SEED})"),
             )
         )
-    ctx.cache["montecarlo"] = results
     any_res = next(iter(results.values()))
     specs = any_res.failures["specs"]
     worst = [
@@ -80,14 +79,17 @@ def robustness_section(ctx: ReportContext) -> Section:
         for label, r in results.items()
         for w in r.worst[:2]
     ]
+    sp = any_res.config["spread"]
     return Section(
         "robustness",
         "Robustness: Monte-Carlo over the uncertain parameters",
         [
-            f"{n} scenarios per candidate on the full nonlinear plant: the thesis's inconclusive "
-            "Mm, Ra and coulomb friction +/- 50 %, the dead zone +/- 30 %, loads 0-14 kg, wind "
-            "0-15 m/s, start and target anywhere in the operating range (seed "
-            f"{SEED}; vsatctl montecarlo reproduces any of them).",
+            f"{n} scenarios per candidate on the {any_res.config['plant']} plant: the thesis's "
+            f"inconclusive Mm {_pm(sp['moving_mass_kg'])}, Ra {_pm(sp['antenna_radius_m'])} and "
+            f"coulomb friction {_pm(sp['coulomb_n'])}, the dead zone "
+            f"{_pm(sp['deadzone_up_bits'])}, loads {_range(sp['load_kg'], 'kg')}, wind "
+            f"{_range(sp['wind_m_s'], 'm/s')}, start and target anywhere in the operating range "
+            f"(seed {SEED}; vsatctl montecarlo reproduces any of them).",
             f"A run fails when it overshoots more than {specs['max_overshoot_pct']:g} %, does not "
             f"settle, ends more than {specs['max_abs_sse_bits']:g} BITS off, or asks for more than "
             f"{specs['max_peak_u_bits']:g} bits. Overshoot in percent is severe on short moves "
@@ -131,16 +133,36 @@ def robustness_section(ctx: ReportContext) -> Section:
         ],
         figures=figs,
         data={label: r.to_dict() for label, r in results.items()},
+        verdict_input={label: {"failure_rate": r.failures["rate"]} for label, r in results.items()},
     )
 
 
-def verdict_section(ctx: ReportContext) -> Section:
-    mc = ctx.cache.get("montecarlo", {})
+def _pm(p) -> str:
+    """'+/- 50 %' of a sampled range {low, high} around its middle (or the fixed value)."""
+    if not isinstance(p, dict):
+        return f"fixed at {p:g}"
+    lo, hi = p["low"], p["high"]
+    mid = (lo + hi) / 2
+    return f"+/- {100 * (hi - lo) / 2 / abs(mid):.0f} %" if mid else f"{lo:g}..{hi:g}"
+
+
+def _range(p, unit: str) -> str:
+    if not isinstance(p, dict):
+        return f"{p:g} {unit}"
+    return f"{p['low']:g}-{p['high']:g} {unit}"
+
+
+def verdict_section(ctx: ReportContext, inputs: dict[str, dict] | None = None) -> Section:
+    """The candidates compared; ``inputs`` are the other sections' verdict inputs (candidate ->
+    {"large": StepMetrics of the large move on its design plant, "failure_rate": ...}); what
+    is missing is computed here."""
+    inputs = inputs or {}
     rows, scored = [], []
     for label, (spec, traj, plant) in VERDICT.items():
-        large = _large_move(ctx, label, spec, traj, plant)
+        got = inputs.get(label, {})
+        large = got.get("large") or _large_move(ctx, label, spec, traj, plant)
         margins = stability_margins(ctx, spec, plant)
-        rate = mc[label].failures["rate"] if label in mc else math.nan
+        rate = got.get("failure_rate", math.nan)
         rows.append(
             [
                 label,
@@ -164,7 +186,8 @@ def verdict_section(ctx: ReportContext) -> Section:
         "verdict",
         "Verdict",
         [
-            "Each candidate on the 1000 -> 4000 BITS move (all hardware effects, correction 1.5), "
+            f"Each candidate on the {ctx.thesis_bits(LARGE[0]):g} -> {ctx.thesis_bits(LARGE[1]):g} "
+            f"BITS move (all hardware effects, correction {CORRECTED.correction:g}), "
             "its phase margin and discrete stability on the plant it was designed on, and its "
             "Monte-Carlo failure rate. The recommendation is the stable, unsaturated candidate "
             "with the lowest failure rate (then the fastest settling).",
@@ -196,8 +219,8 @@ def verdict_section(ctx: ReportContext) -> Section:
 
 def _large_move(ctx: ReportContext, label: str, spec: ControllerSpec, traj: bool, plant: str):
     r = ctx.run(
-        start_bits=1000,
-        target_bits=4000,
+        start_bits=ctx.thesis_bits(LARGE[0]),
+        target_bits=ctx.thesis_bits(LARGE[1]),
         controller=spec,
         trajectory=TRAJECTORY if traj else None,
         plant=plant,

@@ -7,11 +7,13 @@ import numpy as np
 from ..analysis.lti import format_complex
 from ..control import ControllerSpec, TrajectorySpec
 from ..control.filters import lowpass_coefficients, notch_coefficients
-from ..figures.sim import plot_positions, plot_results
+from ..figures.sim import plot_deflection, plot_positions, plot_results
 from ..plant import PLANTS, Disturbances, HardwareEffects, make_plant
+from ..plant.params import wind_force_n
 from ..sim import SimResult
-from .context import CANDIDATES, CORRECTED, TRAJECTORY, ReportContext
+from .context import CANDIDATES, CORRECTED, LARGE, SMALL, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
+from .text import gains, kilo, lowpass, notch, short_gains, trapezoid
 
 METRIC_COLS = [
     "run",
@@ -35,13 +37,20 @@ def metric_row(label: str, r: SimResult) -> list:
     ]
 
 
+def _clean(z: complex, scale: float, rel: float = 1e-9) -> complex:
+    """Round-off below ``rel`` of the largest pole is printed as the zero it is."""
+    re_, im = z.real, z.imag
+    return complex(0.0 if abs(re_) < rel * scale else re_, 0.0 if abs(im) < rel * scale else im)
+
+
 def models_section(ctx: ReportContext) -> Section:
     pi = CANDIDATES["PI"]
-    results, rows, poles = [], [], []
+    s0, s1 = ctx.thesis_bits(SMALL[0]), ctx.thesis_bits(SMALL[1])
+    results, rows, poles, all_poles = [], [], [], {}
     for kind in PLANTS:
         r = ctx.run(
-            start_bits=1000,
-            target_bits=1100,
+            start_bits=s0,
+            target_bits=s1,
             controller=pi,
             trajectory=TRAJECTORY,
             plant=kind,
@@ -51,19 +60,18 @@ def models_section(ctx: ReportContext) -> Section:
         )
         results.append(r)
         rows.append(metric_row(kind, r))
-        pl = make_plant(kind, ctx.profile, ctx.linkage)
-        p = pl.open_loop_poles()
+        p = make_plant(kind, ctx.profile, ctx.linkage).open_loop_poles()
+        scale = float(np.max(np.abs(p)))
+        p = [_clean(complex(z), scale) for z in p]
+        all_poles[kind] = p
+        unstable = [z for z in p if z.real > 0]
         poles.append(
-            [
-                kind,
-                ", ".join(format_complex(complex(z), 4) for z in p),
-                "yes" if np.max(p.real) > 1e-9 else "no",
-            ]
+            [kind, ", ".join(format_complex(z, 4) for z in p), "yes" if unstable else "no"]
         )
     ideal = [
         ctx.run(
-            start_bits=1000,
-            target_bits=1100,
+            start_bits=s0,
+            target_bits=s1,
             controller=pi,
             plant=k,
             effects=HardwareEffects.ideal(),
@@ -72,72 +80,110 @@ def models_section(ctx: ReportContext) -> Section:
         )
         for k in ("actuator", "flexible")
     ]
-    f1, _ = plot_positions(results, "PI 2.4/5 + trapezoid, 100-BITS move: the four plant models")
-    f2, _ = plot_positions(ideal, "Linear loop (all effects off), 100-BITS step")
+    move = f"{s1 - s0:g}-BITS move"
+    f1, _ = plot_positions(
+        results,
+        f"{short_gains(pi)} + trapezoid, {move}: the other plant models minus the "
+        f"{results[0].scenario.label} model",
+        linkage=ctx.linkage,
+        delta=True,
+    )
+    f2, _ = plot_positions(
+        ideal,
+        f"Linear loop (all effects off), {move}: flexible minus actuator model",
+        linkage=ctx.linkage,
+        delta=True,
+    )
+    prof = ctx.profile
+    a = prof.actuator.model_pole_a_per_s
+    fast = {k: min(z.real for z in v) for k, v in all_poles.items()}
+    shift = max(abs(f + a) / a for f in fast.values()) * 100
+    unstable = [(k, z) for k, v in all_poles.items() for z in v if z.real > 0]
+    pos_diff = max(
+        float(np.max(np.abs(r.position_bits - results[0].position_bits))) for r in results[1:]
+    )
+    lin_diff = float(np.max(np.abs(ideal[1].position_bits - ideal[0].position_bits)))
+    text = [
+        f"The actuator-only model c a / (s (s + a)) that the thesis finally used, the linearised "
+        f"antenna, the full nonlinear antenna (eq. 3.18) and the flexible feedhorn give almost "
+        f"the same position response: the {kilo(prof.actuator.effective_mass_kg)} kg effective "
+        f"actuator mass dominates the {prof.antenna.mass_kg:g} kg antenna, so the load terms "
+        f"move the fast pole from -{a:g} 1/s by at most {shift:.2g} %. The curves coincide to "
+        f"{pos_diff:.3g} BITS in the closed-loop move and {lin_diff:.3g} BITS in the linear "
+        "loop, so the figures plot the differences from the actuator model.",
+    ]
+    if unstable:
+        k, z = max(unstable, key=lambda kz: kz[1].real)
+        text.append(
+            f"The {k} model's negative stiffness (inconclusive Mm, Ra) gives an unstable "
+            f"open-loop root at +{z.real:.2g} 1/s, which the closed loop easily stabilises."
+        )
+    text.append(
+        f"The flexible model adds the lightly damped {prof.antenna.feedhorn_wd_rad_s:g} rad/s "
+        "feedhorn pair, which shows in the feedhorn deflection rather than in the potentiometer "
+        "reading."
+    )
     return Section(
         "models",
         "Plant models compared",
-        [
-            "The actuator-only model c a / (s (s + a)) that the thesis finally used, the linearised "
-            "antenna, the full nonlinear antenna (eq. 3.18) and the flexible feedhorn give almost "
-            "the same position response: the 10 945 kg effective actuator mass dominates the 36 kg "
-            "antenna, so the load terms shift the poles by less than 0.2 %.",
-            "The linearised model's negative stiffness (inconclusive Mm, Ra) gives an unstable "
-            "open-loop root near +0.013 1/s, which the closed loop easily stabilises; the flexible "
-            "model adds the lightly damped 16 rad/s feedhorn pair, which shows in the feedhorn "
-            "deflection rather than in the potentiometer reading.",
-        ],
+        text,
         tables=[
-            Table("Closed-loop moves per plant (all effects, correction 1.5)", METRIC_COLS, rows),
+            Table(
+                f"Closed-loop moves per plant (all effects, correction {CORRECTED.correction:g})",
+                METRIC_COLS,
+                rows,
+            ),
             Table("Open-loop poles (BITS/bits)", ["plant", "poles [1/s]", "unstable"], poles),
         ],
         figures=[
             Figure(
-                "models_positions", "The four plant models under the same PI + trapezoid move.", f1
+                "models_positions",
+                f"The plant models under the same {short_gains(pi)} + trapezoid move, as "
+                f"differences from the actuator model (they coincide within {pos_diff:.3g} "
+                "BITS).",
+                f1,
             ),
-            Figure("models_linear", "The linear loop (ideal effects): actuator vs flexible.", f2),
+            Figure(
+                "models_linear",
+                f"The linear loop (ideal effects): the flexible model minus the actuator model "
+                f"(within {lin_diff:.3g} BITS).",
+                f2,
+            ),
         ],
         data={"moves": {r.scenario.label: r.metrics.to_dict() for r in results}},
     )
 
 
 def uncompensated_section(ctx: ReportContext) -> Section:
-    p = ctx.run(
-        start_bits=1000,
-        target_bits=1200,
-        controller=ControllerSpec("p", kp=1.0),
-        duration_s=8,
-        label="P, Kp = 1",
+    p_spec, lead_spec = ControllerSpec("p", kp=1.0), ControllerSpec("lead")
+    s0 = ctx.thesis_bits(LARGE[0])
+    p_to, lead_to = ctx.thesis_bits(1200.0), ctx.thesis_bits(LARGE[1])
+    p = ctx.run(start_bits=s0, target_bits=p_to, controller=p_spec, duration_s=8,
+                label=f"P, Kp = {p_spec.kp:g}")  # fmt: skip
+    lead = ctx.run(start_bits=s0, target_bits=lead_to, controller=lead_spec, duration_s=15,
+                   label=gains(lead_spec))  # fmt: skip
+    p_ideal = ctx.run(start_bits=s0, target_bits=p_to, controller=p_spec,
+                      effects=HardwareEffects.ideal(), duration_s=8,
+                      label=f"P, Kp = {p_spec.kp:g}, linear")  # fmt: skip
+    f1, _ = plot_positions(
+        [p, p_ideal], "P control: the dead zone leaves a steady-state error", linkage=ctx.linkage
     )
-    lead = ctx.run(
-        start_bits=1000,
-        target_bits=4000,
-        controller=ControllerSpec("lead"),
-        duration_s=15,
-        label="lead 300 (s+20)/(s+300)",
+    f2 = plot_results(
+        [lead], f"Pre-existing lead controller, {s0:g} -> {lead_to:g} BITS", linkage=ctx.linkage
     )
-    p_ideal = ctx.run(
-        start_bits=1000,
-        target_bits=1200,
-        controller=ControllerSpec("p", kp=1.0),
-        effects=HardwareEffects.ideal(),
-        duration_s=8,
-        label="P, Kp = 1, linear",
-    )
-    f1, _ = plot_positions([p, p_ideal], "P control: the dead zone leaves a steady-state error")
-    f2 = plot_results([lead], "Pre-existing lead controller, 1000 -> 4000 BITS")
+    fr, u_max = ctx.profile.friction, ctx.profile.limits.u_max_bits
     return Section(
         "uncompensated",
         "Why the P and lead controllers fail",
         [
             f"With proportional control the actuator stalls as soon as Kp |e| falls inside the "
-            f"+30 / -15 bit dead zone: the 200-BITS move stops "
-            f"{p.metrics.steady_state_error_bits:.0f} BITS short, where the linear loop would "
-            f"have none.",
-            f"The pre-existing lead compensator asks for {lead.metrics.peak_u_bits:,.0f} bits on a "
-            f"3000-BITS step ({lead.metrics.peak_u_bits / 255:,.0f}x the 255 the PWM can give): the "
-            f"input saturates for {lead.metrics.saturated_s:.1f} s and the design is no longer "
-            f"the one analysed.",
+            f"{fr.deadzone_up_bits:+g} / {fr.deadzone_down_bits:+g} bit dead zone: the "
+            f"{p_to - s0:g}-BITS move stops {p.metrics.steady_state_error_bits:.0f} BITS short, "
+            "where the linear loop would have none.",
+            f"The pre-existing lead compensator asks for {lead.metrics.peak_u_bits:,.0f} bits on "
+            f"a {lead_to - s0:g}-BITS step ({lead.metrics.peak_u_bits / u_max:,.0f}x the "
+            f"{u_max:g} the PWM can give): the input saturates for "
+            f"{lead.metrics.saturated_s:.1f} s and the design is no longer the one analysed.",
         ],
         tables=[
             Table(
@@ -159,10 +205,16 @@ def uncompensated_section(ctx: ReportContext) -> Section:
 
 def trajectory_section(ctx: ReportContext) -> Section:
     pi = CANDIDATES["PI"]
+    start, big, near = (
+        ctx.thesis_bits(LARGE[0]),
+        ctx.thesis_bits(LARGE[1]),
+        ctx.thesis_bits(SMALL[1]),
+    )
+    acc = ControllerSpec("pi", kp=pi.kp, ki=pi.ki, acc_limit=2500)
 
     def move(target, label, trajectory=TRAJECTORY, controller=pi):
         return ctx.run(
-            start_bits=1000,
+            start_bits=start,
             target_bits=target,
             controller=controller,
             trajectory=trajectory,
@@ -170,46 +222,41 @@ def trajectory_section(ctx: ReportContext) -> Section:
             label=label,
         )
 
-    small = move(1100, "PI + trapezoid, 100 BITS")
-    small_pi = move(1100, "PI only, 100 BITS", None)
-    large = move(4000, "PI + trapezoid, 1000 -> 4000")
-    large_pi = move(4000, "PI only, 1000 -> 4000", None)
-    large_acc = move(
-        4000,
-        "PI, acc. limit 2500, 1000 -> 4000",
-        None,
-        ControllerSpec("pi", kp=2.4, ki=5, acc_limit=2500),
-    )
-    ctx.verdict["PI"] = {"large": large.metrics, "small": small.metrics}
-    ctx.verdict["PI (no trajectory)"] = {
-        "large": large_pi.metrics,
-        "small": small_pi.metrics,
-        "controller": pi,
-        "trajectory": None,
-    }
+    span = f"{start:g} -> {big:g}"
+    small = move(near, f"PI + trapezoid, {near - start:g} BITS")
+    small_pi = move(near, f"PI only, {near - start:g} BITS", None)
+    large = move(big, f"PI + trapezoid, {span}")
+    large_pi = move(big, f"PI only, {span}", None)
+    large_acc = move(big, f"PI, acc. limit {acc.acc_limit:g}, {span}", None, acc)
     m = large.metrics
+    hw = ctx.thesis_antenna  # the thesis's hardware results are the reference of its antenna
+    sm = small.metrics
+    text = [
+        f"{gains(pi)} with a symmetric trapezoid ({trapezoid(TRAJECTORY)}) and the feed-forward "
+        f"correction gain {CORRECTED.correction:g}, on the default hardware effects.",
+        f"The {span} BITS move ({ctx.deg(start):.0f} -> {ctx.deg(big):.0f} deg) settles in "
+        f"{m.settling_time_s:.1f} s with {m.overshoot_pct:.1f} % overshoot and a "
+        f"{m.steady_state_error_bits:.0f}-BITS final error, without saturating"
+        + (" (hardware: < 12 s, < 1 %)" if hw else "")
+        + f". Without the trajectory the input saturates for {large_pi.metrics.saturated_s:.1f} s "
+        f"and the integral winds up to a {large_pi.metrics.overshoot_pct:.0f} % overshoot; an "
+        f"accumulated-error limit of {acc.acc_limit:g} cuts it to "
+        f"{large_acc.metrics.overshoot_pct:.1f} %, but the input still saturates for "
+        f"{large_acc.metrics.saturated_s:.1f} s.",
+        f"The {near - start:g}-BITS move overshoots {sm.overshoot_pct:.0f} %"
+        + (" (hardware 16 %)" if hw else "")
+        + " and "
+        + (
+            f"then hunts by {sm.residual_oscillation_bits:.0f} BITS (PI control against stiction)."
+            if sm.residual_oscillation_bits > 0
+            else f"comes to rest {abs(sm.steady_state_error_bits):.0f} BITS from the target after "
+            f"{sm.settling_time_s:.1f} s" + (" (hardware about 4 s)." if hw else ".")
+        ),
+    ]
     return Section(
         "trajectory",
         "PI control with trajectory generation",
-        [
-            "Kp 2.4, Ki 5 with a symmetric trapezoid (V = A = 350 BITS/s, BITS/s^2) and the "
-            "thesis's feed-forward correction gain 1.5, on the default hardware effects.",
-            f"The 1000 -> 4000 BITS move (23 -> 60 deg) settles in {m.settling_time_s:.1f} s with "
-            f"{m.overshoot_pct:.1f} % overshoot and a {m.steady_state_error_bits:.0f}-BITS final "
-            f"error, without saturating (hardware: < 12 s, < 1 %). Without the trajectory the input "
-            f"saturates for {large_pi.metrics.saturated_s:.1f} s and the integral winds up to a "
-            f"{large_pi.metrics.overshoot_pct:.0f} % overshoot; an accumulated-error limit of 2500 "
-            f"cuts it to {large_acc.metrics.overshoot_pct:.1f} %, but the input still saturates "
-            f"for {large_acc.metrics.saturated_s:.1f} s.",
-            f"The 100-BITS move overshoots {small.metrics.overshoot_pct:.0f} % (hardware 16 %) and "
-            + (
-                f"then hunts by {small.metrics.residual_oscillation_bits:.0f} BITS (PI control "
-                "against stiction)."
-                if small.metrics.residual_oscillation_bits > 0
-                else f"comes to rest {abs(small.metrics.steady_state_error_bits):.0f} BITS from the "
-                f"target after {small.metrics.settling_time_s:.1f} s (hardware about 4 s)."
-            ),
-        ],
+        text,
         tables=[
             Table(
                 "PI with and without trajectory generation",
@@ -223,15 +270,18 @@ def trajectory_section(ctx: ReportContext) -> Section:
         figures=[
             Figure(
                 "pi_traj_small",
-                "PI + trapezoid, 100-BITS move (thesis Figs 4.36-4.38).",
-                plot_results([small_pi, small], "Small move: PI alone vs PI + trapezoid"),
+                f"PI + trapezoid, {near - start:g}-BITS move (thesis Figs 4.36-4.38).",
+                plot_results(
+                    [small_pi, small], "Small move: PI alone vs PI + trapezoid", linkage=ctx.linkage
+                ),
             ),
             Figure(
                 "pi_traj_large",
-                "PI + trapezoid, 1000 -> 4000 BITS (thesis Figs 4.39-4.41).",
+                f"PI + trapezoid, {span} BITS (thesis Figs 4.39-4.41).",
                 plot_results(
                     [large_pi, large_acc, large],
                     "Large move: saturation, accumulated-error limit, trapezoid",
+                    linkage=ctx.linkage,
                 ),
             ),
         ],
@@ -245,26 +295,33 @@ def trajectory_section(ctx: ReportContext) -> Section:
 
 def disturbance_section(ctx: ReportContext) -> Section:
     pi = CANDIDATES["PI"]
-    hold = ctx.bits(50.0)
+    hold_deg, from_deg = 50.0, 40.0
+    hold = ctx.bits(hold_deg)
     on = 1.0
+    normal, strong, gust, reflector_kg, feedhorn_kg = 7.0, 15.0, 5.0, 14.0, 7.0
     cases = [
         (
             "gravity (constant g_corr, dead zone off)",
             HardwareEffects(correction=1.5, gravity="constant", deadzone=False),
             Disturbances(),
         ),
-        ("14 kg behind the reflector", CORRECTED, Disturbances(load_kg=14.0, onset_s=on)),
         (
-            "7 kg on the feedhorn",
+            f"{reflector_kg:g} kg behind the reflector",
             CORRECTED,
-            Disturbances(load_kg=7.0, load_at="feedhorn", onset_s=on),
+            Disturbances(load_kg=reflector_kg, onset_s=on),
         ),
-        ("normal wind 7 m/s", CORRECTED, Disturbances(wind_m_s=7.0, onset_s=on)),
-        ("strong wind 15 m/s", CORRECTED, Disturbances(wind_m_s=15.0, onset_s=on)),
         (
-            "strong wind 15 m/s with 5 m/s gusts (4 s)",
+            f"{feedhorn_kg:g} kg on the feedhorn",
             CORRECTED,
-            Disturbances(wind_m_s=15.0, gust_m_s=5.0, onset_s=on),
+            Disturbances(load_kg=feedhorn_kg, load_at="feedhorn", onset_s=on),
+        ),
+        (f"normal wind {normal:g} m/s", CORRECTED, Disturbances(wind_m_s=normal, onset_s=on)),
+        (f"strong wind {strong:g} m/s", CORRECTED, Disturbances(wind_m_s=strong, onset_s=on)),
+        (
+            f"strong wind {strong:g} m/s with {gust:g} m/s gusts "
+            f"({Disturbances().gust_period_s:g} s)",
+            CORRECTED,
+            Disturbances(wind_m_s=strong, gust_m_s=gust, onset_s=on),
         ),
     ]
     runs = [
@@ -294,28 +351,40 @@ def disturbance_section(ctx: ReportContext) -> Section:
         )
     move = [
         ctx.run(
-            start_bits=ctx.bits(40.0),
+            start_bits=ctx.bits(from_deg),
             target_bits=hold,
             controller=pi,
             trajectory=TRAJECTORY,
             effects=CORRECTED,
             disturbances=Disturbances(wind_m_s=v),
             duration_s=12,
-            label=f"40 -> 50 deg, wind {v:g} m/s",
+            label=f"{from_deg:g} -> {hold_deg:g} deg, wind {v:g} m/s",
         )
-        for v in (0.0, 15.0)
+        for v in (0.0, strong)
     ]
-    f1, ax = plot_positions(runs, "", what="error")
-    ax.set_title(f"Holding {hold:.0f} BITS (50 deg); disturbance from t = {on:g} s")
-    f2, _ = plot_positions(move, "PI + trapezoid move 40 -> 50 deg in strong wind", what="error")
+    f1, ax = plot_positions(
+        runs,
+        f"Holding {hold:.0f} BITS ({hold_deg:g} deg); disturbance from t = {on:g} s",
+        what="error",
+        linkage=ctx.linkage,
+    )
+    f2, _ = plot_positions(
+        move,
+        f"PI + trapezoid move {from_deg:g} -> {hold_deg:g} deg in strong wind",
+        what="error",
+        linkage=ctx.linkage,
+    )
+    d = ctx.profile.disturbance
     return Section(
         "disturbances",
         "Disturbance rejection",
         [
-            "The PI loop holds 50 deg while a load or the wind is applied at t = 1 s (flat plate, "
-            "c_d 1.28, A_F 1.5 m^2: 115 N at 7 m/s, 529 N at 15 m/s, resolved along the actuator); "
-            "the gravity case runs the actuator-only model's g_corr without the dead zone (thesis "
-            "Fig. 4.29).",
+            f"The PI loop holds {hold_deg:g} deg while a load or the wind is applied at t = "
+            f"{on:g} s (flat plate, c_d {d.wind_drag_coefficient:g}, A_F {d.wind_area_m2:g} m^2: "
+            f"{wind_force_n(normal, ctx.profile):.0f} N at {normal:g} m/s, "
+            f"{wind_force_n(strong, ctx.profile):.0f} N at {strong:g} m/s, resolved along the "
+            "actuator); the gravity case runs the actuator-only model's g_corr without the dead "
+            "zone (thesis Fig. 4.29).",
             "Whatever stays inside the stiction band (normal wind, the reflector load) is simply "
             "held; strong wind and gusts push the antenna by a few BITS and the integral action "
             "brings it back. The load lever arms are an assumption of the profile (the source "
@@ -323,7 +392,7 @@ def disturbance_section(ctx: ReportContext) -> Section:
         ],
         tables=[
             Table(
-                "Step disturbances while holding 50 deg",
+                f"Step disturbances while holding {hold_deg:g} deg",
                 [
                     "case",
                     "max |error| [BITS]",
@@ -352,17 +421,14 @@ def disturbance_section(ctx: ReportContext) -> Section:
 
 def filters_section(ctx: ReportContext) -> Section:
     T = ctx.profile.controller.period_s
-    nb, na = notch_coefficients(16.0, 0.05, 20.0, 20.0, T)
-    lb, la = lowpass_coefficients(82.0, 0.7, T)
-    start = ctx.bits(66.0)
-    target = ctx.bits(40.0)
-    slow = TrajectorySpec(350.0, 100.0)
+    pn, pl = CANDIDATES["PI-notch"], CANDIDATES["PID-LPF"]
+    nb, na = notch_coefficients(*pn.notch, *pn.notch_poles, T)
+    lb, la = lowpass_coefficients(*pl.lpf, T)
+    top_deg, low_deg = 66.0, 40.0
+    start, target = ctx.bits(top_deg), ctx.bits(low_deg)
+    slow = TrajectorySpec(350.0, 100.0)  # thesis 4.43: a slow acceleration of 100 BITS/s^2
     runs = []
-    for name, spec in (
-        ("PI", CANDIDATES["PI"]),
-        ("PI-notch", CANDIDATES["PI-notch"]),
-        ("PID-LPF", CANDIDATES["PID-LPF"]),
-    ):
+    for name, spec in (("PI", CANDIDATES["PI"]), ("PI-notch", pn), ("PID-LPF", pl)):
         runs.append(
             ctx.run(
                 start_bits=start,
@@ -375,26 +441,18 @@ def filters_section(ctx: ReportContext) -> Section:
                 label=f"{name}, slow acceleration",
             )
         )
-    for name, spec in (("PI-notch", CANDIDATES["PI-notch"]), ("PID-LPF", CANDIDATES["PID-LPF"])):
+    verdict = {}
+    for name, spec in (("PI-notch", pn), ("PID-LPF", pl)):
         large = ctx.run(
-            start_bits=1000,
-            target_bits=4000,
+            start_bits=ctx.thesis_bits(LARGE[0]),
+            target_bits=ctx.thesis_bits(LARGE[1]),
             controller=spec,
             trajectory=TRAJECTORY,
             plant="flexible",
             effects=CORRECTED,
             label=f"{name} + trapezoid",
         )
-        small = ctx.run(
-            start_bits=1000,
-            target_bits=1100,
-            controller=spec,
-            trajectory=TRAJECTORY,
-            plant="flexible",
-            effects=CORRECTED,
-            label=f"{name} + trapezoid, small",
-        )
-        ctx.verdict[name] = {"large": large.metrics, "small": small.metrics}
+        verdict[f"{name} + trapezoid"] = {"large": large.metrics}
     rows = []
     for r in runs:
         q = r.feedhorn_deflection_mm
@@ -407,29 +465,31 @@ def filters_section(ctx: ReportContext) -> Section:
                 r.metrics.steady_state_error_bits,
             ]
         )
-    fig, ax = _deflection_plot(runs)
+    fig, _ = plot_deflection(
+        runs, f"Flexible plant, {top_deg:g} -> {low_deg:g} deg with a slow acceleration"
+    )
     return Section(
         "filters",
         "Notch and low-pass filter designs",
         [
-            "The notch (wn 16 rad/s, zeta 0.05, poles 20, 20) on the control input removes the "
-            "feedhorn frequency from the drive; the second-order low-pass (wc 82 rad/s = 13 Hz, "
-            "zeta 0.7) smooths the differentiated error of the PID. Both are discretised by "
-            "backward Euler, as the firmware runs them.",
-            "Moving down from 66 deg with a slow acceleration (A = 350, D = 100) is where the "
-            "hardware showed the 16 rad/s ringing; the table compares the feedhorn deflection.",
+            f"The notch ({notch(pn)}) on the control input removes the feedhorn frequency from "
+            f"the drive; the second-order low-pass ({lowpass(pl)}) smooths the differentiated "
+            "error of the PID. Both are discretised by backward Euler, as the firmware runs them.",
+            f"Moving down from {top_deg:g} deg with a slow acceleration ({trapezoid(slow)}) is "
+            "where the hardware showed the feedhorn ringing; the table compares the feedhorn "
+            "deflection.",
         ],
         tables=[
             Table(
                 f"Difference equations (T = {T:g} s)",
                 ["filter", "b", "a"],
                 [
-                    ["notch 16 rad/s, zeta 0.05, poles 20/20", _v(nb), _v(na)],
-                    ["low-pass 82 rad/s, zeta 0.7", _v(lb), _v(la)],
+                    [f"notch {notch(pn)}", _v(nb), _v(na)],
+                    [f"low-pass {lowpass(pl)}", _v(lb), _v(la)],
                 ],
             ),
             Table(
-                "Moving down from 66 deg (flexible plant)",
+                f"Moving down from {top_deg:g} deg (flexible plant)",
                 [
                     "run",
                     "peak feedhorn deflection [um]",
@@ -440,26 +500,20 @@ def filters_section(ctx: ReportContext) -> Section:
                 rows,
             ),
         ],
-        figures=[Figure("filters_deflection", "Feedhorn deflection moving down from 66 deg.", fig)],
+        figures=[
+            Figure(
+                "filters_deflection",
+                f"Feedhorn deflection moving down from {top_deg:g} deg (the PI-notch and PID-LPF "
+                "curves differ from the PI by the filters' effect; see the table's peaks).",
+                fig,
+            )
+        ],
         data={
             "notch": {"b": nb.tolist(), "a": na.tolist()},
             "lowpass": {"b": lb.tolist(), "a": la.tolist()},
         },
+        verdict_input=verdict,
     )
-
-
-def _deflection_plot(runs):
-    from ..figures import new_figure
-
-    fig, ax = new_figure(figsize=(7.5, 4.2))
-    for i, r in enumerate(runs):
-        ax.plot(r.time_s, r.feedhorn_deflection_mm * 1000, color=f"C{i}", label=r.scenario.label)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("feedhorn deflection [um]")
-    ax.set_title("Flexible plant, 66 -> 40 deg with a slow acceleration")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7)
-    return fig, ax
 
 
 def _v(a) -> str:
