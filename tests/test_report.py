@@ -63,13 +63,29 @@ def test_report_has_every_section_and_a_verdict(report):
     res, _ = report
     data = json.loads(res.report_json.read_text())
     keys = list(data["sections"])
-    for key in ("profile", "kinematics", "identification", "models", "uncompensated",
-                "pi_design", "trajectory", "disturbances", "filters", "filter_design",
-                "robustness", "pointing", "verdict"):
+    for key in (
+        "profile",
+        "kinematics",
+        "identification",
+        "models",
+        "uncompensated",
+        "pi_design",
+        "trajectory",
+        "disturbances",
+        "filters",
+        "filter_design",
+        "robustness",
+        "pointing",
+        "verdict",
+    ):
         assert key in keys
     verdict = data["sections"]["verdict"]["data"]
-    assert verdict["recommended"] in {"PI (no trajectory)", "PI + trapezoid",
-                                      "PI-notch + trapezoid", "PID-LPF + trapezoid"}
+    assert verdict["recommended"] in {
+        "PI (no trajectory)",
+        "PI + trapezoid",
+        "PI-notch + trapezoid",
+        "PID-LPF + trapezoid",
+    }
     assert len(verdict["rows"]) == 4
 
 
@@ -82,28 +98,150 @@ def test_report_thesis_cells_are_the_analysis_api_cells(report):
     for key in ("table_4_1", "table_4_2", "table_4_3"):
         assert [c["match"] for c in data[key]] == [c.match for c in api[key].cells]
         assert data[key][0]["computed"] == pytest.approx(
-            json.loads(json.dumps(api[key].cells[0].to_dict()))["computed"])
+            json.loads(json.dumps(api[key].cells[0].to_dict()))["computed"]
+        )
 
 
-@pytest.mark.slow
-def test_report_opens_in_headless_chromium_without_errors(report, tmp_path):
+CHECK_PAGE = """() => {
+  const de = document.documentElement;
+  const boxes = Array.from(document.querySelectorAll('nav li')).map(l => l.getBoundingClientRect());
+  let tocOverlap = 0;
+  for (let i = 0; i < boxes.length; i++)
+    for (let j = i + 1; j < boxes.length; j++) {
+      const a = boxes[i], b = boxes[j];
+      if (a.left < b.right - 1 && b.left < a.right - 1
+          && a.top < b.bottom - 1 && b.top < a.bottom - 1) tocOverlap++;
+    }
+  let misaligned = [];
+  for (const t of document.querySelectorAll('table')) {
+    const ths = t.querySelectorAll('thead th');
+    const row = t.querySelector('tbody tr');
+    if (!row) continue;
+    row.querySelectorAll('td').forEach((td, k) => {
+      const a = getComputedStyle(ths[k]).textAlign, b = getComputedStyle(td).textAlign;
+      if (a !== b) misaligned.push(t.closest('.tw').previousElementSibling.textContent
+                                   + ' / ' + ths[k].textContent);
+    });
+  }
+  return {
+    scrollWidth: de.scrollWidth, clientWidth: de.clientWidth,
+    images: Array.from(document.images).map(i => i.complete && i.naturalWidth > 0),
+    tocOverlap, misaligned,
+  };
+}"""
+
+
+def render_page(index_html, width, shot=None):
+    """Open the report in Debian's headless Chromium at ``width`` px; the page's measurements
+    and the console errors / failed requests."""
     playwright = pytest.importorskip("playwright.sync_api")
     exe = shutil.which("chromium") or shutil.which("chromium-browser")
     assert exe, "Debian's chromium is required (.ci/run installs it from .ci/system-packages)"
-    res, _ = report
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(executable_path=exe, args=CHROMIUM_ARGS)
-        page = browser.new_page(viewport={"width": 1200, "height": 900})
+        page = browser.new_page(viewport={"width": width, "height": 900})
         errors = []
         page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: errors.append(str(e)))
-        failed = []
-        page.on("requestfailed", lambda r: failed.append(r.url))
-        page.goto(res.index_html.resolve().as_uri(), wait_until="load")
-        widths = page.evaluate("Array.from(document.images).map(i => i.naturalWidth)")
-        shot = tmp_path / "report.png"
-        page.screenshot(path=str(shot), full_page=True)
+        page.on("requestfailed", lambda r: errors.append(f"failed: {r.url}"))
+        page.goto(index_html.resolve().as_uri(), wait_until="load")
+        m = page.evaluate(CHECK_PAGE)
+        if shot is not None:
+            page.screenshot(path=str(shot), full_page=True)
         browser.close()
-    assert errors == [] and failed == []
-    assert len(widths) == res.n_figures and all(w > 0 for w in widths)
+    return m, errors
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("width", [1400, 400])
+def test_report_renders_in_chromium_at_desktop_and_phone_width(report, tmp_path, width):
+    res, _ = report
+    shot = tmp_path / f"report_{width}.png"
+    m, errors = render_page(res.index_html, width, shot)
+    assert errors == []
+    assert m["scrollWidth"] <= m["clientWidth"], "the page scrolls sideways"
+    assert len(m["images"]) == res.n_figures and all(m["images"])
+    assert m["tocOverlap"] == 0 and m["misaligned"] == []
     assert shot.stat().st_size > 10_000
+
+
+def test_every_report_figure_passes_the_layout_checks(report):
+    """Labels near their markers, no overlapping text boxes, every label inside its axes, no
+    legend over data (vsatctl.figures.layout), for every figure the report wrote."""
+    res, _ = report
+    layout = json.loads(res.report_json.read_text())["figure_layout"]
+    pngs = {p.stem for p in (res.out_dir / "fig").glob("*.png")}
+    assert set(layout) == pngs
+    assert {k: v for k, v in layout.items() if v} == {}
+
+
+#: a copy of the built-in profile with another crank and dish (and, to catch more hard-coding,
+#: another effective actuator mass, wind area and upward dead zone)
+def _modified_profile():
+    p = load_profile()
+    d = p.to_dict()
+    return p.replace(
+        linkage={**d["linkage"], "crank_m": 0.12},
+        antenna={**d["antenna"], "mass_kg": 48.0},
+        actuator={**d["actuator"], "effective_mass_kg": 9500.0},
+        disturbance={**d["disturbance"], "wind_area_m2": 1.2},
+        friction={**d["friction"], "deadzone_up_bits": 26.0},
+    )
+
+
+@pytest.fixture(scope="module")
+def modified_report(tmp_path_factory):
+    prof = _modified_profile()
+    return prof, build_report(tmp_path_factory.mktemp("modified"), prof, fast=True)
+
+
+def _prose(res) -> str:
+    data = json.loads(res.report_json.read_text())
+    return " ".join(" ".join(s["text"]) for s in data["sections"].values())
+
+
+def _sf1200_prose_numbers():
+    """Numbers the built-in profile's report prints in its prose that follow from the fields
+    the modified profile changes (computed from the SF1200 itself, not copied)."""
+    from vsatctl.plant.params import wind_force_n
+    from vsatctl.report.text import kilo
+
+    sf = load_profile()
+    lk = ElevationLinkage(sf)
+    s_lo, s_hi = lk.operating_stroke_range_m
+    return [
+        f"{lk.lock_stroke_m:.4f} m",
+        f"stroke {s_lo:.4f}-{s_hi:.4f} m",
+        f"{-lk.lock_margin_m * 1000:.1f} mm",
+        f"{kilo(sf.actuator.effective_mass_kg)} kg",
+        f"{sf.antenna.mass_kg:g} kg antenna",
+        f"{wind_force_n(7.0, sf):.0f} N",
+        f"{wind_force_n(15.0, sf):.0f} N",
+        f"A_F {sf.disturbance.wind_area_m2:g} m^2",
+        f"{sf.friction.deadzone_up_bits:+g} / ",
+        "(hardware",  # the thesis's measurements on its own antenna
+        "264.3",  # the thesis's printed flexible denominator
+    ]
+
+
+def test_builtin_report_prose_holds_the_numbers_the_test_looks_for(report):
+    res, _ = report
+    text = _prose(res)
+    for s in _sf1200_prose_numbers():
+        assert s in text, s  # else the next test could not fail
+
+
+def test_report_of_another_profile_prints_none_of_the_sf1200_numbers(modified_report):
+    from vsatctl.plant.params import wind_force_n
+
+    prof, res = modified_report
+    text = _prose(res)
+    for s in _sf1200_prose_numbers():
+        assert s not in text, s
+    # ... and its own values instead
+    lk = ElevationLinkage(prof)
+    assert f"{lk.lock_stroke_m:.4f} m" in text
+    assert "9 500 kg" in text and "48 kg antenna" in text
+    assert f"{wind_force_n(7.0, prof):.0f} N at 7 m/s" in text
+    layout = json.loads(res.report_json.read_text())["figure_layout"]
+    assert {k: v for k, v in layout.items() if v} == {}

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from datetime import UTC, datetime
 
 from .model import Section, Table
@@ -13,14 +14,14 @@ body{font-family:system-ui,-apple-system,"Segoe UI",Roboto,sans-serif;max-width:
 margin:2em auto;padding:0 1em;color:#1b1f24;line-height:1.45}
 h1{margin-bottom:.2em} h2{border-bottom:2px solid #d0d7de;padding-bottom:.2em;margin-top:2em}
 nav ol{columns:2;column-gap:2.5em;padding-left:2em} nav li{break-inside:avoid}
-.tw{overflow-x:auto;max-width:100%;margin:1em 0}
+.tw{overflow-x:auto;max-width:100%;margin:0 0 1em}
 table{border-collapse:collapse;font-size:.9em}
 th,td{border:1px solid #d0d7de;padding:.25em .6em;text-align:right;vertical-align:top}
 th{background:#f6f8fa} th.t,td.t{text-align:left} td.t{overflow-wrap:anywhere;min-width:6em}
-p,figcaption,caption{overflow-wrap:anywhere}
+p,figcaption{overflow-wrap:anywhere}
 @media (max-width:640px){body{margin:1em auto;padding:0 .6em} nav ol{columns:1}
 h1{font-size:1.5em} table{font-size:.8em}}
-caption{font-weight:600;text-align:left;padding:.3em 0} figure{margin:1.2em 0}
+.tcap{font-weight:600;margin:1.2em 0 .3em} figure{margin:1.2em 0}
 figure img{max-width:100%;border:1px solid #eaeef2} figcaption{font-size:.9em;color:#57606a}
 .note{font-size:.85em;color:#57606a} .verdict td.best{background:#dafbe1;font-weight:600}
 .meta{color:#57606a;font-size:.9em} code{background:#f6f8fa;padding:0 .2em}
@@ -51,10 +52,15 @@ def _value(v):
     return v["value"] if isinstance(v, dict) and "best" in v else v
 
 
+_NUMBER = re.compile(r"^\s*[<>≈≤≥]?\s*[-+−]?(\d|\.\d)")
+
+
 def _text_column(t: Table, j: int) -> bool:
-    """A column of words (left-aligned, header too); numbers and '—' align right."""
+    """A column of words (left-aligned, header too); numbers, printed numbers ('0.447',
+    '-1.1 ± j1.5', '<0.1') and '—' align right."""
     vals = [_value(r[j]) for r in t.rows if _value(r[j]) is not None]
-    return bool(vals) and all(isinstance(v, str) for v in vals)
+    words = [v for v in vals if isinstance(v, str) and not _NUMBER.match(v)]
+    return bool(words)
 
 
 def _table(t: Table) -> str:
@@ -76,8 +82,9 @@ def _table(t: Table) -> str:
         body.append("<tr>" + "".join(cells) + "</tr>")
     note = f'<p class="note">{html.escape(t.note)}</p>' if t.note else ""
     cls = ' class="verdict"' if t.title.lower().startswith("verdict") else ""
+    # the title stays outside the horizontally scrolling wrapper, so a narrow screen reads it
     return (
-        f'<div class="tw"><table{cls}><caption>{html.escape(t.title)}</caption><thead><tr>'
+        f'<p class="tcap">{html.escape(t.title)}</p><div class="tw"><table{cls}><thead><tr>'
         f"{head}</tr></thead><tbody>{''.join(body)}</tbody></table></div>{note}"
     )
 

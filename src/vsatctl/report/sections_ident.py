@@ -67,7 +67,7 @@ def identification_section(ctx: ReportContext) -> Section:
         dz_logs,
         dz,
         fig_dir / "ident_deadzone.png",
-        title=f"Synthetic P-control steps (Kp 1) stall at the dead zone: identified up "
+        title=f"Synthetic P-control steps (Kp 1) stall at the dead zone:\nidentified up "
         f"{dz.up_bits:.3g} bits, down {dz.down_bits:.3g} bits",
     )
 
@@ -76,7 +76,7 @@ def identification_section(ctx: ReportContext) -> Section:
     plot_spectrum(
         spec,
         fig_dir / "ident_spectrum.png",
-        title="Amplitude spectrum of a synthetic multi-tone log: peaks and the suggested "
+        title="Amplitude spectrum of a synthetic multi-tone log:\npeaks and the suggested "
         "low-pass cutoff",
     )
 
