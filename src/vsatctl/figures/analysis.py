@@ -38,12 +38,13 @@ def _wrap(text: str, width: int = 90) -> str:
 _BRANCH = ("C0", "C1", "C2", "C3", "C4", "C5", "C6", "C8", "C9")
 
 
-def _points_extent(points, pad=0.25, min_half_height=None):
+def _points_extent(points, pad=0.25, min_half_height=None, origin=True):
     pts = np.asarray([p for p in points if np.isfinite(p)], dtype=complex)
     if pts.size == 0:
         return (-1.0, 1.0), (-1.0, 1.0)
     x0, x1 = pts.real.min(), pts.real.max()
-    x0, x1 = min(x0, 0.0), max(x1, 0.0)
+    if origin:
+        x0, x1 = min(x0, 0.0), max(x1, 0.0)
     span = max(x1 - x0, 1e-3)
     x0, x1 = x0 - pad * span, x1 + pad * span
     h = max(np.abs(pts.imag).max() * (1 + 1.4 * pad), 0.35 * (x1 - x0))
@@ -108,9 +109,9 @@ def _label_locus(ax, rl: RootLocus, skip=None):
     avoid_points(ax, [q.real for q in pts], [q.imag for q in pts], 5.5)
     _label_points(ax, rl.marked_poles, color="C3", force=True, skip=skip)
     _label_points(ax, rl.open_loop_zeros, fmt=lambda z: "zero " + pole_label(z), color="0.35",
-                  force=True, skip=skip)  # fmt: skip
+                  skip=skip)  # fmt: skip
     _label_points(ax, rl.breakaway_points, fmt=lambda z: "break " + pole_label(z), color="C2",
-                  force=True, skip=skip)  # fmt: skip
+                  skip=skip)  # fmt: skip
     _label_points(ax, rl.open_loop_poles, fmt=lambda z: "pole " + pole_label(z), color="0.2",
                   skip=skip)  # fmt: skip
     _label_points(ax, rl.cancelled, fmt=lambda z: "cancelled " + pole_label(z), color="0.4",
@@ -132,13 +133,14 @@ def _interesting(rl: RootLocus) -> list[complex]:
 
 
 def _dominant_cluster(rl: RootLocus, xl) -> list[complex] | None:
-    """The points around the dominant closed-loop poles when they crowd in a view that spans
-    far-away poles and zeros (a detail inset shows them), or None."""
-    marked = [abs(complex(q)) for q in rl.marked_poles if abs(complex(q)) > 0]
+    """The points around the dominant closed-loop poles (nearest s = 0, or z = 1) when they
+    crowd in a view that spans far-away poles and zeros (a detail panel shows them), or None."""
+    centre = 0.0 if rl.dt_s is None else 1.0
+    marked = [abs(complex(q) - centre) for q in rl.marked_poles if abs(complex(q) - centre) > 0]
     if not marked:
         return None
     radius = 3.0 * min(marked)
-    near = [q for q in _interesting(rl) if abs(q) <= radius]
+    near = [q for q in _interesting(rl) if abs(q - centre) <= radius]
     span = xl[1] - xl[0]
     ext = max(q.real for q in near) - min(q.real for q in near) if near else 0.0
     return near if len(near) >= 3 and ext < 0.25 * span else None
@@ -157,7 +159,7 @@ def plot_root_locus(rl: RootLocus, ax=None, *, xlim=None, ylim=None, title=None)
     fig = None
     cluster = None
     if ax is None:
-        if rl.dt_s is None and not (xlim or ylim):
+        if not (xlim or ylim):
             cluster = _dominant_cluster(rl, xl)
         if cluster:
             fig, (ax, detail) = new_figure(
@@ -171,12 +173,14 @@ def plot_root_locus(rl: RootLocus, ax=None, *, xlim=None, ylim=None, title=None)
     if rl.dt_s is not None:
         ax.set_aspect("equal", adjustable="box")
     if cluster:
-        (cx0, cx1), (cy0, cy1) = _points_extent(cluster, pad=0.3)
+        (cx0, cx1), (cy0, cy1) = _points_extent(cluster, pad=0.3, origin=rl.dt_s is None)
         _draw_locus(detail, rl)
         detail.set_xlim(cx0, cx1)
         detail.set_ylim(cy0, cy1)
-        detail.set_title("detail near the origin (grey box)", fontsize=9.5)
-        detail.set_xlabel("Real axis [1/s]")
+        detail.set_title(
+            f"detail near {'the origin' if rl.dt_s is None else 'z = 1'} (grey box)", fontsize=9.5
+        )
+        detail.set_xlabel("Real axis" + (" [1/s]" if rl.dt_s is None else " (z-plane)"))
         detail.grid(True, alpha=0.3)
         ax.indicate_inset([cx0, cy0, cx1 - cx0, cy1 - cy0], edgecolor="0.4")
         _label_locus(detail, rl)
@@ -198,7 +202,7 @@ def plot_root_locus(rl: RootLocus, ax=None, *, xlim=None, ylim=None, title=None)
     return fig, ax
 
 
-def plot_pole_zero_map(pz: PoleZeroMap, ax=None, *, title=None, extra=None):
+def plot_pole_zero_map(pz: PoleZeroMap, ax=None, *, title=None, extra=None, labels=True):
     """Poles x and zeros o of one system; the z-plane gets the unit circle.  ``extra`` is an
     optional (label, points) drawn as '+' (e.g. the continuous poles mapped by e^{sT})."""
     fig = None
@@ -227,7 +231,8 @@ def plot_pole_zero_map(pz: PoleZeroMap, ax=None, *, title=None, extra=None):
         ax.set_xlim(-1.15, 1.15)
         ax.set_ylim(-1.15, 1.15)
     avoid_points(ax, [*pz.poles.real, *pz.zeros.real], [*pz.poles.imag, *pz.zeros.imag])
-    _label_points(ax, pz.poles, fmt=lambda z: pole_label(z, 4), color="C3", force=True)
+    if labels:
+        _label_points(ax, pz.poles, fmt=lambda z: pole_label(z, 4), color="C3", force=True)
     plane = "s-plane" if pz.dt_s is None else f"z-plane, T = {pz.dt_s:g} s"
     ax.set_title(_wrap(title or f"Pole-zero map ({plane}): {pz.label}", 60), fontsize=9.5)
     ax.set_xlabel("Real axis" + (" [1/s]" if pz.dt_s is None else ""))
@@ -272,7 +277,7 @@ def plot_bode(bd: BodeData, axes=None, *, title=None):
         ap.annotate(
             f"PM {m.phase_margin_deg:.1f}° at {m.gain_crossover_rad_s:.3g} rad/s",
             (m.gain_crossover_rad_s, ref + m.phase_margin_deg),
-            xytext=(6, 8),
+            xytext=(3, 3),
             textcoords="offset points",
             fontsize=8,
             color="C3",
@@ -283,7 +288,7 @@ def plot_bode(bd: BodeData, axes=None, *, title=None):
         am.annotate(
             f"GM {m.gain_margin_db:.1f} dB at {m.phase_crossover_rad_s:.3g} rad/s",
             (m.phase_crossover_rad_s, -m.gain_margin_db),
-            xytext=(6, -12),
+            xytext=(3, -10),
             textcoords="offset points",
             fontsize=8,
             color="C2",
@@ -424,7 +429,7 @@ def write_analysis_figures(analysis: LoopAnalysis, directory, *, ext: str = "png
             f"closed loop ({disc.spec.plant_method} plant, {disc.spec.controller_method} ctrl)",
         )
         extra = ("e^{sT} of the s-plane poles", disc.sampled_poles) if disc.sampled_poles else None
-        plot_pole_zero_map(pz_z, axes[1], extra=extra)
+        plot_pole_zero_map(pz_z, axes[1], extra=extra, labels=False)  # values: the close-up
         plot_z_plane_zoom(pz_z, axes[2], extra=extra)
     else:
         fig, _ = plot_pole_zero_map(pz_s)

@@ -19,8 +19,8 @@ import numpy as np
 
 #: a value label's box must come within this many pixels of its marker (at the saved dpi)
 ANCHOR_PX = 14.0
-#: ... or, with a leader arrow, within this many
-ARROW_PX = 90.0
+#: ... or, with a leader line, within this many
+ARROW_PX = 150.0
 DPI = 120  # figures are drawn and saved at this dpi, so checks measure the saved pixels
 
 _LABEL_GID = "vsat-label"
@@ -63,7 +63,7 @@ _NEAR = [
 ]
 _FAR = [
     (dx * k, dy * k, ha, va)
-    for k in (3, 4.5)
+    for k in (2.5, 4, 6, 8.5)
     for dx, dy, ha, va in (
         (6, 8, "left", "bottom"),
         (-6, 8, "right", "bottom"),
@@ -71,6 +71,10 @@ _FAR = [
         (-6, -8, "right", "top"),
         (0, 10, "center", "bottom"),
         (0, -10, "center", "top"),
+        (10, 0, "left", "center"),
+        (-10, 0, "right", "center"),
+        (10, 5, "left", "bottom"),
+        (-10, 5, "right", "bottom"),
     )
 ]
 
@@ -83,6 +87,15 @@ def _overlap(a, b) -> float:
 
 def _box(bb) -> tuple[float, float, float, float]:
     return (bb.x0, bb.y0, bb.x1, bb.y1)
+
+
+def _text_box(t, renderer) -> tuple[float, float, float, float]:
+    """The box of a text's words (an annotation's leader line excluded)."""
+    from matplotlib.text import Annotation, Text
+
+    if isinstance(t, Annotation):
+        t.update_positions(renderer)
+    return _box(Text.get_window_extent(t, renderer))
 
 
 def _place(ax, renderer, taken: list, extra=()) -> None:
@@ -135,7 +148,7 @@ def _place(ax, renderer, taken: list, extra=()) -> None:
                 ann.set_position((dx, dy))
                 ann.set_ha(ha)
                 ann.set_va(va)
-                bb = _box(ann.get_window_extent(renderer))
+                bb = _text_box(ann, renderer)
                 inside = (
                     bb[0] >= axbox[0] + 1
                     and bb[1] >= axbox[1] + 1
@@ -205,7 +218,7 @@ def finalize(fig) -> None:
     axes = all_axes(fig)
     taken = []  # every text box and legend of the figure: labels avoid all of them
     for ax in axes:
-        taken += [_box(t.get_window_extent(renderer)) for t in ax.texts if t.get_visible()]
+        taken += [_text_box(t, renderer) for t in ax.texts if t.get_visible()]
         leg = ax.get_legend()
         if leg is not None:
             taken.append(_box(leg.get_window_extent(renderer)))
@@ -315,7 +328,7 @@ def layout_problems(fig) -> list[str]:
         for t in ax.texts:
             if not t.get_visible() or not t.get_text().strip():
                 continue
-            bb = _box(t.get_window_extent(r))
+            bb = _text_box(t, r)
             boxes.append((_name(t), bb, ax))
             if not (
                 bb[0] >= axbox[0] - 1
