@@ -283,3 +283,16 @@ def test_non_numeric_gain_is_refused_by_the_option_type_as_in_simulate(capsys):
         code, out, err = run(capsys, *cmd, "--kp", "abc")
         assert code == 2 and out == "" and "Invalid value for '--kp'" in err
         assert "Traceback" not in err
+
+
+def test_analyze_draws_nothing_unless_asked():
+    # python-control imports matplotlib itself; vsatctl's figures load only with --plot-dir
+    code = (
+        "import sys\nfrom vsatctl.cli.main import main\n"
+        "main(['analyze', 'pi', '--json'])\n"
+        "print([m for m in sys.modules if m.startswith('vsatctl.figures')])\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout
+    assert out.strip().splitlines()[-1] == "[]"

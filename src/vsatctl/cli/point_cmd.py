@@ -199,7 +199,9 @@ def _simulate_move(sol, linkage: ElevationLinkage, from_bits: float, plot) -> di
         from ..figures.sim import write_results_figure
 
         check_out_path(plot, "--plot")
-        write_results_figure([res], plot, f"Elevation move to {d['elevation_deg']:.2f} deg")
+        write_results_figure(
+            [res], plot, f"Elevation move to {d['elevation_deg']:.2f} deg", linkage=linkage
+        )
     return res.summary()
 
 
