@@ -144,3 +144,16 @@ def test_degree_slope_is_the_local_derivative():
     h = 0.5
     num = (_LK.elevation_from_bits(b + h) - _LK.elevation_from_bits(b - h)) / (2 * h)
     assert _BD.deg_per_bit(b) == pytest.approx(float(num), rel=1e-3)
+
+
+def test_degree_axis_only_from_a_matching_linkage():
+    from vsatctl.control import ControllerSpec
+    from vsatctl.figures.degrees import mapping_for
+    from vsatctl.sim import Scenario, Simulator
+
+    sc = Scenario(1000, 1400, ControllerSpec("pi", kp=2.4, ki=5.0), None, duration_s=3)
+    assert mapping_for([Simulator().run(sc)]) is not None
+    p = load_profile()
+    d = p.to_dict()
+    other = p.replace(linkage={**d["linkage"], "crank_m": 0.12})  # same name, other geometry
+    assert mapping_for([Simulator(other).run(sc)]) is None

@@ -37,20 +37,23 @@ class BitsDegrees:
         return float(np.interp(at_bits, self.bits, np.gradient(self.deg, self.bits)))
 
 
-def mapping_for(results, linkage=None) -> BitsDegrees | None:
-    """The map for these results: from ``linkage``, else from the built-in profile when the
-    results were simulated on it (by name), else None (no degree axis)."""
+def mapping_for(results, linkage=None, tol_deg: float = 0.05) -> BitsDegrees | None:
+    """The map for these results: from ``linkage``, else the built-in profile's when it agrees
+    with the results' own (position, elevation) samples within ``tol_deg`` (a profile of the
+    same name but another geometry does not), else None (no degree axis)."""
     if linkage is not None:
         return BitsDegrees(linkage)
-    names = {getattr(r, "profile_name", "") for r in results}
-    if len(names) == 1:
-        from ..kinematics import ElevationLinkage
-        from ..profile import load_profile
+    from ..kinematics import ElevationLinkage
+    from ..profile import load_profile
 
-        prof = load_profile()
-        if prof.name == names.pop():
-            return BitsDegrees(ElevationLinkage(prof))
-    return None
+    bd = BitsDegrees(ElevationLinkage(load_profile()))
+    for r in results:
+        b = np.asarray(r.position_bits, dtype=float)
+        el = np.asarray(r.elevation_deg, dtype=float)
+        ok = np.isfinite(b) & np.isfinite(el)
+        if not ok.any() or np.max(np.abs(bd.to_deg(b[ok]) - el[ok])) > tol_deg:
+            return None
+    return bd
 
 
 def position_axis(ax, bd: BitsDegrees | None, label: str = "elevation [deg]"):

@@ -89,8 +89,10 @@ def plot_endpoint_direction(sw: KinematicsSweep, ax=None):
     fig = None
     if ax is None:
         fig, ax = new_figure()
-    ax.plot(sw.time_s, sw.endpoint_direction_deg, lw=2)
-    ax.set_title("Direction of the end-point velocity thetaR")
+    # unwrapped: the direction turns continuously through 180 deg, not by a jump of 360
+    theta = np.rad2deg(np.unwrap(np.deg2rad(sw.endpoint_direction_deg)))
+    ax.plot(sw.time_s, theta, lw=2)
+    ax.set_title("Direction of the end-point velocity thetaR (unwrapped)")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("thetaR [deg]")
     ax.grid(True, alpha=0.3)
