@@ -336,7 +336,13 @@ def plot_step_comparison(sc: StepComparison, ax=None, *, target: float = 1.0, ti
     ax.set_xlim(sc.time_s[0], sc.time_s[-1])
     ax.set_xlabel("time [s]")
     ax.set_ylabel("amplitude (unit step)")
-    ax.set_title(_wrap(title or sc.title), fontsize=9.5)
+    head = title or sc.title
+    ys = [np.asarray(y, float) for y in sc.responses]
+    if len(ys) > 1 and all(np.all(np.isfinite(y)) for y in ys):
+        gap = max(float(np.max(np.abs(y - ys[0]))) for y in ys[1:])
+        if gap < 0.02 * abs(target):  # curves on top of each other: say by how much
+            head += f" (the responses differ by at most {gap:.2g})"
+    ax.set_title(_wrap(head), fontsize=9.5)
     ax.grid(True, alpha=0.3)
     legend_off_data(ax, loc="lower right", fontsize=7.5)
     return fig, ax

@@ -11,6 +11,7 @@ from ..analysis.thesis_tables import ThesisTable
 from ..control import ControllerSpec
 from ..figures.analysis import write_thesis_figures
 from .context import ReportContext
+from .html import NOISE
 from .model import Figure, Section, Table
 
 #: the thesis's four PI gain sets (Figs 4.15-4.18)
@@ -77,10 +78,16 @@ def thesis_table(t: ThesisTable) -> Table:
 
 
 def _num(v):
+    """Printed like the thesis; round-off of a zero (9.1e-13, -2.2e-16) prints as 0."""
+
+    def clean(x):
+        return 0.0 if abs(x) < NOISE else x
+
     if isinstance(v, list) and len(v) == 2 and all(isinstance(x, float | int) for x in v):
-        return f"{v[0]:.4g} {'+' if v[1] >= 0 else '-'} j{abs(v[1]):.4g}"
+        re_, im = clean(v[0]), clean(v[1])
+        return f"{re_:.4g} {'+' if im >= 0 else '-'} j{abs(im):.4g}" if im else f"{re_:.4g}"
     if isinstance(v, float):
-        return f"{v:.4g}"
+        return f"{clean(v):.4g}"
     return v
 
 
