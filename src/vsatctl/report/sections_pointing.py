@@ -31,7 +31,7 @@ def pointing_section(ctx: ReportContext) -> Section:
                 r["satellite_longitude_deg"],
                 r["azimuth_deg"],
                 r["elevation_deg"],
-                r["skew_deg"],
+                r["skew_deg"] if r["visible"] else None,  # no feed skew below the horizon
                 bits if r["in_range"] and bits is not None and math.isfinite(bits) else None,
                 "yes" if r["in_range"] else (r["reason"] or "no"),
             ]
