@@ -108,15 +108,17 @@ def models_section(ctx: ReportContext) -> Section:
         f"antenna, the full nonlinear antenna (eq. 3.18) and the flexible feedhorn give almost "
         f"the same position response: the {kilo(prof.actuator.effective_mass_kg)} kg effective "
         f"actuator mass dominates the {prof.antenna.mass_kg:g} kg antenna, so the load terms "
-        f"move the fast pole from -{a:g} 1/s by at most {shift:.2g} %. The curves coincide to "
-        f"{pos_diff:.3g} BITS in the closed-loop move and {lin_diff:.3g} BITS in the linear "
-        "loop, so the figures plot the differences from the actuator model.",
+        f"move the fast pole from -{a:g} 1/s by at most {shift:.2g} %. The curves coincide "
+        f"within {pos_diff:.3g} BITS in the closed-loop move and {lin_diff:.3g} BITS in the "
+        "linear loop, so the figures plot the differences from the actuator model.",
     ]
     if unstable:
-        k, z = max(unstable, key=lambda kz: kz[1].real)
+        names = " and the ".join(k for k, _ in unstable)
+        roots = ", ".join(f"+{z.real:.2g} 1/s ({k})" for k, z in unstable)
         text.append(
-            f"The {k} model's negative stiffness (inconclusive Mm, Ra) gives an unstable "
-            f"open-loop root at +{z.real:.2g} 1/s, which the closed loop easily stabilises."
+            f"In the {names} model{'s' if len(unstable) > 1 else ''} the negative stiffness of "
+            f"the load (inconclusive Mm, Ra) gives an unstable open-loop root ({roots}), which "
+            "the closed loop easily stabilises."
         )
     text.append(
         f"The flexible model adds the lightly damped {prof.antenna.feedhorn_wd_rad_s:g} rad/s "
