@@ -17,8 +17,8 @@ nav ol{columns:2;column-gap:2.5em;padding-left:2em} nav li{break-inside:avoid}
 .tw{overflow-x:auto;max-width:100%;margin:0 0 1em}
 table{border-collapse:collapse;font-size:.9em}
 th,td{border:1px solid #d0d7de;padding:.25em .6em;text-align:right;vertical-align:top}
-th{background:#f6f8fa} th.t,td.t{text-align:left} td.t{overflow-wrap:anywhere;min-width:6em}
-p,figcaption{overflow-wrap:anywhere}
+th{background:#f6f8fa} th.t,td.t{text-align:left} td.t{overflow-wrap:break-word;min-width:6em}
+p,figcaption{overflow-wrap:break-word}
 @media (max-width:640px){body{margin:1em auto;padding:0 .6em} nav ol{columns:1}
 h1{font-size:1.5em} table{font-size:.8em}}
 .tcap{font-weight:600;margin:1.2em 0 .3em} figure{margin:1.2em 0}
