@@ -89,10 +89,13 @@ def tune(
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
-    """Tune the loop (controller kind and gains, accumulated-error limit, trajectory limits):
-    minimise the mean time to transmit over representative moves subject to the Monte-Carlo
-    failure rate against the physical specs (nonlinear plant, every effect, default spread),
-    then verify the winner on a fresh larger sample with a 95 % confidence interval."""
+    """Tune the loop against the physical pointing specs and verify the winner.
+
+    Searches the controller kind and gains, the accumulated-error limit and the trajectory
+    limits; minimises the mean time to transmit over representative moves subject to the
+    Monte-Carlo failure rate against the physical specs (nonlinear plant, every effect, default
+    spread), then verifies the winner on a fresh larger sample with a 95 % confidence interval.
+    """
     from ..design.specs import PhysicalSpecs
     from ..design.tune import profile_has_loop
     from ..design.tune import tune as run_tune
