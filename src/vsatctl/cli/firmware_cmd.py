@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -124,3 +125,55 @@ def pil_cmd(
     else:
         stdout.print(res.summary())
     res.check_budget()
+
+
+@app.command("run")
+def run_cmd(
+    pty: Annotated[
+        bool, typer.Option("--pty", help="Bridge USART0 to a pseudo-terminal (its path printed).")
+    ] = False,
+    speed: Annotated[
+        float, typer.Option("--speed", help="Emulated time per wall time (1 = real time).")
+    ] = 1.0,
+    duration: Annotated[
+        float | None,
+        typer.Option("--duration", help="Stop after this emulated time [s] (default: SIGINT)."),
+    ] = None,
+    profile: ProfileOpt = None,
+    out: OutOpt = DEFAULT_OUT,
+):
+    """The firmware on simavr with the plant; EasyComm II (Hamlib model 202) on a pty."""
+    import sys
+
+    from ..errors import ConfigError
+    from ..firmware.emulator import MAX_SPEED, Emulator, StopFlag, open_pty, serve_pty
+    from ..firmware.pil import EMULATED_MCU
+    from ..firmware.wire import BAUD
+
+    if not pty:
+        raise ConfigError("firmware run needs --pty: it bridges the firmware's USART0 to one")
+    if not (0 < speed <= MAX_SPEED):
+        raise ConfigError(f"--speed must be within 0..{MAX_SPEED:g} (x real time), got {speed:g}")
+    if duration is not None and not (0 < duration <= 1e6):
+        raise ConfigError(f"--duration must be within 0..1e6 s, got {duration:g}")
+    emu = Emulator(get_profile(profile), out_dir=out, profile_source=str(profile or "built-in"))
+    master, slave, path = open_pty()
+    try:
+        sys.stdout.write(path + "\n")
+        sys.stdout.write(
+            f"firmware {emu.build.elf} on {EMULATED_MCU}; USART0 {BAUD} baud 8N1 on {path} "
+            f"at {speed:g}x real time. Try: rotctl -m 202 -r {path} p   (Ctrl-C stops)\n"
+        )
+        sys.stdout.flush()
+        with StopFlag() as stop:
+            stats = serve_pty(emu, master, speed=speed, duration_s=duration, should_stop=stop)
+    finally:
+        emu.close()
+        os.close(master)
+        os.close(slave)
+    t = stats.emulated_s(emu.period_s)
+    sys.stdout.write(
+        f"stopped after {t:.2f} s emulated in {stats.wall_s:.2f} s "
+        f"({t / max(stats.wall_s, 1e-9):.1f}x real time), {stats.bytes_in} bytes in, "
+        f"{stats.bytes_out} out, control ISR max {stats.isr_cycles_max} cycles\n"
+    )

@@ -11,7 +11,16 @@ from .toolchain import BudgetError, avr_tools, run
 
 FLASH_BYTES = 64 * 1024  # ATmega64
 RAM_BYTES = 4 * 1024
-AVR_SOURCES = ("main.c", "vsat_board.c", "vsat_control.c", "vsat_params.c")
+AVR_SOURCES = (
+    "main.c",
+    "vsat_board.c",
+    "vsat_control.c",
+    "vsat_params.c",
+    "vsat_kin.c",
+    "vsat_proto.c",
+    "vsat_uart.c",
+    "vsat_tables.c",
+)
 
 
 @dataclass(frozen=True)

@@ -13,12 +13,27 @@ from string import Template
 
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
+from . import wire
+from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
-STATIC = ("vsat_control.h", "vsat_control.c", "vsat_board.h", "vsat_board.c", "main.c")
+STATIC = (
+    "vsat_control.h",
+    "vsat_control.c",
+    "vsat_board.h",
+    "vsat_board.c",
+    "vsat_kin.h",
+    "vsat_kin.c",
+    "vsat_proto.h",
+    "vsat_proto.c",
+    "vsat_uart.h",
+    "vsat_uart.c",
+    "main.c",
+)
 RENDERED = {
     "vsat_config.h.in": "vsat_config.h",
     "vsat_params.c.in": "vsat_params.c",
+    "vsat_tables.c.in": "vsat_tables.c",
     "Makefile.in": "Makefile",
 }
 CORE_SOURCES = ("vsat_control.c",)  # what the host SIL build compiles
@@ -134,7 +149,45 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "thesis_rule": 0 if t is None else int(t.thesis_rule),
         "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
     }
+    d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}
+
+
+def wire_substitutions(fl: FirmwareLoop, lk: ElevationLinkage) -> dict:
+    """The command port, the kinematics tables and the azimuth model."""
+    w = wire.wire_params(fl)
+    kt = kin_tables(lk, fl.adc_bits)
+    az = fl.profile.azimuth
+    return {
+        "baud": w.baud,
+        "ubrr": w.ubrr,
+        "u2x": w.u2x,
+        "baud_err_pct": f"{100 * w.baud_error:+.2f}",
+        "line_max": wire.LINE_MAX,
+        "rx_ring": wire.RX_RING,
+        "tx_ring": wire.TX_RING,
+        "frame_bytes": wire.FRAME_BYTES,
+        "open_lo": w.open_loop_lo,
+        "open_hi": w.open_loop_hi,
+        "open_margin": w.open_loop_margin,
+        "az_min_mdeg": w.az_min_mdeg,
+        "az_max_mdeg": w.az_max_mdeg,
+        "az_park_mdeg": w.az_park_mdeg,
+        "az_step_mdeg": w.az_step_mdeg,
+        "az_rate": _fmt(az.max_rate_deg_s),
+        "el_min_mdeg": kt.el_min_mdeg,
+        "el_max_mdeg": kt.el_max_mdeg,
+        "kin_frac": FRAC,
+        "kin_el_step_mdeg": kt.el_step_mdeg,
+        "kin_el_n": len(kt.counts_x),
+        "kin_shift": kt.shift,
+        "kin_counts_n": len(kt.el_mdeg),
+        "kin_counts_max": kt.counts_max,
+        "kin_forward_err": f"{kt.forward_err_deg:.2g}",
+        "kin_inverse_err": f"{kt.inverse_err_deg:.2g}",
+        "kin_counts_table": c_array(kt.counts_x),
+        "kin_el_table": c_array(kt.el_mdeg),
+    }
 
 
 @dataclass(frozen=True)

@@ -127,6 +127,14 @@ def _harness() -> ctypes.CDLL:
     so.pil_cycle.restype = ctypes.c_uint64
     so.pil_close.argtypes = [ctypes.c_void_p]
     so.pil_close.restype = None
+    for name in ("pil_uart_write", "pil_uart_read"):
+        fn = getattr(so, name)
+        fn.argtypes = [ctypes.c_void_p, ctypes.c_char_p, ctypes.c_uint32]
+        fn.restype = ctypes.c_uint32
+    so.pil_isr_entry.argtypes = [ctypes.c_void_p]
+    so.pil_isr_entry.restype = ctypes.c_uint64
+    so.pil_uart_backlog.argtypes = [ctypes.c_void_p]
+    so.pil_uart_backlog.restype = ctypes.c_uint32
     return so
 
 
@@ -194,6 +202,25 @@ class EmulatedController:
         if r == -2:
             raise VsatctlError("no control interrupt within 3 periods: the timer is not running")
         return self._u.value, self._c.value
+
+    def uart_write(self, data: bytes) -> int:
+        """Queue bytes for the firmware's USART0 (paced at its baud); returns how many fitted."""
+        return int(self.lib.pil_uart_write(self.h, data, len(data)))
+
+    def uart_read(self) -> bytes:
+        """The bytes the firmware sent on USART0 since the last call."""
+        buf = ctypes.create_string_buffer(8192)
+        n = self.lib.pil_uart_read(self.h, buf, len(buf))
+        return buf.raw[:n]
+
+    @property
+    def isr_entry_cycle(self) -> int:
+        """MCU cycle at which the last control interrupt was entered."""
+        return int(self.lib.pil_isr_entry(self.h))
+
+    @property
+    def uart_backlog(self) -> int:
+        return int(self.lib.pil_uart_backlog(self.h))
 
     @property
     def stack_bytes(self) -> int:

@@ -6,7 +6,8 @@
  * flash.  The harness is the position ADC on the SPI bus (it answers the 16-bit frame with the
  * count the caller gives for this period) and reads the motor command from the Timer1 compare
  * register OCR1A and the DIR pin PB6.  It times the control interrupt from its entry to its
- * reti and records the lowest stack pointer.
+ * reti and records the lowest stack pointer.  USART0 is bridged to two byte rings (host ->
+ * firmware, paced by simavr's XON/XOFF so that no byte is dropped; firmware -> host).
  */
 #include <stdint.h>
 #include <stdio.h>
@@ -16,6 +17,7 @@
 
 #include "avr_ioport.h"
 #include "avr_spi.h"
+#include "avr_uart.h"
 #include "sim_avr.h"
 #include "sim_elf.h"
 #include "sim_interrupts.h"
@@ -28,6 +30,7 @@
 #define ADDR_SPL 0x5D
 #define ADDR_SPH 0x5E
 #define DIR_BIT 6
+#define UART_RING 8192u /* host-side rings, bytes (a power of two) */
 
 typedef struct {
     avr_t *avr;
@@ -35,9 +38,17 @@ typedef struct {
     uint16_t counts;    /* the sensor value of this period */
     uint8_t frame_byte; /* byte index within the SPI frame */
     uint64_t isr_entry;
+    uint64_t isr_last_entry; /* cycle of the last completed control interrupt's entry */
     uint32_t isr_cycles; /* the last control interrupt, entry to reti */
     uint32_t isr_done;   /* control interrupts completed */
     uint16_t sp_min;
+    avr_irq_t *uart_in;
+    uint8_t xoff;
+    uint8_t in_buf[UART_RING];
+    uint32_t in_head, in_tail;
+    uint8_t out_buf[UART_RING];
+    uint32_t out_head, out_tail;
+    uint32_t out_dropped;
 } pil_t;
 
 static void no_sleep(avr_t *avr, avr_cycle_count_t how_long)
@@ -74,8 +85,79 @@ static void on_isr(struct avr_irq_t *irq, uint32_t value, void *param)
         h->isr_entry = h->avr->cycle;
     } else {
         h->isr_cycles = (uint32_t)(h->avr->cycle - h->isr_entry);
+        h->isr_last_entry = h->isr_entry;
         h->isr_done++;
     }
+}
+
+static void uart_feed(pil_t *h)
+{
+    while (!h->xoff && h->in_tail != h->in_head) {
+        uint8_t c = h->in_buf[h->in_tail % UART_RING];
+        h->in_tail++;
+        avr_raise_irq(h->uart_in, c);
+    }
+}
+
+static void on_uart_out(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    pil_t *h = (pil_t *)param;
+
+    (void)irq;
+    if (h->out_head - h->out_tail >= UART_RING) {
+        h->out_dropped++;
+        return;
+    }
+    h->out_buf[h->out_head % UART_RING] = (uint8_t)value;
+    h->out_head++;
+}
+
+static void on_uart_xon(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    pil_t *h = (pil_t *)param;
+
+    (void)irq;
+    (void)value;
+    h->xoff = 0;
+    uart_feed(h);
+}
+
+static void on_uart_xoff(struct avr_irq_t *irq, uint32_t value, void *param)
+{
+    (void)irq;
+    (void)value;
+    ((pil_t *)param)->xoff = 1;
+}
+
+/* Queue bytes for the firmware's USART0; returns how many fitted in the ring. */
+uint32_t pil_uart_write(pil_t *h, const uint8_t *data, uint32_t n)
+{
+    uint32_t i;
+
+    for (i = 0; i < n && h->in_head - h->in_tail < UART_RING; i++) {
+        h->in_buf[h->in_head % UART_RING] = data[i];
+        h->in_head++;
+    }
+    uart_feed(h);
+    return i;
+}
+
+/* Bytes the firmware sent; returns how many were copied. */
+uint32_t pil_uart_read(pil_t *h, uint8_t *data, uint32_t max)
+{
+    uint32_t n = 0;
+
+    while (n < max && h->out_tail != h->out_head) {
+        data[n++] = h->out_buf[h->out_tail % UART_RING];
+        h->out_tail++;
+    }
+    return n;
+}
+
+/* Bytes still waiting for the firmware to take them. */
+uint32_t pil_uart_backlog(const pil_t *h)
+{
+    return h->in_head - h->in_tail;
 }
 
 static void track_sp(pil_t *h)
@@ -125,9 +207,25 @@ pil_t *pil_open(const char *elf, uint32_t frequency, uint8_t vector, char *err, 
                             on_spi_byte, h);
     avr_irq_register_notify(avr_io_getirq(h->avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 0),
                             on_chip_select, h);
+    {
+        uint32_t f = 0;
+        avr_ioctl(h->avr, AVR_IOCTL_UART_GET_FLAGS('0'), &f);
+        f &= ~(uint32_t)(AVR_UART_FLAG_STDIO | AVR_UART_FLAG_POLL_SLEEP);
+        avr_ioctl(h->avr, AVR_IOCTL_UART_SET_FLAGS('0'), &f);
+    }
+    h->uart_in = avr_io_getirq(h->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+    if (h->uart_in != NULL) {
+        avr_irq_register_notify(
+            avr_io_getirq(h->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), on_uart_out, h);
+        avr_irq_register_notify(
+            avr_io_getirq(h->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), on_uart_xon, h);
+        avr_irq_register_notify(
+            avr_io_getirq(h->avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), on_uart_xoff,
+            h);
+    }
     irq = avr_get_interrupt_irq(h->avr, vector);
-    if (irq == NULL || h->spi_in == NULL) {
-        snprintf(err, errlen, "simavr atmega128 core lacks the SPI or vector %u", vector);
+    if (irq == NULL || h->spi_in == NULL || h->uart_in == NULL) {
+        snprintf(err, errlen, "simavr atmega128 core lacks the SPI, USART0 or vector %u", vector);
         goto fail;
     }
     avr_irq_register_notify(irq + AVR_INT_IRQ_RUNNING, on_isr, h);
@@ -195,6 +293,11 @@ int pil_period(pil_t *h, uint16_t counts, int16_t *u, uint32_t *isr_cycles, uint
     *u = (h->avr->data[ADDR_PORTB] & (1u << DIR_BIT)) ? (int16_t)duty : (int16_t)-duty;
     *isr_cycles = h->isr_cycles;
     return 0;
+}
+
+uint64_t pil_isr_entry(const pil_t *h)
+{
+    return h->isr_last_entry;
 }
 
 uint16_t pil_sp_min(const pil_t *h)

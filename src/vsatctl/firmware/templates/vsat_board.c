@@ -3,6 +3,7 @@
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <util/atomic.h>
 
 #include "vsat_board.h"
 
@@ -15,8 +16,16 @@
 vsat_command_t vsat_command;
 
 static vsat_loop_t loop;
+static vsat_loop_params_t p_control; /* the profile's loop with P control (XK) */
+static const vsat_loop_params_t *active = &vsat_loop_params;
 static uint8_t seen_seq;
 static uint8_t running;
+static uint8_t open_loop;
+static int16_t open_pwm;
+static volatile uint8_t flags;
+static volatile uint16_t position;
+static volatile uint16_t periods;
+static vsat_telemetry_t telemetry;
 
 static void spi_init(void)
 {
@@ -79,28 +88,156 @@ static void control_timer_init(void)
 
 void vsat_board_init(void)
 {
+    p_control = vsat_loop_params;
+    p_control.ctrl.kind = VSAT_KIND_P;
+    p_control.ctrl.has_lpf = 0;
+    p_control.ctrl.has_notch = 0;
+    p_control.has_traj = 0;
+    p_control.stall_periods = 0; /* a dead-zone stall must show the u that stalled */
     spi_init();
     pwm_init();
     control_timer_init();
+}
+
+static int32_t sat32(int64_t v)
+{
+    return (v > INT32_MAX) ? INT32_MAX : (v < INT32_MIN) ? INT32_MIN : (int32_t)v;
+}
+
+static int16_t sat16(int64_t v)
+{
+    return (v > INT16_MAX) ? INT16_MAX : (v < INT16_MIN) ? INT16_MIN : (int16_t)v;
+}
+
+/* A new request from the mailbox (refused requests leave the present motion as it is). */
+static void take_request(uint16_t counts)
+{
+    const vsat_loop_params_t *p = &vsat_loop_params;
+
+    switch (vsat_command.mode) {
+    case VSAT_MODE_MOVE:
+        if (vsat_command.kp_x100 != 0) {
+            p_control.ctrl.kp = vsat_command.kp_x100;
+            p = &p_control;
+        }
+        if (vsat_loop_command(p, &loop, vsat_command.target_counts, counts)) {
+            active = p;
+            running = 1;
+            open_loop = 0;
+            flags &= (uint8_t)~VSAT_FLAG_REFUSED;
+        } else {
+            flags |= VSAT_FLAG_REFUSED;
+        }
+        break;
+    case VSAT_MODE_OPEN:
+        open_loop = 1;
+        running = 0;
+        open_pwm = vsat_command.pwm_bits;
+        flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
+        break;
+    default: /* VSAT_MODE_HOLD */
+        if (open_loop) {
+            open_pwm = 0;
+        } else {
+            running = vsat_loop_command(active, &loop, (int16_t)counts, counts);
+        }
+        break;
+    }
+}
+
+/* Open-loop PWM, zeroed for good once the antenna reaches the safe-stop margin. */
+static int16_t open_loop_step(uint16_t counts)
+{
+    if ((open_pwm > 0 && counts >= VSAT_OPEN_LOOP_HI) ||
+        (open_pwm < 0 && counts <= VSAT_OPEN_LOOP_LO)) {
+        open_pwm = 0;
+        flags |= VSAT_FLAG_SAFE_STOP;
+    }
+    return open_pwm;
 }
 
 ISR(TIMER3_COMPA_vect)
 {
     uint16_t counts = sensor_read_counts();
     uint8_t seq = vsat_command.seq;
+    int16_t u = 0;
 
-    if (seq != seen_seq) { /* a new move request (refused outside the operating range) */
+    if (seq != seen_seq) {
         seen_seq = seq;
-        if (vsat_loop_command(&vsat_loop_params, &loop, vsat_command.target_counts, counts)) {
-            running = 1;
+        take_request(counts);
+    }
+    if (open_loop) {
+        u = open_loop_step(counts);
+        loop.desired_q = (int32_t)counts * VSAT_Q;
+        loop.u_calc = u;
+    } else {
+        if (!running) { /* no move yet: hold where the antenna is */
+            running = vsat_loop_command(active, &loop, (int16_t)counts, counts);
+        }
+        if (running) { /* outside the operating range and no valid command: never drive */
+            u = vsat_loop_step(active, &loop, counts);
         }
     }
-    if (!running) { /* no move yet: hold where the antenna is */
-        running = vsat_loop_command(&vsat_loop_params, &loop, (int16_t)counts, counts);
+    pwm_write(u);
+    position = counts;
+    telemetry.period = periods++;
+    telemetry.target = open_loop ? (int16_t)counts : (int16_t)loop.target;
+    telemetry.counts = counts;
+    telemetry.desired_q = running || open_loop ? loop.desired_q : (int32_t)counts * VSAT_Q;
+    telemetry.error_q = telemetry.desired_q - (int32_t)counts * VSAT_Q;
+    telemetry.acc_q = open_loop ? 0 : sat32(loop.ctrl.acc_q);
+    telemetry.u_calc = running || open_loop ? sat16(loop.u_calc) : 0;
+    telemetry.u_applied = u;
+    telemetry.flags = (uint8_t)((flags & (uint8_t)~(VSAT_FLAG_CLOSED | VSAT_FLAG_OPEN |
+                                                     VSAT_FLAG_STALLED | VSAT_FLAG_P_CONTROL)) |
+                                (running ? VSAT_FLAG_CLOSED : 0u) |
+                                (open_loop ? VSAT_FLAG_OPEN : 0u) |
+                                (loop.stalled && running ? VSAT_FLAG_STALLED : 0u) |
+                                (active == &p_control ? VSAT_FLAG_P_CONTROL : 0u));
+}
+
+uint16_t vsat_position_counts(void)
+{
+    uint16_t v;
+
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        v = position;
     }
-    if (!running) { /* outside the operating range and no valid command: never drive */
-        pwm_write(0);
-        return;
+    return v;
+}
+
+uint16_t vsat_periods(void)
+{
+    uint16_t v;
+
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        v = periods;
     }
-    pwm_write(vsat_loop_step(&vsat_loop_params, &loop, counts));
+    return v;
+}
+
+uint8_t vsat_telemetry_take(vsat_telemetry_t *out, uint16_t *seen)
+{
+    uint8_t fresh = 0;
+
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        if (periods != *seen) {
+            *out = telemetry;
+            *seen = periods;
+            flags &= (uint8_t)~VSAT_FLAG_RX_ERROR;
+            fresh = 1;
+        }
+    }
+    return fresh;
+}
+
+void vsat_flag(uint8_t flag)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        flags |= flag;
+    }
 }

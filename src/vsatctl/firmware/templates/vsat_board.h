@@ -5,6 +5,7 @@
  *   PB1  SCK, PB2 MOSI, PB3 MISO: SPI master to the 13-bit position ADC
  *   PB5  OC1A: PWM duty of the motor driver (Timer1, fast PWM, TOP = ICR1 = VSAT_U_MAX)
  *   PB6  DIR: motor direction (1 = extend / raise, 0 = retract / lower)
+ *   PE0  RXD0, PE1 TXD0: the command port (USART0, VSAT_BAUD 8N1)
  *   Timer3 compare A: the control interrupt, every VSAT_PERIOD_US microseconds
  */
 #ifndef VSAT_BOARD_H
@@ -14,16 +15,55 @@
 
 #include "vsat_control.h"
 
-/* Move request, written by the command interface (or by a debugger / the PIL harness):
- * a new seq starts a move to target_counts at the next control period. */
+enum vsat_mode {
+    VSAT_MODE_MOVE = 0, /* closed loop to target_counts (P control with kp_x100 if not 0) */
+    VSAT_MODE_HOLD = 1, /* stop: hold the present position (open loop: motor off) */
+    VSAT_MODE_OPEN = 2  /* open-loop PWM pwm_bits, safe stop before the operating limits */
+};
+
+/* Request mailbox, written by the command interface (or a debugger / the PIL harness): the
+ * fields first, then a new seq; the control interrupt takes it at the next period. */
 typedef struct {
     volatile uint8_t seq;
     volatile int16_t target_counts;
+    volatile uint8_t mode;
+    volatile int16_t pwm_bits;
+    volatile int32_t kp_x100;
 } vsat_command_t;
+
+/* Telemetry flags */
+#define VSAT_FLAG_CLOSED 0x01u    /* the closed loop runs */
+#define VSAT_FLAG_OPEN 0x02u      /* open-loop PWM */
+#define VSAT_FLAG_STALLED 0x04u   /* stall stop */
+#define VSAT_FLAG_SAFE_STOP 0x08u /* open loop stopped before an operating limit */
+#define VSAT_FLAG_REFUSED 0x10u   /* the last request was refused (outside the range) */
+#define VSAT_FLAG_P_CONTROL 0x20u /* P control (XK) instead of the profile's loop */
+#define VSAT_FLAG_RX_ERROR 0x40u  /* a line was dropped or a byte lost since the last frame */
+
+/* One control period, as the control interrupt saw it. */
+typedef struct {
+    uint16_t period;   /* control periods since reset (wraps) */
+    int16_t target;    /* counts */
+    int32_t desired_q; /* q = 1/VSAT_Q count */
+    uint16_t counts;   /* position */
+    int32_t error_q;
+    int32_t acc_q;     /* accumulated error, saturated to int32 */
+    int16_t u_calc;    /* controller output, saturated to int16 */
+    int16_t u_applied; /* PWM command */
+    uint8_t flags;
+} vsat_telemetry_t;
 
 extern vsat_command_t vsat_command;
 extern const vsat_loop_params_t vsat_loop_params;
 
 void vsat_board_init(void);
+/* The last position reading (counts), read atomically. */
+uint16_t vsat_position_counts(void);
+/* Control periods elapsed since reset (wraps), read atomically. */
+uint16_t vsat_periods(void);
+/* Copy the last period's telemetry if it is new since *seen; returns 1 then. */
+uint8_t vsat_telemetry_take(vsat_telemetry_t *out, uint16_t *seen);
+/* Set (1) the request-refused or receive-error flag of the next frames. */
+void vsat_flag(uint8_t flag);
 
 #endif /* VSAT_BOARD_H */

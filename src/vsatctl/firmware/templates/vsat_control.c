@@ -212,6 +212,9 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
     int32_t desired_q = p->has_traj ? vsat_traj_step(&p->traj, &l->traj) : l->target * VSAT_Q;
     int64_t u = vsat_ctrl_step(&p->ctrl, &l->ctrl, desired_q - pos_q);
 
+    l->desired_q = desired_q;
+    l->u_calc = u;
+
     /* stall stop: no movement for stall_periods while off target -> zero drive until the
      * next command */
     if ((int32_t)counts != l->last_counts) {

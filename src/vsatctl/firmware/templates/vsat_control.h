@@ -95,6 +95,8 @@ typedef struct {
     int32_t last_counts;
     uint16_t unchanged_periods;
     uint8_t stalled;
+    int32_t desired_q; /* telemetry: this period's desired position, q */
+    int64_t u_calc;    /* telemetry: the controller output before stall stop and saturation */
 } vsat_loop_t;
 
 void vsat_ctrl_reset(vsat_ctrl_state_t *s);
