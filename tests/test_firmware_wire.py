@@ -10,7 +10,6 @@ import random
 import shutil
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 from pathlib import Path
@@ -251,9 +250,7 @@ def test_fuzz_10000_lines_over_the_pty_loop_on_time(profile, tmp_path):
     stop = threading.Event()
     stats = {}
     th = threading.Thread(
-        target=lambda: stats.update(
-            s=serve_pty(emu, master, speed=1000, should_stop=stop.is_set)
-        )
+        target=lambda: stats.update(s=serve_pty(emu, master, speed=1000, should_stop=stop.is_set))
     )
     th.start()
     try:

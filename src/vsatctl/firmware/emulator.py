@@ -63,9 +63,7 @@ class Emulator:
         self.fl: FirmwareLoop = firmware_loop(profile)
         lk = ElevationLinkage(profile)
         if start_bits is None:
-            start_bits = float(
-                lk.bits_from_elevation(profile.park.elevation_deg, quantize=True)
-            )
+            start_bits = float(lk.bits_from_elevation(profile.park.elevation_deg, quantize=True))
         if not self.fl.limit_lo <= start_bits <= self.fl.limit_hi:
             raise ConfigError(
                 f"start position must be within {self.fl.limit_lo}..{self.fl.limit_hi} "

@@ -108,8 +108,9 @@ def kin_tables(lk: ElevationLinkage, adc_bits: int) -> KinTables:
             fwd = (step, tab.counts_x, err, got)
             break
     for shift in SHIFTS:
-        tab = KinTables(0, 0, 1, (0, 0), shift, _inverse(lk, shift, counts_max), counts_max,
-                        0, 0, 0)
+        tab = KinTables(
+            0, 0, 1, (0, 0), shift, _inverse(lk, shift, counts_max), counts_max, 0, 0, 0
+        )
         err = float(np.max(np.abs(el_from_counts(tab, cd) / 1000.0 - exact_el)))
         if err <= TARGET_DEG:
             inv = (shift, tab.el_mdeg, err)
