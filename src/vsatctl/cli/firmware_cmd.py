@@ -139,6 +139,14 @@ def run_cmd(
         float | None,
         typer.Option("--duration", help="Stop after this emulated time [s] (default: SIGINT)."),
     ] = None,
+    correction: Annotated[
+        float,
+        typer.Option(
+            "--correction",
+            help="Feed-forward correction gain of the emulated plant (1: the profile's "
+            "identified actuator model; 1.5: the thesis's corrected plant, as firmware pil).",
+        ),
+    ] = 1.0,
     profile: ProfileOpt = None,
     out: OutOpt = DEFAULT_OUT,
 ):
@@ -156,13 +164,22 @@ def run_cmd(
         raise ConfigError(f"--speed must be within 0..{MAX_SPEED:g} (x real time), got {speed:g}")
     if duration is not None and not (0 < duration <= 1e6):
         raise ConfigError(f"--duration must be within 0..1e6 s, got {duration:g}")
-    emu = Emulator(get_profile(profile), out_dir=out, profile_source=str(profile or "built-in"))
+    if not (0 < correction <= 10):
+        raise ConfigError(f"--correction must be within 0..10, got {correction:g}")
+    from ..plant.effects import HardwareEffects
+
+    emu = Emulator(
+        get_profile(profile),
+        out_dir=out,
+        profile_source=str(profile or "built-in"),
+        effects=HardwareEffects(correction=correction),
+    )
     master, slave, path = open_pty()
     try:
         sys.stdout.write(path + "\n")
         sys.stdout.write(
             f"firmware {emu.build.elf} on {EMULATED_MCU}; USART0 {BAUD} baud 8N1 on {path} "
-            f"at {speed:g}x real time. Try: rotctl -m 202 -r {path} p   (Ctrl-C stops)\n"
+            f"at {speed:g}x real time, plant correction {correction:g}. Try: rotctl -m 202 -r {path} p   (Ctrl-C stops)\n"
         )
         sys.stdout.flush()
         with StopFlag() as stop:

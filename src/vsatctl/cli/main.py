@@ -26,6 +26,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "bench": ("bench_cmd", "bench", "command"),
     "serve": ("serve_cmd", "serve", "command"),
     "firmware": ("firmware_cmd", "app", "group"),
+    "record": ("record_cmd", "record", "command"),
+    "experiment": ("experiment_cmd", "app", "group"),
 }
 
 

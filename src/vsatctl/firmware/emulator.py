@@ -47,7 +47,8 @@ class RunStats:
 
 class Emulator:
     """The built firmware on simavr, closed over the plant, started at ``start_bits`` (the
-    profile's park elevation by default)."""
+    profile's park elevation by default).  The plant is the PIL's (the [server] plant and
+    correction gain with the default hardware effects) unless ``effects`` are given."""
 
     def __init__(
         self,
@@ -57,6 +58,7 @@ class Emulator:
         out_dir: str | Path | None = None,
         profile_source: str = "built-in",
         record_cycles: bool = False,
+        effects=None,
     ):
         from ..kinematics import ElevationLinkage
 
@@ -72,7 +74,7 @@ class Emulator:
         out = Path(out_dir) if out_dir is not None else Path(tempfile.mkdtemp(prefix="vsat-fw-"))
         self.build: BuildResult = build(self.fl, out, profile_source=profile_source)
         self.mcu = EmulatedController(self.build.elf, self.fl)
-        sc = pil_scenario(self.fl, start_bits, start_bits, 1.0, stall=False)
+        sc = pil_scenario(self.fl, start_bits, start_bits, 1.0, stall=False, effects=effects)
         self.loop = plant_loop(profile, sc)
         self.counts = int(self.loop.position_bits)
         self.stats = RunStats()

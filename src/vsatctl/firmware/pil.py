@@ -383,9 +383,10 @@ def pil_scenario(
     duration_s: float,
     *,
     stall: bool = True,
+    effects=None,
 ):
     """The simulated scenario equal to the firmware's loop (fixed point, the profile's plant
-    and correction gain, the firmware's stall stop)."""
+    and correction gain, the firmware's stall stop; or the given hardware ``effects``)."""
     from ..plant.effects import HardwareEffects
     from ..sim import Scenario
 
@@ -397,7 +398,9 @@ def pil_scenario(
         controller=fl.controller,
         trajectory=fl.trajectory,
         plant=p.server.plant,
-        effects=HardwareEffects(correction=p.server.correction, stall_stop_s=stall_s),
+        effects=effects
+        if effects is not None
+        else HardwareEffects(correction=p.server.correction, stall_stop_s=stall_s),
         duration_s=duration_s,
         label="firmware loop",
     )
