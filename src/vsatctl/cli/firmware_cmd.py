@@ -179,7 +179,8 @@ def run_cmd(
         sys.stdout.write(path + "\n")
         sys.stdout.write(
             f"firmware {emu.build.elf} on {EMULATED_MCU}; USART0 {BAUD} baud 8N1 on {path} "
-            f"at {speed:g}x real time, plant correction {correction:g}. Try: rotctl -m 202 -r {path} p   (Ctrl-C stops)\n"
+            f"at {speed:g}x real time, plant correction {correction:g}. "
+            f"Try: rotctl -m 202 -r {path} p   (Ctrl-C stops)\n"
         )
         sys.stdout.flush()
         with StopFlag() as stop:

@@ -120,6 +120,11 @@ class Session:
         self.link.send("SE")
 
 
+def _safe_stopped(frames) -> bool:
+    """The firmware's open-loop safe stop (a few periods after the step began)."""
+    return len(frames) > 5 and bool(frames[-1][IDX["flags"]] & FLAGS["safe_stop"])
+
+
 def _start_for(fl: FirmwareLoop, amp: float, frac: float = 0.1) -> int:
     w = wire_params(fl)
     span = w.open_loop_hi - w.open_loop_lo
@@ -153,10 +158,7 @@ def run_openloop(
             s.wait(0.1)
             fr = s.wait(pre_s)
             link.send(f"XP{a}")
-            stop_bit = FLAGS["safe_stop"]
-            fr += s.frames(
-                lambda f: len(f) > 5 and bool(f[-1][IDX["flags"]] & stop_bit), step_s + 0.05
-            )
+            fr += s.frames(_safe_stopped, step_s + 0.05)
             link.send("XP0")
             fr += s.wait(0.2)
             link.send("SE")
