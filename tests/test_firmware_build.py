@@ -45,6 +45,13 @@ def test_generate_tree_and_constants(profile, tmp_path):
         "vsat_control.c",
         "vsat_control.h",
         "vsat_params.c",
+        "vsat_kin.c",
+        "vsat_kin.h",
+        "vsat_proto.c",
+        "vsat_proto.h",
+        "vsat_uart.c",
+        "vsat_uart.h",
+        "vsat_tables.c",
     }
     h = (tmp_path / "vsat_config.h").read_text()
     # 16 MHz / 8 / 20000 = 100 Hz (SPEC: T = 0.01 s on the ATmega64 at 16 MHz)
