@@ -50,6 +50,23 @@ def main() -> None:
         f"max |diff| {d['max_abs_diff_bits']:g} BITS vs simulate --fixed-point"
     )
 
+    # issue 17: `firmware run` must sustain --speed 10 (1 ms of wall time per 10-ms period)
+    # with the USART busy: 60 s of emulated time with telemetry on (27 B per period)
+    from vsatctl.firmware.emulator import Emulator
+    from vsatctl.plant.effects import HardwareEffects
+
+    with Emulator(profile, out_dir=out, effects=HardwareEffects(correction=1.0)) as emu:
+        emu.send(b"XT1\n")
+        emu.send(b"XG4000\n")
+        t0 = time.perf_counter()
+        n_out = len(emu.run_for(60.0))
+        dt = time.perf_counter() - t0
+    print(
+        f"firmware run: 60 s emulated (a move, telemetry on, {n_out} bytes out) in {dt:.2f} s "
+        f"wall = {60 / dt:.0f}x real time at most (--speed 10 needs 10x), ISR max "
+        f"{emu.stats.isr_cycles_max} cycles"
+    )
+
 
 if __name__ == "__main__":
     main()
