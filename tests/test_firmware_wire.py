@@ -304,3 +304,31 @@ def test_fuzz_10000_lines_over_the_pty_loop_on_time(profile, tmp_path):
     cyc = np.asarray(s.isr_cycles)
     assert cyc.max() <= fl.cycles_per_period * profile.firmware.cpu_budget_pct / 100
     assert s.periods * fl.period_s >= len(data) * 10 / 38400  # the baud rate was honoured
+
+
+@needs_rotctl
+def test_rotctld_202_serves_the_pty_to_network_clients(running):
+    """rotctld -m 202 on the pty, rotctl -m 2 (NET) through it: Hamlib only in the path."""
+    import socket
+
+    rotctld = shutil.which("rotctld")
+    if rotctld is None:  # pragma: no cover - part of libhamlib-utils
+        pytest.skip("rotctld not found")
+    path, _ = running
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    d = subprocess.Popen([rotctld, "-m", "202", "-r", path, "-T", "127.0.0.1", "-t", str(port)])
+    try:
+        net = [ROTCTL, "-m", "2", "-r", f"127.0.0.1:{port}"]
+
+        def net_p():
+            r = subprocess.run([*net, "p"], capture_output=True, text=True, timeout=10)
+            return r.stdout.split() if r.returncode == 0 and len(r.stdout.split()) == 2 else None
+
+        assert wait_for(net_p, 10)
+        subprocess.run([*net, "P", "180", "35"], check=True, timeout=10)
+        assert wait_for(lambda: abs(float(net_p()[1]) - 35.0) <= 0.05)
+    finally:
+        d.terminate()
+        d.wait(timeout=10)
