@@ -332,3 +332,19 @@ def test_rotctld_202_serves_the_pty_to_network_clients(running):
     finally:
         d.terminate()
         d.wait(timeout=10)
+
+
+@needs_rotctl
+def test_rotctl_202_park_move_and_reset(running, profile):
+    path, _ = running
+    assert rotctl(path, "P", "100", "50") == (0, "")
+    assert wait_for(lambda: abs(position(path)[1] - 50.0) <= 0.05)
+    assert rotctl(path, "M", "2", "0") == (0, "")  # rotctl M 2: up ("MU")
+    time.sleep(0.5)
+    assert rotctl(path, "R", "1") == (0, "")  # "RESET": a stop of both axes
+    time.sleep(0.5)
+    el1 = position(path)[1]
+    assert el1 > 50.5
+    assert rotctl(path, "K") == (0, "")  # "PARK": [park] 180 deg, 20 deg
+    assert wait_for(lambda: abs(position(path)[1] - profile.park.elevation_deg) <= 0.05)
+    assert wait_for(lambda: position(path)[0] == profile.park.azimuth_deg, 60)

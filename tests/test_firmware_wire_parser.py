@@ -36,8 +36,9 @@ int main(void)
             if (r.what & VSAT_REQ_BAD) {
                 printf("B\n");
             } else {
-                printf("%u %ld %ld %c %ld\n", r.what, (long)r.az_mdeg, (long)r.el_mdeg,
-                       r.ext ? r.ext : '-', (long)r.ext_value);
+                printf("%u %ld %ld %c %ld %c\n", (unsigned)r.what, (long)r.az_mdeg,
+                       (long)r.el_mdeg, r.ext ? r.ext : '-', (long)r.ext_value,
+                       r.action ? r.action : '-');
             }
         }
     }
@@ -102,11 +103,17 @@ def _int(s: str):
 
 
 def oracle_line(text: str) -> str:
-    what, az, el, ext, val = 0, 0, 0, "-", 0
+    what, az, el, ext, val, act = 0, 0, 0, "-", 0, "-"
+    actions = {"MU": "U", "MD": "D", "ML": "L", "MR": "R", "PARK": "K", "RESET": "Z"}
     for tok in text.replace("\t", " ").split(" "):
         if not tok:
             continue
-        if tok.startswith("AZ") or tok.startswith("EL"):
+        if tok in actions:
+            if what & 0x100:
+                return "B"
+            what |= 0x100
+            act = actions[tok]
+        elif tok.startswith("AZ") or tok.startswith("EL"):
             bit_get, bit_set = (4, 1) if tok[0] == "A" else (8, 2)
             if len(tok) == 2:
                 what |= bit_get
@@ -128,7 +135,7 @@ def oracle_line(text: str) -> str:
             val = v
         else:
             return "B"
-    return f"{what} {az} {el} {ext} {val}"
+    return f"{what} {az} {el} {ext} {val} {act}"
 
 
 def oracle(data: bytes) -> list[str]:
@@ -149,7 +156,8 @@ def oracle(data: bytes) -> list[str]:
 
 TOKENS = ["AZ", "EL", "SA", "SE", "AZ180.0", "EL40.0", "EL-3.25", "EL.5", "EL1.23456", "XT1",
           "XT0", "XT2", "XP-150", "XK50", "XG4000", "XG1e3", "EL999999", "EL1234567", "AZ+1",
-          "EL-", "EL.", "X", "XP", "#", "\t", " ", "  "]  # fmt: skip
+          "EL-", "EL.", "X", "XP", "#", "\t", " ", "  ", "MU", "MD", "ML", "MR", "MX", "PARK",
+          "PARKING", "RESET", "RESE", "M"]  # fmt: skip
 lines = st.lists(st.sampled_from(TOKENS), max_size=8).map(lambda t: " ".join(t).encode() + b"\n")
 noise = st.binary(max_size=80)
 streams = st.lists(st.one_of(lines, lines, noise), max_size=30).map(b"".join)
@@ -162,7 +170,10 @@ def test_parser_equals_the_oracle_under_sanitizers(parser, data):
 
 
 def test_hamlib_lines(parser):
-    """The three lines rotctl -m 202 writes (seen on a pty), an oversized and a binary line."""
+    """The lines rotctl -m 202 writes (P, p, S, K, R, M seen on a pty), an oversized and a
+    binary line."""
     got = parser(b"AZ180.0 EL40.0\nAZ EL \nSA SE \n" + b"E" * 500 + b"\n\xff\xfe\n")
-    assert got == ["3 180000 40000 - 0", "12 0 0 - 0", "48 0 0 - 0", "D", "D"]
-    assert parser(b"EL1.23456\nXP-150\nEL40.0 EL#\n") == ["2 0 1235 - 0", "64 0 0 P -150", "B"]
+    assert got == ["3 180000 40000 - 0 -", "12 0 0 - 0 -", "48 0 0 - 0 -", "D", "D"]
+    got = parser(b"EL1.23456\nXP-150\nEL40.0 EL#\nPARK\nRESET\nML\nMU MD\n")
+    assert got == ["2 0 1235 - 0 -", "64 0 0 P -150 -", "B", "256 0 0 - 0 K", "256 0 0 - 0 Z",
+                   "256 0 0 - 0 L", "B"]  # fmt: skip

@@ -14,6 +14,7 @@ from string import Template
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from . import wire
+from . import kintable
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
@@ -175,6 +176,10 @@ def wire_substitutions(fl: FirmwareLoop, lk: ElevationLinkage) -> dict:
         "az_park_mdeg": w.az_park_mdeg,
         "az_step_mdeg": w.az_step_mdeg,
         "az_rate": _fmt(az.max_rate_deg_s),
+        "el_park_deg": _fmt(fl.profile.park.elevation_deg),
+        "el_park_counts": int(
+            kintable.counts_from_el(kt, round(fl.profile.park.elevation_deg * 1000))
+        ),
         "el_min_mdeg": kt.el_min_mdeg,
         "el_max_mdeg": kt.el_max_mdeg,
         "kin_frac": FRAC,

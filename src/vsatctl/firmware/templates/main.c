@@ -143,6 +143,30 @@ static void serve_line(const char *text)
     if (r.what & VSAT_REQ_EXT) {
         extension(r.ext, r.ext_value);
     }
+    if (r.what & VSAT_REQ_ACTION) {
+        switch (r.action) {
+        case 'U': /* toward the operating limits, with the profile's loop */
+            post(VSAT_MODE_MOVE, VSAT_LIMIT_HI, 0);
+            break;
+        case 'D':
+            post(VSAT_MODE_MOVE, VSAT_LIMIT_LO, 0);
+            break;
+        case 'L':
+            az_target_mdeg = VSAT_AZ_MIN_MDEG;
+            break;
+        case 'R':
+            az_target_mdeg = VSAT_AZ_MAX_MDEG;
+            break;
+        case 'K': /* [park] */
+            az_target_mdeg = VSAT_AZ_PARK_MDEG;
+            post(VSAT_MODE_MOVE, VSAT_EL_PARK_COUNTS, 0);
+            break;
+        default: /* 'Z', RESET: stop both axes */
+            az_target_mdeg = az_mdeg;
+            post(VSAT_MODE_HOLD, 0, 0);
+            break;
+        }
+    }
     if (r.what & (VSAT_REQ_AZ_GET | VSAT_REQ_EL_GET)) {
         reply_position(r.what);
     }

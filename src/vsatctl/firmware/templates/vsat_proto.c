@@ -96,10 +96,42 @@ static uint8_t parse_int(const char *s, uint8_t n, int32_t *out)
     return 1;
 }
 
+static uint8_t same(const char *t, uint8_t n, const char *word)
+{
+    uint8_t i;
+
+    for (i = 0; i < n; i++) {
+        if (word[i] == '\0' || word[i] != t[i]) {
+            return 0;
+        }
+    }
+    return word[n] == '\0';
+}
+
+static uint8_t action(vsat_request_t *r, char what)
+{
+    if (r->what & VSAT_REQ_ACTION) {
+        return 0; /* one action per line */
+    }
+    r->what |= VSAT_REQ_ACTION;
+    r->action = what;
+    return 1;
+}
+
 static uint8_t token(const char *t, uint8_t n, vsat_request_t *r)
 {
     char a = (n > 0) ? t[0] : '\0';
     char b = (n > 1) ? t[1] : '\0';
+
+    if (a == 'M' && n == 2 && (b == 'U' || b == 'D' || b == 'L' || b == 'R')) {
+        return action(r, b);
+    }
+    if (same(t, n, "PARK")) {
+        return action(r, 'K');
+    }
+    if (same(t, n, "RESET")) {
+        return action(r, 'Z');
+    }
 
     if (a == 'A' && b == 'Z') {
         if (n == 2) {
@@ -144,6 +176,7 @@ void vsat_parse_line(const char *line, vsat_request_t *r)
     r->el_mdeg = 0;
     r->ext = 0;
     r->ext_value = 0;
+    r->action = 0;
     while (i < VSAT_LINE_MAX && line[i] != '\0') {
         uint8_t start, n;
         if (line[i] == ' ' || line[i] == '\t') {

@@ -7,6 +7,9 @@
  *   "AZ180.0 EL40.0"  set position [deg]           no reply
  *   "AZ EL "          get position                 reply "AZ180.00 EL40.00\n"
  *   "SA SE "          stop azimuth and elevation   no reply
+ *   "PARK"            go to the park position      no reply
+ *   "RESET"           (rotctl R) taken as a stop of both axes; the MCU is not reset
+ *   "MU" "MD" "ML" "MR"  move up / down / left / right (toward the range's end) until a stop
  * vsatctl extensions (not EasyComm; one per line):
  *   "XT1" / "XT0"     telemetry frames on / off
  *   "XP<n>"           open-loop PWM n bits (|n| <= u_max; 0 = motor off), safe stop before
@@ -42,15 +45,17 @@ enum vsat_req_bits {
     VSAT_REQ_AZ_STOP = 0x10,
     VSAT_REQ_EL_STOP = 0x20,
     VSAT_REQ_EXT = 0x40,
-    VSAT_REQ_BAD = 0x80 /* the line is refused whole */
+    VSAT_REQ_BAD = 0x80, /* the line is refused whole */
+    VSAT_REQ_ACTION = 0x100
 };
 
 typedef struct {
-    uint8_t what; /* enum vsat_req_bits */
+    uint16_t what; /* enum vsat_req_bits */
     int32_t az_mdeg;
     int32_t el_mdeg;
     char ext; /* 'T', 'P', 'K' or 'G' with VSAT_REQ_EXT */
     int32_t ext_value;
+    char action; /* with VSAT_REQ_ACTION: 'U' 'D' 'L' 'R' (move), 'K' (park), 'Z' (reset) */
 } vsat_request_t;
 
 void vsat_parse_line(const char *line, vsat_request_t *r);
