@@ -13,8 +13,7 @@ from string import Template
 
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
-from . import wire
-from . import kintable
+from . import kintable, wire
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
