@@ -348,3 +348,35 @@ def test_rotctl_202_park_move_and_reset(running, profile):
     assert rotctl(path, "K") == (0, "")  # "PARK": [park] 180 deg, 20 deg
     assert wait_for(lambda: abs(position(path)[1] - profile.park.elevation_deg) <= 0.05)
     assert wait_for(lambda: position(path)[0] == profile.park.azimuth_deg, 60)
+
+
+def test_stop_brakes_along_the_trajectory_without_reversing(profile, tmp_path):
+    """SE mid-move: the trajectory brakes at its deceleration D to a whole count; the
+    position never comes back (an abrupt hold would pull the coasting antenna back)."""
+    from test_firmware_wire_helpers import served
+
+    from vsatctl.firmware.telemetry import SerialLink, collect, frames_to_recording
+
+    # the plant the profile's loop is tuned on (correction 1.5): it keeps up with the
+    # trajectory (with correction 1 the PWM saturates below Vmax and the integrator winds up)
+    with served(profile, tmp_path, correction=1.5) as (path, emu), SerialLink(path) as link:
+        link.telemetry(True)
+        collect(link, 0.2, 100)
+        start = link.frames[-1][3]
+        link.send(f"XG{start + 3000}")
+        collect(link, 3.0, 100)  # cruising at Vmax
+        link.send("SE")
+        frames = collect(link, 5.0, 100)
+    c = frames_to_recording(frames, 100).columns
+    pos, des, tgt = c["position_bits"], c["desired_bits"], c["target_bits"]
+    v, d = profile.server.trajectory_vmax_bits_s, profile.server.trajectory_decel_bits_s2
+    k = int(np.argmax(tgt != tgt[0]))  # the period the stop was taken
+    assert 0 < k < 20
+    # the new target is the braking point v^2/2D ahead of the trajectory (+ V T/2)
+    assert abs(tgt[k] - (des[k - 1] + v * v / (2 * d) + v * 0.005)) <= 2
+    assert np.all(np.diff(des[k:]) >= 0)  # the desired position decelerates, never back
+    # the loop ends this move as any other: overshoot within ~1 % of the 3000-BITS move
+    # (SPEC 10: 1000 -> 4000 with < 1 % overshoot), then at the stop point
+    assert pos[k:].max() - tgt[k] <= 40
+    assert abs(pos[-1] - tgt[k]) <= 10
+    assert pos[-1] > pos[k]  # it went on braking forward, not back to where the stop came

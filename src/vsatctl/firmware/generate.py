@@ -41,6 +41,7 @@ CORE_SOURCES = ("vsat_control.c",)  # what the host SIL build compiles
 AVR_CFLAGS = (
     "-std=c99",
     "-Os",
+    "-mcall-prologues",  # shared register save/restore: ~400 B of flash for ~30 ISR cycles
     "-Wall",
     "-Wextra",
     "-Werror",

@@ -139,7 +139,7 @@ static void take_request(uint16_t counts)
         if (open_loop) {
             open_pwm = 0;
         } else {
-            running = vsat_loop_command(active, &loop, (int16_t)counts, counts);
+            running = vsat_loop_stop(active, &loop, counts);
         }
         break;
     }

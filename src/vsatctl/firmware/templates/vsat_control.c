@@ -206,6 +206,28 @@ uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t t
     return 1;
 }
 
+uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts)
+{
+    vsat_traj_t *t = &l->traj;
+
+    if (p->has_traj && !t->done && t->velocity != 0 && p->traj.decel > 0) {
+        int64_t v = (t->velocity > 0) ? t->velocity : -(int64_t)t->velocity;
+        /* the braking distance of the trajectory's stop rule: V^2/2D + V T/2, in q */
+        int64_t dist_q = div_round(v * v + (int64_t)p->traj.decel * v, 2 * (int64_t)p->traj.decel);
+        int64_t stop_q = (int64_t)t->position_q + ((t->velocity > 0) ? dist_q : -dist_q);
+        int64_t stop = div_round(stop_q, VSAT_Q);
+        if (stop < p->limit_lo) {
+            stop = p->limit_lo;
+        } else if (stop > p->limit_hi) {
+            stop = p->limit_hi;
+        }
+        t->target_q = (int32_t)stop * VSAT_Q;
+        l->target = (int32_t)stop;
+        return 1;
+    }
+    return vsat_loop_command(p, l, (int16_t)counts, counts);
+}
+
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts)
 {
     const int32_t pos_q = (int32_t)counts * VSAT_Q;

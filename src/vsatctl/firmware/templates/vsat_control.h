@@ -109,6 +109,10 @@ int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);
  * operating range (the command is refused and the loop keeps its current move). */
 uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t target_counts,
                           uint16_t counts);
+/* Stop: during a trajectory move, brake at the trajectory's deceleration to the nearest
+ * whole count it can stop at (within the operating range); otherwise hold the present
+ * position.  Returns 0 if there is nothing to hold (outside the operating range). */
+uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts);
 /* One control period: the sensor reading in, the PWM command (signed, |u| <= u_max) out. */
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts);
 
