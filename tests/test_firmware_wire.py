@@ -166,15 +166,20 @@ def test_rotctl_202_sets_gets_and_stops(running, profile):
     assert rotctl(path, "P", "180", "40") == (0, "")
     # 10x real time: the move of 20 deg settles within a few wall seconds
     assert wait_for(lambda: abs(position(path)[1] - 40.0) <= 0.05), position(path)
-    # a move up, stopped on the way: the elevation holds where it stopped
+    # a move up, stopped on the way: the trajectory brakes (as the simulator's stop) and the
+    # antenna comes to rest on the way, far short of the 100 deg target
     assert rotctl(path, "P", "300", "100") == (0, "")
     time.sleep(0.5)
     assert rotctl(path, "S") == (0, "")
-    time.sleep(0.3)
-    az1, el1 = position(path)
-    time.sleep(1.0)
-    az2, el2 = position(path)
-    assert 40.5 < el1 < 99.0 and abs(el2 - el1) < 0.3
+
+    def at_rest():
+        a = position(path)
+        time.sleep(0.5)  # 5 s emulated
+        b = position(path)
+        return (a, b) if abs(b[1] - a[1]) < 0.02 else None
+
+    (az1, el1), (az2, el2) = wait_for(at_rest, 20)
+    assert 40.5 < el1 < 99.0
     assert 180.0 < az1 < 300.0 and az2 == az1  # the azimuth model turned, then stopped
 
 
@@ -354,7 +359,6 @@ def test_stop_brakes_along_the_trajectory_without_reversing(profile, tmp_path):
     """SE mid-move: the trajectory brakes at its deceleration D to a whole count; the
     position never comes back (an abrupt hold would pull the coasting antenna back)."""
     from test_firmware_wire_helpers import served
-
     from vsatctl.firmware.telemetry import SerialLink, collect, frames_to_recording
 
     # the plant the profile's loop is tuned on (correction 1.5): it keeps up with the
