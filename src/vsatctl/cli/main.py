@@ -99,6 +99,18 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
         "command",
         "Each input shaper's added duration and residual vibration at 0 and +/-20 % error.",
     ),
+    "record": (
+        "record_cmd",
+        "record",
+        "command",
+        "Record the firmware's telemetry (XT1) as the CSV `vsatctl identify` reads.",
+    ),
+    "experiment": (
+        "experiment_cmd",
+        "app",
+        "group",
+        "Identification experiments on the controller through its serial port.",
+    ),
     "firmware": (
         "firmware_cmd",
         "app",
