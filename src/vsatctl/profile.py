@@ -30,6 +30,21 @@ NonNeg = Field(ge=0, allow_inf_nan=False)
 class _Section(BaseModel):
     model_config = _FROZEN
 
+    @model_validator(mode="before")
+    @classmethod
+    def _numbers_are_numbers(cls, data: Any) -> Any:
+        """TOML ``true`` and ``"2.4"`` are not numbers: refuse them where a number is due
+        (pydantic's lax mode would read ``true`` as 1.0)."""
+        if isinstance(data, dict):
+            for key, value in data.items():
+                f = cls.model_fields.get(key)
+                if f is None or f.annotation not in (int, float):
+                    continue
+                if isinstance(value, bool | str):
+                    kind = "an integer" if f.annotation is int else "a number"
+                    raise ValueError(f"{key} must be {kind}, got {value!r}")
+        return data
+
 
 class Meta(_Section):
     name: str = Field(min_length=1)
@@ -100,7 +115,9 @@ class Antenna(_Section):
 
 
 class Controller(_Section):
-    period_s: float = Field(gt=0, le=1, allow_inf_nan=False)
+    # 0.1 ms .. 1 s: far beyond any MCU loop at the fast end, and a simulation of the default
+    # 15 s stays within memory (a 1e-12 s period would ask for petabytes)
+    period_s: float = Field(ge=1e-4, le=1, allow_inf_nan=False)
     mcu: str = ""
     clock_hz: float = Pos
     fixed_point_scale: int = Field(gt=0)
@@ -296,16 +313,10 @@ def load_profile(path: str | Path | None = None) -> Profile:
     if path is None:
         text, source = builtin_profile_text(), "SF1200 (built-in)"
     else:
-        p = Path(path)
-        source = str(p)
-        try:
-            text = p.read_text("utf-8")
-        except FileNotFoundError:
-            raise ProfileError(f"profile {source}: file not found") from None
-        except IsADirectoryError:
-            raise ProfileError(f"profile {source}: is a directory, expected a TOML file") from None
-        except (OSError, UnicodeDecodeError) as err:
-            raise ProfileError(f"profile {source}: cannot read ({err})") from None
+        from .fileio import read_bounded_text
+
+        source = str(Path(path))
+        text = read_bounded_text(path, "profile", error=ProfileError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

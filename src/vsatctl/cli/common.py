@@ -14,6 +14,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ..errors import ConfigError
+from ..fileio import check_writable_dir, check_writable_output, read_toml  # noqa: F401
 from ..jsonable import to_jsonable
 from ..profile import Profile, load_profile
 
@@ -103,12 +104,29 @@ def _count_text(count: tuple[int, ...]) -> str:
 
 
 def check_out_path(path: Path, what: str) -> Path:
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.exists() and path.is_dir():
-        raise ConfigError(f"{what} {path} is a directory, expected a file path")
-    if not parent.exists():
-        try:
-            parent.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            raise ConfigError(f"{what} {path}: cannot create {parent} ({err.strerror})") from None
-    return path
+    """An output file that can be written: tried now (created, or opened for appending), so a
+    long run never ends on an unwritable path."""
+    return check_writable_output(path, what)
+
+
+def check_out_dir(path: Path, what: str) -> Path:
+    """An output folder in which files can be created (made now if it does not exist)."""
+    return check_writable_dir(path, what)
+
+
+def out_file_callback(what: str):
+    """A typer callback checking an output file option when parsed."""
+
+    def check(path: Path | None) -> Path | None:
+        return None if path is None else check_writable_output(path, what)
+
+    return check
+
+
+def out_dir_callback(what: str):
+    """A typer callback checking an output folder option when parsed."""
+
+    def check(path: Path | None) -> Path | None:
+        return None if path is None else check_writable_dir(path, what)
+
+    return check

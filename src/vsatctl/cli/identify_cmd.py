@@ -25,6 +25,7 @@ from .common import (
     fmt,
     get_profile,
     kv_table,
+    out_file_callback,
     parse_floats,
     stdout,
 )
@@ -44,6 +45,7 @@ WriteProfileOpt = Annotated[
     typer.Option(
         "--write-profile",
         help="Write a copy of the profile (built-in or --profile) with the identified values.",
+        callback=out_file_callback("--write-profile"),
     ),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite the --write-profile file.")]

@@ -14,6 +14,7 @@ from ..kinematics import ElevationLinkage, mobility, sweep
 from .common import (
     JsonOpt,
     ProfileOpt,
+    check_out_dir,
     check_out_path,
     emit_json,
     fmt,
@@ -131,6 +132,7 @@ def table(
     if plot_dir is not None:
         from ..figures.kinematics import write_kinematics_figures
 
+        check_out_dir(plot_dir, "--plot-dir")
         figures = write_kinematics_figures(
             linkage, plot_dir, stroke_rate_m_s=stroke_rate, radius_m=radius
         )

@@ -88,6 +88,11 @@ def main(argv: list[str] | None = None) -> int:
     except VsatctlError as err:
         print(f"vsatctl: error: {err}", file=sys.stderr)
         return 2
+    except OSError as err:  # an output that failed after its checks (disk full, removed folder)
+        from ..fileio import describe_os_error
+
+        print(f"vsatctl: error: {describe_os_error(err)}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("vsatctl: interrupted", file=sys.stderr)
         return 130

@@ -8,9 +8,10 @@ from typing import Annotated
 import typer
 from rich.table import Table
 
-from ..errors import ConfigError
+from ..errors import ConfigError, ProfileError
+from ..fileio import read_bounded_text
 from ..profile import builtin_profile_text
-from .common import JsonOpt, ProfileOpt, emit_json, get_profile, stdout
+from .common import JsonOpt, ProfileOpt, check_out_path, emit_json, get_profile, stdout
 
 app = typer.Typer(
     help="Show or export the antenna profile.", no_args_is_help=True, rich_markup_mode=None
@@ -42,13 +43,13 @@ def export(
     force: Annotated[bool, typer.Option("--force", help="Overwrite an existing file.")] = False,
 ) -> None:
     """Write an editable copy of the profile (the built-in one keeps its comments)."""
-    if path.exists() and not force:
+    if path.exists() and not path.is_dir() and not force:
         raise ConfigError(f"{path} exists; pass --force to overwrite it")
+    check_out_path(path, "profile export")
     if profile is None:
         text = builtin_profile_text()
     else:
         get_profile(profile)  # validate before copying
-        text = profile.read_text("utf-8")
-    path.parent.mkdir(parents=True, exist_ok=True)
+        text = read_bounded_text(profile, "profile", error=ProfileError)
     path.write_text(text, "utf-8")
     typer.echo(f"wrote {path}", err=True)

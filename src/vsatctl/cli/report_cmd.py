@@ -11,7 +11,15 @@ import typer
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from ..report import build_report
-from .common import JsonOpt, ProfileOpt, emit_json, get_profile, stderr, stdout
+from .common import (
+    JsonOpt,
+    ProfileOpt,
+    check_out_dir,
+    emit_json,
+    get_profile,
+    stderr,
+    stdout,
+)
 
 
 def report(
@@ -21,6 +29,8 @@ def report(
     json: JsonOpt = False,
 ) -> None:
     """Write DIR/index.html (figures in DIR/fig) and DIR/report.json: the whole design study."""
+    check_out_dir(out, "--out")
+    check_out_dir(out / "fig", "--out")
     prof = get_profile(profile)
     show_bar = not json or sys.stderr.isatty()
     with Progress(

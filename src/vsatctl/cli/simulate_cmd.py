@@ -19,6 +19,7 @@ from .common import (
     emit_json,
     fmt,
     get_profile,
+    out_file_callback,
     stdout,
 )
 
@@ -83,7 +84,10 @@ def simulate(
     scenario: Annotated[
         Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
     ] = None,
-    csv: Annotated[Path | None, Opt("--csv", help="Write the time series as CSV.")] = None,
+    csv: Annotated[
+        Path | None,
+        Opt("--csv", help="Write the time series as CSV.", callback=out_file_callback("--csv")),
+    ] = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,

@@ -17,6 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..errors import ConfigError, ProfileError
+from ..fileio import read_bounded_text
 from ..profile import Profile, builtin_profile_text, load_profile, profile_from_dict
 
 Updates = Mapping[str, Mapping[str, float]]
@@ -139,7 +140,8 @@ def write_identified_profile(
         text, source = builtin_profile_text(), "SF1200 (built-in)"
     else:
         load_profile(base)  # validates, and names the problem if the base is bad
-        text, source = Path(base).read_text("utf-8"), str(base)
+        text = read_bounded_text(base, "profile", error=ProfileError)
+        source = str(base)
     text, missing = edit_toml_text(text, updates)
     header = f"# {note}\n" if note else ""
     if missing:

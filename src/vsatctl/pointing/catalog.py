@@ -27,6 +27,7 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigError
+from ..fileio import read_toml
 from .geometry import wrap_longitude_deg
 
 BUILTIN_CATALOG = "satellites.toml"
@@ -210,17 +211,6 @@ def load_catalog(*paths: str | Path) -> SatelliteCatalog:
     cat = builtin_catalog()
     for path in paths:
         p = Path(path)
-        try:
-            text = p.read_text("utf-8")
-        except FileNotFoundError:
-            raise ConfigError(f"catalogue {p}: file not found") from None
-        except IsADirectoryError:
-            raise ConfigError(f"catalogue {p}: is a directory, expected a TOML file") from None
-        except (OSError, UnicodeDecodeError) as err:
-            raise ConfigError(f"catalogue {p}: cannot read ({err})") from None
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as err:
-            raise ConfigError(f"catalogue {p}: invalid TOML ({err})") from None
+        data = read_toml(p, "catalogue")
         cat = cat.merged(catalog_from_dict(data, source=str(p)))
     return cat

@@ -32,6 +32,7 @@ import numpy as np
 from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError
+from ..fileio import read_toml
 from ..plant import PLANTS
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
@@ -805,7 +806,7 @@ def load_spread_file(path: str | Path, linkage=None) -> dict[str, Any]:
     ``{"spread": SpreadSpec, "specs": dict, "loop": dict}``."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text("utf-8"))
+        data = read_toml(p, "spread file")
     except FileNotFoundError:
         raise ConfigError(f"spread file {p}: file not found") from None
     except (OSError, UnicodeDecodeError) as err:

@@ -14,6 +14,7 @@ from typing import Any
 from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError
+from ..fileio import read_toml
 from ..kinematics import ElevationLinkage
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
@@ -210,7 +211,7 @@ def load_scenario_file(
     simulate options.  ``overrides`` (e.g. from the command line) apply under each run."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text("utf-8"))
+        data = read_toml(p, "scenario file")
     except FileNotFoundError:
         raise ConfigError(f"scenario file {p}: file not found") from None
     except (OSError, UnicodeDecodeError) as err:
@@ -223,10 +224,14 @@ def load_scenario_file(
             f"scenario file {p}: unknown key(s) {', '.join(sorted(extra))}; "
             "expected title, [defaults], [[run]]"
         )
-    runs = data.get("run", [])
+    runs, defaults = data.get("run", []), data.get("defaults", {})
+    if not isinstance(defaults, dict):
+        raise ConfigError(f"scenario file {p}: defaults must be a table, not {defaults!r:.40}")
+    if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
+        raise ConfigError(f"scenario file {p}: run must be [[run]] tables, not {runs!r:.40}")
     if not runs:
         raise ConfigError(f"scenario file {p}: no [[run]] tables")
-    base = {**(overrides or {}), **data.get("defaults", {})}
+    base = {**(overrides or {}), **defaults}
     scenarios = []
     for i, run in enumerate(runs, 1):
         try:
