@@ -42,7 +42,9 @@ class _Section(BaseModel):
                     continue
                 if isinstance(value, bool | str):
                     kind = "an integer" if f.annotation is int else "a number"
-                    raise ValueError(f"{key} must be {kind}, got {value!r}")
+                    shown = str(value).lower() if isinstance(value, bool) else repr(value)
+                    # "@field: ..." is turned into a dotted name by _format_validation_error
+                    raise ValueError(f"@{key}: must be {kind}, got {shown}")
         return data
 
 
@@ -279,6 +281,9 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
     if typ == "extra_forbidden":
         return f"profile {source}: unknown field {loc} (compare with the built-in profile)"
     value = first.get("input")
+    if msg.startswith("@") and ": " in msg:  # a field named by a section's own validator
+        field, rest = msg[1:].split(": ", 1)
+        return f"profile {source}: {loc}.{field} {rest}"
     shown = "" if isinstance(value, dict) or not loc else f" = {value!r}"
     where = f"{loc}{shown}: " if loc else ""
     return f"profile {source}: {where}{msg}"
