@@ -223,7 +223,10 @@ def test_spectrum_json_and_plot(capsys, logs, tmp_path):
         (["deadzone", "{ol150}"], "has not stalled"),
         (["deadzone", "{up}", "--hold", "0"], "--hold must be > 0"),
         (["spectrum", "{tones}", "--column", "nope"], "no column 'nope'"),
-        (["spectrum", "{tones}", "--column", "signal", "--n-peaks", "0"], "n_peaks must be >= 1"),
+        (
+            ["spectrum", "{tones}", "--column", "signal", "--n-peaks", "0"],
+            "n_peaks must be an integer within 1..100",
+        ),
     ],
 )
 def test_bad_input_is_one_line_on_stderr_and_exit_2(capsys, logs, args, message):

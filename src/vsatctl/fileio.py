@@ -32,18 +32,17 @@ def check_regular_file(
     Stat before open: opening a FIFO blocks, reading a device never ends.
     """
     p = Path(path)
+    name = f"{what} {p}" if what else str(p)
     try:
         st = os.stat(p)
     except FileNotFoundError:
-        raise error(f"{what} {p}: file not found") from None
+        raise error(f"{name}: file not found") from None
     except OSError as err:
-        raise error(f"{what} {p}: cannot read ({_reason(err)})") from None
+        raise error(f"{name}: cannot read ({_reason(err)})") from None
     if stat.S_ISDIR(st.st_mode):
-        raise error(f"{what} {p}: is a directory, expected a {expected}") from None
+        raise error(f"{name}: is a directory, expected a {expected}") from None
     if not stat.S_ISREG(st.st_mode):
-        raise error(
-            f"{what} {p}: not a regular file (a device, FIFO or socket), expected a {expected}"
-        )
+        raise error(f"{name}: not a regular file (a device, FIFO or socket), expected a {expected}")
     return st
 
 

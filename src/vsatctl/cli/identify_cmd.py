@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import BarColumn, DownloadColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from ..errors import ConfigError, one_of, require_positive
@@ -15,7 +17,7 @@ from ..ident.io import TIME_COL, read_log
 from ..ident.modal import identify_mode
 from ..ident.profile_write import write_identified_profile
 from ..ident.spectrum import analyse_spectrum
-from ..ident.step import identify_openloop, step_from_log
+from ..ident.step import check_plausible, identify_openloop, step_from_log
 from .common import (
     JsonOpt,
     PlotOpt,
@@ -27,6 +29,7 @@ from .common import (
     kv_table,
     out_file_callback,
     parse_floats,
+    stderr,
     stdout,
 )
 
@@ -40,6 +43,40 @@ app = typer.Typer(
 TimeColOpt = Annotated[
     str, typer.Option("--time-col", help="Name of the time column [s] in the CSV header.")
 ]
+TimeScaleOpt = Annotated[
+    float,
+    typer.Option(
+        "--time-scale",
+        help="Seconds per unit of the time column (0.001 for milliseconds, 1e-6 for us).",
+    ),
+]
+#: files larger than this show a progress bar while they are read [bytes]
+PROGRESS_BYTES = 8 << 20
+
+
+def _read(file, columns, *, json: bool, **kw):
+    """read_log with a progress bar on stderr for a large file (not under --json unless on a
+    TTY)."""
+    try:
+        size = Path(file).stat().st_size
+    except OSError:
+        size = 0
+    if size < PROGRESS_BYTES or (json and not sys.stderr.isatty()):
+        return read_log(file, columns, **kw)
+    with Progress(
+        TextColumn(f"reading {Path(file).name}"),
+        BarColumn(),
+        DownloadColumn(),
+        TimeElapsedColumn(),
+        console=stderr,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("read", total=size)
+        return read_log(
+            file, columns, progress=lambda done, total: bar.update(task, completed=done), **kw
+        )
+
+
 WriteProfileOpt = Annotated[
     Path | None,
     typer.Option(
@@ -103,12 +140,20 @@ def openloop(
         ),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     position_col: Annotated[
         str, typer.Option("--position-col", help="Position column [BITS].")
     ] = "position_bits",
     u_col: Annotated[
         str, typer.Option("--u-col", help="Control-input column [bits], optional in the log.")
     ] = "u_bits",
+    allow_implausible: Annotated[
+        bool,
+        typer.Option(
+            "--allow-implausible",
+            help="Accept c, a, Jeq more than 10x away from the profile's (refused otherwise).",
+        ),
+    ] = False,
     plot: PlotOpt = None,
     write_profile: WriteProfileOpt = None,
     force: ForceOpt = False,
@@ -117,6 +162,8 @@ def openloop(
 ) -> None:
     """Actuator model c a / (s (s + a)), Jeq and Beq from open-loop step logs (SPEC 9)."""
     one_of("--method", method, ("lsq", "thesis"))
+    if linear_from is not None:
+        require_positive("--linear-from", linear_from, unit="s", allow_zero=True)
     prof = get_profile(profile)
     if pwm is not None:
         amps = parse_floats("--pwm", pwm, tuple(range(1, 1001)))  # the count is checked below
@@ -133,15 +180,19 @@ def openloop(
         amps = [None] * len(files)
     steps = []
     for f, amp in zip(files, amps, strict=True):
-        log = read_log(
+        log = _read(
             f,
             [position_col],
+            json=json,
             optional=[u_col],
             time_col=time_col,
+            time_scale=time_scale,
             purpose="open-loop identification",
         )
         steps.append(step_from_log(log, pwm_bits=amp, position_col=position_col, u_col=u_col))
     res = identify_openloop(steps, prof, method=method, linear_from_s=linear_from)
+    if not allow_implausible:
+        check_plausible(res, prof, _names(files))
     written = _write_profile(
         write_profile,
         res.profile_updates(),
@@ -201,6 +252,7 @@ def mode(
         typer.Option("--method", help="fit (damped sinusoid) or thesis (FFT + log decrement)."),
     ] = "fit",
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     plot: PlotOpt = None,
     write_profile: WriteProfileOpt = None,
     force: ForceOpt = False,
@@ -210,7 +262,15 @@ def mode(
     """Feedhorn mode from an impulse response: wd, wn, zeta (thesis 5.1.1)."""
     one_of("--method", method, ("fit", "thesis"))
     get_profile(profile)
-    log = read_log(file, [column], time_col=time_col, min_samples=20, purpose="the mode")
+    log = _read(
+        file,
+        [column],
+        json=json,
+        time_col=time_col,
+        time_scale=time_scale,
+        min_samples=20,
+        purpose="the mode",
+    )
     res = identify_mode(log.time_s, log[column], method=method, source=str(file), column=column)
     written = _write_profile(
         write_profile,
@@ -276,6 +336,7 @@ def deadzone(
         typer.Option("--tol-bits", help="Position band of a stall [BITS] (auto: 1 + 3 noise)."),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     position_col: Annotated[
         str, typer.Option("--position-col", help="Position column [BITS].")
     ] = "position_bits",
@@ -299,11 +360,13 @@ def deadzone(
         require_positive("--tol-bits", tol_bits, unit="BITS")
     logs, runs = [], []
     for f in files:
-        log = read_log(
+        log = _read(
             f,
             [position_col],
+            json=json,
             optional=[u_col, target_col, error_col],
             time_col=time_col,
+            time_scale=time_scale,
             purpose="dead-zone identification",
         )
         logs.append(log)
@@ -375,13 +438,22 @@ def spectrum(
         typer.Option("--split-hz", help="Low/high boundary [Hz] (auto: widest gap)."),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
     """Dominant low- and high-frequency components of a signal, for a low-pass cutoff."""
     get_profile(profile)
-    log = read_log(file, [column], time_col=time_col, min_samples=16, purpose="a spectrum")
+    log = _read(
+        file,
+        [column],
+        json=json,
+        time_col=time_col,
+        time_scale=time_scale,
+        min_samples=16,
+        purpose="a spectrum",
+    )
     res = analyse_spectrum(
         log.time_s,
         log[column],

@@ -14,13 +14,14 @@ is a :class:`~vsatctl.errors.DataError` naming the file, the line and the column
 from __future__ import annotations
 
 import csv
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import DataError
+from ..errors import ConfigError, DataError
+from ..fileio import check_regular_file
 
 TIME_COL = "time_s"
 
@@ -32,15 +33,17 @@ MIN_SAMPLES = 10
 class LogData:
     """One log: a strictly increasing time axis and named numeric columns.
 
-    ``line_numbers`` holds the file line of every sample (1-based, the header included), so
-    later checks can point at the line of a problem.  Synthetic logs number their lines as
-    the CSV :func:`write_log` would write them.
+    ``line(i)`` is the file line of sample ``i`` (1-based, the header included), so later
+    checks can point at the line of a problem: ``first_line + i`` when the rows follow each
+    other, ``line_numbers[i]`` when comments or blank lines sit between them.  Synthetic logs
+    number their lines as the CSV :func:`write_log` would write them.
     """
 
     source: str
     time_s: np.ndarray
     columns: Mapping[str, np.ndarray] = field(default_factory=dict)
     line_numbers: np.ndarray | None = None
+    first_line: int = 2
 
     def __post_init__(self):
         t = np.asarray(self.time_s, dtype=float)
@@ -48,8 +51,6 @@ class LogData:
         object.__setattr__(
             self, "columns", {k: np.asarray(v, dtype=float) for k, v in self.columns.items()}
         )
-        if self.line_numbers is None:
-            object.__setattr__(self, "line_numbers", np.arange(t.size) + 2)
 
     def __len__(self) -> int:
         return int(self.time_s.size)
@@ -68,6 +69,8 @@ class LogData:
 
     def line(self, index: int) -> int:
         """File line of sample ``index``."""
+        if self.line_numbers is None:  # rows on consecutive lines (no comment among them)
+            return self.first_line + int(index) % max(len(self), 1)
         return int(self.line_numbers[index])
 
     @property
@@ -95,28 +98,180 @@ class LogData:
         )
 
 
-def _parse_column(values: list[str], lines: list[int], path: str, name: str) -> np.ndarray:
-    try:
-        arr = np.array(values, dtype=float)
-    except ValueError:
-        arr = None
-    if arr is None:  # find the first offender, for the message
-        for v, ln in zip(values, lines, strict=True):
-            try:
-                float(v)
-            except ValueError:
-                shown = "an empty cell" if v.strip() == "" else f"{v!r}"
+#: Longest line read [bytes]; a longer one (a file without line breaks) is refused.
+MAX_LINE_BYTES = 1 << 18
+#: Largest magnitude admitted in a data column (beyond it: an overflow marker, not a reading).
+MAX_ABS_VALUE = 1e12
+#: Largest time admitted after ``time_scale`` [s] (beyond it the time is not in seconds:
+#: 1e10 s is 317 years, so POSIX timestamps in seconds still pass).
+MAX_TIME_S = 1e10
+_BLOCK_BYTES = 1 << 20  # pyarrow's block; larger than a line, small for memory
+
+Progress = Callable[[int, int], None]
+
+
+class _CountingReader:
+    """A binary file whose reads are counted (bytes for progress, line breaks for line
+    numbers) as pyarrow streams it."""
+
+    def __init__(self, fh, progress: Progress | None, total: int, start: int):
+        self.fh, self.progress, self.total = fh, progress, total
+        self.done, self.newlines, self.last = start, 0, b"\n"
+        self.closed = False
+
+    def read(self, n: int = -1) -> bytes:
+        data = self.fh.read(n)
+        if data:
+            self.done += len(data)
+            self.newlines += data.count(b"\n")
+            self.last = data[-1:]
+            if self.progress is not None:
+                self.progress(self.done, self.total)
+        return data
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return False
+
+    def close(self) -> None:
+        self.closed = True
+
+
+class _Columns:
+    """Float columns filled batch by batch into arrays grown geometrically (no list of
+    chunks to concatenate: the peak is the columns plus one batch)."""
+
+    def __init__(self, names: list[str], body_bytes: int):
+        self.names, self.body_bytes, self.n = names, max(body_bytes, 1), 0
+        self.data = {n: np.empty(1024) for n in names}
+
+    def append(self, batch, bytes_done: int) -> None:
+        k = batch.num_rows
+        need = self.n + k
+        cap = next(iter(self.data.values())).size
+        if need > cap:
+            # estimate the whole file's rows from the bytes per row so far (+ 5 %)
+            guess = int(need * self.body_bytes / max(bytes_done, 1) * 1.05) + 1024
+            new = max(need, guess, int(cap * 1.5))
+            for n in self.names:
+                grown = np.empty(new)
+                grown[: self.n] = self.data[n][: self.n]
+                self.data[n] = grown
+        for j, n in enumerate(self.names):
+            self.data[n][self.n : need] = batch.column(j).to_numpy(zero_copy_only=False)
+        self.n = need
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        out = {}
+        for n in self.names:
+            a = self.data.pop(n)
+            # shrink in place when the estimate overshot (no copy of the kept part)
+            out[n] = a[: self.n].copy() if a.size > 1.2 * self.n + 1024 else a[: self.n]
+        return out
+
+
+def _header(fh, src: str) -> tuple[int, list[str], int]:
+    """Skip ``#`` comments and blank lines; return (header line, names, byte offset after)."""
+    ln, offset = 0, 0
+    while True:
+        raw = fh.readline(MAX_LINE_BYTES + 1)
+        if raw == b"":
+            raise DataError(
+                f"{src}: empty file, expected a header row such as 'time_s,position_bits'"
+            )
+        ln += 1
+        offset += len(raw)
+        if len(raw) > MAX_LINE_BYTES:
+            raise DataError(
+                f"{src}: line {ln} is longer than {MAX_LINE_BYTES // 1024} KiB without a line "
+                "break: not a CSV log"
+            )
+        try:
+            text = raw.decode("utf-8-sig" if ln == 1 else "utf-8")
+        except UnicodeDecodeError:
+            raise DataError(f"{src}: line {ln} is not UTF-8 text: not a CSV log") from None
+        fields = next(csv.reader([text]), [])
+        if not fields or all(f.strip() == "" for f in fields) or fields[0].lstrip().startswith("#"):
+            continue
+        return ln, [h.strip() for h in fields], offset
+
+
+def _diagnose(path: Path, src: str, header_line: int, header: list[str], use: list[str]):
+    """Find the first bad row the fast reader refused and raise its one-line message.
+
+    Streams the file line by line (bounded lines), parsing only the used columns.
+    """
+    idx = {name: header.index(name) for name in use}
+    with open(path, "rb") as fh:
+        for ln, raw in enumerate(iter(lambda: fh.readline(MAX_LINE_BYTES + 1), b""), start=1):
+            if ln <= header_line:
+                continue
+            if len(raw) > MAX_LINE_BYTES:
                 raise DataError(
-                    f"{path}: line {ln}, column {name!r}: {shown} is not a number"
-                ) from None
-    bad = ~np.isfinite(arr)
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise DataError(
-            f"{path}: line {lines[i]}, column {name!r}: {values[i].strip()!r} is not a finite "
-            "number (NaN and infinity are not admitted; drop or repair the row)"
-        )
-    return arr
+                    f"{src}: line {ln} is longer than {MAX_LINE_BYTES // 1024} KiB: a cell too "
+                    "large for a log (or a missing line break)"
+                )
+            try:
+                text = raw.decode("utf-8")
+            except UnicodeDecodeError:
+                raise DataError(f"{src}: line {ln} is not UTF-8 text") from None
+            try:
+                fields = next(csv.reader([text]), [])
+            except csv.Error as err:
+                raise DataError(f"{src}: line {ln}: unreadable CSV ({err})") from None
+            if not fields or all(f.strip() == "" for f in fields):
+                continue
+            if fields[0].lstrip().startswith("#"):
+                continue
+            if len(fields) != len(header):
+                raise DataError(
+                    f"{src}: line {ln} has {len(fields)} fields, the header on line "
+                    f"{header_line} has {len(header)}"
+                )
+            for name, j in idx.items():
+                v = fields[j]
+                try:
+                    x = float(v)
+                except ValueError:
+                    shown = "an empty cell" if v.strip() == "" else f"{v.strip()[:40]!r}"
+                    raise DataError(
+                        f"{src}: line {ln}, column {name!r}: {shown} is not a number"
+                    ) from None
+                if not np.isfinite(x):
+                    raise DataError(
+                        f"{src}: line {ln}, column {name!r}: {v.strip()!r} is not a finite "
+                        "number (NaN and infinity are not admitted; drop or repair the row)"
+                    )
+    return None
+
+
+def _line_numbers(path: Path, start: int, first_line: int, n_rows: int) -> np.ndarray | None:
+    """File line of every data row when comments or blank lines sit between them.
+
+    A line is taken for data unless it is empty or starts with ``#`` (vectorised over 16 MiB
+    chunks).  None when the count disagrees with the rows read (numbers would be wrong).
+    """
+    starts: list[np.ndarray] = []
+    line0 = first_line
+    with open(path, "rb") as fh:
+        fh.seek(start)
+        prev_nl = True
+        while chunk := fh.read(16 << 20):
+            b = np.frombuffer(chunk, dtype=np.uint8)
+            nl = np.flatnonzero(b == 10)
+            begin = np.r_[0, nl + 1] if prev_nl else nl + 1
+            begin = begin[begin < b.size]
+            first = b[begin]
+            data = (first != 10) & (first != 13) & (first != 35)
+            # line number of each line start in this chunk
+            nums = line0 + np.arange(begin.size) + (0 if prev_nl else 1)
+            starts.append(nums[data].astype(np.int64))
+            line0 += nl.size
+            prev_nl = b[-1] == 10
+    out = np.concatenate(starts) if starts else np.zeros(0, np.int64)
+    return out if out.size == n_rows else None
 
 
 def read_log(
@@ -125,25 +280,37 @@ def read_log(
     *,
     optional: Sequence[str] = (),
     time_col: str = TIME_COL,
+    time_scale: float = 1.0,
     min_samples: int = MIN_SAMPLES,
     purpose: str = "identification",
+    progress: Progress | None = None,
 ) -> LogData:
     """Read a CSV log and check the columns that will be used.
+
+    The file is streamed by pyarrow's CSV reader (multi-threaded, in 1 MiB blocks) and only
+    the used columns are converted, so memory is about 8 bytes per used cell: a 9-million-row
+    log reads in about a second.  A row the fast reader refuses is then located by a
+    line-by-line pass for the message.
 
     Parameters
     ----------
     path : str or Path
-        The CSV file (header row first; ``#`` comment lines and blank lines skipped).
+        The CSV file (header row first; ``#`` comment lines and blank lines skipped).  Only a
+        regular file is read (not a device or FIFO); no line may exceed 256 KiB.
     columns : sequence of str
         Required data columns (besides the time column).
     optional : sequence of str
         Columns read and checked when present, silently absent otherwise.
     time_col : str
-        Name of the time column [s]; it must increase strictly.
+        Name of the time column; it must increase strictly.
+    time_scale : float
+        Seconds per unit of the time column (0.001 for a column in milliseconds).
     min_samples : int
         Fewest data rows admitted.
     purpose : str
         Named in the too-few-samples message (e.g. ``"openloop identification"``).
+    progress : callable, optional
+        ``progress(bytes_read, bytes_total)`` as the file is read.
 
     Returns
     -------
@@ -153,64 +320,139 @@ def read_log(
     Raises
     ------
     DataError
-        Missing or unreadable file, no header, a missing column, a ragged row, a non-numeric,
-        empty, NaN or infinite cell, non-increasing time, or fewer than ``min_samples`` rows.
-        The message names the file, the line and the column.
+        Missing, non-regular or unreadable file, no header, a missing column, a ragged row, a
+        non-numeric, empty, NaN, infinite or absurdly large cell (beyond 1e12), non-increasing
+        time or time beyond 1e10 s, or fewer than ``min_samples`` rows.  The message names the
+        file, the line and the column.
     """
     p = Path(path)
     src = str(p)
-    try:
-        text = p.read_text("utf-8-sig")
-    except FileNotFoundError:
-        raise DataError(f"{src}: file not found") from None
-    except IsADirectoryError:
-        raise DataError(f"{src}: is a directory, expected a CSV log") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise DataError(f"{src}: cannot read ({err})") from None
+    if not (
+        isinstance(time_scale, int | float)
+        and not isinstance(time_scale, bool)
+        and np.isfinite(time_scale)
+        and 1e-12 <= time_scale <= 1e6
+    ):
+        raise ConfigError(f"time_scale must be within 1e-12..1e6 s per unit, got {time_scale!r}")
+    st = check_regular_file(p, "", DataError, expected="CSV log")
+    import pyarrow as pa
+    from pyarrow import csv as pacsv
 
-    rows: list[tuple[int, list[str]]] = []
-    for ln, fields in enumerate(csv.reader(text.splitlines()), start=1):
-        if not fields or all(f.strip() == "" for f in fields) or fields[0].lstrip().startswith("#"):
-            continue
-        rows.append((ln, fields))
-    if not rows:
-        raise DataError(f"{src}: empty file, expected a header row such as 'time_s,position_bits'")
-    header_line, header = rows[0]
-    header = [h.strip() for h in header]
-    data = rows[1:]
-    wanted = [time_col, *columns]
-    for name in wanted:
-        if name not in header:
-            hint = " (choose it with --time-col)" if name == time_col else ""
-            raise DataError(
-                f"{src}: no column {name!r} in the header on line {header_line} "
-                f"(columns: {', '.join(header)}){hint}"
+    try:
+        fh = open(p, "rb")
+    except OSError as err:
+        raise DataError(f"{src}: cannot read ({err.strerror})") from None
+    with fh:
+        header_line, header, offset = _header(fh, src)
+        wanted = [time_col, *columns]
+        for name in wanted:
+            if name not in header:
+                hint = " (choose it with --time-col)" if name == time_col else ""
+                raise DataError(
+                    f"{src}: no column {name!r} in the header on line {header_line} "
+                    f"(columns: {', '.join(header)}){hint}"
+                )
+        present_optional = [c for c in optional if c in header and c not in wanted]
+        use = list(dict.fromkeys(wanted + present_optional))
+        dup = [n for n in use if header.count(n) > 1]
+        if dup:
+            raise DataError(f"{src}: column {dup[0]!r} appears twice in the header")
+        names = [h if h else f"_unnamed_{i}" for i, h in enumerate(header)]
+        names = [n if names.count(n) == 1 else f"{n}_{i}" for i, n in enumerate(names)]
+        names = [h if h in use else n for h, n in zip(header, names, strict=True)]
+        skipped = [0]
+
+        def on_bad_row(row) -> str:
+            txt = row.text.strip()
+            if txt == "" or txt.startswith("#") or txt.strip(", \t") == "":
+                skipped[0] += 1
+                return "skip"
+            return "error"
+
+        reader = _CountingReader(fh, progress, st.st_size, offset)
+        cols = _Columns(use, st.st_size - offset)
+        try:
+            stream = pacsv.open_csv(
+                reader,
+                read_options=pacsv.ReadOptions(
+                    column_names=names, block_size=_BLOCK_BYTES, use_threads=True
+                ),
+                parse_options=pacsv.ParseOptions(
+                    invalid_row_handler=on_bad_row, newlines_in_values=False
+                ),
+                convert_options=pacsv.ConvertOptions(
+                    include_columns=use,
+                    column_types={n: pa.float64() for n in use},
+                    null_values=[""],
+                    strings_can_be_null=False,
+                ),
             )
-    present_optional = [c for c in optional if c in header and c not in wanted]
-    use = wanted + present_optional
-    for ln, fields in data:
-        if len(fields) != len(header):
-            raise DataError(
-                f"{src}: line {ln} has {len(fields)} fields, the header on line {header_line} "
-                f"has {len(header)}"
-            )
-    if len(data) < min_samples:
-        raise DataError(f"{src}: {len(data)} data rows, {purpose} needs at least {min_samples}")
-    lines = [ln for ln, _ in data]
-    parsed = {}
+            for batch in stream:
+                if any(batch.column(j).null_count for j in range(len(use))):
+                    raise pa.ArrowInvalid("empty cell")
+                cols.append(batch, reader.done - offset)
+        except pa.ArrowInvalid as err:
+            if reader.done == offset or "Empty CSV" in str(err):
+                cols.n = 0  # a header and nothing else
+            else:
+                _diagnose(p, src, header_line, header, use)
+                raise DataError(f"{src}: unreadable CSV after line {header_line} ({err})") from None
+        except (pa.ArrowException, csv.Error, UnicodeDecodeError) as err:
+            _diagnose(p, src, header_line, header, use)
+            raise DataError(f"{src}: unreadable CSV after line {header_line} ({err})") from None
+        except OSError as err:
+            raise DataError(f"{src}: cannot read ({err.strerror or err})") from None
+        body_lines = reader.newlines + (0 if reader.last == b"\n" else 1)
+    n_rows = cols.n
+    pa.default_memory_pool().release_unused()  # give the blocks back before the maths
+    if n_rows < min_samples:
+        raise DataError(f"{src}: {n_rows} data rows, {purpose} needs at least {min_samples}")
+    parsed = cols.arrays()
+    del cols
+    first_line = header_line + 1
+    lines = None
+    if body_lines != n_rows:  # comments or blank lines among the rows
+        lines = _line_numbers(p, offset, first_line, n_rows)
+
+    def line_of(i: int) -> int:
+        return int(lines[i]) if lines is not None else first_line + int(i)
+
     for name in use:
-        j = header.index(name)
-        parsed[name] = _parse_column([f[j] for _, f in data], lines, src, name)
+        arr = parsed[name]
+        bad = ~np.isfinite(arr)
+        if np.any(bad):
+            _diagnose(p, src, header_line, header, use)
+            i = int(np.argmax(bad))
+            raise DataError(
+                f"{src}: line {line_of(i)}, column {name!r}: {arr[i]} is not a finite number"
+            )
+        big = np.abs(arr) > (MAX_TIME_S / time_scale if name == time_col else MAX_ABS_VALUE)
+        if np.any(big):
+            i = int(np.argmax(big))
+            if name == time_col:
+                raise DataError(
+                    f"{src}: line {line_of(i)}, column {name!r}: time {arr[i] * time_scale:g} s "
+                    f"is beyond {MAX_TIME_S:g} s; is the column in seconds? (set the unit with "
+                    "--time-scale, e.g. 0.001 for milliseconds)"
+                )
+            raise DataError(
+                f"{src}: line {line_of(i)}, column {name!r}: {arr[i]:g} is beyond "
+                f"+-{MAX_ABS_VALUE:g} (a logger's overflow value?); drop or repair the row"
+            )
     t = parsed.pop(time_col)
+    if time_scale != 1.0:
+        t = t * float(time_scale)
     dt = np.diff(t)
-    if np.any(dt <= 0):
-        i = int(np.argmax(dt <= 0))
+    nonpos = dt <= 0
+    if np.any(nonpos):
+        i = int(np.argmax(nonpos))
         raise DataError(
-            f"{src}: line {lines[i + 1]}, column {time_col!r}: time {t[i + 1]:g} s does not "
-            f"increase after {t[i]:g} s on line {lines[i]} (the time column must increase "
+            f"{src}: line {line_of(i + 1)}, column {time_col!r}: time {t[i + 1]:g} s does not "
+            f"increase after {t[i]:g} s on line {line_of(i)} (the time column must increase "
             "strictly; sort the log or remove duplicate rows)"
         )
-    return LogData(src, t, parsed, np.asarray(lines))
+    del dt, nonpos
+    return LogData(src, t, parsed, lines, first_line=first_line)
 
 
 def write_log(path: str | Path, log: LogData, *, time_col: str = TIME_COL) -> Path:
@@ -240,13 +482,15 @@ def uniform_samples(time_s, x, *, source: str = "", rel_jitter: float = 0.01):
         raise DataError(f"{source}: {t.size} samples, need at least 4 for a spectrum")
     d = np.diff(t)
     dt = float(np.median(d))
-    if np.any(d > 3 * dt):
+    d_max, d_min = float(d.max()), float(d.min())  # no temporaries: logs have millions of rows
+    if d_max > 3 * dt:
         i = int(np.argmax(d > 3 * dt))
         raise DataError(
             f"{source}: a gap of {d[i]:g} s after t = {t[i]:g} s (sample {i + 1}) in a log "
             f"sampled every {dt:g} s; split the log or fill the gap"
         )
-    if np.max(np.abs(d - dt)) <= rel_jitter * dt:
+    del d
+    if max(d_max - dt, dt - d_min) <= rel_jitter * dt:
         return t, x, dt
     dt = float((t[-1] - t[0]) / (t.size - 1))  # the mean interval: jitter averages out
     tu = t[0] + dt * np.arange(t.size)

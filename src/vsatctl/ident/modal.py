@@ -236,6 +236,41 @@ def fit_damped_sinusoid(
     )
 
 
+#: Longest decay analysed at once [samples].  A longer log (hours at 1 kHz) is first cut
+#: where the decay has sunk into the noise (block RMS below twice the noise's, with half as
+#: much again kept), and if still longer, decimated with a zero-phase FIR anti-alias filter
+#: (scipy.signal.decimate) as long as the mode stays below a fifth of the new Nyquist.  Cut
+#: samples hold noise only; the estimates agree with the whole record's within their 95 %
+#: intervals (benchmarks/bench_large_logs.py).
+MODE_MAX_SAMPLES = 1 << 18
+_BLOCK = 256
+
+
+def _long_decay(t: np.ndarray, x: np.ndarray, source: str):
+    """(t, x, FFT-peak wd) of the part of a long record that holds the decay."""
+    n = x.size
+    if n > MODE_MAX_SAMPLES:
+        nb = n // _BLOCK
+        xc = x[: nb * _BLOCK] - np.median(x)
+        rms = np.sqrt(np.mean(xc.reshape(nb, _BLOCK) ** 2, axis=1))
+        del xc
+        noise = float(np.median(rms[-max(nb // 4, 1) :]))
+        low = np.flatnonzero(rms[1:] < 2 * noise)
+        if low.size:
+            end = min(n, int(1.5 * (low[0] + 1) * _BLOCK) + _BLOCK)
+            t, x = t[:end], x[:end]
+    if x.size > MODE_MAX_SAMPLES:
+        q = int(np.ceil(x.size / MODE_MAX_SAMPLES))
+        xd = signal.decimate(x, q, ftype="fir", zero_phase=True)
+        td = t[::q][: xd.size]
+        wd = fft_peak_rad_s(td, xd, source=source)
+        nyq_rad_s = np.pi / (td[1] - td[0])
+        if wd < 0.2 * nyq_rad_s:
+            return td, xd, wd
+        t, x = t[:MODE_MAX_SAMPLES], x[:MODE_MAX_SAMPLES]
+    return t, x, fft_peak_rad_s(t, x, source=source)
+
+
 @dataclass(frozen=True)
 class ModeResult:
     """Identified feedhorn mode.  ``wd_rad_s``, ``wn_rad_s``, ``zeta`` are those of ``method``
@@ -324,7 +359,7 @@ def identify_mode(
             f"{source}: only {xu.size} samples after the impulse (the largest excursion); "
             "the mode needs at least 20"
         )
-    wd_fft = fft_peak_rad_s(t, xu, source=source)
+    t, xu, wd_fft = _long_decay(t, xu, source)
     ld = log_decrement(t, xu, wd_rad_s=wd_fft, source=source)
     sig0 = ld.sigma_per_s if np.isfinite(ld.sigma_per_s) and ld.sigma_per_s > 0 else 0.01 * wd_fft
     fit = fit_damped_sinusoid(t, xu, wd_rad_s=wd_fft, sigma_per_s=sig0, source=source)

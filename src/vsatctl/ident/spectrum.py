@@ -21,6 +21,13 @@ from scipy import fft, signal
 from ..errors import ConfigError, DataError
 from .io import uniform_samples
 
+#: Longest record transformed at once.  A longer log (hours at 1 kHz) is cut into segments of
+#: this many samples, half-overlapping, whose Hann-windowed amplitude spectra are averaged
+#: (Welch's averaging, on amplitudes): a sinusoid keeps its amplitude, the noise floor is
+#: smoothed, memory stays bounded, and the resolution is 1 / (SEGMENT_SAMPLES dt), 0.001 Hz
+#: at 1 kHz: far finer than any cutoff choice needs.
+SEGMENT_SAMPLES = 1 << 20
+
 
 def differentiate(time_s, x) -> tuple[np.ndarray, np.ndarray]:
     """Backward difference (x(k) - x(k-1)) / T, as the firmware differentiates the error.
@@ -48,12 +55,26 @@ def amplitude_spectrum(
     t, xu, dt = uniform_samples(time_s, x, source=source)
     if detrend not in ("linear", "constant", "none"):
         raise ConfigError(f"detrend must be one of linear, constant, none; got {detrend!r}")
-    xd = signal.detrend(xu, type=detrend) if detrend != "none" else xu
-    w = signal.windows.hann(xd.size, sym=False)
-    nfft = int(pad_factor) * (1 << int(np.ceil(np.log2(xd.size))))
-    spec = np.abs(fft.rfft(xd * w, n=nfft)) * 2.0 / np.sum(w)
+    del t
+    seg = min(xu.size, SEGMENT_SAMPLES)
+    w = signal.windows.hann(seg, sym=False)
+    nfft = int(pad_factor) * (1 << int(np.ceil(np.log2(seg))))
+    scale = 2.0 / np.sum(w)
+
+    def prepared(part):
+        return signal.detrend(part, type=detrend) if detrend != "none" else part
+
+    if xu.size <= SEGMENT_SAMPLES:
+        spec = np.abs(fft.rfft(prepared(xu) * w, n=nfft)) * scale
+    else:  # a long log: average the amplitude spectra of half-overlapping segments,
+        # each detrended on its own (as Welch's method does)
+        starts = np.arange(0, xu.size - seg + 1, seg // 2)
+        spec = np.zeros(nfft // 2 + 1)
+        for k in starts:
+            spec += np.abs(fft.rfft(prepared(xu[k : k + seg]) * w, n=nfft))
+        spec *= scale / starts.size
     f = fft.rfftfreq(nfft, dt)
-    return f, spec, 1.0 / (xd.size * dt)
+    return f, spec, 1.0 / (seg * dt)
 
 
 def interpolate_peak(freqs_hz, amplitude, k: int) -> tuple[float, float]:
@@ -157,9 +178,19 @@ def analyse_spectrum(
     DataError
         Too few samples, a gap in the log, or no peak at all (a constant signal).
     """
-    if n_peaks < 1:
-        raise ConfigError(f"n_peaks must be >= 1, got {n_peaks}")
+    if isinstance(n_peaks, bool) or not isinstance(n_peaks, int) or not 1 <= n_peaks <= 100:
+        raise ConfigError(f"n_peaks must be an integer within 1..100, got {n_peaks!r}")
+    if split_hz is not None and not (np.isfinite(split_hz) and split_hz > 0):
+        raise ConfigError(f"split_hz must be a positive frequency in Hz, got {split_hz!r}")
     t, xs = differentiate(time_s, x) if differentiate_first else (time_s, x)
+    xs = np.asarray(xs, dtype=float)
+    span = float(np.ptp(xs)) if xs.size else 0.0
+    if not span > 1e-12 * max(float(np.max(np.abs(xs), initial=0.0)), 1e-300):
+        what = "the derivative of column" if differentiate_first else "column"
+        raise DataError(
+            f"{source}: {what} {column!r} has no spectral peak: it is constant "
+            f"({float(xs[0]):g} throughout)"
+        )
     f, amp, res = amplitude_spectrum(t, xs, source=source)
     t_arr = np.asarray(t, dtype=float)
     fs = 1.0 / float(np.median(np.diff(t_arr)))

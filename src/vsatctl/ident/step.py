@@ -418,6 +418,41 @@ def _initial_guess(step: StepLog, profile: Profile) -> tuple[float, float]:
     return max(abs(slope / step.amp_bits), 1e-6), 10.0 / max(tau[-1], 1e-3)
 
 
+#: Most samples the least-squares fit uses for one step (several steps share 4x this).  A
+#: longer log (100 kHz) is averaged over bins of consecutive samples, pre-step and response
+#: apart, each bin weighted by its count: the fit keeps the information of every sample, and
+#: the bias of averaging a curve, y'' w^2 / 24 for bins of width w, is below 2e-4 BITS for
+#: the SF1200 (y'' <= c Amp a = 4500 BITS/s^2, w = 1 ms for a 20 s step), far below the
+#: potentiometer's 1 BIT.
+FIT_MAX_SAMPLES = 20000
+
+
+def _bin_means(x: np.ndarray, k: int) -> np.ndarray:
+    n = x.size // k * k
+    head = x[:n].reshape(-1, k).mean(axis=1)
+    return np.r_[head, x[n:].mean()] if x.size > n else head
+
+
+def _bin_step(step: StepLog, max_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tau, y, counts) of a step, averaged in bins so that at most ``max_samples`` remain."""
+    tau, y = step.tau_s, step.position_bits
+    k = int(np.ceil(tau.size / max_samples))
+    if k <= 1:
+        return tau, y, np.ones(tau.size)
+    out_t, out_y, out_n = [], [], []
+    for m in (tau < 0, tau >= 0):
+        tt, yy = tau[m], y[m]
+        if tt.size == 0:
+            continue
+        counts = np.full(tt.size // k, float(k))
+        if tt.size % k:
+            counts = np.r_[counts, float(tt.size % k)]
+        out_t.append(_bin_means(tt, k))
+        out_y.append(_bin_means(yy, k))
+        out_n.append(counts)
+    return np.concatenate(out_t), np.concatenate(out_y), np.concatenate(out_n)
+
+
 def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
     """Joint non-linear least squares of eq. 3.8 over one or several steps.
 
@@ -436,13 +471,17 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
     guesses = [_initial_guess(s, profile) for s in steps]
     c0 = float(np.median([g[0] for g in guesses]))
     a0 = float(np.median([g[1] for g in guesses]))
-    taus = [s.tau_s for s in steps]
-    ys = [s.position_bits for s in steps]
+    per_step = max(FIT_MAX_SAMPLES // len(steps), 1000)
+    binned = [_bin_step(s, per_step) for s in steps]
+    taus = [b[0] for b in binned]
+    ys = [b[1] for b in binned]
+    sigma_all = np.concatenate([1.0 / np.sqrt(b[2]) for b in binned])
     sizes = [t.size for t in taus]
     idx = np.repeat(np.arange(len(steps)), sizes)
     tau_all = np.concatenate(taus)
     amp_all = np.repeat([s.amp_bits for s in steps], sizes)
     y_all = np.concatenate(ys)
+    n_raw = sum(s.tau_s.size for s in steps)
 
     def model(_x, c, a, *y0s):
         return openloop_step_bits(
@@ -455,20 +494,31 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
     names = ", ".join(s.source for s in steps)
     try:
         popt, pcov = optimize.curve_fit(
-            model, tau_all, y_all, p0=p0, bounds=(lo, hi), x_scale="jac", max_nfev=20000
+            model,
+            tau_all,
+            y_all,
+            p0=p0,
+            sigma=sigma_all,
+            bounds=(lo, hi),
+            x_scale="jac",
+            max_nfev=20000,
         )
     except (RuntimeError, ValueError) as err:
         raise DataError(f"{names}: least-squares fit of eq. 3.8 failed ({err})") from None
     c, a = float(popt[0]), float(popt[1])
-    dof = y_all.size - popt.size
+    dof = n_raw - popt.size
     sd = np.sqrt(np.clip(np.diag(pcov), 0, None)) if np.all(np.isfinite(pcov)) else None
     c_ci = _ci(c, sd[0], dof) if sd is not None else _NAN2
     a_ci = _ci(a, sd[1], dof) if sd is not None else _NAN2
     jeq, beq = mass_damping(c, a, profile)
     jci, bci = _mass_damping_ci(c, a, pcov[:2, :2] if sd is not None else None, dof, profile)
-    resp = tau_all >= 0
-    model_all = model(None, *popt)
-    mse = float(np.mean((y_all[resp] - model_all[resp]) ** 2))
+    # the error of the fit over every logged response sample (not the bin means)
+    sq = [
+        _mse(st, c, a, float(y0)) * np.count_nonzero(st.tau_s >= 0)
+        for st, y0 in zip(steps, popt[2:], strict=True)
+    ]
+    n_resp = sum(int(np.count_nonzero(st.tau_s >= 0)) for st in steps)
+    mse = float(sum(sq) / n_resp)
     first = steps[0]
     y0_first = float(popt[2])
     return StepFit(
@@ -489,7 +539,7 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
         a_ci95=a_ci,
         jeq_ci95=jci,
         beq_ci95=bci,
-        n_samples=int(np.count_nonzero(resp)),
+        n_samples=n_resp,
     )
 
 
@@ -563,3 +613,62 @@ def identify_openloop(
 def _t95_or1(run: StepFit) -> float:
     q = _t95(run.n_samples - 2)
     return q if np.isfinite(q) else 1.0
+
+
+#: An identified value further than this factor from the profile's is called implausible.
+PLAUSIBLE_FACTOR = 10.0
+
+
+def plausibility_problems(
+    result: OpenLoopResult, profile: Profile, *, factor: float = PLAUSIBLE_FACTOR
+) -> list[str]:
+    """What looks wrong in an open-loop identification, judged against the profile.
+
+    c, a and Jeq more than ``factor`` (10x) away from the profile's values are listed; an
+    empty list means nothing looks wrong.  A time column in milliseconds, for one, makes c
+    and a both 1000x too small (the response looks 1000x slower).
+    """
+    act = profile.actuator
+    checks = (
+        ("c", result.c, act.model_gain_c, "BITS/(bit s)"),
+        ("a", result.a, act.model_pole_a_per_s, "1/s"),
+        ("Jeq", result.jeq_kg, act.effective_mass_kg, "kg"),
+    )
+    out = []
+    for name, value, ref, unit in checks:
+        ratio = value / ref
+        if not (np.isfinite(ratio) and 1 / factor <= ratio <= factor):
+            how = f"{ratio:.3g}x" if ratio >= 1 else f"1/{1 / ratio:.3g}"
+            out.append(f"{name} = {value:.4g} {unit} is {how} of the profile's {ref:g}")
+    return out
+
+
+def suggested_time_scale(result: OpenLoopResult, profile: Profile) -> float | None:
+    """A power of ten for ``--time-scale`` when c and a are off by the same decade (a time
+    column in ms or us), else None."""
+    act = profile.actuator
+    rc, ra = result.c / act.model_gain_c, result.a / act.model_pole_a_per_s
+    if not (rc > 0 and ra > 0 and np.isfinite(rc) and np.isfinite(ra)):
+        return None
+    dc, da = round(float(np.log10(rc))), round(float(np.log10(ra)))
+    if dc == da and abs(dc) >= 1:
+        return float(10.0**dc)
+    return None
+
+
+def check_plausible(result: OpenLoopResult, profile: Profile, source: str = "") -> None:
+    """Raise a :class:`DataError` naming what looks wrong (see :func:`plausibility_problems`)."""
+    problems = plausibility_problems(result, profile)
+    if not problems:
+        return
+    scale = suggested_time_scale(result, profile)
+    hint = (
+        f"is the time column in seconds? (try --time-scale {scale:g})"
+        if scale is not None
+        else "is the time column in seconds (--time-scale) and the log an open-loop step?"
+    )
+    where = f"{source}: " if source else ""
+    raise DataError(
+        f"{where}implausible against profile {profile.name}: {'; '.join(problems)}; {hint}; "
+        "pass --allow-implausible to accept the values"
+    )
