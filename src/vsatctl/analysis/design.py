@@ -26,6 +26,27 @@ from ..control.pid import (
 from ..errors import ConfigError, require_positive
 from .lti import _pairs, _quiet, format_number, format_poly, tf_coefficients
 
+#: Shortest period a discrete design admits [s] (as the analysis's discrete loops).
+MIN_PERIOD_S = 1e-5
+#: Smallest w T: a corner further below the sampling rate than this vanishes in the
+#: backward-Euler coefficients (they sum to 0 within double precision: no DC gain).
+MIN_W_T = 1e-5
+
+
+def _check_period(dt_s) -> float:
+    t = require_positive("T", dt_s, unit="s")
+    if not MIN_PERIOD_S <= t <= 1:
+        raise ConfigError(f"T must be within {MIN_PERIOD_S:g}..1 s, got {t:g}")
+    return t
+
+
+def _check_resolvable(name: str, w: float, dt_s: float) -> None:
+    if w * dt_s < MIN_W_T:
+        raise ConfigError(
+            f"{name} must be at least {MIN_W_T:g}/T = {MIN_W_T / dt_s:.3g} rad/s at T = "
+            f"{dt_s:g} s (a slower corner vanishes in the difference equation), got {w:g}"
+        )
+
 
 def _check_nyquist(name: str, w: float, dt_s: float) -> None:
     ny = math.pi / dt_s
@@ -57,7 +78,8 @@ class FilterDesign:
 
     @property
     def dc_gain(self) -> float:
-        return float(sum(self.b) / sum(self.a))
+        den = sum(self.a)
+        return float(sum(self.b) / den) if den != 0 else float("inf")
 
     def difference_equation(self, digits: int = 4) -> str:
         """'y = 0.7233 r - 1.4 r1 + 0.6944 r2 + 1.667 y1 - 0.6944 y2'."""
@@ -119,7 +141,7 @@ def design_notch(
 
     SPEC 6 / thesis eq. 5.9: ``design_notch(16, 0.05, 20, 20, 0.01)`` gives
     b = [0.7233, -1.4, 0.6944], a = [1, -1.6667, 0.6944]."""
-    t = require_positive("T", dt_s, unit="s")
+    t = _check_period(dt_s)
     wn = require_positive("wn_rad_s", wn_rad_s, unit="rad/s")
     z = require_positive("zeta", zeta, allow_zero=True)
     if z >= 1:
@@ -127,6 +149,8 @@ def design_notch(
     p1 = require_positive("n1", n1, unit="rad/s")
     p2 = p1 if n2 is None else require_positive("n2", n2, unit="rad/s")
     _check_nyquist("wn_rad_s", wn, t)
+    for name, w in (("wn_rad_s", wn), ("n1", p1), ("n2", p2)):
+        _check_resolvable(name, w, t)
     flt = NotchFilter(wn, z, p1, p2, t)
     return _design("notch", {"wn_rad_s": wn, "zeta": z, "n1": p1, "n2": p2}, flt, t)
 
@@ -136,10 +160,13 @@ def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> Fi
 
     SPEC 6 / eq. 5.11-5.12: ``design_lowpass(82, 0.7, 0.01)`` gives 6724/(s^2 + 114.8 s + 6724)
     and y = 0.2384 r + 1.1162 y1 - 0.3546 y2."""
-    t = require_positive("T", dt_s, unit="s")
+    t = _check_period(dt_s)
     wc = require_positive("wc_rad_s", wc_rad_s, unit="rad/s")
     z = require_positive("zeta", zeta)
+    if z > 100:
+        raise ConfigError(f"zeta of a low-pass must be within 0..100, got {z:g}")
     _check_nyquist("wc_rad_s", wc, t)
+    _check_resolvable("wc_rad_s", wc, t)
     flt = LowPassFilter(wc, z, t)
     return _design("lowpass", {"wc_rad_s": wc, "zeta": z}, flt, t)
 

@@ -213,6 +213,12 @@ def parse_tf(text: str, *, name: str = "--plant"):
         vals = np.array([float(t) for t in tokens])
         if not np.all(np.isfinite(vals)):
             raise ConfigError(f"{name} coefficients must be finite; got {text!r}")
+        mags = np.abs(vals[vals != 0])
+        if mags.size and not (mags.max() <= 1e100 and mags.min() >= 1e-100):
+            raise ConfigError(
+                f"{name} coefficients must be within 1e-100..1e100 in magnitude (or 0); "
+                f"got {text!r}"
+            )
         sides.append(_trim(vals))
     num, den = sides
     if not np.any(num):
@@ -224,7 +230,32 @@ def parse_tf(text: str, *, name: str = "--plant"):
             f"{name}: improper transfer function (numerator degree {len(num) - 1} > denominator "
             f"degree {len(den) - 1}) in {text!r}; a physical plant is proper"
         )
+    _check_tf_scale(name, num, den, text)
     return _tf(num, den)
+
+
+#: Largest pole or zero magnitude and gain range of a given transfer function: the loop's
+#: polynomials multiply the plant's, and beyond these they overflow double precision.
+MAX_ROOT_RAD_S = 1e6
+GAIN_RANGE = (1e-30, 1e30)
+
+
+def _check_tf_scale(name: str, num, den, text: str) -> None:
+    gain = abs(num[0] / den[0])
+    if not GAIN_RANGE[0] <= gain <= GAIN_RANGE[1]:
+        raise ConfigError(
+            f"{name}: gain {gain:.3g} (leading numerator over leading denominator) is outside "
+            f"{GAIN_RANGE[0]:g}..{GAIN_RANGE[1]:g}; got {text!r}"
+        )
+    for what, poly in (("zero", num), ("pole", den)):
+        roots = np.roots(poly) if len(poly) > 1 else np.zeros(0)
+        big = np.abs(roots) > MAX_ROOT_RAD_S
+        if not np.all(np.isfinite(roots)) or np.any(big):
+            bad = roots[big | ~np.isfinite(roots)][0]
+            raise ConfigError(
+                f"{name}: {what} at {abs(bad):.3g} rad/s is beyond {MAX_ROOT_RAD_S:g} rad/s; "
+                f"got {text!r}"
+            )
 
 
 @dataclass(frozen=True)

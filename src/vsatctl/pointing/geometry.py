@@ -106,11 +106,16 @@ def parse_longitude_deg(text: str, name: str = "--sat") -> float:
 def check_site(latitude_deg, longitude_deg, height_m=0.0):
     """Validate a site; return ``(latitude_deg, longitude_deg, height_m)`` as float arrays.
 
-    Latitude must be within -90..90 deg, longitude finite (any value; it is wrapped), height
+    Latitude must be within -90..90 deg, longitude within -720..720 deg (returned wrapped to
+    (-180, 180], so the maths sees the wrapped value; a larger magnitude is a typo, not a
+    longitude, and beyond 1e15 no digit of its wrap survives double precision), height
     within -1000..100 000 m above the ellipsoid (a ground, mast or airborne terminal).
     """
     lat = require_in_range("latitude_deg", latitude_deg, -90.0, 90.0, unit="deg")
-    lon = require_finite("longitude_deg", longitude_deg)
+    lon = require_in_range(
+        "longitude_deg", longitude_deg, -720.0, 720.0, unit="deg", context="it is wrapped"
+    )
+    lon = np.asarray(wrap_longitude_deg(lon), dtype=float)
     h = require_in_range(
         "height_m", height_m, *HEIGHT_RANGE_M, unit="m", context="above the WGS-84 ellipsoid"
     )
