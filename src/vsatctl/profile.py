@@ -175,6 +175,7 @@ class Server(_Section):
     rate_limit_per_s: float = Field(default=50.0, gt=0, le=1e6, allow_inf_nan=False)
     rate_burst: int = Field(default=100, ge=1, le=1000000)
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
+    command_timeout_s: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
 
 
 class Profile(_Section):

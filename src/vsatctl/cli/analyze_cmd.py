@@ -25,7 +25,16 @@ from ..analysis import (
 from ..analysis.lti import conjugate_groups, format_complex, format_factored
 from ..control import ControllerSpec
 from ..errors import ConfigError
-from .common import JsonOpt, ProfileOpt, emit_json, fmt, get_profile, parse_floats, stdout
+from .common import (
+    JsonOpt,
+    ProfileOpt,
+    emit_json,
+    fmt,
+    get_profile,
+    out_dir_callback,
+    parse_floats,
+    stdout,
+)
 
 Opt = typer.Option
 S = str | None
@@ -170,7 +179,12 @@ def analyze(
     ] = None,
     rise_limits: Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")] = None,
     plot_dir: Annotated[
-        Path | None, Opt("--plot-dir", help="Write the figures (PNG) into this directory.")
+        Path | None,
+        Opt(
+            "--plot-dir",
+            help="Write the figures (PNG) into this directory.",
+            callback=out_dir_callback("--plot-dir"),
+        ),
     ] = None,
     tables: Annotated[
         bool,

@@ -13,7 +13,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
-from .common import ProfileOpt, get_profile
+from .common import ProfileOpt, check_out_path, get_profile
 
 Opt = typer.Option
 
@@ -42,13 +42,19 @@ async def run_server(
     log_rate: float,
     max_clients: int | None,
     idle_timeout: float | None,
+    command_timeout: float | None = None,
 ) -> int:
     from ..server import Positioner, PositionerServer, ServerConfig, Telemetry
 
     prof = get_profile(profile_path)
     positioner = Positioner(prof)
     config = ServerConfig.from_profile(
-        prof, host=host, port=port, max_clients=max_clients, idle_timeout_s=idle_timeout
+        prof,
+        host=host,
+        port=port,
+        max_clients=max_clients,
+        idle_timeout_s=idle_timeout,
+        command_timeout_s=command_timeout,
     )
     telemetry = Telemetry(log_path, positioner, log_rate) if log_path is not None else None
     server = PositionerServer(positioner, config, speed=speed, telemetry=telemetry, log=_say)
@@ -101,14 +107,26 @@ def serve(
         Path | None, Opt("--log", help="Write JSON-lines telemetry to FILE.", metavar="FILE")
     ] = None,
     log_rate: Annotated[
-        float, Opt("--log-rate", help="Telemetry samples per second of antenna time (Hz).")
-    ] = 10.0,
+        float | None,
+        Opt(
+            "--log-rate",
+            help="Telemetry samples per second of antenna time (Hz, default 10); needs --log.",
+        ),
+    ] = None,
     max_clients: Annotated[
         int | None, Opt("--max-clients", help="Clients at once (default: profile, 32).")
     ] = None,
     idle_timeout: Annotated[
         float | None,
         Opt("--idle-timeout", help="Drop a client silent for this long, in seconds (default 300)."),
+    ] = None,
+    command_timeout: Annotated[
+        float | None,
+        Opt(
+            "--command-timeout",
+            help="Drop a client whose command is not complete this long after it began, in "
+            "seconds (default 10).",
+        ),
     ] = None,
 ) -> None:
     """Run the antenna as a Hamlib rotctld positioner (rotctl -m 2, Gpredict) in real time."""
@@ -118,9 +136,23 @@ def serve(
         raise ConfigError(f"--port must be within 0..65535, got {port}")
     if max_clients is not None and not 1 <= max_clients <= 1024:
         raise ConfigError(f"--max-clients must be within 1..1024, got {max_clients}")
-    if idle_timeout is not None and not (math.isfinite(idle_timeout) and idle_timeout > 0):
+    for flag, value, top in (
+        ("--idle-timeout", idle_timeout, 86400.0),
+        ("--command-timeout", command_timeout, 3600.0),
+    ):
+        if value is not None and not (math.isfinite(value) and 0 < value <= top):
+            raise ConfigError(
+                f"{flag} must be within 0..{top:g} s (exclusive of 0, as the profile's "
+                f"[server] limit), got {value:g}"
+            )
+    if log_rate is not None and log is None:
+        raise ConfigError("--log-rate needs --log FILE (there is no telemetry without it)")
+    if log is not None:
+        check_out_path(log, "--log")
+    if not host.strip():
         raise ConfigError(
-            f"--idle-timeout must be a positive number of seconds, got {idle_timeout:g}"
+            "--host must not be empty: give 127.0.0.1 (this machine only), or 0.0.0.0 / :: to "
+            "listen on every interface"
         )
     if not is_loopback(host):
         _say(
@@ -134,9 +166,10 @@ def serve(
             speed=speed,
             profile_path=profile,
             log_path=log,
-            log_rate=log_rate,
+            log_rate=10.0 if log_rate is None else log_rate,
             max_clients=max_clients,
             idle_timeout=idle_timeout,
+            command_timeout=command_timeout,
         )
     )
     raise typer.Exit(code)

@@ -12,10 +12,16 @@ real time.  Policies (all documented in the README):
   command that was completely received before the end of the connection is executed (as
   rotctld answers what it has read before an EOF); a partial one is discarded.
 * **Limits per client**: more than ``max_pending_bytes`` of input that does not complete a
-  command (a line longer than 1 KiB, an argument that never ends) drops the client; no input
-  for ``idle_timeout_s`` drops it; commands beyond ``rate_limit_per_s`` (after a burst of
-  ``rate_burst``) are delayed, not refused, and the client is not read meanwhile.  At most
-  ``max_clients`` connections: the next one is closed at once.
+  command (a line longer than 1 KiB, an argument that never ends) drops the client; a
+  command begun but not completed within ``command_timeout_s`` (a client trickling bytes
+  without a newline) drops it; no input for ``idle_timeout_s`` drops it; commands beyond
+  ``rate_limit_per_s`` (after a burst of ``rate_burst``) are delayed, not refused, and the
+  client is not read meanwhile.
+* **Slots go to clients that complete commands**: at most ``max_clients`` connections.  When
+  they are all taken, a new connection takes the slot of the client that has gone longest
+  without completing a command, provided that is longer than ``evict_after_s`` (a slow or
+  silent client cannot hold a slot against a working one); when every client has completed
+  a command within ``evict_after_s``, the new connection is closed at once.
 """
 
 from __future__ import annotations
@@ -46,6 +52,8 @@ class ServerConfig:
     max_pending_bytes: int = 1024
     read_chunk_bytes: int = 1024
     max_pause_s: float = 10.0
+    command_timeout_s: float = 10.0
+    evict_after_s: float = 2.0
 
     @classmethod
     def from_profile(cls, profile: Profile, **overrides) -> ServerConfig:
@@ -56,6 +64,7 @@ class ServerConfig:
             rate_limit_per_s=s.rate_limit_per_s,
             rate_burst=s.rate_burst,
             max_pending_bytes=s.max_pending_bytes,
+            command_timeout_s=s.command_timeout_s,
         )
         return replace(base, **{k: v for k, v in overrides.items() if v is not None})
 
@@ -92,6 +101,8 @@ class _Client:
     name: str
     writer: asyncio.StreamWriter
     task: asyncio.Task | None
+    last_command: float = 0.0  # monotonic time of the last completed command (or connect)
+    evicted: bool = False
 
 
 def _peer_name(writer: asyncio.StreamWriter) -> str:
@@ -220,7 +231,7 @@ class PositionerServer:
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         name = _peer_name(writer)
         cfg = self.config
-        if len(self._clients) >= cfg.max_clients:
+        if len(self._clients) >= cfg.max_clients and not self._evict_one(name):
             self.stats["refused"] += 1
             self._note(f"refused {name}: {cfg.max_clients} clients already connected")
             self._event(name, "refuse", {"reason": "max_clients"})
@@ -230,16 +241,17 @@ class PositionerServer:
             return
         task = asyncio.current_task()
         key = id(writer)
-        self._clients[key] = _Client(name, writer, task)
+        self._clients[key] = _Client(name, writer, task, time.monotonic())
         self.stats["connections"] += 1
         self._event(name, "connect", {})
         reason = "closed"
         try:
-            reason = await self._session(name, reader, writer)
+            reason = await self._session(self._clients[key], reader, writer)
         except asyncio.CancelledError:
-            # only close() cancels a client; ending quietly keeps asyncio's stream callback
-            # from reporting the cancelled task as an error
-            reason = "server shutdown"
+            # close() and eviction cancel a client; ending quietly keeps asyncio's stream
+            # callback from reporting the cancelled task as an error
+            client = self._clients.get(key)
+            reason = "evicted" if client is not None and client.evicted else "server shutdown"
         except (ConnectionError, OSError, TimeoutError) as err:
             reason = f"connection error ({type(err).__name__})"
         except Exception as err:  # a bug must cost this client its connection, not the server
@@ -252,18 +264,58 @@ class PositionerServer:
         with contextlib.suppress(Exception, asyncio.CancelledError):
             await asyncio.wait_for(writer.wait_closed(), 1.0)
 
+    def _evict_one(self, newcomer: str) -> bool:
+        """Free the slot of the client longest without a completed command (if that is longer
+        than ``evict_after_s``); True when a slot was freed."""
+        now = time.monotonic()
+        idle = [c for c in self._clients.values() if not c.evicted]
+        if not idle:
+            return False
+        victim = min(idle, key=lambda c: c.last_command)
+        quiet_s = now - victim.last_command
+        if quiet_s < self.config.evict_after_s:
+            return False
+        victim.evicted = True
+        self.stats["evicted"] = self.stats.get("evicted", 0) + 1
+        self._note(
+            f"dropped {victim.name}: no complete command for {quiet_s:.1f} s, its slot goes to "
+            f"{newcomer} ({self.config.max_clients} clients connected)"
+        )
+        for key, c in list(self._clients.items()):
+            if c is victim:
+                self._clients.pop(key)  # the slot is free now, not when the task ends
+                break
+        victim.writer.close()
+        if victim.task is not None:
+            victim.task.cancel()
+        return True
+
     async def _session(
-        self, name: str, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
+        self, client: _Client, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
     ) -> str:
         cfg = self.config
+        name = client.name
         parser = proto.RotctldParser()
         bucket = TokenBucket(cfg.rate_limit_per_s, cfg.rate_burst)
         backend = PositionerBackend(self.positioner)
+        begun: float | None = None  # when the pending, incomplete command began
         while True:
+            if begun is not None:
+                timeout = begun + cfg.command_timeout_s - time.monotonic()
+            else:
+                timeout = cfg.idle_timeout_s
             try:
-                data = await asyncio.wait_for(reader.read(cfg.read_chunk_bytes), cfg.idle_timeout_s)
+                if timeout <= 0:
+                    raise TimeoutError
+                data = await asyncio.wait_for(reader.read(cfg.read_chunk_bytes), timeout)
             except TimeoutError:
                 self.stats["dropped"] += 1
+                if begun is not None:
+                    self._note(
+                        f"dropped {name}: a command not completed within "
+                        f"{cfg.command_timeout_s:g} s"
+                    )
+                    return "command timeout"
                 self._note(f"dropped {name}: no input for {cfg.idle_timeout_s:g} s")
                 return "idle timeout"
             if data:
@@ -280,6 +332,7 @@ class PositionerServer:
                     return "quit"
                 if isinstance(event, proto.Unknown):
                     continue  # as rotctld: no reply at all
+                client.last_command = time.monotonic()  # a known command holds the slot
                 self.stats["commands"] += 1
                 reply = proto.execute(event, backend, self.options)
                 if isinstance(event, proto.Command) and event.entry.name in _LOGGED:
@@ -292,6 +345,10 @@ class PositionerServer:
                     await asyncio.wait_for(writer.drain(), cfg.idle_timeout_s)
             if not data:
                 return "end of input"
+            if not parser.partial_command:
+                begun = None
+            elif begun is None:
+                begun = time.monotonic()
             if parser.pending > cfg.max_pending_bytes:
                 self.stats["dropped"] += 1
                 self._note(

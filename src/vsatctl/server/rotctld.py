@@ -348,6 +348,11 @@ class RotctldParser:
     def pending(self) -> int:
         return len(self._buf)
 
+    @property
+    def partial_command(self) -> bool:
+        """True while the held-back bytes hold more than whitespace: a command has begun."""
+        return bool(self._buf) and bool(bytes(self._buf).strip())
+
     def next(self) -> Event | None:
         """The next event from the buffered input, or None if more input is needed."""
         if not self._buf:
