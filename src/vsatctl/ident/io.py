@@ -99,13 +99,13 @@ class LogData:
 
 
 #: Longest line read [bytes]; a longer one (a file without line breaks) is refused.
-MAX_LINE_BYTES = 1 << 18
+MAX_LINE_BYTES = 1 << 20
 #: Largest magnitude admitted in a data column (beyond it: an overflow marker, not a reading).
 MAX_ABS_VALUE = 1e12
 #: Largest time admitted after ``time_scale`` [s] (beyond it the time is not in seconds:
 #: 1e10 s is 317 years, so POSIX timestamps in seconds still pass).
 MAX_TIME_S = 1e10
-_BLOCK_BYTES = 1 << 20  # pyarrow's block; larger than a line, small for memory
+_BLOCK_BYTES = 2 << 20  # pyarrow's block; larger than a line, small for memory
 
 Progress = Callable[[int, int], None]
 
@@ -287,7 +287,7 @@ def read_log(
 ) -> LogData:
     """Read a CSV log and check the columns that will be used.
 
-    The file is streamed by pyarrow's CSV reader (multi-threaded, in 1 MiB blocks) and only
+    The file is streamed by pyarrow's CSV reader (multi-threaded, in 2 MiB blocks) and only
     the used columns are converted, so memory is about 8 bytes per used cell: a 9-million-row
     log reads in about a second.  A row the fast reader refuses is then located by a
     line-by-line pass for the message.
@@ -296,7 +296,7 @@ def read_log(
     ----------
     path : str or Path
         The CSV file (header row first; ``#`` comment lines and blank lines skipped).  Only a
-        regular file is read (not a device or FIFO); no line may exceed 256 KiB.
+        regular file is read (not a device or FIFO); no line may exceed 1 MiB.
     columns : sequence of str
         Required data columns (besides the time column).
     optional : sequence of str
@@ -465,7 +465,7 @@ def write_log(path: str | Path, log: LogData, *, time_col: str = TIME_COL) -> Pa
         w = csv.writer(fh)
         w.writerow([time_col, *names])
         for row in zip(*cols, strict=True):
-            w.writerow([f"{v:.10g}" for v in row])
+            w.writerow([f"{v:.15g}" for v in row])
     return p
 
 
