@@ -18,10 +18,13 @@ real time.  Policies (all documented in the README):
   ``rate_limit_per_s`` (after a burst of ``rate_burst``) are delayed, not refused, and the
   client is not read meanwhile.
 * **Slots go to clients that complete commands**: at most ``max_clients`` connections.  When
-  they are all taken, a new connection takes the slot of the client that has gone longest
-  without completing a command, provided that is longer than ``evict_after_s`` (a slow or
-  silent client cannot hold a slot against a working one); when every client has completed
-  a command within ``evict_after_s``, the new connection is closed at once.
+  they are all taken, a new connection takes the slot of a client that has not completed a
+  single command within ``first_command_grace_s`` (0.5 s) of connecting, the longest
+  connected first; failing that, of the client longest without a completed command, if that
+  is longer than ``evict_after_s`` (2 s).  A slow or silent client cannot hold a slot
+  against a working one, and abusers that reconnect only take each other's slots; when
+  every client has completed a command within ``evict_after_s``, the new connection is
+  closed at once.
 """
 
 from __future__ import annotations
@@ -54,6 +57,7 @@ class ServerConfig:
     max_pause_s: float = 10.0
     command_timeout_s: float = 10.0
     evict_after_s: float = 2.0
+    first_command_grace_s: float = 0.5
 
     @classmethod
     def from_profile(cls, profile: Profile, **overrides) -> ServerConfig:
@@ -102,6 +106,7 @@ class _Client:
     writer: asyncio.StreamWriter
     task: asyncio.Task | None
     last_command: float = 0.0  # monotonic time of the last completed command (or connect)
+    commands: int = 0
     evicted: bool = False
 
 
@@ -267,14 +272,19 @@ class PositionerServer:
     def _evict_one(self, newcomer: str) -> bool:
         """Free the slot of the client longest without a completed command (if that is longer
         than ``evict_after_s``); True when a slot was freed."""
-        now = time.monotonic()
-        idle = [c for c in self._clients.values() if not c.evicted]
-        if not idle:
+        now, cfg = time.monotonic(), self.config
+        live = [c for c in self._clients.values() if not c.evicted]
+        # first the clients that never completed a command (after a short grace to send
+        # one), then those without a command for evict_after_s; the longest waiting first
+        never = [
+            c for c in live if c.commands == 0 and now - c.last_command >= cfg.first_command_grace_s
+        ]
+        stale = [c for c in live if now - c.last_command >= cfg.evict_after_s]
+        pool = never or stale
+        if not pool:
             return False
-        victim = min(idle, key=lambda c: c.last_command)
+        victim = min(pool, key=lambda c: c.last_command)
         quiet_s = now - victim.last_command
-        if quiet_s < self.config.evict_after_s:
-            return False
         victim.evicted = True
         self.stats["evicted"] = self.stats.get("evicted", 0) + 1
         self._note(
@@ -333,6 +343,7 @@ class PositionerServer:
                 if isinstance(event, proto.Unknown):
                     continue  # as rotctld: no reply at all
                 client.last_command = time.monotonic()  # a known command holds the slot
+                client.commands += 1
                 self.stats["commands"] += 1
                 reply = proto.execute(event, backend, self.options)
                 if isinstance(event, proto.Command) and event.entry.name in _LOGGED:
