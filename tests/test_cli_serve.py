@@ -127,7 +127,7 @@ def test_loopback_detection():
         (["--speed", "2000"], "--speed must be within 0..1000"),
         (["--port", "70000"], "--port must be within 0..65535"),
         (["--max-clients", "0"], "--max-clients must be within 1..1024"),
-        (["--idle-timeout", "-1"], "--idle-timeout must be a positive"),
+        (["--idle-timeout", "-1"], "--idle-timeout must be within 0..86400 s"),
         (["--log-rate", "0", "--log", "x.jsonl"], "--log-rate must be a positive"),
         (["--log-rate", "1000", "--log", "x.jsonl"], "--log-rate must be at most 100 Hz"),
         (["--profile", "missing.toml"], "missing.toml: file not found"),
