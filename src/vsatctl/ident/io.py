@@ -110,23 +110,65 @@ _BLOCK_BYTES = 2 << 20  # pyarrow's block; larger than a line, small for memory
 Progress = Callable[[int, int], None]
 
 
-class _CountingReader:
-    """A binary file whose reads are counted (bytes for progress, line breaks for line
-    numbers) as pyarrow streams it."""
+#: a chunk holding any of these may hold a comment or blank line: it is filtered line by line
+_MARKERS = (b"#", b"\n\n", b"\n\r\n", b"\n ", b"\n\t", b"\n,", b"\n\r")
 
-    def __init__(self, fh, progress: Progress | None, total: int, start: int):
+
+class _FilteredReader:
+    """The log's body as a binary stream for pyarrow, without its comment and blank lines.
+
+    Chunks are cut at line breaks; a chunk with no sign of a comment or blank line (the
+    usual case: a ``bytes.find`` per marker) passes untouched, any other is filtered line by
+    line.  The file line of every removed line is kept, so data row ``i`` can be traced back
+    to its line.  Bytes read are reported to ``progress``.
+    """
+
+    def __init__(self, fh, progress: Progress | None, total: int, start: int, line: int):
         self.fh, self.progress, self.total = fh, progress, total
-        self.done, self.newlines, self.last = start, 0, b"\n"
+        self.done = start
+        self.line = line  # file lines consumed so far (the header's)
+        self.removed: list[int] = []
+        self._tail = b""
+        self._out = bytearray()
+        self._eof = False
         self.closed = False
 
+    def _filter(self, data: bytes) -> bytes:
+        if not any(m in data for m in _MARKERS) and not data.startswith((b"\n", b"\r", b" ")):
+            self.line += data.count(b"\n")
+            return data
+        keep = []
+        for raw in data.splitlines(keepends=True):
+            self.line += 1
+            body = raw.strip()
+            if body == b"" or body.startswith(b"#") or body.strip(b", \t") == b"":
+                self.removed.append(self.line)
+            else:
+                keep.append(raw if raw.endswith(b"\n") else raw + b"\n")
+        return b"".join(keep)
+
+    def _fill(self, n: int) -> None:
+        while len(self._out) < n and not self._eof:
+            data = self.fh.read(_BLOCK_BYTES)
+            if data:
+                self.done += len(data)
+                if self.progress is not None:
+                    self.progress(self.done, self.total)
+                data = self._tail + data
+                cut = data.rfind(b"\n") + 1
+                self._tail = data[cut:]
+                self._out += self._filter(data[:cut])
+            else:
+                self._eof = True
+                if self._tail:
+                    self._out += self._filter(self._tail)
+                    self._tail = b""
+
     def read(self, n: int = -1) -> bytes:
-        data = self.fh.read(n)
-        if data:
-            self.done += len(data)
-            self.newlines += data.count(b"\n")
-            self.last = data[-1:]
-            if self.progress is not None:
-                self.progress(self.done, self.total)
+        self._fill(n if n is not None and n >= 0 else 1 << 62)
+        k = len(self._out) if n is None or n < 0 else min(n, len(self._out))
+        data = bytes(self._out[:k])
+        del self._out[:k]
         return data
 
     def readable(self) -> bool:
@@ -137,6 +179,14 @@ class _CountingReader:
 
     def close(self) -> None:
         self.closed = True
+
+    def line_numbers(self, first_line: int, n_rows: int) -> np.ndarray | None:
+        """The file line of every data row, or None when they follow each other."""
+        if not self.removed:
+            return None
+        removed = np.asarray(self.removed, dtype=np.int64)
+        every = np.arange(first_line, first_line + n_rows + removed.size, dtype=np.int64)
+        return every[~np.isin(every, removed)][:n_rows]
 
 
 class _Columns:
@@ -170,6 +220,11 @@ class _Columns:
             # shrink in place when the estimate overshot (no copy of the kept part)
             out[n] = a[: self.n].copy() if a.size > 1.2 * self.n + 1024 else a[: self.n]
         return out
+
+
+def _one_line(err: Exception, limit: int = 200) -> str:
+    text = " ".join(str(err).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
 def _header(fh, src: str) -> tuple[int, list[str], int]:
@@ -245,33 +300,6 @@ def _diagnose(path: Path, src: str, header_line: int, header: list[str], use: li
                         "number (NaN and infinity are not admitted; drop or repair the row)"
                     )
     return None
-
-
-def _line_numbers(path: Path, start: int, first_line: int, n_rows: int) -> np.ndarray | None:
-    """File line of every data row when comments or blank lines sit between them.
-
-    A line is taken for data unless it is empty or starts with ``#`` (vectorised over 16 MiB
-    chunks).  None when the count disagrees with the rows read (numbers would be wrong).
-    """
-    starts: list[np.ndarray] = []
-    line0 = first_line
-    with open(path, "rb") as fh:
-        fh.seek(start)
-        prev_nl = True
-        while chunk := fh.read(16 << 20):
-            b = np.frombuffer(chunk, dtype=np.uint8)
-            nl = np.flatnonzero(b == 10)
-            begin = np.r_[0, nl + 1] if prev_nl else nl + 1
-            begin = begin[begin < b.size]
-            first = b[begin]
-            data = (first != 10) & (first != 13) & (first != 35)
-            # line number of each line start in this chunk
-            nums = line0 + np.arange(begin.size) + (0 if prev_nl else 1)
-            starts.append(nums[data].astype(np.int64))
-            line0 += nl.size
-            prev_nl = b[-1] == 10
-    out = np.concatenate(starts) if starts else np.zeros(0, np.int64)
-    return out if out.size == n_rows else None
 
 
 def read_log(
@@ -360,16 +388,11 @@ def read_log(
         names = [h if h else f"_unnamed_{i}" for i, h in enumerate(header)]
         names = [n if names.count(n) == 1 else f"{n}_{i}" for i, n in enumerate(names)]
         names = [h if h in use else n for h, n in zip(header, names, strict=True)]
-        skipped = [0]
 
         def on_bad_row(row) -> str:
-            txt = row.text.strip()
-            if txt == "" or txt.startswith("#") or txt.strip(", \t") == "":
-                skipped[0] += 1
-                return "skip"
-            return "error"
+            return "error"  # comments and blank lines are filtered before: a ragged row
 
-        reader = _CountingReader(fh, progress, st.st_size, offset)
+        reader = _FilteredReader(fh, progress, st.st_size, offset, header_line)
         cols = _Columns(use, st.st_size - offset)
         try:
             stream = pacsv.open_csv(
@@ -396,13 +419,16 @@ def read_log(
                 cols.n = 0  # a header and nothing else
             else:
                 _diagnose(p, src, header_line, header, use)
-                raise DataError(f"{src}: unreadable CSV after line {header_line} ({err})") from None
+                raise DataError(
+                    f"{src}: unreadable CSV after line {header_line} ({_one_line(err)})"
+                ) from None
         except (pa.ArrowException, csv.Error, UnicodeDecodeError) as err:
             _diagnose(p, src, header_line, header, use)
-            raise DataError(f"{src}: unreadable CSV after line {header_line} ({err})") from None
+            raise DataError(
+                f"{src}: unreadable CSV after line {header_line} ({_one_line(err)})"
+            ) from None
         except OSError as err:
             raise DataError(f"{src}: cannot read ({err.strerror or err})") from None
-        body_lines = reader.newlines + (0 if reader.last == b"\n" else 1)
     n_rows = cols.n
     pa.default_memory_pool().release_unused()  # give the blocks back before the maths
     if n_rows < min_samples:
@@ -410,9 +436,7 @@ def read_log(
     parsed = cols.arrays()
     del cols
     first_line = header_line + 1
-    lines = None
-    if body_lines != n_rows:  # comments or blank lines among the rows
-        lines = _line_numbers(p, offset, first_line, n_rows)
+    lines = reader.line_numbers(first_line, n_rows)
 
     def line_of(i: int) -> int:
         return int(lines[i]) if lines is not None else first_line + int(i)
