@@ -548,3 +548,18 @@ def test_comment_lines_among_the_rows_keep_exact_line_numbers(d):
     (d / "notes.csv").write_text("time_s,x\n" + "\n".join(rows) + "\n")
     with pytest.raises(DataError, match="line 34, column 'time_s'.*on line 33"):
         read_log(d / "notes.csv", ["x"])
+
+
+def test_an_output_that_fails_after_its_check_is_still_one_line(capsys, d, monkeypatch):
+    """A disk that fills up during the run: the OSError at the end becomes one line too."""
+    import errno
+    import pathlib
+
+    def full(self, *a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", str(self))
+
+    monkeypatch.setattr(pathlib.Path, "write_text", full)
+    code = main(["profile", "export", str(d / "late.toml")])
+    _, err = capsys.readouterr()
+    assert code == 2 and "No space left on device" in err and "late.toml" in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err

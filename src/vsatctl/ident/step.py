@@ -108,8 +108,9 @@ class StepLog:
 
     @property
     def response(self) -> tuple[np.ndarray, np.ndarray]:
-        m = self.tau_s >= 0
-        return self.tau_s[m], self.position_bits[m]
+        """The samples from the step on (views: tau increases, so they are a tail)."""
+        k = int(np.searchsorted(self.tau_s, 0.0, side="left"))
+        return self.tau_s[k:], self.position_bits[k:]
 
 
 #: the least travel an open-loop step must show to identify c and a from it [BITS]
@@ -319,17 +320,27 @@ def fit_thesis(
     min_lin = 5
 
     def line(start):
-        m = tau >= start - 1e-12
-        if np.count_nonzero(m) < min_lin:
+        # least-squares line over tau >= start: a tail of the (increasing) samples, fitted in
+        # closed form on centred sums, so a million-sample step needs no copies of it
+        k = int(np.searchsorted(tau, start - 1e-12, side="left"))
+        n = tau.size - k
+        if n < min_lin:
             raise DataError(
                 f"{src}: the step ends {tau[-1]:.3g} s after it starts, but its linear part "
                 f"starts at {start:.3g} s ({LINEAR_AFTER_TAU:g}/a): log a longer step"
             )
-        (slope, icpt), cov = np.polyfit(tau[m], y[m], 1, cov="unscaled")
-        resid = y[m] - (slope * tau[m] + icpt)
-        dof = int(np.count_nonzero(m)) - 2
+        x, yy = tau[k:], y[k:]
+        xm, ym = float(np.mean(x)), float(np.mean(yy))
+        dx = x - xm
+        sxx = float(dx @ dx)
+        slope = float(dx @ (yy - ym)) / sxx
+        icpt = ym - slope * xm
+        resid = (yy - ym) - slope * dx
+        dof = n - 2
         s2 = float(resid @ resid / dof) if dof > 0 else float("nan")
-        return float(slope), float(icpt), cov * s2, dof, s2
+        # (A^T A)^-1 of A = [x, 1], ordered (slope, intercept) as np.polyfit's cov
+        cov = np.array([[1.0 / sxx, -xm / sxx], [-xm / sxx, 1.0 / n + xm * xm / sxx]])
+        return slope, icpt, cov * s2, dof, s2
 
     def pole(slope, icpt):
         gap = y0 - icpt
@@ -407,6 +418,17 @@ def _pre_var(step: StepLog) -> float:
 
 
 def _initial_guess(step: StepLog, profile: Profile) -> tuple[float, float]:
+    tau_b, y_b, _ = _bin_step(step, FIT_MAX_SAMPLES)
+    if tau_b.size < step.tau_s.size:  # a long step: the thesis start from its bin means
+        step = StepLog(
+            step.source,
+            tau_b,
+            y_b,
+            step.amp_bits,
+            step.t0_s,
+            step.y0_bits,
+            int(np.count_nonzero(tau_b < 0)),
+        )
     try:
         f = fit_thesis(step, profile)
         if np.isfinite(f.c) and np.isfinite(f.a) and f.a > 0 and f.c > 0:
