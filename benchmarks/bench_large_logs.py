@@ -7,7 +7,7 @@ Generates, in a temporary folder:
   SF1200 (wd 16 rad/s, zeta 0.0133) excited once at t = 600 s, two vibration lines (13 Hz,
   24 Hz), white noise, and an unused temperature column;
 * a 2-million-row open-loop PWM-150 step logged at 100 kHz (20 s; c 1.5, a 20 1/s, 0.5 BITS of
-  noise, whole-BIT quantisation);
+  noise, whole-BIT quantisation), and a 9-million-row one (90 s);
 
 and a decimated copy of each (every 10th row of the accelerometer log: 100 Hz; every 100th
 row of the step: 1 kHz).  Each command runs in its own process (`python -m vsatctl ... --json`)
@@ -82,9 +82,28 @@ def decimated(cols: dict[str, np.ndarray], k: int) -> dict[str, np.ndarray]:
     return {name: v[::k] for name, v in cols.items()}
 
 
+def generate(root: Path) -> None:
+    big = accel_log(9_000_000, 1e-3)
+    write_csv(root / "accel.csv", big)
+    write_csv(root / "accel_dec10.csv", decimated(big, 10))
+    del big
+    step = step_log(2_000_000, 1e-5)
+    write_csv(root / "step.csv", step)
+    write_csv(root / "step_dec100.csv", decimated(step, 100))
+    del step
+    step = step_log(9_000_000, 1e-5)  # the issue's own case: 9 M rows (90 s at 100 kHz)
+    write_csv(root / "step9m.csv", step)
+    write_csv(root / "step9m_dec100.csv", decimated(step, 100))
+    del step
+
+
+def _env() -> dict[str, str]:
+    return {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+
+
 def run_measured(args: list[str]) -> tuple[dict, float, float]:
     """As :func:`run`, but with the peak RSS of this very process (wait4 before reaping)."""
-    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    env = _env()
     out_f = tempfile.TemporaryFile()
     err_f = tempfile.TemporaryFile()
     t0 = time.perf_counter()
@@ -109,22 +128,21 @@ def near(peaks, f):
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--keep", type=Path, help="generate the logs here and keep them")
+    ap.add_argument("--generate", type=Path, help=argparse.SUPPRESS)
     opts = ap.parse_args()
+    if opts.generate is not None:
+        generate(opts.generate)
+        return 0
     tmp = tempfile.TemporaryDirectory() if opts.keep is None else None
     root = Path(tmp.name) if tmp else opts.keep
     root.mkdir(parents=True, exist_ok=True)
 
     t0 = time.perf_counter()
-    big = accel_log(9_000_000, 1e-3)
-    write_csv(root / "accel.csv", big)
-    write_csv(root / "accel_dec10.csv", decimated(big, 10))
-    del big
-    step = step_log(2_000_000, 1e-5)
-    write_csv(root / "step.csv", step)
-    write_csv(root / "step_dec100.csv", decimated(step, 100))
-    del step
+    # in a child process: Linux carries a process's peak RSS over fork and exec, so the
+    # parent must stay small for the commands' figures to be their own
+    subprocess.run([sys.executable, __file__, "--generate", str(root)], check=True, env=_env())
     print(f"generated the logs in {time.perf_counter() - t0:.1f} s in {root}")
-    for f in ("accel.csv", "accel_dec10.csv", "step.csv", "step_dec100.csv"):
+    for f in sorted(p.name for p in root.glob("*.csv")):
         p = root / f
         rows = sum(1 for _ in open(p, "rb")) - 1 if p.stat().st_size < 5e7 else None
         print(f"  {f:18s} {p.stat().st_size / 1e6:7.1f} MB" + (f", {rows} rows" if rows else ""))
@@ -183,6 +201,14 @@ def main() -> int:
     rows.append(("identify openloop", "2 000 000", t_ol, m_ol))
     checks.append(("openloop c", ol["c"], od["c"], abs(ol["c"] / od["c"] - 1), 2e-3, "rel"))
     checks.append(("openloop a [1/s]", ol["a"], od["a"], abs(ol["a"] / od["a"] - 1), 0.005, "rel"))
+
+    o9, t_o9, m_o9 = run_measured(["identify", "openloop", str(root / "step9m.csv")])
+    d9, _, _ = run_measured(["identify", "openloop", str(root / "step9m_dec100.csv")])
+    rows.append(("identify openloop", "9 000 000", t_o9, m_o9))
+    checks.append(("openloop 9 M c", o9["c"], d9["c"], abs(o9["c"] / d9["c"] - 1), 2e-3, "rel"))
+    checks.append(
+        ("openloop 9 M a [1/s]", o9["a"], d9["a"], abs(o9["a"] / d9["a"] - 1), 0.005, "rel")
+    )
 
     print()
     print(f"{'command':20s} {'rows':>10s} {'time s':>8s} {'peak RSS MiB':>13s}  target")
