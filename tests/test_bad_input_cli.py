@@ -351,6 +351,18 @@ DEGENERATE = [
     (["identify", "mode", "{d}/const.csv", "--column", "accel"], "constant"),
     (["identify", "deadzone", "{d}/step.csv", "--hold", "0"], "--hold must be > 0"),
     (["identify", "deadzone", "{d}/step.csv", "--tol-bits", "-1"], "--tol-bits"),
+    (["identify", "deadzone", "{d}/step.csv", "--kp", "1e308"], "--kp must be within"),
+    (["identify", "deadzone", "{d}/step.csv", "--kp", "0"], "--kp must be within"),
+    (["identify", "deadzone", "{d}/step.csv", "--target", "nan"], "--target must be a finite"),
+    (["identify", "deadzone", "{d}/step.csv", "--target", "1e308"], "operating range of SF1200"),
+    (["identify", "openloop", "{d}/step.csv", "--pwm", "1e308"], "u_max_bits of profile SF1200"),
+    (["identify", "openloop", "{d}/step.csv", "--linear-from", "2"], "--method thesis only"),
+    (["identify", "spectrum", "{d}/mode.csv", "--column", "time_s"], "a straight line"),
+    (
+        ["identify", "spectrum", "{d}/mode.csv", "--column", "accel", "--split-hz", "1e308"],
+        "below the Nyquist frequency",
+    ),
+    (["point", "--site", "10,10", "--sat", "0", "--heading", "1e308"], "heading_deg must be"),
 ]
 
 

@@ -11,7 +11,7 @@ import typer
 from rich.progress import BarColumn, DownloadColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ..errors import ConfigError, one_of, require_positive
+from ..errors import ConfigError, one_of, require_in_range, require_positive
 from ..ident.deadzone import identify_deadzone, stall_estimate
 from ..ident.io import TIME_COL, read_log
 from ..ident.modal import identify_mode
@@ -163,6 +163,8 @@ def openloop(
     """Actuator model c a / (s (s + a)), Jeq and Beq from open-loop step logs (SPEC 9)."""
     one_of("--method", method, ("lsq", "thesis"))
     if linear_from is not None:
+        if method != "thesis":
+            raise ConfigError("--linear-from applies to --method thesis only")
         require_positive("--linear-from", linear_from, unit="s", allow_zero=True)
     prof = get_profile(profile)
     if pwm is not None:
@@ -176,6 +178,12 @@ def openloop(
             amps = amps * len(files)
         if any(a == 0 for a in amps):
             raise ConfigError(f"--pwm must not be 0, got {pwm!r}")
+        top = prof.limits.u_max_bits
+        if any(abs(a) > top for a in amps):
+            raise ConfigError(
+                f"--pwm must be within -{top}..{top} bits (u_max_bits of profile {prof.name}), "
+                f"got {pwm!r}"
+            )
     else:
         amps = [None] * len(files)
     steps = []
@@ -354,8 +362,18 @@ def deadzone(
     json: JsonOpt = False,
 ) -> None:
     """Static-friction dead zone (up, down) from where P-control steps stall (thesis 3.2.3)."""
-    get_profile(profile)
+    prof = get_profile(profile)
     require_positive("--hold", hold, unit="s")
+    if kp is not None:
+        require_in_range("--kp", kp, 1e-6, 1e6)
+    if target is not None:
+        from ..kinematics import ElevationLinkage
+
+        lk = ElevationLinkage(prof)
+        lo, hi = (v * lk.units.bits_per_m for v in lk.operating_stroke_range_m)
+        require_in_range(
+            "--target", target, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
+        )
     if tol_bits is not None:
         require_positive("--tol-bits", tol_bits, unit="BITS")
     logs, runs = [], []

@@ -194,6 +194,17 @@ def analyse_spectrum(
     f, amp, res = amplitude_spectrum(t, xs, source=source)
     t_arr = np.asarray(t, dtype=float)
     fs = 1.0 / float(np.median(np.diff(t_arr)))
+    if split_hz is not None and not split_hz < fs / 2:
+        raise ConfigError(
+            f"split_hz must be below the Nyquist frequency {fs / 2:g} Hz of the log, got "
+            f"{split_hz:g}"
+        )
+    if not float(np.max(amp, initial=0.0)) > 1e-9 * max(float(np.max(np.abs(xs))), 1e-300):
+        what = "the derivative of column" if differentiate_first else "column"
+        raise DataError(
+            f"{source}: {what} {column!r} has no spectral peak: once its trend is removed it "
+            "is constant (a straight line)"
+        )
     lo_hz = res if min_hz is None else float(min_hz)
     floor = max(min_prominence * float(np.max(amp[f >= lo_hz], initial=0.0)), 4 * np.median(amp))
     ks, props = signal.find_peaks(amp, prominence=floor)

@@ -52,7 +52,8 @@ class BaseAttitude:
     Parameters
     ----------
     heading_deg : float or array_like
-        True heading of the base's forward axis, clockwise from true north [deg] (any value).
+        True heading of the base's forward axis, clockwise from true north [deg], within
+        -720..720 (wrapped).
     pitch_deg : float or array_like
         Forward end up positive, -85..85 [deg] (inclinometer and Euler pitch are the same).
     roll_deg : float or array_like
@@ -74,7 +75,9 @@ class BaseAttitude:
 
     def __post_init__(self) -> None:
         one_of("roll_source", self.roll_source, ("inclinometer", "euler"))
-        require_finite("heading_deg", self.heading_deg)
+        # any heading is wrapped by the rotation, but beyond 720 deg it is a typo, and near
+        # 1e15 no digit of its wrap survives double precision
+        require_in_range("heading_deg", self.heading_deg, -720.0, 720.0, unit="deg")
         lim = TILT_LIMIT_DEG
         p = require_in_range("pitch_deg", self.pitch_deg, -lim, lim, unit="deg")
         r = require_in_range("roll_deg", self.roll_deg, -lim, lim, unit="deg")

@@ -17,14 +17,16 @@ real time.  Policies (all documented in the README):
   without a newline) drops it; no input for ``idle_timeout_s`` drops it; commands beyond
   ``rate_limit_per_s`` (after a burst of ``rate_burst``) are delayed, not refused, and the
   client is not read meanwhile.
-* **Slots go to clients that complete commands**: at most ``max_clients`` connections.  When
-  they are all taken, a new connection takes the slot of a client that has not completed a
-  single command within ``first_command_grace_s`` (0.5 s) of connecting, the longest
-  connected first; failing that, of the client longest without a completed command, if that
-  is longer than ``evict_after_s`` (2 s).  A slow or silent client cannot hold a slot
-  against a working one, and abusers that reconnect only take each other's slots; when
-  every client has completed a command within ``evict_after_s``, the new connection is
-  closed at once.
+* **Slots go to clients that complete commands**: ``max_clients`` connections are served.
+  Beyond them a newcomer is admitted on probation (up to ``probation_factor`` (4) times
+  ``max_clients`` of them; when that pool is full the oldest probationer makes way, unless
+  it arrived less than ``probation_protect_s`` (0.5 s) before).  A probationer must complete
+  a command within ``first_command_grace_s`` (1 s) or is dropped; when it does, it takes
+  the slot of a served client that has completed no command in its first second (the
+  longest connected), else of the one longest without a command if over ``evict_after_s``
+  (2 s), and its command is answered; if every served client is at work, it is closed
+  unanswered.  Slow, silent or reconnecting clients thus churn on probation and cannot hold
+  a slot against a client that completes commands.
 """
 
 from __future__ import annotations
@@ -57,7 +59,9 @@ class ServerConfig:
     max_pause_s: float = 10.0
     command_timeout_s: float = 10.0
     evict_after_s: float = 2.0
-    first_command_grace_s: float = 0.5
+    first_command_grace_s: float = 1.0
+    probation_protect_s: float = 0.5
+    probation_factor: int = 4
 
     @classmethod
     def from_profile(cls, profile: Profile, **overrides) -> ServerConfig:
@@ -108,6 +112,8 @@ class _Client:
     last_command: float = 0.0  # monotonic time of the last completed command (or connect)
     commands: int = 0
     evicted: bool = False
+    connected: float = 0.0
+    probation: bool = False  # admitted beyond max_clients: must complete a command first
 
 
 def _peer_name(writer: asyncio.StreamWriter) -> str:
@@ -152,6 +158,7 @@ class PositionerServer:
         self.driver = RealTimeDriver(positioner, speed, after_step=each_step)
         self.options = proto.Options(max_pause_s=self.config.max_pause_s)
         self._clients: dict[int, _Client] = {}
+        self._probation: dict[int, _Client] = {}
         self._server: asyncio.Server | None = None
         self._stop = asyncio.Event()
         self._driver_task: asyncio.Task | None = None
@@ -202,8 +209,9 @@ class PositionerServer:
         """Stop listening, close every client, stop the real-time task."""
         if self._server is not None:
             self._server.close()
-        tasks = [c.task for c in self._clients.values() if c.task is not None]
-        for c in list(self._clients.values()):
+        everyone = [*self._clients.values(), *self._probation.values()]
+        tasks = [c.task for c in everyone if c.task is not None]
+        for c in everyone:
             c.writer.close()
         for t in tasks:
             t.cancel()
@@ -236,7 +244,15 @@ class PositionerServer:
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         name = _peer_name(writer)
         cfg = self.config
-        if len(self._clients) >= cfg.max_clients and not self._evict_one(name):
+        now = time.monotonic()
+        key = id(writer)
+        client = _Client(name, writer, asyncio.current_task(), now, connected=now)
+        if len(self._clients) < cfg.max_clients:
+            self._clients[key] = client
+        elif self._admit_on_probation(client):
+            client.probation = True
+            self._probation[key] = client
+        else:
             self.stats["refused"] += 1
             self._note(f"refused {name}: {cfg.max_clients} clients already connected")
             self._event(name, "refuse", {"reason": "max_clients"})
@@ -244,19 +260,15 @@ class PositionerServer:
             with contextlib.suppress(Exception):
                 await writer.wait_closed()
             return
-        task = asyncio.current_task()
-        key = id(writer)
-        self._clients[key] = _Client(name, writer, task, time.monotonic())
         self.stats["connections"] += 1
         self._event(name, "connect", {})
         reason = "closed"
         try:
-            reason = await self._session(self._clients[key], reader, writer)
+            reason = await self._session(client, reader, writer)
         except asyncio.CancelledError:
             # close() and eviction cancel a client; ending quietly keeps asyncio's stream
             # callback from reporting the cancelled task as an error
-            client = self._clients.get(key)
-            reason = "evicted" if client is not None and client.evicted else "server shutdown"
+            reason = "evicted" if client.evicted else "server shutdown"
         except (ConnectionError, OSError, TimeoutError) as err:
             reason = f"connection error ({type(err).__name__})"
         except Exception as err:  # a bug must cost this client its connection, not the server
@@ -264,40 +276,64 @@ class PositionerServer:
             self._note(f"dropped {name}: {reason}")
         finally:
             self._clients.pop(key, None)
+            self._probation.pop(key, None)
             writer.close()
             self._event(name, "disconnect", {"reason": reason})
         with contextlib.suppress(Exception, asyncio.CancelledError):
             await asyncio.wait_for(writer.wait_closed(), 1.0)
 
-    def _evict_one(self, newcomer: str) -> bool:
-        """Free the slot of the client longest without a completed command (if that is longer
-        than ``evict_after_s``); True when a slot was freed."""
-        now, cfg = time.monotonic(), self.config
-        live = [c for c in self._clients.values() if not c.evicted]
-        # first the clients that never completed a command (after a short grace to send
-        # one), then those without a command for evict_after_s; the longest waiting first
-        never = [
-            c for c in live if c.commands == 0 and now - c.last_command >= cfg.first_command_grace_s
-        ]
-        stale = [c for c in live if now - c.last_command >= cfg.evict_after_s]
-        pool = never or stale
-        if not pool:
+    def _admit_on_probation(self, client: _Client) -> bool:
+        """Room for one more unproven client beyond max_clients (the oldest unprotected
+        probationer makes way when the pool is full)."""
+        cfg = self.config
+        if len(self._probation) < cfg.probation_factor * cfg.max_clients:
+            return True
+        oldest = min(self._probation.values(), key=lambda c: c.connected)
+        if client.connected - oldest.connected < cfg.probation_protect_s:
             return False
-        victim = min(pool, key=lambda c: c.last_command)
-        quiet_s = now - victim.last_command
+        self._drop(oldest, f"dropped {oldest.name}: no command yet, its place goes to a newcomer")
+        return True
+
+    def _drop(self, victim: _Client, note: str) -> None:
         victim.evicted = True
         self.stats["evicted"] = self.stats.get("evicted", 0) + 1
-        self._note(
-            f"dropped {victim.name}: no complete command for {quiet_s:.1f} s, its slot goes to "
-            f"{newcomer} ({self.config.max_clients} clients connected)"
-        )
-        for key, c in list(self._clients.items()):
-            if c is victim:
-                self._clients.pop(key)  # the slot is free now, not when the task ends
-                break
+        self._note(note)
+        for pool in (self._clients, self._probation):
+            for key, c in list(pool.items()):
+                if c is victim:
+                    pool.pop(key)  # the place is free now, not when the task ends
         victim.writer.close()
         if victim.task is not None:
             victim.task.cancel()
+
+    def _promote(self, client: _Client) -> bool:
+        """Give a probationer that completed a command a slot: a free one, else that of an
+        established client without any command after its grace (the longest connected), else
+        that of the client longest without a command if over ``evict_after_s``."""
+        cfg = self.config
+        if len(self._clients) >= cfg.max_clients:
+            now = time.monotonic()
+            live = [c for c in self._clients.values() if not c.evicted]
+            never = [
+                c
+                for c in live
+                if c.commands == 0 and now - c.connected >= cfg.first_command_grace_s
+            ]
+            stale = [c for c in live if now - c.last_command >= cfg.evict_after_s]
+            pool = never or stale
+            if not pool:
+                return False
+            victim = min(pool, key=lambda c: c.last_command)
+            self._drop(
+                victim,
+                f"dropped {victim.name}: no complete command for "
+                f"{now - victim.last_command:.1f} s, its slot goes to {client.name}",
+            )
+        for key, c in list(self._probation.items()):
+            if c is client:
+                self._probation.pop(key)
+                self._clients[key] = client
+        client.probation = False
         return True
 
     async def _session(
@@ -314,12 +350,22 @@ class PositionerServer:
                 timeout = begun + cfg.command_timeout_s - time.monotonic()
             else:
                 timeout = cfg.idle_timeout_s
+            if client.probation:
+                timeout = min(
+                    timeout, client.connected + cfg.first_command_grace_s - time.monotonic()
+                )
             try:
                 if timeout <= 0:
                     raise TimeoutError
                 data = await asyncio.wait_for(reader.read(cfg.read_chunk_bytes), timeout)
             except TimeoutError:
                 self.stats["dropped"] += 1
+                if client.probation:
+                    self._note(
+                        f"dropped {name}: no command within {cfg.first_command_grace_s:g} s "
+                        f"while {cfg.max_clients} clients are connected"
+                    )
+                    return "no command on probation"
                 if begun is not None:
                     self._note(
                         f"dropped {name}: a command not completed within "
@@ -342,6 +388,10 @@ class PositionerServer:
                     return "quit"
                 if isinstance(event, proto.Unknown):
                     continue  # as rotctld: no reply at all
+                if client.probation and not self._promote(client):
+                    self.stats["refused"] += 1
+                    self._note(f"refused {name}: {cfg.max_clients} clients already at work")
+                    return "refused"
                 client.last_command = time.monotonic()  # a known command holds the slot
                 client.commands += 1
                 self.stats["commands"] += 1
