@@ -146,3 +146,15 @@ def test_a_millisecond_step_is_implausible_and_the_scale_is_suggested():
     good = step.identify_openloop([step.step_from_log(log)], prof)
     assert step.plausibility_problems(good, prof) == []
     step.check_plausible(good, prof)
+
+
+def test_a_bad_cell_deep_in_a_long_log_is_named_by_its_line(tmp_path):
+    """The fast reader stops in the block with the bad cell; the line-by-line pass starts
+    there (not at the top), and comments before it keep the line numbers exact."""
+    n = 300_000
+    body = "\n".join(f"{i * 1e-3:.3f},{i % 7}" for i in range(n))
+    text = "# a long log\ntime_s,x\n# a note\n" + body + "\n299.9995,oops\n"
+    p = tmp_path / "long.csv"
+    p.write_text(text)
+    with pytest.raises(DataError, match=rf"line {n + 4}, column 'x': 'oops' is not a number"):
+        read_log(p, ["x"])

@@ -55,13 +55,13 @@ PROGRESS_BYTES = 8 << 20
 
 
 def _read(file, columns, *, json: bool, **kw):
-    """read_log with a progress bar on stderr for a large file (not under --json unless on a
-    TTY)."""
+    """read_log with a progress bar on stderr for a large file, when stderr is a terminal
+    (with or without --json)."""
     try:
         size = Path(file).stat().st_size
     except OSError:
         size = 0
-    if size < PROGRESS_BYTES or (json and not sys.stderr.isatty()):
+    if size < PROGRESS_BYTES or not sys.stderr.isatty():  # a bar only for a person watching
         return read_log(file, columns, **kw)
     with Progress(
         TextColumn(f"reading {Path(file).name}"),

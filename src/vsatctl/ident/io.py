@@ -253,14 +253,41 @@ def _header(fh, src: str) -> tuple[int, list[str], int]:
         return ln, [h.strip() for h in fields], offset
 
 
-def _diagnose(path: Path, src: str, header_line: int, header: list[str], use: list[str]):
+def _skip_lines(fh, n: int) -> int:
+    """Advance a binary file past ``n`` line breaks (counted in 16 MiB chunks); return the
+    lines skipped (fewer at the end of the file)."""
+    done = 0
+    while done < n:
+        pos = fh.tell()
+        chunk = fh.read(16 << 20)
+        if not chunk:
+            break
+        k = chunk.count(b"\n")
+        if done + k < n:
+            done += k
+            continue
+        cut = -1
+        for _ in range(n - done):
+            cut = chunk.index(b"\n", cut + 1)
+        fh.seek(pos + cut + 1)
+        done = n
+    return done
+
+
+def _diagnose(
+    path: Path, src: str, header_line: int, header: list[str], use: list[str], from_line: int = 1
+):
     """Find the first bad row the fast reader refused and raise its one-line message.
 
-    Streams the file line by line (bounded lines), parsing only the used columns.
+    Streams the file line by line (bounded lines) from ``from_line`` (the rows before it were
+    read without a problem), parsing only the used columns.
     """
     idx = {name: header.index(name) for name in use}
+    start = max(from_line, header_line + 1)
     with open(path, "rb") as fh:
-        for ln, raw in enumerate(iter(lambda: fh.readline(MAX_LINE_BYTES + 1), b""), start=1):
+        skipped = _skip_lines(fh, start - 1)
+        lines = iter(lambda: fh.readline(MAX_LINE_BYTES + 1), b"")
+        for ln, raw in enumerate(lines, start=skipped + 1):
             if ln <= header_line:
                 continue
             if len(raw) > MAX_LINE_BYTES:
@@ -418,12 +445,12 @@ def read_log(
             if reader.done == offset or "Empty CSV" in str(err):
                 cols.n = 0  # a header and nothing else
             else:
-                _diagnose(p, src, header_line, header, use)
+                _diagnose(p, src, header_line, header, use, header_line + 1 + cols.n)
                 raise DataError(
                     f"{src}: unreadable CSV after line {header_line} ({_one_line(err)})"
                 ) from None
         except (pa.ArrowException, csv.Error, UnicodeDecodeError) as err:
-            _diagnose(p, src, header_line, header, use)
+            _diagnose(p, src, header_line, header, use, header_line + 1 + cols.n)
             raise DataError(
                 f"{src}: unreadable CSV after line {header_line} ({_one_line(err)})"
             ) from None
@@ -445,8 +472,8 @@ def read_log(
         arr = parsed[name]
         bad = ~np.isfinite(arr)
         if np.any(bad):
-            _diagnose(p, src, header_line, header, use)
             i = int(np.argmax(bad))
+            _diagnose(p, src, header_line, header, use, line_of(i))
             raise DataError(
                 f"{src}: line {line_of(i)}, column {name!r}: {arr[i]} is not a finite number"
             )
