@@ -19,14 +19,14 @@ real time.  Policies (all documented in the README):
   client is not read meanwhile.
 * **Slots go to clients that complete commands**: ``max_clients`` connections are served.
   Beyond them a newcomer is admitted on probation (up to ``probation_factor`` (4) times
-  ``max_clients`` of them; when that pool is full the oldest probationer makes way, unless
-  it arrived less than ``probation_protect_s`` (0.5 s) before).  A probationer must complete
-  a command within ``first_command_grace_s`` (1 s) or is dropped; when it does, it takes
-  the slot of a served client that has completed no command in its first second (the
-  longest connected), else of the one longest without a command if over ``evict_after_s``
-  (2 s), and its command is answered; if every served client is at work, it is closed
-  unanswered.  Slow, silent or reconnecting clients thus churn on probation and cannot hold
-  a slot against a client that completes commands.
+  ``max_clients`` of them, at most 512; when that pool is full the oldest probationer
+  makes way, unless it arrived less than ``probation_protect_s`` (0.5 s) before).  A
+  probationer must complete a command within ``first_command_grace_s`` (1 s) or is
+  dropped; when it does, it takes the slot of a served client that has completed no
+  command in its first second (the longest connected), else of the one longest without a
+  command if over ``evict_after_s`` (2 s), and its command is answered; if every served
+  client is at work, it is closed unanswered.  Slow, silent or reconnecting clients thus
+  churn on probation and cannot hold a slot against a client that completes commands.
 """
 
 from __future__ import annotations
@@ -286,7 +286,8 @@ class PositionerServer:
         """Room for one more unproven client beyond max_clients (the oldest unprotected
         probationer makes way when the pool is full)."""
         cfg = self.config
-        if len(self._probation) < cfg.probation_factor * cfg.max_clients:
+        # at most 512 on probation: file descriptors stay well inside the usual 1024 limit
+        if len(self._probation) < min(cfg.probation_factor * cfg.max_clients, 512):
             return True
         oldest = min(self._probation.values(), key=lambda c: c.connected)
         if client.connected - oldest.connected < cfg.probation_protect_s:
