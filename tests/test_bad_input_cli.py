@@ -575,3 +575,33 @@ def test_an_output_that_fails_after_its_check_is_still_one_line(capsys, d, monke
     _, err = capsys.readouterr()
     assert code == 2 and "No space left on device" in err and "late.toml" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+
+
+@pytest.mark.parametrize(
+    "args, fragment",
+    [
+        (["identify", "openloop", "/dev/zero"], "not a regular file"),
+        (["identify", "openloop", "/dev/urandom"], "not a regular file"),
+        (["profile", "show", "--profile", "/dev/zero"], "not a regular file"),
+        (["simulate", "--scenario", "/dev/zero"], "not a regular file"),
+    ],
+    ids=["openloop-zero", "openloop-urandom", "profile-zero", "scenario-zero"],
+)
+def test_the_unbounded_reads_of_the_issue_in_a_real_process(args, fragment):
+    """As the user runs them: a separate process, its time and peak memory measured."""
+    import subprocess
+    import sys
+    import time
+
+    t0 = time.monotonic()
+    p = subprocess.Popen(
+        [sys.executable, "-m", "vsatctl", *args], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    try:
+        out, err = p.communicate(timeout=HANG_S)
+    finally:
+        p.kill()
+    assert time.monotonic() - t0 < HANG_S
+    assert p.returncode == 2 and fragment in err.decode() and "Traceback" not in err.decode()
+    # the child's peak RSS (Linux: at least the parent's at fork, so an upper bound)
+    assert resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024 < MAX_RSS_BYTES
