@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from vsatctl import load_profile
 from vsatctl.errors import DataError
 from vsatctl.ident import io as lio
-from vsatctl.ident import modal, spectrum, step, synthetic
+from vsatctl.ident import modal, plausibility, spectrum, step, synthetic
 from vsatctl.ident.io import read_log, write_log
 
 
@@ -139,13 +139,13 @@ def test_a_millisecond_step_is_implausible_and_the_scale_is_suggested():
     log = synthetic.openloop_step_log(noise_bits=0.5, seed=2)
     ms = lio.LogData("ms.csv", log.time_s * 1000, dict(log.columns))
     res = step.identify_openloop([step.step_from_log(ms)], prof)
-    assert step.plausibility_problems(res, prof)
-    assert step.suggested_time_scale(res, prof) == pytest.approx(1e-3)
+    assert plausibility.plausibility_problems(res, prof)
+    assert plausibility.suggested_time_scale(res, prof) == pytest.approx(1e-3)
     with pytest.raises(DataError, match=r"try --time-scale 0.001"):
-        step.check_plausible(res, prof, "ms.csv")
+        plausibility.check_plausible(res, prof, "ms.csv")
     good = step.identify_openloop([step.step_from_log(log)], prof)
-    assert step.plausibility_problems(good, prof) == []
-    step.check_plausible(good, prof)
+    assert plausibility.plausibility_problems(good, prof) == []
+    plausibility.check_plausible(good, prof)
 
 
 def test_a_bad_cell_deep_in_a_long_log_is_named_by_its_line(tmp_path):

@@ -15,9 +15,10 @@ from ..errors import ConfigError, one_of, require_in_range, require_positive
 from ..ident.deadzone import identify_deadzone, stall_estimate
 from ..ident.io import TIME_COL, read_log
 from ..ident.modal import identify_mode
+from ..ident.plausibility import check_plausible
 from ..ident.profile_write import write_identified_profile
 from ..ident.spectrum import analyse_spectrum
-from ..ident.step import check_plausible, identify_openloop, step_from_log
+from ..ident.step import identify_openloop, step_from_log
 from .common import (
     JsonOpt,
     PlotOpt,

@@ -6,6 +6,7 @@
 * :mod:`~vsatctl.ident.deadzone` -- static-friction dead zone from closed-loop stalls (3.2.3).
 * :mod:`~vsatctl.ident.spectrum` -- dominant spectral peaks for a low-pass cutoff (5.2.1).
 * :mod:`~vsatctl.ident.synthetic` -- logs generated without hardware.
+* :mod:`~vsatctl.ident.plausibility` -- identified values checked against the profile.
 * :mod:`~vsatctl.ident.profile_write` -- a profile copy with the identified values.
 """
 
@@ -21,21 +22,19 @@ from .modal import (
     identify_mode,
     log_decrement,
 )
+from .plausibility import check_plausible, plausibility_problems, suggested_time_scale
 from .profile_write import write_identified_profile
 from .spectrum import SpectrumResult, amplitude_spectrum, analyse_spectrum, differentiate
 from .step import (
     OpenLoopResult,
     StepFit,
     StepLog,
-    check_plausible,
     fit_lsq,
     fit_thesis,
     identify_openloop,
     mass_damping,
     openloop_step_bits,
-    plausibility_problems,
     step_from_log,
-    suggested_time_scale,
 )
 
 __all__ = [
