@@ -30,6 +30,23 @@ NonNeg = Field(ge=0, allow_inf_nan=False)
 class _Section(BaseModel):
     model_config = _FROZEN
 
+    @model_validator(mode="before")
+    @classmethod
+    def _numbers_are_numbers(cls, data: Any) -> Any:
+        """TOML ``true`` and ``"2.4"`` are not numbers: refuse them where a number is due
+        (pydantic's lax mode would read ``true`` as 1.0)."""
+        if isinstance(data, dict):
+            for key, value in data.items():
+                f = cls.model_fields.get(key)
+                if f is None or f.annotation not in (int, float):
+                    continue
+                if isinstance(value, bool | str):
+                    kind = "an integer" if f.annotation is int else "a number"
+                    shown = str(value).lower() if isinstance(value, bool) else repr(value)
+                    # "@field: ..." is turned into a dotted name by _format_validation_error
+                    raise ValueError(f"@{key}: must be {kind}, got {shown}")
+        return data
+
 
 class Meta(_Section):
     name: str = Field(min_length=1)
@@ -100,7 +117,9 @@ class Antenna(_Section):
 
 
 class Controller(_Section):
-    period_s: float = Field(gt=0, le=1, allow_inf_nan=False)
+    # 0.1 ms .. 1 s: far beyond any MCU loop at the fast end, and a simulation of the default
+    # 15 s stays within memory (a 1e-12 s period would ask for petabytes)
+    period_s: float = Field(ge=1e-4, le=1, allow_inf_nan=False)
     mcu: str = ""
     clock_hz: float = Pos
     fixed_point_scale: int = Field(gt=0)
@@ -263,6 +282,7 @@ class Server(_Section):
     rate_limit_per_s: float = Field(default=50.0, gt=0, le=1e6, allow_inf_nan=False)
     rate_burst: int = Field(default=100, ge=1, le=1000000)
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
+    command_timeout_s: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
 
 
 class Firmware(_Section):
@@ -442,6 +462,9 @@ def _format_validation_error(err: ValidationError, source: str) -> str:
     if typ == "extra_forbidden":
         return f"profile {source}: unknown field {loc} (compare with the built-in profile)"
     value = first.get("input")
+    if msg.startswith("@") and ": " in msg:  # a field named by a section's own validator
+        field, rest = msg[1:].split(": ", 1)
+        return f"profile {source}: {loc}.{field} {rest}"
     shown = "" if isinstance(value, dict) or not loc else f" = {value!r}"
     where = f"{loc}{shown}: " if loc else ""
     return f"profile {source}: {where}{msg}"
@@ -476,16 +499,10 @@ def load_profile(path: str | Path | None = None) -> Profile:
     if path is None:
         text, source = builtin_profile_text(), "SF1200 (built-in)"
     else:
-        p = Path(path)
-        source = str(p)
-        try:
-            text = p.read_text("utf-8")
-        except FileNotFoundError:
-            raise ProfileError(f"profile {source}: file not found") from None
-        except IsADirectoryError:
-            raise ProfileError(f"profile {source}: is a directory, expected a TOML file") from None
-        except (OSError, UnicodeDecodeError) as err:
-            raise ProfileError(f"profile {source}: cannot read ({err})") from None
+        from .fileio import read_bounded_text
+
+        source = str(Path(path))
+        text = read_bounded_text(path, "profile", error=ProfileError)
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:

@@ -27,7 +27,16 @@ from ..analysis.lti import conjugate_groups, format_complex, format_factored
 from ..control import ControllerSpec
 from ..errors import ConfigError
 from . import common as _common  # PlotOpt of issue 14's --frequency hook
-from .common import JsonOpt, ProfileOpt, emit_json, fmt, get_profile, parse_floats, stdout
+from .common import (
+    JsonOpt,
+    ProfileOpt,
+    emit_json,
+    fmt,
+    get_profile,
+    out_dir_callback,
+    parse_floats,
+    stdout,
+)
 
 Opt = typer.Option
 S = str | None
@@ -182,7 +191,12 @@ def analyze(
     settling_band: Annotated[S, Opt("--settling-band", hidden=True)] = None,
     rise_limits: Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")] = None,
     plot_dir: Annotated[
-        Path | None, Opt("--plot-dir", help="Write the figures (PNG) into this directory.")
+        Path | None,
+        Opt(
+            "--plot-dir",
+            help="Write the figures (PNG) into this directory.",
+            callback=out_dir_callback("--plot-dir"),
+        ),
     ] = None,
     export: Annotated[
         S,

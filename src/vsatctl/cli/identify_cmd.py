@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.progress import BarColumn, DownloadColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from ..errors import ConfigError, one_of, require_positive
+from ..errors import ConfigError, one_of, require_in_range, require_positive
 from ..ident.deadzone import identify_deadzone, stall_estimate
 from ..ident.io import TIME_COL, read_log
 from ..ident.modal import identify_mode
+from ..ident.plausibility import check_plausible
 from ..ident.profile_write import write_identified_profile
 from ..ident.spectrum import analyse_spectrum
 from ..ident.step import identify_openloop, step_from_log
@@ -25,7 +28,9 @@ from .common import (
     fmt,
     get_profile,
     kv_table,
+    out_file_callback,
     parse_floats,
+    stderr,
     stdout,
 )
 from .mat_option import MatOpt, write_mat_option
@@ -40,11 +45,46 @@ app = typer.Typer(
 TimeColOpt = Annotated[
     str, typer.Option("--time-col", help="Name of the time column [s] in the CSV header.")
 ]
+TimeScaleOpt = Annotated[
+    float,
+    typer.Option(
+        "--time-scale",
+        help="Seconds per unit of the time column (0.001 for milliseconds, 1e-6 for us).",
+    ),
+]
+#: files larger than this show a progress bar while they are read [bytes]
+PROGRESS_BYTES = 8 << 20
+
+
+def _read(file, columns, *, json: bool, **kw):
+    """read_log with a progress bar on stderr for a large file, when stderr is a terminal
+    (with or without --json)."""
+    try:
+        size = Path(file).stat().st_size
+    except OSError:
+        size = 0
+    if size < PROGRESS_BYTES or not sys.stderr.isatty():  # a bar only for a person watching
+        return read_log(file, columns, **kw)
+    with Progress(
+        TextColumn(f"reading {Path(file).name}"),
+        BarColumn(),
+        DownloadColumn(),
+        TimeElapsedColumn(),
+        console=stderr,
+        transient=True,
+    ) as bar:
+        task = bar.add_task("read", total=size)
+        return read_log(
+            file, columns, progress=lambda done, total: bar.update(task, completed=done), **kw
+        )
+
+
 WriteProfileOpt = Annotated[
     Path | None,
     typer.Option(
         "--write-profile",
         help="Write a copy of the profile (built-in or --profile) with the identified values.",
+        callback=out_file_callback("--write-profile"),
     ),
 ]
 ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite the --write-profile file.")]
@@ -102,12 +142,20 @@ def openloop(
         ),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     position_col: Annotated[
         str, typer.Option("--position-col", help="Position column [BITS].")
     ] = "position_bits",
     u_col: Annotated[
         str, typer.Option("--u-col", help="Control-input column [bits], optional in the log.")
     ] = "u_bits",
+    allow_implausible: Annotated[
+        bool,
+        typer.Option(
+            "--allow-implausible",
+            help="Accept c, a, Jeq more than 10x away from the profile's (refused otherwise).",
+        ),
+    ] = False,
     plot: PlotOpt = None,
     mat: MatOpt = None,
     write_profile: WriteProfileOpt = None,
@@ -117,6 +165,10 @@ def openloop(
 ) -> None:
     """Actuator model c a / (s (s + a)), Jeq and Beq from open-loop step logs (SPEC 9)."""
     one_of("--method", method, ("lsq", "thesis"))
+    if linear_from is not None:
+        if method != "thesis":
+            raise ConfigError("--linear-from applies to --method thesis only")
+        require_positive("--linear-from", linear_from, unit="s", allow_zero=True)
     prof = get_profile(profile)
     if pwm is not None:
         amps = parse_floats("--pwm", pwm, tuple(range(1, 1001)))  # the count is checked below
@@ -129,19 +181,29 @@ def openloop(
             amps = amps * len(files)
         if any(a == 0 for a in amps):
             raise ConfigError(f"--pwm must not be 0, got {pwm!r}")
+        top = prof.limits.u_max_bits
+        if any(abs(a) > top for a in amps):
+            raise ConfigError(
+                f"--pwm must be within -{top}..{top} bits (u_max_bits of profile {prof.name}), "
+                f"got {pwm!r}"
+            )
     else:
         amps = [None] * len(files)
     steps = []
     for f, amp in zip(files, amps, strict=True):
-        log = read_log(
+        log = _read(
             f,
             [position_col],
+            json=json,
             optional=[u_col],
             time_col=time_col,
+            time_scale=time_scale,
             purpose="open-loop identification",
         )
         steps.append(step_from_log(log, pwm_bits=amp, position_col=position_col, u_col=u_col))
     res = identify_openloop(steps, prof, method=method, linear_from_s=linear_from)
+    if not allow_implausible:
+        check_plausible(res, prof, _names(files))
     written = _write_profile(
         write_profile,
         res.profile_updates(),
@@ -202,6 +264,7 @@ def mode(
         typer.Option("--method", help="fit (damped sinusoid) or thesis (FFT + log decrement)."),
     ] = "fit",
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     plot: PlotOpt = None,
     mat: MatOpt = None,
     write_profile: WriteProfileOpt = None,
@@ -212,7 +275,15 @@ def mode(
     """Feedhorn mode from an impulse response: wd, wn, zeta (thesis 5.1.1)."""
     one_of("--method", method, ("fit", "thesis"))
     get_profile(profile)
-    log = read_log(file, [column], time_col=time_col, min_samples=20, purpose="the mode")
+    log = _read(
+        file,
+        [column],
+        json=json,
+        time_col=time_col,
+        time_scale=time_scale,
+        min_samples=20,
+        purpose="the mode",
+    )
     res = identify_mode(log.time_s, log[column], method=method, source=str(file), column=column)
     written = _write_profile(
         write_profile,
@@ -279,6 +350,7 @@ def deadzone(
         typer.Option("--tol-bits", help="Position band of a stall [BITS] (auto: 1 + 3 noise)."),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     position_col: Annotated[
         str, typer.Option("--position-col", help="Position column [BITS].")
     ] = "position_bits",
@@ -297,17 +369,29 @@ def deadzone(
     json: JsonOpt = False,
 ) -> None:
     """Static-friction dead zone (up, down) from where P-control steps stall (thesis 3.2.3)."""
-    get_profile(profile)
+    prof = get_profile(profile)
     require_positive("--hold", hold, unit="s")
+    if kp is not None:
+        require_in_range("--kp", kp, 1e-6, 1e6)
+    if target is not None:
+        from ..kinematics import ElevationLinkage
+
+        lk = ElevationLinkage(prof)
+        lo, hi = (v * lk.units.bits_per_m for v in lk.operating_stroke_range_m)
+        require_in_range(
+            "--target", target, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
+        )
     if tol_bits is not None:
         require_positive("--tol-bits", tol_bits, unit="BITS")
     logs, runs = [], []
     for f in files:
-        log = read_log(
+        log = _read(
             f,
             [position_col],
+            json=json,
             optional=[u_col, target_col, error_col],
             time_col=time_col,
+            time_scale=time_scale,
             purpose="dead-zone identification",
         )
         logs.append(log)
@@ -380,6 +464,7 @@ def spectrum(
         typer.Option("--split-hz", help="Low/high boundary [Hz] (auto: widest gap)."),
     ] = None,
     time_col: TimeColOpt = TIME_COL,
+    time_scale: TimeScaleOpt = 1.0,
     plot: PlotOpt = None,
     mat: MatOpt = None,
     profile: ProfileOpt = None,
@@ -387,7 +472,15 @@ def spectrum(
 ) -> None:
     """Dominant low- and high-frequency components of a signal, for a low-pass cutoff."""
     get_profile(profile)
-    log = read_log(file, [column], time_col=time_col, min_samples=16, purpose="a spectrum")
+    log = _read(
+        file,
+        [column],
+        json=json,
+        time_col=time_col,
+        time_scale=time_scale,
+        min_samples=16,
+        purpose="a spectrum",
+    )
     res = analyse_spectrum(
         log.time_s,
         log[column],

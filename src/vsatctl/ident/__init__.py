@@ -6,6 +6,7 @@
 * :mod:`~vsatctl.ident.deadzone` -- static-friction dead zone from closed-loop stalls (3.2.3).
 * :mod:`~vsatctl.ident.spectrum` -- dominant spectral peaks for a low-pass cutoff (5.2.1).
 * :mod:`~vsatctl.ident.synthetic` -- logs generated without hardware.
+* :mod:`~vsatctl.ident.plausibility` -- identified values checked against the profile.
 * :mod:`~vsatctl.ident.profile_write` -- a profile copy with the identified values.
 """
 
@@ -21,6 +22,7 @@ from .modal import (
     identify_mode,
     log_decrement,
 )
+from .plausibility import check_plausible, plausibility_problems, suggested_time_scale
 from .profile_write import write_identified_profile
 from .spectrum import SpectrumResult, amplitude_spectrum, analyse_spectrum, differentiate
 from .step import (
@@ -48,6 +50,7 @@ __all__ = [
     "StepLog",
     "amplitude_spectrum",
     "analyse_spectrum",
+    "check_plausible",
     "differentiate",
     "fft_peak_rad_s",
     "fit_damped_sinusoid",
@@ -59,9 +62,11 @@ __all__ = [
     "log_decrement",
     "mass_damping",
     "openloop_step_bits",
+    "plausibility_problems",
     "read_log",
     "stall_estimate",
     "step_from_log",
+    "suggested_time_scale",
     "synthetic",
     "write_identified_profile",
     "write_log",

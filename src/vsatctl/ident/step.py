@@ -108,8 +108,9 @@ class StepLog:
 
     @property
     def response(self) -> tuple[np.ndarray, np.ndarray]:
-        m = self.tau_s >= 0
-        return self.tau_s[m], self.position_bits[m]
+        """The samples from the step on (views: tau increases, so they are a tail)."""
+        k = int(np.searchsorted(self.tau_s, 0.0, side="left"))
+        return self.tau_s[k:], self.position_bits[k:]
 
 
 #: the least travel an open-loop step must show to identify c and a from it [BITS]
@@ -319,17 +320,27 @@ def fit_thesis(
     min_lin = 5
 
     def line(start):
-        m = tau >= start - 1e-12
-        if np.count_nonzero(m) < min_lin:
+        # least-squares line over tau >= start: a tail of the (increasing) samples, fitted in
+        # closed form on centred sums, so a million-sample step needs no copies of it
+        k = int(np.searchsorted(tau, start - 1e-12, side="left"))
+        n = tau.size - k
+        if n < min_lin:
             raise DataError(
                 f"{src}: the step ends {tau[-1]:.3g} s after it starts, but its linear part "
                 f"starts at {start:.3g} s ({LINEAR_AFTER_TAU:g}/a): log a longer step"
             )
-        (slope, icpt), cov = np.polyfit(tau[m], y[m], 1, cov="unscaled")
-        resid = y[m] - (slope * tau[m] + icpt)
-        dof = int(np.count_nonzero(m)) - 2
+        x, yy = tau[k:], y[k:]
+        xm, ym = float(np.mean(x)), float(np.mean(yy))
+        dx = x - xm
+        sxx = float(dx @ dx)
+        slope = float(dx @ (yy - ym)) / sxx
+        icpt = ym - slope * xm
+        resid = (yy - ym) - slope * dx
+        dof = n - 2
         s2 = float(resid @ resid / dof) if dof > 0 else float("nan")
-        return float(slope), float(icpt), cov * s2, dof, s2
+        # (A^T A)^-1 of A = [x, 1], ordered (slope, intercept) as np.polyfit's cov
+        cov = np.array([[1.0 / sxx, -xm / sxx], [-xm / sxx, 1.0 / n + xm * xm / sxx]])
+        return slope, icpt, cov * s2, dof, s2
 
     def pole(slope, icpt):
         gap = y0 - icpt
@@ -407,6 +418,17 @@ def _pre_var(step: StepLog) -> float:
 
 
 def _initial_guess(step: StepLog, profile: Profile) -> tuple[float, float]:
+    tau_b, y_b, _ = _bin_step(step, FIT_MAX_SAMPLES)
+    if tau_b.size < step.tau_s.size:  # a long step: the thesis start from its bin means
+        step = StepLog(
+            step.source,
+            tau_b,
+            y_b,
+            step.amp_bits,
+            step.t0_s,
+            step.y0_bits,
+            int(np.count_nonzero(tau_b < 0)),
+        )
     try:
         f = fit_thesis(step, profile)
         if np.isfinite(f.c) and np.isfinite(f.a) and f.a > 0 and f.c > 0:
@@ -416,6 +438,41 @@ def _initial_guess(step: StepLog, profile: Profile) -> tuple[float, float]:
     tau, y = step.response
     slope = np.polyfit(tau[tau >= 0.5 * tau[-1]], y[tau >= 0.5 * tau[-1]], 1)[0]
     return max(abs(slope / step.amp_bits), 1e-6), 10.0 / max(tau[-1], 1e-3)
+
+
+#: Most samples the least-squares fit uses for one step (several steps share 4x this).  A
+#: longer log (100 kHz) is averaged over bins of consecutive samples, pre-step and response
+#: apart, each bin weighted by its count: the fit keeps the information of every sample, and
+#: the bias of averaging a curve, y'' w^2 / 24 for bins of width w, is below 2e-4 BITS for
+#: the SF1200 (y'' <= c Amp a = 4500 BITS/s^2, w = 1 ms for a 20 s step), far below the
+#: potentiometer's 1 BIT.
+FIT_MAX_SAMPLES = 20000
+
+
+def _bin_means(x: np.ndarray, k: int) -> np.ndarray:
+    n = x.size // k * k
+    head = x[:n].reshape(-1, k).mean(axis=1)
+    return np.r_[head, x[n:].mean()] if x.size > n else head
+
+
+def _bin_step(step: StepLog, max_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(tau, y, counts) of a step, averaged in bins so that at most ``max_samples`` remain."""
+    tau, y = step.tau_s, step.position_bits
+    k = int(np.ceil(tau.size / max_samples))
+    if k <= 1:
+        return tau, y, np.ones(tau.size)
+    out_t, out_y, out_n = [], [], []
+    for m in (tau < 0, tau >= 0):
+        tt, yy = tau[m], y[m]
+        if tt.size == 0:
+            continue
+        counts = np.full(tt.size // k, float(k))
+        if tt.size % k:
+            counts = np.r_[counts, float(tt.size % k)]
+        out_t.append(_bin_means(tt, k))
+        out_y.append(_bin_means(yy, k))
+        out_n.append(counts)
+    return np.concatenate(out_t), np.concatenate(out_y), np.concatenate(out_n)
 
 
 def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
@@ -436,13 +493,17 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
     guesses = [_initial_guess(s, profile) for s in steps]
     c0 = float(np.median([g[0] for g in guesses]))
     a0 = float(np.median([g[1] for g in guesses]))
-    taus = [s.tau_s for s in steps]
-    ys = [s.position_bits for s in steps]
+    per_step = max(FIT_MAX_SAMPLES // len(steps), 1000)
+    binned = [_bin_step(s, per_step) for s in steps]
+    taus = [b[0] for b in binned]
+    ys = [b[1] for b in binned]
+    sigma_all = np.concatenate([1.0 / np.sqrt(b[2]) for b in binned])
     sizes = [t.size for t in taus]
     idx = np.repeat(np.arange(len(steps)), sizes)
     tau_all = np.concatenate(taus)
     amp_all = np.repeat([s.amp_bits for s in steps], sizes)
     y_all = np.concatenate(ys)
+    n_raw = sum(s.tau_s.size for s in steps)
 
     def model(_x, c, a, *y0s):
         return openloop_step_bits(
@@ -455,20 +516,31 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
     names = ", ".join(s.source for s in steps)
     try:
         popt, pcov = optimize.curve_fit(
-            model, tau_all, y_all, p0=p0, bounds=(lo, hi), x_scale="jac", max_nfev=20000
+            model,
+            tau_all,
+            y_all,
+            p0=p0,
+            sigma=sigma_all,
+            bounds=(lo, hi),
+            x_scale="jac",
+            max_nfev=20000,
         )
     except (RuntimeError, ValueError) as err:
         raise DataError(f"{names}: least-squares fit of eq. 3.8 failed ({err})") from None
     c, a = float(popt[0]), float(popt[1])
-    dof = y_all.size - popt.size
+    dof = n_raw - popt.size
     sd = np.sqrt(np.clip(np.diag(pcov), 0, None)) if np.all(np.isfinite(pcov)) else None
     c_ci = _ci(c, sd[0], dof) if sd is not None else _NAN2
     a_ci = _ci(a, sd[1], dof) if sd is not None else _NAN2
     jeq, beq = mass_damping(c, a, profile)
     jci, bci = _mass_damping_ci(c, a, pcov[:2, :2] if sd is not None else None, dof, profile)
-    resp = tau_all >= 0
-    model_all = model(None, *popt)
-    mse = float(np.mean((y_all[resp] - model_all[resp]) ** 2))
+    # the error of the fit over every logged response sample (not the bin means)
+    sq = [
+        _mse(st, c, a, float(y0)) * np.count_nonzero(st.tau_s >= 0)
+        for st, y0 in zip(steps, popt[2:], strict=True)
+    ]
+    n_resp = sum(int(np.count_nonzero(st.tau_s >= 0)) for st in steps)
+    mse = float(sum(sq) / n_resp)
     first = steps[0]
     y0_first = float(popt[2])
     return StepFit(
@@ -489,7 +561,7 @@ def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
         a_ci95=a_ci,
         jeq_ci95=jci,
         beq_ci95=bci,
-        n_samples=int(np.count_nonzero(resp)),
+        n_samples=n_resp,
     )
 
 

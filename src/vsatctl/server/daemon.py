@@ -12,10 +12,21 @@ real time.  Policies (all documented in the README):
   command that was completely received before the end of the connection is executed (as
   rotctld answers what it has read before an EOF); a partial one is discarded.
 * **Limits per client**: more than ``max_pending_bytes`` of input that does not complete a
-  command (a line longer than 1 KiB, an argument that never ends) drops the client; no input
-  for ``idle_timeout_s`` drops it; commands beyond ``rate_limit_per_s`` (after a burst of
-  ``rate_burst``) are delayed, not refused, and the client is not read meanwhile.  At most
-  ``max_clients`` connections: the next one is closed at once.
+  command (a line longer than 1 KiB, an argument that never ends) drops the client; a
+  command begun but not completed within ``command_timeout_s`` (a client trickling bytes
+  without a newline) drops it; no input for ``idle_timeout_s`` drops it; commands beyond
+  ``rate_limit_per_s`` (after a burst of ``rate_burst``) are delayed, not refused, and the
+  client is not read meanwhile.
+* **Slots go to clients that complete commands**: ``max_clients`` connections are served.
+  Beyond them a newcomer is admitted on probation (up to ``probation_factor`` (4) times
+  ``max_clients`` of them, at most 512; when that pool is full the oldest probationer
+  makes way, unless it arrived less than ``probation_protect_s`` (0.5 s) before).  A
+  probationer must complete a command within ``first_command_grace_s`` (1 s) or is
+  dropped; when it does, it takes the slot of a served client that has completed no
+  command in its first second (the longest connected), else of the one longest without a
+  command if over ``evict_after_s`` (2 s), and its command is answered; if every served
+  client is at work, it is closed unanswered.  Slow, silent or reconnecting clients thus
+  churn on probation and cannot hold a slot against a client that completes commands.
 """
 
 from __future__ import annotations
@@ -46,6 +57,11 @@ class ServerConfig:
     max_pending_bytes: int = 1024
     read_chunk_bytes: int = 1024
     max_pause_s: float = 10.0
+    command_timeout_s: float = 10.0
+    evict_after_s: float = 2.0
+    first_command_grace_s: float = 1.0
+    probation_protect_s: float = 0.5
+    probation_factor: int = 4
 
     @classmethod
     def from_profile(cls, profile: Profile, **overrides) -> ServerConfig:
@@ -56,6 +72,7 @@ class ServerConfig:
             rate_limit_per_s=s.rate_limit_per_s,
             rate_burst=s.rate_burst,
             max_pending_bytes=s.max_pending_bytes,
+            command_timeout_s=s.command_timeout_s,
         )
         return replace(base, **{k: v for k, v in overrides.items() if v is not None})
 
@@ -92,6 +109,11 @@ class _Client:
     name: str
     writer: asyncio.StreamWriter
     task: asyncio.Task | None
+    last_command: float = 0.0  # monotonic time of the last completed command (or connect)
+    commands: int = 0
+    evicted: bool = False
+    connected: float = 0.0
+    probation: bool = False  # admitted beyond max_clients: must complete a command first
 
 
 def _peer_name(writer: asyncio.StreamWriter) -> str:
@@ -136,6 +158,7 @@ class PositionerServer:
         self.driver = RealTimeDriver(positioner, speed, after_step=each_step)
         self.options = proto.Options(max_pause_s=self.config.max_pause_s)
         self._clients: dict[int, _Client] = {}
+        self._probation: dict[int, _Client] = {}
         self._server: asyncio.Server | None = None
         self._stop = asyncio.Event()
         self._driver_task: asyncio.Task | None = None
@@ -186,8 +209,9 @@ class PositionerServer:
         """Stop listening, close every client, stop the real-time task."""
         if self._server is not None:
             self._server.close()
-        tasks = [c.task for c in self._clients.values() if c.task is not None]
-        for c in list(self._clients.values()):
+        everyone = [*self._clients.values(), *self._probation.values()]
+        tasks = [c.task for c in everyone if c.task is not None]
+        for c in everyone:
             c.writer.close()
         for t in tasks:
             t.cancel()
@@ -220,7 +244,15 @@ class PositionerServer:
     async def _handle(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
         name = _peer_name(writer)
         cfg = self.config
-        if len(self._clients) >= cfg.max_clients:
+        now = time.monotonic()
+        key = id(writer)
+        client = _Client(name, writer, asyncio.current_task(), now, connected=now)
+        if len(self._clients) < cfg.max_clients:
+            self._clients[key] = client
+        elif self._admit_on_probation(client):
+            client.probation = True
+            self._probation[key] = client
+        else:
             self.stats["refused"] += 1
             self._note(f"refused {name}: {cfg.max_clients} clients already connected")
             self._event(name, "refuse", {"reason": "max_clients"})
@@ -228,18 +260,15 @@ class PositionerServer:
             with contextlib.suppress(Exception):
                 await writer.wait_closed()
             return
-        task = asyncio.current_task()
-        key = id(writer)
-        self._clients[key] = _Client(name, writer, task)
         self.stats["connections"] += 1
         self._event(name, "connect", {})
         reason = "closed"
         try:
-            reason = await self._session(name, reader, writer)
+            reason = await self._session(client, reader, writer)
         except asyncio.CancelledError:
-            # only close() cancels a client; ending quietly keeps asyncio's stream callback
-            # from reporting the cancelled task as an error
-            reason = "server shutdown"
+            # close() and eviction cancel a client; ending quietly keeps asyncio's stream
+            # callback from reporting the cancelled task as an error
+            reason = "evicted" if client.evicted else "server shutdown"
         except (ConnectionError, OSError, TimeoutError) as err:
             reason = f"connection error ({type(err).__name__})"
         except Exception as err:  # a bug must cost this client its connection, not the server
@@ -247,23 +276,103 @@ class PositionerServer:
             self._note(f"dropped {name}: {reason}")
         finally:
             self._clients.pop(key, None)
+            self._probation.pop(key, None)
             writer.close()
             self._event(name, "disconnect", {"reason": reason})
         with contextlib.suppress(Exception, asyncio.CancelledError):
             await asyncio.wait_for(writer.wait_closed(), 1.0)
 
+    def _admit_on_probation(self, client: _Client) -> bool:
+        """Room for one more unproven client beyond max_clients (the oldest unprotected
+        probationer makes way when the pool is full)."""
+        cfg = self.config
+        # at most 512 on probation: file descriptors stay well inside the usual 1024 limit
+        if len(self._probation) < min(cfg.probation_factor * cfg.max_clients, 512):
+            return True
+        oldest = min(self._probation.values(), key=lambda c: c.connected)
+        if client.connected - oldest.connected < cfg.probation_protect_s:
+            return False
+        self._drop(oldest, f"dropped {oldest.name}: no command yet, its place goes to a newcomer")
+        return True
+
+    def _drop(self, victim: _Client, note: str) -> None:
+        victim.evicted = True
+        self.stats["evicted"] = self.stats.get("evicted", 0) + 1
+        self._note(note)
+        for pool in (self._clients, self._probation):
+            for key, c in list(pool.items()):
+                if c is victim:
+                    pool.pop(key)  # the place is free now, not when the task ends
+        victim.writer.close()
+        if victim.task is not None:
+            victim.task.cancel()
+
+    def _promote(self, client: _Client) -> bool:
+        """Give a probationer that completed a command a slot: a free one, else that of an
+        established client without any command after its grace (the longest connected), else
+        that of the client longest without a command if over ``evict_after_s``."""
+        cfg = self.config
+        if len(self._clients) >= cfg.max_clients:
+            now = time.monotonic()
+            live = [c for c in self._clients.values() if not c.evicted]
+            never = [
+                c
+                for c in live
+                if c.commands == 0 and now - c.connected >= cfg.first_command_grace_s
+            ]
+            stale = [c for c in live if now - c.last_command >= cfg.evict_after_s]
+            pool = never or stale
+            if not pool:
+                return False
+            victim = min(pool, key=lambda c: c.last_command)
+            self._drop(
+                victim,
+                f"dropped {victim.name}: no complete command for "
+                f"{now - victim.last_command:.1f} s, its slot goes to {client.name}",
+            )
+        for key, c in list(self._probation.items()):
+            if c is client:
+                self._probation.pop(key)
+                self._clients[key] = client
+        client.probation = False
+        return True
+
     async def _session(
-        self, name: str, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
+        self, client: _Client, reader: asyncio.StreamReader, writer: asyncio.StreamWriter
     ) -> str:
         cfg = self.config
+        name = client.name
         parser = proto.RotctldParser()
         bucket = TokenBucket(cfg.rate_limit_per_s, cfg.rate_burst)
         backend = PositionerBackend(self.positioner)
+        begun: float | None = None  # when the pending, incomplete command began
         while True:
+            if begun is not None:
+                timeout = begun + cfg.command_timeout_s - time.monotonic()
+            else:
+                timeout = cfg.idle_timeout_s
+            if client.probation:
+                timeout = min(
+                    timeout, client.connected + cfg.first_command_grace_s - time.monotonic()
+                )
             try:
-                data = await asyncio.wait_for(reader.read(cfg.read_chunk_bytes), cfg.idle_timeout_s)
+                if timeout <= 0:
+                    raise TimeoutError
+                data = await asyncio.wait_for(reader.read(cfg.read_chunk_bytes), timeout)
             except TimeoutError:
                 self.stats["dropped"] += 1
+                if client.probation:
+                    self._note(
+                        f"dropped {name}: no command within {cfg.first_command_grace_s:g} s "
+                        f"while {cfg.max_clients} clients are connected"
+                    )
+                    return "no command on probation"
+                if begun is not None:
+                    self._note(
+                        f"dropped {name}: a command not completed within "
+                        f"{cfg.command_timeout_s:g} s"
+                    )
+                    return "command timeout"
                 self._note(f"dropped {name}: no input for {cfg.idle_timeout_s:g} s")
                 return "idle timeout"
             if data:
@@ -280,6 +389,12 @@ class PositionerServer:
                     return "quit"
                 if isinstance(event, proto.Unknown):
                     continue  # as rotctld: no reply at all
+                if client.probation and not self._promote(client):
+                    self.stats["refused"] += 1
+                    self._note(f"refused {name}: {cfg.max_clients} clients already at work")
+                    return "refused"
+                client.last_command = time.monotonic()  # a known command holds the slot
+                client.commands += 1
                 self.stats["commands"] += 1
                 reply = proto.execute(event, backend, self.options)
                 if isinstance(event, proto.Command) and event.entry.name in _LOGGED:
@@ -292,6 +407,10 @@ class PositionerServer:
                     await asyncio.wait_for(writer.drain(), cfg.idle_timeout_s)
             if not data:
                 return "end of input"
+            if not parser.partial_command:
+                begun = None
+            elif begun is None:
+                begun = time.monotonic()
             if parser.pending > cfg.max_pending_bytes:
                 self.stats["dropped"] += 1
                 self._note(
