@@ -1,10 +1,12 @@
-"""Batch simulator: the same results as the single-scenario engine (issue 8, deliverable 1)."""
+"""Batch simulator: the same results as the single-scenario run and as the oracle, the
+original object engine (issue 8, deliverable 1; issue 12)."""
 
 import math
 
 import numpy as np
 import pytest
 
+from oracle.engine import Simulator as Oracle
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.errors import ConfigError, OutOfRangeError
 from vsatctl.plant import Disturbances, HardwareEffects
@@ -196,9 +198,8 @@ def test_batch_equals_engine_on_every_configuration(sim, plant):
     scenarios = [make(plant) for _, make, _ in CONFIGS]
     params = [prm for _, _, prm in CONFIGS]
     batch = simulate_batch(scenarios, params=params, series=True)
-    assert batch.fallback == ()
     for (name, _, prm), sc, i in zip(CONFIGS, scenarios, range(len(CONFIGS)), strict=True):
-        ref = Simulator(profile_with(sim.profile, prm)).run(sc)
+        ref = Oracle(profile_with(sim.profile, prm)).run(sc)
         got = batch.sim_result(i, sc, sim.linkage)
         assert got.time_s.size == ref.time_s.size, name
         assert np.max(np.abs(got.position_bits - ref.position_bits)) <= TOL_BITS, name
@@ -212,7 +213,8 @@ def test_batch_equals_engine_on_every_configuration(sim, plant):
 
 def test_batch_is_bit_identical_to_the_engine_on_the_thesis_move(sim):
     sc = Scenario(1000, 4000, PI, TRAP, plant="nonlinear", effects=CORR)
-    ref = sim.run(sc)
+    ref = Oracle().run(sc)
+    assert _metrics_equal(sim.run(sc).metrics, ref.metrics)
     got = simulate_batch([sc], series=True).sim_result(0, sc)
     assert np.array_equal(got.position_bits, ref.position_bits)
     assert np.array_equal(got.u_calculated_bits, ref.u_calculated_bits)
@@ -259,24 +261,27 @@ def test_pack_columns_equals_packing_scenario_by_scenario():
     ]
     ref = pack_scenarios(scs, params=[{"moving_mass_kg": float(v)} for v in mm])
     np.testing.assert_array_equal(table.F, ref.F)
-    np.testing.assert_array_equal(table.IC, ref.IC)
+    np.testing.assert_array_equal(table.S, ref.S)
     out, ser = run_table(table)
     assert ser is None and out.shape == (3, 11)
 
 
-def test_external_force_series_falls_back_to_the_engine(sim):
+def test_external_force_series_is_a_row_input_equal_to_the_oracle(sim):
     push = Disturbances(force_time_s=(0.0, 1.0, 2.0), force_n=(0.0, 400.0, 0.0))
+    pull = Disturbances(force_time_s=(0.5, 1.7), force_n=(-300.0, 100.0))
     scs = [
         Scenario(2000, 2500, PI, plant="actuator", disturbances=push, duration_s=3),
         Scenario(2000, 2500, PI, plant="actuator", duration_s=3),
+        Scenario(2000, 2500, PI, plant="nonlinear", disturbances=pull, duration_s=3),
+        Scenario(3000, 2500, PI, plant="flexible", disturbances=push, duration_s=2),
     ]
     b = simulate_batch(scs, series=True)
-    assert b.fallback == (0,)
     for i, sc in enumerate(scs):
-        ref = sim.run(sc)
+        ref = Oracle().run(sc)
         got = b.sim_result(i, sc)
-        assert np.max(np.abs(got.position_bits - ref.position_bits)) <= TOL_BITS
-        assert got.metrics.final_bits == ref.metrics.final_bits
+        assert np.array_equal(got.position_bits, ref.position_bits)
+        assert np.array_equal(got.u_applied_bits, ref.u_applied_bits)
+        assert _metrics_equal(got.metrics, ref.metrics)
     assert b.metrics["final_bits"][0] != b.metrics["final_bits"][1]  # the push mattered
 
 
@@ -293,7 +298,7 @@ def test_plant_parameters_per_scenario_change_the_result_as_the_profile_would(si
     prms = [None, {"moving_mass_kg": 13.5, "antenna_radius_m": 0.07}]
     b = simulate_batch([sc, sc], params=prms)
     assert b.metrics["peak_u_bits"][0] != b.metrics["peak_u_bits"][1]
-    ref = Simulator(profile_with(sim.profile, prms[1])).run(sc)
+    ref = Oracle(profile_with(sim.profile, prms[1])).run(sc)
     assert _metrics_equal(b.step_metrics(1), ref.metrics)
 
 
@@ -344,7 +349,7 @@ def test_the_kernel_runs_as_plain_python_too():
     # Without numba the same function runs uncompiled (slowly) with the same results.
     from vsatctl.sim import kernel as K
 
-    if not hasattr(K.run_chunk, "py_func"):
+    if not hasattr(K.run_rows, "py_func"):
         pytest.skip("numba missing: the kernel is plain Python already")
     scs = [
         Scenario(
@@ -359,31 +364,37 @@ def test_the_kernel_runs_as_plain_python_too():
         )
         for pl in PLANTS
     ]
+    compiled, _ = run_table(pack_scenarios(scs))
     table = pack_scenarios(scs)
-    compiled, _ = run_table(table)
     plain = np.full_like(compiled, np.nan)
-    K.run_chunk.py_func(table.F, table.IC, plain, np.zeros((1, 1, 1)), False, 2.0, 0.1, 0.9, 2.0)
+    n = int(table.n_steps.max())
+    K.run_rows.py_func(table.F, table.S, table.fext, plain, np.zeros((1, 12, 1)), n, False, True)
     np.testing.assert_array_equal(np.nan_to_num(plain, nan=-1), np.nan_to_num(compiled, nan=-1))
 
 
-def test_a_field_the_kernel_does_not_know_falls_back_to_the_engine(sim, monkeypatch):
-    from vsatctl.sim import batch
+def test_a_run_resumed_period_by_period_equals_the_whole_run():
+    from vsatctl.sim import kernel as K
+    from vsatctl.sim.schema import NM, NSIG
 
-    sc = Scenario(
-        3000,
-        3100,
-        PI,
-        plant="nonlinear",
-        duration_s=5,
-        disturbances=Disturbances(load_kg=14, onset_s=1.0),
-    )
-    assert batch.kernel_compatible(sc)
-    known = dict(batch.KERNEL_FIELDS)
-    known[Disturbances] = known[Disturbances] - {"onset_s"}
-    monkeypatch.setattr(batch, "KERNEL_FIELDS", known)
-    monkeypatch.setattr(batch, "_UNKNOWN", {})
-    assert not batch.kernel_compatible(sc)
-    assert batch.kernel_compatible(sc.replace(disturbances=Disturbances(load_kg=14)))
-    b = simulate_batch([sc, Scenario(duration_s=2)], series=True)
-    assert b.fallback == (0,)
-    assert np.array_equal(b.sim_result(0, sc).position_bits, sim.run(sc).position_bits)
+    sc = Scenario(1000, 1400, PI, TRAP, plant="flexible", effects=CORR, duration_s=2)
+    whole = simulate_batch([sc], series=True)
+    table = pack_scenarios([sc])
+    out = np.full((1, NM), np.nan)
+    sig = np.zeros((1, NSIG, 1))
+    rows = []
+    for _ in range(int(table.n_steps[0])):
+        K.run_rows(table.F, table.S, table.fext, out, sig, 1, True, False)
+        rows.append(sig[0, :, 0].copy())
+    got = np.array(rows).T
+    for j, name in enumerate(whole.series):
+        assert np.array_equal(got[j], whole.series[name][0]), name
+    assert whole.metrics["final_bits"][0] == out[0, 4]
+
+
+def test_the_batch_result_is_typed_and_serialisable():
+    import json
+
+    b = simulate_batch([Scenario(1000, 1100, duration_s=1), Scenario(2000, 2000, duration_s=1)])
+    d = b.to_dict()
+    json.dumps(d, allow_nan=False)
+    assert d["n"] == 2 and d["metrics"]["overshoot_pct"][1] is None

@@ -6,7 +6,11 @@ import pytest
 
 from vsatctl.errors import ConfigError
 from vsatctl.plant import AxisParams, Disturbances, HardwareEffects, make_plant, wind_force_n
-from vsatctl.plant.base import Stiction, advance_body
+from vsatctl.plant.base import Stiction
+
+
+def advance_body(x, v, mass, damping, force, dt, st):
+    return st.advance(x, v, mass, damping, force, dt)
 
 
 def test_actuator_plant_is_30_over_s_s_plus_20(profile):

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import njit
 from .._lazy import control
 from ..errors import ConfigError, require_positive
 from .fixedpoint import quantize_coefficient, round_half_away
@@ -48,6 +49,16 @@ def lowpass_coefficients(wc_rad_s: float, zeta: float, dt_s: float):
     return b, a
 
 
+@njit
+def biquad_step(b0, b1, b2, a1, a2, fixed, r, r1, r2, y1, y2):
+    """One sample of y = b0 r + b1 r1 + b2 r2 - a1 y1 - a2 y2 (rounded half away from zero in
+    fixed point); returns ``(y, r1, r2, y1, y2)``, the history after this sample."""
+    y = b0 * r + b1 * r1 + b2 * r2 - a1 * y1 - a2 * y2
+    if fixed:
+        y = round_half_away(y)
+    return y, r, r1, y, y1
+
+
 @dataclass
 class _Biquad:
     """Direct-form biquad y = b0 r + b1 r1 + b2 r2 - a1 y1 - a2 y2 with optional fixed point."""
@@ -70,16 +81,18 @@ class _Biquad:
         self.r1 = self.r2 = float(value)
         self.y1 = self.y2 = float(value) * self.dc_gain()
 
+    @property
+    def difference_equation(self) -> tuple[float, float, float, float, float]:
+        """(b0, b1, b2, a1, a2) as the filter computes with them (quantised in fixed point)."""
+        return self._c
+
     def dc_gain(self) -> float:
         return float(np.sum(self.b) / np.sum(self.a))
 
     def step(self, r: float) -> float:
-        b0, b1, b2, a1, a2 = self._c
-        y = b0 * r + b1 * self.r1 + b2 * self.r2 - a1 * self.y1 - a2 * self.y2
-        if self.fixed_point:
-            y = round_half_away(y)
-        self.r2, self.r1 = self.r1, r
-        self.y2, self.y1 = self.y1, y
+        y, self.r1, self.r2, self.y1, self.y2 = biquad_step(
+            *self._c, self.fixed_point, float(r), self.r1, self.r2, self.y1, self.y2
+        )
         return y
 
     def discrete_tf(self) -> control.TransferFunction:

@@ -6,12 +6,15 @@ from __future__ import annotations
 
 import math
 
+from .._jit import njit
+
 
 def quantize_coefficient(value: float, scale: int) -> float:
     """Round a coefficient to the firmware's resolution 1/scale (x100 -> 0.01)."""
     return round(value * scale) / scale
 
 
+@njit
 def round_half_away(value: float) -> float:
     """Round to the nearest integer, halves away from zero (as C's lround does)."""
     return math.copysign(math.floor(abs(value) + 0.5), value)

@@ -17,14 +17,64 @@ from typing import Literal
 
 import numpy as np
 
+from .._jit import njit
 from .._lazy import control
 from ..errors import ConfigError, is_number
-from .filters import LowPassFilter, NotchFilter
+from .filters import LowPassFilter, NotchFilter, biquad_step
 from .fixedpoint import quantize_coefficient, round_half_away
 
 ControllerKind = Literal["p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch"]
 DiscretisationMethod = Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"]
 METHODS = ("backward_euler", "forward_euler", "tustin", "zoh", "foh")
+
+
+# --- the scalar laws (compiled once; the batch kernel and the classes below use them) --------
+@njit
+def accumulate(acc, e, limit):
+    """x(k+1) = x(k) + e(k), clamped to |x| <= limit (inf: no limit)."""
+    a = acc + e
+    return limit if a > limit else (-limit if a < -limit else a)
+
+
+@njit
+def p_step(kp, fixed, e):
+    """P: u = Kp e."""
+    u = kp * e
+    return round_half_away(u) if fixed else u
+
+
+@njit
+def pi_step(kp, kit, acc_limit, fixed, e, acc):
+    """PI: u = Kp e + Ki T (e + x); returns (u, x(k+1))."""
+    u = kp * e + kit * (e + acc)
+    acc = accumulate(acc, e, acc_limit)
+    return (round_half_away(u) if fixed else u), acc
+
+
+@njit
+def pid_step(kp, kit, kd, acc_limit, fixed, dt, e, acc, xd, has_lpf, lpf, lr1, lr2, ly1, ly2):
+    """PID of Appendix B with the optional low-pass ``lpf`` = (b0, b1, b2, a1, a2) on the
+    differentiated error; returns (u, x_I, x_D, d, lr1, lr2, ly1, ly2) after this sample."""
+    d = e / dt - xd
+    if has_lpf:
+        d, lr1, lr2, ly1, ly2 = biquad_step(
+            lpf[0], lpf[1], lpf[2], lpf[3], lpf[4], fixed, d, lr1, lr2, ly1, ly2
+        )
+    u = kp * e + kd * d + kit * (e + acc)
+    xd = e / dt
+    acc = accumulate(acc, e, acc_limit)
+    return (round_half_away(u) if fixed else u), acc, xd, d, lr1, lr2, ly1, ly2
+
+
+@njit
+def lead_step(b0, b1, b2, a1, a2, fixed, e, e1, e2, w1, w2):
+    """Second-order difference equation u = b0 e + b1 e1 + b2 e2 - (a1 u1 + a2 u2) (the lead
+    and any first- or second-order compensator); returns (u, e1, e2, u1, u2) after it."""
+    u = b0 * e + b1 * e1 + b2 * e2
+    u = u - (a1 * w1 + a2 * w2)
+    if fixed:
+        u = round_half_away(u)
+    return u, e, e1, u, w1
 
 
 class Controller:
@@ -48,23 +98,8 @@ class Controller:
         no accumulated-error limit)."""
         raise NotImplementedError
 
-    @property
-    def state(self) -> dict:
-        return {}
-
-    def _out(self, u: float) -> float:
-        return round_half_away(u) if self.fixed_point else u
-
     def _q(self, c: float) -> float:
         return quantize_coefficient(c, self.scale) if self.fixed_point else c
-
-
-def _accumulate(acc: float, error: float, limit: float | None) -> float:
-    """x(k+1) = x(k) + e(k), clamped to |x| <= limit (the firmware's accumulated-error limit)."""
-    acc += error
-    if limit is not None:
-        acc = limit if acc > limit else (-limit if acc < -limit else acc)
-    return acc
 
 
 class PController(Controller):
@@ -76,7 +111,7 @@ class PController(Controller):
         pass
 
     def step(self, error: float) -> float:
-        return self._out(self._kp * error)
+        return p_step(self._kp, self.fixed_point, float(error))
 
     def continuous_tf(self):
         return control.tf([self.kp], [1.0])
@@ -111,13 +146,9 @@ class PIController(Controller):
         self.acc = 0.0
 
     def step(self, error: float) -> float:
-        u = self._kp * error + self._kit * (error + self.acc)
-        self.acc = _accumulate(self.acc, error, self.acc_limit)
-        return self._out(u)
-
-    @property
-    def state(self) -> dict:
-        return {"accumulated_error": self.acc}
+        lim = math.inf if self.acc_limit is None else self.acc_limit
+        u, self.acc = pi_step(self._kp, self._kit, lim, self.fixed_point, float(error), self.acc)
+        return u
 
     def continuous_tf(self):
         return control.tf([self.kp, self.ki], [1.0, 0.0])
@@ -165,18 +196,16 @@ class PIDController(Controller):
             self.lpf.reset()
 
     def step(self, error: float) -> float:
-        d = error / self.dt_s - self.xd
-        if self.lpf is not None:
-            d = self.lpf.step(d)
-        self.derivative = d
-        u = self._kp * error + self._kd * d + self._kit * (error + self.acc)
-        self.xd = error / self.dt_s
-        self.acc = _accumulate(self.acc, error, self.acc_limit)
-        return self._out(u)
-
-    @property
-    def state(self) -> dict:
-        return {"accumulated_error": self.acc, "differentiated_error": self.derivative}
+        lim = math.inf if self.acc_limit is None else self.acc_limit
+        f = self.lpf
+        c, h = (f.difference_equation, (f.r1, f.r2, f.y1, f.y2)) if f else ((0.0,) * 5, (0.0,) * 4)
+        u, self.acc, self.xd, self.derivative, *h = pid_step(
+            self._kp, self._kit, self._kd, lim, self.fixed_point, self.dt_s, float(error),
+            self.acc, self.xd, f is not None, c, *h,
+        )  # fmt: skip
+        if f is not None:
+            f.r1, f.r2, f.y1, f.y2 = h
+        return u
 
     def continuous_tf(self):
         pid = control.tf([self.kd, self.kp, self.ki], [1.0, 0.0])
@@ -225,16 +254,18 @@ class LeadController(Controller):
         self.reset()
 
     def reset(self) -> None:
-        self._e = [0.0] * len(self._b)
-        self._u = [0.0] * len(self._a)
+        self._hist = (0.0, 0.0, 0.0, 0.0)  # e(k-1), e(k-2), u(k-1), u(k-2)
+
+    @property
+    def difference_equation(self) -> tuple[float, float, float, float, float]:
+        """(b0, b1, b2, a1, a2) of u = b0 e + b1 e1 + b2 e2 - a1 u1 - a2 u2."""
+        b = (list(self._b) + [0.0, 0.0, 0.0])[:3]
+        a = (list(self._a) + [0.0, 0.0])[:2]
+        return (*b, *a)
 
     def step(self, error: float) -> float:
-        self._e = [error] + self._e[:-1]
-        u = sum(b * e for b, e in zip(self._b, self._e, strict=True)) - sum(
-            a * v for a, v in zip(self._a, self._u, strict=True)
-        )
-        u = self._out(u)
-        self._u = [u] + self._u[:-1]
+        u, *h = lead_step(*self.difference_equation, self.fixed_point, float(error), *self._hist)
+        self._hist = tuple(h)
         return u
 
     def continuous_tf(self):
@@ -266,12 +297,7 @@ class ControllerChain(Controller):
 
     def step(self, error: float) -> float:
         u = error if self.controller is None else self.controller.step(error)
-        self.pre_filter = u
         return self.filter.step(u)
-
-    @property
-    def state(self) -> dict:
-        return {} if self.controller is None else self.controller.state
 
     def continuous_tf(self):
         f = self.filter.continuous_tf()
@@ -476,3 +502,44 @@ def build_controller(spec: ControllerSpec, dt_s: float = 0.01, *, scale: int = 1
         n1, n2 = spec.notch_poles
         return ControllerChain(c, NotchFilter(spec.notch[0], spec.notch[1], n1, n2, dt_s, **fp))
     return c
+
+
+#: the kernel's controller laws (the notch is a separate stage after any of them)
+LAW_CODES = {"p": 0, "pi": 1, "pid": 2, "lead": 3, "none": 4}
+_COEF = ("b0", "b1", "b2", "a1", "a2")
+
+
+def kernel_columns(spec: ControllerSpec, dt_s: float, scale: int = 100) -> dict[str, float]:
+    """The controller as the kernel's per-row columns (names of :mod:`vsatctl.sim.schema`):
+    ``law`` (:data:`LAW_CODES`), gains, limits and difference-equation coefficients exactly as
+    the controller object computes with them (quantised in fixed point)."""
+    c = build_controller(spec, dt_s, scale=scale)
+    col: dict[str, float] = {"fixed": float(bool(spec.fixed_point)), "acc_limit": math.inf}
+    inner = c
+    if isinstance(c, ControllerChain):
+        col["has_notch"] = 1.0
+        col.update(zip((f"notch_{k}" for k in _COEF), c.filter.difference_equation, strict=True))
+        inner = c.controller
+    if inner is None:
+        col["law"] = LAW_CODES["none"]
+    elif isinstance(inner, LeadController):
+        col["law"] = LAW_CODES["lead"]
+        col.update(zip((f"lead_{k}" for k in _COEF), inner.difference_equation, strict=True))
+    else:
+        col["kp"] = float(inner._kp)
+        if isinstance(inner, PController):
+            col["law"] = LAW_CODES["p"]
+            return col
+        col["kit"] = float(inner._kit)
+        if inner.acc_limit is not None:
+            col["acc_limit"] = float(inner.acc_limit)
+        col["law"] = LAW_CODES["pi"]
+        if isinstance(inner, PIDController):
+            col["law"] = LAW_CODES["pid"]
+            col["kd"] = float(inner._kd)
+            if inner.lpf is not None:
+                col["has_lpf"] = 1.0
+                col.update(
+                    zip((f"lpf_{k}" for k in _COEF), inner.lpf.difference_equation, strict=True)
+                )
+    return col

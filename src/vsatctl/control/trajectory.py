@@ -17,9 +17,48 @@ from typing import Literal
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, is_number
 
 StopRule = Literal["thesis", "exact"]
+#: the kernel's trajectory codes (0: none, the target is the set point)
+TRAJECTORY_CODES = {None: 0, "exact": 1, "thesis": 2}
+
+
+@njit
+def trapezoid_step(position, velocity, done, target, vmax, accel, decel, exact, thesis_stop, dt):
+    """One period of the trapezoid (eqs 4.14-4.15): returns (position, velocity,
+    acceleration, done).  ``exact``: brake within V^2/(2D) (+ half a step); otherwise within
+    the constant ``thesis_stop`` distance."""
+    if done:
+        return position, 0.0, 0.0, True
+    remaining = target - position
+    direction = 1.0 if remaining > 0 else -1.0
+    dist = abs(remaining)
+    speed = velocity * direction  # >= 0 along the move
+    if exact:
+        braking = dist <= speed * speed / (2.0 * decel) + 0.5 * speed * dt
+    else:
+        braking = dist <= thesis_stop
+    if braking:
+        new_speed = max(speed - decel * dt, decel * dt)  # creep the last step in
+        acc = -decel
+    else:
+        new_speed = min(speed + accel * dt, vmax)
+        acc = accel if new_speed > speed else 0.0
+    step = new_speed * dt
+    if step >= dist:
+        return target, 0.0, 0.0, True
+    return position + direction * step, direction * new_speed, direction * acc, False
+
+
+def thesis_stop_bits(spec: TrajectorySpec, start_bits, target_bits):
+    """The thesis rule's stop distance for a move: P_stop, or half the move when it is too
+    short to reach Vmax (scalars or arrays)."""
+    dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
+    full = spec.vmax_bits_s**2 / (2 * spec.accel_bits_s2) + spec.stop_distance_bits
+    out = np.where(dist >= full, spec.stop_distance_bits, dist / 2.0)
+    return float(out) if out.ndim == 0 else out
 
 
 @dataclass(frozen=True)
@@ -86,44 +125,16 @@ class TrapezoidTrajectory:
         self.target = float(target_bits)
         self.velocity = 0.0
         self.acceleration = 0.0
-        self.start = float(start_bits)
-        dist = abs(self.target - self.start)
-        s = self.spec
-        # distance needed to reach Vmax and stop again
-        full = s.vmax_bits_s**2 / (2 * s.accel_bits_s2) + s.stop_distance_bits
-        self._thesis_stop = s.stop_distance_bits if dist >= full else dist / 2.0
-        self.done = dist == 0.0
+        self._thesis_stop = thesis_stop_bits(self.spec, start_bits, target_bits)
+        self.done = abs(self.target - self.position) == 0.0
 
     def step(self) -> float:
         """Advance one period; returns the desired position [BITS]."""
-        if self.done:
-            self.velocity = self.acceleration = 0.0
-            return self.position
-        s, t = self.spec, self.dt_s
-        remaining = self.target - self.position
-        direction = 1.0 if remaining > 0 else -1.0
-        dist = abs(remaining)
-        speed = self.velocity * direction  # >= 0 along the move
-        if s.stop_rule == "exact":
-            braking = dist <= speed * speed / (2.0 * s.decel) + 0.5 * speed * t
-        else:
-            braking = dist <= self._thesis_stop
-        if braking:
-            new_speed = max(speed - s.decel * t, s.decel * t)  # creep the last step in
-            acc = -s.decel
-        else:
-            new_speed = min(speed + s.accel_bits_s2 * t, s.vmax_bits_s)
-            acc = s.accel_bits_s2 if new_speed > speed else 0.0
-        step = new_speed * t
-        if step >= dist:
-            self.position = self.target
-            self.velocity = 0.0
-            self.acceleration = 0.0
-            self.done = True
-            return self.position
-        self.position += direction * step
-        self.velocity = direction * new_speed
-        self.acceleration = direction * acc
+        s = self.spec
+        self.position, self.velocity, self.acceleration, self.done = trapezoid_step(
+            self.position, self.velocity, self.done, self.target, s.vmax_bits_s,
+            s.accel_bits_s2, s.decel, s.stop_rule == "exact", self._thesis_stop, self.dt_s,
+        )  # fmt: skip
         return self.position
 
     def sample(

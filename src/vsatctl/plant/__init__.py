@@ -6,7 +6,8 @@ from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..profile import Profile
 from .actuator import ActuatorPlant
-from .base import PlantModel, Stiction, advance_body
+from .base import PlantModel, Stiction
+from .body import advance_body
 from .disturbances import Disturbances
 from .effects import HardwareEffects
 from .flexible import FlexiblePlant

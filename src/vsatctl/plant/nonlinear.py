@@ -24,7 +24,7 @@ class NonlinearPlant(PlantModel):
     def mass_damping(self, x: float) -> tuple[float, float]:
         p = self.p
         th1, tha = self.pose_angles(x)
-        tb = th1 - self._crank_ref
+        tb = th1 - self.crank_ref_rad
         den = p.crank_m**2 * math.cos(tha + tb)
         m = p.mass_kg + p.antenna_mass_kg * p.antenna_radius_m**2 / den
         b = p.damping_n_s_per_m + p.feedhorn_damping_n_s_per_m() / den

@@ -1,6 +1,7 @@
 """The positioner behind ``vsatctl serve``: both axes of the antenna, advanced in real time.
 
-* **Elevation** is the simulator's closed loop (:class:`vsatctl.sim.engine.ClosedLoop`):
+* **Elevation** is the simulator's closed loop (:class:`vsatctl.sim.engine.ClosedLoop`, the
+  compiled step of :mod:`vsatctl.sim.kernel`):
   controller, trajectory generator, plant and hardware effects exactly as ``vsatctl simulate``
   computes them, one controller period per :meth:`Positioner.step`.  The elevation it reports
   is the linkage's forward kinematics of the plant's stroke, as the simulator's
@@ -24,7 +25,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, make_dataclass
 
 from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
@@ -33,6 +34,7 @@ from ..plant.effects import HardwareEffects
 from ..profile import Profile, load_profile
 from ..sim.engine import LoopSample, Simulator
 from ..sim.scenario import Scenario
+from ..sim.schema import LOG_NAMES, SIGNALS
 from . import rotctld as proto
 
 
@@ -147,35 +149,37 @@ class AzimuthServo:
         self.position_deg, self.velocity_deg_s = p_new, w
 
 
-@dataclass(frozen=True)
-class PositionerState:
-    """A snapshot of both axes (what telemetry logs)."""
+#: the elevation loop's signals in the state (log names of the schema; time is the axes')
+_LOOP_SIGNALS = tuple(c for c in SIGNALS if c.name != "time_s")
 
-    time_s: float
-    azimuth_deg: float
-    elevation_deg: float
-    target_azimuth_deg: float
-    target_elevation_deg: float
-    azimuth_rate_deg_s: float
-    elevation_rate_deg_s: float
-    target_bits: float
-    desired_bits: float
-    position_bits: float
-    velocity_bits_s: float
-    error_bits: float
-    accumulated_error_bits: float
-    u_calculated_bits: float
-    u_bits: float
-    stroke_m: float
-    saturated: bool
-    moving: bool
-    moving_az: bool
-    moving_el: bool
-    stalled: bool
-    speed_pct: int
 
-    def to_dict(self) -> dict:
-        return {k: getattr(self, k) for k in self.__dataclass_fields__}
+def _state_fields():
+    axes = [
+        ("time_s", float),
+        ("azimuth_deg", float),
+        ("elevation_deg", float),
+        ("target_azimuth_deg", float),
+        ("target_elevation_deg", float),
+        ("azimuth_rate_deg_s", float),
+        ("elevation_rate_deg_s", float),
+        ("target_bits", float),
+    ]
+    loop = [(LOG_NAMES[c.name], bool if c.unit == "bool" else float) for c in _LOOP_SIGNALS]
+    flags = [("moving", bool), ("moving_az", bool), ("moving_el", bool), ("speed_pct", int)]
+    return axes + loop + flags
+
+
+PositionerState = make_dataclass(
+    "PositionerState",
+    _state_fields(),
+    frozen=True,
+    namespace={"to_dict": lambda self: {k: getattr(self, k) for k in self.__dataclass_fields__}},
+)
+PositionerState.__module__ = __name__
+PositionerState.__doc__ = (
+    "A snapshot of both axes (what telemetry logs): the axes in degrees and the elevation "
+    "loop's signals (vsatctl.sim.schema.SIGNALS, under their log names)."
+)
 
 
 class Positioner:
@@ -350,6 +354,19 @@ class Positioner:
 
     def state(self) -> PositionerState:
         s, loop = self.last, self.loop
+        live = {"position_bits": loop.position_bits, "velocity_bits_s": loop.velocity_bits_s,
+                "stroke_m": loop.stroke_m}  # fmt: skip
+        sig = {}
+        for c in _LOOP_SIGNALS:
+            if c.name in live:
+                v = live[c.name]
+            elif s is not None:
+                v = getattr(s, c.name)
+            elif c.name == "desired_bits":  # before the first period: at rest where it is
+                v = loop.position_bits
+            else:
+                v = False if c.unit == "bool" else 0.0
+            sig[LOG_NAMES[c.name]] = v
         return PositionerState(
             time_s=self.time_s,
             azimuth_deg=self.azimuth_deg,
@@ -359,19 +376,10 @@ class Positioner:
             azimuth_rate_deg_s=self.azimuth.velocity_deg_s,
             elevation_rate_deg_s=self.elevation_rate_deg_s,
             target_bits=loop.target_bits,
-            desired_bits=s.desired_bits if s else loop.position_bits,
-            position_bits=loop.position_bits,
-            velocity_bits_s=loop.velocity_bits_s,
-            error_bits=s.error_bits if s else 0.0,
-            accumulated_error_bits=s.accumulated_error_bits if s else 0.0,
-            u_calculated_bits=s.u_calculated_bits if s else 0.0,
-            u_bits=s.u_applied_bits if s else 0.0,
-            stroke_m=loop.stroke_m,
-            saturated=bool(s.saturated) if s else False,
+            **sig,
             moving=self.moving,
             moving_az=self.azimuth.moving,
             moving_el=self.moving_el,
-            stalled=bool(s.stalled) if s else False,
             speed_pct=self.speed_pct,
         )
 
@@ -388,9 +396,8 @@ class Positioner:
         bits = float(self.linkage.bits_from_elevation(el))
         if self._el_command == (bits, pct) and self.loop.target_bits == bits:
             return  # the move in progress already goes there at that speed: do not restart it
-        spec = self.trajectory_spec
-        self.loop.trajectory.spec = replace(spec, vmax_bits_s=spec.vmax_bits_s * pct / 100.0)
-        self.loop.command(bits)  # refuses anything outside the operating range
+        vmax = self.trajectory_spec.vmax_bits_s * pct / 100.0
+        self.loop.command(bits, vmax_bits_s=vmax)  # refuses anything outside the range
         self._el_command = (bits, pct)
         self.target_el_deg = float(el)
 

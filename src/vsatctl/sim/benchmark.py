@@ -35,9 +35,10 @@ from ..plant.effects import HardwareEffects
 from ..plant.params import G_M_S2, AxisParams
 from ..profile import Profile, load_profile
 from . import kernel as K
-from .batch import context_for, default_workers, simulate_batch, warm_up
+from .batch import default_workers, simulate_batch, warm_up
 from .montecarlo import KEPT, run_montecarlo
 from .scenario import Scenario
+from .table import context_for
 
 TARGETS = {
     "speedup_vs_python_control": 100.0,  # at least

@@ -37,15 +37,10 @@ from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
 from ..profile import Profile, load_profile, profile_from_dict
 from . import kernel as K
-from .batch import (
-    PARAM_FIELDS,
-    _pack,
-    context_for,
-    default_workers,
-    profile_with,
-    warm_up,
-)
+from .batch import default_workers, set_metric_options, warm_up
 from .scenario import Scenario
+from .schema import METRIC_NAMES, NM, NSIG
+from .table import PARAM_FIELDS, context_for, pack_columns, profile_with
 
 BLOCK = 256  # sampling unit: block b draws from SeedSequence([seed, b])
 DEFAULT_CHUNK = 1024  # scenarios per chunk (a multiple of BLOCK)
@@ -517,8 +512,7 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
     else:
         dur = np.round(move_time_s(job, move, prof) + job.settle_window_s, 2)
         dur = np.clip(dur, ctx.T, 3600.0)
-    table = _pack(
-        ctx,
+    table = pack_columns(
         job.base,
         b - a,
         start_bits=s["start_bits"],
@@ -529,11 +523,14 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
         wind_m_s=s["wind_m_s"],
         gust_m_s=s["gust_m_s"],
         params={k: s[k] for k in SAMPLED_PARAMS},
+        profile=prof,
         check=False,
     )
-    out = np.full((b - a, K.NM), np.nan)
-    K.run_chunk(table.F, table.IC, out, np.zeros((1, 1, 1)), False, job.band_pct, 0.1, 0.9, 2.0)
-    m = {name: out[:, j] for j, name in enumerate(K.METRIC_NAMES)}
+    set_metric_options(table, job.band_pct)
+    out = np.full((b - a, NM), np.nan)
+    n_max = int(table.n_steps.max())
+    K.run_rows(table.F, table.S, table.fext, out, np.zeros((1, NSIG, 1)), n_max, False, True)
+    m = {name: out[:, j] for j, name in enumerate(METRIC_NAMES)}
     band = np.maximum(job.band_pct / 100.0 * np.abs(move), 0.5)
     fails, score = job.specs.evaluate(m, band)
     kept = np.empty((b - a, len(KEPT)))
@@ -565,7 +562,7 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
                 "score": float(score[i]),
                 "failed": [SPEC_NAMES[j] for j in range(4) if fails[i, j]],
                 "params": params,
-                "metrics": {name: float(m[name][i]) for name in K.METRIC_NAMES},
+                "metrics": {name: float(m[name][i]) for name in METRIC_NAMES},
             }
         )
     return ChunkResult(c, a, kept, fails, worst)
@@ -703,6 +700,27 @@ def run_montecarlo(
         raise ConfigError(f"band_pct must be within 0..50 %, got {band_pct!r}")
     if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
         raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
+    for name, value, cls in (
+        ("controller", controller, ControllerSpec),
+        ("effects", effects, HardwareEffects),
+        ("spread", spread, SpreadSpec),
+        ("specs", specs, FailureSpecs),
+        ("profile", profile, Profile),
+    ):
+        if not (value is None and name in ("spread", "specs", "profile")) and not isinstance(
+            value, cls
+        ):
+            raise ConfigError(f"{name} must be a {cls.__name__}, got {value!r}")
+    if trajectory is not None and not isinstance(trajectory, TrajectorySpec):
+        raise ConfigError(
+            f"trajectory must be a TrajectorySpec or None (no trajectory), got {trajectory!r}"
+        )
+    if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool) and chunk_size >= 1):
+        raise ConfigError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    if duration_s is not None and not (_finite(duration_s) and 0 < duration_s <= 3600):
+        raise ConfigError(
+            f"duration_s must be within 0..3600 s (exclusive of 0), got {duration_s!r}"
+        )
     prof = profile or load_profile()
     spread = spread or SpreadSpec()
     specs = specs or FailureSpecs()
@@ -715,8 +733,6 @@ def run_montecarlo(
         plant_dt_s=plant_dt_s,
         disturbances=Disturbances(gust_period_s=gust_period_s),
     )
-    if effects.stall_stop_s is not None and effects.stall_stop_s <= 0:  # pragma: no cover
-        raise ConfigError("stall_stop_s must be > 0")
     chunk = max(BLOCK, -(-int(chunk_size) // BLOCK) * BLOCK)
     resolved = spread.resolve(prof)
     job = MonteCarloJob(

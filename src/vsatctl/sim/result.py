@@ -11,19 +11,10 @@ import numpy as np
 
 from ..errors import ConfigError, is_number
 from .scenario import Scenario
+from .schema import RESULT_SERIES, SIGNAL_NAMES, SIGNAL_UNITS
 
-SERIES = (
-    "time_s",
-    "desired_bits",
-    "position_bits",
-    "elevation_deg",
-    "error_bits",
-    "accumulated_error_bits",
-    "u_calculated_bits",
-    "u_applied_bits",
-    "velocity_bits_s",
-    "feedhorn_deflection_mm",
-)
+#: the time series of a SimResult (and its CSV columns), from the signal schema
+SERIES = RESULT_SERIES
 
 
 @dataclass(frozen=True)
@@ -47,73 +38,20 @@ class StepMetrics:
         return asdict(self)
 
 
-def step_metrics(
-    t,
-    y,
-    start,
-    target,
-    u_calc,
-    u_applied,
-    deflection_mm,
-    *,
-    u_max: float,
-    dt_s: float,
-    band_pct: float = 2.0,
-    rise_limits=(0.1, 0.9),
-    stalled_at_s: float = math.nan,
-    residual_window_s: float = 2.0,
-) -> StepMetrics:
-    """Overshoot, 10-90 % rise, settling within ``band_pct`` of the move, steady-state error,
-    peak inputs, time in saturation, and the residual oscillation: the peak-to-peak position
-    (and the largest feedhorn deflection) over the last ``residual_window_s`` of the run.
-
-    ``band_pct`` and ``rise_limits`` are arguments, not constants (DESIGN: step metrics)."""
+def check_metric_options(band_pct, rise_limits=(0.1, 0.9), residual_window_s=2.0) -> None:
+    """The step-metric settings: the settling band [% of the move], the rise-time fractions
+    and the window of the residual oscillation [s] (DESIGN: step metrics)."""
     if not (is_number(band_pct) and 0 < band_pct <= 50):
         raise ConfigError(f"band_pct must be within 0..50 % (exclusive of 0), got {band_pct!r}")
-    lo_hi = tuple(rise_limits)
+    try:
+        lo_hi = tuple(rise_limits)
+    except TypeError:
+        lo_hi = ()
     if not (len(lo_hi) == 2 and all(is_number(v) for v in lo_hi) and 0 <= lo_hi[0] < lo_hi[1] <= 1):
         raise ConfigError(f"rise_limits must be LO < HI within 0..1, got {rise_limits!r}")
-    t, y = np.asarray(t), np.asarray(y)
-    move = target - start
-    final = float(y[-1])
-    nan = math.nan
-    if move != 0:
-        sgn = 1.0 if move > 0 else -1.0
-        rel = (y - start) * sgn / abs(move)  # 0 at start, 1 at target
-        over = max(0.0, float(np.max(rel)) - 1.0) * 100.0
-        lo, hi = rise_limits
-        i_lo, i_hi = np.argmax(rel >= lo), np.argmax(rel >= hi)
-        rise = float(t[i_hi] - t[i_lo]) if rel[i_hi] >= hi and rel[i_lo] >= lo else nan
-        band = max(band_pct / 100.0 * abs(move), 0.5)
-    else:
-        over, rise, band = nan, nan, 0.5
-    outside = np.abs(y - target) > band
-    if outside[-1]:
-        settle = nan
-    elif not outside.any():
-        settle = 0.0
-    else:
-        last = int(np.flatnonzero(outside)[-1])
-        settle = float(t[last + 1])
-    # residual oscillation: peak-to-peak over the final window (hunting, limit cycles, ringing)
-    i0 = int(np.searchsorted(t, t[-1] - residual_window_s))
-    resid = float(np.ptp(y[i0:]))
-    resid_def = float(np.max(np.abs(np.asarray(deflection_mm)[i0:])))
-    u_calc = np.asarray(u_calc)
-    return StepMetrics(
-        overshoot_pct=over,
-        rise_time_s=rise,
-        settling_time_s=settle,
-        steady_state_error_bits=float(target - final),
-        final_bits=final,
-        peak_u_bits=float(np.max(np.abs(u_calc))),
-        peak_u_applied_bits=float(np.max(np.abs(u_applied))),
-        saturated_s=float(np.count_nonzero(np.abs(u_calc) > u_max) * dt_s),
-        residual_oscillation_bits=resid,
-        residual_deflection_mm=resid_def,
-        settling_band_pct=band_pct,
-        stalled_at_s=stalled_at_s,
-    )
+    w = residual_window_s
+    if not (is_number(w) and 0 <= w <= 3600):
+        raise ConfigError(f"residual_window_s must be within 0..3600 s, got {w!r}")
 
 
 @dataclass(frozen=True)
@@ -133,6 +71,27 @@ class SimResult:
     feedhorn_deflection_mm: np.ndarray
     metrics: StepMetrics
     profile_name: str = ""
+    stroke_m: np.ndarray | None = None
+
+    @classmethod
+    def from_signals(
+        cls, scenario: Scenario, sig: np.ndarray, metrics: StepMetrics, linkage
+    ) -> SimResult:
+        """A result from the kernel's signals (rows of schema.SIGNALS x samples); the
+        elevation is the forward kinematics of the stroke."""
+        s = {name: sig[j] for j, name in enumerate(SIGNAL_NAMES)}
+        lk = linkage
+        el = lk.elevation_deg(
+            np.clip(s["stroke_m"], *lk.mechanical_stroke_range_m), limits="mechanical"
+        )
+        cols = {k: np.array(s[k]) for k in RESULT_SERIES if k != "elevation_deg"}
+        return cls(
+            scenario=scenario,
+            elevation_deg=np.asarray(el, float),
+            metrics=metrics,
+            profile_name=lk.profile.name,
+            **cols,
+        )
 
     def recovery_time_s(self, band_bits: float = 1.0) -> float:
         """Time from which |error| stays within ``band_bits`` to the end of the run (0 if it
@@ -145,7 +104,19 @@ class SimResult:
         return float(self.time_s[last + 1]) if last + 1 < self.time_s.size else math.nan
 
     def series(self) -> dict[str, np.ndarray]:
-        return {k: getattr(self, k) for k in SERIES}
+        return {k: getattr(self, k) for k in SERIES if getattr(self, k) is not None}
+
+    def to_dict(self) -> dict:
+        """JSON-ready: the scenario, the metrics (NaN: null) and every series as a list."""
+        m = {k: (None if isinstance(v, float) and v != v else v)
+             for k, v in self.metrics.to_dict().items()}  # fmt: skip
+        return {
+            "scenario": self.scenario.to_dict(),
+            "profile": self.profile_name,
+            "metrics": m,
+            "units": {k: SIGNAL_UNITS[k] for k in self.series()},
+            "series": {k: v.tolist() for k, v in self.series().items()},
+        }
 
     def summary(self) -> dict:
         """The metrics plus the move, for tables and ``--json``."""
@@ -164,7 +135,7 @@ class SimResult:
         cols = self.series()
         with path.open("w", newline="") as fh:
             w = csv.writer(fh)
-            w.writerow(SERIES)
-            for row in zip(*(cols[c] for c in SERIES), strict=True):
+            w.writerow(list(cols))
+            for row in zip(*cols.values(), strict=True):
                 w.writerow([f"{v:.6g}" for v in row])
         return path

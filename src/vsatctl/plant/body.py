@@ -1,0 +1,181 @@
+"""The plant's scalar blocks of the closed-loop step, compiled once (numba) and used by every
+simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the daemon).
+
+* :func:`advance_body` - the actuator body M v' + B v = F with stiction, integrated exactly;
+* :func:`pose` - crank angle theta1 and coupler angle thetaA at a stroke (the linkage);
+* :func:`nonlinear_mass_damping` - the stroke-dependent mass and damping of eq. 3.18;
+* :func:`linkage_force` - gravity, added load and wind resolved on the actuator;
+* :func:`feedhorn_substep` - one plant step of the flexible feedhorn;
+* :func:`oscillator_transition` - its exact transition matrix (computed once per run).
+
+Forces are frozen over a step; the body's motion is the exponential solution, including the
+instant a moving actuator stops.  Every function takes and returns plain floats.
+"""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+
+G_M_S2 = 9.81
+HALF_PI = math.pi / 2
+
+#: gravity modes (HardwareEffects.gravity) as the kernel's integer codes
+GRAVITY_CODES = {"off": 0, "constant": 1, "linkage": 2}
+
+
+@njit
+def advance_body(x, v, mass, damping, force, dt, bu, bd, cu, visc, cd, sticky, decay_dt):
+    """Advance position ``x`` [m] and velocity ``v`` [m/s] over ``dt`` with frozen ``force``.
+
+    ``force`` is every force on the body except damping and friction.  Friction: a stopped
+    body stays stopped while ``bd <= force <= bu`` (breakaway down/up [N]) if ``sticky``; a
+    moving one feels the kinetic friction ``cu`` (moving up) or ``cd`` (down) [N] and the
+    viscous term ``visc`` [N s/m], and stops exactly when its velocity reaches zero.
+    ``decay_dt`` = exp(-(damping + visc) / mass * dt), the same for every step of a period.
+    """
+    b = damping + visc
+    rate = b / mass
+    t_left = dt
+    for _ in range(4):  # at most: move, stop, break away the other way, move
+        if v == 0.0:
+            if sticky and bd <= force <= bu:
+                return x, 0.0
+            if force == 0.0:
+                return x, 0.0
+            sgn = 1.0 if force > 0.0 else -1.0
+            if (force - sgn * (cu if sgn > 0 else cd)) * sgn <= 0.0:
+                return x, 0.0  # drive does not exceed kinetic friction: stays put
+        else:
+            sgn = 1.0 if v > 0.0 else -1.0
+        f_net = force - sgn * (cu if sgn > 0 else cd)
+        v_inf = f_net / b
+        decay = decay_dt if t_left == dt else math.exp(-rate * t_left)
+        v_end = v_inf + (v - v_inf) * decay
+        if v_end * sgn >= 0.0 or not sticky:
+            x += v_inf * t_left + (v - v_inf) * (1.0 - decay) / rate
+            return x, v_end
+        # velocity reaches zero inside the step: stop there, then re-check stiction
+        t_zero = -math.log(v_inf / (v_inf - v)) / rate
+        x += v_inf * t_zero + (v - v_inf) * (1.0 - math.exp(-rate * t_zero)) / rate
+        v = 0.0
+        t_left -= t_zero
+        if t_left <= 1e-12:
+            break
+    return x, v
+
+
+@njit
+def end_stops(x, v, x_lo, x_hi):
+    """The mechanical end stops: the body stops at either end of its stroke."""
+    if x < x_lo:
+        return x_lo, max(v, 0.0)
+    if x > x_hi:
+        return x_hi, min(v, 0.0)
+    return x, v
+
+
+@njit
+def pose(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two):
+    """Crank angle theta1 and coupler angle thetaA [rad] at stroke ``x`` [m].
+
+    ``chassis`` LR, ``r2`` = C1^2 + C2^2, ``crank`` L1, ``crank2`` L1^2, ``sqrt_r2``,
+    ``atan_c`` = atan2(C2, C1).  ``two`` is the exponent 2.0 passed as data, so that the one
+    run-time square stays a libm ``pow`` as CPython computes ``x ** 2`` (a constant exponent
+    would compile to ``x * x``, which differs in the last bit).
+    """
+    s = chassis + x
+    c = (r2 + crank2 - s**two) / (2.0 * crank)
+    arg = c / sqrt_r2
+    arg = max(-1.0, min(1.0, arg))
+    th1 = atan_c + math.acos(arg)
+    tha = math.atan2(c2 - crank * math.sin(th1), c1 - crank * math.cos(th1))
+    return th1, tha
+
+
+@njit
+def nonlinear_mass_damping(c_ab, crank2, jeq, beq, ma_ra2, ba_rest):
+    """Effective mass and damping of eq. 3.18 on the actuator, given cos(thetaA + thetaB)."""
+    den = crank2 * c_ab
+    return jeq + ma_ra2 / den, beq + ba_rest / den
+
+
+@njit
+def linkage_force(
+    gravity, linearized, x, th1, tha, c_ab, load_kg, lever_m, wind_n, g_const, k3, xm0,
+    grav_lever, crank, crank_ref, point_angle, crank_refl,
+):  # fmt: skip
+    """Gravity (``gravity`` 0 off, 1 constant ``g_const``, 2 through the linkage), an added
+    load at ``lever_m`` and the wind force on the actuator [N].  ``c_ab`` is cos(thetaA +
+    thetaB) when the caller has it (NaN: computed here); ``linearized``: gravity is the
+    linearised stiffness -K3 (x - x_m0)."""
+    fe = g_const if gravity == 1 else 0.0
+    if gravity == 2:
+        if linearized:
+            fe = -k3 * (x - xm0)
+        else:
+            tb = th1 - crank_ref
+            if c_ab != c_ab:
+                c_ab = math.cos(tha + tb)
+            fe = -grav_lever * G_M_S2 * math.sin(tb) / (crank * c_ab)
+    if load_kg:
+        elev = th1 + point_angle + crank_refl - math.pi
+        fe += load_kg * G_M_S2 * lever_m * math.cos(elev) / (crank * math.sin(th1 - tha))
+    if wind_n:
+        fe += wind_n * math.cos(HALF_PI - th1 - tha)
+    return fe
+
+
+@njit
+def wind_speed(t, wind, gust, gust_period):
+    """V(t) = wind + gust sin(2 pi t / period) [m/s]."""
+    if gust == 0:
+        return wind
+    return wind + gust * math.sin(2 * math.pi * t / gust_period)
+
+
+@njit
+def feedhorn_substep(
+    x, v, q, qd, mass, damping, force, h, bu, bd, cu, visc, cd, sticky, decay_h,
+    ka, ba_motion, ba_rest, wn2, phi_m, phi_r,
+):  # fmt: skip
+    """One plant step of the flexible feedhorn: the body under the applied force plus the
+    feedhorn's pull Ka q + Ba q', then q'' + 2 zeta wn q' + wn^2 q = -x'' exactly for the
+    step's mean acceleration (``phi_m``/``phi_r``: transitions in motion/at rest)."""
+    moving = v != 0.0
+    ba = ba_motion if moving else ba_rest
+    p = phi_m if moving else phi_r
+    coupling = ka * q + ba * qd
+    v0 = v
+    x, v = advance_body(x, v, mass, damping, force + coupling, h, bu, bd, cu, visc, cd, sticky,
+                        decay_h)  # fmt: skip
+    accel_b = (v - v0) / h
+    q_eq = -accel_b / wn2
+    dq = q - q_eq
+    q_new = q_eq + p[0] * dq + p[1] * qd
+    qd = p[2] * dq + p[3] * qd
+    return x, v, q_new, qd
+
+
+def oscillator_transition(wn: float, zeta: float, dt: float) -> tuple[float, float, float, float]:
+    """Exact transition matrix (row-major) of q'' + 2 zeta wn q' + wn^2 q = 0 over ``dt``
+    (underdamped)."""
+    wd = wn * math.sqrt(1.0 - zeta * zeta)
+    e = math.exp(-zeta * wn * dt)
+    c, s = math.cos(wd * dt), math.sin(wd * dt)
+    k = zeta * wn / wd
+    return (e * (c + k * s), e * s / wd, -e * wn * wn * s / wd, e * (c - k * s))
+
+
+__all__ = [
+    "GRAVITY_CODES",
+    "advance_body",
+    "end_stops",
+    "feedhorn_substep",
+    "linkage_force",
+    "nonlinear_mass_damping",
+    "oscillator_transition",
+    "pose",
+    "wind_speed",
+]

@@ -1,0 +1,255 @@
+"""The closed-loop step's data, declared once: per-row parameters, per-row state, signals and
+metrics, each a table of (name, unit, meaning).
+
+Everything else is generated from these tables: the kernel's column indices (the
+:class:`~enum.IntEnum` classes :data:`P`, :data:`S`, :data:`SIG`, :data:`M`, which numba
+folds to constants), the time series of :class:`~vsatctl.sim.result.SimResult` and their
+CSV columns, the daemon's state and telemetry fields.  Adding a block to the step means
+adding its parameters to :data:`PARAMS` (and its memory to :data:`STATE`); nothing is
+numbered by hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import IntEnum
+
+
+@dataclass(frozen=True)
+class Column:
+    """One named quantity of the step."""
+
+    name: str
+    unit: str
+    doc: str = ""
+
+
+def _cols(*rows) -> tuple[Column, ...]:
+    return tuple(Column(*r) for r in rows)
+
+
+def _coef(prefix: str, what: str) -> tuple[tuple[str, str, str], ...]:
+    return tuple((f"{prefix}_{k}", "", f"{what} {k}") for k in ("b0", "b1", "b2", "a1", "a2"))
+
+
+#: Per-row parameters (one float column each).  Codes and switches are floats too (exact).
+PARAMS = _cols(
+    # the move and the loop
+    ("start_bits", "BITS", "start position"),
+    ("target_bits", "BITS", "set point (the trajectory's target)"),
+    ("period_s", "s", "controller period T"),
+    ("plant_dt_s", "s", "plant step h = T / n_sub"),
+    ("n_sub", "1", "plant steps per period"),
+    ("n_steps", "1", "periods of the run (samples of the series)"),
+    # controller (control/pid.py: kernel_columns)
+    ("law", "code", "control law (control.pid.LAW_CODES)"),
+    ("fixed", "bool", "firmware fixed point: outputs rounded half away from zero"),
+    ("kp", "1", "proportional gain"),
+    ("kit", "1", "integral gain times T"),
+    ("kd", "s", "derivative gain"),
+    ("acc_limit", "BITS", "accumulated-error limit (inf: none)"),
+    ("has_lpf", "bool", "low-pass on the differentiated error"),
+    *_coef("lpf", "derivative low-pass"),
+    ("has_notch", "bool", "notch on the control input"),
+    *_coef("notch", "notch"),
+    *_coef("lead", "lead difference equation"),
+    # trajectory (control/trajectory.py)
+    ("trajectory", "code", "control.trajectory.TRAJECTORY_CODES"),
+    ("vmax_bits_s", "BITS/s", "trapezoid top speed"),
+    ("accel_bits_s2", "BITS/s^2", "trapezoid acceleration"),
+    ("decel_bits_s2", "BITS/s^2", "trapezoid deceleration"),
+    ("thesis_stop_bits", "BITS", "stop distance of the thesis rule"),
+    # sensor and drive chain
+    ("bits_per_m", "BITS/m", "potentiometer scale"),
+    ("adc_max_bits", "BITS", "ADC full scale"),
+    ("integer_bits", "bool", "round the reading to integer counts"),
+    ("integer_pwm", "bool", "round the input to integer PWM"),
+    ("saturation", "bool", "clip the input to +/- u_max"),
+    ("u_max_bits", "bits", "PWM saturation"),
+    ("delay", "bool", "apply the input one period late"),
+    ("current_limit", "bool", "clip the motor current"),
+    ("i_lim_bits", "bits", "current limit in PWM bits"),
+    ("stall_stop_s", "s", "firmware stall stop (NaN: off)"),
+    ("f_bit_n", "N/bit", "force per PWM bit times the correction gain"),
+    # plant body
+    ("plant", "code", "plant model (PLANT_CODES)"),
+    ("x_lo_m", "m", "lower mechanical end stop"),
+    ("x_hi_m", "m", "upper mechanical end stop"),
+    ("mass0_kg", "kg", "body mass (linearised: K1)"),
+    ("damp0_n_s_per_m", "N s/m", "body damping (linearised: K2)"),
+    ("jeq_kg", "kg", "actuator mass Jeq"),
+    ("beq_n_s_per_m", "N s/m", "actuator damping Beq"),
+    ("st_up_n", "N", "breakaway up"),
+    ("st_down_n", "N", "breakaway down (<= 0)"),
+    ("st_cup_n", "N", "kinetic friction moving up"),
+    ("st_visc_n_s_per_m", "N s/m", "viscous friction"),
+    ("st_cdown_n", "N", "kinetic friction moving down"),
+    ("sticky", "bool", "any friction: a stopped body sticks"),
+    # forces
+    ("gravity", "code", "plant.body.GRAVITY_CODES"),
+    ("x_dep", "bool", "the force depends on the stroke (evaluated once per period)"),
+    ("f_static_n", "N", "constant force when nothing depends on the stroke"),
+    ("g_const_n", "N", "-Jeq g_corr (constant gravity)"),
+    ("ma_ra2", "kg m^2", "Ma Ra^2"),
+    ("ba_rest", "N s/m", "feedhorn damper at rest"),
+    ("ba_motion", "N s/m", "feedhorn damper in motion"),
+    ("grav_lever", "kg m", "Mm L1 - Ma Ra"),
+    ("k3_n_per_m", "N/m", "linearised stiffness K3"),
+    ("xm0_m", "m", "lumped-mass stroke"),
+    ("load_kg", "kg", "added load"),
+    ("lever_m", "m", "lever of the load"),
+    ("wind_on", "bool", "wind or gust"),
+    ("wind_m_s", "m/s", "mean wind"),
+    ("gust_m_s", "m/s", "gust amplitude"),
+    ("gust_period_s", "s", "gust period"),
+    ("wind_coef", "kg/m", "c_d A_F rho"),
+    ("onset_s", "s", "load and wind act from here on"),
+    ("fext_len", "1", "periods of the external force series (0: none)"),
+    ("fext_off", "1", "its offset in the force buffer"),
+    # pose (linkage)
+    ("c1_m", "m", "C1"),
+    ("c2_m", "m", "C2"),
+    ("crank_m", "m", "L1"),
+    ("crank2_m2", "m^2", "L1^2"),
+    ("chassis_m", "m", "LR"),
+    ("r2_m2", "m^2", "C1^2 + C2^2"),
+    ("sqrt_r2_m", "m", "its square root"),
+    ("atan_c", "rad", "atan2(C2, C1)"),
+    ("point_angle", "rad", "thetaP"),
+    ("crank_refl", "rad", "crank-reflector angle"),
+    ("crank_ref", "rad", "crank angle at the lumped-mass stroke"),
+    ("two", "1", "the exponent 2.0 (see plant.body.pose)"),
+    # flexible feedhorn
+    ("ka_n_per_m", "N/m", "feedhorn spring"),
+    ("wn2", "1/s^2", "feedhorn wn^2"),
+    *((f"phi_m{i}", "", f"oscillator transition in motion [{i}]") for i in range(4)),
+    *((f"phi_r{i}", "", f"oscillator transition at rest [{i}]") for i in range(4)),
+    # metrics
+    ("band_pct", "%", "settling band, percent of the move"),
+    ("rise_lo", "1", "rise time from this fraction of the move"),
+    ("rise_hi", "1", "... to this one"),
+    ("residual_window_s", "s", "window of the residual oscillation"),
+)
+
+#: Per-row state: everything that carries from one period to the next (resumable runs).
+STATE = _cols(
+    ("k", "1", "index of the next period"),
+    ("x", "m", "stroke"),
+    ("v", "m/s", "stroke velocity"),
+    ("q", "m", "feedhorn deflection"),
+    ("qd", "m/s", "its rate"),
+    ("mass", "kg", "body mass now"),
+    ("damping", "N s/m", "body damping now"),
+    ("acc", "BITS", "accumulated error"),
+    ("xd", "BITS/s", "previous error / T (PID)"),
+    ("deriv", "BITS/s", "differentiated error after the low-pass"),
+    ("lpf_r1", "", ""), ("lpf_r2", "", ""), ("lpf_y1", "", ""), ("lpf_y2", "", ""),
+    ("notch_r1", "", ""), ("notch_r2", "", ""), ("notch_y1", "", ""), ("notch_y2", "", ""),
+    ("lead_e1", "", ""), ("lead_e2", "", ""), ("lead_u1", "", ""), ("lead_u2", "", ""),
+    ("u_prev", "bits", "the input of the previous period (delay)"),
+    ("last_meas", "BITS", "reading when it last changed (NaN: none since the command)"),
+    ("last_change_s", "s", "time of that change"),
+    ("stalled_at_s", "s", "when the stall stop fired (NaN: not)"),
+    ("traj_pos", "BITS", "trajectory position"),
+    ("traj_vel", "BITS/s", "trajectory velocity"),
+    ("traj_acc", "BITS/s^2", "trajectory acceleration"),
+    ("traj_done", "bool", "trajectory finished"),
+    ("pose_x", "m", "stroke of the cached pose (NaN: none)"),
+    ("pose_th1", "rad", "cached crank angle"),
+    ("pose_tha", "rad", "cached coupler angle"),
+    ("pose_cab", "1", "cached cos(thetaA + thetaB)"),
+    # metric accumulators (sim.result.step_metrics on line)
+    ("m_rel_max", "1", ""), ("m_i_lo", "1", ""), ("m_i_hi", "1", ""), ("m_rel0", "1", ""),
+    ("m_last_out", "1", ""), ("m_out_last", "1", ""), ("m_y_min", "BITS", ""),
+    ("m_y_max", "BITS", ""), ("m_def_max", "mm", ""), ("m_peak_u", "bits", ""),
+    ("m_peak_ua", "bits", ""), ("m_n_sat", "1", ""), ("m_y", "BITS", ""),
+)  # fmt: skip
+#: the state columns that decide the future (a fixed point: these repeat exactly)
+_LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
+DYNAMIC_STATE = tuple(c.name for c in STATE[1 : _LAST_DYNAMIC + 1])
+
+#: The signals of one controller period (SimResult's series and the daemon's state).
+SIGNALS = _cols(
+    ("time_s", "s", "time of the period"),
+    ("desired_bits", "BITS", "set point from the trajectory (or the target)"),
+    ("position_bits", "BITS", "potentiometer reading the controller used"),
+    ("error_bits", "BITS", "desired - position"),
+    ("accumulated_error_bits", "BITS", "integrator state after the period"),
+    ("u_calculated_bits", "bits", "controller output"),
+    ("u_applied_bits", "bits", "PWM input applied to the drive"),
+    ("velocity_bits_s", "BITS/s", "stroke velocity at the start of the period"),
+    ("feedhorn_deflection_mm", "mm", "feedhorn deflection at the end of the period"),
+    ("stroke_m", "m", "stroke at the start of the period"),
+    ("saturated", "bool", "|u_calculated| > u_max"),
+    ("stalled", "bool", "the stall stop zeroes the output"),
+)
+#: SimResult's series: the signals plus the elevation (forward kinematics of the stroke)
+RESULT_SERIES = (
+    "time_s",
+    "desired_bits",
+    "position_bits",
+    "elevation_deg",
+    "error_bits",
+    "accumulated_error_bits",
+    "u_calculated_bits",
+    "u_applied_bits",
+    "velocity_bits_s",
+    "feedhorn_deflection_mm",
+    "stroke_m",
+)
+SIGNAL_UNITS = {c.name: c.unit for c in SIGNALS} | {"elevation_deg": "deg"}
+#: names of signals in logs (the daemon's state and telemetry, the logs ``vsatctl identify``
+#: reads): the applied input is ``u_bits`` there (SPEC 1)
+LOG_NAMES = {c.name: c.name for c in SIGNALS} | {"u_applied_bits": "u_bits"}
+
+#: Step metrics, in the order of StepMetrics (without the band, a run setting).
+METRICS = _cols(
+    ("overshoot_pct", "%", "overshoot"),
+    ("rise_time_s", "s", "rise time"),
+    ("settling_time_s", "s", "settling time"),
+    ("steady_state_error_bits", "BITS", "target - final"),
+    ("final_bits", "BITS", "final reading"),
+    ("peak_u_bits", "bits", "peak controller output"),
+    ("peak_u_applied_bits", "bits", "peak applied input"),
+    ("saturated_s", "s", "time in saturation"),
+    ("residual_oscillation_bits", "BITS", "peak-to-peak over the final window"),
+    ("residual_deflection_mm", "mm", "largest feedhorn deflection over it"),
+    ("stalled_at_s", "s", "when the stall stop fired"),
+)
+
+#: Plant models as the kernel's codes.
+PLANT_CODES = {"actuator": 0, "linearized": 1, "nonlinear": 2, "flexible": 3}
+
+
+def _enum(name: str, cols) -> type[IntEnum]:
+    return IntEnum(name, [c.name.upper() for c in cols], start=0)
+
+
+P = _enum("P", PARAMS)
+S = _enum("S", STATE)
+SIG = _enum("SIG", SIGNALS)
+M = _enum("M", METRICS)
+NP, NS, NSIG, NM = len(PARAMS), len(STATE), len(SIGNALS), len(METRICS)
+PARAM_NAMES = tuple(c.name for c in PARAMS)
+SIGNAL_NAMES = tuple(c.name for c in SIGNALS)
+METRIC_NAMES = tuple(c.name for c in METRICS)
+N_DYNAMIC = len(DYNAMIC_STATE) + 1  # state columns 1..N_DYNAMIC-1
+
+__all__ = [
+    "METRICS",
+    "METRIC_NAMES",
+    "PARAMS",
+    "PARAM_NAMES",
+    "PLANT_CODES",
+    "LOG_NAMES",
+    "RESULT_SERIES",
+    "SIGNALS",
+    "SIGNAL_NAMES",
+    "SIGNAL_UNITS",
+    "STATE",
+    "Column",
+    "M",
+    "P",
+    "S",
+    "SIG",
+]

@@ -1,0 +1,454 @@
+"""Scenarios packed for the kernel: one row of parameters (columns of :mod:`.schema`) per
+scenario, plus the buffer of external force series.
+
+:func:`pack_scenarios` packs a list of :class:`~vsatctl.sim.scenario.Scenario` (each may
+differ in everything); :func:`pack_columns` packs ``n`` variants of one scenario straight from
+columns (start, target, loads, wind, plant parameters) without a Python object per scenario
+(the Monte-Carlo sweep).  Every column is computed with the operations (and in the order) of
+the model it comes from: AxisParams, the stiction of the effects, the plant models, the
+controller objects (``control.pid.kernel_columns``) and the trajectory generator.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..control.pid import kernel_columns
+from ..control.trajectory import TRAJECTORY_CODES, thesis_stop_bits
+from ..errors import ConfigError
+from ..kinematics import ElevationLinkage
+from ..plant import make_plant
+from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition
+from ..plant.params import AxisParams
+from ..profile import Profile, load_profile
+from . import kernel as K
+from .scenario import Scenario
+from .schema import NP, NS, PLANT_CODES, P
+
+SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
+
+#: Plant parameters that may differ per scenario: name -> (profile section, field).
+PARAM_FIELDS: dict[str, tuple[str, str]] = {
+    "moving_mass_kg": ("antenna", "moving_mass_kg"),
+    "antenna_radius_m": ("antenna", "radius_m"),
+    "antenna_mass_kg": ("antenna", "mass_kg"),
+    "coulomb_n": ("friction", "coulomb_n"),
+    "viscous_n_s_per_m": ("friction", "viscous_n_s_per_m"),
+    "deadzone_up_bits": ("friction", "deadzone_up_bits"),
+    "deadzone_down_bits": ("friction", "deadzone_down_bits"),
+    "model_gain_c": ("actuator", "model_gain_c"),
+    "model_pole_a_per_s": ("actuator", "model_pole_a_per_s"),
+}
+
+
+def profile_with(profile: Profile, params: Mapping[str, float] | None) -> Profile:
+    """The profile with some :data:`PARAM_FIELDS` replaced (validated like any profile): a
+    batch scenario with its own plant parameters, as one profile."""
+    if not params:
+        return profile
+    sections: dict[str, dict[str, float]] = {}
+    for name, value in params.items():
+        if name not in PARAM_FIELDS:
+            raise ConfigError(f"unknown plant parameter {name!r}; valid: {', '.join(PARAM_FIELDS)}")
+        sec, fld = PARAM_FIELDS[name]
+        sections.setdefault(sec, {})[fld] = float(value)
+    return profile.replace(**sections)
+
+
+def nominal_params(profile: Profile) -> dict[str, float]:
+    """The profile's values of :data:`PARAM_FIELDS`."""
+    d = profile.to_dict()
+    return {name: float(d[sec][fld]) for name, (sec, fld) in PARAM_FIELDS.items()}
+
+
+def _py_square(values: np.ndarray) -> np.ndarray:
+    """``v ** 2`` as CPython computes it (libm pow, not v * v: they differ in the last bit)."""
+    return np.array([v**2 for v in np.asarray(values, float).tolist()], dtype=float)
+
+
+def n_substeps(plant: str, plant_dt_s: float | None, period_s: float) -> int:
+    """Plant steps per controller period: exact (one) for the actuator and linearised plants,
+    1 ms for the nonlinear and flexible ones, unless ``plant_dt_s`` says otherwise."""
+    if plant_dt_s is not None:
+        return max(1, int(round(period_s / plant_dt_s)))
+    return 1 if plant in ("actuator", "linearized") else int(round(period_s / SUBSTEP_S))
+
+
+class Context:
+    """Per-profile constants (linkage, axis parameters, pose constants, templates)."""
+
+    def __init__(self, profile: Profile):
+        self.profile = profile
+        self.linkage = lk = ElevationLinkage(profile)
+        self.p: AxisParams = AxisParams.from_profile(profile, lk)
+        crank_ref = make_plant("nonlinear", profile, lk).crank_ref_rad
+        g = lk.geometry
+        r2 = g.c1 * g.c1 + g.c2 * g.c2
+        self.pose = {
+            "c1_m": float(g.c1),
+            "c2_m": float(g.c2),
+            "crank_m": float(g.crank_m),
+            "chassis_m": float(g.actuator_chassis_m),
+            "r2_m2": float(r2),
+            "sqrt_r2_m": math.sqrt(r2),
+            "atan_c": math.atan2(g.c2, g.c1),
+            "point_angle": float(g.point_angle_rad),
+            "crank_refl": float(g.crank_reflector_angle_rad),
+            "crank2_m2": g.crank_m**2,
+            "crank_ref": float(crank_ref),
+            "two": 2.0,
+        }
+        d = profile.disturbance
+        self.wind_coef = d.wind_drag_coefficient * d.wind_area_m2 * d.air_density_kg_m3
+        self.levers = {"reflector": d.reflector_load_lever_m, "feedhorn": d.feedhorn_load_lever_m}
+        self.T = profile.controller.period_s
+        self.scale = profile.controller.fixed_point_scale
+        lo, hi = lk.operating_stroke_range_m
+        self.bits_range = (lo * self.p.bits_per_m, hi * self.p.bits_per_m)
+        self.nominal = nominal_params(profile)
+        self.templates: dict[tuple, np.ndarray] = {}
+
+
+_contexts: dict[int, tuple[Profile, Context]] = {}
+_contexts_lock = threading.Lock()
+
+
+def context_for(profile: Profile | None) -> Context:
+    """The (cached) constants of ``profile`` (default: the built-in one)."""
+    key = 0 if profile is None else id(profile)
+    hit = _contexts.get(key)
+    if hit is not None and (profile is None or hit[0] is profile):
+        return hit[1]
+    with _contexts_lock:
+        ctx = Context(profile or load_profile())
+        if len(_contexts) > 32:
+            _contexts.clear()
+        _contexts[key] = (profile, ctx)  # the reference keeps id(profile) unique
+        return ctx
+
+
+@dataclass
+class BatchTable:
+    """Scenarios packed for the kernel: parameter rows ``F`` (n x schema.NP), the buffer of
+    external force samples ``fext`` (one per period, rows point into it by ``fext_off`` and
+    ``fext_len``), and the state rows ``S`` (n x schema.NS) at the start of the runs."""
+
+    F: np.ndarray
+    fext: np.ndarray = field(default_factory=lambda: np.zeros(1))
+    S: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.S is None:
+            self.S = np.zeros((self.F.shape[0], NS))
+            K.init_rows(self.F, self.S)
+
+    def __len__(self) -> int:
+        return self.F.shape[0]
+
+    @property
+    def n_steps(self) -> np.ndarray:
+        return self.F[:, P.N_STEPS].astype(np.int64)
+
+
+def _broadcast(value, n: int) -> np.ndarray:
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        return np.full(n, arr, dtype=float)
+    if arr.shape != (n,):
+        raise ConfigError(f"per-scenario columns must have length {n}, got shape {arr.shape}")
+    return arr
+
+
+def _set(F: np.ndarray, name: str, value) -> None:
+    F[:, P[name.upper()]] = value
+
+
+def pack_columns(
+    base: Scenario,
+    n: int,
+    *,
+    profile: Profile | None = None,
+    start_bits=None,
+    target_bits=None,
+    duration_s=None,
+    load_kg=None,
+    load_at=None,
+    wind_m_s=None,
+    gust_m_s=None,
+    onset_s=None,
+    params: Mapping[str, np.ndarray | float] | None = None,
+    check: bool = True,
+) -> BatchTable:
+    """Pack ``n`` variants of ``base``: each keyword is a scalar or an array of length ``n``
+    replacing that field (``load_at``: "reflector"/"feedhorn" strings); ``params`` replaces
+    :data:`PARAM_FIELDS` of the profile per scenario.  Everything else (controller,
+    trajectory, plant, effects, gust period, plant step, force series) comes from ``base``."""
+    ctx = context_for(profile)
+    dist = base.disturbances
+    start = _broadcast(base.start_bits if start_bits is None else start_bits, n)
+    target = _broadcast(base.target_bits if target_bits is None else target_bits, n)
+    if check:
+        lo, hi = ctx.bits_range
+        for name, arr in (("start_bits", start), ("target_bits", target)):
+            bad = ~((arr >= lo - 1e-9) & (arr <= hi + 1e-9))
+            if bad.any():
+                raise ConfigError(
+                    f"{name} must be within {lo:.1f}..{hi:.1f} BITS (operating range of "
+                    f"profile {ctx.profile.name}), got {arr[bad][0]:g}"
+                )
+    dur = _broadcast(base.duration_s if duration_s is None else duration_s, n)
+    if not np.all(np.isfinite(dur) & (dur > 0) & (dur <= 3600)):
+        raise ConfigError("duration_s must be within 0..3600 s (exclusive of 0)")
+    load = _broadcast(dist.load_kg if load_kg is None else load_kg, n)
+    if load_at is None:
+        lever = np.full(n, ctx.levers[dist.load_at])
+    elif isinstance(load_at, str):
+        lever = np.full(n, ctx.levers[load_at])
+    else:
+        names = np.asarray(load_at)
+        lever = np.where(names == "feedhorn", ctx.levers["feedhorn"], ctx.levers["reflector"])
+    wind = _broadcast(dist.wind_m_s if wind_m_s is None else wind_m_s, n)
+    gust = _broadcast(dist.gust_m_s if gust_m_s is None else gust_m_s, n)
+    onset = _broadcast(dist.onset_s if onset_s is None else onset_s, n)
+    given = {}
+    for name, value in (params or {}).items():
+        if name not in PARAM_FIELDS:
+            raise ConfigError(f"unknown plant parameter {name!r}; valid: {', '.join(PARAM_FIELDS)}")
+        given[name] = _broadcast(value, n)
+    key = (base.controller, base.trajectory, base.plant, base.effects, base.plant_dt_s,
+           dist.gust_period_s)  # fmt: skip
+    F0 = _template(ctx, key)
+    F = np.repeat(F0[None, :], n, axis=0)
+    if given:
+        prm = {k: given.get(k, np.full(n, v)) for k, v in ctx.nominal.items()}
+        _param_columns(ctx, F, base.effects, base.plant, prm)
+    T = ctx.T
+    _set(F, "start_bits", start)
+    _set(F, "target_bits", target)
+    _set(F, "n_steps", [int(round(d / T)) + 1 for d in dur.tolist()])
+    if base.trajectory is not None:
+        _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target))
+    _set(F, "load_kg", load)
+    _set(F, "lever_m", lever)
+    _set(F, "wind_m_s", wind)
+    _set(F, "gust_m_s", gust)
+    _set(F, "onset_s", onset)
+    # what the force depends on
+    grav = F0[P.GRAVITY]
+    wind_on = (wind > 0) | (gust > 0)
+    x_dep = (grav == 2) | (load > 0) | wind_on | (F0[P.PLANT] == PLANT_CODES["nonlinear"])
+    _set(F, "wind_on", wind_on)
+    _set(F, "x_dep", x_dep)
+    _set(F, "f_static_n", np.where(x_dep, 0.0, F0[P.G_CONST_N] if grav == 1 else 0.0))
+    fext = np.zeros(1)
+    if dist.force_n:
+        samples = force_samples(dist, T, F[:, P.N_STEPS].max())
+        fext = samples
+        _set(F, "fext_len", samples.size)
+    return BatchTable(F, fext)
+
+
+def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
+    """The external force series (Disturbances.force_time_s/force_n) at the controller
+    periods k T, k = 0.. (linear interpolation, zero outside), up to the series' end."""
+    t = np.asarray(dist.force_time_s, float)
+    n = int(min(n_max, max(1.0, math.floor(t[-1] / period_s) + 2))) if t[-1] >= 0 else 1
+    tk = np.arange(n) * period_s
+    vals = np.interp(tk, t, np.asarray(dist.force_n, float))
+    return np.where((tk < t[0]) | (tk > t[-1]), 0.0, vals)
+
+
+def _template(ctx: Context, key: tuple) -> np.ndarray:
+    """The columns one configuration (controller, trajectory, plant, effects, plant step, gust
+    period) fixes, with the profile's plant parameters; cached per profile context."""
+    hit = ctx.templates.get(key)
+    if hit is not None:
+        return hit
+    controller, tr, plant, fx, plant_dt_s, gust_period_s = key
+    p, T = ctx.p, ctx.T
+    F = np.zeros((1, NP))
+    for name, v in kernel_columns(controller, T, ctx.scale).items():
+        _set(F, name, v)
+    for name, v in ctx.pose.items():
+        _set(F, name, v)
+    n_sub = n_substeps(plant, plant_dt_s, T)
+    h = T / n_sub
+    cols = {
+        "period_s": T,
+        "plant_dt_s": h,
+        "n_sub": n_sub,
+        "plant": PLANT_CODES[plant],
+        "trajectory": TRAJECTORY_CODES[None if tr is None else tr.stop_rule],
+        "bits_per_m": p.bits_per_m,
+        "adc_max_bits": p.adc_max_bits,
+        "x_lo_m": p.stroke_min_m,
+        "x_hi_m": p.stroke_max_m,
+        "u_max_bits": p.u_max_bits,
+        "i_lim_bits": p.current_max_a / p.amps_per_bit,
+        "saturation": fx.saturation,
+        "current_limit": fx.current_limit,
+        "integer_pwm": fx.integer_pwm,
+        "integer_bits": fx.integer_bits,
+        "delay": fx.delay,
+        "gravity": GRAVITY_CODES[fx.gravity],
+        "stall_stop_s": math.nan if fx.stall_stop_s is None else fx.stall_stop_s,
+        "xm0_m": p.lumped_mass_stroke_m,
+        "g_const_n": -p.mass_kg * p.gravity_corr_m_s2,
+        "gust_period_s": gust_period_s,
+        "wind_coef": ctx.wind_coef,
+        "band_pct": 2.0,
+        "rise_lo": 0.1,
+        "rise_hi": 0.9,
+        "residual_window_s": 2.0,
+    }
+    if tr is not None:
+        cols |= {"vmax_bits_s": tr.vmax_bits_s, "accel_bits_s2": tr.accel_bits_s2,
+                 "decel_bits_s2": tr.decel}  # fmt: skip
+    wn = p.feedhorn_wn_rad_s
+    for tag, zeta in (("m", p.feedhorn_zeta_motion), ("r", p.feedhorn_zeta)):
+        for i, v in enumerate(oscillator_transition(wn, zeta, h)):
+            cols[f"phi_{tag}{i}"] = v
+    cols["wn2"] = wn * wn
+    for name, v in cols.items():
+        _set(F, name, v)
+    _param_columns(ctx, F, fx, plant, {k: np.full(1, v) for k, v in ctx.nominal.items()})
+    out = F[0].copy()
+    if len(ctx.templates) > 256:
+        ctx.templates.clear()
+    ctx.templates[key] = out
+    return out
+
+
+def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
+    """The columns that follow from the plant parameters (:data:`PARAM_FIELDS`), computed
+    with the operations of AxisParams, the effects' stiction and the plant models."""
+    p = ctx.p
+    n = F.shape[0]
+    # actuator (AxisParams.from_profile)
+    jeq = p.mass_kg
+    ca = prm["model_gain_c"] * prm["model_pole_a_per_s"]
+    npb = ca * jeq / p.bits_per_m
+    beq = prm["model_pole_a_per_s"] * jeq
+    f_bit = npb * fx.correction
+    _set(F, "f_bit_n", f_bit)
+    _set(F, "jeq_kg", jeq)
+    _set(F, "beq_n_s_per_m", beq)
+    # friction of the actuator body for the effects switched on: the dead zone is the
+    # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
+    coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)
+    viscous = prm["viscous_n_s_per_m"] if fx.friction else np.zeros(n)
+    if fx.deadzone:
+        up = prm["deadzone_up_bits"] * f_bit
+        down = prm["deadzone_down_bits"] * f_bit
+        cup = np.where(up >= coulomb, up, coulomb)
+        cdown = np.where(-down >= coulomb, -down, coulomb)
+        sticky = (up > 0) | (down < 0) | (cup > 0) | (cdown != 0)
+    else:
+        up, down, cup, cdown = coulomb, -coulomb, coulomb, coulomb
+        sticky = (up > 0) | (down < 0) | (cup > 0)
+    for name, v in (
+        ("st_up_n", up),
+        ("st_down_n", down),
+        ("st_cup_n", cup),
+        ("st_visc_n_s_per_m", viscous),
+        ("st_cdown_n", cdown),
+        ("sticky", sticky),
+    ):
+        _set(F, name, v)  # fmt: skip
+    # antenna (Mm, Ra, Ma): nonlinear mass, gravity lever, linearised K1..K3, feedhorn
+    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
+    ra2 = _py_square(ra)
+    wn = p.feedhorn_wn_rad_s
+    ba_rest = 2.0 * p.feedhorn_zeta * wn * ma
+    _set(F, "ma_ra2", ma * ra2)
+    _set(F, "ba_rest", ba_rest)
+    _set(F, "ba_motion", 2.0 * p.feedhorn_zeta_motion * wn * ma)
+    _set(F, "grav_lever", mm * p.crank_m - ma * ra)
+    g = ctx.linkage.geometry
+    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
+    kk = 1.0 / (a1 * p.crank_m**2)
+    _set(F, "k3_n_per_m", G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra)
+    if plant == "linearized":
+        _set(F, "mass0_kg", jeq + kk * ma * ra2)
+        _set(F, "damp0_n_s_per_m", beq + kk * ba_rest)
+    else:
+        _set(F, "mass0_kg", jeq)
+        _set(F, "damp0_n_s_per_m", beq)
+    _set(F, "ka_n_per_m", ma * wn**2)
+
+
+def pack_scenarios(
+    scenarios: Sequence[Scenario],
+    profile: Profile | None = None,
+    params: Sequence[Mapping[str, float] | None] | None = None,
+) -> BatchTable:
+    """Pack a list of scenarios (each may differ in every field); ``params[i]`` replaces
+    :data:`PARAM_FIELDS` for scenario ``i``."""
+    ctx = context_for(profile)
+    n = len(scenarios)
+    if params is not None and len(params) != n:
+        raise ConfigError(f"params must have one entry per scenario ({n}), got {len(params)}")
+    F = np.zeros((n, NP))
+    # scenarios that differ only in the move, loads, wind and plant parameters pack together
+    groups: dict[tuple, list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        sc.check_range(ctx.linkage)
+        prm = (params[i] if params is not None else None) or {}
+        unknown = set(prm) - set(PARAM_FIELDS)
+        if unknown:
+            raise ConfigError(
+                f"unknown plant parameter(s) {', '.join(sorted(unknown))}; "
+                f"valid: {', '.join(PARAM_FIELDS)}"
+            )
+        d = sc.disturbances
+        key = (sc.controller, sc.trajectory, sc.plant, sc.effects, sc.plant_dt_s,
+               d.gust_period_s, (d.force_time_s, d.force_n) if d.force_n else None)  # fmt: skip
+        groups.setdefault(key, []).append(i)
+    buffers, offset = [np.zeros(1)], 1
+    for idx in groups.values():
+        scs = [scenarios[i] for i in idx]
+        cols: dict[str, list] = {}
+        given = [params[i] or {} for i in idx] if params is not None else []
+        for name in {k for g in given for k in g}:
+            cols[name] = [float(g.get(name, ctx.nominal[name])) for g in given]
+        t = pack_columns(
+            scs[0],
+            len(idx),
+            profile=ctx.profile if profile is not None else None,
+            start_bits=[s.start_bits for s in scs],
+            target_bits=[s.target_bits for s in scs],
+            duration_s=[s.duration_s for s in scs],
+            load_kg=[s.disturbances.load_kg for s in scs],
+            load_at=[s.disturbances.load_at for s in scs],
+            wind_m_s=[s.disturbances.wind_m_s for s in scs],
+            gust_m_s=[s.disturbances.gust_m_s for s in scs],
+            onset_s=[s.disturbances.onset_s for s in scs],
+            params=cols,
+            check=False,
+        )
+        if t.F[0, P.FEXT_LEN] > 0:
+            t.F[:, P.FEXT_OFF] = offset
+            buffers.append(t.fext)
+            offset += t.fext.size
+        F[idx] = t.F
+    return BatchTable(F, np.concatenate(buffers))
+
+
+__all__ = [
+    "PARAM_FIELDS",
+    "SUBSTEP_S",
+    "BatchTable",
+    "Context",
+    "context_for",
+    "force_samples",
+    "n_substeps",
+    "nominal_params",
+    "pack_columns",
+    "pack_scenarios",
+    "profile_with",
+]

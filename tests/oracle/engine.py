@@ -1,0 +1,339 @@
+"""The closed-loop simulator of one move (SPEC 5-7, 10).
+
+Each controller period T: read the potentiometer (rounded to integer BITS), take the next
+desired position from the trajectory generator (or the target), compute the controller output,
+round to integer PWM and saturate, apply it (optionally one period late) through the current
+limit and the feed-forward correction gain, and advance the plant over T under the frozen
+forces: the exact solution for the actuator and linearised plants, 1 ms sub-steps for the
+nonlinear and flexible ones.  Stiction, friction and the end stops act inside the plant step;
+the actuator never passes its mechanical end (the lock is beyond it).
+
+:class:`ClosedLoop` is that loop advanced one period at a time (the positioner daemon drives
+it in real time); :meth:`Simulator.run` runs a whole :class:`Scenario` with it.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from vsatctl.kinematics import ElevationLinkage
+from vsatctl.plant.params import wind_force_n
+from vsatctl.profile import Profile, load_profile
+from vsatctl.sim.result import SimResult
+from vsatctl.sim.scenario import Scenario
+
+from .base import Stiction
+from .pid import build_controller
+from .plants import make_plant
+from .result import step_metrics
+from .trajectory import TrapezoidTrajectory
+
+SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
+
+
+def stiction_for(p, fx) -> Stiction:
+    """Friction of the actuator body for the effects switched on.
+
+    The dead zone (+30 / -15 bits, the input at which an uncompensated P loop stalls) is the
+    friction band of the actuator: a stopped actuator breaks away outside it, and a moving one
+    feels at least that friction in its direction (this is what makes it stall there); with the
+    friction effect the coulomb force (eq. 3.25) is the floor and the viscous term adds.  Without
+    the dead zone the coulomb force is a symmetric stiction.  In PWM bits times the applied
+    force per bit (so the correction gain scales it like the drive).
+    """
+    f_bit = p.newtons_per_bit * fx.correction
+    coulomb = p.coulomb_n if fx.friction else 0.0
+    viscous = p.viscous_n_s_per_m if fx.friction else 0.0
+    if fx.deadzone:
+        up, down = p.deadzone_up_bits * f_bit, p.deadzone_down_bits * f_bit
+        return Stiction(up, down, max(up, coulomb), viscous, max(-down, coulomb))
+    return Stiction(coulomb, -coulomb, coulomb, viscous)
+
+
+@dataclass(frozen=True)
+class LoopSample:
+    """One controller period of the closed loop."""
+
+    time_s: float
+    desired_bits: float
+    position_bits: float  # the potentiometer reading the controller used
+    error_bits: float
+    accumulated_error_bits: float
+    u_calculated_bits: float
+    u_applied_bits: float
+    velocity_bits_s: float
+    feedhorn_deflection_mm: float
+    stroke_m: float
+    saturated: bool
+    stalled: bool
+
+
+class ClosedLoop:
+    """The elevation axis under closed-loop control, advanced one controller period per
+    :meth:`step`.  Configured like a :class:`Scenario` (its start is the initial position).
+
+    :meth:`command` starts a new move from where the axis is (the controller is reset, as the
+    firmware starts a new control task); :meth:`stop` decelerates to rest with the trajectory's
+    deceleration; :meth:`hold` keeps the current position.
+    """
+
+    def __init__(self, sim: Simulator, scenario: Scenario):
+        sc = scenario
+        sc.check_range(sim.linkage)
+        self.sim, self.scenario = sim, sc
+        prof = sim.profile
+        self.plant = sim.plant(sc.plant)
+        p = self.plant.p
+        self.p = p
+        self.T = prof.controller.period_s
+        if sc.plant_dt_s is not None:
+            self.n_sub = max(1, int(round(self.T / sc.plant_dt_s)))
+        else:
+            self.n_sub = (
+                1 if sc.plant in ("actuator", "linearized") else int(round(self.T / SUBSTEP_S))
+            )
+        self.h = self.T / self.n_sub
+        self.controller = build_controller(
+            sc.controller, self.T, scale=prof.controller.fixed_point_scale
+        )
+        self.controller.reset()
+        self.trajectory = TrapezoidTrajectory(sc.trajectory, self.T) if sc.trajectory else None
+        fx, dist = sc.effects, sc.disturbances
+        self.fx, self.dist = fx, dist
+        self.f_bit = p.newtons_per_bit * fx.correction
+        self.stiction = stiction_for(p, fx)
+        self.i_lim_bits = p.current_max_a / p.amps_per_bit
+        self.lever = (
+            prof.disturbance.reflector_load_lever_m
+            if dist.load_at == "reflector"
+            else prof.disturbance.feedhorn_load_lever_m
+        )
+        self.wind_on = dist.wind_m_s > 0 or dist.gust_m_s > 0
+        self.x_dependent = (
+            fx.gravity == "linkage" or dist.load_kg > 0 or self.wind_on or sc.plant == "nonlinear"
+        )
+        self.variable_mass = sc.plant == "nonlinear"
+        self.state = self.plant.initial_state(sc.start_bits / p.bits_per_m)
+        self.mass, self.damping = self.plant.mass_damping(self.state[0])
+        self.f_static = (
+            0.0 if self.x_dependent else self.plant.gravity_force_n(self.state[0], fx.gravity)
+        )
+        self.k = 0
+        self.u_prev = 0.0
+        self.target_bits = float(sc.target_bits)
+        self._last_meas = None
+        self._last_change_t = 0.0
+        self.stalled_at_s = math.nan
+        self._holding = False
+        if self.trajectory is not None:
+            self.trajectory.reset(sc.start_bits, sc.target_bits)
+
+    # --- commands ----------------------------------------------------------------------------
+    @property
+    def time_s(self) -> float:
+        return self.k * self.T
+
+    @property
+    def stroke_m(self) -> float:
+        return self.state[0]
+
+    @property
+    def position_bits(self) -> float:
+        """The potentiometer reading now (rounded if the integer-BITS effect is on)."""
+        meas = self.state[0] * self.p.bits_per_m
+        if self.fx.integer_bits:
+            meas = float(min(max(round(meas), 0.0), self.p.adc_max_bits))
+        return meas
+
+    @property
+    def velocity_bits_s(self) -> float:
+        return self.state[1] * self.p.bits_per_m
+
+    @property
+    def moving(self) -> bool:
+        return self.state[1] != 0.0 or (self.trajectory is not None and not self.trajectory.done)
+
+    def command(self, target_bits: float) -> None:
+        """Start a move to ``target_bits`` (within the operating range) from the current state."""
+        self.scenario.replace(target_bits=target_bits).check_range(self.sim.linkage)
+        self.target_bits = float(target_bits)
+        self.controller.reset()
+        self.stalled_at_s = math.nan
+        self._last_meas, self._last_change_t = None, self.time_s
+        self._holding = False
+        if self.trajectory is not None:
+            self.trajectory.reset(self.position_bits, self.target_bits)
+
+    def stop(self) -> float:
+        """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
+        lo, hi = (s * self.p.bits_per_m for s in self.sim.linkage.operating_stroke_range_m)
+        if self.trajectory is not None and not self.trajectory.done:
+            tr = self.trajectory
+            v = tr.velocity
+            d = tr.spec.decel
+            stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
+            stop_at = min(max(stop_at, lo), hi)
+            tr.target = stop_at
+            self.target_bits = stop_at
+            return stop_at
+        here = min(max(self.position_bits, lo), hi)
+        self.command(here)
+        return here
+
+    # --- one period --------------------------------------------------------------------------
+    def step(self) -> LoopSample:
+        fx, dist, p, plant, st = self.fx, self.dist, self.p, self.plant, self.stiction
+        t = self.k * self.T
+        state = self.state
+        x = state[0]
+        meas = x * p.bits_per_m
+        if fx.integer_bits:
+            meas = float(min(max(round(meas), 0.0), p.adc_max_bits))
+        desired = self.trajectory.step() if self.trajectory is not None else self.target_bits
+        e = desired - meas
+        u_calc = self.controller.step(e)
+        # firmware stall stop: no movement for stall_stop_s while off target -> output zero
+        stall_s = fx.stall_stop_s
+        if meas != self._last_meas:
+            self._last_meas, self._last_change_t = meas, t
+        elif (
+            stall_s is not None
+            and math.isnan(self.stalled_at_s)
+            and t - self._last_change_t >= stall_s
+            and abs(self.target_bits - meas) >= 1.0
+        ):
+            self.stalled_at_s = t
+        stalled = not math.isnan(self.stalled_at_s)
+        u_out = 0.0 if stalled else u_calc
+        if fx.integer_pwm:
+            u_out = float(round(u_out))
+        u_max = p.u_max_bits
+        if fx.saturation:
+            u_out = u_max if u_out > u_max else (-u_max if u_out < -u_max else u_out)
+        u_apply = self.u_prev if fx.delay else u_out
+        self.u_prev = u_out
+        u_i = u_apply
+        if fx.current_limit:
+            lim = self.i_lim_bits
+            u_i = lim if u_apply > lim else (-lim if u_apply < -lim else u_apply)
+        force = self.f_bit * u_i + self.f_static
+        if self.x_dependent:
+            if self.variable_mass:
+                self.mass, self.damping = plant.mass_damping(x)
+            acting = t >= dist.onset_s
+            wind_n = (
+                wind_force_n(dist.wind_speed_m_s(t), self.sim.profile)
+                if self.wind_on and acting
+                else 0.0
+            )
+            load = dist.load_kg if acting else 0.0
+            force += plant.external_force_n(x, fx.gravity, load, self.lever, wind_n)
+        if dist.force_n:
+            force += dist.external_force_n(t)
+        v_now = state[1]
+        x_lo, x_hi = p.stroke_min_m, p.stroke_max_m
+        for _ in range(self.n_sub):
+            plant.advance(state, force, self.h, st, self.mass, self.damping)
+            if state[0] < x_lo:
+                state[0], state[1] = x_lo, max(state[1], 0.0)
+            elif state[0] > x_hi:
+                state[0], state[1] = x_hi, min(state[1], 0.0)
+        self.k += 1
+        acc = getattr(self.controller, "acc", None)
+        if acc is None:
+            acc = getattr(getattr(self.controller, "controller", None), "acc", 0.0)
+        return LoopSample(
+            t,
+            desired,
+            meas,
+            e,
+            acc,
+            u_calc,
+            u_apply,
+            v_now * p.bits_per_m,
+            plant.deflection_m(state) * 1000.0,
+            x,
+            abs(u_calc) > u_max,
+            stalled,
+        )
+
+
+class Simulator:
+    """Reusable simulator for one profile (caches the linkage and plant models)."""
+
+    def __init__(self, profile: Profile | None = None):
+        self.profile = profile or load_profile()
+        self.linkage = ElevationLinkage(self.profile)
+        self._plants: dict = {}
+
+    def plant(self, kind: str):
+        if kind not in self._plants:
+            self._plants[kind] = make_plant(kind, self.profile, self.linkage)
+        return self._plants[kind]
+
+    def loop(self, scenario: Scenario) -> ClosedLoop:
+        """A :class:`ClosedLoop` to advance by hand (real time, interactive use)."""
+        return ClosedLoop(self, scenario)
+
+    def run(self, scenario: Scenario, *, band_pct: float = 2.0) -> SimResult:
+        """Simulate ``scenario`` for its duration and compute the step metrics."""
+        loop = ClosedLoop(self, scenario)
+        n = int(round(scenario.duration_s / loop.T)) + 1
+        out = np.empty((10, n))
+        step = loop.step
+        for k in range(n):
+            s = step()
+            out[:, k] = (
+                s.time_s,
+                s.desired_bits,
+                s.position_bits,
+                s.error_bits,
+                s.accumulated_error_bits,
+                s.u_calculated_bits,
+                s.u_applied_bits,
+                s.velocity_bits_s,
+                s.feedhorn_deflection_mm,
+                s.stroke_m,
+            )
+        lk = self.linkage
+        el = lk.elevation_deg(np.clip(out[9], *lk.mechanical_stroke_range_m), limits="mechanical")
+        metrics = step_metrics(
+            out[0],
+            out[2],
+            scenario.start_bits,
+            scenario.target_bits,
+            out[5],
+            out[6],
+            out[8],
+            u_max=loop.p.u_max_bits,
+            dt_s=loop.T,
+            band_pct=band_pct,
+            stalled_at_s=loop.stalled_at_s,
+        )
+        return SimResult(
+            scenario=scenario,
+            time_s=out[0],
+            desired_bits=out[1],
+            position_bits=out[2],
+            elevation_deg=el,
+            error_bits=out[3],
+            accumulated_error_bits=out[4],
+            u_calculated_bits=out[5],
+            u_applied_bits=out[6],
+            velocity_bits_s=out[7],
+            feedhorn_deflection_mm=out[8],
+            metrics=metrics,
+            profile_name=self.profile.name,
+            stroke_m=out[9],
+        )
+
+
+def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:
+    """Simulate one move (see :class:`Simulator`)."""
+    return Simulator(profile).run(scenario, **kw)
+
+
+__all__ = ["ClosedLoop", "LoopSample", "Simulator", "simulate", "stiction_for"]
