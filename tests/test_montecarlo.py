@@ -308,3 +308,20 @@ def test_study_file_errors(tmp_path):
     bad.write_text("[spread]\ncoulomb_n = [1]\n")
     with pytest.raises(ConfigError, match="coulomb_n"):
         load_spread_file(bad)
+
+
+@pytest.mark.parametrize(
+    "kw, message",
+    [
+        ({"trajectory": "none"}, "trajectory must be a TrajectorySpec or None"),
+        ({"controller": "pi"}, "controller must be a ControllerSpec"),
+        ({"effects": {"delay": True}}, "effects must be a HardwareEffects"),
+        ({"spread": {"load_kg": 3}}, "spread must be a SpreadSpec"),
+        ({"chunk_size": 0}, "chunk_size must be an integer >= 1"),
+        ({"duration_s": -1.0}, "duration_s must be within"),
+    ],
+)
+def test_wrong_argument_types_are_refused_up_front_not_in_a_worker(kw, message):
+    # issue 18: run_montecarlo(2000, trajectory="none") raised AttributeError in a thread
+    with pytest.raises(ConfigError, match=message):
+        run_montecarlo(2000, **kw)

@@ -69,7 +69,7 @@ class _Biquad:
     def reset(self, value: float = 0.0) -> None:
         """Clear the history (or set it to a steady ``value`` of the input and output)."""
         self.r1 = self.r2 = float(value)
-        self.y1 = self.y2 = float(value) * self.dc_gain()
+        self.y1 = self.y2 = float(value) * self.dc_gain() if value else 0.0
 
     def dc_gain(self) -> float:
         return float(np.sum(self.b) / np.sum(self.a))

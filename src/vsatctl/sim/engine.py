@@ -30,7 +30,7 @@ from .batch import run_table, warm_up
 from .result import SimResult, StepMetrics
 from .scenario import Scenario
 from .schema import METRIC_NAMES, NM, NSIG, SIGNALS, P, S
-from .table import context_for, pack_scenarios
+from .table import context_for, force_samples, pack_scenarios
 
 #: One controller period of the closed loop: a frozen dataclass with one field per signal of
 #: :data:`vsatctl.sim.schema.SIGNALS` (booleans for the flags).
@@ -95,6 +95,9 @@ class ClosedLoop:
         self._F, self._S, self._fext = table.F, table.S, table.fext
         self._f, self._s = self._F[0], self._S[0]
         self._f[P.N_STEPS] = _UNBOUNDED
+        if sc.disturbances.force_n:  # the whole series, not only the scenario's duration
+            self._fext = force_samples(sc.disturbances, self._f[P.PERIOD_S], _UNBOUNDED)
+            self._f[P.FEXT_OFF], self._f[P.FEXT_LEN] = 0, self._fext.size
         self.T = float(self._f[P.PERIOD_S])
         self._spec = sc.trajectory
         self._out = np.zeros((1, NM))

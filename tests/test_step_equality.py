@@ -1,0 +1,183 @@
+"""Issue 12, deliverable 4: the compiled step equals the original object engine (the oracle
+in tests/oracle) bit for bit, over whole runs and over runs driven period by period with
+retargets and stops, on random scenarios covering every controller kind, trajectory, plant,
+hardware effect, disturbance and the firmware's fixed point."""
+
+import math
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from oracle.engine import Simulator as Oracle
+from vsatctl import ElevationLinkage, load_profile
+from vsatctl.control import ControllerSpec, TrajectorySpec
+from vsatctl.plant import Disturbances, HardwareEffects
+from vsatctl.sim import Scenario, Simulator
+from vsatctl.sim.schema import SIGNAL_NAMES
+
+PROFILE = load_profile()
+LK = ElevationLinkage(PROFILE)
+LO, HI = (x * LK.units.bits_per_m for x in LK.operating_stroke_range_m)
+SIM, ORACLE = Simulator(PROFILE), Oracle(PROFILE)
+SERIES = (*SIGNAL_NAMES[1:10], "time_s", "elevation_deg")
+
+
+def _bits(a) -> np.ndarray:
+    """The IEEE bit patterns (so that -0.0 != 0.0 and NaN == NaN of the same payload)."""
+    return np.ascontiguousarray(np.asarray(a, dtype=np.float64)).view(np.int64)
+
+
+def _same(a, b) -> bool:
+    return np.array_equal(_bits(a), _bits(b))
+
+
+gain = st.floats(0.05, 30.0, allow_nan=False)
+small_gain = st.floats(0.0, 10.0, allow_nan=False)
+
+
+@st.composite
+def controllers(draw):
+    kind = draw(st.sampled_from(("p", "pi", "pid", "pid-lpf", "pi-notch", "notch", "lead")))
+    fixed = draw(st.booleans())
+    acc = draw(st.one_of(st.none(), st.floats(10.0, 5000.0)))
+    if kind == "p":
+        return ControllerSpec("p", kp=draw(gain), fixed_point=fixed)
+    if kind == "lead":
+        k, z = draw(st.floats(1.0, 400.0)), draw(st.floats(1.0, 50.0))
+        p = draw(st.floats(z, 400.0))
+        method = draw(st.sampled_from(("backward_euler", "tustin", "zoh", "forward_euler")))
+        return ControllerSpec("lead", lead=(k, z, p), method=method, fixed_point=fixed)
+    if kind == "notch":
+        return ControllerSpec(
+            "notch",
+            notch=(draw(st.floats(5.0, 40.0)), draw(st.floats(0.0, 0.9))),
+            notch_poles=(draw(st.floats(5.0, 60.0)), draw(st.floats(5.0, 60.0))),
+            fixed_point=fixed,
+        )
+    kw = {"kp": draw(gain), "ki": draw(small_gain), "acc_limit": acc, "fixed_point": fixed}
+    if kind in ("pid", "pid-lpf"):
+        kw["kd"] = draw(st.floats(0.0, 1.0))
+    if kind == "pid-lpf":
+        kw["lpf"] = (draw(st.floats(10.0, 250.0)), draw(st.floats(0.3, 1.5)))
+    if kind == "pi-notch":
+        kw["notch"] = (draw(st.floats(5.0, 40.0)), draw(st.floats(0.0, 0.9)))
+    return ControllerSpec(kind, **kw)
+
+
+trajectories = st.one_of(
+    st.none(),
+    st.builds(
+        TrajectorySpec,
+        st.floats(50.0, 800.0),
+        st.floats(50.0, 800.0),
+        st.one_of(st.none(), st.floats(50.0, 800.0)),
+        st.sampled_from(("exact", "thesis")),
+    ),
+)
+
+effects = st.builds(
+    HardwareEffects,
+    saturation=st.booleans(),
+    current_limit=st.booleans(),
+    deadzone=st.booleans(),
+    friction=st.booleans(),
+    gravity=st.sampled_from(("off", "constant", "linkage")),
+    integer_pwm=st.booleans(),
+    integer_bits=st.booleans(),
+    delay=st.booleans(),
+    correction=st.sampled_from((1.0, 1.5, 0.7)),
+    stall_stop_s=st.one_of(st.none(), st.floats(0.05, 0.5)),
+)
+
+
+@st.composite
+def disturbances(draw):
+    kw = {}
+    if draw(st.booleans()):
+        kw["load_kg"] = draw(st.floats(0.0, 20.0))
+        kw["load_at"] = draw(st.sampled_from(("reflector", "feedhorn")))
+    if draw(st.booleans()):
+        kw["wind_m_s"] = draw(st.floats(0.0, 20.0))
+        kw["gust_m_s"] = draw(st.sampled_from((0.0, 0.0, 3.0)))
+        kw["gust_period_s"] = draw(st.floats(0.2, 5.0))
+    kw["onset_s"] = draw(st.sampled_from((0.0, 0.0, 0.2)))
+    if draw(st.integers(0, 3)) == 0:
+        n = draw(st.integers(1, 4))
+        t0 = draw(st.floats(-0.2, 0.5))
+        gaps = draw(st.lists(st.floats(0.01, 0.4), min_size=n - 1, max_size=n - 1))
+        kw["force_time_s"] = tuple(np.cumsum([t0, *gaps]).tolist())
+        kw["force_n"] = tuple(draw(st.lists(st.floats(-800, 800), min_size=n, max_size=n)))
+    return Disturbances(**kw)
+
+
+@st.composite
+def scenarios(draw):
+    start = draw(st.one_of(st.integers(int(LO) + 1, int(HI) - 1), st.floats(LO, HI)))
+    move = draw(st.sampled_from((0, 1, 5, 40, 300, 2000)))
+    target = min(max(float(start) + draw(st.sampled_from((-1, 1))) * move, LO), HI)
+    return Scenario(
+        start_bits=float(start),
+        target_bits=float(target),
+        controller=draw(controllers()),
+        trajectory=draw(trajectories),
+        plant=draw(st.sampled_from(("actuator", "linearized", "nonlinear", "flexible"))),
+        effects=draw(effects),
+        disturbances=draw(disturbances()),
+        duration_s=draw(st.sampled_from((0.05, 0.2, 0.6, 1.5))),
+        plant_dt_s=draw(st.sampled_from((None, None, 0.005, 0.0025))),
+    )
+
+
+def _metrics_same(a, b) -> bool:
+    da, db = a.to_dict(), b.to_dict()
+    return da.keys() == db.keys() and all(_same(da[k], db[k]) for k in da)
+
+
+@settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=scenarios(), band=st.sampled_from((2.0, 5.0)), script=st.data())
+def test_the_kernel_equals_the_oracle_bit_for_bit(sc, band, script):
+    # the whole run (with the fixed-point exit and the pose cache) ...
+    got, ref = SIM.run(sc, band_pct=band), ORACLE.run(sc, band_pct=band)
+    for name in SERIES:
+        assert _same(getattr(got, name), getattr(ref, name)), name
+    assert _same(got.stroke_m, ref.stroke_m)
+    assert _metrics_same(got.metrics, ref.metrics)
+    # ... and the loop driven period by period, retargeted and stopped mid-move
+    a, b = SIM.loop(sc), ORACLE.loop(sc)
+    n = got.time_s.size
+    k_cmd = script.draw(st.integers(0, n), label="retarget at")
+    k_stop = script.draw(st.integers(0, n), label="stop at")
+    new = script.draw(st.floats(LO, HI), label="new target")
+    for k in range(n + 5):
+        if k == k_cmd:
+            a.command(new)
+            b.command(new)
+        if k == k_stop:
+            assert _same(a.stop(), b.stop())
+        sa, sb = a.step(), b.step()
+        for name in (*SIGNAL_NAMES[:10], "saturated", "stalled"):
+            assert _same(getattr(sa, name), getattr(sb, name)), (k, name)
+        assert a.moving == b.moving and _same(a.position_bits, b.position_bits)
+    assert _same(a.stalled_at_s, b.stalled_at_s) and _same(a.target_bits, b.target_bits)
+
+
+def test_a_speed_change_with_the_command_equals_the_oracle_replacing_the_spec():
+    from dataclasses import replace
+
+    sc = Scenario(2000, 2000, ControllerSpec("pi", kp=2.4, ki=5), TrajectorySpec(350, 350))
+    a, b = SIM.loop(sc), ORACLE.loop(sc)
+    a.command(4000, vmax_bits_s=175.0)
+    b.trajectory.spec = replace(b.trajectory.spec, vmax_bits_s=175.0)
+    b.command(4000)
+    for _ in range(400):
+        assert _same(a.step().position_bits, b.step().position_bits)
+    assert a.trajectory.spec.vmax_bits_s == 175.0
+
+
+def test_the_fixed_point_exit_fills_the_rest_of_a_long_hold_exactly():
+    # at rest on target in stiction for a minute: the run ends early and is still exact
+    hold = Scenario(3000, 3000, ControllerSpec("pi"), plant="nonlinear", duration_s=60)
+    got, ref = SIM.run(hold), ORACLE.run(hold)
+    assert _same(got.position_bits, ref.position_bits) and _metrics_same(got.metrics, ref.metrics)
+    assert math.isfinite(got.metrics.settling_time_s)
