@@ -1,15 +1,21 @@
-"""Issue 8 benchmark: vsatctl against python-control on one move, batch throughput, memory.
+"""Issues 8 and 12 benchmark: vsatctl against python-control on one move, Monte-Carlo
+throughput, memory, compile time.
 
 (a) one 15-s 1000 -> 4000 BITS move, PI 2.4/5 + trapezoid 350/350, nonlinear plant with all
-    hardware effects: vsatctl's batch kernel vs the same closed loop as a discrete-time
-    python-control ``nlsys`` at the 1 ms plant step run by ``input_output_response``, with the
-    largest difference of the two trajectories and the ratio of wall times in the same run;
-(b) batch throughput for N = 1, 100, 10 000 Monte-Carlo scenarios;
-(c) peak memory, and the chunk working memory for two sweep sizes.
+    hardware effects, by vsatctl and by python-control on the same step (sim/kernel.py):
+    a discrete ``nlsys`` stepped at the controller period T with the plant steps inside its
+    update (its fastest form, ``python_control_fastest_s``, model as plain Python), the same
+    at the 1-ms plant step (``python_control_s``), python-control driving the compiled step
+    (its own overhead), and the step as plain Python; medians of several runs; the largest
+    difference of the trajectories;
+(b) Monte-Carlo throughput for N = 1, 100, 10 000 and 100 000 scenarios (wall, 2 cores);
+(c) tracemalloc peak and chunk working memory beside the process's peak RSS; numba compile
+    and cache-load times.
 
-Targets (issue 8): >= 100x python-control within 1 BIT, one move <= 1 ms, 10 000 scenarios
-<= 10 s, bounded memory.  Prints figures; asserts nothing (shared, noisy machines).
-Run: python benchmarks/bench_simulation.py [--json]   (the same as `vsatctl bench`)
+Targets (issues 8, 12): >= 100x python-control's fastest form with 0 BITS difference, one
+move <= 1 ms, 10 000 scenarios <= 10 s, 100 000 <= 10 s on 2 cores, bounded memory.
+Prints figures; asserts nothing (shared, noisy machines).
+Run: python benchmarks/bench_simulation.py [--json]   (the same as `vsatctl bench --json`)
 """
 
 from __future__ import annotations
@@ -29,14 +35,22 @@ def main(argv: list[str]) -> None:
     print()
     for key in (
         "single_move_s",
+        "python_control_fastest_s",
         "python_control_s",
+        "python_control_compiled_step_s",
+        "plain_python_s",
         "speedup_vs_python_control",
         "max_abs_diff_bits",
         "batch_10000_s",
         "scenarios_per_s",
+        "montecarlo_1e5_s",
         "peak_mem_mb",
+        "peak_rss_mb",
+        "jit_compile_s",
+        "jit_cache_load_s",
     ):
-        print(f"{key:28s} {result[key]:.6g}")
+        v = result.get(key)
+        print(f"{key:32s} {'-' if v is None else f'{v:.6g}'}")
     print(
         "targets:",
         ", ".join(

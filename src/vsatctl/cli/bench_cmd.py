@@ -25,6 +25,10 @@ def bench(
     workers: Annotated[
         int | None, Opt("--workers", help="Threads (default: the available cores).")
     ] = None,
+    montecarlo: Annotated[
+        bool,
+        Opt("--montecarlo/--no-montecarlo", help="Time 100 000 Monte-Carlo scenarios."),
+    ] = True,
     json: JsonOpt = False,
 ) -> None:
     """Benchmark the simulator: one move against python-control, batch throughput, memory."""
@@ -45,6 +49,7 @@ def bench(
         python_control=python_control,
         memory=memory,
         workers=workers,
+        montecarlo_n=100_000 if montecarlo else None,
         log=log,
     )
     if json:
@@ -52,16 +57,24 @@ def bench(
         return
     rows = [
         ("one 15-s move (a), vsatctl", r["single_move_s"] * 1e3, "ms"),
-        ("same move, python-control nlsys", r["python_control_s"], "s"),
-        ("speed-up vs python-control", r["speedup_vs_python_control"], "x"),
+        ("python-control nlsys at T (fastest form)", r["python_control_fastest_s"], "s"),
+        ("python-control nlsys at the 1-ms step", r["python_control_s"], "s"),
+        ("python-control driving the compiled step", r.get("python_control_compiled_step_s"),
+         "s"),
+        ("same step as plain Python", r["plain_python_s"], "s"),
+        ("speed-up vs python-control (fastest form)", r["speedup_vs_python_control"], "x"),
         ("max |difference| of the trajectories", r["max_abs_diff_bits"], "BITS"),
-    ]
+    ]  # fmt: skip
     rows += [(f"batch of {n} scenarios (b)", t, "s") for n, t in r["batch_s"].items()]
     rows += [
         ("throughput", r["scenarios_per_s"], "scenarios/s"),
         ("simulated time per scenario (mean)", r["mean_simulated_s_per_scenario"], "s"),
-        ("peak memory (c)", r["peak_mem_mb"], "MB"),
-        ("JIT warm-up (cache load)", r["jit_warmup_s"], "s"),
+        ("100 000 Monte-Carlo scenarios, wall", r["montecarlo_1e5_s"], "s"),
+        ("peak memory (c), tracemalloc", r["peak_mem_mb"], "MB"),
+        ("process peak RSS", r["peak_rss_mb"], "MB"),
+        ("JIT warm-up in this process", r["jit_warmup_s"], "s"),
+        ("numba compile (empty cache)", r.get("jit_compile_s"), "s"),
+        ("numba cache load", r.get("jit_cache_load_s"), "s"),
     ]
     stdout.print(kv_table(f"vsatctl bench ({r['workers']} workers)", rows, digits=4))
     met = ", ".join(

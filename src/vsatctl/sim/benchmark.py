@@ -1,25 +1,26 @@
-"""The simulator benchmark of issue 8 (``vsatctl bench``, ``benchmarks/bench_simulation.py``).
+"""The simulator benchmark of issues 8 and 12 (``vsatctl bench``, ``benchmarks/``).
 
 (a) One 15-s 1000 -> 4000 BITS move, PI 2.4/5 + the 350/350 trapezoid, full nonlinear plant
     with every hardware effect (integer BITS and PWM, saturation, current limit, dead-zone
     stiction, coulomb + viscous friction, the one-period delay, gravity through the linkage,
-    correction gain 1.5), simulated by vsatctl's batch kernel and by python-control: the same
-    closed loop built here as a discrete-time ``control.nlsys`` at the plant step (1 ms; the
-    controller, the trapezoid and the held input are states updated every 10th step) and run
-    with ``control.input_output_response``.  A continuous ``solve_ivp`` model is deliberately
-    not used: it would neither be the same hybrid loop nor python-control's fastest form.
-(b) Batch throughput: N = 1, 100, 10 000 Monte-Carlo scenarios (sampled from the default
-    spread: random moves over the whole operating range, uncertain Mm, Ra, friction, dead
-    zone, loads, wind; nonlinear plant).
-(c) Peak memory (tracemalloc) of the 10 000 sweep, and the working memory of one chunk for two
-    sweep sizes (it must not grow with N).
+    correction gain 1.5), simulated by vsatctl and, on the same step
+    (:func:`vsatctl.sim.kernel.step_period` - no third copy of the model), by python-control
+    as a discrete-time ``control.nlsys`` run by ``control.input_output_response`` in two
+    forms: stepped at the controller period T with the plant steps inside its update (its
+    fastest form for this loop: ``python_control_fastest_s``, the headline), and stepped at
+    the 1-ms plant step with the controller every 10th step (``python_control_s``).  Beside
+    them, the same step as plain Python (numba disabled, in a subprocess:
+    ``plain_python_s``).  Every time is the median of several runs.
+(b) Batch throughput: N = 1, 100, 10 000 Monte-Carlo scenarios of the default sweep, and
+    ``montecarlo_1e5_s``: 100 000 of them, wall time on the available cores.
+(c) Peak memory (tracemalloc) of the 10 000 sweep and the working memory of one chunk for two
+    sweep sizes (it must not grow with N), beside the process's peak RSS.
 
-Timings are medians over repeats, measured after the JIT warm-up (reported apart).
+Compile time (an empty numba cache, in a subprocess) and cache-load time are reported apart.
 """
 
 from __future__ import annotations
 
-import math
 import os
 import platform
 import statistics
@@ -32,19 +33,20 @@ import numpy as np
 from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
 from ..plant.effects import HardwareEffects
-from ..plant.params import G_M_S2, AxisParams
-from ..profile import Profile, load_profile
+from ..profile import Profile
 from . import kernel as K
-from .batch import default_workers, simulate_batch, warm_up
+from .batch import default_workers, set_metric_options, simulate_batch, warm_up
 from .montecarlo import KEPT, run_montecarlo
 from .scenario import Scenario
-from .table import context_for
+from .schema import NM, NS, NSIG, STATE, M, P, S
+from .table import pack_scenarios
 
 TARGETS = {
-    "speedup_vs_python_control": 100.0,  # at least
-    "max_abs_diff_bits": 1.0,  # at most
+    "speedup_vs_python_control": 100.0,  # at least, against python-control's fastest form
+    "max_abs_diff_bits": 0.0,  # at most: the same trajectory exactly
     "single_move_s": 1e-3,  # at most
     "batch_10000_s": 10.0,  # at most
+    "montecarlo_1e5_s": 10.0,  # at most, on 2 cores
 }
 
 
@@ -61,149 +63,144 @@ def bench_scenario() -> Scenario:
     )
 
 
-# --- python-control baseline -----------------------------------------------------------------
-def python_control_loop(profile: Profile | None = None, scenario: Scenario | None = None):
-    """The benchmark's closed loop as a discrete-time ``control.nlsys`` at the plant step.
+# --- python-control baseline (on the kernel's step) -------------------------------------------
+def _bench_row(profile: Profile | None, scenario: Scenario | None):
+    sc = scenario or bench_scenario()
+    table = pack_scenarios([sc], profile)
+    set_metric_options(table)
+    return sc, table
 
-    States: stroke x [m], velocity v [m/s], trajectory position and velocity [BITS, BITS/s],
-    trajectory done flag, accumulated error [BITS], previous PWM output (the delay), the
-    force held over the period [N], the mass and damping of that period, the step counter.
-    Input: the target [BITS].  Output: the potentiometer reading [BITS].  Returns
-    ``(sys, x0, timepts, n_sub)``.
+
+def python_control_systems(profile: Profile | None = None, scenario: Scenario | None = None):
+    """The benchmark's closed loop as two discrete-time ``control.nlsys`` on the kernel's step.
+
+    ``fastest``: dt = T, the state is the kernel's row state (schema.STATE) and the update is
+    one :func:`~vsatctl.sim.kernel.step_period` (the plant steps inside it).  ``one_ms``:
+    dt = h, the state adds the period's force, its decay and the plant-step counter; the
+    controller's half of the period runs every ``n_sub``-th update.  Input: the target
+    (held); output: the potentiometer reading.  Returns ``{form: (sys, x0, timepts, stride)}``.
     """
     from .._lazy import control
 
-    prof = profile or load_profile()
-    sc = scenario or bench_scenario()
-    ctx = context_for(prof)
-    lk = ctx.linkage
-    p = AxisParams.from_profile(prof, lk)
-    g = lk.geometry
-    T = prof.controller.period_s
-    n_sub = int(round(T / 0.001))
-    h = T / n_sub
-    fx, tr, cs = sc.effects, sc.trajectory, sc.controller
-    kp, kit = cs.kp, cs.ki * T
-    f_bit = p.newtons_per_bit * fx.correction
-    up, down = p.deadzone_up_bits * f_bit, p.deadzone_down_bits * f_bit
-    coulomb, visc = p.coulomb_n, p.viscous_n_s_per_m
-    kin_up, kin_down = max(up, coulomb), max(-down, coulomb)
-    i_lim = p.current_max_a / p.amps_per_bit
-    c1, c2, l1, lr = g.c1, g.c2, g.crank_m, g.actuator_chassis_m
-    r2 = c1 * c1 + c2 * c2
-    ma, mm, ra = p.antenna_mass_kg, p.moving_mass_kg, p.antenna_radius_m
-    ba = 2.0 * p.feedhorn_zeta * p.feedhorn_wn_rad_s * ma
-    lever = mm * l1 - ma * ra
+    sc, table = _bench_row(profile, scenario)
+    f, s0, fext = table.F[0], table.S[0].copy(), table.fext
+    n_steps, n_sub = int(f[P.N_STEPS]), int(f[P.N_SUB])
+    T, h = float(f[P.PERIOD_S]), float(f[P.PLANT_DT_S])
+    sig = np.zeros(NSIG)
+    bpm, int_bits, adc = f[P.BITS_PER_M], f[P.INTEGER_BITS] != 0, f[P.ADC_MAX_BITS]
 
-    def crank_coupler(x):
-        c = (r2 + l1**2 - (lr + x) ** 2) / (2.0 * l1)
-        th1 = math.atan2(c2, c1) + math.acos(max(-1.0, min(1.0, c / math.sqrt(r2))))
-        tha = math.atan2(c2 - l1 * math.sin(th1), c1 - l1 * math.cos(th1))
-        return th1, tha
+    def out(t, xs, u, params):
+        return np.array([K.read_sensor(xs[S.X], bpm, int_bits, adc)])
 
-    th_ref = crank_coupler(p.lumped_mass_stroke_m)[0]
-    vmax, acc_t, dec_t = tr.vmax_bits_s, tr.accel_bits_s2, tr.decel
+    def update_period(t, xs, u, params):
+        st = np.array(xs, dtype=float)
+        K.step_period(f, st, fext, sig)
+        return st
 
-    def body(x, v, mass, damp, force, dt):
-        """Exact solution of m v' + b v = F - friction over dt, stopping where v reaches 0
-        and staying stuck inside the breakaway band."""
-        b = damp + visc
-        rate = b / mass
-        left = dt
-        for _ in range(4):
-            if v == 0.0:
-                if down <= force <= up or force == 0.0:
-                    return x, 0.0
-                s = 1.0 if force > 0 else -1.0
-                if (force - s * (kin_up if s > 0 else kin_down)) * s <= 0.0:
-                    return x, 0.0
-            else:
-                s = 1.0 if v > 0 else -1.0
-            v_inf = (force - s * (kin_up if s > 0 else kin_down)) / b
-            decay = math.exp(-rate * left)
-            v_end = v_inf + (v - v_inf) * decay
-            if v_end * s >= 0.0:
-                return x + v_inf * left + (v - v_inf) * (1.0 - decay) / rate, v_end
-            t0 = -math.log(v_inf / (v_inf - v)) / rate
-            x += v_inf * t0 + (v - v_inf) * (1.0 - math.exp(-rate * t0)) / rate
-            v = 0.0
-            left -= t0
-            if left <= 1e-12:
-                break
-        return x, v
+    def update_plant_step(t, xs, u, params):
+        st = np.array(xs[:NS], dtype=float)
+        force, decay, j = float(xs[NS]), float(xs[NS + 1]), int(xs[NS + 2])
+        if j == 0:
+            force = K.begin_period(f, st, fext, sig)
+            decay = K.plant_decay(f, st)
+        K.plant_substeps(f, st, force, decay, 1)
+        j += 1
+        if j == n_sub:
+            K.end_period(st, sig)
+            j = 0
+        return np.concatenate([st, [force, decay, float(j)]])
 
-    def reading(x):
-        return min(max(float(round(x * p.bits_per_m)), 0.0), p.adc_max_bits)
-
-    def updfcn(t, xs, u, params):
-        x, v, tp, tv, done, acc, u_prev, force, mass, damp, k = xs.tolist()
-        if int(k) % n_sub == 0:  # controller period: read, trajectory, PI, output
-            target = float(u[0])
-            meas = reading(x)
-            if not done:
-                rem = target - tp
-                d = 1.0 if rem > 0 else -1.0
-                dist, speed = abs(rem), tv * d
-                if dist <= speed * speed / (2.0 * dec_t) + 0.5 * speed * T:
-                    speed = max(speed - dec_t * T, dec_t * T)
-                else:
-                    speed = min(speed + acc_t * T, vmax)
-                if speed * T >= dist:
-                    tp, tv, done = target, 0.0, 1.0
-                else:
-                    tp, tv = tp + d * speed * T, d * speed
-            e = tp - meas
-            u_out = kp * e + kit * (e + acc)
-            acc += e
-            u_out = max(-p.u_max_bits, min(p.u_max_bits, float(round(u_out))))
-            u_apply, u_prev = u_prev, u_out
-            u_apply = max(-i_lim, min(i_lim, u_apply))
-            th1, tha = crank_coupler(x)
-            tb = th1 - th_ref
-            den = l1 * l1 * math.cos(tha + tb)
-            mass = p.mass_kg + ma * ra * ra / den
-            damp = p.damping_n_s_per_m + ba / den
-            gravity = -lever * G_M_S2 * math.sin(tb) / (l1 * math.cos(tha + tb))
-            force = f_bit * u_apply + gravity
-        x, v = body(x, v, mass, damp, force, h)
-        if x < p.stroke_min_m:
-            x, v = p.stroke_min_m, max(v, 0.0)
-        elif x > p.stroke_max_m:
-            x, v = p.stroke_max_m, min(v, 0.0)
-        return np.array([x, v, tp, tv, done, acc, u_prev, force, mass, damp, k + 1.0])
-
-    def outfcn(t, xs, u, params):
-        return np.array([reading(float(xs[0]))])
-
-    sys = control.nlsys(
-        updfcn,
-        outfcn,
-        inputs=["target_bits"],
-        outputs=["position_bits"],
-        states=["x", "v", "p_des", "v_des", "done", "acc", "u_prev", "force", "m", "b", "k"],
-        dt=h,
-        name="vsat_elevation_loop",
-    )
-    x0 = np.array(
-        [sc.start_bits / p.bits_per_m, 0, sc.start_bits, 0, 0, 0, 0, 0, p.mass_kg, 0, 0.0]
-    )
-    n = int(round(sc.duration_s / T)) * n_sub + 1
-    timepts = np.arange(n) * h
-    return sys, x0, timepts, n_sub
+    names = [c.name for c in STATE]
+    fastest = control.nlsys(
+        update_period, out, inputs=["target_bits"], outputs=["position_bits"], states=names,
+        dt=T, name="vsat_elevation_loop_T",
+    )  # fmt: skip
+    one_ms = control.nlsys(
+        update_plant_step, out, inputs=["target_bits"], outputs=["position_bits"],
+        states=[*names, "force", "decay", "plant_step"], dt=h, name="vsat_elevation_loop_h",
+    )  # fmt: skip
+    return {
+        "fastest": (fastest, s0, np.arange(n_steps) * T, 1),
+        "one_ms": (one_ms, np.concatenate([s0, [0.0, 0.0, 0.0]]),
+                   np.arange((n_steps - 1) * n_sub + 1) * h, n_sub),
+    }  # fmt: skip
 
 
-def run_python_control(profile: Profile | None = None, scenario: Scenario | None = None):
-    """Simulate the baseline; returns (position_bits at each controller period, seconds)."""
+def run_python_control(
+    form: str = "fastest", profile: Profile | None = None, scenario: Scenario | None = None,
+    repeats: int = 1,
+):  # fmt: skip
+    """Simulate a baseline form; returns (position_bits at each period, median seconds)."""
     from .._lazy import control
 
     sc = scenario or bench_scenario()
-    sys, x0, timepts, n_sub = python_control_loop(profile, sc)
-    t0 = time.perf_counter()
-    resp = control.input_output_response(
-        sys, timepts, np.full(timepts.size, float(sc.target_bits)), x0
+    sys, x0, timepts, stride = python_control_systems(profile, sc)[form]
+    u = np.full(timepts.size, float(sc.target_bits))
+    times, resp = [], None
+    for _ in range(max(1, repeats)):
+        t0 = time.perf_counter()
+        resp = control.input_output_response(sys, timepts, u, x0)
+        times.append(time.perf_counter() - t0)
+    return np.asarray(resp.outputs).reshape(-1)[::stride], statistics.median(times)
+
+
+def python_control_measure(repeats: int = 3) -> dict:
+    """Both python-control forms of the benchmark move: median seconds and the readings.
+    Run it with numba disabled (``NUMBA_DISABLE_JIT=1``) for python-control with the model in
+    plain Python, as a python-control user writes it."""
+    sc = bench_scenario()
+    y_f, fast_s = run_python_control("fastest", scenario=sc, repeats=repeats)
+    y_1, ms_s = run_python_control("one_ms", scenario=sc, repeats=min(repeats, 3))
+    return {"fastest_s": fast_s, "one_ms_s": ms_s, "fastest": y_f.tolist(), "one_ms": y_1.tolist()}
+
+
+def plain_python_run(repeats: int = 3) -> dict:
+    """The benchmark move on the kernel run as plain Python (call with numba disabled):
+    median seconds and the final reading."""
+    sc, table = _bench_row(None, None)
+    times, out = [], np.zeros((1, NM))
+    for _ in range(repeats):
+        t = pack_scenarios([sc])
+        set_metric_options(t)
+        t0 = time.perf_counter()
+        K.run_rows(t.F, t.S, t.fext, out, np.zeros((1, NSIG, 1)), int(t.n_steps[0]), False, True)
+        times.append(time.perf_counter() - t0)
+    return {"seconds": statistics.median(times), "final_bits": float(out[0, M.FINAL_BITS])}
+
+
+def _subprocess_json(code: str, env: dict) -> dict | None:
+    """Run ``code`` (which prints one JSON object) in a fresh interpreter."""
+    import json
+    import subprocess
+    import sys
+
+    try:
+        p = subprocess.run(
+            [sys.executable, "-c", code], env={**os.environ, **env}, capture_output=True,
+            text=True, timeout=900, check=True,
+        )  # fmt: skip
+        return json.loads(p.stdout.strip().splitlines()[-1])
+    except (subprocess.SubprocessError, ValueError, IndexError, OSError):
+        return None
+
+
+def measure_jit() -> dict:
+    """Compile time of the kernel with an empty numba cache, then its cache-load time (each
+    in a fresh interpreter, import excluded)."""
+    import tempfile
+
+    code = (
+        "import json, time; import vsatctl.sim.batch as b; t = time.perf_counter(); "
+        "b.warm_up(); print(json.dumps({'s': time.perf_counter() - t}))"
     )
-    elapsed = time.perf_counter() - t0
-    return np.asarray(resp.outputs).reshape(-1)[::n_sub], elapsed
+    with tempfile.TemporaryDirectory() as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        cold = _subprocess_json(code, env)
+        warm = _subprocess_json(code, env)
+    return {
+        "jit_compile_s": None if cold is None else cold["s"],
+        "jit_cache_load_s": None if warm is None else warm["s"],
+    }
 
 
 # --- measurements ----------------------------------------------------------------------------
@@ -237,9 +234,13 @@ def run_benchmark(
     memory: bool = True,
     workers: int | None = None,
     seed: int = 0,
+    montecarlo_n: int | None = 100_000,
+    subprocesses: bool = True,
     log: Callable[[str], None] | None = None,
 ) -> dict:
-    """Run benchmarks (a)-(c); returns the JSON object of ``vsatctl bench --json``."""
+    """Run benchmarks (a)-(c); returns the JSON object of ``vsatctl bench --json``.
+    ``montecarlo_n`` None skips the large sweep; ``subprocesses`` False skips the plain-Python
+    run and the compile-time measurement (each a fresh interpreter)."""
     say = log or (lambda s: None)
     t0 = time.perf_counter()
     jit_s = warm_up()
@@ -251,21 +252,60 @@ def run_benchmark(
     say(f"(a) one 15-s move: {single * 1e3:.3f} ms")
     out: dict = {
         "single_move_s": single,
+        "python_control_fastest_s": None,
         "python_control_s": None,
         "speedup_vs_python_control": None,
+        "speedup_vs_python_control_1ms": None,
         "max_abs_diff_bits": None,
+        "plain_python_s": None,
+        "speedup_vs_plain_python": None,
     }
+    y = r.series["position_bits"][0]
     if python_control:
-        y_pc, pc_s = run_python_control(scenario=sc)
-        y = r.series["position_bits"][0][: y_pc.size]
-        out["python_control_s"] = pc_s
-        out["speedup_vs_python_control"] = pc_s / single
-        out["max_abs_diff_bits"] = float(np.max(np.abs(y - y_pc)))
-        out["python_control_final_bits"] = float(y_pc[-1])
+        reps = max(3, repeats // 4)
+        # python-control with the model as plain Python (the same step, numba disabled)
+        pc = None
+        if subprocesses:
+            code = (
+                "import json; from vsatctl.sim.benchmark import python_control_measure; "
+                f"print(json.dumps(python_control_measure({reps})))"
+            )
+            pc = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
+        y_c, comp_s = run_python_control("fastest", scenario=sc, repeats=reps)
+        out["python_control_compiled_step_s"] = comp_s
+        if pc is None:  # no subprocess: python-control driving the compiled step
+            y_1, ms_s = run_python_control("one_ms", scenario=sc, repeats=3)
+            pc = {"fastest_s": comp_s, "one_ms_s": ms_s, "fastest": y_c, "one_ms": y_1}
+        y_f, y_1 = np.asarray(pc["fastest"]), np.asarray(pc["one_ms"])
+        diff = max(float(np.max(np.abs(y - a))) for a in (y_f, y_1, y_c))
+        fast_s, ms_s = pc["fastest_s"], pc["one_ms_s"]
+        out |= {
+            "python_control_fastest_s": fast_s,
+            "python_control_s": ms_s,
+            "speedup_vs_python_control": fast_s / single,
+            "speedup_vs_python_control_1ms": ms_s / single,
+            "max_abs_diff_bits": diff,
+            "python_control_final_bits": float(y_f[-1]),
+        }
         say(
-            f"(a) python-control nlsys + input_output_response: {pc_s:.3f} s "
-            f"({pc_s / single:.0f}x), max |diff| {out['max_abs_diff_bits']:g} BITS"
+            f"(a) python-control nlsys at T (its fastest form): {fast_s:.4f} s "
+            f"({fast_s / single:.0f}x); at the 1-ms plant step: {ms_s:.3f} s "
+            f"({ms_s / single:.0f}x); driving the compiled step: {comp_s:.4f} s; "
+            f"max |diff| {diff:g} BITS"
         )
+    if subprocesses:
+        code = (
+            "import json; from vsatctl.sim.benchmark import plain_python_run; "
+            "print(json.dumps(plain_python_run()))"
+        )
+        plain = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
+        if plain is not None:
+            out["plain_python_s"] = plain["seconds"]
+            out["speedup_vs_plain_python"] = plain["seconds"] / single
+            out["plain_python_final_bits"] = plain["final_bits"]
+            say(f"(a) the same step as plain Python: {plain['seconds']:.3f} s")
+        out |= measure_jit()
+        say(f"numba compile {out['jit_compile_s']} s, cache load {out['jit_cache_load_s']} s")
     out["vsatctl_final_bits"] = float(r.metrics["final_bits"][0])
     out["move_overshoot_pct"] = float(r.metrics["overshoot_pct"][0])
     w = default_workers() if workers is None else workers
@@ -282,6 +322,17 @@ def run_benchmark(
     out["scenarios_per_s"] = big / batch[str(big)]
     out["scenarios_per_s_at_n"] = big
     out["mean_simulated_s_per_scenario"] = float(np.mean(_sim_seconds(res)))
+    out["montecarlo_1e5_s"] = None
+    if montecarlo_n:
+        cpu0, t_mc = time.process_time(), time.perf_counter()
+        run_montecarlo(montecarlo_n, seed=seed, workers=w)
+        wall = time.perf_counter() - t_mc
+        out["montecarlo_1e5_s" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}_s"] = (
+            wall
+        )
+        out["montecarlo_cpu_s"] = time.process_time() - cpu0
+        say(f"(b) {montecarlo_n} Monte-Carlo scenarios: {wall:.2f} s wall, "
+            f"{out['montecarlo_cpu_s']:.1f} CPU-s")  # fmt: skip
     if memory:
         n_small, n_big = 2048, max(10_000, big)
         peak_small, work_small = chunk_memory(n_small, seed=seed, workers=w)
@@ -304,23 +355,21 @@ def run_benchmark(
         out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     except ImportError:  # pragma: no cover - not on POSIX
         out["max_rss_mb"] = None
+    out["peak_rss_mb"] = out["max_rss_mb"]
     out["jit_warmup_s"] = jit_s
-    out["technique"] = "numba @njit(nogil, cache) time loop per scenario, chunks on threads"
+    out["technique"] = (
+        "one numba step (sim/kernel.py) per row, rows in chunks on threads; pose reuse and "
+        "an exact fixed-point exit"
+    )
     out["workers"] = w
     out["cpu_count"] = os.cpu_count()
     out["python"] = platform.python_version()
     out["numba"] = _version("numba")
     out["numpy"] = np.__version__
     out["control"] = _version("control")
-    checks = {
-        "speedup_vs_python_control": out["speedup_vs_python_control"],
-        "max_abs_diff_bits": out["max_abs_diff_bits"],
-        "single_move_s": out["single_move_s"],
-        "batch_10000_s": out["batch_10000_s"],
-    }
     targets = {}
     for key, limit in TARGETS.items():
-        v = checks[key]
+        v = out.get(key)
         if v is None:
             targets[key] = None
         elif key == "speedup_vs_python_control":
@@ -352,4 +401,12 @@ def _version(name: str) -> str | None:
         return None
 
 
-__all__ = ["bench_scenario", "python_control_loop", "run_benchmark", "run_python_control"]
+__all__ = [
+    "bench_scenario",
+    "measure_jit",
+    "plain_python_run",
+    "python_control_measure",
+    "python_control_systems",
+    "run_benchmark",
+    "run_python_control",
+]

@@ -45,10 +45,14 @@ from .schema import N_DYNAMIC, NSIG, SIG, M, P, S
 
 __all__ = [
     "HAVE_NUMBA",
+    "begin_period",
     "drive_chain",
+    "end_period",
     "init_rows",
     "metric_finish",
     "metric_update",
+    "plant_decay",
+    "plant_substeps",
     "read_sensor",
     "run_rows",
     "stall_update",
@@ -177,8 +181,15 @@ def _control(f, s, e, tc):
 
 
 @njit
-def _plant(f, s, force):
-    """The plant over one period: n_sub steps under the frozen force, end stops after each."""
+def plant_decay(f, s):
+    """exp(-(B + viscous) / M h): the body's decay over one plant step of this period (mass
+    and damping are frozen over the period)."""
+    return math.exp(-((s[S.DAMPING] + f[P.ST_VISC_N_S_PER_M]) / s[S.MASS]) * f[P.PLANT_DT_S])
+
+
+@njit
+def plant_substeps(f, s, force, decay_h, n):
+    """``n`` plant steps of h under the frozen ``force``, each followed by the end stops."""
     x, v, q, qd = s[S.X], s[S.V], s[S.Q], s[S.QD]
     mass, damping = s[S.MASS], s[S.DAMPING]
     h = f[P.PLANT_DT_S]
@@ -187,27 +198,29 @@ def _plant(f, s, force):
     )  # fmt: skip
     sticky = f[P.STICKY] != 0
     x_lo, x_hi = f[P.X_LO_M], f[P.X_HI_M]
-    decay_h = math.exp(-((damping + visc) / mass) * h)
-    flexible = f[P.PLANT] == 3
-    if flexible:
+    if f[P.PLANT] == 3:
         phi_m = (f[P.PHI_M0], f[P.PHI_M1], f[P.PHI_M2], f[P.PHI_M3])
         phi_r = (f[P.PHI_R0], f[P.PHI_R1], f[P.PHI_R2], f[P.PHI_R3])
-    for _ in range(int(f[P.N_SUB])):
-        if flexible:
+        ka, ba_m, ba_r, wn2 = f[P.KA_N_PER_M], f[P.BA_MOTION], f[P.BA_REST], f[P.WN2]
+        for _ in range(n):
             x, v, q, qd = feedhorn_substep(
                 x, v, q, qd, mass, damping, force, h, bu, bd, cu, visc, cd, sticky, decay_h,
-                f[P.KA_N_PER_M], f[P.BA_MOTION], f[P.BA_REST], f[P.WN2], phi_m, phi_r,
+                ka, ba_m, ba_r, wn2, phi_m, phi_r,
             )  # fmt: skip
-        else:
+            x, v = end_stops(x, v, x_lo, x_hi)
+    else:
+        for _ in range(n):
             x, v = advance_body(x, v, mass, damping, force, h, bu, bd, cu, visc, cd, sticky,
                                 decay_h)  # fmt: skip
-        x, v = end_stops(x, v, x_lo, x_hi)
+            x, v = end_stops(x, v, x_lo, x_hi)
     s[S.X], s[S.V], s[S.Q], s[S.QD] = x, v, q, qd
 
 
 @njit
-def step_period(f, s, fext, sig):
-    """Advance one row by one controller period; this period's signals go to ``sig``."""
+def begin_period(f, s, fext, sig):
+    """The controller's half of period k: read, trajectory, control law, drive chain and the
+    force for the plant (returned); this period's signals go to ``sig`` (all but the
+    deflection, which :func:`end_period` adds)."""
     k = int(s[S.K])
     tc = f[P.PERIOD_S]
     t = k * tc
@@ -241,8 +254,6 @@ def step_period(f, s, fext, sig):
     n_f = int(f[P.FEXT_LEN])
     if n_f > 0:
         force += fext[int(f[P.FEXT_OFF]) + k] if k < n_f else 0.0
-    _plant(f, s, force)
-    s[S.K] = k + 1
     sig[SIG.TIME_S] = t
     sig[SIG.DESIRED_BITS] = desired
     sig[SIG.POSITION_BITS] = meas
@@ -251,10 +262,25 @@ def step_period(f, s, fext, sig):
     sig[SIG.U_CALCULATED_BITS] = u_calc
     sig[SIG.U_APPLIED_BITS] = u_apply
     sig[SIG.VELOCITY_BITS_S] = v_now * f[P.BITS_PER_M]
-    sig[SIG.FEEDHORN_DEFLECTION_MM] = s[S.Q] * 1000.0
     sig[SIG.STROKE_M] = x
     sig[SIG.SATURATED] = 1.0 if abs(u_calc) > f[P.U_MAX_BITS] else 0.0
     sig[SIG.STALLED] = 1.0 if stalled else 0.0
+    return force
+
+
+@njit
+def end_period(s, sig):
+    """Close period k: the deflection it ended with; the next period is k + 1."""
+    sig[SIG.FEEDHORN_DEFLECTION_MM] = s[S.Q] * 1000.0
+    s[S.K] += 1.0
+
+
+@njit
+def step_period(f, s, fext, sig):
+    """Advance one row by one controller period; this period's signals go to ``sig``."""
+    force = begin_period(f, s, fext, sig)
+    plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
+    end_period(s, sig)
 
 
 # --- metrics (sim.result.step_metrics, on line) -----------------------------------------------
