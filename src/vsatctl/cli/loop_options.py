@@ -1,86 +1,69 @@
 """Options shared by the commands that configure one closed loop (`simulate`, `montecarlo`).
 
-Each alias is an ``Annotated`` type for a parameter that defaults to ``None`` (= not given);
-:func:`given_loop_options` collects the given ones under the keys of
-:func:`vsatctl.sim.options.scenario_from_options`.
+The options are :data:`vsatctl.sim.options.LOOP_OPTIONS` (each a field of a dataclass);
+:func:`with_loop_options` puts them, once, into a command's signature in place of its
+``loop`` parameter and hands the given ones to the command as the ``loop`` dict (keys of
+:func:`vsatctl.sim.options.scenario_from_options`).
 """
 
 from __future__ import annotations
 
+import functools
+import inspect
 from typing import Annotated, Any
 
 import typer
 
+from ..sim.options import LOOP_KEYS, LOOP_OPTIONS, LoopOption, option_kind
+
 Opt = typer.Option
-F = float | None
-S = str | None
-B = bool | None
-
-Controller = Annotated[S, Opt("--controller", help="p | lead | pi | pid | pi-notch | pid-lpf.")]
-Kp = Annotated[F, Opt("--kp", help="Proportional gain.")]
-Ki = Annotated[F, Opt("--ki", help="Integral gain [1/s].")]
-Kd = Annotated[F, Opt("--kd", help="Derivative gain [s].")]
-AccLimit = Annotated[F, Opt("--acc-limit", help="Accumulated-error limit [BITS].")]
-Lead = Annotated[S, Opt("--lead", help="Lead K,Z,P (gain, zero and pole [rad/s]).")]
-Notch = Annotated[S, Opt("--notch", help="Notch WN,ZETA [rad/s, -].")]
-NotchPoles = Annotated[S, Opt("--notch-poles", help="Notch poles N1[,N2] [rad/s].")]
-Lpf = Annotated[S, Opt("--lpf", help="Derivative low-pass WC,ZETA [rad/s, -].")]
-FixedPoint = Annotated[B, Opt("--fixed-point/--float", help="Firmware x100 fixed point.")]
-Trajectory = Annotated[S, Opt("--trajectory", help="none | trapezoid.")]
-Vmax = Annotated[F, Opt("--vmax", help="Trajectory max velocity [BITS/s] (350).")]
-Accel = Annotated[F, Opt("--accel", help="Trajectory acceleration [BITS/s^2] (350).")]
-Decel = Annotated[F, Opt("--decel", help="Trajectory deceleration [BITS/s^2] (= accel).")]
-StopRule = Annotated[S, Opt("--stop-rule", help="exact | thesis (midpoint rule).")]
-Plant = Annotated[S, Opt("--plant", help="actuator | linearized | nonlinear | flexible.")]
-PlantDt = Annotated[F, Opt("--plant-dt", help="Plant integration step [s].")]
-Correction = Annotated[F, Opt("--correction", help="Feed-forward correction gain [-].")]
-Gravity = Annotated[S, Opt("--gravity", help="off | constant | linkage.")]
-StallStop = Annotated[F, Opt("--stall-stop", help="Firmware stall stop after S [s].")]
-Saturation = Annotated[B, Opt("--saturation/--no-saturation")]
-CurrentLimit = Annotated[B, Opt("--current-limit/--no-current-limit")]
-Deadzone = Annotated[B, Opt("--deadzone/--no-deadzone")]
-Friction = Annotated[B, Opt("--friction/--no-friction")]
-IntegerPwm = Annotated[B, Opt("--integer-pwm/--no-integer-pwm")]
-IntegerBits = Annotated[B, Opt("--integer-bits/--no-integer-bits")]
-Delay = Annotated[B, Opt("--delay/--no-delay", help="One-period computational delay.")]
 BandPct = Annotated[float, Opt("--band-pct", help="Settling band [% of the move].")]
+#: the placeholder of the loop options in a command's signature
+LoopOptions = dict[str, Any] | None
 
-#: the shared loop options, by parameter name (= scenario_from_options key)
-LOOP_KEYS = (
-    "controller",
-    "kp",
-    "ki",
-    "kd",
-    "acc_limit",
-    "lead",
-    "notch",
-    "notch_poles",
-    "lpf",
-    "fixed_point",
-    "trajectory",
-    "vmax",
-    "accel",
-    "decel",
-    "stop_rule",
-    "plant",
-    "plant_dt",
-    "correction",
-    "gravity",
-    "stall_stop",
-    "saturation",
-    "current_limit",
-    "deadzone",
-    "friction",
-    "integer_pwm",
-    "integer_bits",
-    "delay",
-)
+_TYPES = {"bool": bool | None, "str": str | None, "list": str | None, "number": float | None}
 
 
-def given_loop_options(
-    params: dict[str, Any], *extra: str, rename: dict[str, str] | None = None
+def _annotation(o: LoopOption):
+    decl, kind = o.flag, option_kind(o.key)
+    if kind == "bool":
+        decl += "/--float" if o.key == "fixed_point" else "/--no-" + o.flag[2:]
+    return Annotated[_TYPES[kind], Opt(decl, help=o.help)]
+
+
+def with_loop_options(func):
+    """Replace ``func``'s ``loop`` parameter by the loop options (typer reads the new
+    signature); ``func`` receives the given ones (not None) as ``loop``."""
+    sig = inspect.signature(func, eval_str=True)
+    params = []
+    for p in sig.parameters.values():
+        if p.name != "loop":
+            params.append(p)
+            continue
+        params += [
+            inspect.Parameter(o.key, inspect.Parameter.KEYWORD_ONLY, default=None,
+                              annotation=_annotation(o))
+            for o in LOOP_OPTIONS
+        ]  # fmt: skip
+    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in params]
+
+    @functools.wraps(func)
+    def command(*args, **kwargs):
+        loop = {k: kwargs.pop(k) for k in LOOP_KEYS if k in kwargs}
+        return func(*args, loop={k: v for k, v in loop.items() if v is not None}, **kwargs)
+
+    command.__signature__ = sig.replace(parameters=params)
+    command.__annotations__ = {p.name: p.annotation for p in params} | {
+        "return": sig.return_annotation
+    }
+    return command
+
+
+def given_options(
+    params: dict[str, Any], keys, rename: dict[str, str] | None = None
 ) -> dict[str, Any]:
-    """The loop options (and ``extra`` ones) the user gave, from ``typer.Context.params``."""
+    """The options among ``keys`` (and ``rename``'s) the user gave, from
+    ``typer.Context.params``, under their scenario keys."""
     rename = rename or {}
-    keys = set(LOOP_KEYS) | set(extra) | set(rename)
+    keys = set(keys) | set(rename)
     return {rename.get(k, k): v for k, v in params.items() if k in keys and v is not None}

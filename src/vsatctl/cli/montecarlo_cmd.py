@@ -55,6 +55,7 @@ SPEC_OPTIONS = {
 }
 
 
+@lo.with_loop_options
 def montecarlo(
     typer_ctx: typer.Context,
     n: Annotated[int, Opt("--n", help="Number of sampled scenarios.")] = 1000,
@@ -69,33 +70,7 @@ def montecarlo(
     scheduler: Annotated[
         str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
     ] = None,
-    controller: lo.Controller = None,
-    kp: lo.Kp = None,
-    ki: lo.Ki = None,
-    kd: lo.Kd = None,
-    acc_limit: lo.AccLimit = None,
-    lead: lo.Lead = None,
-    notch: lo.Notch = None,
-    notch_poles: lo.NotchPoles = None,
-    lpf: lo.Lpf = None,
-    fixed_point: lo.FixedPoint = None,
-    trajectory: lo.Trajectory = None,
-    vmax: lo.Vmax = None,
-    accel: lo.Accel = None,
-    decel: lo.Decel = None,
-    stop_rule: lo.StopRule = None,
-    plant: lo.Plant = None,
-    plant_dt: lo.PlantDt = None,
-    correction: lo.Correction = None,
-    gravity: lo.Gravity = None,
-    stall_stop: lo.StallStop = None,
-    saturation: lo.Saturation = None,
-    current_limit: lo.CurrentLimit = None,
-    deadzone: lo.Deadzone = None,
-    friction: lo.Friction = None,
-    integer_pwm: lo.IntegerPwm = None,
-    integer_bits: lo.IntegerBits = None,
-    delay: lo.Delay = None,
+    loop: lo.LoopOptions = None,
     duration: Annotated[
         F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
     ] = None,
@@ -134,9 +109,9 @@ def montecarlo(
             "in [spread] (start_bits/target_bits or start_deg/target_deg, load_kg, load_at, "
             "wind_m_s, gust_m_s)"
         )
-    cli = lo.given_loop_options(typer_ctx.params, "duration")
+    cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
     opts = {**LOOP_DEFAULTS, **loop_file, **cli}
-    if opts.get("ideal") and "gravity" not in loop_file and gravity is None:
+    if opts.get("ideal") and "gravity" not in loop_file and "gravity" not in cli:
         opts.pop("gravity")  # [loop] ideal = true: every effect off, gravity too
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")

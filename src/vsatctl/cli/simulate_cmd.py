@@ -40,39 +40,14 @@ METRIC_ROWS = (
 )
 
 
+@lo.with_loop_options
 def simulate(
     ctx: typer.Context,
     from_bits: Annotated[F, Opt("--from", help="Start position [BITS].")] = None,
     to_bits: Annotated[F, Opt("--to", help="Target position [BITS].")] = None,
     from_deg: Annotated[F, Opt("--from-deg", help="Start elevation [deg].")] = None,
     to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
-    controller: lo.Controller = None,
-    kp: lo.Kp = None,
-    ki: lo.Ki = None,
-    kd: lo.Kd = None,
-    acc_limit: lo.AccLimit = None,
-    lead: lo.Lead = None,
-    notch: lo.Notch = None,
-    notch_poles: lo.NotchPoles = None,
-    lpf: lo.Lpf = None,
-    fixed_point: lo.FixedPoint = None,
-    trajectory: lo.Trajectory = None,
-    vmax: lo.Vmax = None,
-    accel: lo.Accel = None,
-    decel: lo.Decel = None,
-    stop_rule: lo.StopRule = None,
-    plant: lo.Plant = None,
-    plant_dt: lo.PlantDt = None,
-    correction: lo.Correction = None,
-    gravity: lo.Gravity = None,
-    stall_stop: lo.StallStop = None,
-    saturation: lo.Saturation = None,
-    current_limit: lo.CurrentLimit = None,
-    deadzone: lo.Deadzone = None,
-    friction: lo.Friction = None,
-    integer_pwm: lo.IntegerPwm = None,
-    integer_bits: lo.IntegerBits = None,
-    delay: lo.Delay = None,
+    loop: lo.LoopOptions = None,
     ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
     load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
     load_at: Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")] = None,
@@ -91,17 +66,14 @@ def simulate(
     """Simulate a closed-loop elevation move with the real hardware effects."""
     prof = get_profile(profile)
     sim = Simulator(prof)
-    opts = lo.given_loop_options(
-        ctx.params,
-        "from_deg",
-        "to_deg",
-        "load_kg",
-        "load_at",
-        "wind",
-        "gust",
-        "duration",
-        rename={"from_bits": "from", "to_bits": "to"},
-    )
+    opts = {
+        **(loop or {}),
+        **lo.given_options(
+            ctx.params,
+            ("from_deg", "to_deg", "load_kg", "load_at", "wind", "gust", "duration"),
+            rename={"from_bits": "from", "to_bits": "to"},
+        ),
+    }
     if ideal:
         opts["ideal"] = True
     if scenario is not None:

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .._jit import njit
 
 
@@ -17,4 +19,15 @@ def quantize_coefficient(value: float, scale: int) -> float:
 @njit
 def round_half_away(value: float) -> float:
     """Round to the nearest integer, halves away from zero (as C's lround does)."""
-    return math.copysign(math.floor(abs(value) + 0.5), value)
+    return math.copysign(np.floor(abs(value) + 0.5), value)
+
+
+@njit
+def round_half_even(value: float) -> float:
+    """``float(round(value))`` as Python computes it (halves to even, +0.0 for a zero), without
+    the integer overflow of a compiled ``round`` beyond 2^63."""
+    f = np.floor(value)
+    d = value - f
+    if d > 0.5 or (d == 0.5 and np.floor(f * 0.5) != f * 0.5):
+        f += 1.0
+    return f if f != 0.0 else 0.0

@@ -17,9 +17,10 @@ Exact shortcuts (bit-identical results):
   the run without stepping the physics.
 
 Two details keep the compiled step equal to plain Python on the same IEEE doubles: Python's
-``round`` rounds halves to even (as numba's does), and the pose's one run-time square uses
-an exponent passed as data (see :func:`vsatctl.plant.body.pose`).  The functions release
-the GIL: threads run chunks of rows in parallel.
+``round`` (halves to even, exact beyond 2^63) is ``control.fixedpoint.round_half_even``, and
+the pose's one run-time square uses an exponent passed as data (``plant.body.pose``).  The
+functions release the GIL: threads run chunks of rows in parallel.  Inside the loop the arrays
+are unmanaged views (:func:`unmanaged`): the blocks take rows without atomic reference counts.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 
 from .._jit import HAVE_NUMBA, njit
 from ..control.filters import biquad_step
+from ..control.fixedpoint import round_half_even
 from ..control.pid import lead_step, p_step, pi_step, pid_step
 from ..control.trajectory import trapezoid_step
 from ..plant.body import (
@@ -60,13 +62,43 @@ __all__ = [
 ]
 
 
+# --- unmanaged views ------------------------------------------------------------------------
+def unmanaged(a):
+    """``a`` itself (plain Python).  Compiled: the same C-contiguous array without a
+    reference count, so that passing its rows to the blocks of the step costs no atomic
+    reference counting (the caller keeps ``a`` alive)."""
+    return a
+
+
+if HAVE_NUMBA:  # pragma: no branch
+    from numba import carray, types
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def _data_ptr(typingctx, a):
+        def codegen(context, builder, signature, args):
+            return context.make_array(signature.args[0])(context, builder, args[0]).data
+
+        return types.CPointer(a.dtype)(a), codegen
+
+    @overload(unmanaged)
+    def _unmanaged(a):
+        if not (isinstance(a, types.Array) and a.layout == "C"):
+            return None
+
+        def impl(a):
+            return carray(_data_ptr(a), a.shape)
+
+        return impl
+
+
 # --- blocks of the step that belong to the loop itself ---------------------------------------
 @njit
 def read_sensor(x, bits_per_m, integer_bits, adc_max):
     """The potentiometer reading [BITS] of stroke ``x`` (rounded and clipped to the ADC)."""
     meas = x * bits_per_m
     if integer_bits:
-        meas = min(max(float(round(meas)), 0.0), adc_max)
+        meas = min(max(round_half_even(meas), 0.0), adc_max)
     return meas
 
 
@@ -93,7 +125,7 @@ def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, 
     delay, current limit.  Returns (u_applied, u_current_limited, u_out for the delay)."""
     u_out = 0.0 if stalled else u_calc
     if integer_pwm:
-        u_out = float(round(u_out))
+        u_out = round_half_even(u_out)
     if saturation:
         u_out = u_max if u_out > u_max else (-u_max if u_out < -u_max else u_out)
     u_apply = u_prev if delay else u_out
@@ -103,7 +135,7 @@ def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, 
     return u_apply, u_i, u_out
 
 
-@njit
+@njit(inline="always")
 def _pose_cached(f, s, x):
     """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged."""
     if s[S.POSE_X] == x:
@@ -117,7 +149,7 @@ def _pose_cached(f, s, x):
     return th1, tha, c_ab, True
 
 
-@njit
+@njit(inline="always")
 def _external_force(f, s, x, t):
     """Gravity, load and wind on the actuator at stroke ``x`` and time ``t`` (updates the
     stroke-dependent mass of the nonlinear plant)."""
@@ -149,7 +181,7 @@ def _external_force(f, s, x, t):
     )  # fmt: skip
 
 
-@njit
+@njit(inline="always")
 def _control(f, s, e, tc):
     """The control law and the notch after it; returns the controller output."""
     law = f[P.LAW]
@@ -180,14 +212,14 @@ def _control(f, s, e, tc):
     return u
 
 
-@njit
+@njit(inline="always")
 def plant_decay(f, s):
     """exp(-(B + viscous) / M h): the body's decay over one plant step of this period (mass
     and damping are frozen over the period)."""
     return math.exp(-((s[S.DAMPING] + f[P.ST_VISC_N_S_PER_M]) / s[S.MASS]) * f[P.PLANT_DT_S])
 
 
-@njit
+@njit(inline="always")
 def plant_substeps(f, s, force, decay_h, n):
     """``n`` plant steps of h under the frozen ``force``, each followed by the end stops."""
     x, v, q, qd = s[S.X], s[S.V], s[S.Q], s[S.QD]
@@ -216,7 +248,7 @@ def plant_substeps(f, s, force, decay_h, n):
     s[S.X], s[S.V], s[S.Q], s[S.QD] = x, v, q, qd
 
 
-@njit
+@njit(inline="always")
 def begin_period(f, s, fext, sig):
     """The controller's half of period k: read, trajectory, control law, drive chain and the
     force for the plant (returned); this period's signals go to ``sig`` (all but the
@@ -268,14 +300,14 @@ def begin_period(f, s, fext, sig):
     return force
 
 
-@njit
+@njit(inline="always")
 def end_period(s, sig):
     """Close period k: the deflection it ended with; the next period is k + 1."""
     sig[SIG.FEEDHORN_DEFLECTION_MM] = s[S.Q] * 1000.0
     s[S.K] += 1.0
 
 
-@njit
+@njit(inline="always")
 def step_period(f, s, fext, sig):
     """Advance one row by one controller period; this period's signals go to ``sig``."""
     force = begin_period(f, s, fext, sig)
@@ -294,14 +326,14 @@ def metric_reset(s):
     s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
 
 
-@njit
+@njit(inline="always")
 def _band(f, move):
     if move != 0:
         return max(f[P.BAND_PCT] / 100.0 * abs(move), 0.5)
     return 0.5
 
 
-@njit
+@njit(inline="always")
 def metric_update(f, s, k, sig):
     """Fold period ``k``'s signals into the row's metric accumulators."""
     start, target = f[P.START_BITS], f[P.TARGET_BITS]
@@ -386,14 +418,14 @@ def init_rows(F, S_):
         metric_reset(s)
 
 
-@njit
+@njit(inline="always")
 def _same(a, b):
     if a != a:
         return b != b
     return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
 
 
-@njit
+@njit(inline="always")
 def _at_fixed_point(f, s, prev, k, meas):
     """Whether period ``k`` left the row exactly where it found it and nothing ahead depends
     on time: then every later period repeats it (the rest of the run is filled exactly)."""
@@ -422,8 +454,10 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
     ``want_series``); a row that completes its run gets its metrics in ``out[r]``.
     ``shortcut`` enables the exact early exit at a fixed point.
     """
-    sig = np.empty(NSIG)
-    prev = np.empty(N_DYNAMIC)
+    scratch = np.empty(NSIG + N_DYNAMIC)  # owned here: kept alive to the end (see below)
+    sig, prev = unmanaged(scratch[:NSIG]), unmanaged(scratch[NSIG:])
+    F, S_, fext, out, series = (unmanaged(F), unmanaged(S_), unmanaged(fext), unmanaged(out),
+                                unmanaged(series))  # fmt: skip
     for r in range(F.shape[0]):
         f, s = F[r], S_[r]
         n_steps = int(f[P.N_STEPS])
@@ -449,3 +483,4 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
             j += 1
         if s[S.K] >= n_steps:
             metric_finish(f, s, out[r])
+    scratch[0] = 0.0  # the unmanaged views above point into it: its last use is here

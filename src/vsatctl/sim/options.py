@@ -6,8 +6,12 @@ The keys are the ``vsatctl simulate`` option names with dashes as underscores, e
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
+import types
+import typing
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -19,51 +23,136 @@ from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
 from .scenario import Scenario
 
-EFFECT_SWITCHES = (
-    "saturation",
-    "current_limit",
-    "deadzone",
-    "friction",
-    "integer_pwm",
-    "integer_bits",
-    "delay",
-)
 
-OPTION_KEYS = {
-    "label",
-    "from",
-    "to",
-    "from_deg",
-    "to_deg",
-    "controller",
-    "kp",
-    "ki",
-    "kd",
-    "acc_limit",
-    "lead",
-    "notch",
-    "notch_poles",
-    "lpf",
-    "fixed_point",
-    "trajectory",
-    "vmax",
-    "accel",
-    "decel",
-    "stop_rule",
-    "plant",
-    "plant_dt",
-    "correction",
-    "stall_stop",
-    "ideal",
-    "gravity",
-    "load_kg",
-    "load_at",
-    "wind",
-    "gust",
-    "gust_period",
-    "duration",
-    *EFFECT_SWITCHES,
-}
+@dataclass(frozen=True)
+class LoopOption:
+    """One option of the closed loop: its key (the CLI option with dashes as underscores, the
+    scenario file's key), the dataclass field it sets, and its help text.  Its kind (bool,
+    str, list of numbers, number) comes from the field's type."""
+
+    key: str
+    owner: type
+    field: str
+    help: str
+
+    @property
+    def kind(self) -> str:
+        return _kind(typing.get_type_hints(self.owner)[self.field])
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.key.replace("_", "-")
+
+
+def _kind(tp) -> str:
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    origin = typing.get_origin(tp)
+    if origin in (typing.Union, types.UnionType) and len(args) == 1:
+        return _kind(args[0])
+    if tp is bool:
+        return "bool"
+    if tp is str or origin is typing.Literal:
+        return "str"
+    if origin is tuple:
+        return "list"
+    return "number"
+
+
+def _options(owner: type, rows: dict[str, tuple[str, str]]) -> tuple[LoopOption, ...]:
+    names = {f.name for f in dataclasses.fields(owner)}
+    for key, (fld, _) in rows.items():  # a renamed field fails at import, not at run time
+        if fld not in names:
+            raise AssertionError(f"{owner.__name__} has no field {fld!r} (option {key})")
+    return tuple(LoopOption(k, owner, fld, h) for k, (fld, h) in rows.items())
+
+
+#: The loop options `simulate` and `montecarlo` share, each the field of a dataclass.
+LOOP_OPTIONS: tuple[LoopOption, ...] = (
+    *_options(
+        ControllerSpec,
+        {
+            "controller": ("kind", "p | lead | pi | pid | pi-notch | pid-lpf | notch."),
+            "kp": ("kp", "Proportional gain."),
+            "ki": ("ki", "Integral gain [1/s]."),
+            "kd": ("kd", "Derivative gain [s]."),
+            "acc_limit": ("acc_limit", "Accumulated-error limit [BITS]."),
+            "lead": ("lead", "Lead K,Z,P (gain, zero and pole [rad/s])."),
+            "notch": ("notch", "Notch WN,ZETA [rad/s, -]."),
+            "notch_poles": ("notch_poles", "Notch poles N1[,N2] [rad/s]."),
+            "lpf": ("lpf", "Derivative low-pass WC,ZETA [rad/s, -]."),
+            "fixed_point": ("fixed_point", "Firmware x100 fixed point."),
+        },
+    ),
+    LoopOption("trajectory", Scenario, "trajectory", "none | trapezoid."),
+    *_options(
+        TrajectorySpec,
+        {
+            "vmax": ("vmax_bits_s", "Trajectory max velocity [BITS/s] (350)."),
+            "accel": ("accel_bits_s2", "Trajectory acceleration [BITS/s^2] (350)."),
+            "decel": ("decel_bits_s2", "Trajectory deceleration [BITS/s^2] (= accel)."),
+            "stop_rule": ("stop_rule", "exact | thesis (midpoint rule)."),
+        },
+    ),
+    *_options(
+        Scenario,
+        {
+            "plant": ("plant", "actuator | linearized | nonlinear | flexible."),
+            "plant_dt": ("plant_dt_s", "Plant integration step [s]."),
+        },
+    ),
+    *_options(
+        HardwareEffects,
+        {
+            "correction": ("correction", "Feed-forward correction gain [-]."),
+            "gravity": ("gravity", "off | constant | linkage."),
+            "stall_stop": ("stall_stop_s", "Firmware stall stop after S [s]."),
+            "saturation": ("saturation", "Clip the input to +/- u_max."),
+            "current_limit": ("current_limit", "Clip the motor current."),
+            "deadzone": ("deadzone", "Dead-zone stiction."),
+            "friction": ("friction", "Coulomb + viscous friction."),
+            "integer_pwm": ("integer_pwm", "Integer PWM counts."),
+            "integer_bits": ("integer_bits", "Integer potentiometer counts."),
+            "delay": ("delay", "One-period computational delay."),
+        },
+    ),
+)
+LOOP_KEYS = tuple(o.key for o in LOOP_OPTIONS)
+#: the switchable hardware effects (boolean fields of HardwareEffects that can be turned off)
+EFFECT_SWITCHES = tuple(
+    o.key for o in LOOP_OPTIONS if o.owner is HardwareEffects and o.kind == "bool"
+)
+#: The options of one move (not shared with montecarlo, which samples them).
+MOVE_OPTIONS: tuple[LoopOption, ...] = (
+    *_options(
+        Scenario,
+        {
+            "label": ("label", "Label of the run."),
+            "from": ("start_bits", "Start position [BITS]."),
+            "to": ("target_bits", "Target position [BITS]."),
+            "duration": ("duration_s", "Simulated time [s] (default 15)."),
+        },
+    ),
+    LoopOption("from_deg", Scenario, "start_bits", "Start elevation [deg]."),
+    LoopOption("to_deg", Scenario, "target_bits", "Target elevation [deg]."),
+    *_options(
+        Disturbances,
+        {
+            "load_kg": ("load_kg", "Added load mass [kg]."),
+            "load_at": ("load_at", "reflector | feedhorn."),
+            "wind": ("wind_m_s", "Wind speed [m/s]."),
+            "gust": ("gust_m_s", "Sinusoidal gust amplitude [m/s]."),
+            "gust_period": ("gust_period_s", "Gust period [s]."),
+        },
+    ),
+)
+_KIND = {o.key: o.kind for o in (*LOOP_OPTIONS, *MOVE_OPTIONS)}
+_KIND |= {"trajectory": "str", "ideal": "bool"}  # a name for a spec, a switch of all effects
+OPTION_KEYS = set(_KIND)
+
+
+def option_kind(key: str) -> str:
+    """bool, str, list (of numbers) or number: the type an option's value must have."""
+    return _KIND[key]
 
 
 def _tuple(name: str, value, counts: tuple[int, ...]) -> tuple[float, ...] | None:
@@ -86,31 +175,31 @@ def _tuple(name: str, value, counts: tuple[int, ...]) -> tuple[float, ...] | Non
     return vals
 
 
-BOOL_KEYS = {"fixed_point", "ideal", *EFFECT_SWITCHES}
-STR_KEYS = {"label", "controller", "trajectory", "stop_rule", "plant", "gravity", "load_at"}
-LIST_KEYS = {"lead", "notch", "notch_poles", "lpf"}  # "A,B" strings or lists of numbers
-
-
 def _check_types(o: dict[str, Any]) -> None:
     """Each option must have its type (a scenario file can hold anything TOML can)."""
+    what = {
+        "bool": "true or false",
+        "str": "a string",
+        "list": "comma-separated numbers or a list of numbers",
+        "number": "a number",
+    }
     for k, v in o.items():
         if v is None:
             continue
-        if k in BOOL_KEYS:
-            ok, what = isinstance(v, bool), "true or false"
-        elif k in STR_KEYS:
-            ok, what = isinstance(v, str), "a string"
-        elif k in LIST_KEYS:
+        kind = _KIND[k]
+        if kind == "bool":
+            ok = isinstance(v, bool)
+        elif kind == "str":
+            ok = isinstance(v, str)
+        elif kind == "list":
             ok = isinstance(v, str) or (
                 isinstance(v, list | tuple)
                 and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)
             )
-            what = "comma-separated numbers or a list of numbers"
         else:
             ok = isinstance(v, int | float) and not isinstance(v, bool)
-            what = "a number"
         if not ok:
-            raise ConfigError(f"{k} must be {what}, got {v!r}")
+            raise ConfigError(f"{k} must be {what[kind]}, got {v!r}")
 
 
 def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Scenario:
