@@ -242,9 +242,12 @@ def plant_substeps(f, s, force, decay_h, n):
             x, v = end_stops(x, v, x_lo, x_hi)
     else:
         for _ in range(n):
+            x0, v0 = x, v
             x, v = advance_body(x, v, mass, damping, force, h, bu, bd, cu, visc, cd, sticky,
                                 decay_h)  # fmt: skip
             x, v = end_stops(x, v, x_lo, x_hi)
+            if v == 0.0 and v0 == 0.0 and x == x0:
+                break  # at rest under a frozen force: every later plant step is this one
     s[S.X], s[S.V], s[S.Q], s[S.QD] = x, v, q, qd
 
 

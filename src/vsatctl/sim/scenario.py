@@ -71,15 +71,6 @@ class Scenario:
         return cls(start_bits=float(s0), target_bits=float(s1), **kw)
 
     @classmethod
-    def from_stroke(
-        cls, start_m: float, target_m: float, linkage: ElevationLinkage, **kw
-    ) -> Scenario:
-        s0, s1 = (
-            linkage.units.stroke_to_bits(linkage.check_stroke(v)) for v in (start_m, target_m)
-        )
-        return cls(start_bits=float(s0), target_bits=float(s1), **kw)
-
-    @classmethod
     def tuned(cls, start_bits: float, target_bits: float, **kw) -> Scenario:
         """The thesis's tuned configuration: PI Kp 2.4, Ki 5 with a V = A = 350 trapezoid and
         the correction gain 1.5 on the default hardware effects (SPEC 10)."""
