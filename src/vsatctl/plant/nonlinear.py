@@ -16,19 +16,22 @@ import numpy as np
 
 from .._lazy import control
 from .base import PlantModel
+from .body import nonlinear_mass_damping
 
 
 class NonlinearPlant(PlantModel):
     kind = "nonlinear"
 
     def mass_damping(self, x: float) -> tuple[float, float]:
+        """Effective mass and damping at stroke ``x`` (the simulator's block, plant.body)."""
         p = self.p
         th1, tha = self.pose_angles(x)
-        tb = th1 - self.crank_ref_rad
-        den = p.crank_m**2 * math.cos(tha + tb)
-        m = p.mass_kg + p.antenna_mass_kg * p.antenna_radius_m**2 / den
-        b = p.damping_n_s_per_m + p.feedhorn_damping_n_s_per_m() / den
-        return m, b
+        c_ab = math.cos(tha + (th1 - self.crank_ref_rad))
+        ma_ra2 = p.antenna_mass_kg * p.antenna_radius_m**2
+        return nonlinear_mass_damping(
+            c_ab, p.crank_m**2, p.mass_kg, p.damping_n_s_per_m, ma_ra2,
+            p.feedhorn_damping_n_s_per_m(),
+        )  # fmt: skip
 
     def state_space(self, stroke_m: float | None = None) -> control.StateSpace:
         """Linearisation about ``stroke_m`` (default: x_m0), gravity included."""
