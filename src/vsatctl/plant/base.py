@@ -17,8 +17,8 @@ import numpy as np
 from .. import linkage_math as lm
 from .._lazy import control
 from ..kinematics import ElevationLinkage
-from .body import advance_body
-from .params import G_M_S2, AxisParams
+from .body import advance_body, linkage_gravity
+from .params import AxisParams
 
 
 @dataclass(frozen=True)
@@ -109,9 +109,9 @@ class PlantModel:
 
     def _gravity_linkage(self, x: float, th1: float, tha: float) -> float:
         p = self.p
-        tb = th1 - self.crank_ref_rad
+        c_ab = math.cos(tha + (th1 - self.crank_ref_rad))
         lever = p.moving_mass_kg * p.crank_m - p.antenna_mass_kg * p.antenna_radius_m
-        return -lever * G_M_S2 * math.sin(tb) / (p.crank_m * math.cos(tha + tb))
+        return linkage_gravity(th1, c_ab, lever, p.crank_m, self.crank_ref_rad)
 
     def gravity_force_n(self, x: float, mode: str) -> float:
         """Gravity on the actuator (positive = extending).

@@ -4,7 +4,8 @@ simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the d
 * :func:`advance_body` - the actuator body M v' + B v = F with stiction, integrated exactly;
 * :func:`pose` - crank angle theta1 and coupler angle thetaA at a stroke (the linkage);
 * :func:`nonlinear_mass_damping` - the stroke-dependent mass and damping of eq. 3.18;
-* :func:`linkage_force` - gravity, added load and wind resolved on the actuator;
+* :func:`linkage_force` - gravity, added load and wind resolved on the actuator (from the
+  geometry of :func:`linkage_gravity`, :func:`load_geometry`, :func:`wind_cosine`);
 * :func:`feedhorn_substep` - one plant step of the flexible feedhorn;
 * :func:`oscillator_transition` - its exact transition matrix (computed once per run).
 
@@ -102,28 +103,42 @@ def nonlinear_mass_damping(c_ab, crank2, jeq, beq, ma_ra2, ba_rest):
 
 
 @njit
+def linkage_gravity(th1, c_ab, grav_lever, crank, crank_ref):
+    """Gravity of the lumped masses through the linkage (eq. 3.18) on the actuator [N]:
+    -(Mm L1 - Ma Ra) g sin(thetaB) / (L1 cos(thetaA + thetaB)), thetaB = theta1 - theta1(x_m0),
+    given ``c_ab`` = cos(thetaA + thetaB)."""
+    return -grav_lever * G_M_S2 * math.sin(th1 - crank_ref) / (crank * c_ab)
+
+
+@njit
+def load_geometry(th1, tha, point_angle, crank_refl, crank):
+    """(cos(elevation), L1 sin(theta1 - thetaA)): the lever geometry of an added load."""
+    elev = th1 + point_angle + crank_refl - math.pi
+    return math.cos(elev), crank * math.sin(th1 - tha)
+
+
+@njit
+def wind_cosine(th1, tha):
+    """cos(theta'), theta' = 90 deg - theta1 - thetaA: the wind force's share on the actuator."""
+    return math.cos(HALF_PI - th1 - tha)
+
+
+@njit
 def linkage_force(
-    gravity, linearized, x, th1, tha, c_ab, load_kg, lever_m, wind_n, g_const, k3, xm0,
-    grav_lever, crank, crank_ref, point_angle, crank_refl,
+    gravity, linearized, x, load_kg, lever_m, wind_n, g_const, k3, xm0, grav_n, cos_elev,
+    load_den, wind_cos,
 ):  # fmt: skip
-    """Gravity (``gravity`` 0 off, 1 constant ``g_const``, 2 through the linkage), an added
-    load at ``lever_m`` and the wind force on the actuator [N].  ``c_ab`` is cos(thetaA +
-    thetaB) when the caller has it (NaN: computed here); ``linearized``: gravity is the
-    linearised stiffness -K3 (x - x_m0)."""
+    """Gravity (``gravity`` 0 off, 1 constant ``g_const``, 2 through the linkage: ``grav_n``
+    from :func:`linkage_gravity`, or the linearised stiffness -K3 (x - x_m0) if
+    ``linearized``), an added load at ``lever_m`` (geometry from :func:`load_geometry`) and
+    the wind force ``wind_n`` (share :func:`wind_cosine`) on the actuator [N]."""
     fe = g_const if gravity == 1 else 0.0
     if gravity == 2:
-        if linearized:
-            fe = -k3 * (x - xm0)
-        else:
-            tb = th1 - crank_ref
-            if c_ab != c_ab:
-                c_ab = math.cos(tha + tb)
-            fe = -grav_lever * G_M_S2 * math.sin(tb) / (crank * c_ab)
+        fe = -k3 * (x - xm0) if linearized else grav_n
     if load_kg:
-        elev = th1 + point_angle + crank_refl - math.pi
-        fe += load_kg * G_M_S2 * lever_m * math.cos(elev) / (crank * math.sin(th1 - tha))
+        fe += load_kg * G_M_S2 * lever_m * cos_elev / load_den
     if wind_n:
-        fe += wind_n * math.cos(HALF_PI - th1 - tha)
+        fe += wind_n * wind_cos
     return fe
 
 
@@ -174,8 +189,11 @@ __all__ = [
     "end_stops",
     "feedhorn_substep",
     "linkage_force",
+    "linkage_gravity",
+    "load_geometry",
     "nonlinear_mass_damping",
     "oscillator_transition",
     "pose",
+    "wind_cosine",
     "wind_speed",
 ]

@@ -39,8 +39,11 @@ from ..plant.body import (
     end_stops,
     feedhorn_substep,
     linkage_force,
+    linkage_gravity,
+    load_geometry,
     nonlinear_mass_damping,
     pose,
+    wind_cosine,
     wind_speed,
 )
 from .schema import N_DYNAMIC, NSIG, SIG, M, P, S
@@ -146,6 +149,7 @@ def _pose_cached(f, s, x):
     )  # fmt: skip
     c_ab = math.cos(tha + (th1 - f[P.CRANK_REF]))
     s[S.POSE_X], s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB] = x, th1, tha, c_ab
+    s[S.POSE_GRAV_N] = s[S.POSE_LOAD_COS] = s[S.POSE_LOAD_DEN] = s[S.POSE_WIND_COS] = math.nan
     return th1, tha, c_ab, True
 
 
@@ -174,10 +178,19 @@ def _external_force(f, s, x, t):
         return f[P.G_CONST_N] if gravity == 1 else 0.0
     if not have_pose:
         th1, tha, c_ab, fresh = _pose_cached(f, s, x)
+    linearized = plant == 1
+    if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
+        s[S.POSE_GRAV_N] = linkage_gravity(th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF])
+    if load != 0.0 and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
+        s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN] = load_geometry(
+            th1, tha, f[P.POINT_ANGLE], f[P.CRANK_REFL], f[P.CRANK_M]
+        )
+    if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
+        s[S.POSE_WIND_COS] = wind_cosine(th1, tha)
     return linkage_force(
-        gravity, plant == 1, x, th1, tha, c_ab, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N],
-        f[P.K3_N_PER_M], f[P.XM0_M], f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF],
-        f[P.POINT_ANGLE], f[P.CRANK_REFL],
+        gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
+        f[P.XM0_M], s[S.POSE_GRAV_N], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
+        s[S.POSE_WIND_COS],
     )  # fmt: skip
 
 

@@ -158,6 +158,11 @@ STATE = _cols(
     ("pose_th1", "rad", "cached crank angle"),
     ("pose_tha", "rad", "cached coupler angle"),
     ("pose_cab", "1", "cached cos(thetaA + thetaB)"),
+    # the pose's force geometry, reused with it (NaN: not computed at this pose)
+    ("pose_grav_n", "N", "gravity through the linkage"),
+    ("pose_load_cos", "1", "cos(elevation)"),
+    ("pose_load_den", "m", "L1 sin(theta1 - thetaA)"),
+    ("pose_wind_cos", "1", "the wind's share on the actuator"),
     # metric accumulators (sim.result.step_metrics on line)
     ("m_rel_max", "1", ""), ("m_i_lo", "1", ""), ("m_i_hi", "1", ""), ("m_rel0", "1", ""),
     ("m_last_out", "1", ""), ("m_out_last", "1", ""), ("m_y_min", "BITS", ""),
