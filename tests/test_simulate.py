@@ -294,3 +294,21 @@ def test_disturbance_onset_delays_the_load_and_wind(sim):
     assert np.max(np.abs(r.error_bits[~before])) >= 2
     with pytest.raises(ConfigError, match="onset_s"):
         Disturbances(onset_s=-1)
+
+
+def test_closed_loop_speed_change_is_validated_and_the_sample_has_every_signal(sim):
+    from vsatctl.sim.engine import LoopSample
+    from vsatctl.sim.schema import SIGNAL_NAMES
+
+    assert tuple(LoopSample.__dataclass_fields__) == SIGNAL_NAMES
+    loop = sim.loop(Scenario(2000, 2000, PI_24_5, TRAP_350, effects=CORR))
+    with pytest.raises(ConfigError, match="vmax_bits_s must be within"):
+        loop.command(3000, vmax_bits_s=-5.0)
+    no_traj = sim.loop(Scenario(2000, 2000, PI_24_5))
+    with pytest.raises(ConfigError, match="needs a loop with a trajectory"):
+        no_traj.command(3000, vmax_bits_s=100.0)
+    loop.command(3000, vmax_bits_s=100.0)
+    s = [loop.step() for _ in range(200)]
+    steps = np.diff([x.desired_bits for x in s])
+    assert np.max(steps) == pytest.approx(100.0 * loop.T)  # the set point moves at 100 BITS/s
+    assert isinstance(s[-1].saturated, bool) and s[-1].time_s == pytest.approx(1.99)
