@@ -300,7 +300,7 @@ def test_closed_loop_speed_change_is_validated_and_the_sample_has_every_signal(s
     from vsatctl.sim.engine import LoopSample
     from vsatctl.sim.schema import SIGNAL_NAMES
 
-    assert tuple(LoopSample.__dataclass_fields__) == SIGNAL_NAMES
+    assert LoopSample._fields == SIGNAL_NAMES
     loop = sim.loop(Scenario(2000, 2000, PI_24_5, TRAP_350, effects=CORR))
     with pytest.raises(ConfigError, match="vmax_bits_s must be within"):
         loop.command(3000, vmax_bits_s=-5.0)

@@ -16,7 +16,7 @@ daemon drives it in real time); :meth:`Simulator.run` runs a whole :class:`Scena
 from __future__ import annotations
 
 import math
-from dataclasses import make_dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -32,16 +32,14 @@ from .scenario import Scenario
 from .schema import METRIC_NAMES, NM, NSIG, SIGNALS, P, S
 from .table import context_for, force_samples, pack_scenarios
 
-#: One controller period of the closed loop: a frozen dataclass with one field per signal of
+#: One controller period of the closed loop: a named tuple with one field per signal of
 #: :data:`vsatctl.sim.schema.SIGNALS` (booleans for the flags).
-LoopSample = make_dataclass(
-    "LoopSample",
-    [(c.name, bool if c.unit == "bool" else float) for c in SIGNALS],
-    frozen=True,
+LoopSample = NamedTuple(
+    "LoopSample", [(c.name, bool if c.unit == "bool" else float) for c in SIGNALS]
 )
 LoopSample.__module__ = __name__
 LoopSample.__doc__ = "One controller period of the closed loop (the fields of schema.SIGNALS)."
-_BOOL = tuple(c.unit == "bool" for c in SIGNALS)
+_BOOL = tuple(i for i, c in enumerate(SIGNALS) if c.unit == "bool")
 _CONTROLLER_STATE = slice(S.ACC, S.LEAD_U2 + 1)
 _UNBOUNDED = float(2**53)  # a loop stepped by hand has no end
 
@@ -186,8 +184,10 @@ class ClosedLoop:
     def step(self) -> LoopSample:
         """Advance one controller period; returns its signals."""
         K.run_rows(self._F, self._S, self._fext, self._out, self._sig, 1, True, False)
-        vals = self._sig[0, :, 0].tolist()
-        return LoopSample(*(bool(v) if b else v for v, b in zip(vals, _BOOL, strict=True)))
+        v = self._sig[0, :, 0].tolist()
+        for i in _BOOL:
+            v[i] = v[i] != 0.0
+        return LoopSample._make(v)
 
 
 class Simulator:
