@@ -23,10 +23,12 @@ def test_an_unknown_name_is_an_attribute_error():
 
 def test_import_and_a_light_command_do_not_load_the_heavy_libraries():
     # The CLI imports a command's module only when it runs (cli.main.LazyGroup), and
-    # `import vsatctl` imports nothing heavy: python-control, scipy.stats and numba stay out.
+    # `import vsatctl` imports nothing heavy: python-control, scipy.stats and matplotlib stay
+    # out.  numba is loaded (about 0.1 s, no compilation) because loading a profile validates
+    # its [loop] through the control blocks' specs, whose module holds the compiled laws.
     code = ("import sys, vsatctl; from vsatctl.cli.main import main; "
             "main(['kinematics', '--elevation', '30', '--json']); "
-            "print(sorted(m for m in ('control', 'scipy.stats', 'numba', 'matplotlib') "
+            "print(sorted(m for m in ('control', 'scipy.stats', 'matplotlib') "
             "if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr

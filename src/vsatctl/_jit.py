@@ -23,7 +23,7 @@ def njit(fn=None, **kwargs):
     def wrap(f):
         if _numba_njit is None:  # pragma: no cover
             return f
-        return _numba_njit(cache=True, nogil=True, **kwargs)(f)
+        return _numba_njit(**{"cache": True, "nogil": True, **kwargs})(f)
 
     return wrap(fn) if fn is not None else wrap
 
