@@ -79,14 +79,90 @@ def test_report_has_every_section_and_a_verdict(report):
         "verdict",
     ):
         assert key in keys
-    verdict = data["sections"]["verdict"]["data"]
-    assert verdict["recommended"] in {
-        "PI (no trajectory)",
-        "PI + trapezoid",
-        "PI-notch + trapezoid",
-        "PID-LPF + trapezoid",
-    }
-    assert len(verdict["rows"]) == 4
+    assert keys[0] == "verdict"  # the verdict and its summary table come first in the page
+    res_html = res.index_html.read_text()
+    first = res_html.index("<section ")
+    assert res_html.index('<section id="verdict">') == first
+    assert res_html.index("Verdict: every candidate", first) < res_html.index('id="profile"')
+
+
+CANDIDATE_LABELS = {
+    "PI, no trajectory",
+    "PI + trapezoid (thesis)",
+    "PI-notch + trapezoid",
+    "PID-LPF + trapezoid",
+    "tuned loop (vsatctl tune)",
+}
+
+
+def test_verdict_recommends_nothing_that_fails(report):
+    res, _ = report
+    sec = json.loads(res.report_json.read_text())["sections"]["verdict"]
+    d = sec["data"]
+    cmp_ = d["comparison"]
+    limit = cmp_["max_failure_rate"]
+    assert set(cmp_["candidates"]) == CANDIDATE_LABELS
+    assert cmp_["plants"] == ["nonlinear", "flexible"]  # every candidate on both plants
+    for label, c in cmp_["candidates"].items():
+        rates = [p["failure_rate"] for p in c["plants"].values()]
+        assert set(c["plants"]) == {"nonlinear", "flexible"}
+        assert c["passes"] == all(r <= limit for r in rates), label
+        assert (label in d["passing"]) == c["passes"]
+    rec = d["recommended"]
+    assert rec is None or cmp_["candidates"][rec]["passes"]
+    # the table says the same: a row reads PASSES only when it passes, and the page says
+    # plainly when nothing is recommended
+    summary = sec["tables"][0]
+    for row in summary["rows"]:
+        label = row[0].removesuffix(" (recommended)")
+        assert (row[2] == "PASSES") == cmp_["candidates"][label]["passes"]
+        assert row[0].endswith("(recommended)") == (label == rec)
+    if rec is None:
+        assert "No candidate passes" in sec["text"][0] and "none is recommended" in sec["text"][0]
+    else:
+        assert f"Recommended: {rec}." in sec["text"][0]
+    # the tuned loop is judged like the others, and the page says what budget it used
+    tune = d["tune"]
+    assert f"budget of {tune['budget']} candidate evaluations" in " ".join(sec["text"])
+
+
+def test_verdict_failure_counts_are_per_spec_and_never_summed(report):
+    res, _ = report
+    sec = json.loads(res.report_json.read_text())["sections"]["verdict"]
+    table = sec["tables"][1]
+    cols = table["columns"]
+    j_any, j_runs = cols.index("any spec"), cols.index("runs")
+    per = [j for j, c in enumerate(cols) if ":" in c]
+    assert [cols[j].split(":")[0] for j in per] == [
+        "final_error", "overshoot", "time_to_transmit", "settling"]  # fmt: skip
+    data = sec["data"]["comparison"]["candidates"]
+    summed = 0
+    for row in table["rows"]:
+        counts = [row[j] for j in per]
+        assert max(counts) <= row[j_any] <= min(sum(counts), row[j_runs])
+        bs = data[row[0]]["plants"][row[1]]["by_spec"]
+        assert row[j_any] == bs["any"] and counts == [bs[c] for c in
+                                                      ("final_error", "overshoot",
+                                                       "time_to_transmit", "settling")]  # fmt: skip
+        summed += sum(counts) > row[j_any]
+    assert summed  # some run breaks two specs here, so a summed count would differ
+    prose = " ".join(s_ for s in json.loads(res.report_json.read_text())["sections"].values()
+                     for s_ in s["text"])  # fmt: skip
+    assert "failures out of" not in prose
+
+
+def test_verdict_measures_settling_from_the_start_and_the_plan_end(report):
+    res, _ = report
+    sec = json.loads(res.report_json.read_text())["sections"]["verdict"]
+    cols = sec["tables"][2]["columns"]
+    assert "settling from start p95 [s]" in cols and "settling after plan end p95 [s]" in cols
+    assert "overshoot p95 [deg]" in cols and "overshoot p95 [dB]" in cols
+    for c in sec["data"]["comparison"]["candidates"].values():
+        for p in c["plants"].values():
+            s = p["summary"]
+            a, b = s["settling_abs_s"]["p50"], s["settling_after_plan_s"]["p50"]
+            if a is not None and b is not None:
+                assert b < a  # measured from a later instant
 
 
 def test_report_thesis_cells_are_the_analysis_api_cells(report):

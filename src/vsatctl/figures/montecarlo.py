@@ -89,6 +89,53 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     return fig
 
 
+#: the panels of :func:`plot_comparison`: (metric, axis label, unit, spec field or None)
+ECDF_PANELS = (
+    ("overshoot_deg", "overshoot", "deg", "overshoot_max_deg"),
+    ("final_error_deg", "|final error|", "deg", "final_error_max_deg"),
+    ("time_to_transmit_s", "time to transmit", "s", "max_time_to_transmit_s"),
+    ("settling_after_plan_s", "settling after the planned move", "s", "max_settling_s"),
+    ("inhibit_s", "time with transmission inhibited", "s", None),
+    ("peak_u_bits", "peak calculated input", "bits", "windup_u_bits"),
+)
+
+
+def plot_comparison(comparison, plant: str, title: str = ""):
+    """Six panels of empirical distributions (fraction of runs at or below a value), one line
+    per candidate, the spec limit dashed; ``comparison`` is a
+    :class:`~vsatctl.design.compare.Comparison`, ``plant`` one of its plants.  A run that never
+    reached a value (NaN) is counted at the right end (never at or below any value)."""
+    fig, axes = new_figure(2, 3, figsize=(14, 7.8))
+    specs = comparison.specs
+    for ax, (metric, label, unit, limit_field) in zip(axes.flat, ECDF_PANELS, strict=True):
+        for i, v in enumerate(comparison.verdicts):
+            j = v.on[plant]
+            x = np.asarray(j.sample.metrics[metric], float)
+            if metric.startswith("final_error"):
+                x = np.abs(x)
+            n = x.size
+            xs = np.sort(x[np.isfinite(x)])
+            if xs.size:
+                ys = np.arange(1, xs.size + 1) / n
+                ax.step(xs, ys, where="post", color=f"C{i}", lw=1.2, label=v.label)
+        limit = getattr(specs, limit_field) if limit_field else None
+        if limit is not None:
+            ax.axvline(limit, color="k", lw=1.0, ls="--", label=f"spec {limit:g} {unit}")
+        ax.set_xlabel(f"{label} [{unit}]")
+        ax.set_ylabel("fraction of runs <= value")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(True, alpha=0.3)
+        if metric in ("overshoot_deg", "final_error_deg"):
+            ax.set_xscale("symlog", linthresh=0.01)
+    legend_off_data(axes[0, 0], fontsize=7)
+    fig.suptitle(
+        title
+        or f"{plant} plant: {comparison.n} runs per candidate (seed {comparison.seed}), "
+        "the same samples for all"
+    )
+    return fig
+
+
 def trajectory_text(traj: dict | None) -> str:
     """'no trajectory' or 'trapezoid V 350, A 350[, D 100]' from a config's trajectory."""
     if not traj:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from . import new_figure, save
+from .layout import legend_off_data
 
 
 def plot_tune(result):
@@ -49,7 +50,7 @@ def plot_tune(result):
     ax.set_ylabel("mean time to transmit, representative moves [s]")
     ax.set_title(f"vsatctl tune: {len(result.trials)} candidates (seed {result.config['seed']})")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=7, loc="upper right")
+    legend_off_data(ax, fontsize=7)
     return fig
 
 

@@ -19,6 +19,7 @@ from . import (
     sections_pointing,
     sections_robust,
     sections_sim,
+    sections_verdict,
 )
 from .context import ReportContext
 from .html import render
@@ -26,6 +27,7 @@ from .model import Section
 
 #: (key, progress label, builder) in report order
 SECTIONS: list[tuple[str, str, Callable[[ReportContext], Section]]] = [
+    ("verdict", "verdict: candidates against the specs", sections_verdict.verdict_section),
     ("profile", "profile", sections_mech.profile_section),
     ("kinematics", "kinematics", sections_mech.kinematics_section),
     ("identification", "identification", sections_ident.identification_section),
@@ -38,7 +40,6 @@ SECTIONS: list[tuple[str, str, Callable[[ReportContext], Section]]] = [
     ("filter_design", "flexible-plant design tables", sections_analysis.filter_tables_section),
     ("robustness", "Monte-Carlo robustness", sections_robust.robustness_section),
     ("pointing", "pointing example", sections_pointing.pointing_section),
-    ("verdict", "verdict", sections_robust.verdict_section),
 ]
 
 
@@ -72,15 +73,12 @@ def build_report(
     ctx = ReportContext(load_profile() if profile is None else profile, fast=fast, fig_dir=fig_dir)
     sections: list[Section] = []
     timing: dict[str, float] = {}
-    verdict_inputs: dict[str, dict] = {}
     with collect_layout() as layout:
         for i, (key, label, builder) in enumerate(SECTIONS):
             if progress:
                 progress(label, i, len(SECTIONS))
             ts = time.perf_counter()
-            sec = builder(ctx, verdict_inputs) if key == "verdict" else builder(ctx)
-            for cand, values in sec.verdict_input.items():
-                verdict_inputs.setdefault(cand, {}).update(values)
+            sec = builder(ctx)
             for f in sec.figures:
                 if f.fig is not None:  # drawn in memory; otherwise the section wrote f.path
                     save(f.fig, fig_dir / f"{f.name}.png")

@@ -40,9 +40,6 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     figures: list[Figure] = field(default_factory=list)
     data: dict[str, Any] = field(default_factory=dict)
-    #: what this section contributes to the verdict: candidate -> {"large": StepMetrics,
-    #: "failure_rate": float, ...}; the builder passes them, merged, to the verdict section
-    verdict_input: dict[str, dict[str, Any]] = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return {

@@ -1,230 +1,113 @@
-"""Report sections: Monte-Carlo robustness of each candidate controller, and the verdict."""
+"""Report section: Monte-Carlo robustness of every candidate against the physical specs (the
+distributions and worst cases behind the verdict, which comes first in the page)."""
 
 from __future__ import annotations
 
-import math
-
-from ..control import ControllerSpec
-from ..figures.montecarlo import plot_montecarlo
-from ..sim.montecarlo import run_montecarlo
-from .context import CANDIDATES, CORRECTED, LARGE, TRAJECTORY, ReportContext
+from ..design.compare import PLANT_WORDS, sample_rows, worst_runs
+from ..figures.montecarlo import plot_comparison
+from ..sim.montecarlo import SpreadSpec, Uniform
+from .context import ReportContext
 from .model import Figure, Section, Table
-from .sections_analysis import stability_margins
+from .sections_verdict import comparison
 
-N_SCENARIOS = 5000  # per candidate (the full report); tests use N_FAST
-N_FAST = 300
-SEED = 1
-
-#: the verdict's candidates: label -> (controller, with trajectory, plant it was designed on)
-VERDICT = {
-    "PI (no trajectory)": (CANDIDATES["PI"], False, "actuator"),
-    "PI + trapezoid": (CANDIDATES["PI"], True, "actuator"),
-    "PI-notch + trapezoid": (CANDIDATES["PI-notch"], True, "flexible"),
-    "PID-LPF + trapezoid": (CANDIDATES["PID-LPF"], True, "flexible"),
-}
+#: worst cases shown per candidate and plant
+N_WORST = 2
 
 
 def robustness_section(ctx: ReportContext) -> Section:
-    n = N_FAST if ctx.fast else N_SCENARIOS
-    figs, rows = [], []
-    results = {}
-    for label, (spec, traj, _plant) in VERDICT.items():
-        res = run_montecarlo(
-            n,
-            controller=spec,
-            trajectory=TRAJECTORY if traj else None,
-            seed=SEED,
-            profile=ctx.profile,
-        )
-        results[label] = res
-        s, f = res.summary, res.failures
-        rows.append(
-            [
-                label,
-                f["rate"] * 100,
-                s["overshoot_pct"]["p50"],
-                s["overshoot_pct"]["p95"],
-                s["settling_time_s"]["p95"],
-                s["steady_state_error_bits"]["max"],
-                s["peak_u_bits"]["p95"],
-                f["by_spec"]["overshoot"],
-                f["by_spec"]["peak_input"],
-                f["by_spec"]["settling"] + f["by_spec"]["steady_state_error"],
-            ]
-        )
-        key = "mc_" + "".join(ch if ch.isalnum() else "_" for ch in label.lower()).strip("_")
+    cmp_ = comparison(ctx)
+    sp = SpreadSpec().resolve(ctx.profile)
+    lk = ctx.linkage
+    figs, worst = [], []
+    for p in cmp_.plants:
         figs.append(
             Figure(
-                key,
-                f"Monte-Carlo distributions and worst cases: {label}.",
-                plot_montecarlo(res, f"{label}: {n} scenarios (seed {SEED})"),
+                f"mc_{p}",
+                f"Distributions of every candidate on the {p} plant ({PLANT_WORDS.get(p, p)}), "
+                f"the same {cmp_.n} samples for all; dashed: the spec.",
+                plot_comparison(cmp_, p),
             )
         )
-    any_res = next(iter(results.values()))
-    specs = any_res.failures["specs"]
-    worst = [
-        [
-            label,
-            w["index"],
-            ", ".join(w["failed"]),
-            w["params"]["start_bits"],
-            w["params"]["target_bits"],
-            w["params"]["wind_m_s"],
-            w["params"]["load_kg"],
-            w["params"]["moving_mass_kg"],
-            w["params"]["antenna_radius_m"],
-            w["metrics"]["overshoot_pct"],
-            w["metrics"]["peak_u_bits"],
-        ]
-        for label, r in results.items()
-        for w in r.worst[:2]
-    ]
-    sp = any_res.config["spread"]
+        for v in cmp_.verdicts:
+            j = v.on[p]
+            idx = worst_runs(j, N_WORST)
+            rows = sample_rows(v.candidate.loop, idx, n=cmp_.n, seed=cmp_.seed, profile=ctx.profile)
+            for i, r in zip(idx, rows, strict=True):
+                m = j.sample.metrics
+                failed = [s for k, s in enumerate(j.sample.names) if j.sample.fails[i, k]]
+                worst.append(
+                    [
+                        v.label,
+                        p,
+                        i,
+                        ", ".join(failed) or "none",
+                        ctx.deg(r["start_bits"]),
+                        ctx.deg(r["target_bits"]),
+                        r["wind_m_s"],
+                        r["load_kg"],
+                        r["moving_mass_kg"],
+                        r["antenna_radius_m"],
+                        float(m["overshoot_deg"][i]),
+                        float(m["overshoot_db"][i]),
+                        float(m["time_to_transmit_s"][i]),
+                    ]
+                )
+    lo, hi = lk.operating_range_deg
     return Section(
         "robustness",
         "Robustness: Monte-Carlo over the uncertain parameters",
         [
-            f"{n} scenarios per candidate on the {any_res.config['plant']} plant: the thesis's "
-            f"inconclusive Mm {_pm(sp['moving_mass_kg'])}, Ra {_pm(sp['antenna_radius_m'])} and "
-            f"coulomb friction {_pm(sp['coulomb_n'])}, the dead zone "
-            f"{_pm(sp['deadzone_up_bits'])}, loads {_range(sp['load_kg'], 'kg')}, wind "
+            f"{cmp_.n} runs per candidate and plant (seed {cmp_.seed}), the same for every "
+            f"candidate: the thesis's inconclusive Mm {_pm(sp['moving_mass_kg'])}, Ra "
+            f"{_pm(sp['antenna_radius_m'])} and coulomb friction {_pm(sp['coulomb_n'])}, the dead "
+            f"zone {_pm(sp['deadzone_up_bits'])}, loads {_range(sp['load_kg'], 'kg')}, wind "
             f"{_range(sp['wind_m_s'], 'm/s')}, start and target anywhere in the operating range "
-            f"(seed {SEED}; vsatctl montecarlo reproduces any of them).",
-            f"A run fails when it overshoots more than {specs['max_overshoot_pct']:g} %, does not "
-            f"settle, ends more than {specs['max_abs_sse_bits']:g} BITS off, or asks for more than "
-            f"{specs['max_peak_u_bits']:g} bits. Overshoot in percent is severe on short moves "
-            "(one BIT of a 20-BITS move is 5 %); the worst cases list the parameters behind them.",
+            f"{lo:.1f}-{hi:.1f} deg (moves of at least {sp['min_move_bits']:g} BITS). Every run is "
+            "judged on the true stroke of the actuator (through the kinematics) against the "
+            "physical specs of the verdict; on the flexible plant the feedhorn deflection is "
+            "not added (where a step drives the actuator into its end stop the model's "
+            "deflection is not physical).",
+            "The worst cases are the failed runs with the largest overshoot (the runs with the "
+            "largest overshoot when none failed); vsatctl montecarlo with the same seed "
+            "reproduces any of them.",
         ]
         + (["(Test build: a reduced sweep.)"] if ctx.fast else []),
         tables=[
             Table(
-                "Failure rate and distributions per candidate",
+                f"Worst cases ({N_WORST} per candidate and plant)",
                 [
                     "candidate",
-                    "failure rate [%]",
-                    "overshoot p50 [%]",
-                    "overshoot p95 [%]",
-                    "settling p95 [s]",
-                    "max |sse| [BITS]",
-                    "peak |u| p95 [bits]",
-                    "overshoot failures",
-                    "input failures",
-                    "settling / sse failures",
-                ],
-                rows,
-            ),
-            Table(
-                "Worst cases (two per candidate)",
-                [
-                    "candidate",
-                    "scenario",
+                    "plant",
+                    "run",
                     "failed",
-                    "start [BITS]",
-                    "target [BITS]",
+                    "start [deg]",
+                    "target [deg]",
                     "wind [m/s]",
                     "load [kg]",
                     "Mm [kg]",
                     "Ra [m]",
-                    "overshoot [%]",
-                    "peak |u| [bits]",
+                    "overshoot [deg]",
+                    "overshoot [dB]",
+                    "time to transmit [s]",
                 ],
                 worst,
             ),
         ],
         figures=figs,
-        data={label: r.to_dict() for label, r in results.items()},
-        verdict_input={label: {"failure_rate": r.failures["rate"]} for label, r in results.items()},
+        data={"n": cmp_.n, "seed": cmp_.seed, "plants": list(cmp_.plants)},
     )
 
 
 def _pm(p) -> str:
-    """'+/- 50 %' of a sampled range {low, high} around its middle (or the fixed value)."""
-    if not isinstance(p, dict):
+    """'+/- 50 %' of a sampled range around its middle (or the fixed value)."""
+    if not isinstance(p, Uniform):
         return f"fixed at {p:g}"
-    lo, hi = p["low"], p["high"]
+    lo, hi = p.low, p.high
     mid = (lo + hi) / 2
     return f"+/- {100 * (hi - lo) / 2 / abs(mid):.0f} %" if mid else f"{lo:g}..{hi:g}"
 
 
 def _range(p, unit: str) -> str:
-    if not isinstance(p, dict):
+    if not isinstance(p, Uniform):
         return f"{p:g} {unit}"
-    return f"{p['low']:g}-{p['high']:g} {unit}"
-
-
-def verdict_section(ctx: ReportContext, inputs: dict[str, dict] | None = None) -> Section:
-    """The candidates compared; ``inputs`` are the other sections' verdict inputs (candidate ->
-    {"large": StepMetrics of the large move on its design plant, "failure_rate": ...}); what
-    is missing is computed here."""
-    inputs = inputs or {}
-    rows, scored = [], []
-    for label, (spec, traj, plant) in VERDICT.items():
-        got = inputs.get(label, {})
-        large = got.get("large") or _large_move(ctx, label, spec, traj, plant)
-        margins = stability_margins(ctx, spec, plant)
-        rate = got.get("failure_rate", math.nan)
-        rows.append(
-            [
-                label,
-                plant,
-                large.overshoot_pct,
-                large.settling_time_s,
-                large.steady_state_error_bits,
-                large.peak_u_bits,
-                margins["phase_margin_deg"],
-                "yes" if margins["discrete_stable"] else "no",
-                rate * 100,
-            ]
-        )
-        ok = margins["stable"] and margins["discrete_stable"] and large.saturated_s == 0
-        scored.append((not ok, rate, large.settling_time_s, label))
-    best = min(scored)[3]
-    for r in rows:
-        if r[0] == best:
-            r[0] = {"best": True, "value": f"{best} (recommended)"}
-    return Section(
-        "verdict",
-        "Verdict",
-        [
-            f"Each candidate on the {ctx.thesis_bits(LARGE[0]):g} -> {ctx.thesis_bits(LARGE[1]):g} "
-            f"BITS move (all hardware effects, correction {CORRECTED.correction:g}), "
-            "its phase margin and discrete stability on the plant it was designed on, and its "
-            "Monte-Carlo failure rate. The recommendation is the stable, unsaturated candidate "
-            "with the lowest failure rate (then the fastest settling).",
-            f"Recommended: {best}.",
-        ],
-        tables=[
-            Table(
-                "Verdict: all candidate controllers",
-                [
-                    "controller",
-                    "design plant",
-                    "overshoot [%]",
-                    "settling 2 % [s]",
-                    "steady-state error [BITS]",
-                    "peak |u| asked [bits]",
-                    "phase margin [deg]",
-                    "discrete stable",
-                    "robustness failure rate [%]",
-                ],
-                rows,
-            )
-        ],
-        data={
-            "recommended": best,
-            "rows": [[c if not isinstance(c, dict) else c["value"] for c in r] for r in rows],
-        },
-    )
-
-
-def _large_move(ctx: ReportContext, label: str, spec: ControllerSpec, traj: bool, plant: str):
-    r = ctx.run(
-        start_bits=ctx.thesis_bits(LARGE[0]),
-        target_bits=ctx.thesis_bits(LARGE[1]),
-        controller=spec,
-        trajectory=TRAJECTORY if traj else None,
-        plant=plant,
-        effects=CORRECTED,
-        label=label,
-    )
-    return r.metrics
+    return f"{p.low:g}-{p.high:g} {unit}"

@@ -443,18 +443,6 @@ def filters_section(ctx: ReportContext) -> Section:
                 label=f"{name}, slow acceleration",
             )
         )
-    verdict = {}
-    for name, spec in (("PI-notch", pn), ("PID-LPF", pl)):
-        large = ctx.run(
-            start_bits=ctx.thesis_bits(LARGE[0]),
-            target_bits=ctx.thesis_bits(LARGE[1]),
-            controller=spec,
-            trajectory=TRAJECTORY,
-            plant="flexible",
-            effects=CORRECTED,
-            label=f"{name} + trapezoid",
-        )
-        verdict[f"{name} + trapezoid"] = {"large": large.metrics}
     rows = []
     for r in runs:
         q = r.feedhorn_deflection_mm
@@ -514,7 +502,6 @@ def filters_section(ctx: ReportContext) -> Section:
             "notch": {"b": nb.tolist(), "a": na.tolist()},
             "lowpass": {"b": lb.tolist(), "a": la.tolist()},
         },
-        verdict_input=verdict,
     )
 
 

@@ -1,0 +1,288 @@
+"""Report section: the verdict (issue 15 item 3), first in the page.
+
+Every candidate (the thesis's loops and the loop ``vsatctl tune`` finds with the budget below)
+is judged on the same plants and the same Monte-Carlo samples against the physical specs of the
+profile's ``[specs]`` (:func:`vsatctl.design.compare.compare_candidates`).  The comparison is
+kept in the context's cache: the robustness section shows its distributions.
+"""
+
+from __future__ import annotations
+
+from ..design.compare import (
+    PLANT_WORDS,
+    VERDICT_PLANTS,
+    Candidate,
+    Comparison,
+    compare_candidates,
+)
+from ..design.space import BASELINE, Loop
+from ..design.specs import PhysicalSpecs
+from ..design.tune import DEFAULT_MAX_FAILURE_RATE, TuneResult, tune
+from ..figures.tune import plot_tune
+from .context import CANDIDATES, TRAJECTORY, ReportContext
+from .model import Figure, Section, Table
+from .text import short_gains, trapezoid
+
+#: the verdict's sample (every candidate, every plant); tests use the fast sizes
+VERDICT_N, VERDICT_N_FAST = 2000, 200
+VERDICT_SEED = 1
+#: the tuning run inside the report: candidate evaluations, samples per candidate, the
+#: verification sample (a modest budget: the report stays near a minute on 2 cores)
+TUNE_BUDGET, TUNE_BUDGET_FAST = 60, 6
+TUNE_N, TUNE_N_FAST = 300, 64
+TUNE_VERIFY_N, TUNE_VERIFY_N_FAST = 2000, 128
+TUNE_SEED = 1
+TUNED = "tuned loop (vsatctl tune)"
+
+
+def _candidates(tuned: Loop) -> list[Candidate]:
+    pi, pn, pl = CANDIDATES["PI"], CANDIDATES["PI-notch"], CANDIDATES["PID-LPF"]
+    fx = BASELINE.effects
+    return [
+        Candidate("PI, no trajectory", Loop(pi, None, effects=fx), "the thesis's PI, a step"),
+        Candidate("PI + trapezoid (thesis)", BASELINE, "the thesis's loop"),
+        Candidate(
+            "PI-notch + trapezoid",
+            Loop(pn, TRAJECTORY, effects=fx),
+            "designed for the feedhorn mode",
+        ),
+        Candidate(
+            "PID-LPF + trapezoid",
+            Loop(pl, TRAJECTORY, effects=fx),
+            "designed for the feedhorn mode",
+        ),
+        Candidate(TUNED, tuned, "found by vsatctl tune in this report"),
+    ]
+
+
+def run_tune(ctx: ReportContext) -> TuneResult:
+    """The report's tuning run (cached): deterministic with its seed."""
+    if "tune" not in ctx.cache:
+        f = ctx.fast
+        ctx.cache["tune"] = tune(
+            budget=TUNE_BUDGET_FAST if f else TUNE_BUDGET,
+            seed=TUNE_SEED,
+            n=TUNE_N_FAST if f else TUNE_N,
+            verify_n=TUNE_VERIFY_N_FAST if f else TUNE_VERIFY_N,
+            profile=ctx.profile,
+            specs=PhysicalSpecs.from_profile(ctx.profile),
+        )
+    return ctx.cache["tune"]
+
+
+def comparison(ctx: ReportContext) -> Comparison:
+    """Every candidate on :data:`VERDICT_PLANTS`, the same samples (cached)."""
+    if "comparison" not in ctx.cache:
+        t = run_tune(ctx)
+        ctx.cache["comparison"] = compare_candidates(
+            _candidates(t.winner.loop),
+            n=VERDICT_N_FAST if ctx.fast else VERDICT_N,
+            seed=VERDICT_SEED,
+            plants=VERDICT_PLANTS,
+            max_failure_rate=DEFAULT_MAX_FAILURE_RATE,
+            profile=ctx.profile,
+            specs=PhysicalSpecs.from_profile(ctx.profile),
+        )
+    return ctx.cache["comparison"]
+
+
+def _pct(x: float) -> str:
+    return f"{100 * x:.2f} %"
+
+
+def _rate_cell(j) -> str:
+    lo, hi = j.ci95
+    return f"{100 * j.rate:.2f} ({100 * lo:.2f}-{100 * hi:.2f})"
+
+
+def _loop_words(loop: Loop) -> str:
+    c = loop.controller
+    g = short_gains(c) if c.kind in ("pi", "pid", "pi-notch", "pid-lpf") else c.label()
+    if c.acc_limit is not None:
+        g += f", accumulated-error limit {c.acc_limit:.4g}"
+    t = loop.trajectory
+    if t is None:
+        return f"{g}, no trajectory"
+    return (
+        f"{g}, trapezoid V {t.vmax_bits_s:.4g}, A {t.accel_bits_s2:.4g}, D {t.decel:.4g}"
+        if t.decel != t.accel_bits_s2 or t.vmax_bits_s != t.accel_bits_s2
+        else f"{g}, {trapezoid(t)}"
+    )
+
+
+def _q(j, metric: str, q: str = "p95", beam=None):
+    """A quantile cell; a loss in dB beyond the main lobe (where the 12 (theta/theta_3dB)^2
+    rule stops describing the beam) says so instead of printing a meaningless number."""
+    v = j.quantile(metric, q)
+    if v is None:
+        return "not reached"
+    if beam is not None and v > beam.coefficient_db:
+        return f"> {beam.coefficient_db:g} (off the main lobe)"
+    return v
+
+
+def verdict_section(ctx: ReportContext) -> Section:
+    cmp_ = comparison(ctx)
+    t = run_tune(ctx)
+    specs, limit = cmp_.specs, cmp_.max_failure_rate
+    b = specs.beam
+    passing, failing, rec = cmp_.passing(), cmp_.failing(), cmp_.recommended
+    tuned = cmp_[TUNED]
+    plants = cmp_.plants
+
+    def fail_words(label):
+        v = cmp_[label]
+        return f"{label} ({', '.join(f'{p} {_pct(v.on[p].rate)}' for p in plants)})"
+
+    if rec is None:
+        head = (
+            f"<b>No candidate passes.</b> None meets the specs in at least "
+            f"{_pct(1 - limit)} of the runs on every plant judged, so none is recommended: "
+            + "; ".join(fail_words(x) for x in failing)
+            + "."
+        )
+    else:
+        head = f"<b>Recommended: {rec}.</b> Passing: {', '.join(passing)}. " + (
+            "Not passing: " + "; ".join(fail_words(x) for x in failing) + "."
+            if failing
+            else "Every candidate passes."
+        )
+    tw = t.config
+    tuned_words = (
+        f"The tuned loop is {_loop_words(tuned.candidate.loop)}: vsatctl tune with a budget of "
+        f"{tw['budget']} candidate evaluations, {tw['n']} samples each (seed {tw['seed']}, "
+        f"{tw['plant']} plant), verified on {tw['verify_n']} fresh samples at "
+        f"{_pct(t.winner.sample.rate)} (95 % CI {_pct(t.winner.ci95[0])}-{_pct(t.winner.ci95[1])})"
+        + (
+            ""
+            if t.verified
+            else ", which is over the limit: the tuning found no loop that "
+            "verifies within it at this budget"
+        )  # fmt: skip
+        + f". It {'passes' if tuned.passes(limit) else 'does not pass'} here, on another "
+        f"fresh sample, and is {'recommended' if rec == TUNED else 'not recommended'}."
+    )
+    text = [
+        head,
+        f"Every candidate runs on the same {cmp_.n} Monte-Carlo samples (seed {cmp_.seed}: the "
+        "same antennas, loads, winds and moves for all) on each plant: "
+        + "; ".join(f"<b>{p}</b> = {PLANT_WORDS.get(p, p)}" for p in plants)
+        + ". Today's plant models are separate, so each candidate is judged on all of them "
+        "(the notch and low-pass designs target the feedhorn mode); one constant "
+        "(<code>vsatctl.design.compare.VERDICT_PLANTS</code>) switches the verdict to a "
+        f"combined plant when it lands. A candidate passes when at most {_pct(limit)} of its "
+        "runs fail on every plant.",
+        "A run fails when it breaks any of the profile's pointing specs: "
+        + "; ".join(specs.describe().values())
+        + f". Losses in dB are at the top of the Tx band ({b.tx_freq_ghz[1]:g} GHz, "
+        f"{b.diameter_m:g} m dish: beamwidth {b.tx_beamwidth_deg:.3f} deg). A calculated input "
+        f"above {specs.windup_u_bits:g} bits is reported (windup), not a failure. Failure counts "
+        'are per spec and "any spec" (a run that breaks two specs counts once in it); they '
+        "are never added up.",
+        tuned_words,
+        "Settling is the first time after which the error stays within "
+        f"+/-{specs.settling_band_deg:g} deg, measured from the command (the start of the "
+        "move) and from the end of the planned move (the trapezoid's duration; without a "
+        "trajectory the move at the actuator's top speed). The mean time to transmit is over "
+        "the representative moves on the nominal plant (the slower of the plants).",
+    ]
+    if ctx.fast:
+        text.append("(Test build: reduced samples and tuning budget.)")
+    summary, counts = [], []
+    for v in cmp_.verdicts:
+        ok = v.passes(limit)
+        name = {"best": True, "value": f"{v.label} (recommended)"} if v.label == rec else v.label
+        summary.append(
+            [name, _loop_words(v.candidate.loop), "PASSES" if ok else "fails"]
+            + [_rate_cell(v.on[p]) for p in plants]
+            + [v.objective_s]
+        )
+        for p in plants:
+            j = v.on[p]
+            bs = j.sample.by_spec()
+            counts.append(
+                [v.label, p]
+                + [bs[s] for s in j.sample.names]
+                + [bs["any"], j.sample.n, int(j.sample.windup.sum())]
+            )
+    names = cmp_.verdicts[0].on[plants[0]].sample.names
+    desc = specs.describe()
+    fig = Figure(
+        "verdict_tune",
+        f"The report's tuning run: every candidate's mean time to transmit against its failure "
+        f"rate on the tuning sample ({tw['n']} runs), the Pareto front, the limit, and the "
+        f"thesis loop and the winner on the verification sample ({tw['verify_n']} runs).",
+        plot_tune(t),
+    )
+    return Section(
+        "verdict",
+        "Verdict: which loops meet the pointing specs",
+        text,
+        tables=[
+            Table(
+                "Verdict: every candidate on the same plants and samples",
+                ["candidate", "loop", "verdict"]
+                + [f"{p} plant: failure rate [%] (95 % CI)" for p in plants]
+                + ["mean time to transmit [s]"],
+                summary,
+                note=f"Pass: failure rate <= {_pct(limit)} on every plant.",
+            ),
+            Table(
+                "Failures per spec (runs; never summed: 'any spec' counts each failing run once)",
+                ["candidate", "plant"]
+                + [f"{s}: {desc[s]}" for s in names]
+                + ["any spec", "runs", "windup (reported, not a failure)"],
+                counts,
+            ),
+            Table(
+                "Pointing and timing (p95 over the runs; deg and dB of pointing loss)",
+                [
+                    "candidate",
+                    "plant",
+                    "overshoot p95 [deg]",
+                    "overshoot p95 [dB]",
+                    "|final error| p95 [deg]",
+                    "|final error| p95 [dB]",
+                    "time to transmit p95 [s]",
+                    "transmit inhibited p95 [s]",
+                    "settling from start p95 [s]",
+                    "settling after plan end p95 [s]",
+                    "peak calculated input p95 [bits]",
+                ],
+                [
+                    [
+                        v.label,
+                        p,
+                        _q(v.on[p], "overshoot_deg"),
+                        _q(v.on[p], "overshoot_db", beam=b),
+                        _q(v.on[p], "final_error_deg"),
+                        _q(v.on[p], "final_error_db", beam=b),
+                        _q(v.on[p], "time_to_transmit_s"),
+                        _q(v.on[p], "inhibit_s"),
+                        _q(v.on[p], "settling_abs_s"),
+                        _q(v.on[p], "settling_after_plan_s"),
+                        _q(v.on[p], "peak_u_bits"),
+                    ]
+                    for v in cmp_.verdicts
+                    for p in plants
+                ],
+            ),
+        ],
+        figures=[fig],
+        data={
+            "recommended": rec,
+            "passing": passing,
+            "failing": failing,
+            "comparison": cmp_.to_dict(),
+            "tune": {
+                k: tw[k] for k in ("budget", "seed", "n", "verify_n", "plant", "max_failure_rate")
+            }
+            | {
+                "verified": t.verified,
+                "failure_rate": t.winner.sample.rate,
+                "failure_rate_ci95": list(t.winner.ci95),
+                "objective_s": t.winner.moves.objective_s,
+                "loop": t.winner.loop.to_dict(),
+            },
+        },
+    )
