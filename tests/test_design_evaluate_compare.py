@@ -87,8 +87,16 @@ def test_failure_counts_are_per_spec_and_any_never_summed():
 @pytest.fixture(scope="module")
 def real():
     tuned = loop_from_params(
-        {"controller": "pid", "kp": 12.0, "ki": 0.3, "kd": 1.0, "trajectory": "trapezoid",
-         "vmax_bits_s": 300.0, "accel_bits_s2": 2000.0, "decel_bits_s2": 1000.0}  # fmt: skip
+        {
+            "controller": "pid",
+            "kp": 12.0,
+            "ki": 0.3,
+            "kd": 1.0,
+            "trajectory": "trapezoid",
+            "vmax_bits_s": 300.0,
+            "accel_bits_s2": 2000.0,
+            "decel_bits_s2": 1000.0,
+        }  # fmt: skip
     )
     cands = [Candidate("thesis", BASELINE), Candidate("same loop again", BASELINE),
              Candidate("other", tuned)]  # fmt: skip

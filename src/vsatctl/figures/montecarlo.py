@@ -125,8 +125,11 @@ def plot_comparison(comparison, plant: str, title: str = ""):
         ax.set_ylabel("fraction of runs <= value")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(True, alpha=0.3)
-        if metric in ("overshoot_deg", "final_error_deg"):
+        if metric in ("overshoot_deg", "final_error_deg"):  # >= 0, from hundredths to tens
             ax.set_xscale("symlog", linthresh=0.01)
+            ax.set_xlim(left=0.0)
+        elif metric == "peak_u_bits":  # > 0; a wound-up integrator asks for thousands
+            ax.set_xscale("log")
     legend_off_data(axes[0, 0], fontsize=7)
     fig.suptitle(
         title

@@ -28,6 +28,7 @@ from .model import Section
 #: (key, progress label, builder) in report order
 SECTIONS: list[tuple[str, str, Callable[[ReportContext], Section]]] = [
     ("verdict", "verdict: candidates against the specs", sections_verdict.verdict_section),
+    ("verdict_method", "how the verdict judges", sections_verdict.method_section),
     ("profile", "profile", sections_mech.profile_section),
     ("kinematics", "kinematics", sections_mech.kinematics_section),
     ("identification", "identification", sections_ident.identification_section),

@@ -223,7 +223,8 @@ def filter_tables_section(ctx: ReportContext) -> Section:
 
 
 def stability_margins(ctx: ReportContext, spec: ControllerSpec, plant: str) -> dict:
-    """Phase margin, gain margin and the discrete stability of one candidate (for the verdict)."""
+    """Phase margin, gain margin and the discrete stability of one candidate (the verdict's
+    summary table shows them)."""
     a = analyze_loop(plant, spec, profile=ctx.profile, discrete=True)
     return {
         "phase_margin_deg": a.margins.phase_margin_deg,

@@ -24,7 +24,8 @@ def robustness_section(ctx: ReportContext) -> Section:
             Figure(
                 f"mc_{p}",
                 f"Distributions of every candidate on the {p} plant ({PLANT_WORDS.get(p, p)}), "
-                f"the same {cmp_.n} samples for all; dashed: the spec.",
+                f"the same {cmp_.n} samples for all; dashed: the spec (on the input panel the windup "
+                "level: reported, not a failure).",
                 plot_comparison(cmp_, p),
             )
         )

@@ -21,7 +21,8 @@ from ..design.tune import DEFAULT_MAX_FAILURE_RATE, TuneResult, tune
 from ..figures.tune import plot_tune
 from .context import CANDIDATES, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
-from .text import short_gains, trapezoid
+from .sections_analysis import stability_margins
+from .text import trapezoid
 
 #: the verdict's sample (every candidate, every plant); tests use the fast sizes
 VERDICT_N, VERDICT_N_FAST = 2000, 200
@@ -33,6 +34,8 @@ TUNE_N, TUNE_N_FAST = 300, 64
 TUNE_VERIFY_N, TUNE_VERIFY_N_FAST = 2000, 128
 TUNE_SEED = 1
 TUNED = "tuned loop (vsatctl tune)"
+#: the linear model whose margins the summary shows (the same for every candidate)
+LINEAR_PLANT = "flexible"
 
 
 def _candidates(tuned: Loop) -> list[Candidate]:
@@ -97,7 +100,8 @@ def _rate_cell(j) -> str:
 
 def _loop_words(loop: Loop) -> str:
     c = loop.controller
-    g = short_gains(c) if c.kind in ("pi", "pid", "pi-notch", "pid-lpf") else c.label()
+    vals = [v for v in (c.kp, c.ki, c.kd) if v is not None]
+    g = f"{c.kind.upper()} " + "/".join(f"{v:.4g}" for v in vals)
     if c.acc_limit is not None:
         g += f", accumulated-error limit {c.acc_limit:.4g}"
     t = loop.trajectory
@@ -162,8 +166,22 @@ def verdict_section(ctx: ReportContext) -> Section:
         + f". It {'passes' if tuned.passes(limit) else 'does not pass'} here, on another "
         f"fresh sample, and is {'recommended' if rec == TUNED else 'not recommended'}."
     )
-    text = [
-        head,
+    fig = Figure(
+        "verdict_tune",
+        f"The report's tuning run: every candidate's mean time to transmit against its failure "
+        f"rate on the tuning sample ({tw['n']} runs), the Pareto front, the limit, and the "
+        f"thesis loop and the winner on the verification sample ({tw['verify_n']} runs).",
+        plot_tune(t),
+    )
+    short = (
+        f"Every candidate on the same {cmp_.n} Monte-Carlo samples on the "
+        + " and the ".join(f"<b>{p}</b>" for p in plants)
+        + f" plant{'s' if len(plants) > 1 else ''}; a candidate passes when at most "
+        f"{_pct(limit)} of its runs break a pointing spec on every plant. The tuned loop is "
+        f"what vsatctl tune found here with a budget of {tw['budget']} candidate evaluations "
+        f"(seed {tw['seed']}). How the candidates are judged follows the tables."
+    )
+    method = [
         f"Every candidate runs on the same {cmp_.n} Monte-Carlo samples (seed {cmp_.seed}: the "
         "same antennas, loads, winds and moves for all) on each plant: "
         + "; ".join(f"<b>{p}</b> = {PLANT_WORDS.get(p, p)}" for p in plants)
@@ -186,16 +204,23 @@ def verdict_section(ctx: ReportContext) -> Section:
         "trajectory the move at the actuator's top speed). The mean time to transmit is over "
         "the representative moves on the nominal plant (the slower of the plants).",
     ]
+    text = [head, short]
     if ctx.fast:
         text.append("(Test build: reduced samples and tuning budget.)")
+    ctx.cache["verdict_method"] = (method, fig)
     summary, counts = [], []
     for v in cmp_.verdicts:
         ok = v.passes(limit)
         name = {"best": True, "value": f"{v.label} (recommended)"} if v.label == rec else v.label
+        lin = stability_margins(ctx, v.candidate.loop.controller, LINEAR_PLANT)
         summary.append(
             [name, _loop_words(v.candidate.loop), "PASSES" if ok else "fails"]
             + [_rate_cell(v.on[p]) for p in plants]
-            + [v.objective_s]
+            + [
+                v.objective_s,
+                lin["phase_margin_deg"],
+                "yes" if lin["stable"] and lin["discrete_stable"] else "no",
+            ]
         )
         for p in plants:
             j = v.on[p]
@@ -207,13 +232,6 @@ def verdict_section(ctx: ReportContext) -> Section:
             )
     names = cmp_.verdicts[0].on[plants[0]].sample.names
     desc = specs.describe()
-    fig = Figure(
-        "verdict_tune",
-        f"The report's tuning run: every candidate's mean time to transmit against its failure "
-        f"rate on the tuning sample ({tw['n']} runs), the Pareto front, the limit, and the "
-        f"thesis loop and the winner on the verification sample ({tw['verify_n']} runs).",
-        plot_tune(t),
-    )
     return Section(
         "verdict",
         "Verdict: which loops meet the pointing specs",
@@ -223,9 +241,15 @@ def verdict_section(ctx: ReportContext) -> Section:
                 "Verdict: every candidate on the same plants and samples",
                 ["candidate", "loop", "verdict"]
                 + [f"{p} plant: failure rate [%] (95 % CI)" for p in plants]
-                + ["mean time to transmit [s]"],
+                + [
+                    "mean time to transmit [s]",
+                    f"{LINEAR_PLANT} linear loop: phase margin [deg]",
+                    "linear loop stable (continuous and sampled)",
+                ],
                 summary,
-                note=f"Pass: failure rate <= {_pct(limit)} on every plant.",
+                note=f"Pass: failure rate <= {_pct(limit)} on every plant. The margins are "
+                f"of the nominal linear {LINEAR_PLANT} model without the hardware effects "
+                "(informative; the pass/fail is the Monte-Carlo's).",
             ),
             Table(
                 "Failures per spec (runs; never summed: 'any spec' counts each failing run once)",
@@ -268,7 +292,6 @@ def verdict_section(ctx: ReportContext) -> Section:
                 ],
             ),
         ],
-        figures=[fig],
         data={
             "recommended": rec,
             "passing": passing,
@@ -285,4 +308,17 @@ def verdict_section(ctx: ReportContext) -> Section:
                 "loop": t.winner.loop.to_dict(),
             },
         },
+    )
+
+
+def method_section(ctx: ReportContext) -> Section:
+    """How the verdict judges (after its tables): plants, specs, the tuning run, settling."""
+    if "verdict_method" not in ctx.cache:
+        verdict_section(ctx)
+    text, fig = ctx.cache["verdict_method"]
+    return Section(
+        "verdict_method",
+        "How the verdict judges the candidates",
+        list(text),
+        figures=[fig],
     )
