@@ -3,12 +3,15 @@ distributions and worst cases behind the verdict, which comes first in the page)
 
 from __future__ import annotations
 
+import math
+
 from ..design.compare import PLANT_WORDS, sample_rows, worst_runs
 from ..figures.montecarlo import plot_comparison
 from ..sim.montecarlo import SpreadSpec, Uniform
 from .context import ReportContext
 from .model import Figure, Section, Table
 from .sections_verdict import comparison
+from .text import loss_cell
 
 #: worst cases shown per candidate and plant
 N_WORST = 2
@@ -18,6 +21,7 @@ def robustness_section(ctx: ReportContext) -> Section:
     cmp_ = comparison(ctx)
     sp = SpreadSpec().resolve(ctx.profile)
     lk = ctx.linkage
+    beam = cmp_.specs.beam
     figs, worst = [], []
     for p in cmp_.plants:
         figs.append(
@@ -49,8 +53,8 @@ def robustness_section(ctx: ReportContext) -> Section:
                         r["moving_mass_kg"],
                         r["antenna_radius_m"],
                         float(m["overshoot_deg"][i]),
-                        float(m["overshoot_db"][i]),
-                        float(m["time_to_transmit_s"][i]),
+                        loss_cell(float(m["overshoot_db"][i]), beam),
+                        _reached(float(m["time_to_transmit_s"][i])),
                     ]
                 )
     lo, hi = lk.operating_range_deg
@@ -69,8 +73,8 @@ def robustness_section(ctx: ReportContext) -> Section:
             "not added (where a step drives the actuator into its end stop the model's "
             "deflection is not physical).",
             "The worst cases are the failed runs with the largest overshoot (the runs with the "
-            "largest overshoot when none failed); vsatctl montecarlo with the same seed "
-            "reproduces any of them.",
+            f"largest overshoot when none failed); <code>vsatctl montecarlo --n {cmp_.n} --seed "
+            f"{cmp_.seed}</code> draws the same runs (run i has the same parameters).",
         ]
         + (["(Test build: a reduced sweep.)"] if ctx.fast else []),
         tables=[
@@ -112,3 +116,7 @@ def _range(p, unit: str) -> str:
     if not isinstance(p, Uniform):
         return f"{p:g} {unit}"
     return f"{p.low:g}-{p.high:g} {unit}"
+
+
+def _reached(v: float):
+    return "not reached" if math.isnan(v) else v

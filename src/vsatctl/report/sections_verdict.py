@@ -22,7 +22,7 @@ from ..figures.tune import plot_tune
 from .context import CANDIDATES, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
 from .sections_analysis import stability_margins
-from .text import trapezoid
+from .text import loss_cell, trapezoid
 
 #: the verdict's sample (every candidate, every plant); tests use the fast sizes
 VERDICT_N, VERDICT_N_FAST = 2000, 200
@@ -115,14 +115,12 @@ def _loop_words(loop: Loop) -> str:
 
 
 def _q(j, metric: str, q: str = "p95", beam=None):
-    """A quantile cell; a loss in dB beyond the main lobe (where the 12 (theta/theta_3dB)^2
-    rule stops describing the beam) says so instead of printing a meaningless number."""
+    """A quantile cell ("not reached" when a run that never reached it decides it; a loss in
+    dB through :func:`~vsatctl.report.text.loss_cell`)."""
     v = j.quantile(metric, q)
     if v is None:
         return "not reached"
-    if beam is not None and v > beam.coefficient_db:
-        return f"> {beam.coefficient_db:g} (off the main lobe)"
-    return v
+    return v if beam is None else loss_cell(v, beam)
 
 
 def verdict_section(ctx: ReportContext) -> Section:

@@ -52,3 +52,11 @@ def lowpass(spec: ControllerSpec) -> str:
 def kilo(v: float) -> str:
     """A thousands-separated integer ('10 945'), as the report's prose writes masses."""
     return f"{v:,.0f}".replace(",", " ")
+
+
+def loss_cell(loss_db: float, beam):
+    """A pointing loss [dB] for a table: the number within the main lobe; beyond it (more
+    than the beam model's coefficient, the loss at theta = theta_3dB) the 12 (theta /
+    theta_3dB)^2 rule no longer describes the beam, and the cell says so."""
+    c = beam.coefficient_db
+    return f"> {c:g} (off the main lobe)" if loss_db > c else loss_db
