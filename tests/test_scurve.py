@@ -10,6 +10,9 @@ from vsatctl.errors import ConfigError
 
 T = 0.01
 TOL = 1e-6  # relative slack on the limits for floating-point round-off
+# the jerk is a second difference of running sums of positions up to ~1e4 BITS: its round-off
+# reaches ~1e-5 BITS/s^3 (hypothesis found 1.34e-5 over a 13.3 BITS/s^3 limit)
+JERK_ROUNDOFF = 1e-4
 
 
 def _limits_hold(smp, spec, q=0.0):
@@ -17,7 +20,9 @@ def _limits_hold(smp, spec, q=0.0):
     jerk = np.diff(smp.acceleration_bits_s2) / T
     assert np.abs(smp.velocity_bits_s).max() <= v * (1 + TOL)
     assert np.abs(smp.acceleration_bits_s2).max() <= a * (1 + TOL)
-    assert np.abs(jerk).max() <= spec.jerk_bits_s3 * (1 + TOL) + (q / T if q else 0.0)
+    assert np.abs(jerk).max() <= spec.jerk_bits_s3 * (1 + TOL) + JERK_ROUNDOFF + (
+        q / T if q else 0.0
+    )
 
 
 def test_long_move_duration_is_the_time_optimal_s_curve_in_whole_periods():
