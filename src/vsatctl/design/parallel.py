@@ -10,32 +10,14 @@ from contextlib import contextmanager
 
 from ..errors import ConfigError
 from ..sim.batch import default_workers, warm_up
-
-
-def _dask_client(scheduler):
-    try:
-        from distributed import Client
-    except ImportError:  # pragma: no cover - dask is in the 'distributed' and 'test' extras
-        raise ConfigError(
-            "--scheduler needs Dask: pip install 'vsatctl[distributed]' (dask[distributed])"
-        ) from None
-    if isinstance(scheduler, Client):
-        return scheduler, False
-    if not isinstance(scheduler, str) or not scheduler.strip():
-        raise ConfigError(f"scheduler must be an address like tcp://host:8786, got {scheduler!r}")
-    try:
-        return Client(scheduler, timeout="10s"), True
-    except (OSError, TimeoutError, ValueError) as err:
-        raise ConfigError(
-            f"cannot connect to the Dask scheduler {scheduler!r} (expected tcp://HOST:PORT): {err}"
-        ) from None
+from ..sim.distributed import dask_client
 
 
 @contextmanager
 def chunk_mapper(workers: int | None = None, scheduler=None) -> Iterator[Callable]:
     """``mapper(fn, tasks) -> [fn(t) for t in tasks]`` on local threads or a Dask cluster."""
     if scheduler is not None:
-        client, own = _dask_client(scheduler)
+        client, own = dask_client(scheduler)
         try:
 
             def dask_map(fn, tasks):

@@ -19,7 +19,10 @@ from collections.abc import Callable, Iterable
 from ..errors import ConfigError
 
 
-def _client(scheduler):
+def dask_client(scheduler):
+    """``(client, owned)`` for a scheduler address (or an existing ``distributed.Client``):
+    ``owned`` says whether the caller must close it.  A missing Dask or a bad address is a
+    :class:`ConfigError` that says what to do."""
     try:
         from distributed import Client
     except ImportError:  # pragma: no cover - dask is in the 'distributed' and 'test' extras
@@ -51,7 +54,7 @@ def run_chunks(
     resubmissions.  ``scheduler``: an address or a ``distributed.Client``."""
     from .montecarlo import run_chunk
 
-    client, own = _client(scheduler)  # first: it explains a missing Dask
+    client, own = dask_client(scheduler)  # first: it explains a missing Dask
     from distributed import as_completed
 
     token = uuid.uuid4().hex[:12]
