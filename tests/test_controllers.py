@@ -197,9 +197,15 @@ def test_reprs_read_well():
     )
 
 
-def test_a_filter_given_to_its_base_controller_selects_the_filtered_kind():
-    assert ControllerSpec("pid", lpf=(82, 0.7)).kind == "pid-lpf"
-    assert ControllerSpec("pi", notch=(16, 0.05)).kind == "pi-notch"
+def test_a_filter_given_to_its_base_controller_is_an_error_naming_the_filtered_kind():
+    # issue 19: no silent switch from pi to pi-notch or pid to pid-lpf
+    with pytest.raises(ConfigError, match="lpf needs the pid-lpf controller"):
+        ControllerSpec("pid", lpf=(82, 0.7))
+    with pytest.raises(ConfigError, match="notch needs the pi-notch controller"):
+        ControllerSpec("pi", notch=(16, 0.05))
+    with pytest.raises(ConfigError, match="notch-poles needs the pi-notch controller"):
+        ControllerSpec("pi", notch_poles=(20, 20))
+    assert ControllerSpec("pid-lpf", lpf=(82, 0.7)).kind == "pid-lpf"
     assert ControllerSpec("notch").label() == "NOTCH wn=16 zeta=0.05 poles=20,20"
 
 

@@ -396,11 +396,16 @@ class ControllerSpec:
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ConfigError(f"controller must be one of {', '.join(KINDS)}; got {self.kind!r}")
-        # a filter given to its base controller selects the filtered kind
-        if self.kind == "pid" and self.lpf is not None:
-            object.__setattr__(self, "kind", "pid-lpf")
-        if self.kind == "pi" and (self.notch is not None or self.notch_poles is not None):
-            object.__setattr__(self, "kind", "pi-notch")
+        # a filter never selects another kind silently: name the explicit one (issue 19)
+        for base, names, filtered in (("pi", ("notch", "notch_poles"), "pi-notch"),
+                                      ("pid", ("lpf",), "pid-lpf")):  # fmt: skip
+            given = [n for n in names if getattr(self, n) is not None]
+            if self.kind == base and given:
+                raise ConfigError(
+                    f"{given[0].replace('_', '-')} needs the {filtered} controller "
+                    f"(--controller {filtered}); a {base} controller has no "
+                    f"{'notch' if base == 'pi' else 'derivative low-pass'}"
+                )
         for name in ("kp", "ki", "kd", "acc_limit", "lead", "notch", "notch_poles", "lpf"):
             if getattr(self, name) is not None and name not in USES[self.kind]:
                 raise ConfigError(
