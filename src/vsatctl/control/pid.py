@@ -392,10 +392,15 @@ class ControllerSpec:
     lpf: tuple[float, float] | None = None  # wc [rad/s], zeta
     method: str = "backward_euler"  # discretisation of the lead
     fixed_point: bool = False
+    # issue 14: trajectory feed-forward gain (0: off) and the integrator's anti-windup
+    feedforward: float = 0.0
+    anti_windup: str | None = None  # None: clamp-sum with acc_limit, else none
+    kt: float | None = None  # back-calculation tracking gain [1/s] (None: Ki / Kp)
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ConfigError(f"controller must be one of {', '.join(KINDS)}; got {self.kind!r}")
+        self._check_beyond()
         # a filter never selects another kind silently: name the explicit one (issue 19)
         for base, names, filtered in (("pi", ("notch", "notch_poles"), "pi-notch"),
                                       ("pid", ("lpf",), "pid-lpf")):  # fmt: skip
@@ -452,8 +457,41 @@ class ControllerSpec:
         if self.method not in METHODS:
             raise ConfigError(f"method must be one of {', '.join(METHODS)}; got {self.method!r}")
 
+    def _check_beyond(self) -> None:
+        """Feed-forward and anti-windup (issue 14): ranges, and which kinds they apply to."""
+        from .antiwindup import MODES
+
+        ff = self.feedforward
+        if not (is_number(ff) and 0 <= ff <= 10):
+            raise ConfigError(f"feedforward must be within 0..10 (0 = off), got {ff!r}")
+        aw = self.anti_windup
+        if aw is None:  # --acc-limit alone is today's clamp-sum
+            aw = "clamp-sum" if self.acc_limit is not None else "none"
+            object.__setattr__(self, "anti_windup", aw)
+        if aw not in MODES:
+            raise ConfigError(f"anti-windup must be one of {', '.join(MODES)}; got {aw!r}")
+        if aw != "none" and self.kind not in ("pi", "pid", "pi-notch", "pid-lpf"):
+            raise ConfigError(
+                f"anti-windup {aw} needs a controller with an integrator "
+                f"(pi, pid, pi-notch, pid-lpf), not {self.kind}"
+            )
+        if aw == "clamp-sum" and self.acc_limit is None:
+            raise ConfigError("anti-windup clamp-sum needs --acc-limit (BITS, > 0)")
+        if aw in ("conditional", "back-calculation") and self.acc_limit is not None:
+            raise ConfigError(f"acc-limit is the clamp-sum anti-windup; it does not go with {aw}")
+        if self.kt is not None:
+            if aw != "back-calculation":
+                raise ConfigError(f"kt applies to anti-windup back-calculation only, not {aw}")
+            if not (is_number(self.kt) and 0 < self.kt <= 1e4):
+                raise ConfigError(f"kt must be within 0..1e4 1/s (exclusive of 0), got {self.kt!r}")
+
     def to_dict(self) -> dict:
-        return {k: v for k, v in asdict(self).items() if v is not None}
+        d = {k: v for k, v in asdict(self).items() if v is not None}
+        if not self.feedforward:  # the issue-14 blocks appear only when used
+            d.pop("feedforward")
+        if self.anti_windup == ("clamp-sum" if self.acc_limit is not None else "none"):
+            d.pop("anti_windup")
+        return d
 
     def label(self) -> str:
         k = self.kind
@@ -468,6 +506,10 @@ class ControllerSpec:
             parts.append(f"Kd={self.kd:g}")
         if self.acc_limit is not None:
             parts.append(f"acc<={self.acc_limit:g}")
+        if self.anti_windup not in (None, "none", "clamp-sum"):
+            parts.append(self.anti_windup)
+        if self.feedforward:
+            parts.append(f"FF={self.feedforward:g}")
         return f"{k.upper()} " + " ".join(parts)
 
 

@@ -21,8 +21,17 @@ from .._jit import njit
 from ..errors import ConfigError, is_number
 
 StopRule = Literal["thesis", "exact"]
-#: the kernel's trajectory codes (0: none, the target is the set point)
-TRAJECTORY_CODES = {None: 0, "exact": 1, "thesis": 2}
+#: the kernel's trajectory codes (0: none, the target is the set point; the trapezoid by its
+#: stop rule; 3: the jerk-limited S-curve of control.scurve)
+TRAJECTORY_CODES = {None: 0, "exact": 1, "thesis": 2, "scurve": 3}
+SHAPES = ("trapezoid", "scurve")
+
+
+def trajectory_code(spec: TrajectorySpec | None) -> int:
+    """The kernel's code of a trajectory spec (:data:`TRAJECTORY_CODES`)."""
+    if spec is None:
+        return TRAJECTORY_CODES[None]
+    return TRAJECTORY_CODES["scurve" if spec.shape == "scurve" else spec.stop_rule]
 
 
 @njit
@@ -70,9 +79,14 @@ class TrajectorySpec:
     accel_bits_s2: float = 350.0
     decel_bits_s2: float | None = None
     stop_rule: StopRule = "exact"
+    #: issue 14: "scurve" is the jerk-limited profile of control.scurve (accel, jerk, and
+    #: optionally a different top speed moving down)
+    shape: str = "trapezoid"
+    jerk_bits_s3: float | None = None
+    vmax_down_bits_s: float | None = None
 
     def __post_init__(self):
-        for name in ("vmax_bits_s", "accel_bits_s2", "decel_bits_s2"):
+        for name in ("vmax_bits_s", "accel_bits_s2", "decel_bits_s2", "vmax_down_bits_s"):
             v = getattr(self, name)
             if v is None:
                 continue
@@ -80,6 +94,28 @@ class TrajectorySpec:
                 raise ConfigError(f"{name} must be within 0..1e5 (exclusive of 0), got {v!r}")
         if self.stop_rule not in ("thesis", "exact"):
             raise ConfigError(f"stop_rule must be thesis or exact, got {self.stop_rule!r}")
+        if self.shape not in SHAPES:
+            raise ConfigError(f"trajectory must be none, trapezoid or scurve, got {self.shape!r}")
+        if self.shape == "scurve":
+            j = self.jerk_bits_s3
+            if j is None:
+                object.__setattr__(self, "jerk_bits_s3", j := 10.0 * self.accel_bits_s2)
+            if not (is_number(j) and 0 < j <= 1e7):
+                raise ConfigError(f"jerk must be within 0..1e7 BITS/s^3 (exclusive of 0), got {j!r}")
+            if self.decel_bits_s2 is not None or self.stop_rule != "exact":
+                raise ConfigError(
+                    "an S-curve is symmetric (its accel brakes too): --decel and --stop-rule "
+                    "apply to the trapezoid"
+                )
+        elif self.jerk_bits_s3 is not None or self.vmax_down_bits_s is not None:
+            raise ConfigError("--jerk and --vmax-down need --trajectory scurve")
+
+    def scurve(self, fixed_point: bool = False):
+        """The S-curve generator's spec (control.scurve.SCurveSpec) of an S-curve trajectory."""
+        from .scurve import SCurveSpec
+
+        return SCurveSpec(self.vmax_bits_s, self.accel_bits_s2, self.jerk_bits_s3, fixed_point,
+                          self.vmax_down_bits_s)  # fmt: skip
 
     @property
     def decel(self) -> float:

@@ -16,10 +16,12 @@ daemon drives it in real time); :meth:`Simulator.run` runs a whole :class:`Scena
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
+from ..control.scurve import scurve_retarget
 from ..control.trajectory import thesis_stop_bits
 from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
@@ -29,7 +31,7 @@ from . import kernel as K
 from .batch import run_table, warm_up
 from .result import SimResult, StepMetrics
 from .scenario import Scenario
-from .schema import METRIC_NAMES, NM, NSIG, SIGNALS, P, S
+from .schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
 from .table import context_for, force_samples, pack_scenarios
 
 #: One controller period of the closed loop: a named tuple with one field per signal of
@@ -137,7 +139,11 @@ class ClosedLoop:
 
     @property
     def moving(self) -> bool:
-        return self._s[S.V] != 0.0 or (self.trajectory is not None and not self.trajectory.done)
+        return (
+            self._s[S.V] != 0.0
+            or (self.trajectory is not None and not self.trajectory.done)
+            or not K.shaper_settled(self._f, self._s)
+        )
 
     # --- commands ----------------------------------------------------------------------------
     def command(self, target_bits: float, *, vmax_bits_s: float | None = None) -> None:
@@ -150,10 +156,7 @@ class ClosedLoop:
                 raise ConfigError("vmax_bits_s needs a loop with a trajectory")
             if not (is_number(vmax_bits_s) and 0 < vmax_bits_s <= 1e5):
                 raise ConfigError(f"vmax_bits_s must be within 0..1e5, got {vmax_bits_s!r}")
-            self._spec = self._spec.__class__(
-                float(vmax_bits_s), self._spec.accel_bits_s2, self._spec.decel_bits_s2,
-                self._spec.stop_rule,
-            )  # fmt: skip
+            self._spec = replace(self._spec, vmax_bits_s=float(vmax_bits_s))
             f[P.VMAX_BITS_S] = self._spec.vmax_bits_s
         target = float(target_bits)
         f[P.TARGET_BITS] = target
@@ -165,6 +168,7 @@ class ClosedLoop:
             s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = here, 0.0, 0.0
             s[S.TRAJ_DONE] = 1.0 if abs(target - here) == 0.0 else 0.0
             f[P.THESIS_STOP_BITS] = thesis_stop_bits(self._spec, here, target)
+        K.reference_reset(f, s, self.position_bits, target)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
@@ -175,6 +179,9 @@ class ClosedLoop:
             stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
             stop_at = float(min(max(stop_at, lo), hi))
             self._f[P.TARGET_BITS] = stop_at
+            if self._f[P.TRAJECTORY] == 3:  # the S-curve keeps its target in its memory
+                a = NS + int(self._f[P.SC_OFF])
+                scurve_retarget(self._s[a:], stop_at, self._f[P.FIXED] != 0)
             return stop_at
         here = float(min(max(self.position_bits, lo), hi))
         self.command(here)

@@ -30,9 +30,13 @@ import math
 import numpy as np
 
 from .._jit import HAVE_NUMBA, njit
+from ..control.antiwindup import integrator_update
+from ..control.feedforward import feedforward_step
 from ..control.filters import biquad_step
 from ..control.fixedpoint import round_half_even
 from ..control.pid import lead_step, p_step, pi_step, pid_step
+from ..control.scurve import STATE_HEAD, scurve_reset, scurve_step
+from ..control.shaper import shaper_step
 from ..control.trajectory import trapezoid_step
 from ..plant.body import (
     advance_body,
@@ -46,7 +50,7 @@ from ..plant.body import (
     wind_cosine,
     wind_speed,
 )
-from .schema import N_DYNAMIC, NSIG, SIG, M, P, S
+from .schema import N_DYNAMIC, NS, NSIG, SIG, M, P, S
 
 __all__ = [
     "HAVE_NUMBA",
@@ -59,6 +63,8 @@ __all__ = [
     "plant_decay",
     "plant_substeps",
     "read_sensor",
+    "reference_reset",
+    "shaper_settled",
     "run_rows",
     "stall_update",
     "step_period",
@@ -226,6 +232,102 @@ def _control(f, s, e, tc):
 
 
 @njit(inline="always")
+def _scurve_state(f, s):
+    """The S-curve generator's memory (control.scurve's layout) in the row's state tail."""
+    a = NS + int(f[P.SC_OFF])
+    return s[a : a + STATE_HEAD + int(f[P.SC_N])]
+
+
+@njit(inline="always")
+def _shaper_state(f, s, i):
+    """History ``i`` (0: position, 1: velocity, 2: acceleration) of the input shaper."""
+    n = int(f[P.SH_LEN])
+    a = NS + int(f[P.SH_OFF]) + i * n
+    return s[a : a + n]
+
+
+@njit
+def reference_reset(f, s, start, target):
+    """The trajectory's and the shaper's memory at rest at ``start``, heading for ``target``
+    (the S-curve's and the shaper's part; the trapezoid's is state columns)."""
+    fixed = f[P.FIXED] != 0
+    if f[P.TRAJECTORY] == 3:
+        sc = _scurve_state(f, s)
+        sc[:] = 0.0
+        sc[11] = f[P.SC_N]
+        scurve_reset(sc, start, target, fixed)
+        s[S.TRAJ_DONE] = 0.0
+    if f[P.SH_ON] != 0:
+        for i in range(3):
+            h = _shaper_state(f, s, i)
+            h[:] = start if i == 0 else 0.0
+            h[0] = 0.0
+        s[S.REF_AFTER] = 0.0
+
+
+@njit(inline="always")
+def shaper_settled(f, s):
+    """The shaped reference is constant from here on (the raw one has been for longer than
+    the shaper's history): always true without a shaper."""
+    return f[P.SH_ON] == 0 or s[S.REF_AFTER] >= f[P.SH_LEN] + 1.0
+
+
+@njit(inline="always")
+def _reference(f, s, target, tc):
+    """The trajectory generator and the input shaper: (p, v, a) of the reference."""
+    traj = f[P.TRAJECTORY]
+    fixed = f[P.FIXED] != 0
+    if traj == 0:
+        desired, vel, acc, done = target, 0.0, 0.0, True
+    elif traj == 3:
+        sc = _scurve_state(f, s)
+        desired = scurve_step(sc, f[P.VMAX_BITS_S], f[P.SC_VMAX_DOWN], f[P.ACCEL_BITS_S2], tc,
+                              fixed)  # fmt: skip
+        vel, acc, done = sc[8], sc[9], sc[10] >= sc[11]
+        s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = desired, vel, acc
+        s[S.TRAJ_DONE] = 1.0 if done else 0.0
+    else:
+        desired, vel, acc, done = trapezoid_step(
+            s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_DONE] != 0, target, f[P.VMAX_BITS_S],
+            f[P.ACCEL_BITS_S2], f[P.DECEL_BITS_S2], traj == 1, f[P.THESIS_STOP_BITS], tc,
+        )  # fmt: skip
+        s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = desired, vel, acc
+        s[S.TRAJ_DONE] = 1.0 if done else 0.0
+    if f[P.SH_ON] != 0:
+        if not done:
+            s[S.REF_AFTER] = 0.0
+        elif s[S.REF_AFTER] < f[P.SH_LEN] + 1.0:
+            s[S.REF_AFTER] += 1.0
+        n = int(f[P.SH_N_TAPS])
+        taps = f[P.SH_TAP0 : P.SH_TAP0 + n]
+        amps = f[P.SH_AMP0 : P.SH_AMP0 + n]
+        desired = shaper_step(_shaper_state(f, s, 0), desired, taps, amps, fixed)
+        vel = shaper_step(_shaper_state(f, s, 1), vel, taps, amps, fixed)
+        acc = shaper_step(_shaper_state(f, s, 2), acc, taps, amps, fixed)
+    return desired, vel, acc
+
+
+@njit(inline="always")
+def _beyond(f, s, acc0, e, u, vel, acc_d):
+    """Feed-forward of the reference's velocity and acceleration added to the controller
+    output, then the anti-windup update of the accumulated error (conditional integration
+    or back-calculation against the saturation the controller knows)."""
+    fixed = f[P.FIXED] != 0
+    if f[P.FF_GAIN] != 0:
+        u += feedforward_step(vel, acc_d, f[P.FF_INV_C], f[P.FF_INV_CA], f[P.FF_DZ_UP],
+                              f[P.FF_DZ_DOWN], f[P.FF_GAIN], fixed)  # fmt: skip
+    mode = f[P.AW_MODE]
+    if mode >= 2:
+        u_sat = u
+        if f[P.SATURATION] != 0:
+            u_max = f[P.U_MAX_BITS]
+            u_sat = u_max if u > u_max else (-u_max if u < -u_max else u)
+        s[S.ACC] = integrator_update(acc0, e, u, u_sat, int(mode), f[P.AW_LIMIT],
+                                     f[P.AW_KT_KI], fixed)  # fmt: skip
+    return u
+
+
+@njit(inline="always")
 def plant_decay(f, s):
     """exp(-(B + viscous) / M h): the body's decay over one plant step of this period (mass
     and damping are frozen over the period)."""
@@ -276,18 +378,11 @@ def begin_period(f, s, fext, sig):
     x = s[S.X]
     v_now = s[S.V]
     meas = read_sensor(x, f[P.BITS_PER_M], f[P.INTEGER_BITS] != 0, f[P.ADC_MAX_BITS])
-    if f[P.TRAJECTORY] == 0:
-        desired = target
-    else:
-        desired, s[S.TRAJ_VEL], s[S.TRAJ_ACC], done = trapezoid_step(
-            s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_DONE] != 0, target, f[P.VMAX_BITS_S],
-            f[P.ACCEL_BITS_S2], f[P.DECEL_BITS_S2], f[P.TRAJECTORY] == 1,
-            f[P.THESIS_STOP_BITS], tc,
-        )  # fmt: skip
-        s[S.TRAJ_POS] = desired
-        s[S.TRAJ_DONE] = 1.0 if done else 0.0
+    desired, vel_d, acc_d = _reference(f, s, target, tc)
     e = desired - meas
+    acc0 = s[S.ACC]
     u_calc = _control(f, s, e, tc)
+    u_calc = _beyond(f, s, acc0, e, u_calc, vel_d, acc_d)
     s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S] = stall_update(
         meas, t, s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S], f[P.STALL_STOP_S], target
     )
@@ -431,6 +526,7 @@ def init_rows(F, S_):
         s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0
+        reference_reset(f, s, f[P.START_BITS], f[P.TARGET_BITS])
         metric_reset(s)
 
 
@@ -455,6 +551,8 @@ def _at_fixed_point(f, s, prev, k, meas):
         return False
     if k < f[P.FEXT_LEN]:
         return False
+    if (f[P.TRAJECTORY] == 3 and s[S.TRAJ_DONE] == 0) or not shaper_settled(f, s):
+        return False  # the S-curve or the shaper is still moving the reference
     stall_s = f[P.STALL_STOP_S]
     stalled = s[S.STALLED_AT_S] == s[S.STALLED_AT_S]
     if stall_s == stall_s and not stalled and abs(f[P.TARGET_BITS] - meas) >= 1.0:

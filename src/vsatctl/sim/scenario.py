@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, field, replace
 
 from ..control.pid import ControllerSpec
+from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError, OutOfRangeError, is_number
 from ..kinematics import ElevationLinkage
@@ -31,6 +32,9 @@ class Scenario:
     duration_s: float = 15.0
     plant_dt_s: float | None = None
     label: str = ""
+    #: issue 14: an input shaper on the reference (control.shaper.ShaperSpec; its fixed point
+    #: follows the controller's)
+    shaper: ShaperSpec | None = None
 
     def __post_init__(self):
         if self.plant not in PLANTS:
@@ -89,4 +93,13 @@ class Scenario:
     def to_dict(self) -> dict:
         d = asdict(self)
         d["controller"] = self.controller.to_dict()
+        if self.shaper is None:
+            d.pop("shaper")
+        tr = d.get("trajectory")
+        if tr is not None:  # the S-curve's fields only on an S-curve
+            for k in ("jerk_bits_s3", "vmax_down_bits_s"):
+                if tr[k] is None:
+                    tr.pop(k)
+            if tr["shape"] == "trapezoid":
+                tr.pop("shape")
         return d

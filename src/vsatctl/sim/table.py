@@ -19,7 +19,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.pid import kernel_columns
-from ..control.trajectory import TRAJECTORY_CODES, thesis_stop_bits
+from ..control.antiwindup import AntiWindupSpec
+from ..control.feedforward import FeedForwardSpec
+from ..control.scurve import STATE_HEAD
+from ..control.shaper import ShaperSpec
+from ..control.trajectory import thesis_stop_bits, trajectory_code
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
@@ -144,7 +148,8 @@ class BatchTable:
 
     def __post_init__(self):
         if self.S is None:
-            self.S = np.zeros((self.F.shape[0], NS))
+            tail = int(self.F[:, P.TAIL_LEN].max()) if self.F.shape[0] else 0
+            self.S = np.zeros((self.F.shape[0], NS + tail))
             K.init_rows(self.F, self.S)
 
     def __len__(self) -> int:
@@ -221,7 +226,7 @@ def pack_columns(
             raise ConfigError(f"unknown plant parameter {name!r}; valid: {', '.join(PARAM_FIELDS)}")
         given[name] = _broadcast(value, n)
     key = (base.controller, base.trajectory, base.plant, base.effects, base.plant_dt_s,
-           dist.gust_period_s)  # fmt: skip
+           dist.gust_period_s, base.shaper)  # fmt: skip
     F0 = _template(ctx, key)
     F = np.repeat(F0[None, :], n, axis=0)
     if given:
@@ -269,7 +274,7 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
     hit = ctx.templates.get(key)
     if hit is not None:
         return hit
-    controller, tr, plant, fx, plant_dt_s, gust_period_s = key
+    controller, tr, plant, fx, plant_dt_s, gust_period_s, shaper = key
     p, T = ctx.p, ctx.T
     F = np.zeros((1, NP))
     for name, v in kernel_columns(controller, T, ctx.scale).items():
@@ -283,7 +288,7 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "plant_dt_s": h,
         "n_sub": n_sub,
         "plant": PLANT_CODES[plant],
-        "trajectory": TRAJECTORY_CODES[None if tr is None else tr.stop_rule],
+        "trajectory": trajectory_code(tr),
         "bits_per_m": p.bits_per_m,
         "adc_max_bits": p.adc_max_bits,
         "x_lo_m": p.stroke_min_m,
@@ -314,6 +319,7 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         for i, v in enumerate(oscillator_transition(wn, zeta, h)):
             cols[f"phi_{tag}{i}"] = v
     cols["wn2"] = wn * wn
+    cols |= beyond_columns(ctx, controller, tr, fx, shaper)
     for name, v in cols.items():
         _set(F, name, v)
     _param_columns(ctx, F, fx, plant, {k: np.full(1, v) for k, v in ctx.nominal.items()})
@@ -322,6 +328,46 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         ctx.templates.clear()
     ctx.templates[key] = out
     return out
+
+
+def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]:
+    """The columns of the issue-14 blocks: feed-forward through the profile's identified
+    model (the correction and the dead zone of the effects), anti-windup, the S-curve's window
+    and the shaper's taps, with the offsets of their memory in the row's state tail."""
+    T, fixed, cols = ctx.T, bool(controller.fixed_point), {}
+    if controller.feedforward:
+        ff = FeedForwardSpec.from_profile(
+            ctx.profile, gain=controller.feedforward, correction=fx.correction,
+            deadzone_compensation=fx.deadzone, fixed_point=fixed,
+        )  # fmt: skip
+        names = ("ff_inv_c", "ff_inv_ca", "ff_dz_up", "ff_dz_down", "ff_gain")
+        cols |= dict(zip(names, ff.coefficients(ctx.scale), strict=True))
+    aw = controller.anti_windup
+    cols["aw_limit"] = math.inf
+    if aw in ("conditional", "back-calculation"):
+        mode, limit, kt_ki = AntiWindupSpec(aw, kt_per_s=controller.kt).parameters(
+            controller.kp, controller.ki, T, ctx.p.u_max_bits, fixed_point=fixed,
+            scale=ctx.scale,
+        )  # fmt: skip
+        cols |= {"aw_mode": mode, "aw_limit": limit, "aw_kt_ki": kt_ki}
+    tail = 0
+    if tr is not None and tr.shape == "scurve":
+        sc = tr.scurve(fixed)
+        n = sc.window(T)
+        cols |= {"sc_vmax_down": sc.vmax_down, "sc_n": n, "sc_off": tail,
+                 "decel_bits_s2": tr.accel_bits_s2}  # fmt: skip
+        tail += STATE_HEAD + n
+    if shaper is not None:
+        taps, amps = ShaperSpec(shaper.kind, shaper.freq_hz, shaper.zeta, fixed).discrete(T)
+        if taps.size > 8:  # pragma: no cover - two taps per impulse, at most 4 impulses
+            raise ConfigError(f"shaper {shaper.kind} has {taps.size} taps, more than 8")
+        size = int(taps[-1]) + 2
+        cols |= {"sh_on": 1.0, "sh_n_taps": taps.size, "sh_len": size, "sh_off": tail}
+        for i, (n_i, a_i) in enumerate(zip(taps.tolist(), amps.tolist(), strict=True)):
+            cols[f"sh_tap{i}"], cols[f"sh_amp{i}"] = n_i, a_i
+        tail += 3 * size
+    cols["tail_len"] = tail
+    return cols
 
 
 def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
@@ -407,7 +453,8 @@ def pack_scenarios(
             )
         d = sc.disturbances
         key = (sc.controller, sc.trajectory, sc.plant, sc.effects, sc.plant_dt_s,
-               d.gust_period_s, (d.force_time_s, d.force_n) if d.force_n else None)  # fmt: skip
+               d.gust_period_s, (d.force_time_s, d.force_n) if d.force_n else None,
+               sc.shaper)  # fmt: skip
         groups.setdefault(key, []).append(i)
     buffers, offset = [np.zeros(1)], 1
     for idx in groups.values():
