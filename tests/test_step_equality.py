@@ -1,7 +1,8 @@
 """Issue 12, deliverable 4: the compiled step equals the original object engine (the oracle
 in tests/oracle) bit for bit, over whole runs and over runs driven period by period with
 retargets and stops, on random scenarios covering every controller kind, trajectory, plant,
-hardware effect, disturbance and the firmware's fixed point."""
+hardware effect, disturbance and the firmware's fixed point -- and issue 14's blocks: the
+feed-forward, every anti-windup, the S-curve and every input shaper."""
 
 import math
 
@@ -12,6 +13,8 @@ from hypothesis import strategies as st
 from oracle.engine import Simulator as Oracle
 from vsatctl import ElevationLinkage, load_profile
 from vsatctl.control import ControllerSpec, TrajectorySpec
+from vsatctl.control.shaper import KINDS as SHAPERS
+from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
 from vsatctl.sim.schema import SIGNAL_NAMES
@@ -41,21 +44,30 @@ def controllers(draw):
     kind = draw(st.sampled_from(("p", "pi", "pid", "pid-lpf", "pi-notch", "notch", "lead")))
     fixed = draw(st.booleans())
     acc = draw(st.one_of(st.none(), st.floats(10.0, 5000.0)))
+    beyond = {"feedforward": draw(st.sampled_from((0.0, 0.0, 1.0, 0.55, 2.0)))}
     if kind == "p":
-        return ControllerSpec("p", kp=draw(gain), fixed_point=fixed)
+        return ControllerSpec("p", kp=draw(gain), fixed_point=fixed, **beyond)
     if kind == "lead":
         k, z = draw(st.floats(1.0, 400.0)), draw(st.floats(1.0, 50.0))
         p = draw(st.floats(z, 400.0))
         method = draw(st.sampled_from(("backward_euler", "tustin", "zoh", "forward_euler")))
-        return ControllerSpec("lead", lead=(k, z, p), method=method, fixed_point=fixed)
+        return ControllerSpec("lead", lead=(k, z, p), method=method, fixed_point=fixed, **beyond)
     if kind == "notch":
         return ControllerSpec(
             "notch",
             notch=(draw(st.floats(5.0, 40.0)), draw(st.floats(0.0, 0.9))),
             notch_poles=(draw(st.floats(5.0, 60.0)), draw(st.floats(5.0, 60.0))),
             fixed_point=fixed,
+            **beyond,
         )
-    kw = {"kp": draw(gain), "ki": draw(small_gain), "acc_limit": acc, "fixed_point": fixed}
+    aw = draw(st.sampled_from((None, None, "conditional", "back-calculation")))
+    if aw is not None:
+        acc = None
+        beyond["anti_windup"] = aw
+        if aw == "back-calculation":
+            beyond["kt"] = draw(st.one_of(st.none(), st.floats(0.1, 50.0)))
+    kw = {"kp": draw(gain), "ki": draw(small_gain), "acc_limit": acc, "fixed_point": fixed,
+          **beyond}
     if kind in ("pid", "pid-lpf"):
         kw["kd"] = draw(st.floats(0.0, 1.0))
     if kind == "pid-lpf":
@@ -74,6 +86,19 @@ trajectories = st.one_of(
         st.one_of(st.none(), st.floats(50.0, 800.0)),
         st.sampled_from(("exact", "thesis")),
     ),
+    st.builds(
+        TrajectorySpec,
+        st.floats(50.0, 800.0),
+        st.floats(50.0, 2500.0),
+        shape=st.just("scurve"),
+        jerk_bits_s3=st.one_of(st.none(), st.floats(600.0, 60000.0)),
+        vmax_down_bits_s=st.one_of(st.none(), st.floats(50.0, 800.0)),
+    ),
+)
+shapers = st.one_of(
+    st.none(),
+    st.none(),
+    st.builds(ShaperSpec, st.sampled_from(SHAPERS), st.floats(1.0, 8.0), st.floats(0.0, 0.3)),
 )
 
 effects = st.builds(
@@ -126,6 +151,7 @@ def scenarios(draw):
         disturbances=draw(disturbances()),
         duration_s=draw(st.sampled_from((0.05, 0.2, 0.6, 1.5))),
         plant_dt_s=draw(st.sampled_from((None, None, 0.005, 0.0025))),
+        shaper=draw(shapers),
     )
 
 
@@ -181,3 +207,52 @@ def test_the_fixed_point_exit_fills_the_rest_of_a_long_hold_exactly():
     got, ref = SIM.run(hold), ORACLE.run(hold)
     assert _same(got.position_bits, ref.position_bits) and _metrics_same(got.metrics, ref.metrics)
     assert math.isfinite(got.metrics.settling_time_s)
+
+
+@st.composite
+def beyond_scenarios(draw):
+    """Issue 14's blocks always on: feed-forward, an anti-windup that acts (a PI or PID that
+    saturates), an S-curve or a trapezoid, a shaper, on moves long enough to use them."""
+    sc = draw(scenarios())
+    fixed = draw(st.booleans())
+    aw = draw(st.sampled_from(("none", "conditional", "back-calculation")))
+    ctrl = ControllerSpec(
+        draw(st.sampled_from(("pi", "pid", "pi-notch"))), kp=draw(st.floats(1.0, 12.0)),
+        ki=draw(st.floats(0.5, 10.0)), fixed_point=fixed, anti_windup=aw,
+        feedforward=draw(st.sampled_from((0.0, 1.0, 0.8))),
+    )  # fmt: skip
+    start = draw(st.floats(LO + 10, HI - 10))
+    move = draw(st.sampled_from((3.0, 60.0, 500.0, 2500.0))) * draw(st.sampled_from((-1, 1)))
+    return sc.replace(
+        controller=ctrl,
+        start_bits=start,
+        target_bits=min(max(start + move, LO), HI),
+        trajectory=draw(st.one_of(trajectories.filter(lambda t: t is not None))),
+        shaper=draw(st.one_of(st.none(), shapers.filter(lambda s: s is not None))),
+        effects=draw(effects).replace(saturation=True),
+        duration_s=draw(st.sampled_from((1.0, 3.0))),
+    )
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(sc=beyond_scenarios(), script=st.data())
+def test_the_issue_14_blocks_equal_the_oracle_bit_for_bit(sc, script):
+    got, ref = SIM.run(sc), ORACLE.run(sc)
+    for name in SERIES:
+        assert _same(getattr(got, name), getattr(ref, name)), name
+    assert _metrics_same(got.metrics, ref.metrics)
+    a, b = SIM.loop(sc), ORACLE.loop(sc)
+    n = got.time_s.size
+    k_cmd = script.draw(st.integers(0, n), label="retarget at")
+    k_stop = script.draw(st.integers(0, n), label="stop at")
+    new = script.draw(st.floats(LO, HI), label="new target")
+    for k in range(n + 5):
+        if k == k_cmd:
+            a.command(new)
+            b.command(new)
+        if k == k_stop:
+            assert _same(a.stop(), b.stop())
+        sa, sb = a.step(), b.step()
+        for name in (*SIGNAL_NAMES[:10], "saturated", "stalled"):
+            assert _same(getattr(sa, name), getattr(sb, name)), (k, name)
+        assert a.moving == b.moving

@@ -26,10 +26,10 @@ from vsatctl.sim.result import SimResult
 from vsatctl.sim.scenario import Scenario
 
 from .base import Stiction
-from .pid import build_controller
+from .pid import FeedForwardTerm, IntegratorGuard, build_controller
 from .plants import make_plant
 from .result import step_metrics
-from .trajectory import TrapezoidTrajectory
+from .trajectory import ReferenceShaper, SCurveGenerator, TrapezoidTrajectory
 
 SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
 
@@ -100,7 +100,14 @@ class ClosedLoop:
             sc.controller, self.T, scale=prof.controller.fixed_point_scale
         )
         self.controller.reset()
-        self.trajectory = TrapezoidTrajectory(sc.trajectory, self.T) if sc.trajectory else None
+        fixed = sc.controller.fixed_point
+        tr = sc.trajectory
+        if tr is not None and tr.shape == "scurve":
+            self.trajectory = SCurveGenerator(tr, self.T, fixed)
+        else:
+            self.trajectory = TrapezoidTrajectory(tr, self.T) if tr else None
+        self.shaper = None if sc.shaper is None else ReferenceShaper(sc.shaper, self.T, fixed)
+        self._beyond_blocks(prof, sc, p)
         fx, dist = sc.effects, sc.disturbances
         self.fx, self.dist = fx, dist
         self.f_bit = p.newtons_per_bit * fx.correction
@@ -130,6 +137,29 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(sc.start_bits, sc.target_bits)
+        if self.shaper is not None:
+            self.shaper.reset(sc.start_bits)
+
+    def _beyond_blocks(self, prof, sc, p) -> None:
+        """Issue 14: the feed-forward through the profile's identified model and the
+        integrator's anti-windup guard (None when off)."""
+        from vsatctl.control.antiwindup import AntiWindupSpec
+        from vsatctl.control.feedforward import FeedForwardSpec
+
+        c, fx, scale = sc.controller, sc.effects, prof.controller.fixed_point_scale
+        self.ff = None
+        if c.feedforward:
+            spec = FeedForwardSpec.from_profile(
+                prof, gain=c.feedforward, correction=fx.correction,
+                deadzone_compensation=fx.deadzone, fixed_point=c.fixed_point,
+            )  # fmt: skip
+            self.ff = FeedForwardTerm(spec, scale)
+        self.guard = None
+        if c.anti_windup in ("conditional", "back-calculation"):
+            _, limit, kt_ki = AntiWindupSpec(c.anti_windup, kt_per_s=c.kt).parameters(
+                c.kp, c.ki, self.T, p.u_max_bits, fixed_point=c.fixed_point, scale=scale
+            )
+            self.guard = IntegratorGuard(c.anti_windup, limit, kt_ki, c.fixed_point)
 
     # --- commands ----------------------------------------------------------------------------
     @property
@@ -154,7 +184,11 @@ class ClosedLoop:
 
     @property
     def moving(self) -> bool:
-        return self.state[1] != 0.0 or (self.trajectory is not None and not self.trajectory.done)
+        return (
+            self.state[1] != 0.0
+            or (self.trajectory is not None and not self.trajectory.done)
+            or (self.shaper is not None and not self.shaper.settled)
+        )
 
     def command(self, target_bits: float) -> None:
         """Start a move to ``target_bits`` (within the operating range) from the current state."""
@@ -166,6 +200,8 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(self.position_bits, self.target_bits)
+        if self.shaper is not None:
+            self.shaper.reset(self.position_bits)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
@@ -192,9 +228,25 @@ class ClosedLoop:
         meas = x * p.bits_per_m
         if fx.integer_bits:
             meas = float(min(max(round(meas), 0.0), p.adc_max_bits))
-        desired = self.trajectory.step() if self.trajectory is not None else self.target_bits
+        tr = self.trajectory
+        if tr is not None:
+            desired = tr.step()
+            v_d, a_d, raw_done = tr.velocity, tr.acceleration, tr.done
+        else:
+            desired, v_d, a_d, raw_done = self.target_bits, 0.0, 0.0, True
+        if self.shaper is not None:
+            desired, v_d, a_d = self.shaper.step(desired, v_d, a_d, raw_done)
         e = desired - meas
+        inner = getattr(self.controller, "controller", self.controller)
+        acc_before = getattr(inner, "acc", 0.0)
         u_calc = self.controller.step(e)
+        if self.ff is not None:
+            u_calc += self.ff.step(v_d, a_d)
+        if self.guard is not None:
+            u_sat = u_calc
+            if fx.saturation:
+                u_sat = max(-p.u_max_bits, min(p.u_max_bits, u_calc))
+            inner.acc = self.guard.update(acc_before, e, u_calc, u_sat)
         # firmware stall stop: no movement for stall_stop_s while off target -> output zero
         stall_s = fx.stall_stop_s
         if meas != self._last_meas:

@@ -477,3 +477,41 @@ def build_controller(spec: ControllerSpec, dt_s: float = 0.01, *, scale: int = 1
         n1, n2 = spec.notch_poles
         return ControllerChain(c, NotchFilter(spec.notch[0], spec.notch[1], n1, n2, dt_s, **fp))
     return c
+
+
+# --- issue 14: feed-forward and anti-windup, written out plainly ----------------------------
+class FeedForwardTerm:
+    """u_ff = K (v / c + a / (c a) + dead zone in the direction of motion) (control.feedforward),
+    with the coefficients of its spec (quantised in fixed point) and the firmware's rounding."""
+
+    def __init__(self, spec, scale: int = 100):
+        self.spec = spec
+        self.inv_c, self.inv_ca, self.up, self.down, self.gain = spec.coefficients(scale)
+
+    def step(self, velocity: float, acceleration: float) -> float:
+        if self.gain == 0.0:
+            return 0.0
+        direction = velocity if velocity != 0.0 else acceleration
+        dz = self.up if direction > 0 else (self.down if direction < 0 else 0.0)
+        u = self.gain * (self.inv_c * velocity + self.inv_ca * acceleration + dz)
+        return round_half_away(u) if self.spec.fixed_point else u
+
+
+class IntegratorGuard:
+    """The anti-windup update of the accumulated error after the controller's output is known
+    (control.antiwindup): conditional integration or back-calculation, with |Ki T x| <= u_max."""
+
+    def __init__(self, mode: str, limit: float, kt_over_ki: float, fixed_point: bool):
+        self.mode, self.limit, self.kt_over_ki = mode, limit, kt_over_ki
+        self.fixed_point = fixed_point
+
+    def update(self, acc: float, error: float, u_cmd: float, u_sat: float) -> float:
+        if self.mode == "conditional":
+            saturated_further = u_sat != u_cmd and error * u_cmd > 0.0
+            new = acc if saturated_further else acc + error
+        else:  # back-calculation
+            correction = self.kt_over_ki * (u_sat - u_cmd)
+            if self.fixed_point:
+                correction = round_half_away(correction)
+            new = acc + error + correction
+        return max(-self.limit, min(self.limit, new))

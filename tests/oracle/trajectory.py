@@ -144,3 +144,63 @@ class TrapezoidTrajectory:
 
     def duration_s(self, start_bits: float, target_bits: float) -> float:
         return float(self.sample(start_bits, target_bits).time_s[-1])
+
+
+# --- issue 14: the S-curve and the input shaper (F's object wrappers) ------------------------
+class SCurveGenerator:
+    """The jerk-limited trajectory (control.scurve.SCurveTrajectory) with the interface the
+    engine uses of a trajectory: position, velocity, acceleration, done, target, spec."""
+
+    def __init__(self, spec: TrajectorySpec, dt_s: float, fixed_point: bool):
+        from vsatctl.control.scurve import SCurveTrajectory
+
+        self.spec = spec
+        self._gen = SCurveTrajectory(spec.scurve(fixed_point), dt_s)
+        self._target = 0.0
+
+    def reset(self, start_bits: float, target_bits: float) -> None:
+        self._gen.reset(start_bits, target_bits)
+        self._target = float(target_bits)
+
+    @property
+    def target(self) -> float:
+        return self._target
+
+    @target.setter
+    def target(self, value: float) -> None:  # a stop: the motion continues to the new target
+        self._gen.retarget(value)
+        self._target = float(value)
+
+    def step(self) -> float:
+        return self._gen.step()
+
+    position = property(lambda self: self._gen.position)
+    velocity = property(lambda self: self._gen.velocity)
+    acceleration = property(lambda self: self._gen.acceleration)
+    done = property(lambda self: self._gen.done)
+
+
+class ReferenceShaper:
+    """The input shaper on the position, velocity and acceleration of the reference; settled
+    once the raw reference has been done for longer than the shaper's history."""
+
+    def __init__(self, spec, dt_s: float, fixed_point: bool):
+        from vsatctl.control.shaper import InputShaper, ShaperSpec
+
+        sp = ShaperSpec(spec.kind, spec.freq_hz, spec.zeta, fixed_point)
+        self.filters = [InputShaper(sp, dt_s) for _ in range(3)]
+        self.history = int(self.filters[0].taps[-1]) + 2
+        self.after = 0
+
+    def reset(self, start_bits: float) -> None:
+        for f, r0 in zip(self.filters, (start_bits, 0.0, 0.0), strict=True):
+            f.reset(r0)
+        self.after = 0
+
+    def step(self, p: float, v: float, a: float, raw_done: bool) -> tuple[float, float, float]:
+        self.after = self.after + 1 if raw_done else 0
+        return tuple(f.step(x) for f, x in zip(self.filters, (p, v, a), strict=True))
+
+    @property
+    def settled(self) -> bool:
+        return self.after >= self.history + 1

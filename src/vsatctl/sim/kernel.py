@@ -256,6 +256,7 @@ def reference_reset(f, s, start, target):
         sc[:] = 0.0
         sc[11] = f[P.SC_N]
         scurve_reset(sc, start, target, fixed)
+        s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = sc[7], 0.0, 0.0
         s[S.TRAJ_DONE] = 0.0
     if f[P.SH_ON] != 0:
         for i in range(3):

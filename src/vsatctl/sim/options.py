@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..control.pid import ControllerSpec
+from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError
 from ..fileio import read_toml
@@ -82,9 +83,13 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "notch_poles": ("notch_poles", "Notch poles N1[,N2] [rad/s]."),
             "lpf": ("lpf", "Derivative low-pass WC,ZETA [rad/s, -]."),
             "fixed_point": ("fixed_point", "Firmware x100 fixed point."),
+            "feedforward": ("feedforward", "Trajectory feed-forward gain K (0 = off)."),
+            "anti_windup": ("anti_windup",
+                            "none | clamp-sum (= --acc-limit) | conditional | back-calculation."),
+            "kt": ("kt", "Back-calculation tracking gain [1/s] (Ki/Kp)."),
         },
     ),
-    LoopOption("trajectory", Scenario, "trajectory", "none | trapezoid."),
+    LoopOption("trajectory", Scenario, "trajectory", "none | trapezoid | scurve."),
     *_options(
         TrajectorySpec,
         {
@@ -92,6 +97,16 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "accel": ("accel_bits_s2", "Trajectory acceleration [BITS/s^2] (350)."),
             "decel": ("decel_bits_s2", "Trajectory deceleration [BITS/s^2] (= accel)."),
             "stop_rule": ("stop_rule", "exact | thesis (midpoint rule)."),
+            "jerk": ("jerk_bits_s3", "S-curve jerk [BITS/s^3] (10 x accel)."),
+            "vmax_down": ("vmax_down_bits_s", "S-curve max velocity moving down [BITS/s]."),
+        },
+    ),
+    LoopOption("shaper", Scenario, "shaper", "Input shaper: zv | zvd | mzv | ei | 2hump-ei."),
+    *_options(
+        ShaperSpec,
+        {
+            "shaper_freq": ("freq_hz", "Shaper mode frequency [Hz] (profile's feedhorn)."),
+            "shaper_zeta": ("zeta", "Shaper mode damping ratio (profile's feedhorn)."),
         },
     ),
     *_options(
@@ -147,7 +162,7 @@ MOVE_OPTIONS: tuple[LoopOption, ...] = (
     ),
 )
 _KIND = {o.key: o.kind for o in (*LOOP_OPTIONS, *MOVE_OPTIONS)}
-_KIND |= {"trajectory": "str", "ideal": "bool"}  # a name for a spec, a switch of all effects
+_KIND |= {"trajectory": "str", "shaper": "str", "ideal": "bool"}  # a name for a spec, a switch of all effects
 OPTION_KEYS = set(_KIND)
 
 
@@ -227,20 +242,33 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
         notch_poles=poles,
         lpf=_tuple("lpf", o.get("lpf"), (2,)),
         fixed_point=bool(o.get("fixed_point", False)),
+        feedforward=o.get("feedforward", 0.0),
+        anti_windup=o.get("anti_windup"),
+        kt=o.get("kt"),
     )
     kind = o.get("trajectory", "none")
-    if kind not in ("none", "trapezoid"):
-        raise ConfigError(f"trajectory must be none or trapezoid, got {kind!r}")
+    if kind not in ("none", "trapezoid", "scurve"):
+        raise ConfigError(f"trajectory must be none, trapezoid or scurve, got {kind!r}")
     traj = None
-    if kind == "trapezoid":
+    if kind != "none":
         traj = TrajectorySpec(
             vmax_bits_s=o.get("vmax", 350.0),
             accel_bits_s2=o.get("accel", 350.0),
             decel_bits_s2=o.get("decel"),
             stop_rule=o.get("stop_rule", "exact"),
+            shape=kind,
+            jerk_bits_s3=o.get("jerk"),
+            vmax_down_bits_s=o.get("vmax_down"),
         )
-    elif any(k in o for k in ("vmax", "accel", "decel")):
-        raise ConfigError("--vmax/--accel/--decel need --trajectory trapezoid")
+    elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down")):
+        raise ConfigError("--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve")
+    shaper = None
+    if "shaper" in o:
+        mode = {k: o[m] for k, m in (("freq_hz", "shaper_freq"), ("zeta", "shaper_zeta"))
+                if m in o}  # fmt: skip
+        shaper = ShaperSpec.from_profile(linkage.profile, o["shaper"], **mode)
+    elif "shaper_freq" in o or "shaper_zeta" in o:
+        raise ConfigError("--shaper-freq/--shaper-zeta need --shaper zv|zvd|mzv|ei|2hump-ei")
     if o.get("ideal"):
         fx = HardwareEffects.ideal().replace(correction=o.get("correction", 1.0))
         clash = [k for k in (*EFFECT_SWITCHES, "stall_stop") if o.get(k)]
@@ -272,6 +300,7 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
         duration_s=o.get("duration", 15.0),
         plant_dt_s=o.get("plant_dt"),
         label=o.get("label", ""),
+        shaper=shaper,
     )
     bits = "from" in o or "to" in o
     degs = "from_deg" in o or "to_deg" in o
