@@ -103,10 +103,18 @@ def test_table_csv_and_plot(capsys, tmp_path):
         ["--controller", "lead"],
         ["--controller", "pid-lpf"],
         ["--controller", "pi-notch", "--notch", "16,0.05", "--notch-poles", "20"],
-        ["--controller", "pid", "--kp", "2", "--ki", "3", "--kd", "0.25", "--lpf", "82,0.7"],
+        ["--controller", "pid-lpf", "--kp", "2", "--ki", "3", "--kd", "0.25", "--lpf", "82,0.7"],
         ["--controller", "p", "--kp", "1", "--stall-stop", "1"],
         ["--plant", "nonlinear", "--gravity", "linkage"],
         ["--plant", "linearized"],
+        # issue 14's blocks
+        ["--feedforward", "1", "--anti-windup", "conditional", "--trajectory", "scurve",
+         "--shaper", "zvd"],
+        ["--anti-windup", "back-calculation", "--kt", "2", "--fixed-point"],
+        ["--acc-limit", "100", "--anti-windup", "clamp-sum"],
+        ["--trajectory", "scurve", "--jerk", "2000", "--vmax-down", "400", "--fixed-point"],
+        ["--shaper", "2hump-ei", "--shaper-freq", "2.5", "--shaper-zeta", "0.02",
+         "--plant", "flexible"],
         [
             "--trajectory",
             "trapezoid",
@@ -201,3 +209,25 @@ def test_scenario_file_values_of_the_wrong_type_are_refused(capsys, tmp_path, li
     f.write_text(f"[[run]]\n{line}\n")
     code, out, err = run(capsys, "simulate", "--scenario", str(f))
     assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--controller", "pi", "--notch", "16,0.05"], "notch needs the pi-notch controller"),
+        (["--controller", "pid", "--lpf", "82,0.7"], "lpf needs the pid-lpf controller"),
+        (["--anti-windup", "sometimes"], "anti-windup must be one of"),
+        (["--anti-windup", "clamp-sum"], "clamp-sum needs --acc-limit"),
+        (["--anti-windup", "conditional", "--acc-limit", "50"], "does not go with conditional"),
+        (["--kt", "2"], "kt applies to anti-windup back-calculation only"),
+        (["--feedforward", "11"], "feedforward must be within 0..10"),
+        (["--jerk", "100"], "need --trajectory trapezoid or scurve"),
+        (["--trajectory", "trapezoid", "--jerk", "100"], "--jerk and --vmax-down need"),
+        (["--shaper", "zz"], "shaper must be one of"),
+        (["--shaper-freq", "2"], "need --shaper"),
+        (["--shaper", "zv", "--shaper-freq", "0"], "shaper frequency must be within"),
+    ],
+)
+def test_issue_14_options_reject_bad_input_in_one_line(capsys, extra, message):
+    code, out, err = run(capsys, "simulate", "--json", *extra)
+    assert code == 2 and message in err and "Traceback" not in err, err

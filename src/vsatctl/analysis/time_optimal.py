@@ -174,3 +174,16 @@ def time_ratio(settling_abs_s, start_bits, target_bits, limits: ActuatorLimits |
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.where(bound > 0, s / np.where(bound > 0, bound, 1.0), np.nan)
     return float(out) if out.ndim == 0 else out
+
+
+def scenario_time_optimal_s(scenario, profile=None) -> float:
+    """The time-optimal bound [s] of a simulated move: the profile's actuator with the
+    scenario's correction gain, its dead zone as friction when the dead-zone effect is on,
+    the saturation u_max (``simulate --json``'s ``time_optimal_s``)."""
+    from ..profile import load_profile
+
+    prof = profile or load_profile()
+    fx = scenario.effects
+    kw = {} if fx.deadzone else {"friction_up_bits": 0.0, "friction_down_bits": 0.0}
+    limits = ActuatorLimits.from_profile(prof, correction=fx.correction, **kw)
+    return bang_bang(float(scenario.target_bits) - float(scenario.start_bits), limits).time_s

@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..analysis.time_optimal import scenario_time_optimal_s
 from ..control.scurve import scurve_retarget
 from ..control.trajectory import thesis_stop_bits
 from ..errors import ConfigError, is_number
@@ -234,7 +235,8 @@ class Simulator:
         )
         m = {name: float(out[0, j]) for j, name in enumerate(METRIC_NAMES)}
         metrics = StepMetrics(settling_band_pct=band_pct, **m)
-        return SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
+        res = SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
+        return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
 
 
 def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:

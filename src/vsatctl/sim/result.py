@@ -72,6 +72,8 @@ class SimResult:
     metrics: StepMetrics
     profile_name: str = ""
     stroke_m: np.ndarray | None = None
+    #: issue 14: the time-optimal bound of the move (analysis.time_optimal; NaN: not computed)
+    time_optimal_s: float = math.nan
 
     @classmethod
     def from_signals(
@@ -127,7 +129,16 @@ class SimResult:
             "start_bits": s.start_bits,
             "target_bits": s.target_bits,
             **self.metrics.to_dict(),
+            **self._time_optimal(),
         }
+
+    def _time_optimal(self) -> dict:
+        """``time_optimal_s`` and ``time_ratio`` (settling time over the bound; NaN: none)."""
+        bound = self.time_optimal_s
+        # TODO(integrator): divide issue 13's "settling_abs_s" (--band-deg) once it is merged
+        settle = self.metrics.settling_time_s
+        ratio = settle / bound if bound > 0 and settle == settle else math.nan
+        return {"time_optimal_s": bound, "time_ratio": ratio}
 
     def write_csv(self, path: str | Path) -> Path:
         path = Path(path)
