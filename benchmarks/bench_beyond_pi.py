@@ -1,12 +1,12 @@
-"""Issue 14 blocks: the figures they give on the built-in SF1200 (printed, never asserted).
+"""Issue 14 blocks on the shared closed-loop step: the figures they give on the built-in SF1200,
+and the issue's targets, each printed with PASS/FAIL (printed, never asserted).
 
-Partial until the blocks are wired into the shared closed-loop step (issue 12): the closed-loop
-figures below run the blocks' step primitives inside today's reference engine through
-``_beyond_loop.py`` (its trajectory and controller objects substituted; sim/ unchanged), so
-the Monte-Carlo target waits for the kernel.  Printed: the time-optimal bound, the S-curve's
-duration against the trapezoid's, the shapers' table, the PI's frequency figures per
-elevation, the closed-loop targets of issue 14 for the thesis loop and two new ones, and the
-cost of each step primitive per call.
+Every closed-loop figure is a :meth:`Simulator.run` of an ordinary Scenario (the blocks are in
+the kernel, ``_beyond_loop.py`` only builds the scenario and judges the move in degrees), so
+they are the figures of ``vsatctl simulate`` with the same options.  Printed: the time-optimal
+bound, the S-curve's duration against the trapezoid's, the shapers' table, the PI's frequency
+figures per elevation, the closed-loop targets for the thesis loop and two new ones, the
+feedhorn residual per trajectory and shaper, and the cost of each step primitive per call.
 """
 
 from __future__ import annotations
@@ -32,7 +32,6 @@ from vsatctl.sim.engine import Simulator
 sys.path.insert(0, str(Path(__file__).parent))
 from _beyond_loop import Loop, run_move  # noqa: E402
 
-
 def _per_call(fn, n=20000):
     fn()
     t = time.perf_counter()
@@ -48,51 +47,66 @@ LOOPS = (
     Loop(8, 5, 1, "conditional", "scurve", 500, 530, 1200, 6000, "2hump-ei", 0.05,
          label="smooth: FF 1 + PI 8/5 conditional + S-curve 500(530)/1200/6000 + 2-hump EI"),
 )  # fmt: skip
+#: every hardware effect of the loop (the one-period delay included); gravity is a force of
+#: the plant, judged both ways: off (as engineer F measured) and through the linkage
+EFFECTS = {
+    "every effect": HardwareEffects(correction=1.5, delay=True),
+    "every effect + linkage gravity": HardwareEffects(correction=1.5, delay=True,
+                                                      gravity="linkage"),
+}  # fmt: skip
+IDEAL = HardwareEffects.ideal().replace(correction=1.5)
 
 
-def closed_loop(prof, lim) -> None:
-    """The issue's targets (band 0.05 deg, every effect incl. the one-period delay)."""
+def _mark(ok: bool) -> str:
+    return "PASS" if ok else "FAIL"
+
+
+def closed_loop(prof) -> None:
+    """The issue's targets (band 0.05 deg) for each loop."""
     sim = Simulator(prof)
-    full = HardwareEffects(correction=1.5, delay=True)
-    ideal = HardwareEffects.ideal().replace(correction=1.5)
-    ref_f = ref_i = None
+    base = {}
     for loop in LOOPS:
         print(loop.label)
-        for a, b in ((1000, 4000), (4000, 1000)):
-            bound = bang_bang(float(b - a), lim).time_s  # per direction
-            for plant in ("nonlinear", "flexible"):
-                m = run_move(loop, a, b, plant=plant, sim=sim, effects=full)
-                line = (
-                    f"  {a}->{b} {plant:9s} settling_abs_s {m.settling_abs_s:.2f} "
-                    f"(time_ratio {m.settling_abs_s / bound:.3f}) overshoot "
-                    f"{m.overshoot_deg:.3f} deg final {m.final_error_bits:+.0f} BITS"
+        for name, fx in EFFECTS.items():
+            for a, b in ((1000, 4000), (4000, 1000)):
+                m = run_move(loop, a, b, plant="nonlinear", sim=sim, effects=fx)
+                ok = (m.time_ratio <= 1.10 and m.overshoot_deg <= 0.05
+                      and abs(m.final_error_bits) <= 1)  # fmt: skip
+                print(
+                    f"  {a}->{b} nonlinear, {name}: settling_abs_s {m.settling_abs_s:.2f} "
+                    f"time_optimal_s {m.time_optimal_s:.3f} time_ratio {m.time_ratio:.3f} "
+                    f"(<= 1.10) overshoot {m.overshoot_deg:.3f} deg (<= 0.05) final "
+                    f"{m.final_error_bits:+.0f} BITS (<= 1)  {_mark(ok)}"
                 )
-                if plant == "flexible":
-                    ref_f = ref_f or m.feedhorn_residual_mm
-                    x = ref_f / m.feedhorn_residual_mm
-                    line += f" feedhorn {m.feedhorn_residual_mm:.4f} mm ({x:.1f}x lower)"
-                print(line)
-        mi = run_move(loop, 1000, 4000, plant="flexible", sim=sim, effects=ideal)
-        ref_i = ref_i or mi.feedhorn_residual_mm
-        x = ref_i / mi.feedhorn_residual_mm
-        print(
-            f"  ideal loop feedhorn {mi.feedhorn_residual_mm:.5f} mm ({x:.1f}x lower); "
-            f"planned move {mi.planned_s:.2f} s"
-        )
-        for el in (20, 60, 110):
-            b0 = float(round(float(sim.linkage.bits_from_elevation(el))))
-            ts = [run_move(loop, b0, b0 + d, plant="nonlinear", sim=sim, effects=full)
-                  for d in (100, -100)]  # fmt: skip
-            print(f"  100 BITS at {el:3d} deg: settling_abs_s up {ts[0].settling_abs_s:.2f} "
-                  f"down {ts[1].settling_abs_s:.2f}, overshoot <= "
-                  f"{max(t.overshoot_deg for t in ts):.3f} deg")  # fmt: skip
+            ts = []
+            for el in (20, 60, 110):
+                b0 = float(round(float(sim.linkage.bits_from_elevation(el))))
+                for d in (100, -100):
+                    ts.append((el, d, run_move(loop, b0, b0 + d, sim=sim, effects=fx)))
+            worst = max(t[2].settling_abs_s for t in ts)
+            print(f"  100 BITS at 20/60/110 deg both ways, {name}: settling_abs_s "
+                  + " ".join(f"{e}{'+' if d > 0 else '-'} {m.settling_abs_s:.2f}"
+                             for e, d, m in ts)
+                  + f"  (< 1.0 s)  {_mark(worst < 1.0)}")  # fmt: skip
+        for name, fx in (("every effect", EFFECTS["every effect"]), ("ideal loop", IDEAL)):
+            m = run_move(loop, 1000, 4000, plant="flexible", sim=sim, effects=fx)
+            ref = base.setdefault(name, m)
+            x = ref.feedhorn_residual_mm / m.feedhorn_residual_mm
+            need = 3.0 if name == "every effect" else 50.0
+            longer = m.planned_s - ref.planned_s
+            verdict = "" if m is ref else (
+                f"{x:.1f}x lower (>= {need:g}x), planned move {longer:+.2f} s (<= +0.4 s)  "
+                f"{_mark(x >= need and longer <= 0.4)}"
+            )  # fmt: skip
+            print(f"  feedhorn residual, flexible plant, {name}: {m.feedhorn_residual_mm:.5f} mm "
+                  f"{verdict}")  # fmt: skip
 
 
 def feedhorn_by_shaper(prof) -> None:
     """Issue 14 item 6: the feedhorn residual for the trapezoid, the S-curve and each shaper
     (flexible plant, every effect, 1000 -> 4000; fast loop's S-curve 500/2000/13333)."""
     sim = Simulator(prof)
-    full = HardwareEffects(correction=1.5, delay=True)
+    full = EFFECTS["every effect"]
     rows = [("thesis trapezoid 350/350", Loop())]
     rows.append(("FF+PI 8/5 trapezoid 500/2000", Loop(8, 5, 1, "conditional", "trapezoid", 500,
                                                       None, 2000)))  # fmt: skip
@@ -104,6 +118,23 @@ def feedhorn_by_shaper(prof) -> None:
         m = run_move(loop, 1000, 4000, plant="flexible", sim=sim, effects=full)
         print(f"  {label:36s} feedhorn_residual_mm {m.feedhorn_residual_mm:.4f} "
               f"settling_abs_s {m.settling_abs_s:.2f} planned {m.planned_s:.2f} s")  # fmt: skip
+
+
+def done_when(prof) -> None:
+    """The issue's command: simulate --from 1000 --to 4000 --feedforward 1 --anti-windup
+    conditional --trajectory scurve --shaper zvd (its defaults: PI 2.4/5, S-curve 350/350/3500,
+    the actuator plant, correction 1), and the same on the benchmark's conditions."""
+    sim = Simulator(prof)
+    loop = Loop(2.4, 5, 1, "conditional", "scurve", 350, None, 350, 3500, "zvd")
+    for label, plant, fx in (
+        ("CLI defaults (actuator plant, default effects)", "actuator", HardwareEffects()),
+        ("nonlinear plant, every effect", "nonlinear", EFFECTS["every effect"]),
+    ):
+        for a, b in ((1000, 4000), (4000, 1000)):
+            m = run_move(loop, a, b, plant=plant, sim=sim, effects=fx)
+            print(f"  {label} {a}->{b}: settling_abs_s {m.settling_abs_s:.2f} time_optimal_s "
+                  f"{m.time_optimal_s:.2f} time_ratio {m.time_ratio:.3f} overshoot "
+                  f"{m.overshoot_deg:.3f} deg final {m.final_error_bits:+.0f} BITS")  # fmt: skip
 
 
 def main() -> None:
@@ -127,9 +158,13 @@ def main() -> None:
         print(f"PI 2.4/5 at {p.elevation_deg:5.1f} deg: bandwidth {p.bandwidth_hz:.3f} Hz "
               f"Ms {p.ms:.3f} Mt {p.mt:.3f} GM {p.gain_margin_db:.1f} dB PM "
               f"{p.phase_margin_deg:.1f} deg")  # fmt: skip
-    closed_loop(prof, lim)
+    t0 = time.perf_counter()
+    closed_loop(prof)
     print("feedhorn residual (max |tip deflection| over 3 s after the planned move):")
     feedhorn_by_shaper(prof)
+    print("the issue's done-when command (PI 2.4/5, S-curve 350/350/3500, ZVD):")
+    done_when(prof)
+    print(f"closed-loop section: {time.perf_counter() - t0:.1f} s on the kernel")
     ff = FeedForward(FeedForwardSpec.from_profile(prof, correction=1.5))
     pi = AntiWindupPI(2.4, 5.0, anti_windup=AntiWindupSpec("conditional"))
     sc = SCurveTrajectory(SCurveSpec(350, 350, 3500))

@@ -25,7 +25,7 @@ BITS/s, t1 = 5.963 s, t2 = 0.029 s, minimum 5.992 s (issue 14 quotes 5.99 s).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -184,6 +184,7 @@ def scenario_time_optimal_s(scenario, profile=None) -> float:
 
     prof = profile or load_profile()
     fx = scenario.effects
-    kw = {} if fx.deadzone else {"friction_up_bits": 0.0, "friction_down_bits": 0.0}
-    limits = ActuatorLimits.from_profile(prof, correction=fx.correction, **kw)
+    limits = ActuatorLimits.from_profile(prof, correction=fx.correction)
+    if not fx.deadzone:
+        limits = replace(limits, friction_up_bits=0.0, friction_down_bits=0.0)
     return bang_bang(float(scenario.target_bits) - float(scenario.start_bits), limits).time_s
