@@ -184,7 +184,10 @@ def scenario_time_optimal_s(scenario, profile=None) -> float:
 
     prof = profile or load_profile()
     fx = scenario.effects
-    limits = ActuatorLimits.from_profile(prof, correction=fx.correction)
+    try:
+        limits = ActuatorLimits.from_profile(prof, correction=fx.correction)
+    except ConfigError:  # a loop beyond the bound's model (e.g. a correction out of 0.1..10)
+        return math.nan
     if not fx.deadzone:
         limits = replace(limits, friction_up_bits=0.0, friction_down_bits=0.0)
     return bang_bang(float(scenario.target_bits) - float(scenario.start_bits), limits).time_s

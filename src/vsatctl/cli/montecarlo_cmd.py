@@ -146,6 +146,7 @@ def montecarlo(
         duration_s=dur,
         settle_window_s=settle_window,
         plant_dt_s=base.plant_dt_s,
+        shaper=base.shaper,
         gust_period_s=gust_period,
         band_pct=band_pct,
         n_worst=worst,

@@ -27,6 +27,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..control.pid import ControllerSpec
+from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError
 from ..plant import PLANTS
@@ -199,7 +200,14 @@ def move_time_s(job: MonteCarloJob, distance_bits: np.ndarray, profile: Profile)
     v, a, dd = tr.vmax_bits_s, tr.accel_bits_s2, tr.decel
     full = v * v / (2 * a) + v * v / (2 * dd)
     v_peak = np.sqrt(2 * d * a * dd / (a + dd))
-    return np.where(d >= full, d / v + v / (2 * a) + v / (2 * dd), v_peak / a + v_peak / dd)
+    t = np.where(d >= full, d / v + v / (2 * a) + v / (2 * dd), v_peak / a + v_peak / dd)
+    # issue 14: the S-curve's averaging window and the shaper's last impulse come on top
+    period = profile.controller.period_s
+    if tr.shape == "scurve":
+        t = t + tr.scurve().window(period) * period
+    if job.base.shaper is not None:
+        t = t + job.base.shaper.duration_s(period)
+    return t
 
 
 def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
@@ -396,6 +404,7 @@ def run_montecarlo(
     chunk_size: int = DEFAULT_CHUNK,
     retries: int = 2,
     progress: Callable[[int, int], None] | None = None,
+    shaper: ShaperSpec | None = None,
 ) -> MonteCarloResult:
     """Simulate ``n`` sampled scenarios of one controller and summarise its robustness.
 
@@ -419,6 +428,7 @@ def run_montecarlo(
     retries : Dask only: resubmissions of a chunk whose task failed (a chunk on a worker that
         was lost is rescheduled by Dask itself).
     progress : ``progress(done, n)`` as chunks complete.
+    shaper : an input shaper on the reference (issue 14), or None.
 
     Examples
     --------
@@ -450,6 +460,8 @@ def run_montecarlo(
             value, cls
         ):
             raise ConfigError(f"{name} must be a {cls.__name__}, got {value!r}")
+    if shaper is not None and not isinstance(shaper, ShaperSpec):
+        raise ConfigError(f"shaper must be a ShaperSpec or None, got {shaper!r}")
     if trajectory is not None and not isinstance(trajectory, TrajectorySpec):
         raise ConfigError(
             f"trajectory must be a TrajectorySpec or None (no trajectory), got {trajectory!r}"
@@ -471,6 +483,7 @@ def run_montecarlo(
         duration_s=duration_s or 15.0,
         plant_dt_s=plant_dt_s,
         disturbances=Disturbances(gust_period_s=gust_period_s),
+        shaper=shaper,
     )
     chunk = max(BLOCK, -(-int(chunk_size) // BLOCK) * BLOCK)
     resolved = spread.resolve(prof)
