@@ -31,6 +31,10 @@ def test_loop_field_names_are_those_of_the_specs():
     names = set()
     for cls in (ControllerSpec, TrajectorySpec, HardwareEffects, Scenario):
         names |= {f.name for f in dataclasses.fields(cls)}
+    # the shaper's mode: ShaperSpec's fields under "shaper_" (Scenario's "shaper" is its kind)
+    from vsatctl.control.shaper import ShaperSpec
+
+    names |= {"shaper_" + f.name for f in dataclasses.fields(ShaperSpec)}
     assert set(Loop.model_fields) <= names  # "controller" and "trajectory" are Scenario's
 
 

@@ -172,7 +172,18 @@ class Loop(_Section):
     lpf: tuple[float, float] | None = None  # wc [rad/s], zeta
     method: str = "backward_euler"  # discretisation of the lead
     fixed_point: bool = False
-    trajectory: Literal["trapezoid", "none"] = "trapezoid"
+    # issue 14: feed-forward gain (0: off), anti-windup (None: clamp-sum with acc_limit, else
+    # none), back-calculation Kt [1/s]; S-curve jerk and down speed; input shaper (None: off;
+    # its mode None: the profile's feedhorn)
+    feedforward: float = Field(default=0.0, allow_inf_nan=False)
+    anti_windup: str | None = None
+    kt: float | None = Field(default=None, allow_inf_nan=False)
+    jerk_bits_s3: float | None = Field(default=None, allow_inf_nan=False)
+    vmax_down_bits_s: float | None = Field(default=None, allow_inf_nan=False)
+    shaper: str | None = None
+    shaper_freq_hz: float | None = Field(default=None, allow_inf_nan=False)
+    shaper_zeta: float | None = Field(default=None, allow_inf_nan=False)
+    trajectory: Literal["trapezoid", "scurve", "none"] = "trapezoid"
     vmax_bits_s: float = Field(default=350.0, allow_inf_nan=False)
     accel_bits_s2: float = Field(default=350.0, allow_inf_nan=False)
     decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
@@ -194,6 +205,7 @@ class Loop(_Section):
     def _specs(self) -> Loop:
         self.controller_spec()
         self.trajectory_spec()
+        self.shaper_spec()
         self.effects()
         return self
 
@@ -208,6 +220,9 @@ class Loop(_Section):
             **{k: v for k, v in gains.items() if v is not None},
             method=self.method,
             fixed_point=self.fixed_point,
+            feedforward=self.feedforward,
+            anti_windup=self.anti_windup,
+            kt=self.kt,
         )
 
     def trajectory_spec(self):
@@ -217,8 +232,25 @@ class Loop(_Section):
         if self.trajectory == "none":
             return None
         return TrajectorySpec(
-            self.vmax_bits_s, self.accel_bits_s2, self.decel_bits_s2, self.stop_rule
-        )
+            self.vmax_bits_s, self.accel_bits_s2, self.decel_bits_s2, self.stop_rule,
+            shape=self.trajectory, jerk_bits_s3=self.jerk_bits_s3,
+            vmax_down_bits_s=self.vmax_down_bits_s,
+        )  # fmt: skip
+
+    def shaper_spec(self, profile=None):
+        """The input shaper of this loop (a ShaperSpec), or None; an unset mode is the
+        feedhorn's of ``profile`` (default: the built-in SF1200's identified mode)."""
+        from .control.shaper import ShaperSpec
+
+        if self.shaper is None:
+            if self.shaper_freq_hz is not None or self.shaper_zeta is not None:
+                raise ValueError("shaper_freq_hz and shaper_zeta need shaper")
+            return None
+        mode = {k: v for k, v in (("freq_hz", self.shaper_freq_hz), ("zeta", self.shaper_zeta))
+                if v is not None}  # fmt: skip
+        if profile is not None:
+            return ShaperSpec.from_profile(profile, self.shaper, **mode)
+        return ShaperSpec(self.shaper, **mode)
 
     def effects(self):
         """The :class:`HardwareEffects` of this loop."""
@@ -237,6 +269,7 @@ class Loop(_Section):
             "trajectory": self.trajectory_spec(),
             "plant": self.plant,
             "effects": self.effects(),
+            "shaper": self.shaper_spec(),
         }
 
 

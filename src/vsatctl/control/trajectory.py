@@ -127,7 +127,14 @@ class TrajectorySpec:
         return self.vmax_bits_s**2 / (2.0 * self.decel)
 
     def to_dict(self) -> dict:
-        return asdict(self)
+        """The fields; the S-curve's only on an S-curve (a trapezoid's dict is unchanged)."""
+        d = asdict(self)
+        for k in ("jerk_bits_s3", "vmax_down_bits_s"):
+            if d[k] is None:
+                d.pop(k)
+        if self.shape == "trapezoid":
+            d.pop("shape")
+        return d
 
 
 @dataclass(frozen=True)
