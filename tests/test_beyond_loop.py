@@ -174,3 +174,18 @@ def test_batch_montecarlo_and_the_stepped_loop_run_the_blocks():
                         shaper=FEED, seed=3, workers=1, profile=PROFILE)  # fmt: skip
     d = mc.to_dict()
     assert d["failures"]["by_spec"]["overshoot"] == 0 and math.isfinite(d["failures"]["rate"])
+
+
+def test_the_positioner_daemon_loop_runs_every_block():
+    # serve: the positioner's ClosedLoop with feed-forward, conditional anti-windup, the
+    # S-curve and a shaper moves to a commanded elevation and comes to rest there
+    from vsatctl.server.positioner import Positioner
+
+    pos = Positioner(PROFILE, controller=_fast().controller, trajectory=SCURVE,
+                     effects=EVERY, shaper=FEED)  # fmt: skip
+    loop = pos.loop
+    target = loop.position_bits + 400.0
+    loop.command(target)
+    for _ in range(600):
+        loop.step()
+    assert not loop.moving and abs(loop.position_bits - target) <= 1.0

@@ -194,6 +194,8 @@ class Positioner:
         Override the elevation loop of the profile's ``[server]`` section.
     start_deg : (azimuth, elevation), optional
         Initial position (default: the park position).
+    shaper : ShaperSpec, optional
+        An input shaper on the elevation reference (issue 14).
 
     Raises
     ------
@@ -210,6 +212,7 @@ class Positioner:
         effects: HardwareEffects | None = None,
         plant: str | None = None,
         start_deg: tuple[float, float] | None = None,
+        shaper=None,
     ):
         self.profile = profile = profile or load_profile()
         cfg = profile.server
@@ -246,6 +249,7 @@ class Positioner:
             effects=self.effects,
             duration_s=3600.0,
             label="vsatctl serve",
+            shaper=shaper,  # issue 14: an input shaper on the reference (ShaperSpec)
         )
         self.loop = self.sim.loop(self.scenario)
         self.T = self.loop.T
