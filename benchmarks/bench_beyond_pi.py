@@ -32,6 +32,7 @@ from vsatctl.sim.engine import Simulator
 sys.path.insert(0, str(Path(__file__).parent))
 from _beyond_loop import Loop, run_move  # noqa: E402
 
+
 def _per_call(fn, n=20000):
     fn()
     t = time.perf_counter()

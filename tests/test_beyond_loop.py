@@ -115,8 +115,16 @@ def test_conditional_integration_removes_the_windup_overshoot():
     # tens of BITS; conditional integration (and back-calculation) do not
     tr = TrajectorySpec(700, 2000)
     runs = {
-        aw: SIM.run(Scenario(1000, 4000, ControllerSpec("pi", kp=2.4, ki=5, anti_windup=aw), tr,
-                             plant="nonlinear", effects=EVERY))  # fmt: skip
+        aw: SIM.run(
+            Scenario(
+                1000,
+                4000,
+                ControllerSpec("pi", kp=2.4, ki=5, anti_windup=aw),
+                tr,
+                plant="nonlinear",
+                effects=EVERY,
+            )
+        )  # fmt: skip
         for aw in ("none", "conditional", "back-calculation")
     }
     over = {k: r.metrics.overshoot_pct * 30 for k, r in runs.items()}  # BITS

@@ -101,7 +101,9 @@ class TrajectorySpec:
             if j is None:
                 object.__setattr__(self, "jerk_bits_s3", j := 10.0 * self.accel_bits_s2)
             if not (is_number(j) and 0 < j <= 1e7):
-                raise ConfigError(f"jerk must be within 0..1e7 BITS/s^3 (exclusive of 0), got {j!r}")
+                raise ConfigError(
+                    f"jerk must be within 0..1e7 BITS/s^3 (exclusive of 0), got {j!r}"
+                )
             if self.decel_bits_s2 is not None or self.stop_rule != "exact":
                 raise ConfigError(
                     "an S-curve is symmetric (its accel brakes too): --decel and --stop-rule "

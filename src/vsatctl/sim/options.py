@@ -84,8 +84,10 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "lpf": ("lpf", "Derivative low-pass WC,ZETA [rad/s, -]."),
             "fixed_point": ("fixed_point", "Firmware x100 fixed point."),
             "feedforward": ("feedforward", "Trajectory feed-forward gain K (0 = off)."),
-            "anti_windup": ("anti_windup",
-                            "none | clamp-sum (= --acc-limit) | conditional | back-calculation."),
+            "anti_windup": (
+                "anti_windup",
+                "none | clamp-sum (= --acc-limit) | conditional | back-calculation.",
+            ),
             "kt": ("kt", "Back-calculation tracking gain [1/s] (Ki/Kp)."),
         },
     ),
@@ -162,7 +164,8 @@ MOVE_OPTIONS: tuple[LoopOption, ...] = (
     ),
 )
 _KIND = {o.key: o.kind for o in (*LOOP_OPTIONS, *MOVE_OPTIONS)}
-_KIND |= {"trajectory": "str", "shaper": "str", "ideal": "bool"}  # a name for a spec, a switch of all effects
+# a name for a spec (trajectory, shaper), a switch of all effects
+_KIND |= {"trajectory": "str", "shaper": "str", "ideal": "bool"}
 OPTION_KEYS = set(_KIND)
 
 
@@ -261,7 +264,9 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
             vmax_down_bits_s=o.get("vmax_down"),
         )
     elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down")):
-        raise ConfigError("--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve")
+        raise ConfigError(
+            "--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve"
+        )
     shaper = None
     if "shaper" in o:
         mode = {k: o[m] for k, m in (("freq_hz", "shaper_freq"), ("zeta", "shaper_zeta"))

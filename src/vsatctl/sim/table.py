@@ -18,9 +18,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.pid import kernel_columns
 from ..control.antiwindup import AntiWindupSpec
 from ..control.feedforward import FeedForwardSpec
+from ..control.pid import kernel_columns
 from ..control.scurve import STATE_HEAD
 from ..control.shaper import ShaperSpec
 from ..control.trajectory import thesis_stop_bits, trajectory_code
