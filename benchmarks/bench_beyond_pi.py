@@ -47,6 +47,9 @@ LOOPS = (
          label="fast: FF 1 + PI 8/5 conditional + S-curve 500(530 down)/2000/13333 + MZV"),
     Loop(8, 5, 1, "conditional", "scurve", 500, 530, 1200, 6000, "2hump-ei", 0.05,
          label="smooth: FF 1 + PI 8/5 conditional + S-curve 500(530)/1200/6000 + 2-hump EI"),
+    Loop(16, 10, 1, "conditional", "scurve", 500, 540, 2000, 8000, "mzv", 0.05,
+         label="candidate (engineer K's scan): FF 1 + PI 16/10 conditional + S-curve "
+               "500(540 down)/2000/8000 + MZV"),
 )  # fmt: skip
 #: every hardware effect of the loop (the one-period delay included); gravity is a force of
 #: the plant, judged both ways: off (as engineer F measured) and through the linkage
@@ -159,13 +162,11 @@ def main() -> None:
         print(f"PI 2.4/5 at {p.elevation_deg:5.1f} deg: bandwidth {p.bandwidth_hz:.3f} Hz "
               f"Ms {p.ms:.3f} Mt {p.mt:.3f} GM {p.gain_margin_db:.1f} dB PM "
               f"{p.phase_margin_deg:.1f} deg")  # fmt: skip
-    t0 = time.perf_counter()
     closed_loop(prof)
     print("feedhorn residual (max |tip deflection| over 3 s after the planned move):")
     feedhorn_by_shaper(prof)
     print("the issue's done-when command (PI 2.4/5, S-curve 350/350/3500, ZVD):")
     done_when(prof)
-    print(f"closed-loop section: {time.perf_counter() - t0:.1f} s on the kernel")
     ff = FeedForward(FeedForwardSpec.from_profile(prof, correction=1.5))
     pi = AntiWindupPI(2.4, 5.0, anti_windup=AntiWindupSpec("conditional"))
     sc = SCurveTrajectory(SCurveSpec(350, 350, 3500))
