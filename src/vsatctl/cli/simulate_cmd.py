@@ -39,6 +39,8 @@ METRIC_ROWS = (
     ("residual_oscillation_bits", "residual oscillation (p-p)", "BITS"),
     ("residual_deflection_mm", "residual feedhorn deflection", "mm"),
     ("stalled_at_s", "stall stop at", "s"),
+    ("time_optimal_s", "time-optimal bound", "s"),
+    ("time_ratio", "settling time / bound", "-"),
 )
 
 
