@@ -36,7 +36,8 @@ def _same(a, b) -> bool:
 
 
 gain = st.floats(0.05, 30.0, allow_nan=False)
-small_gain = st.floats(0.0, 10.0, allow_nan=False)
+# a nonzero gain below 1e-9 is refused by ControllerSpec (numerically zero)
+small_gain = st.one_of(st.just(0.0), st.floats(1e-9, 10.0, allow_nan=False))
 
 
 @st.composite
@@ -69,7 +70,7 @@ def controllers(draw):
     kw = {"kp": draw(gain), "ki": draw(small_gain), "acc_limit": acc, "fixed_point": fixed,
           **beyond}
     if kind in ("pid", "pid-lpf"):
-        kw["kd"] = draw(st.floats(0.0, 1.0))
+        kw["kd"] = draw(st.one_of(st.just(0.0), st.floats(1e-9, 1.0)))
     if kind == "pid-lpf":
         kw["lpf"] = (draw(st.floats(10.0, 250.0)), draw(st.floats(0.3, 1.5)))
     if kind == "pi-notch":

@@ -427,6 +427,8 @@ class ControllerSpec:
                 raise ConfigError(f"{name} must be a finite number >= 0, got {v!r}")
             if v is not None and v > 1e6:
                 raise ConfigError(f"{name} must be within 0..1e6, got {v:g}")
+            if v is not None and 0 < v < 1e-9:  # numerically zero: kt/ki etc. would overflow
+                raise ConfigError(f"{name} must be 0 or within 1e-9..1e6, got {v:g}")
         if self.acc_limit is not None and self.acc_limit <= 0:
             raise ConfigError(f"acc_limit must be > 0 BITS, got {self.acc_limit:g}")
         if (
