@@ -271,3 +271,26 @@ def test_physical_montecarlo_reports_per_spec_any_and_db():
         assert s["overshoot_db"][q] == pytest.approx(SPECS.beam.loss_db(s["overshoot_deg"][q]))
     with pytest.raises(ConfigError, match="n must be an integer"):
         run_physical_montecarlo(0)
+
+
+def test_an_s_curve_loop_with_feedforward_round_trips_through_the_profile_loop_table():
+    from vsatctl.control.pid import ControllerSpec
+    from vsatctl.control.trajectory import TrajectorySpec
+    from vsatctl.design.space import Loop
+    from vsatctl.design.tune import loop_from_table, loop_table
+    from vsatctl.plant.effects import HardwareEffects
+
+    loop = Loop(
+        ControllerSpec("pi", kp=8, ki=5, feedforward=1.0, anti_windup="conditional"),
+        TrajectorySpec(500, 2000, shape="scurve", jerk_bits_s3=8000),
+        plant="nonlinear",
+        effects=HardwareEffects(correction=1.5),
+    )
+    table = loop_table(loop)
+    assert table["trajectory"] == "scurve" and "shape" not in table
+    back = loop_from_table(table)
+    assert (back.controller, back.trajectory, back.effects) == (
+        loop.controller,
+        loop.trajectory,
+        loop.effects,
+    )

@@ -370,8 +370,9 @@ def loop_table(loop: Loop) -> dict:
     if loop.trajectory is None:
         out["trajectory"] = "none"
     else:
-        out["trajectory"] = "trapezoid"
-        out.update(loop.trajectory.to_dict())
+        t = loop.trajectory.to_dict()
+        out["trajectory"] = t.pop("shape", "trapezoid")  # the Loop names the shape here
+        out.update(t)
     out["plant"] = loop.plant
     out.update(loop.effects.to_dict())
     return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items() if v is not None}
