@@ -100,7 +100,11 @@ class ClosedLoop:
             sc.controller, self.T, scale=prof.controller.fixed_point_scale
         )
         self.controller.reset()
-        self.trajectory = TrapezoidTrajectory(sc.trajectory, self.T) if sc.trajectory else None
+        self.trajectory = (
+            TrapezoidTrajectory(sc.trajectory, self.T, fixed_point=sc.controller.fixed_point)
+            if sc.trajectory
+            else None
+        )
         fx, dist = sc.effects, sc.disturbances
         self.fx, self.dist = fx, dist
         self.f_bit = p.newtons_per_bit * fx.correction

@@ -10,7 +10,7 @@ import numpy as np
 from vsatctl._lazy import control
 from vsatctl.errors import ConfigError, require_positive
 
-from .fixedpoint import quantize_coefficient, round_half_away
+from .fixedpoint import Grid, quantize_coefficient, round_half_away
 
 
 def notch_coefficients(wn_rad_s: float, zeta: float, n1: float, n2: float, dt_s: float):
@@ -70,11 +70,25 @@ class _Biquad:
         """Clear the history (or set it to a steady ``value`` of the input and output)."""
         self.r1 = self.r2 = float(value)
         self.y1 = self.y2 = float(value) * self.dc_gain() if value else 0.0
+        if self.fixed_point and not value:  # whole q and whole counts
+            self.r1 = self.r2 = self.y1 = self.y2 = 0
 
     def dc_gain(self) -> float:
         return float(np.sum(self.b) / np.sum(self.a))
 
+    def step_grid(self, r_q: int) -> int:
+        """Fixed point: the input in whole q (kept so), the output a whole number."""
+        g = Grid(self.scale, self.dt_s)
+        b0, b1, b2, a1, a2 = (g.coef(c) for c in self._c)
+        num = b0 * r_q + b1 * self.r1 + b2 * self.r2 - (a1 * self.y1 + a2 * self.y2) * g.q
+        y = g.out(num)
+        self.r2, self.r1 = self.r1, r_q
+        self.y2, self.y1 = self.y1, y
+        return y
+
     def step(self, r: float) -> float:
+        if self.fixed_point:
+            return float(self.step_grid(Grid(self.scale, self.dt_s).on(r)))
         b0, b1, b2, a1, a2 = self._c
         y = b0 * r + b1 * self.r1 + b2 * self.r2 - a1 * self.y1 - a2 * self.y2
         if self.fixed_point:

@@ -21,7 +21,7 @@ from vsatctl._lazy import control
 from vsatctl.errors import ConfigError, is_number
 
 from .filters import LowPassFilter, NotchFilter
-from .fixedpoint import quantize_coefficient, round_half_away
+from .fixedpoint import Grid, quantize_coefficient, round_half_away
 
 ControllerKind = Literal["p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch"]
 DiscretisationMethod = Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"]
@@ -58,6 +58,10 @@ class Controller:
 
     def _q(self, c: float) -> float:
         return quantize_coefficient(c, self.scale) if self.fixed_point else c
+
+    @property
+    def grid(self) -> Grid:
+        return Grid(self.scale, self.dt_s)
 
 
 def _accumulate(acc: float, error: float, limit: float | None) -> float:
@@ -112,6 +116,13 @@ class PIController(Controller):
         self.acc = 0.0
 
     def step(self, error: float) -> float:
+        if self.fixed_point:
+            g = self.grid
+            e, acc = g.on(error), g.on(self.acc)
+            u = g.out(g.coef(self._kp) * e + g.coef(self._kit) * (e + acc))
+            lim = g.acc_limit(self.acc_limit)
+            self.acc = max(-lim, min(lim, acc + e)) / g.q
+            return float(u)
         u = self._kp * error + self._kit * (error + self.acc)
         self.acc = _accumulate(self.acc, error, self.acc_limit)
         return self._out(u)
@@ -166,6 +177,8 @@ class PIDController(Controller):
             self.lpf.reset()
 
     def step(self, error: float) -> float:
+        if self.fixed_point:
+            return self._step_fixed(error)
         d = error / self.dt_s - self.xd
         if self.lpf is not None:
             d = self.lpf.step(d)
@@ -174,6 +187,22 @@ class PIDController(Controller):
         self.xd = error / self.dt_s
         self.acc = _accumulate(self.acc, error, self.acc_limit)
         return self._out(u)
+
+    def _step_fixed(self, error: float) -> float:
+        g = self.grid
+        e, acc = g.on(error), g.on(self.acc)
+        d = e * g.rate - g.on(self.xd)
+        if self.lpf is not None:
+            y = self.lpf.step_grid(d)
+            self.derivative = float(y)
+            d = y * g.q
+        else:
+            self.derivative = d / g.q
+        u = g.out(g.coef(self._kp) * e + g.coef(self._kd) * d + g.coef(self._kit) * (e + acc))
+        self.xd = e * g.rate / g.q
+        lim = g.acc_limit(self.acc_limit)
+        self.acc = max(-lim, min(lim, acc + e)) / g.q
+        return float(u)
 
     @property
     def state(self) -> dict:
@@ -226,10 +255,20 @@ class LeadController(Controller):
         self.reset()
 
     def reset(self) -> None:
-        self._e = [0.0] * len(self._b)
-        self._u = [0.0] * len(self._a)
+        zero = 0 if self.fixed_point else 0.0
+        self._e = [zero] * len(self._b)
+        self._u = [zero] * len(self._a)
 
     def step(self, error: float) -> float:
+        if self.fixed_point:  # errors kept on the grid (whole q), outputs whole counts
+            g = self.grid
+            self._e = [g.on(error)] + self._e[:-1]
+            num = sum(g.coef(b) * e for b, e in zip(self._b, self._e, strict=True)) - g.q * sum(
+                g.coef(a) * int(v) for a, v in zip(self._a, self._u, strict=True)
+            )
+            u = float(g.out(num))
+            self._u = [u] + self._u[:-1]
+            return u
         self._e = [error] + self._e[:-1]
         u = sum(b * e for b, e in zip(self._b, self._e, strict=True)) - sum(
             a * v for a, v in zip(self._a, self._u, strict=True)

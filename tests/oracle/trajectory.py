@@ -70,8 +70,8 @@ class TrapezoidTrajectory:
     """Stateful trajectory generator: ``reset(start, target)``, then ``step() -> P_desired``
     once per controller period."""
 
-    def __init__(self, spec: TrajectorySpec, dt_s: float = 0.01):
-        self.spec, self.dt_s = spec, float(dt_s)
+    def __init__(self, spec: TrajectorySpec, dt_s: float = 0.01, *, fixed_point: bool = False):
+        self.spec, self.dt_s, self.fixed_point = spec, float(dt_s), fixed_point
         self.reset(0.0, 0.0)
 
     def __repr__(self):
@@ -93,12 +93,53 @@ class TrapezoidTrajectory:
         full = s.vmax_bits_s**2 / (2 * s.accel_bits_s2) + s.stop_distance_bits
         self._thesis_stop = s.stop_distance_bits if dist >= full else dist / 2.0
         self.done = dist == 0.0
+        if self.fixed_point:  # the C's rule on the integer grid: a whole number of q
+            v, a, d, q = self._grid()
+            dist0 = abs(round(self.target * q) - round(self.start * q))
+            short = 2 * a * d * dist0 < v * v * (a + d)
+            self._thesis_stop = (dist0 // 2 if short else (v * v) // (2 * d)) / q
+
+    def _grid(self):
+        """(Vmax, A, D) in whole q per period (per period), each >= 1, and q."""
+        t, s = self.dt_s, self.spec
+        rate = round(1.0 / t)
+        q = rate * rate
+        lim = [max(1, round(x * t * q)) for x in (s.vmax_bits_s,)]
+        lim += [max(1, round(x * t * t * q)) for x in (s.accel_bits_s2, s.decel)]
+        return (*lim, q)
+
+    def _step_grid(self) -> float:
+        v_max, a, d, q = self._grid()
+        per_s = q * self.dt_s
+        pos, tgt = round(self.position * q), round(self.target * q)
+        direction = 1 if tgt - pos > 0 else -1
+        dist = abs(tgt - pos)
+        speed = round(self.velocity * per_s) * direction
+        if self.spec.stop_rule == "exact":
+            braking = 2 * d * dist <= speed * speed + d * speed
+        else:
+            braking = dist <= round(self._thesis_stop * q)
+        if braking:
+            nxt, acc = max(speed - d, d), -d
+        else:
+            nxt = min(speed + a, v_max)
+            acc = a if nxt > speed else 0
+        if nxt >= dist:
+            self.position, self.velocity, self.acceleration = tgt / q, 0.0, 0.0
+            self.done = True
+            return self.position
+        self.position = (pos + direction * nxt) / q
+        self.velocity = direction * nxt / per_s
+        self.acceleration = direction * acc / (per_s * self.dt_s)
+        return self.position
 
     def step(self) -> float:
         """Advance one period; returns the desired position [BITS]."""
         if self.done:
             self.velocity = self.acceleration = 0.0
             return self.position
+        if self.fixed_point:
+            return self._step_grid()
         s, t = self.spec, self.dt_s
         remaining = self.target - self.position
         direction = 1.0 if remaining > 0 else -1.0

@@ -10,7 +10,7 @@ import numpy as np
 from .._jit import njit
 from .._lazy import control
 from ..errors import ConfigError, require_positive
-from .fixedpoint import quantize_coefficient, round_half_away
+from .fixedpoint import coef_int, div_round, fixed_format, quantize_coefficient, to_grid
 
 
 def notch_coefficients(wn_rad_s: float, zeta: float, n1: float, n2: float, dt_s: float):
@@ -50,13 +50,23 @@ def lowpass_coefficients(wc_rad_s: float, zeta: float, dt_s: float):
 
 
 @njit
-def biquad_step(b0, b1, b2, a1, a2, fixed, r, r1, r2, y1, y2):
-    """One sample of y = b0 r + b1 r1 + b2 r2 - a1 y1 - a2 y2 (rounded half away from zero in
-    fixed point); returns ``(y, r1, r2, y1, y2)``, the history after this sample."""
-    y = b0 * r + b1 * r1 + b2 * r2 - a1 * y1 - a2 * y2
-    if fixed:
-        y = round_half_away(y)
-    return y, r, r1, y, y1
+def biquad_step(b0, b1, b2, a1, a2, fx, r, r1, r2, y1, y2):
+    """One sample of y = b0 r + b1 r1 + b2 r2 - a1 y1 - a2 y2; returns ``(y, r1, r2, y1,
+    y2)``, the history after this sample.  ``fx``: the fixed-point format
+    (:func:`.fixedpoint.fixed_format`): the input on the grid 1/q, the output the exact
+    quotient rounded half away from zero."""
+    if fx[0] == 0.0:
+        y = b0 * r + b1 * r1 + b2 * r2 - a1 * y1 - a2 * y2
+        return y, r, r1, y, y1
+    sc = fx[0]
+    q = int(fx[1] * fx[1])
+    rq = to_grid(r, q)
+    num = coef_int(b0, sc) * rq + coef_int(b1, sc) * to_grid(r1, q) + coef_int(b2, sc) * to_grid(
+        r2, q
+    )
+    num -= (coef_int(a1, sc) * int(y1) + coef_int(a2, sc) * int(y2)) * q
+    y = float(div_round(num, int(sc) * q))
+    return y, rq / q, r1, y, y1
 
 
 @dataclass
@@ -90,8 +100,9 @@ class _Biquad:
         return float(np.sum(self.b) / np.sum(self.a))
 
     def step(self, r: float) -> float:
+        fx = fixed_format(self.scale if self.fixed_point else 0, self.dt_s)
         y, self.r1, self.r2, self.y1, self.y2 = biquad_step(
-            *self._c, self.fixed_point, float(r), self.r1, self.r2, self.y1, self.y2
+            *self._c, fx, float(r), self.r1, self.r2, self.y1, self.y2
         )
         return y
 

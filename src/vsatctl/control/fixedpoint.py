@@ -1,6 +1,19 @@
-"""Fixed-point arithmetic of the original firmware (ATmega64): values scaled x100, results
-rounded to integers.  A block in fixed-point mode quantises its coefficients to 1/scale and
-rounds each output (and stored filter state) to an integer."""
+"""Fixed-point arithmetic of the original firmware (ATmega64): coefficients scaled x100,
+results rounded to integers, halves away from zero.
+
+This is the definition the generated firmware (``vsatctl firmware``) computes bit for bit, so
+it is exact: a block in fixed-point mode works on the firmware's integer grid, never in binary
+floating point.
+
+* coefficients: integers ``c x scale`` (the value quantised to 1/scale);
+* signals that are not whole counts (errors, the trajectory's position, accumulated error,
+  filter inputs) are on the grid of q = 1/rate^2 of a count, rate = 1/T the control rate
+  (1/10 000 of a count at 100 Hz: one period's step of a speed in whole 1/rate counts/s);
+* each output: the exact integer quotient num / (scale q) rounded half away from zero.
+
+The blocks keep their state as floats (BITS, as in floating point) whose values lie on the
+grid; :func:`to_grid` recovers the integer exactly (|value| < 2^40 counts).
+"""
 
 from __future__ import annotations
 
@@ -9,6 +22,10 @@ import math
 import numpy as np
 
 from .._jit import njit
+
+#: |accumulated error| limit in q when a loop has none: the firmware's guard (2^40 q, 1.1e8
+#: counts at 100 Hz), which keeps every product of the 64-bit arithmetic below 2^62
+ACC_GUARD_Q = 2**40
 
 
 def quantize_coefficient(value: float, scale: int) -> float:
@@ -31,3 +48,46 @@ def round_half_even(value: float) -> float:
     if d > 0.5 or (d == 0.5 and np.floor(f * 0.5) != f * 0.5):
         f += 1.0
     return f if f != 0.0 else 0.0
+
+
+@njit
+def fixed_format(scale, dt_s):
+    """The fixed-point format the blocks take: ``(scale, rate)``, scale 0 for floating point;
+    rate = 1/T rounded to a whole number of Hz (the firmware's control rate)."""
+    return (float(scale), round_half_even(1.0 / dt_s))
+
+
+@njit
+def to_grid(value, q):
+    """The integer ``value x q`` of a value that lies on the grid 1/q (exact)."""
+    return int(round_half_even(value * q))
+
+
+@njit
+def coef_int(c, scale):
+    """The firmware integer ``c x scale`` of a quantised coefficient."""
+    return int(round_half_even(c * scale))
+
+
+@njit
+def div_round(num, den):
+    """``num / den`` (integers, den > 0) rounded to the nearest integer, halves away from zero,
+    exactly."""
+    mag = -num if num < 0 else num
+    quo = mag // den
+    if 2 * (mag - quo * den) >= den:
+        quo += 1
+    return -quo if num < 0 else quo
+
+
+@njit
+def clamp_int(v, limit):
+    return limit if v > limit else (-limit if v < -limit else v)
+
+
+@njit
+def acc_limit_q(acc_limit, q):
+    """The accumulated-error limit on the grid (the firmware's guard when there is none)."""
+    if acc_limit >= ACC_GUARD_Q / q:
+        return ACC_GUARD_Q
+    return to_grid(acc_limit, q)

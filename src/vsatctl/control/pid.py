@@ -21,7 +21,15 @@ from .._jit import njit
 from .._lazy import control
 from ..errors import ConfigError, is_number
 from .filters import LowPassFilter, NotchFilter, biquad_step
-from .fixedpoint import quantize_coefficient, round_half_away
+from .fixedpoint import (
+    acc_limit_q,
+    clamp_int,
+    coef_int,
+    div_round,
+    fixed_format,
+    quantize_coefficient,
+    to_grid,
+)
 
 ControllerKind = Literal["p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch"]
 DiscretisationMethod = Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"]
@@ -37,44 +45,73 @@ def accumulate(acc, e, limit):
 
 
 @njit
-def p_step(kp, fixed, e):
-    """P: u = Kp e."""
-    u = kp * e
-    return round_half_away(u) if fixed else u
+def p_step(kp, fx, e):
+    """P: u = Kp e.  ``fx``: the fixed-point format (:func:`.fixedpoint.fixed_format`)."""
+    if fx[0] == 0.0:
+        return kp * e
+    q = int(fx[1] * fx[1])
+    return float(div_round(coef_int(kp, fx[0]) * to_grid(e, q), int(fx[0]) * q))
 
 
 @njit
-def pi_step(kp, kit, acc_limit, fixed, e, acc):
+def pi_step(kp, kit, acc_limit, fx, e, acc):
     """PI: u = Kp e + Ki T (e + x); returns (u, x(k+1))."""
-    u = kp * e + kit * (e + acc)
-    acc = accumulate(acc, e, acc_limit)
-    return (round_half_away(u) if fixed else u), acc
+    if fx[0] == 0.0:
+        u = kp * e + kit * (e + acc)
+        return u, accumulate(acc, e, acc_limit)
+    q = int(fx[1] * fx[1])
+    eq, aq = to_grid(e, q), to_grid(acc, q)
+    u = div_round(coef_int(kp, fx[0]) * eq + coef_int(kit, fx[0]) * (eq + aq), int(fx[0]) * q)
+    return float(u), clamp_int(aq + eq, acc_limit_q(acc_limit, q)) / q
 
 
 @njit
-def pid_step(kp, kit, kd, acc_limit, fixed, dt, e, acc, xd, has_lpf, lpf, lr1, lr2, ly1, ly2):
+def pid_step(kp, kit, kd, acc_limit, fx, dt, e, acc, xd, has_lpf, lpf, lr1, lr2, ly1, ly2):
     """PID of Appendix B with the optional low-pass ``lpf`` = (b0, b1, b2, a1, a2) on the
-    differentiated error; returns (u, x_I, x_D, d, lr1, lr2, ly1, ly2) after this sample."""
-    d = e / dt - xd
+    differentiated error; returns (u, x_I, x_D, d, lr1, lr2, ly1, ly2) after this sample.
+    Fixed point: e/T is e x rate on the grid, the low-pass output whole counts/s."""
+    if fx[0] == 0.0:
+        d = e / dt - xd
+        if has_lpf:
+            d, lr1, lr2, ly1, ly2 = biquad_step(
+                lpf[0], lpf[1], lpf[2], lpf[3], lpf[4], fx, d, lr1, lr2, ly1, ly2
+            )
+        u = kp * e + kd * d + kit * (e + acc)
+        return u, accumulate(acc, e, acc_limit), e / dt, d, lr1, lr2, ly1, ly2
+    rate = int(fx[1])
+    q = rate * rate
+    eq, aq = to_grid(e, q), to_grid(acc, q)
+    dq = eq * rate - to_grid(xd, q)
+    d = dq / q
     if has_lpf:
         d, lr1, lr2, ly1, ly2 = biquad_step(
-            lpf[0], lpf[1], lpf[2], lpf[3], lpf[4], fixed, d, lr1, lr2, ly1, ly2
+            lpf[0], lpf[1], lpf[2], lpf[3], lpf[4], fx, d, lr1, lr2, ly1, ly2
         )
-    u = kp * e + kd * d + kit * (e + acc)
-    xd = e / dt
-    acc = accumulate(acc, e, acc_limit)
-    return (round_half_away(u) if fixed else u), acc, xd, d, lr1, lr2, ly1, ly2
+        dq = int(d) * q
+    sc = fx[0]
+    num = coef_int(kp, sc) * eq + coef_int(kd, sc) * dq + coef_int(kit, sc) * (eq + aq)
+    u = div_round(num, int(sc) * q)
+    aq = clamp_int(aq + eq, acc_limit_q(acc_limit, q))
+    return float(u), aq / q, eq * rate / q, d, lr1, lr2, ly1, ly2
 
 
 @njit
-def lead_step(b0, b1, b2, a1, a2, fixed, e, e1, e2, w1, w2):
+def lead_step(b0, b1, b2, a1, a2, fx, e, e1, e2, w1, w2):
     """Second-order difference equation u = b0 e + b1 e1 + b2 e2 - (a1 u1 + a2 u2) (the lead
     and any first- or second-order compensator); returns (u, e1, e2, u1, u2) after it."""
-    u = b0 * e + b1 * e1 + b2 * e2
-    u = u - (a1 * w1 + a2 * w2)
-    if fixed:
-        u = round_half_away(u)
-    return u, e, e1, u, w1
+    if fx[0] == 0.0:
+        u = b0 * e + b1 * e1 + b2 * e2
+        u = u - (a1 * w1 + a2 * w2)
+        return u, e, e1, u, w1
+    sc = fx[0]
+    q = int(fx[1] * fx[1])
+    eq = to_grid(e, q)
+    num = coef_int(b0, sc) * eq + coef_int(b1, sc) * to_grid(e1, q) + coef_int(b2, sc) * to_grid(
+        e2, q
+    )
+    num -= (coef_int(a1, sc) * int(w1) + coef_int(a2, sc) * int(w2)) * q
+    u = float(div_round(num, int(sc) * q))
+    return u, eq / q, e1, u, w1
 
 
 class Controller:
@@ -101,6 +138,11 @@ class Controller:
     def _q(self, c: float) -> float:
         return quantize_coefficient(c, self.scale) if self.fixed_point else c
 
+    @property
+    def _fx(self) -> tuple[float, float]:
+        """The blocks' fixed-point format (scale 0: floating point)."""
+        return fixed_format(self.scale if self.fixed_point else 0, self.dt_s)
+
 
 class PController(Controller):
     def __init__(self, kp: float, dt_s: float = 0.01, *, fixed_point=False, scale=100):
@@ -111,7 +153,7 @@ class PController(Controller):
         pass
 
     def step(self, error: float) -> float:
-        return p_step(self._kp, self.fixed_point, float(error))
+        return p_step(self._kp, self._fx, float(error))
 
     def continuous_tf(self):
         return control.tf([self.kp], [1.0])
@@ -147,7 +189,7 @@ class PIController(Controller):
 
     def step(self, error: float) -> float:
         lim = math.inf if self.acc_limit is None else self.acc_limit
-        u, self.acc = pi_step(self._kp, self._kit, lim, self.fixed_point, float(error), self.acc)
+        u, self.acc = pi_step(self._kp, self._kit, lim, self._fx, float(error), self.acc)
         return u
 
     def continuous_tf(self):
@@ -200,7 +242,7 @@ class PIDController(Controller):
         f = self.lpf
         c, h = (f.difference_equation, (f.r1, f.r2, f.y1, f.y2)) if f else ((0.0,) * 5, (0.0,) * 4)
         u, self.acc, self.xd, self.derivative, *h = pid_step(
-            self._kp, self._kit, self._kd, lim, self.fixed_point, self.dt_s, float(error),
+            self._kp, self._kit, self._kd, lim, self._fx, self.dt_s, float(error),
             self.acc, self.xd, f is not None, c, *h,
         )  # fmt: skip
         if f is not None:
@@ -264,7 +306,7 @@ class LeadController(Controller):
         return (*b, *a)
 
     def step(self, error: float) -> float:
-        u, *h = lead_step(*self.difference_equation, self.fixed_point, float(error), *self._hist)
+        u, *h = lead_step(*self.difference_equation, self._fx, float(error), *self._hist)
         self._hist = tuple(h)
         return u
 
@@ -514,7 +556,8 @@ def kernel_columns(spec: ControllerSpec, dt_s: float, scale: int = 100) -> dict[
     ``law`` (:data:`LAW_CODES`), gains, limits and difference-equation coefficients exactly as
     the controller object computes with them (quantised in fixed point)."""
     c = build_controller(spec, dt_s, scale=scale)
-    col: dict[str, float] = {"fixed": float(bool(spec.fixed_point)), "acc_limit": math.inf}
+    col: dict[str, float] = {"fixed": float(scale) if spec.fixed_point else 0.0,
+                             "acc_limit": math.inf}  # fmt: skip
     inner = c
     if isinstance(c, ControllerChain):
         col["has_notch"] = 1.0

@@ -19,6 +19,7 @@ import numpy as np
 
 from .._jit import njit
 from ..errors import ConfigError, is_number
+from .fixedpoint import round_half_even, to_grid
 
 StopRule = Literal["thesis", "exact"]
 #: the kernel's trajectory codes (0: none, the target is the set point)
@@ -26,10 +27,17 @@ TRAJECTORY_CODES = {None: 0, "exact": 1, "thesis": 2}
 
 
 @njit
-def trapezoid_step(position, velocity, done, target, vmax, accel, decel, exact, thesis_stop, dt):
+def trapezoid_step(
+    position, velocity, done, target, vmax, accel, decel, exact, thesis_stop, dt, fixed=False
+):
     """One period of the trapezoid (eqs 4.14-4.15): returns (position, velocity,
     acceleration, done).  ``exact``: brake within V^2/(2D) (+ half a step); otherwise within
-    the constant ``thesis_stop`` distance."""
+    the constant ``thesis_stop`` distance.  ``fixed``: on the firmware's integer grid
+    (:func:`trapezoid_step_grid`)."""
+    if fixed:
+        return trapezoid_step_grid(
+            position, velocity, done, target, vmax, accel, decel, exact, thesis_stop, dt
+        )
     if done:
         return position, 0.0, 0.0, True
     remaining = target - position
@@ -52,13 +60,75 @@ def trapezoid_step(position, velocity, done, target, vmax, accel, decel, exact, 
     return position + direction * step, direction * new_speed, direction * acc, False
 
 
-def thesis_stop_bits(spec: TrajectorySpec, start_bits, target_bits):
+@njit
+def grid_limits(vmax, accel, decel, dt):
+    """The fixed-point trapezoid's limits as whole steps of the grid q = 1/rate^2 count per
+    period (speed), and per period per period (acceleration, deceleration), each at least 1
+    (at 100 Hz: Vmax x 100, A and D in whole counts/s^2 -- the firmware's integers)."""
+    rate = round_half_even(1.0 / dt)
+    q = rate * rate
+    v = max(1, int(round_half_even(vmax * dt * q)))
+    a = max(1, int(round_half_even(accel * dt * dt * q)))
+    d = max(1, int(round_half_even(decel * dt * dt * q)))
+    return v, a, d, int(q)
+
+
+@njit
+def trapezoid_step_grid(position, velocity, done, target, vmax, accel, decel, exact,
+                        thesis_stop, dt):  # fmt: skip
+    """The trapezoid in the firmware's integers: position and target on the grid q = 1/rate^2
+    count, the speed a whole number of q per period, the decisions exact integer comparisons
+    (``exact``: 2 D dist <= V^2 + D V; thesis: dist <= ``thesis_stop``, a whole number of q
+    from :func:`thesis_stop_bits` in fixed point).  Positions, velocity and acceleration are
+    returned in BITS, BITS/s and BITS/s^2 (exact values on the grid)."""
+    if done:
+        return position, 0.0, 0.0, True
+    v_max, a_q, d_q, q = grid_limits(vmax, accel, decel, dt)
+    per_s = q * dt  # q per period -> BITS/s
+    pos, tgt = to_grid(position, q), to_grid(target, q)
+    remaining = tgt - pos
+    direction = 1 if remaining > 0 else -1
+    dist = remaining * direction
+    speed = to_grid(velocity, per_s) * direction
+    if exact:
+        braking = 2 * d_q * dist <= speed * speed + d_q * speed
+    else:
+        braking = dist <= to_grid(thesis_stop, q)
+    if braking:
+        nxt = max(speed - d_q, d_q)  # creep the last step in
+        acc = -d_q
+    else:
+        nxt = min(speed + a_q, v_max)
+        acc = a_q if nxt > speed else 0
+    if nxt >= dist:
+        return tgt / q, 0.0, 0.0, True
+    pos += direction * nxt
+    return pos / q, direction * nxt / per_s, direction * acc / (per_s * dt), False
+
+
+def thesis_stop_bits(spec: TrajectorySpec, start_bits, target_bits, grid_period_s=None):
     """The thesis rule's stop distance for a move: P_stop, or half the move when it is too
-    short to reach Vmax (scalars or arrays)."""
+    short to reach Vmax (scalars or arrays).  ``grid_period_s`` (fixed point at that
+    period): decided and rounded down to whole q on the firmware's grid, exactly as the C
+    (short: 2 A D dist0 < V^2 (A + D); stop distance dist0/2 or V^2/(2 D))."""
+    if grid_period_s is not None:
+        return _thesis_stop_grid(spec, start_bits, target_bits, float(grid_period_s))
     dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
     full = spec.vmax_bits_s**2 / (2 * spec.accel_bits_s2) + spec.stop_distance_bits
     out = np.where(dist >= full, spec.stop_distance_bits, dist / 2.0)
     return float(out) if out.ndim == 0 else out
+
+
+def _thesis_stop_grid(spec, start_bits, target_bits, dt):
+    v, a, d, q = grid_limits(spec.vmax_bits_s, spec.accel_bits_s2, spec.decel, dt)
+    s, t = np.broadcast_arrays(np.asarray(start_bits, float), np.asarray(target_bits, float))
+    out = []
+    for x0, x1 in zip(s.ravel().tolist(), t.ravel().tolist(), strict=True):
+        dist0 = abs(int(to_grid(x1, q)) - int(to_grid(x0, q)))  # Python ints: no overflow
+        short = 2 * a * d * dist0 < v * v * (a + d)
+        out.append((dist0 // 2 if short else (v * v) // (2 * d)) / q)
+    arr = np.array(out, dtype=float).reshape(s.shape)
+    return float(arr) if arr.ndim == 0 else arr
 
 
 @dataclass(frozen=True)
@@ -109,8 +179,8 @@ class TrapezoidTrajectory:
     """Stateful trajectory generator: ``reset(start, target)``, then ``step() -> P_desired``
     once per controller period."""
 
-    def __init__(self, spec: TrajectorySpec, dt_s: float = 0.01):
-        self.spec, self.dt_s = spec, float(dt_s)
+    def __init__(self, spec: TrajectorySpec, dt_s: float = 0.01, *, fixed_point: bool = False):
+        self.spec, self.dt_s, self.fixed_point = spec, float(dt_s), bool(fixed_point)
         self.reset(0.0, 0.0)
 
     def __repr__(self):
@@ -125,7 +195,8 @@ class TrapezoidTrajectory:
         self.target = float(target_bits)
         self.velocity = 0.0
         self.acceleration = 0.0
-        self._thesis_stop = thesis_stop_bits(self.spec, start_bits, target_bits)
+        grid = self.dt_s if self.fixed_point else None
+        self._thesis_stop = thesis_stop_bits(self.spec, start_bits, target_bits, grid)
         self.done = abs(self.target - self.position) == 0.0
 
     def step(self) -> float:
@@ -134,6 +205,7 @@ class TrapezoidTrajectory:
         self.position, self.velocity, self.acceleration, self.done = trapezoid_step(
             self.position, self.velocity, self.done, self.target, s.vmax_bits_s,
             s.accel_bits_s2, s.decel, s.stop_rule == "exact", self._thesis_stop, self.dt_s,
+            self.fixed_point,
         )  # fmt: skip
         return self.position
 

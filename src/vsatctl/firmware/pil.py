@@ -37,39 +37,24 @@ RAMEND = 0x10FF  # ATmega64 and ATmega128
 DATA_OFFSET = 0x800000  # avr-nm's data-space addresses
 
 
-# --- the plant adapter (the only use of the simulator's internals) --------------------------
-class _FirmwareCommand:
-    """Stands in for the simulated loop's controller: returns the firmware's command."""
-
-    u_bits = 0.0
-
-    def step(self, error: float) -> float:
-        return self.u_bits
-
-    def reset(self) -> None:
-        pass
-
-
-def plant_loop(profile: Profile, scenario):
-    """The simulator's closed loop of ``scenario`` with its controller replaced by the
-    firmware's command (the controller, trajectory and stall stop run in the firmware)."""
+# --- the plant adapter (the simulator's closed loop, its controller supplied from outside) --
+def plant_loop(profile: Profile, scenario, *, run: bool = False):
+    """The simulator's closed loop of ``scenario``, to be driven by the firmware's command
+    (the controller, trajectory and stall stop run in the firmware); ``run``: bounded to the
+    scenario's duration, with the step metrics of the move."""
     from ..sim import Simulator
 
-    loop = Simulator(profile).loop(scenario)
-    loop.controller = _FirmwareCommand()
-    return loop
+    return Simulator(profile).loop(scenario, run=run)
 
 
 def plant_period(loop, u_applied_bits: int) -> float:
     """Advance the plant one control period under the firmware's PWM command; returns the
     potentiometer reading [BITS] at the start of the next period.
 
-    Implemented on today's ``sim.engine.ClosedLoop.step`` (its rounding, saturation, delay,
-    current limit, correction gain, friction, dead zone, end stops and plant integration)
-    with the controller replaced by the command; switch it to the shared one-step kernel
-    when that lands."""
-    loop.controller.u_bits = float(u_applied_bits)
-    loop.step()
+    The simulator's one-step kernel with the controller output supplied from outside
+    (``ClosedLoop.step(u_bits=...)``): its rounding, saturation, delay, current limit,
+    correction gain, friction, dead zone, end stops and plant integration act on it."""
+    loop.step(u_bits=float(u_applied_bits))
     return loop.position_bits
 
 
@@ -435,7 +420,7 @@ def run_pil(
     """Build the profile's firmware, run ``start -> target`` on the emulated MCU against the
     plant, and simulate the same scenario in fixed point."""
     from ..kinematics import ElevationLinkage
-    from ..sim import Simulator, step_metrics
+    from ..sim import Simulator
 
     for name, v in (("--from", start_bits), ("--to", target_bits)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v == int(v)):
@@ -459,7 +444,7 @@ def run_pil(
     mcu = EmulatedController(b.elf, fl)
     try:
         loop = plant_loop(
-            profile, pil_scenario(fl, start_bits, target_bits, duration_s, stall=False)
+            profile, pil_scenario(fl, start_bits, target_bits, duration_s, stall=False), run=True
         )
         mcu.command(int(target_bits))
         pos = np.empty(n)
@@ -471,6 +456,7 @@ def run_pil(
             u[k], cyc[k] = mcu.period(int(counts))
             counts = plant_period(loop, int(u[k]))
         stack = mcu.stack_bytes
+        move_metrics = loop.metrics()
     finally:
         mcu.close()
     wall = time.perf_counter() - t0
@@ -495,17 +481,8 @@ def run_pil(
             "explanation": CAUSES[cause],
         }
     to_deg = _elevation(lk)
-    metrics = step_metrics(
-        ref.time_s,
-        pos,
-        start_bits,
-        target_bits,
-        u,
-        u,
-        np.zeros(n),
-        u_max=fl.u_max,
-        dt_s=fl.period_s,
-    ).to_dict()
+    # the move's metrics: the simulator's own, over the firmware-driven periods
+    metrics = move_metrics.to_dict()
     metrics.pop("residual_deflection_mm", None)
     return PilResult(
         start_bits=float(start_bits),

@@ -294,18 +294,25 @@ def compare_controller(
     e_bits = (errors / q).tolist()
     u_py = np.empty(len(errors))
     inner_py = np.zeros(len(errors))
-    # the inner signal the Python blocks expose: the PID's filtered derivative, the chain's
-    # output before the notch
-    inner = (
-        "derivative" if cp.has_lpf else "pre_filter" if cp.has_notch and cp.kind != "none" else None
-    )
+    # the inner signal: the PID's filtered derivative, the chain's output before the notch
+    chain = cp.has_notch and cp.kind != "none"
+    if chain:  # the controller and the notch after it, stepped one after the other
+
+        def step(e):
+            v = block.controller.step(e)
+            step.inner = v
+            return block.filter.step(v)
+
     for k, (e, r) in enumerate(zip(e_bits, reset.tolist(), strict=True)):
         if r:
             rst()
         u_py[k] = step(e)
-        if inner is not None:
-            inner_py[k] = getattr(block, inner)
-    if inner is None:
+        if cp.has_lpf:
+            inner_py[k] = block.derivative
+        elif chain:
+            inner_py[k] = step.inner
+    inner = cp.has_lpf or chain
+    if not inner:
         inner_c = inner_py
     bad = np.flatnonzero((u_py != u_c) | (inner_py != inner_c))
     # classify: an exact half the C rounded away from zero and Python's float did not, or a
@@ -353,7 +360,7 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
     while vectors < n:
         for spec in specs:
             tp = traj_params(spec, fl.rate_hz)
-            gen = TrapezoidTrajectory(spec, fl.period_s)
+            gen = TrapezoidTrajectory(spec, fl.period_s, fixed_point=True)
             for a, b in moves:
                 py = gen.sample(a, b).position_bits[1:]
                 c, ties = c_trajectory(lib, tp.flat(), a, b, max(len(py) + 10, 10))

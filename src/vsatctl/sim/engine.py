@@ -85,14 +85,15 @@ class ClosedLoop:
     deceleration.
     """
 
-    def __init__(self, sim: Simulator, scenario: Scenario):
+    def __init__(self, sim: Simulator, scenario: Scenario, *, run: bool = False):
         warm_up()
         sc = scenario
         self.sim, self.scenario = sim, sc
         table = pack_scenarios([sc], sim.profile)
         self._F, self._S, self._fext = table.F, table.S, table.fext
         self._f, self._s = self._F[0], self._S[0]
-        self._f[P.N_STEPS] = _UNBOUNDED
+        if not run:  # ``run``: the scenario's run (its duration), with :meth:`metrics`
+            self._f[P.N_STEPS] = _UNBOUNDED
         if sc.disturbances.force_n:  # the whole series, not only the scenario's duration
             self._fext = force_samples(sc.disturbances, self._f[P.PERIOD_S], _UNBOUNDED)
             self._f[P.FEXT_OFF], self._f[P.FEXT_LEN] = 0, self._fext.size
@@ -164,7 +165,8 @@ class ClosedLoop:
             here = self.position_bits
             s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = here, 0.0, 0.0
             s[S.TRAJ_DONE] = 1.0 if abs(target - here) == 0.0 else 0.0
-            f[P.THESIS_STOP_BITS] = thesis_stop_bits(self._spec, here, target)
+            grid = self.T if self.scenario.controller.fixed_point else None
+            f[P.THESIS_STOP_BITS] = thesis_stop_bits(self._spec, here, target, grid)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
@@ -180,10 +182,27 @@ class ClosedLoop:
         self.command(here)
         return here
 
+    def metrics(self) -> StepMetrics:
+        """The step metrics of the periods run so far (a loop made with ``run=True``, after
+        its scenario's duration: those of ``Simulator.run``)."""
+        K.metric_finish(self._f, self._s, self._out[0])
+        m = {name: float(self._out[0, j]) for j, name in enumerate(METRIC_NAMES)}
+        return StepMetrics(settling_band_pct=float(self._f[P.BAND_PCT]), **m)
+
     # --- one period --------------------------------------------------------------------------
-    def step(self) -> LoopSample:
-        """Advance one controller period; returns its signals."""
-        K.run_rows(self._F, self._S, self._fext, self._out, self._sig, 1, True, False)
+    def step(self, u_bits: float | None = None) -> LoopSample:
+        """Advance one controller period; returns its signals.
+
+        ``u_bits`` (an external controller, e.g. the firmware on an emulated MCU): this
+        period's controller output [PWM bits] instead of the loop's control law; the stall
+        stop, integer PWM, saturation, delay, current limit, correction gain and the plant act
+        on it as on the law's output (the law's state does not advance)."""
+        if u_bits is None:
+            K.run_rows(self._F, self._S, self._fext, self._out, self._sig, 1, True, False)
+        else:
+            if not (is_number(u_bits) and abs(u_bits) <= 1e9):
+                raise ConfigError(f"u_bits must be a finite number within +/-1e9, got {u_bits!r}")
+            K.step_external(self._F, self._S, self._fext, self._sig, float(u_bits))
         v = self._sig[0, :, 0].tolist()
         for i in _BOOL:
             v[i] = v[i] != 0.0
@@ -203,9 +222,10 @@ class Simulator:
             self._plants[kind] = make_plant(kind, self.profile, self.linkage)
         return self._plants[kind]
 
-    def loop(self, scenario: Scenario) -> ClosedLoop:
-        """A :class:`ClosedLoop` to advance by hand (real time, interactive use)."""
-        return ClosedLoop(self, scenario)
+    def loop(self, scenario: Scenario, *, run: bool = False) -> ClosedLoop:
+        """A :class:`ClosedLoop` to advance by hand (real time, interactive use); ``run``: one
+        run of the scenario's duration, whose :meth:`ClosedLoop.metrics` are the run's."""
+        return ClosedLoop(self, scenario, run=run)
 
     def run(
         self,

@@ -31,7 +31,7 @@ import numpy as np
 
 from .._jit import HAVE_NUMBA, njit
 from ..control.filters import biquad_step
-from ..control.fixedpoint import round_half_even
+from ..control.fixedpoint import fixed_format, round_half_even
 from ..control.pid import lead_step, p_step, pi_step, pid_step
 from ..control.trajectory import trapezoid_step
 from ..plant.body import (
@@ -61,6 +61,7 @@ __all__ = [
     "read_sensor",
     "run_rows",
     "stall_update",
+    "step_external",
     "step_period",
 ]
 
@@ -198,28 +199,28 @@ def _external_force(f, s, x, t):
 def _control(f, s, e, tc):
     """The control law and the notch after it; returns the controller output."""
     law = f[P.LAW]
-    fixed = f[P.FIXED] != 0
+    fx = fixed_format(f[P.FIXED], tc)  # (scale, rate); scale 0: floating point
     if law == 0:
-        u = p_step(f[P.KP], fixed, e)
+        u = p_step(f[P.KP], fx, e)
     elif law == 1:
-        u, s[S.ACC] = pi_step(f[P.KP], f[P.KIT], f[P.ACC_LIMIT], fixed, e, s[S.ACC])
+        u, s[S.ACC] = pi_step(f[P.KP], f[P.KIT], f[P.ACC_LIMIT], fx, e, s[S.ACC])
     elif law == 2:
         lpf = (f[P.LPF_B0], f[P.LPF_B1], f[P.LPF_B2], f[P.LPF_A1], f[P.LPF_A2])
         (u, s[S.ACC], s[S.XD], s[S.DERIV], s[S.LPF_R1], s[S.LPF_R2], s[S.LPF_Y1],
          s[S.LPF_Y2]) = pid_step(
-            f[P.KP], f[P.KIT], f[P.KD], f[P.ACC_LIMIT], fixed, tc, e, s[S.ACC], s[S.XD],
+            f[P.KP], f[P.KIT], f[P.KD], f[P.ACC_LIMIT], fx, tc, e, s[S.ACC], s[S.XD],
             f[P.HAS_LPF] != 0, lpf, s[S.LPF_R1], s[S.LPF_R2], s[S.LPF_Y1], s[S.LPF_Y2],
         )  # fmt: skip
     elif law == 3:
         u, s[S.LEAD_E1], s[S.LEAD_E2], s[S.LEAD_U1], s[S.LEAD_U2] = lead_step(
-            f[P.LEAD_B0], f[P.LEAD_B1], f[P.LEAD_B2], f[P.LEAD_A1], f[P.LEAD_A2], fixed, e,
+            f[P.LEAD_B0], f[P.LEAD_B1], f[P.LEAD_B2], f[P.LEAD_A1], f[P.LEAD_A2], fx, e,
             s[S.LEAD_E1], s[S.LEAD_E2], s[S.LEAD_U1], s[S.LEAD_U2],
         )  # fmt: skip
     else:
         u = e
     if f[P.HAS_NOTCH] != 0:
         u, s[S.NOTCH_R1], s[S.NOTCH_R2], s[S.NOTCH_Y1], s[S.NOTCH_Y2] = biquad_step(
-            f[P.NOTCH_B0], f[P.NOTCH_B1], f[P.NOTCH_B2], f[P.NOTCH_A1], f[P.NOTCH_A2], fixed, u,
+            f[P.NOTCH_B0], f[P.NOTCH_B1], f[P.NOTCH_B2], f[P.NOTCH_A1], f[P.NOTCH_A2], fx, u,
             s[S.NOTCH_R1], s[S.NOTCH_R2], s[S.NOTCH_Y1], s[S.NOTCH_Y2],
         )  # fmt: skip
     return u
@@ -265,10 +266,12 @@ def plant_substeps(f, s, force, decay_h, n):
 
 
 @njit(inline="always")
-def begin_period(f, s, fext, sig):
+def begin_period(f, s, fext, sig, u_external=math.nan):
     """The controller's half of period k: read, trajectory, control law, drive chain and the
     force for the plant (returned); this period's signals go to ``sig`` (all but the
-    deflection, which :func:`end_period` adds)."""
+    deflection, which :func:`end_period` adds).  A finite ``u_external`` is the controller
+    output instead of the control law's (an external controller, e.g. the firmware on an
+    emulated MCU: the drive chain and the plant act on it as on the law's)."""
     k = int(s[S.K])
     tc = f[P.PERIOD_S]
     t = k * tc
@@ -282,12 +285,12 @@ def begin_period(f, s, fext, sig):
         desired, s[S.TRAJ_VEL], s[S.TRAJ_ACC], done = trapezoid_step(
             s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_DONE] != 0, target, f[P.VMAX_BITS_S],
             f[P.ACCEL_BITS_S2], f[P.DECEL_BITS_S2], f[P.TRAJECTORY] == 1,
-            f[P.THESIS_STOP_BITS], tc,
+            f[P.THESIS_STOP_BITS], tc, f[P.FIXED] != 0,
         )  # fmt: skip
         s[S.TRAJ_POS] = desired
         s[S.TRAJ_DONE] = 1.0 if done else 0.0
     e = desired - meas
-    u_calc = _control(f, s, e, tc)
+    u_calc = _control(f, s, e, tc) if u_external != u_external else u_external
     s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S] = stall_update(
         meas, t, s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S], f[P.STALL_STOP_S], target
     )
@@ -329,6 +332,20 @@ def step_period(f, s, fext, sig):
     force = begin_period(f, s, fext, sig)
     plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
     end_period(s, sig)
+
+
+@njit
+def step_external(F, S_, fext, series, u_bits):
+    """One period of row 0 with the controller output ``u_bits`` supplied from outside (the
+    external-controller entry point: :meth:`~vsatctl.sim.engine.ClosedLoop.step` with
+    ``u_bits``); the signals go to ``series[0, :, 0]``."""
+    f, s = F[0], S_[0]
+    sig = series[0, :, 0]
+    k = int(s[S.K])
+    force = begin_period(f, s, fext, sig, u_bits)
+    plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
+    end_period(s, sig)
+    metric_update(f, s, k, sig)
 
 
 # --- metrics (sim.result.step_metrics, on line) -----------------------------------------------

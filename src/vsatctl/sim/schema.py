@@ -43,7 +43,7 @@ PARAMS = _cols(
     ("n_steps", "1", "periods of the run (samples of the series)"),
     # controller (control/pid.py: kernel_columns)
     ("law", "code", "control law (control.pid.LAW_CODES)"),
-    ("fixed", "bool", "firmware fixed point: outputs rounded half away from zero"),
+    ("fixed", "1", "firmware fixed point: its coefficient scale (x100: 100); 0: floating"),
     ("kp", "1", "proportional gain"),
     ("kit", "1", "integral gain times T"),
     ("kd", "s", "derivative gain"),

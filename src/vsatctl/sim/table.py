@@ -232,7 +232,8 @@ def pack_columns(
     _set(F, "target_bits", target)
     _set(F, "n_steps", [int(round(d / T)) + 1 for d in dur.tolist()])
     if base.trajectory is not None:
-        _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target))
+        grid = T if base.controller.fixed_point else None  # the firmware's integer grid
+        _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
     _set(F, "load_kg", load)
     _set(F, "lever_m", lever)
     _set(F, "wind_m_s", wind)
