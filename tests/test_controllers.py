@@ -1,10 +1,13 @@
 """Discrete controllers and filters against hand-computed difference equations (SPEC 6)."""
 
 import math
+from fractions import Fraction
 
 import control
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vsatctl.control import (
     ControllerSpec,
@@ -147,13 +150,58 @@ def test_discrete_tf_matches_the_difference_equation():
         assert np.max(np.abs(y - u)) < 1e-6 * max(1.0, np.max(np.abs(u))), spec.kind
 
 
-def test_fixed_point_pi_differs_from_float_by_at_most_half_a_bit():
-    # The firmware rounds u to an integer; Kp 2.4 and Ki T 0.05 are exact at x100.
+def test_fixed_point_pi_is_the_exact_x100_equation_rounded_half_away():
+    # The firmware computes u = (240 e + 5 (e + x)) / 100 in integers (Kp 2.4 and Ki T 0.05 are
+    # exact at x100) and rounds halves away from zero.  Re-derived for the exact fixed point:
+    # the earlier float evaluation gave -245.49999999999997 for the exact -245.5 (which the
+    # firmware rounds to -246), so the reference is now the exact rational, not the float.
     f, q = PIController(2.4, 5, T), PIController(2.4, 5, T, fixed_point=True)
     rng = np.random.default_rng(0)
-    for e in rng.integers(-300, 300, 500):
+    acc, halves = 0, 0
+    for e in rng.integers(-300, 300, 500).tolist():
+        exact = Fraction(240 * e + 5 * (e + acc), 100)
+        acc += e
         uf, uq = f.step(float(e)), q.step(float(e))
-        assert abs(uf - uq) <= 0.5 and uq == round(uq)
+        away = math.floor(abs(exact) + Fraction(1, 2))
+        assert uq == math.copysign(away, exact) and abs(uq - exact) <= Fraction(1, 2)
+        assert abs(uf - float(exact)) < 1e-9  # the float mode: the same equation, unrounded
+        halves += exact.denominator == 2
+    assert halves > 0  # exact halves occur on whole counts (and are rounded away from zero)
+
+
+@settings(max_examples=80, deadline=None)
+@given(
+    errors=st.lists(st.integers(-8191 * 10_000, 8191 * 10_000), min_size=1, max_size=60),
+    kp=st.integers(1, 3000),
+    kit=st.integers(0, 500),
+    kd=st.integers(0, 200),
+)
+def test_fixed_point_pid_equals_exact_integer_arithmetic(errors, kp, kit, kd):
+    # errors on the firmware's grid (1/10 000 count at 100 Hz), gains x100: every output is
+    # the exact quotient rounded half away from zero (no binary-float misrounding)
+    c = PIDController(kp / 100, kit / 100 / T, kd / 100, T, fixed_point=True)
+    acc = xd = 0
+    for eq in errors:
+        d = eq * 100 - xd
+        exact = Fraction(kp * eq + kd * d + kit * (eq + acc), 100 * 10_000)
+        away = math.floor(abs(exact) + Fraction(1, 2))
+        assert c.step(eq / 10_000) == math.copysign(away, exact)
+        xd, acc = eq * 100, acc + eq
+
+
+def test_fixed_point_trapezoid_is_on_the_integer_grid():
+    # V 350 BITS/s = 35 000 q per period, A = D = 350 q per period^2 at 100 Hz (q = 1e-4
+    # count): every position is a whole number of q; the float mode's 3935.4499999999998
+    # (exact 3935.45) is 39 354 500 q in fixed point
+    from vsatctl.control import TrajectorySpec, TrapezoidTrajectory
+
+    spec = TrajectorySpec(350.0, 350.0)
+    p = TrapezoidTrajectory(spec, T, fixed_point=True).sample(1000, 4000).position_bits
+    whole_q = np.rint(p * 10_000)
+    assert np.array_equal(p, whole_q / 10_000) and p[-1] == 4000.0  # n q, as a float n / 1e4
+    assert 39_354_500 in whole_q.astype(np.int64)
+    pf = TrapezoidTrajectory(spec, T).sample(1000, 4000).position_bits
+    assert np.max(np.abs(pf - p[: len(pf)])) < 1e-6  # the same trapezoid
 
 
 def test_fixed_point_notch_quantises_its_coefficients_and_loses_dc_gain():

@@ -3,6 +3,7 @@ an exact-integer oracle of the same difference equations."""
 
 from __future__ import annotations
 
+import math
 from fractions import Fraction
 
 import numpy as np
@@ -102,24 +103,25 @@ def test_core_equals_exact_integer_oracle(name, fl, lib):
     assert np.array_equal(u_c, u_x)
 
 
-def test_sil_every_kind_100k_vectors_no_unexplained_mismatch(sil_result):
+def test_sil_every_kind_100k_vectors_bit_exact(sil_result):
+    """Issue 16: >= 100 000 vectors per kind, 0 mismatches (the Python fixed-point blocks are
+    the exact x100 integer arithmetic, exact halves included)."""
     d = sil_result.to_dict()
     assert set(d) >= {"vectors", "mismatches", "first_mismatch"}
     kinds = set(d["per_kind"])
     assert {"p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch", "trapezoid"} <= kinds
     for k, v in d["per_kind"].items():
         assert v["vectors"] >= 100_000, k
-        assert v["unexplained"] == 0, (k, d["first_mismatch"])
-    assert d["unexplained_mismatches"] == 0
-    c = d["mismatch_causes"]
-    assert c["at_exact_half"] + c["after_divergence"] + c["unexplained"] == d["mismatches"]
-    # P and PID (no recursion) on these vectors: bit-exact outright
-    assert d["per_kind"]["p"]["mismatches"] == 0
+        assert v["mismatches"] == 0, (k, d["first_mismatch"])
+    assert d["mismatches"] == 0 and d["first_mismatch"] is None
+    # the vectors do reach the cases binary floating point gets wrong
+    assert d["per_kind"]["pi"]["exact_halves"] > 100 and d["per_kind"]["trapezoid"]["exact_halves"]
 
 
-def test_exact_half_classification_is_true(fl, lib):
-    """Every PI mismatch is an exact half: the exact value is k + 1/2, the C rounds it away
-    from zero, the Python block's float rounds it the other way."""
+def test_exact_halves_are_rounded_away_from_zero_by_both(fl, lib):
+    """PI 2.4/5 on whole counts: the exact value is often k + 1/2; the C and the Python block
+    both round it away from zero (re-derived: the earlier float blocks misrounded some of them,
+    e.g. 2.4 e + 0.05 (e + x) = -245.49999999999997 for the exact -245.5)."""
     spec = ControllerSpec("pi", kp=2.4, ki=5.0, fixed_point=True)
     cp = ctrl_params(spec, fl.period_s, fl.scale, fl.q)
     rng = np.random.default_rng(11)
@@ -128,17 +130,18 @@ def test_exact_half_classification_is_true(fl, lib):
     reset[0] = 1
     u_c, _, ties = sil.c_controller(lib, cp.flat(), errors, reset)
     block = build_controller(spec, fl.period_s)
-    acc, bad = 0, 0
+    acc, halves, float_wrong = 0, 0, 0
     for k, e in enumerate(errors.tolist()):
         u_py = block.step(e / fl.q)
         exact = Fraction(cp.kp * e + cp.kit * (e + acc), fl.scale * fl.q)
         acc += e
-        if u_py != u_c[k]:
-            bad += 1
-            assert exact.denominator == 2 and ties[k]
-            assert abs(u_c[k]) == abs(exact) + Fraction(1, 2)  # away from zero
-            assert abs(u_py - u_c[k]) == 1
-    assert bad > 0  # the float oracle does misround some halves (PI 2.4/5 on whole counts)
+        assert u_py == u_c[k]
+        if exact.denominator == 2:
+            halves += 1
+            assert ties[k] and abs(u_c[k]) == abs(exact) + Fraction(1, 2)  # away from zero
+            v = 2.4 * (e / fl.q) + 0.05 * (e / fl.q + (acc - e) / fl.q)  # the old float blocks
+            float_wrong += math.copysign(math.floor(abs(v) + 0.5), v) != u_c[k]
+    assert halves > 100 and float_wrong > 0  # binary floats alone would misround some
 
 
 @settings(max_examples=60, deadline=None)
@@ -148,8 +151,8 @@ def test_exact_half_classification_is_true(fl, lib):
     ki=st.integers(1, 2000).map(lambda v: v / 100),
     errors=st.lists(st.integers(-8191 * 10_000, 8191 * 10_000), min_size=1, max_size=200),
 )
-def test_core_matches_python_blocks_except_at_exact_halves(kind, kp, ki, errors, fl, lib):
-    """Implementation equality (hypothesis): every difference is a rounding of an exact half."""
+def test_core_equals_python_blocks(kind, kp, ki, errors, fl, lib):
+    """Implementation equality (hypothesis): the C and the Python blocks, every output."""
     kw = {"kp": kp if kp or kind == "p" else 0.01}
     if kind == "p" and kw["kp"] == 0:
         kw["kp"] = 0.01
@@ -160,11 +163,9 @@ def test_core_matches_python_blocks_except_at_exact_halves(kind, kp, ki, errors,
     e = np.array(errors, dtype=np.int64)
     reset = np.zeros(len(e), dtype=np.uint8)
     reset[0] = 1
-    u_c, _, ties = sil.c_controller(lib, cp.flat(), e, reset)
+    u_c, _, _ = sil.c_controller(lib, cp.flat(), e, reset)
     block = build_controller(spec, fl.period_s)
-    for k, v in enumerate(errors):
-        if block.step(v / fl.q) != u_c[k]:
-            assert ties[k], (spec, k)
+    assert [block.step(v / fl.q) for v in errors] == u_c.tolist()
 
 
 @settings(max_examples=80, deadline=None)
@@ -177,19 +178,18 @@ def test_core_matches_python_blocks_except_at_exact_halves(kind, kp, ki, errors,
     rule=st.sampled_from(["exact", "thesis"]),
 )
 def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, lib):
-    """C trapezoid == Python trapezoid, period by period, on the 1/rate^2 grid (until a
-    decision taken at an exact equality, where the float comparison may go either way)."""
+    """C trapezoid == the Python fixed-point trapezoid, period by period, on the 1/rate^2
+    grid, decisions at an exact equality included."""
     spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
-    py = TrapezoidTrajectory(spec, fl.period_s).sample(start, target).position_bits[1:]
-    c, ties = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, 100_000)
+    gen = TrapezoidTrajectory(spec, fl.period_s, fixed_point=True)
+    py = gen.sample(start, target).position_bits[1:]
+    c, _ = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, 100_000)
     m = max(len(py), len(c))
     py_q = np.full(m, target * fl.q)
     py_q[: len(py)] = np.rint(py * fl.q)
     c_q = np.full(m, target * fl.q)
     c_q[: len(c)] = c
-    bad = np.flatnonzero(py_q != c_q)
-    if len(bad):
-        assert ties[min(bad[0], len(c) - 1)]
+    assert np.array_equal(py_q, c_q)
     assert c_q[-1] == target * fl.q  # reaches the target exactly
 
 
@@ -214,8 +214,26 @@ def test_cli_sil_json(run_cli):
     import json
 
     d = json.loads(out)
-    assert d["vectors"] >= 2000 * 10 and d["unexplained_mismatches"] == 0
-    assert "first_mismatch" in d and "mismatches" in d
+    assert d["vectors"] >= 2000 * 10 and d["mismatches"] == 0 and d["first_mismatch"] is None
+
+
+def test_cli_sil_exits_1_naming_the_first_mismatch(monkeypatch, capsys):
+    """A mismatch is a failure: exit 1, the first mismatch named (a block made to differ)."""
+    from vsatctl.control import pid
+
+    real = pid.pi_step
+
+    def off_by_one(kp, kit, lim, fx, e, acc):
+        u, acc = real(kp, kit, lim, fx, e, acc)
+        return (u + 1.0 if e == 255.0 else u), acc
+
+    monkeypatch.setattr(pid, "pi_step", off_by_one)
+    from vsatctl.cli.main import main
+
+    assert main(["firmware", "sil", "--n", "2000"]) == 1
+    cap = capsys.readouterr()
+    assert "first mismatch" in cap.out and "SIL failed" in cap.err and "'pi'" not in cap.err
+    assert "PI Kp=2.4 Ki=5" in cap.err
 
 
 @pytest.fixture

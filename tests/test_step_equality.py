@@ -181,3 +181,53 @@ def test_the_fixed_point_exit_fills_the_rest_of_a_long_hold_exactly():
     got, ref = SIM.run(hold), ORACLE.run(hold)
     assert _same(got.position_bits, ref.position_bits) and _metrics_same(got.metrics, ref.metrics)
     assert math.isfinite(got.metrics.settling_time_s)
+
+
+class _Command:
+    """The oracle's loop driven from outside: its controller returns the given command."""
+
+    u_bits = 0.0
+
+    def step(self, error: float) -> float:
+        return self.u_bits
+
+    def reset(self) -> None:
+        pass
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    sc=scenarios(),
+    u=st.lists(
+        st.one_of(st.integers(-400, 400).map(float), st.floats(-300.0, 300.0)),
+        min_size=1,
+        max_size=120,
+    ),
+)
+def test_an_external_controller_drives_the_kernel_as_the_oracle(sc, u):
+    # ClosedLoop.step(u_bits=...) (the firmware's PIL and emulator): the controller output
+    # comes from outside; stall stop, integer PWM, saturation, delay, current limit,
+    # correction gain, friction and end stops act on it as in the oracle with its controller
+    # replaced by the same command
+    a, b = SIM.loop(sc), ORACLE.loop(sc)
+    b.controller = _Command()
+    for k, v in enumerate(u):
+        b.controller.u_bits = v
+        sa, sb = a.step(u_bits=v), b.step()
+        for name in (*SIGNAL_NAMES[:10], "saturated", "stalled"):
+            if name == "accumulated_error_bits":
+                continue  # the law's state: not advanced by an external command
+            assert _same(getattr(sa, name), getattr(sb, name)), (k, name)
+        assert _same(a.position_bits, b.position_bits)
+
+
+def test_an_external_command_must_be_a_finite_number():
+    import pytest
+
+    from vsatctl.errors import ConfigError
+
+    loop = SIM.loop(Scenario(2000, 2000))
+    for bad in (math.nan, math.inf, True, "5", 1e12):
+        with pytest.raises(ConfigError, match="u_bits must be a finite number"):
+            loop.step(u_bits=bad)
+    assert loop.k == 0

@@ -81,6 +81,9 @@ class PController(Controller):
         pass
 
     def step(self, error: float) -> float:
+        if self.fixed_point:
+            g = self.grid
+            return float(g.out(g.coef(self._kp) * g.on(error)))
         return self._out(self._kp * error)
 
     def continuous_tf(self):

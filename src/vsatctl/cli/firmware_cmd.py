@@ -8,7 +8,16 @@ from typing import Annotated
 
 import typer
 
-from .common import JsonOpt, PlotOpt, ProfileOpt, check_out_path, emit_json, get_profile, stdout
+from .common import (
+    JsonOpt,
+    PlotOpt,
+    ProfileOpt,
+    check_out_path,
+    emit_json,
+    get_profile,
+    stderr,
+    stdout,
+)
 
 app = typer.Typer(
     help="The ATmega64 controller in C: generate, build, prove it bit-exact (SIL, PIL).",
@@ -75,7 +84,8 @@ def sil_cmd(
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 1,
     json: JsonOpt = False,
 ):
-    """Control core on the host C compiler against the Python fixed-point blocks."""
+    """Control core on the host C compiler against the Python fixed-point blocks (exit 1 on
+    any mismatch, naming the first)."""
     from ..firmware.sil import run_sil
 
     res = run_sil(get_profile(profile), n=n, seed=seed)
@@ -83,7 +93,11 @@ def sil_cmd(
         emit_json(res.to_dict())
     else:
         stdout.print(res.summary())
-    if res.unexplained:
+    if res.mismatches:
+        stderr.print(
+            f"SIL failed: {res.mismatches} of {res.vectors} vectors differ; first: "
+            f"{res.first_mismatch}"
+        )
         raise typer.Exit(1)
 
 

@@ -205,32 +205,25 @@ def error_sequences(n: int, rng: np.random.Generator, fl: FirmwareLoop, recorded
 # --- comparison ----------------------------------------------------------------------------
 @dataclass
 class SilResult:
-    """``mismatches`` counts every vector where the C and the Python blocks differ.  Each is
-    classified: ``at_exact_half`` (the exact value is k + 1/2: the C rounds it away from zero as
-    the x100 integer arithmetic does, the Python blocks' binary floating point landed a hair
-    below .5), ``after_divergence`` (a later output of a recursive block whose state carries
-    such a half) or ``unexplained`` (a real difference: must be 0)."""
+    """``mismatches`` counts every vector where the C and the Python fixed-point blocks differ
+    (both are the exact x100 integer arithmetic: any mismatch is a real difference).
+    ``exact_halves``: vectors whose exact value is k + 1/2 (rounded away from zero by both) or
+    whose trajectory decision is an exact equality -- the cases binary floating point would
+    get wrong, counted to show the vectors reach them."""
 
     vectors: int = 0
     mismatches: int = 0
     first_mismatch: dict | None = None
-    causes: dict = field(
-        default_factory=lambda: {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
-    )
+    exact_halves: int = 0
     per_kind: dict = field(default_factory=dict)
     compiler: str = ""
-
-    @property
-    def unexplained(self) -> int:
-        return self.causes["unexplained"]
 
     def to_dict(self) -> dict:
         return {
             "vectors": self.vectors,
             "mismatches": self.mismatches,
             "first_mismatch": self.first_mismatch,
-            "unexplained_mismatches": self.unexplained,
-            "mismatch_causes": self.causes,
+            "exact_halves": self.exact_halves,
             "per_kind": self.per_kind,
             "compiler": self.compiler,
             "binding": "ctypes",
@@ -243,33 +236,21 @@ class SilResult:
         for k, v in self.per_kind.items():
             lines.append(
                 f"  {k:<22} {v['vectors']:>9,} vectors  {v['mismatches']:>6} mismatches"
-                f"  ({v['unexplained']} unexplained)"
+                f"  ({v['exact_halves']:,} exact halves)"
             )
         lines.append(
             f"  {'total':<22} {self.vectors:>9,} vectors  {self.mismatches:>6} mismatches"
-            f"  ({self.unexplained} unexplained)"
+            f"  ({self.exact_halves:,} exact halves)"
         )
         if self.first_mismatch:
             lines.append(f"first mismatch: {self.first_mismatch}")
-        c = self.causes
-        if c["at_exact_half"] or c["after_divergence"]:
-            lines.append(
-                f"{c['at_exact_half']} mismatches round an exact half (the C away from zero, as "
-                "the x100 integer arithmetic; the Python blocks' binary floating point lands "
-                f"below .5), {c['after_divergence']} follow one in a recursive block's state"
-            )
         return "\n".join(lines)
 
-    def add(self, kind: str, vectors: int, mism: int, first: dict | None, causes: dict) -> None:
+    def add(self, kind: str, vectors: int, mism: int, first: dict | None, halves: int) -> None:
         self.vectors += vectors
         self.mismatches += mism
-        for key, v in causes.items():
-            self.causes[key] += v
-        self.per_kind[kind] = {
-            "vectors": vectors,
-            "mismatches": mism,
-            "unexplained": causes["unexplained"],
-        }
+        self.exact_halves += halves
+        self.per_kind[kind] = {"vectors": vectors, "mismatches": mism, "exact_halves": halves}
         if first is not None and self.first_mismatch is None:
             self.first_mismatch = first
 
@@ -315,47 +296,31 @@ def compare_controller(
     if not inner:
         inner_c = inner_py
     bad = np.flatnonzero((u_py != u_c) | (inner_py != inner_c))
-    # classify: an exact half the C rounded away from zero and Python's float did not, or a
-    # later output of a recursive block (lead, notch, low-pass) whose state carries it
-    recursive = cp.kind == "lead" or cp.has_lpf or cp.has_notch
-    segment = np.cumsum(reset) - 1
-    diverged: set[int] = set()
-    counts = {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
     first = None
-    for k in bad.tolist():
-        if ties[k]:
-            cls = "at_exact_half"
-            diverged.add(int(segment[k]))
-        elif recursive and int(segment[k]) in diverged:
-            cls = "after_divergence"
-        else:
-            cls = "unexplained"
-        counts[cls] += 1
-        if first is None:
-            first = {
-                "kind": spec.label(),
-                "vector": k,
-                "family": names[family[k]],
-                "error_bits": float(e_bits[k]),
-                "u_c": int(u_c[k]),
-                "u_python": float(u_py[k]),
-                "cause": cls,
-            }
-    return len(errors), len(bad), first, counts
+    if len(bad):
+        k = int(bad[0])
+        first = {
+            "kind": spec.label(),
+            "vector": k,
+            "family": names[family[k]],
+            "error_bits": float(e_bits[k]),
+            "u_c": int(u_c[k]),
+            "u_python": float(u_py[k]),
+            "exact_half": bool(ties[k]),
+        }
+    return len(errors), len(bad), first, int(np.count_nonzero(ties))
 
 
 def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
-    """C and Python trapezoids period by period: (vectors, mismatches, first, causes).  The
-    periods of a move after a decision taken at an exact equality (where the Python float
-    comparison may go the other way) are ``at_exact_half``."""
+    """C and Python fixed-point trapezoids period by period: (vectors, mismatches, first,
+    moves with a decision taken at an exact equality)."""
     lo, hi = fl.limit_lo, fl.limit_hi
     specs = [fl.trajectory or TrajectorySpec()] + [
         TrajectorySpec(v, a, d, stop_rule=rule)
         for v, a, d in ((350, 350, None), (500, 400, 200), (350, 200, 200), (100, 1000, 50))
         for rule in ("exact", "thesis")
     ]
-    vectors, mism, first = 0, 0, None
-    causes = {"at_exact_half": 0, "after_divergence": 0, "unexplained": 0}
+    vectors, mism, first, halves = 0, 0, None, 0
     moves = [(lo, hi), (hi, lo), (lo, lo + 1), (hi, hi - 7), (1000, 4000), (2000, 2000)]
     while vectors < n:
         for spec in specs:
@@ -366,32 +331,24 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
                 c, ties = c_trajectory(lib, tp.flat(), a, b, max(len(py) + 10, 10))
                 m = max(len(py), len(c), 1)
                 vectors += m
-                # after its last step a trapezoid holds the target (the Python float position
-                # may take one more period to land on it exactly: same desired position)
+                halves += int(len(c) > 0 and ties[-1])
+                # after its last step a trapezoid holds the target
                 py_q = np.full(m, b * fl.q, dtype=np.int64)
                 py_q[: len(py)] = np.rint(py * fl.q)
                 c_q = np.full(m, b * fl.q, dtype=np.int64)
                 c_q[: len(c)] = c
                 bad = np.flatnonzero(py_q != c_q)
-                if len(py) and np.any(np.abs(py * fl.q - py_q[: len(py)]) > 1e-3):
+                if len(py) and not np.array_equal(py, py_q[: len(py)] / fl.q):
                     bad = np.union1d(bad, [0])  # a Python position off the q grid
                 if len(bad):
                     mism += len(bad)
-                    k = int(bad[0])
-                    exact = len(c) > 0 and bool(ties[min(k, len(c) - 1)])
-                    cls = "at_exact_half" if exact else "unexplained"
-                    causes[cls] += len(bad)
                     if first is None:
-                        first = {
-                            "kind": f"trapezoid {spec}",
-                            "move": [a, b],
-                            "period": k,
-                            "cause": cls,
-                        }
+                        first = {"kind": f"trapezoid {spec}", "move": [a, b],
+                                 "period": int(bad[0])}  # fmt: skip
             moves = [tuple(int(v) for v in rng.integers(lo, hi + 1, 2)) for _ in range(8)]
             short = int(rng.integers(lo, hi - 60))
             moves += [(short, short + int(rng.integers(1, 60)))]
-    return vectors, mism, first, causes
+    return vectors, mism, first, halves
 
 
 def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
