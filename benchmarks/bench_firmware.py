@@ -34,7 +34,7 @@ def main() -> None:
     print(
         f"SIL: {s.vectors:,} vectors over {len(s.per_kind)} kinds in {dt:.2f} s "
         f"({s.vectors / dt:,.0f} vectors/s incl. the host compile), {s.mismatches} mismatches "
-        f"vs the Python blocks, {s.unexplained} unexplained"
+        f"vs the Python blocks ({s.exact_halves:,} exact halves among the vectors)"
     )
 
     run_pil(profile, 1000, 4000, out_dir=out)  # warm-up: harness compile

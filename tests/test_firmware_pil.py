@@ -39,11 +39,11 @@ def test_benchmark_move_on_the_emulated_mcu(bench):
     # the AVR build computes exactly what the host build of the same core computes from the
     # same sensor readings (SPI in, PWM compare + DIR out, the ISR once per period)
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0
-    # against the Python simulation: identical, or the first difference is a rounding of an
-    # exact half that the simulator's float arithmetic misrounds (reported, one count)
-    if d["max_abs_diff_bits"]:
-        assert d["first_divergence"]["cause"] == "exact half"
-        assert d["max_abs_diff_bits"] <= 1
+    # against the Python simulation (its fixed point is the firmware's exact integer
+    # arithmetic): identical over the whole move, positions and commands (issue 16 done-when;
+    # before the exact fixed point an exact half the float blocks misrounded gave 1 BITS)
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["first_divergence"] is None
     # the move itself: PI 2.4/5 + trapezoid 350 + correction 1.5 reaches the target
     assert d["metrics"]["final_bits"] == 4000
     # timing and memory (issue 16 done-when: CPU load < 10 %)

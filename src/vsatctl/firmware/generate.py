@@ -47,8 +47,9 @@ AVR_CFLAGS = (
     "-Werror",
     "-ffunction-sections",
     "-fdata-sections",
+    "-mrelax",  # the linker shortens calls and jumps in reach (RCALL/RJMP): ~200 B of flash
 )
-AVR_LDFLAGS = ("-Wl,--gc-sections",)
+AVR_LDFLAGS = ("-mrelax", "-Wl,--gc-sections")
 KIND_ENUM = {
     "none": "VSAT_KIND_NONE",
     "p": "VSAT_KIND_P",

@@ -221,11 +221,9 @@ class EmulatedController:
             self.h = None
 
 
-#: why the firmware may differ from the simulation (anything else is "unexplained")
+#: why the firmware may differ from the simulation (anything else is "unexplained": the
+#: simulator's fixed point is the firmware's exact integer arithmetic)
 CAUSES = {
-    "exact half": "the exact value is k + 1/2 (or a trajectory decision is an exact equality): "
-    "the firmware rounds it away from zero as the x100 integer arithmetic does; the "
-    "simulator's binary floating point lands on the other side",
     "operating limit": "the antenna is past an operating limit, where the firmware never "
     "drives further out (the simulator has no such guard)",
     "unexplained": "a real difference between the firmware and the simulation",
@@ -471,12 +469,13 @@ def run_pil(
     if len(bad):
         k = int(bad[0])
         past = pos[k] > fl.limit_hi or pos[k] < fl.limit_lo
-        cause = "exact half" if ties[k] else "operating limit" if past else "unexplained"
+        cause = "operating limit" if past else "unexplained"
         first = {
             "period": k,
             "time_s": float(ref.time_s[k]),
             "u_firmware": float(u[k]),
             "u_simulation": float(sim_u[k]),
+            "exact_half": bool(ties[k]),
             "cause": cause,
             "explanation": CAUSES[cause],
         }
