@@ -273,3 +273,14 @@ def test_discretising_an_improper_pid_is_a_clear_error():
 
     with pytest.raises(ConfigError, match="improper"):
         discretize(PIDController(2, 3, 0.25, T).continuous_tf(), T, "tustin")
+
+
+def test_fixed_point_gains_that_could_overflow_64_bits_are_refused():
+    # Kd 1e6 -> 10^8 x scale, times a derivative of 2 x 2^16 counts x 10^4 q x 100 Hz: ~1e19,
+    # beyond the 2^62 headroom of the firmware's (and the blocks') 64-bit integers
+    from vsatctl.control.pid import kernel_columns
+
+    with pytest.raises(ConfigError, match="too large for the firmware's 64-bit fixed point"):
+        kernel_columns(ControllerSpec("pid", kp=1.0, ki=1.0, kd=1e6, fixed_point=True), T)
+    assert kernel_columns(ControllerSpec("pid", kp=1.0, ki=1.0, kd=1e6), T)["kd"] == 1e6
+    assert kernel_columns(ControllerSpec("pid", kd=100.0, fixed_point=True), T)["kd"] == 100.0

@@ -61,8 +61,10 @@ def biquad_step(b0, b1, b2, a1, a2, fx, r, r1, r2, y1, y2):
     sc = fx[0]
     q = int(fx[1] * fx[1])
     rq = to_grid(r, q)
-    num = coef_int(b0, sc) * rq + coef_int(b1, sc) * to_grid(r1, q) + coef_int(b2, sc) * to_grid(
-        r2, q
+    num = (
+        coef_int(b0, sc) * rq
+        + coef_int(b1, sc) * to_grid(r1, q)
+        + coef_int(b2, sc) * to_grid(r2, q)
     )
     num -= (coef_int(a1, sc) * int(y1) + coef_int(a2, sc) * int(y2)) * q
     y = float(div_round(num, int(sc) * q))

@@ -22,6 +22,7 @@ import math
 import numpy as np
 
 from .._jit import njit
+from ..errors import ConfigError
 
 #: |accumulated error| limit in q when a loop has none: the firmware's guard (2^40 q, 1.1e8
 #: counts at 100 Hz), which keeps every product of the 64-bit arithmetic below 2^62
@@ -91,3 +92,40 @@ def acc_limit_q(acc_limit, q):
     if acc_limit >= ACC_GUARD_Q / q:
         return ACC_GUARD_Q
     return to_grid(acc_limit, q)
+
+
+#: every intermediate of the 64-bit fixed point stays below this (one bit of margin)
+INT64_HEADROOM = 2**62
+
+
+def worst_intermediate(kp, kit, kd, acc_limit_q, lead_b, lpf_b, notch_b, rate, q,
+                       e_max_counts=2**16) -> int:  # fmt: skip
+    """The largest |sum of products| the fixed-point blocks can form for errors within
+    ``e_max_counts`` (integer coefficients x scale, the accumulator at its limit, a derivative
+    of twice the error per period): below :data:`INT64_HEADROOM` nothing can overflow."""
+    e = e_max_counts * q
+    worst = (abs(kp) + abs(kit)) * e + abs(kit) * acc_limit_q + abs(kd) * 2 * e * rate
+    worst += sum(abs(v) for v in lead_b) * e + sum(abs(v) for v in lpf_b) * 2 * e * rate
+    return worst + sum(abs(v) for v in notch_b) * e
+
+
+def check_columns_headroom(col: dict, dt_s: float, scale: int) -> None:
+    """Refuse fixed-point gains whose products could overflow the 64-bit arithmetic (the
+    firmware's own check, on the kernel's columns of a controller)."""
+    rate = round(1.0 / dt_s)
+    q = rate * rate
+
+    def c(name):
+        return round(col.get(name, 0.0) * scale)
+
+    lim = col.get("acc_limit", math.inf)
+    acc_q = ACC_GUARD_Q if lim >= ACC_GUARD_Q / q else round(lim * q)
+    worst = worst_intermediate(
+        c("kp"), c("kit"), c("kd"), acc_q, [c(f"lead_b{i}") for i in range(3)],
+        [c(f"lpf_b{i}") for i in range(3)], [c(f"notch_b{i}") for i in range(3)], rate, q,
+    )  # fmt: skip
+    if worst >= INT64_HEADROOM:
+        raise ConfigError(
+            "controller gains too large for the firmware's 64-bit fixed point "
+            f"(worst intermediate {worst:.3g} >= 2^62); lower the gains or set acc_limit"
+        )

@@ -23,6 +23,7 @@ from ..errors import ConfigError, is_number
 from .filters import LowPassFilter, NotchFilter, biquad_step
 from .fixedpoint import (
     acc_limit_q,
+    check_columns_headroom,
     clamp_int,
     coef_int,
     div_round,
@@ -106,8 +107,10 @@ def lead_step(b0, b1, b2, a1, a2, fx, e, e1, e2, w1, w2):
     sc = fx[0]
     q = int(fx[1] * fx[1])
     eq = to_grid(e, q)
-    num = coef_int(b0, sc) * eq + coef_int(b1, sc) * to_grid(e1, q) + coef_int(b2, sc) * to_grid(
-        e2, q
+    num = (
+        coef_int(b0, sc) * eq
+        + coef_int(b1, sc) * to_grid(e1, q)
+        + coef_int(b2, sc) * to_grid(e2, q)
     )
     num -= (coef_int(a1, sc) * int(w1) + coef_int(a2, sc) * int(w2)) * q
     u = float(div_round(num, int(sc) * q))
@@ -554,7 +557,15 @@ _COEF = ("b0", "b1", "b2", "a1", "a2")
 def kernel_columns(spec: ControllerSpec, dt_s: float, scale: int = 100) -> dict[str, float]:
     """The controller as the kernel's per-row columns (names of :mod:`vsatctl.sim.schema`):
     ``law`` (:data:`LAW_CODES`), gains, limits and difference-equation coefficients exactly as
-    the controller object computes with them (quantised in fixed point)."""
+    the controller object computes with them (quantised in fixed point, where gains that
+    could overflow the 64-bit integers are refused)."""
+    col = _kernel_columns(spec, dt_s, scale)
+    if spec.fixed_point:
+        check_columns_headroom(col, dt_s, scale)
+    return col
+
+
+def _kernel_columns(spec: ControllerSpec, dt_s: float, scale: int) -> dict[str, float]:
     c = build_controller(spec, dt_s, scale=scale)
     col: dict[str, float] = {"fixed": float(scale) if spec.fixed_point else 0.0,
                              "acc_limit": math.inf}  # fmt: skip

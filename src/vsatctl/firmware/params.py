@@ -20,7 +20,12 @@ from ..control import (
     lowpass_coefficients,
     notch_coefficients,
 )
-from ..control.fixedpoint import quantize_coefficient
+from ..control.fixedpoint import (  # the accumulator guard: the blocks' own
+    ACC_GUARD_Q,
+    INT64_HEADROOM,
+    quantize_coefficient,
+    worst_intermediate,
+)
 from ..control.pid import discretize
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
@@ -39,10 +44,6 @@ KIND_LAYOUT = {
 }
 PRESCALERS = (1, 8, 64, 256, 1024)  # Timer3 clock select 1..5
 SPI_DIVIDERS = {2: (0, 1), 4: (0, 0), 8: (1, 1), 16: (1, 0), 32: (2, 1), 64: (2, 0), 128: (3, 0)}
-INT64_HEADROOM = 2**62
-#: accumulator guard when the loop has no accumulated-error limit: 2^40 q = 1.1e8 counts at
-#: 100 Hz (3 h of full-scale error); every product stays below 2^62 for gains within the check
-ACC_GUARD_Q = 2**40
 
 
 def _coef(value: float, scale: int) -> int:
@@ -127,13 +128,12 @@ def ctrl_params(spec: ControllerSpec, dt_s: float, scale: int, q: int) -> CtrlPa
     return cp
 
 
-def _check_headroom(cp: CtrlParams, dt_s: float, q: int, e_max_counts: int = 2**16) -> None:
+def _check_headroom(cp: CtrlParams, dt_s: float, q: int) -> None:
     """Every int64 product of the core stays below 2^62 for errors within the sensor range."""
-    e = e_max_counts * q
-    fs = round(1 / dt_s)
-    worst = (abs(cp.kp) + abs(cp.kit)) * e + abs(cp.kit) * cp.acc_limit_q
-    worst += abs(cp.kd) * 2 * e * fs + sum(abs(v) for v in cp.lead[:2]) * e
-    worst += sum(abs(v) for v in cp.lpf[:3]) * 2 * e * fs + sum(abs(v) for v in cp.notch[:3]) * e
+    worst = worst_intermediate(
+        cp.kp, cp.kit, cp.kd, cp.acc_limit_q, cp.lead[:2], cp.lpf[:3], cp.notch[:3],
+        round(1 / dt_s), q,
+    )  # fmt: skip
     if worst >= INT64_HEADROOM:
         raise ConfigError(
             "controller gains too large for the firmware's 64-bit fixed point "
