@@ -44,6 +44,9 @@ def rdiv(num: int, den: int) -> int:
     return q if num >= 0 else -q
 
 
+GUARD = 2**24  # the recursive blocks' output guard (control.fixedpoint.OUTPUT_GUARD), counts
+
+
 class ExactCore:
     """The x100 fixed-point equations of the Python blocks (pid.py, filters.py docstrings),
     evaluated in exact integers; errors in q = 1/rate^2 counts."""
@@ -60,6 +63,7 @@ class ExactCore:
     def _biquad(self, c, st_, r):
         r1, r2, y1, y2 = st_
         y = rdiv(c[0] * r + c[1] * r1 + c[2] * r2 - (c[3] * y1 + c[4] * y2) * self.q, self.den)
+        y = max(-GUARD, min(GUARD, y))  # recursive outputs held within 2^24 counts
         st_[:] = [r, r1, y, y1]
         return y
 
@@ -71,6 +75,7 @@ class ExactCore:
         elif cp.kind == "lead":
             b0, b1, a1 = cp.lead
             u = rdiv(b0 * e + b1 * self.e1 - a1 * self.u1 * self.q, self.den)
+            u = max(-GUARD, min(GUARD, u))
             self.e1, self.u1 = e, u
         elif cp.kind in ("pi", "pid"):
             d = e * self.rate - self.xd
@@ -101,6 +106,21 @@ def test_core_equals_exact_integer_oracle(name, fl, lib):
             oracle.reset()
         u_x[k] = oracle.step(e)
     assert np.array_equal(u_c, u_x)
+
+
+def test_an_unstable_filter_is_held_at_the_output_guard_alike(fl, lib):
+    """An unstable recursion (a forward-Euler lead pole at 265 rad/s: |1 - pT| = 1.65) grows
+    until its output reaches the guard of 2^24 counts, where the C and the Python block hold
+    it identically (no 64-bit overflow)."""
+    spec = ControllerSpec("lead", lead=(1.0, 1.0, 265.0), method="forward_euler", fixed_point=True)
+    cp = ctrl_params(spec, fl.period_s, fl.scale, fl.q)
+    errors = np.tile(np.array([1, -3, 2, 5], dtype=np.int64) * fl.q, 250)
+    reset = np.zeros(len(errors), dtype=np.uint8)
+    reset[0] = 1
+    u_c, _, _ = sil.c_controller(lib, cp.flat(), errors, reset)
+    block = build_controller(spec, fl.period_s)
+    assert [block.step(e / fl.q) for e in errors.tolist()] == u_c.tolist()
+    assert np.abs(u_c).max() == GUARD
 
 
 def test_sil_every_kind_100k_vectors_bit_exact(sil_result):

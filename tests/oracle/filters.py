@@ -81,7 +81,7 @@ class _Biquad:
         g = Grid(self.scale, self.dt_s)
         b0, b1, b2, a1, a2 = (g.coef(c) for c in self._c)
         num = b0 * r_q + b1 * self.r1 + b2 * self.r2 - (a1 * self.y1 + a2 * self.y2) * g.q
-        y = g.out(num)
+        y = g.out_guarded(num)
         self.r2, self.r1 = self.r1, r_q
         self.y2, self.y1 = self.y1, y
         return y

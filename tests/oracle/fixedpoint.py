@@ -19,6 +19,7 @@ def round_half_away(value: float) -> float:
 
 # --- the exact integer grid of the firmware (oracle of control.fixedpoint, in Python ints) --
 ACC_GUARD_Q = 2**40  # the firmware's accumulator guard when a loop has no limit
+OUTPUT_GUARD = 2**24  # |output| of a recursive block, counts
 
 
 class Grid:
@@ -42,6 +43,10 @@ class Grid:
         """num / (scale q), rounded to the nearest integer, halves away from zero."""
         mag = (2 * abs(num) + self.den) // (2 * self.den)
         return mag if num >= 0 else -mag
+
+    def out_guarded(self, num: int) -> int:
+        """:meth:`out` held within the recursive blocks' guard."""
+        return max(-OUTPUT_GUARD, min(OUTPUT_GUARD, self.out(num)))
 
     def acc_limit(self, limit: float | None) -> int:
         if limit is None or limit >= ACC_GUARD_Q / self.q:

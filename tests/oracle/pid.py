@@ -269,7 +269,7 @@ class LeadController(Controller):
             num = sum(g.coef(b) * e for b, e in zip(self._b, self._e, strict=True)) - g.q * sum(
                 g.coef(a) * int(v) for a, v in zip(self._a, self._u, strict=True)
             )
-            u = float(g.out(num))
+            u = float(g.out_guarded(num))
             self._u = [u] + self._u[:-1]
             return u
         self._e = [error] + self._e[:-1]

@@ -10,7 +10,15 @@ import numpy as np
 from .._jit import njit
 from .._lazy import control
 from ..errors import ConfigError, require_positive
-from .fixedpoint import coef_int, div_round, fixed_format, quantize_coefficient, to_grid
+from .fixedpoint import (
+    OUTPUT_GUARD,
+    clamp_int,
+    coef_int,
+    div_round,
+    fixed_format,
+    quantize_coefficient,
+    to_grid,
+)
 
 
 def notch_coefficients(wn_rad_s: float, zeta: float, n1: float, n2: float, dt_s: float):
@@ -67,7 +75,7 @@ def biquad_step(b0, b1, b2, a1, a2, fx, r, r1, r2, y1, y2):
         + coef_int(b2, sc) * to_grid(r2, q)
     )
     num -= (coef_int(a1, sc) * int(y1) + coef_int(a2, sc) * int(y2)) * q
-    y = float(div_round(num, int(sc) * q))
+    y = float(clamp_int(div_round(num, int(sc) * q), OUTPUT_GUARD))
     return y, rq / q, r1, y, y1
 
 

@@ -27,6 +27,10 @@ from ..errors import ConfigError
 #: |accumulated error| limit in q when a loop has none: the firmware's guard (2^40 q, 1.1e8
 #: counts at 100 Hz), which keeps every product of the 64-bit arithmetic below 2^62
 ACC_GUARD_Q = 2**40
+#: |output| of a recursive block (lead, notch, low-pass) in counts, the firmware's guard: far
+#: beyond any command (the PWM saturates at 255), it holds an unstable filter's state where
+#: its 64-bit products cannot overflow
+OUTPUT_GUARD = 2**24
 
 
 def quantize_coefficient(value: float, scale: int) -> float:
@@ -99,14 +103,16 @@ INT64_HEADROOM = 2**62
 
 
 def worst_intermediate(kp, kit, kd, acc_limit_q, lead_b, lpf_b, notch_b, rate, q,
-                       e_max_counts=2**16) -> int:  # fmt: skip
+                       a_coefs=(), e_max_counts=2**16) -> int:  # fmt: skip
     """The largest |sum of products| the fixed-point blocks can form for errors within
     ``e_max_counts`` (integer coefficients x scale, the accumulator at its limit, a derivative
-    of twice the error per period): below :data:`INT64_HEADROOM` nothing can overflow."""
+    of twice the error per period, recursive outputs (``a_coefs``) at :data:`OUTPUT_GUARD`):
+    below :data:`INT64_HEADROOM` nothing can overflow."""
     e = e_max_counts * q
     worst = (abs(kp) + abs(kit)) * e + abs(kit) * acc_limit_q + abs(kd) * 2 * e * rate
     worst += sum(abs(v) for v in lead_b) * e + sum(abs(v) for v in lpf_b) * 2 * e * rate
-    return worst + sum(abs(v) for v in notch_b) * e
+    worst += sum(abs(v) for v in notch_b) * e
+    return worst + sum(abs(v) for v in a_coefs) * OUTPUT_GUARD * q
 
 
 def check_columns_headroom(col: dict, dt_s: float, scale: int) -> None:
@@ -123,6 +129,7 @@ def check_columns_headroom(col: dict, dt_s: float, scale: int) -> None:
     worst = worst_intermediate(
         c("kp"), c("kit"), c("kd"), acc_q, [c(f"lead_b{i}") for i in range(3)],
         [c(f"lpf_b{i}") for i in range(3)], [c(f"notch_b{i}") for i in range(3)], rate, q,
+        [c(f"{f}_a{i}") for f in ("lead", "lpf", "notch") for i in (1, 2)],
     )  # fmt: skip
     if worst >= INT64_HEADROOM:
         raise ConfigError(

@@ -22,6 +22,7 @@ from .._lazy import control
 from ..errors import ConfigError, is_number
 from .filters import LowPassFilter, NotchFilter, biquad_step
 from .fixedpoint import (
+    OUTPUT_GUARD,
     acc_limit_q,
     check_columns_headroom,
     clamp_int,
@@ -113,7 +114,7 @@ def lead_step(b0, b1, b2, a1, a2, fx, e, e1, e2, w1, w2):
         + coef_int(b2, sc) * to_grid(e2, q)
     )
     num -= (coef_int(a1, sc) * int(w1) + coef_int(a2, sc) * int(w2)) * q
-    u = float(div_round(num, int(sc) * q))
+    u = float(clamp_int(div_round(num, int(sc) * q), OUTPUT_GUARD))
     return u, eq / q, e1, u, w1
 
 

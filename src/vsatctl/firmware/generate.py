@@ -11,6 +11,7 @@ from importlib import resources
 from pathlib import Path
 from string import Template
 
+from ..control.fixedpoint import OUTPUT_GUARD
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from . import kintable, wire
@@ -112,6 +113,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "stall_s": _fmt(p.firmware.stall_stop_s),
         "stall_periods": fl.stall_periods,
         "acc_guard_q": ACC_GUARD_Q,
+        "output_guard": OUTPUT_GUARD,
         "acc_guard_counts": f"{ACC_GUARD_Q / fl.q:.3g}",
         "loop_label": fl.controller.label()
         + (

@@ -132,7 +132,7 @@ def _check_headroom(cp: CtrlParams, dt_s: float, q: int) -> None:
     """Every int64 product of the core stays below 2^62 for errors within the sensor range."""
     worst = worst_intermediate(
         cp.kp, cp.kit, cp.kd, cp.acc_limit_q, cp.lead[:2], cp.lpf[:3], cp.notch[:3],
-        round(1 / dt_s), q,
+        round(1 / dt_s), q, (cp.lead[2], *cp.lpf[3:], *cp.notch[3:]),
     )  # fmt: skip
     if worst >= INT64_HEADROOM:
         raise ConfigError(

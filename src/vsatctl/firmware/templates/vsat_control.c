@@ -8,6 +8,14 @@
 
 #define VSAT_DEN ((int64_t)VSAT_SCALE * (int64_t)VSAT_Q) /* one count of output */
 
+/* The 64-bit helpers are called from several blocks: kept out of line, each is one copy in
+ * flash (inlined, the 64-bit compares and the division cost ~2.2 KiB on the AVR). */
+#if defined(__GNUC__)
+#define VSAT_OUT_OF_LINE __attribute__((noinline))
+#else
+#define VSAT_OUT_OF_LINE
+#endif
+
 #ifdef VSAT_SIL_TRACE
 uint32_t vsat_rounding_ties;
 #define VSAT_TRACE_TIE(mag, den) \
@@ -28,7 +36,7 @@ uint32_t vsat_rounding_ties;
 #endif
 
 /* num / den rounded to the nearest integer, halves away from zero (den > 0). */
-static int64_t div_round(int64_t num, int64_t den)
+VSAT_OUT_OF_LINE static int64_t div_round(int64_t num, int64_t den)
 {
     uint64_t mag = (num < 0) ? (uint64_t)0 - (uint64_t)num : (uint64_t)num;
     uint64_t d = (uint64_t)den;
@@ -37,7 +45,7 @@ static int64_t div_round(int64_t num, int64_t den)
     return (num < 0) ? -(int64_t)q : (int64_t)q;
 }
 
-static int64_t clamp64(int64_t v, int64_t limit)
+VSAT_OUT_OF_LINE static int64_t clamp64(int64_t v, int64_t limit)
 {
     if (v > limit) {
         return limit;
@@ -61,7 +69,7 @@ static int64_t biquad_step(const vsat_biquad_coef_t *c, vsat_biquad_t *f, int64_
 {
     int64_t num = (int64_t)c->b0 * r_q + (int64_t)c->b1 * f->r1_q + (int64_t)c->b2 * f->r2_q
                   - ((int64_t)c->a1 * f->y1 + (int64_t)c->a2 * f->y2) * VSAT_Q;
-    int64_t y = div_round(num, VSAT_DEN);
+    int64_t y = clamp64(div_round(num, VSAT_DEN), VSAT_OUTPUT_GUARD);
     f->r2_q = f->r1_q;
     f->r1_q = r_q;
     f->y2 = f->y1;
@@ -95,6 +103,7 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
         u = div_round((int64_t)p->lead_b0 * e + (int64_t)p->lead_b1 * s->lead_e1_q
                           - (int64_t)p->lead_a1 * s->lead_u1 * VSAT_Q,
                       VSAT_DEN);
+        u = clamp64(u, VSAT_OUTPUT_GUARD);
         s->lead_e1_q = e;
         s->lead_u1 = u;
         break;
