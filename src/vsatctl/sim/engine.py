@@ -16,10 +16,13 @@ daemon drives it in real time); :meth:`Simulator.run` runs a whole :class:`Scena
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import NamedTuple
 
 import numpy as np
 
+from ..analysis.time_optimal import scenario_time_optimal_s
+from ..control.scurve import scurve_retarget
 from ..control.trajectory import thesis_stop_bits
 from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
@@ -29,7 +32,7 @@ from . import kernel as K
 from .batch import run_table, warm_up
 from .result import SimResult, StepMetrics
 from .scenario import Scenario
-from .schema import METRIC_NAMES, NM, NSIG, SIGNALS, P, S
+from .schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
 from .table import context_for, force_samples, pack_scenarios
 
 #: One controller period of the closed loop: a named tuple with one field per signal of
@@ -138,7 +141,11 @@ class ClosedLoop:
 
     @property
     def moving(self) -> bool:
-        return self._s[S.V] != 0.0 or (self.trajectory is not None and not self.trajectory.done)
+        return (
+            self._s[S.V] != 0.0
+            or (self.trajectory is not None and not self.trajectory.done)
+            or not K.shaper_settled(self._f, self._s)
+        )
 
     # --- commands ----------------------------------------------------------------------------
     def command(self, target_bits: float, *, vmax_bits_s: float | None = None) -> None:
@@ -151,10 +158,7 @@ class ClosedLoop:
                 raise ConfigError("vmax_bits_s needs a loop with a trajectory")
             if not (is_number(vmax_bits_s) and 0 < vmax_bits_s <= 1e5):
                 raise ConfigError(f"vmax_bits_s must be within 0..1e5, got {vmax_bits_s!r}")
-            self._spec = self._spec.__class__(
-                float(vmax_bits_s), self._spec.accel_bits_s2, self._spec.decel_bits_s2,
-                self._spec.stop_rule,
-            )  # fmt: skip
+            self._spec = replace(self._spec, vmax_bits_s=float(vmax_bits_s))
             f[P.VMAX_BITS_S] = self._spec.vmax_bits_s
         target = float(target_bits)
         f[P.TARGET_BITS] = target
@@ -167,6 +171,7 @@ class ClosedLoop:
             s[S.TRAJ_DONE] = 1.0 if abs(target - here) == 0.0 else 0.0
             grid = self.T if self.scenario.controller.fixed_point else None
             f[P.THESIS_STOP_BITS] = thesis_stop_bits(self._spec, here, target, grid)
+        K.reference_reset(f, s, self.position_bits, target)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
@@ -177,6 +182,9 @@ class ClosedLoop:
             stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
             stop_at = float(min(max(stop_at, lo), hi))
             self._f[P.TARGET_BITS] = stop_at
+            if self._f[P.TRAJECTORY] == 3:  # the S-curve keeps its target in its memory
+                a = NS + int(self._f[P.SC_OFF])
+                scurve_retarget(self._s[a:], stop_at, self._f[P.FIXED] != 0)
             return stop_at
         here = float(min(max(self.position_bits, lo), hi))
         self.command(here)
@@ -247,7 +255,8 @@ class Simulator:
         )
         m = {name: float(out[0, j]) for j, name in enumerate(METRIC_NAMES)}
         metrics = StepMetrics(settling_band_pct=band_pct, **m)
-        return SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
+        res = SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
+        return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
 
 
 def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:
