@@ -105,7 +105,7 @@ class ClosedLoop:
         if tr is not None and tr.shape == "scurve":
             self.trajectory = SCurveGenerator(tr, self.T, fixed)
         else:
-            self.trajectory = TrapezoidTrajectory(tr, self.T) if tr else None
+            self.trajectory = TrapezoidTrajectory(tr, self.T, fixed_point=fixed) if tr else None
         self.shaper = None if sc.shaper is None else ReferenceShaper(sc.shaper, self.T, fixed)
         self._beyond_blocks(prof, sc, p)
         fx, dist = sc.effects, sc.disturbances
