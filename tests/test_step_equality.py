@@ -88,6 +88,9 @@ effects = st.builds(
     delay=st.booleans(),
     correction=st.sampled_from((1.0, 1.5, 0.7)),
     stall_stop_s=st.one_of(st.none(), st.floats(0.05, 0.5)),
+    # issue 13: the Lagrange arm or the thesis's printed one; the self-locking jack or not
+    moment_arm=st.sampled_from((None, "lagrange", "thesis-eq-3.18")),
+    back_drivable=st.sampled_from((None, True, False)),
 )
 
 

@@ -161,10 +161,17 @@ class PlantModel:
         """Crank angle theta1 and coupler angle thetaA [rad] at stroke ``x`` (scalar maths)."""
         return lm.crank_and_coupler_rad(self._g, x)
 
+    #: "lagrange" (every force through dtheta1/dx) or "thesis-eq-3.18"; wind model (0
+    #: physical, 1 thesis) and the wind's lever: set by the engine from the profile/effects
+    moment_arm = "lagrange"
+    wind_mode = 0
+    wind_lever_m = 0.0
+
     def external_force_n(
         self, x: float, gravity: str, load_kg: float, lever_m: float, wind_n: float
     ) -> float:
-        """Gravity, added load and wind on the actuator at stroke ``x`` (one pose solution)."""
+        """Gravity, added load and wind (``wind_n`` = q V|V|) on the actuator at stroke ``x``
+        (one pose solution)."""
         if gravity == "constant":
             f = -self.p.mass_kg * self.p.gravity_corr_m_s2
         elif gravity == "off":
@@ -181,11 +188,28 @@ class PlantModel:
             elev = th1 + g.point_angle_rad + g.crank_reflector_angle_rad - math.pi
             f += load_kg * G_M_S2 * lever_m * math.cos(elev) / (p.crank_m * math.sin(th1 - tha))
         if wind_n:
-            f += wind_n * math.cos(math.pi / 2 - th1 - tha)
+            if self.wind_mode == 0:
+                # torque lever q V|V| cos(el)|cos(el)| through the arm dtheta1/dx
+                elev = th1 + g.point_angle_rad + g.crank_reflector_angle_rad - math.pi
+                c = math.cos(elev)
+                share = self.wind_lever_m * c * abs(c) / (p.crank_m * math.sin(th1 - tha))
+            else:
+                share = math.cos(math.pi / 2 - th1 - tha)
+            f += wind_n * share
         return f
 
     def _gravity_linkage(self, x: float, th1: float, tha: float) -> float:
         p = self.p
+        if self.moment_arm == "lagrange":
+            # -dU/dx, U = g (Ma Ra cos theta_b - Mm L1 sin theta1), through dtheta1/dx
+            return (
+                G_M_S2
+                * (
+                    (p.antenna_mass_kg * p.antenna_radius_m) * math.sin(th1 - self._crank_ref)
+                    + (p.moving_mass_kg * p.crank_m) * math.cos(th1)
+                )
+                / (p.crank_m * math.sin(th1 - tha))
+            )
         tb = th1 - self._crank_ref
         lever = p.moving_mass_kg * p.crank_m - p.antenna_mass_kg * p.antenna_radius_m
         return -lever * G_M_S2 * math.sin(tb) / (p.crank_m * math.cos(tha + tb))

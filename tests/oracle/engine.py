@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vsatctl.kinematics import ElevationLinkage
-from vsatctl.plant.params import wind_force_n
+from vsatctl.plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from vsatctl.profile import Profile, load_profile
 from vsatctl.sim.result import SimResult
 from vsatctl.sim.scenario import Scenario
@@ -34,7 +34,14 @@ from .trajectory import TrapezoidTrajectory
 SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
 
 
-def stiction_for(p, fx) -> Stiction:
+def gravity_at_deadzone(plant, fx, profile) -> float:
+    """Gravity on the actuator where the dead zone was measured, in the gravity mode of
+    ``fx`` (what the measured dead zone includes besides friction)."""
+    x_dz = profile.dynamics.deadzone_position_bits / plant.p.bits_per_m
+    return plant.gravity_force_n(x_dz, fx.gravity)
+
+
+def stiction_for(p, fx, g_dz: float = 0.0) -> Stiction:
     """Friction of the actuator body for the effects switched on.
 
     The dead zone (+30 / -15 bits, the input at which an uncompensated P loop stalls) is the
@@ -48,7 +55,8 @@ def stiction_for(p, fx) -> Stiction:
     coulomb = p.coulomb_n if fx.friction else 0.0
     viscous = p.viscous_n_s_per_m if fx.friction else 0.0
     if fx.deadzone:
-        up, down = p.deadzone_up_bits * f_bit, p.deadzone_down_bits * f_bit
+        # friction = the dead zone measured at a position minus the gravity there (SPEC 5)
+        up, down = p.deadzone_up_bits * f_bit + g_dz, p.deadzone_down_bits * f_bit + g_dz
         return Stiction(up, down, max(up, coulomb), viscous, max(-down, coulomb))
     return Stiction(coulomb, -coulomb, coulomb, viscous)
 
@@ -85,7 +93,13 @@ class ClosedLoop:
         sc.check_range(sim.linkage)
         self.sim, self.scenario = sim, sc
         prof = sim.profile
-        self.plant = sim.plant(sc.plant)
+        fx = sc.effects
+        self.plant = plant = make_plant(sc.plant, prof, sim.linkage)
+        plant.moment_arm = prof.dynamics.moment_arm if fx.moment_arm is None else fx.moment_arm
+        d = prof.disturbance
+        plant.wind_mode = 0 if d.wind_model == "physical" else 1
+        plant.wind_lever_m = d.wind_lever_m
+        self.wind_q = half_rho_cd_area(prof) if plant.wind_mode == 0 else THESIS_COEFF_N_S2_M2
         p = self.plant.p
         self.p = p
         self.T = prof.controller.period_s
@@ -104,7 +118,12 @@ class ClosedLoop:
         fx, dist = sc.effects, sc.disturbances
         self.fx, self.dist = fx, dist
         self.f_bit = p.newtons_per_bit * fx.correction
-        self.stiction = stiction_for(p, fx)
+        g_dz = gravity_at_deadzone(plant, fx, prof) if fx.deadzone else 0.0
+        self.stiction = stiction_for(p, fx, g_dz)
+        back = prof.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
+        self.self_locking = not back and self.stiction.any_friction
+        self.holding_n = prof.dynamics.holding_force_n
+        self.dmass = 0.0
         self.i_lim_bits = p.current_max_a / p.amps_per_bit
         self.lever = (
             prof.disturbance.reflector_load_lever_m
@@ -183,6 +202,20 @@ class ClosedLoop:
         self.command(here)
         return here
 
+    def _locked(self, st: Stiction, external: float) -> Stiction:
+        """The self-locking jack: the band widens to hold an external force up to the holding
+        force (moving with it, the screw's friction cancels it)."""
+        if not (self.self_locking and abs(external) <= self.holding_n):
+            return st
+        c_down = st.coulomb_up_n if st.coulomb_down_n is None else st.coulomb_down_n
+        return Stiction(
+            max(st.breakaway_up_n, external),
+            min(st.breakaway_down_n, external),
+            max(st.coulomb_up_n, external),
+            st.viscous_n_s_per_m,
+            max(c_down, -external),
+        )
+
     # --- one period --------------------------------------------------------------------------
     def step(self) -> LoopSample:
         fx, dist, p, plant, st = self.fx, self.dist, self.p, self.plant, self.stiction
@@ -220,23 +253,32 @@ class ClosedLoop:
             lim = self.i_lim_bits
             u_i = lim if u_apply > lim else (-lim if u_apply < -lim else u_apply)
         force = self.f_bit * u_i + self.f_static
+        external = self.f_static  # everything but the drive (the jack's lock)
         if self.x_dependent:
             if self.variable_mass:
-                self.mass, self.damping = plant.mass_damping(x)
+                self.mass, self.damping, self.dmass = plant.mass_terms(x)
             acting = t >= dist.onset_s
-            wind_n = (
-                wind_force_n(dist.wind_speed_m_s(t), self.sim.profile)
-                if self.wind_on and acting
-                else 0.0
-            )
+            if self.wind_on and acting:
+                spd = dist.wind_speed_m_s(t)
+                wind_n = self.wind_q * spd * abs(spd)
+            else:
+                wind_n = 0.0
             load = dist.load_kg if acting else 0.0
-            force += plant.external_force_n(x, fx.gravity, load, self.lever, wind_n)
+            fe = plant.external_force_n(x, fx.gravity, load, self.lever, wind_n)
+            force += fe
+            external += fe
         if dist.force_n:
-            force += dist.external_force_n(t)
+            fe = dist.external_force_n(t)
+            force += fe
+            external += fe
+        st = self._locked(st, external)
         v_now = state[1]
         x_lo, x_hi = p.stroke_min_m, p.stroke_max_m
+        half_dm = 0.5 * self.dmass
         for _ in range(self.n_sub):
-            plant.advance(state, force, self.h, st, self.mass, self.damping)
+            # Lagrange: the velocity-squared force -1/2 M'(x) v^2 at each plant step
+            fk = force - half_dm * state[1] * state[1] if half_dm != 0.0 else force
+            plant.advance(state, fk, self.h, st, self.mass, self.damping)
             if state[0] < x_lo:
                 state[0], state[1] = x_lo, max(state[1], 0.0)
             elif state[0] > x_hi:

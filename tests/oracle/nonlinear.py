@@ -22,7 +22,25 @@ from .base import PlantModel
 class NonlinearPlant(PlantModel):
     kind = "nonlinear"
 
+    def mass_terms(self, x: float) -> tuple[float, float, float]:
+        """(M, B, dM/dx) at ``x``: Lagrange (M = Jeq + (Ma Ra^2 + Mm L1^2) theta1'^2 - Mm,
+        B = Beq + Ba theta1'^2) or the thesis's eq. 3.18 (dM/dx 0)."""
+        if self.moment_arm != "lagrange":
+            return (*self.mass_damping(x), 0.0)
+        p = self.p
+        th1, tha = self.pose_angles(x)
+        phi = th1 - tha
+        sphi, cphi = math.sin(phi), math.cos(phi)
+        d1 = 1.0 / (p.crank_m * sphi)
+        da = -cphi / ((self._g.actuator_chassis_m + x) * sphi)
+        d2 = -p.crank_m * cphi * (d1 - da) * d1 * d1
+        i_sum = p.antenna_mass_kg * p.antenna_radius_m**2 + p.moving_mass_kg * p.crank_m**2
+        m = p.mass_kg + i_sum * d1 * d1 - p.moving_mass_kg
+        b = p.damping_n_s_per_m + p.feedhorn_damping_n_s_per_m() * d1 * d1
+        return m, b, 2.0 * i_sum * d1 * d2
+
     def mass_damping(self, x: float) -> tuple[float, float]:
+        """The thesis's eq. 3.18 mass and damping."""
         p = self.p
         th1, tha = self.pose_angles(x)
         tb = th1 - self._crank_ref

@@ -103,6 +103,58 @@ def nonlinear_mass_damping(c_ab, crank2, jeq, beq, ma_ra2, ba_rest):
 
 
 @njit
+def lagrange_mass_damping(th1, tha, x, chassis, crank, jeq, beq, i_sum, mm, ba_rest):
+    """Mass M(x), damping B(x) and dM/dx of the Lagrange plant (plant/lagrange.py) from the
+    pose: theta1' = 1/(L1 sin phi), phi = theta1 - thetaA, thetaA' = -cos phi/((LR + x) sin phi),
+    theta1'' = -L1 cos phi (theta1' - thetaA') theta1'^2; M = Jeq + (Ma Ra^2 + Mm L1^2)
+    theta1'^2 - Mm, M' = 2 (Ma Ra^2 + Mm L1^2) theta1' theta1'', B = Beq + Ba theta1'^2."""
+    phi = th1 - tha
+    sphi, cphi = math.sin(phi), math.cos(phi)
+    d1 = 1.0 / (crank * sphi)
+    da = -cphi / ((chassis + x) * sphi)
+    d2 = -crank * cphi * (d1 - da) * d1 * d1
+    return jeq + i_sum * d1 * d1 - mm, beq + ba_rest * d1 * d1, 2.0 * i_sum * d1 * d2
+
+
+@njit
+def lagrange_gravity(th1, tha, ma_ra, mm_l1, crank, crank_ref):
+    """Gravity of the lumped masses on the actuator by virtual work [N]: -dU/dx with
+    U = g (Ma Ra cos theta_b - Mm L1 sin theta1), i.e.
+    g (Ma Ra sin theta_b + Mm L1 cos theta1) / (L1 sin(theta1 - thetaA))."""
+    return (
+        G_M_S2 * (ma_ra * math.sin(th1 - crank_ref) + mm_l1 * math.cos(th1))
+        / (crank * math.sin(th1 - tha))
+    )  # fmt: skip
+
+
+@njit
+def wind_share(wind_mode, wind_lever, cos_elev, load_den, wind_cos):
+    """The factor from q V|V| to the wind's force on the actuator: physical (mode 0) the
+    torque's lever times cos(el)|cos(el)| (projected area and normal force) over the arm
+    L1 sin(theta1 - thetaA); thesis (mode 1) cos(90 deg - theta1 - thetaA)."""
+    if wind_mode == 0:
+        return wind_lever * cos_elev * abs(cos_elev) / load_den
+    return wind_cos
+
+
+@njit
+def lock_band(external, bu, bd, cu, cd, holding, self_locking):
+    """The stiction band and kinetic friction levels under a frozen ``external`` force (all
+    but the drive): a self-locking jack widens its band to include any external force up to
+    ``holding`` (it holds it with no drive; moving with it the screw's friction cancels it)."""
+    if self_locking and abs(external) <= holding:
+        if external > bu:
+            bu = external
+        if external > cu:
+            cu = external
+        if external < bd:
+            bd = external
+        if -external > cd:
+            cd = -external
+    return bu, bd, cu, cd
+
+
+@njit
 def linkage_gravity(th1, c_ab, grav_lever, crank, crank_ref):
     """Gravity of the lumped masses through the linkage (eq. 3.18) on the actuator [N]:
     -(Mm L1 - Ma Ra) g sin(thetaB) / (L1 cos(thetaA + thetaB)), thetaB = theta1 - theta1(x_m0),
@@ -126,19 +178,19 @@ def wind_cosine(th1, tha):
 @njit
 def linkage_force(
     gravity, linearized, x, load_kg, lever_m, wind_n, g_const, k3, xm0, grav_n, cos_elev,
-    load_den, wind_cos,
+    load_den, share,
 ):  # fmt: skip
     """Gravity (``gravity`` 0 off, 1 constant ``g_const``, 2 through the linkage: ``grav_n``
     from :func:`linkage_gravity`, or the linearised stiffness -K3 (x - x_m0) if
     ``linearized``), an added load at ``lever_m`` (geometry from :func:`load_geometry`) and
-    the wind force ``wind_n`` (share :func:`wind_cosine`) on the actuator [N]."""
+    the wind ``wind_n`` = q V|V| (times :func:`wind_share`) on the actuator [N]."""
     fe = g_const if gravity == 1 else 0.0
     if gravity == 2:
         fe = -k3 * (x - xm0) if linearized else grav_n
     if load_kg:
         fe += load_kg * G_M_S2 * lever_m * cos_elev / load_den
     if wind_n:
-        fe += wind_n * wind_cos
+        fe += wind_n * share
     return fe
 
 
@@ -188,12 +240,16 @@ __all__ = [
     "advance_body",
     "end_stops",
     "feedhorn_substep",
+    "lagrange_gravity",
+    "lagrange_mass_damping",
     "linkage_force",
     "linkage_gravity",
+    "lock_band",
     "load_geometry",
     "nonlinear_mass_damping",
     "oscillator_transition",
     "pose",
     "wind_cosine",
+    "wind_share",
     "wind_speed",
 ]

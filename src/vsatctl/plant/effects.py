@@ -37,6 +37,12 @@ class HardwareEffects:
         thesis's "corrected simulation").
     stall_stop_s : the original firmware's stall stop: when the position has not changed for
         this long while off target, the control task zeroes the output.  None = off.
+    moment_arm : "lagrange" (every force through dtheta1/dx, plant/lagrange.py) or
+        "thesis-eq-3.18" (the thesis's printed arm, singular near 137 deg); None = the
+        profile's ``[dynamics].moment_arm``.
+    back_drivable : False = a self-locking screw jack (holds any static external force up to
+        ``[dynamics].holding_force_n`` with no drive), True = back-drivable; None = the
+        profile's ``[dynamics].back_drivable``.
     """
 
     saturation: bool = True
@@ -50,6 +56,8 @@ class HardwareEffects:
     end_stops: bool = True
     correction: float = 1.0
     stall_stop_s: float | None = None
+    moment_arm: str | None = None
+    back_drivable: bool | None = None
 
     def __post_init__(self):
         if self.gravity not in ("off", "constant", "linkage"):
@@ -60,6 +68,12 @@ class HardwareEffects:
         s = self.stall_stop_s
         if s is not None and not (is_number(s) and 0 < s <= 3600):
             raise ConfigError(f"stall_stop_s must be within 0..3600 s (exclusive of 0), got {s!r}")
+        if self.moment_arm not in (None, "lagrange", "thesis-eq-3.18"):
+            raise ConfigError(
+                f"moment_arm must be lagrange or thesis-eq-3.18; got {self.moment_arm!r}"
+            )
+        if self.back_drivable not in (None, True, False):
+            raise ConfigError(f"back_drivable must be true or false; got {self.back_drivable!r}")
         if not self.end_stops:
             raise ConfigError("end_stops cannot be turned off: the actuator never passes its lock")
 

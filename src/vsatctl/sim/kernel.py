@@ -38,12 +38,16 @@ from ..plant.body import (
     advance_body,
     end_stops,
     feedhorn_substep,
+    lagrange_gravity,
+    lagrange_mass_damping,
     linkage_force,
     linkage_gravity,
+    lock_band,
     load_geometry,
     nonlinear_mass_damping,
     pose,
     wind_cosine,
+    wind_share,
     wind_speed,
 )
 from .schema import N_DYNAMIC, NSIG, SIG, M, P, S
@@ -156,23 +160,32 @@ def _pose_cached(f, s, x):
 @njit(inline="always")
 def _external_force(f, s, x, t):
     """Gravity, load and wind on the actuator at stroke ``x`` and time ``t`` (updates the
-    stroke-dependent mass of the nonlinear plant)."""
+    stroke-dependent mass of the nonlinear plant).  ``arm_mode`` 0: every force through the
+    virtual-work arm dtheta1/dx (Lagrange); 1: the thesis's eq. 3.18 as printed."""
     plant = f[P.PLANT]
     gravity = f[P.GRAVITY]
+    lagrange = f[P.ARM_MODE] == 0
     th1 = tha = c_ab = 0.0
     have_pose = False
     if plant == 2:
         th1, tha, c_ab, fresh = _pose_cached(f, s, x)
         have_pose = True
         if fresh:
-            s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
-                c_ab, f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.MA_RA2], f[P.BA_REST]
-            )
+            if lagrange:
+                s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
+                    th1, tha, x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
+                    f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
+                )  # fmt: skip
+            else:
+                s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
+                    c_ab, f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.MA_RA2],
+                    f[P.BA_REST],
+                )  # fmt: skip
     acting = t >= f[P.ONSET_S]
     wind_n = 0.0
     if f[P.WIND_ON] != 0 and acting:
         spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
-        wind_n = f[P.WIND_COEF] * spd * abs(spd)
+        wind_n = f[P.WIND_Q] * spd * abs(spd)
     load = f[P.LOAD_KG] if acting else 0.0
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0
@@ -180,17 +193,36 @@ def _external_force(f, s, x, t):
         th1, tha, c_ab, fresh = _pose_cached(f, s, x)
     linearized = plant == 1
     if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
-        s[S.POSE_GRAV_N] = linkage_gravity(th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF])
-    if load != 0.0 and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
+        if lagrange:
+            s[S.POSE_GRAV_N] = lagrange_gravity(
+                th1, tha, f[P.MA_RA_KG_M], f[P.MM_L1_KG_M], f[P.CRANK_M], f[P.CRANK_REF]
+            )
+        else:
+            s[S.POSE_GRAV_N] = linkage_gravity(
+                th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF]
+            )
+    if (load != 0.0 or wind_n != 0.0) and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
         s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN] = load_geometry(
             th1, tha, f[P.POINT_ANGLE], f[P.CRANK_REFL], f[P.CRANK_M]
         )
     if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
-        s[S.POSE_WIND_COS] = wind_cosine(th1, tha)
+        s[S.POSE_WIND_COS] = wind_share(
+            f[P.WIND_MODE], f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
+            wind_cosine(th1, tha),
+        )  # fmt: skip
     return linkage_force(
         gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
         f[P.XM0_M], s[S.POSE_GRAV_N], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
         s[S.POSE_WIND_COS],
+    )  # fmt: skip
+
+
+@njit(inline="always")
+def _lock(f, s, external):
+    """This period's stiction band under the frozen ``external`` force (the jack's lock)."""
+    s[S.BAND_UP_N], s[S.BAND_DOWN_N], s[S.KIN_UP_N], s[S.KIN_DOWN_N] = lock_band(
+        external, f[P.ST_UP_N], f[P.ST_DOWN_N], f[P.ST_CUP_N], f[P.ST_CDOWN_N], f[P.HOLDING_N],
+        f[P.SELF_LOCKING] != 0,
     )  # fmt: skip
 
 
@@ -239,8 +271,9 @@ def plant_substeps(f, s, force, decay_h, n):
     mass, damping = s[S.MASS], s[S.DAMPING]
     h = f[P.PLANT_DT_S]
     bu, bd, cu, visc, cd = (
-        f[P.ST_UP_N], f[P.ST_DOWN_N], f[P.ST_CUP_N], f[P.ST_VISC_N_S_PER_M], f[P.ST_CDOWN_N]
+        s[S.BAND_UP_N], s[S.BAND_DOWN_N], s[S.KIN_UP_N], f[P.ST_VISC_N_S_PER_M], s[S.KIN_DOWN_N]
     )  # fmt: skip
+    half_dm = 0.5 * s[S.DMASS]  # Lagrange: the force -1/2 M'(x) v^2 at each plant step
     sticky = f[P.STICKY] != 0
     x_lo, x_hi = f[P.X_LO_M], f[P.X_HI_M]
     if f[P.PLANT] == 3:
@@ -256,7 +289,8 @@ def plant_substeps(f, s, force, decay_h, n):
     else:
         for _ in range(n):
             x0, v0 = x, v
-            x, v = advance_body(x, v, mass, damping, force, h, bu, bd, cu, visc, cd, sticky,
+            fk = force - half_dm * v * v if half_dm != 0.0 else force
+            x, v = advance_body(x, v, mass, damping, fk, h, bu, bd, cu, visc, cd, sticky,
                                 decay_h)  # fmt: skip
             x, v = end_stops(x, v, x_lo, x_hi)
             if v == 0.0 and v0 == 0.0 and x == x0:
@@ -297,11 +331,17 @@ def begin_period(f, s, fext, sig):
         f[P.DELAY] != 0, s[S.U_PREV], f[P.CURRENT_LIMIT] != 0, f[P.I_LIM_BITS],
     )  # fmt: skip
     force = f[P.F_BIT_N] * u_i + f[P.F_STATIC_N]
+    external = f[P.F_STATIC_N]  # everything but the drive (for the jack's lock)
     if f[P.X_DEP] != 0:
-        force += _external_force(f, s, x, t)
+        fe = _external_force(f, s, x, t)
+        force += fe
+        external += fe
     n_f = int(f[P.FEXT_LEN])
     if n_f > 0:
-        force += fext[int(f[P.FEXT_OFF]) + k] if k < n_f else 0.0
+        fe = fext[int(f[P.FEXT_OFF]) + k] if k < n_f else 0.0
+        force += fe
+        external += fe
+    _lock(f, s, external)
     sig[SIG.TIME_S] = t
     sig[SIG.DESIRED_BITS] = desired
     sig[SIG.POSITION_BITS] = meas
@@ -428,6 +468,8 @@ def init_rows(F, S_):
         s[:] = 0.0
         s[S.X] = f[P.START_BITS] / f[P.BITS_PER_M]
         s[S.MASS], s[S.DAMPING] = f[P.MASS0_KG], f[P.DAMP0_N_S_PER_M]
+        s[S.BAND_UP_N], s[S.BAND_DOWN_N] = f[P.ST_UP_N], f[P.ST_DOWN_N]
+        s[S.KIN_UP_N], s[S.KIN_DOWN_N] = f[P.ST_CUP_N], f[P.ST_CDOWN_N]
         s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0

@@ -102,8 +102,18 @@ PARAMS = _cols(
     ("wind_m_s", "m/s", "mean wind"),
     ("gust_m_s", "m/s", "gust amplitude"),
     ("gust_period_s", "s", "gust period"),
-    ("wind_coef", "kg/m", "c_d A_F rho"),
     ("onset_s", "s", "load and wind act from here on"),
+    # Lagrange plant, wind model and the screw jack's lock (plant/lagrange.py, friction.py)
+    ("arm_mode", "code", "moment arm: 0 Lagrange dtheta1/dx, 1 thesis eq. 3.18 as printed"),
+    ("i_sum_kg_m2", "kg m^2", "Ma Ra^2 + Mm L1^2 (Lagrange mass)"),
+    ("ma_ra_kg_m", "kg m", "Ma Ra"),
+    ("mm_l1_kg_m", "kg m", "Mm L1"),
+    ("mm_kg", "kg", "Mm"),
+    ("wind_mode", "code", "0 physical 1/2 rho V^2 c_d A torque, 1 the thesis's 600 N (V/15)^2"),
+    ("wind_q", "N s^2/m^2", "1/2 rho c_d A (physical) or the thesis's F / V^2"),
+    ("wind_lever_m", "m", "centre of pressure from the elevation axis"),
+    ("self_locking", "bool", "screw jack holds a static external force up to holding_n"),
+    ("holding_n", "N", "holding force of the self-locking jack"),
     ("fext_len", "1", "periods of the external force series (0: none)"),
     ("fext_off", "1", "its offset in the force buffer"),
     # pose (linkage)
@@ -140,6 +150,7 @@ STATE = _cols(
     ("qd", "m/s", "its rate"),
     ("mass", "kg", "body mass now"),
     ("damping", "N s/m", "body damping now"),
+    ("dmass", "kg/m", "dM/dx now (Lagrange: the force -1/2 M' v^2)"),
     ("acc", "BITS", "accumulated error"),
     ("xd", "BITS/s", "previous error / T (PID)"),
     ("deriv", "BITS/s", "differentiated error after the low-pass"),
@@ -163,6 +174,9 @@ STATE = _cols(
     ("pose_load_cos", "1", "cos(elevation)"),
     ("pose_load_den", "m", "L1 sin(theta1 - thetaA)"),
     ("pose_wind_cos", "1", "the wind's share on the actuator"),
+    # this period's stiction band (the jack's lock widens it to hold the external force)
+    ("band_up_n", "N", ""), ("band_down_n", "N", ""), ("kin_up_n", "N", ""),
+    ("kin_down_n", "N", ""),
     # metric accumulators (sim.result.step_metrics on line)
     ("m_rel_max", "1", ""), ("m_i_lo", "1", ""), ("m_i_hi", "1", ""), ("m_rel0", "1", ""),
     ("m_last_out", "1", ""), ("m_out_last", "1", ""), ("m_y_min", "BITS", ""),

@@ -23,7 +23,8 @@ from ..control.trajectory import TRAJECTORY_CODES, thesis_stop_bits
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
-from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition
+from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition, pose
+from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..plant.params import AxisParams
 from ..profile import Profile, load_profile
 from . import kernel as K
@@ -104,7 +105,17 @@ class Context:
             "two": 2.0,
         }
         d = profile.disturbance
-        self.wind_coef = d.wind_drag_coefficient * d.wind_area_m2 * d.air_density_kg_m3
+        self.wind = {
+            "wind_mode": 0.0 if d.wind_model == "physical" else 1.0,
+            "wind_q": half_rho_cd_area(profile) if d.wind_model == "physical"
+            else THESIS_COEFF_N_S2_M2,
+            "wind_lever_m": d.wind_lever_m,
+        }  # fmt: skip
+        self.x_dz = profile.dynamics.deadzone_position_bits / self.p.bits_per_m
+        self.th1_dz, self.tha_dz = pose(
+            self.x_dz, *(self.pose[k] for k in ("chassis_m", "r2_m2", "crank_m", "crank2_m2",
+                                                 "sqrt_r2_m", "atan_c", "c1_m", "c2_m", "two"))
+        )  # fmt: skip
         self.levers = {"reflector": d.reflector_load_lever_m, "feedhorn": d.feedhorn_load_lever_m}
         self.T = profile.controller.period_s
         self.scale = profile.controller.fixed_point_scale
@@ -300,7 +311,9 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "xm0_m": p.lumped_mass_stroke_m,
         "g_const_n": -p.mass_kg * p.gravity_corr_m_s2,
         "gust_period_s": gust_period_s,
-        "wind_coef": ctx.wind_coef,
+        **ctx.wind,
+        "arm_mode": float(_arm(ctx, fx) == "thesis-eq-3.18"),
+        "holding_n": ctx.profile.dynamics.holding_force_n,
         "band_pct": 2.0,
         "rise_lo": 0.1,
         "rise_hi": 0.9,
@@ -342,9 +355,24 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
     coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)
     viscous = prm["viscous_n_s_per_m"] if fx.friction else np.zeros(n)
+    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
+    g = ctx.linkage.geometry
+    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
+    kk = 1.0 / (a1 * p.crank_m**2)
+    k3 = G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra
     if fx.deadzone:
-        up = prm["deadzone_up_bits"] * f_bit
-        down = prm["deadzone_down_bits"] * f_bit
+        # the dead zone was measured at a position: friction = dead zone minus the gravity
+        # there (in this gravity mode), so gravity is not counted twice (SPEC 5)
+        g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3)
+        up = prm["deadzone_up_bits"] * f_bit + g_dz
+        down = prm["deadzone_down_bits"] * f_bit + g_dz
+        bad = ~((up > 0) & (down < 0))
+        if bad.any():
+            raise ConfigError(
+                f"the dead zone ({fx.correction:g} x the force per bit) measured at "
+                f"{ctx.profile.dynamics.deadzone_position_bits:g} BITS does not straddle the "
+                f"gravity there in gravity mode {fx.gravity!r}: the friction would be negative"
+            )
         cup = np.where(up >= coulomb, up, coulomb)
         cdown = np.where(-down >= coulomb, -down, coulomb)
         sticky = (up > 0) | (down < 0) | (cup > 0) | (cdown != 0)
@@ -358,10 +386,11 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         ("st_visc_n_s_per_m", viscous),
         ("st_cdown_n", cdown),
         ("sticky", sticky),
+        # the screw jack's lock is its friction: only where friction is modelled
+        ("self_locking", sticky & (not _back_drivable(ctx, fx))),
     ):
         _set(F, name, v)  # fmt: skip
     # antenna (Mm, Ra, Ma): nonlinear mass, gravity lever, linearised K1..K3, feedhorn
-    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
     ra2 = _py_square(ra)
     wn = p.feedhorn_wn_rad_s
     ba_rest = 2.0 * p.feedhorn_zeta * wn * ma
@@ -369,10 +398,11 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     _set(F, "ba_rest", ba_rest)
     _set(F, "ba_motion", 2.0 * p.feedhorn_zeta_motion * wn * ma)
     _set(F, "grav_lever", mm * p.crank_m - ma * ra)
-    g = ctx.linkage.geometry
-    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
-    kk = 1.0 / (a1 * p.crank_m**2)
-    _set(F, "k3_n_per_m", G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra)
+    _set(F, "k3_n_per_m", k3)
+    _set(F, "i_sum_kg_m2", ma * ra2 + mm * p.crank_m**2)
+    _set(F, "ma_ra_kg_m", ma * ra)
+    _set(F, "mm_l1_kg_m", mm * p.crank_m)
+    _set(F, "mm_kg", mm)
     if plant == "linearized":
         _set(F, "mass0_kg", jeq + kk * ma * ra2)
         _set(F, "damp0_n_s_per_m", beq + kk * ba_rest)
@@ -380,6 +410,32 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         _set(F, "mass0_kg", jeq)
         _set(F, "damp0_n_s_per_m", beq)
     _set(F, "ka_n_per_m", ma * wn**2)
+
+
+def _arm(ctx: Context, fx) -> str:
+    return ctx.profile.dynamics.moment_arm if fx.moment_arm is None else fx.moment_arm
+
+
+def _back_drivable(ctx: Context, fx) -> bool:
+    return ctx.profile.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
+
+
+def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3):
+    """Gravity on the actuator at the dead zone's position in the gravity mode of ``fx`` (the
+    kernel's expressions: plant.body.lagrange_gravity / linkage_gravity, or -K3 (x - x_m0))."""
+    p = ctx.p
+    if fx.gravity == "off":
+        return 0.0
+    if fx.gravity == "constant":
+        return -p.mass_kg * p.gravity_corr_m_s2
+    if plant == "linearized":
+        return -k3 * (ctx.x_dz - p.lumped_mass_stroke_m)
+    th1, tha, crank, ref = ctx.th1_dz, ctx.tha_dz, p.crank_m, ctx.pose["crank_ref"]
+    if _arm(ctx, fx) == "lagrange":
+        s_b, c_1, den = math.sin(th1 - ref), math.cos(th1), crank * math.sin(th1 - tha)
+        return G_M_S2 * ((ma * ra) * s_b + (mm * crank) * c_1) / den
+    c_ab = math.cos(tha + (th1 - ref))
+    return -(mm * crank - ma * ra) * G_M_S2 * math.sin(th1 - ref) / (crank * c_ab)
 
 
 def pack_scenarios(
