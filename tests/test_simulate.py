@@ -142,21 +142,31 @@ def test_disturbances_are_rejected(sim, dist):
 
 
 def test_stiction_holds_against_normal_wind_but_strong_wind_pushes_the_antenna(sim):
-    # 7 m/s: 115 N x cos(theta') < the 244 N / 122 N breakaway -> held; 15 m/s: 529 N is not.
-    def peak_error(v):
-        r = sim.run(
-            Scenario(2000, 2000, PI_24_5, None, disturbances=Disturbances(wind_m_s=v), duration_s=5)
-        )
+    # Re-derived for issue 13: the wind is 1/2 rho V^2 c_d A (was without the 1/2) as a torque
+    # about the elevation axis (lever 0.14 m) through dtheta1/dx: at 2000 BITS (36 deg) 45.5 N
+    # at 7 m/s, 209 N at 15 m/s, 581 N at 25 m/s; and the jack is self-locking by default.
+    # Back-drivable: 7 and 15 m/s stay inside the 244 N / -122 N breakaway (held), 25 m/s
+    # pushes; the self-locking jack holds even 25 m/s (581 N < its 5560 N holding force).
+    def peak_error(v, back_drivable=True):
+        fx = HardwareEffects(back_drivable=back_drivable)
+        d = Disturbances(wind_m_s=v)
+        r = sim.run(Scenario(2000, 2000, PI_24_5, None, effects=fx, disturbances=d, duration_s=5))
         return np.max(np.abs(r.error_bits))
 
-    assert peak_error(15.0) > 2 and peak_error(7.0) == peak_error(0.0) == 0
+    assert peak_error(25.0) > 2 and peak_error(15.0) == peak_error(7.0) == peak_error(0.0) == 0
+    assert peak_error(25.0, back_drivable=False) == 0
 
 
 def test_external_force_series_disturbs_and_recovers(sim):
+    # issue 13: the 600 N pulse is far below the self-locking jack's holding force (held, no
+    # error); the back-drivable jack is pushed and recovers
     d = Disturbances(force_time_s=(1.0, 1.01, 2.0, 2.01), force_n=(0.0, 600.0, 600.0, 0.0))
-    r = sim.run(Scenario(3000, 3000, PI_24_5, None, disturbances=d, duration_s=10))
+    free = HardwareEffects(back_drivable=True)
+    r = sim.run(Scenario(3000, 3000, PI_24_5, None, effects=free, disturbances=d, duration_s=10))
     assert np.max(np.abs(r.error_bits)) > 2
     assert abs(r.metrics.steady_state_error_bits) <= 3
+    held = sim.run(Scenario(3000, 3000, PI_24_5, None, disturbances=d, duration_s=10))
+    assert np.max(np.abs(held.error_bits)) == 0
 
 
 @pytest.mark.parametrize("plant", ["actuator", "linearized", "nonlinear", "flexible"])
@@ -286,9 +296,12 @@ def test_closed_loop_command_and_stop(sim):
 
 
 def test_disturbance_onset_delays_the_load_and_wind(sim):
+    # issue 13: physical wind (1/2 rho V^2 c_d A torque, 125 N at 50 deg and 15 m/s) is inside
+    # the 366 N breakaway; 30 m/s (500 N) on the back-drivable jack moves it once it acts
     hold = round(sim.linkage.bits_from_elevation(50.0))
-    d = Disturbances(wind_m_s=15.0, onset_s=2.0)
-    r = sim.run(Scenario(hold, hold, PI_24_5, disturbances=d, effects=CORR, duration_s=6))
+    d = Disturbances(wind_m_s=30.0, onset_s=2.0)
+    fx = CORR.replace(back_drivable=True)
+    r = sim.run(Scenario(hold, hold, PI_24_5, disturbances=d, effects=fx, duration_s=6))
     before = r.time_s < 2.0
     assert np.all(r.error_bits[before] == 0)
     assert np.max(np.abs(r.error_bits[~before])) >= 2

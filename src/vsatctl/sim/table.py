@@ -24,8 +24,8 @@ from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
 from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition, pose
-from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..plant.params import AxisParams
+from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..profile import Profile, load_profile
 from . import kernel as K
 from .scenario import Scenario
