@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from ..sim import Simulator
+from ..sim.defaults import with_loop_defaults
 from ..sim.options import load_scenario_file, scenario_from_options
 from . import loop_options as lo
 from .common import (
@@ -51,11 +52,20 @@ def simulate(
     to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
     loop: lo.LoopOptions = None,
     ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
+    untuned: Annotated[
+        bool,
+        Opt("--untuned", help="None of the profile's [loop]: PI thesis gains, no trajectory, "
+            "correction 1.0, gravity off."),
+    ] = False,
     load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
     load_at: Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")] = None,
     wind: Annotated[F, Opt("--wind", help="Wind speed [m/s].")] = None,
     gust: Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")] = None,
-    duration: Annotated[F, Opt("--duration", help="Simulated time [s] (default 15).")] = None,
+    duration: Annotated[
+        F,
+        Opt("--duration", help="Simulated time [s] (default: the planned move + a settle "
+            "window, extended until settled, at most 120 s)."),
+    ] = None,
     band_pct: lo.BandPct = 2.0,
     scenario: Annotated[
         Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
@@ -84,9 +94,16 @@ def simulate(
         opts["ideal"] = True
     if scenario is not None:
         title, scenarios = load_scenario_file(scenario, sim.linkage, overrides=opts)
+        results = [sim.run(sc, band_pct=band_pct) for sc in scenarios]
     else:
-        title, scenarios = "", [scenario_from_options(opts, sim.linkage)]
-    results = [sim.run(sc, band_pct=band_pct) for sc in scenarios]
+        auto = duration is None
+        opts = with_loop_defaults(prof, {**opts, "untuned": untuned})
+        if auto:
+            opts["duration"] = 1.0  # replaced by the planned move + settle window below
+        sc = scenario_from_options(opts, sim.linkage)
+        title, scenarios = "", [sc]
+        res = sim.run_until_settled(sc, band_pct=band_pct) if auto else sim.run(sc, band_pct=band_pct)
+        results = [res]
     if csv is not None:
         check_out_path(csv, "--csv")
         if len(results) == 1:

@@ -230,6 +230,21 @@ class Simulator:
         return SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
 
 
+    def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
+        """Run for the planned move plus the settle window, extended (doubling) until the
+        run ends settled (in its band for the last SETTLED_HOLD_S) or MAX_AUTO_DURATION_S
+        is reached; an unsettled result says so (``settled`` false)."""
+        from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
+
+        d = auto_duration_s(scenario)
+        while True:
+            res = self.run(scenario.replace(duration_s=d), **kw)
+            st = res.metrics.settling_time_s
+            if (st == st and d - st >= SETTLED_HOLD_S) or d >= MAX_AUTO_DURATION_S:
+                return res
+            d = min(2.0 * d, MAX_AUTO_DURATION_S)
+
+
 def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:
     """Simulate one move (see :class:`Simulator`)."""
     return Simulator(profile).run(scenario, **kw)

@@ -32,6 +32,9 @@ from .scenario import Scenario
 from .schema import NP, NS, PLANT_CODES, P
 
 SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
+#: the most controller periods one run may have (its series: 12 signals x 8 bytes each, so
+#: at most ~100 MB); a longer duration at the profile's period is refused, not allocated
+MAX_SAMPLES = 1_000_000
 
 #: Plant parameters that may differ per scenario: name -> (profile section, field).
 PARAM_FIELDS: dict[str, tuple[str, str]] = {
@@ -241,7 +244,14 @@ def pack_columns(
     T = ctx.T
     _set(F, "start_bits", start)
     _set(F, "target_bits", target)
-    _set(F, "n_steps", [int(round(d / T)) + 1 for d in dur.tolist()])
+    n_steps = [int(round(d / T)) + 1 for d in dur.tolist()]
+    if max(n_steps, default=0) > MAX_SAMPLES:
+        d = float(dur[int(np.argmax(n_steps))])
+        raise ConfigError(
+            f"duration_s {d:g} s at the controller period {T:g} s is {max(n_steps)} samples; "
+            f"at most {MAX_SAMPLES} (duration_s <= {(MAX_SAMPLES - 1) * T:g} s at this period)"
+        )
+    _set(F, "n_steps", n_steps)
     if base.trajectory is not None:
         _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target))
     _set(F, "load_kg", load)
@@ -496,6 +506,7 @@ def pack_scenarios(
 
 
 __all__ = [
+    "MAX_SAMPLES",
     "PARAM_FIELDS",
     "SUBSTEP_S",
     "BatchTable",
