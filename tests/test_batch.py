@@ -21,6 +21,7 @@ from vsatctl.sim.batch import (
     simulate_batch,
     warm_up,
 )
+from vsatctl.sim.schema import NM
 
 TOL_BITS = 0.01  # issue 8: <= 0.01 BITS on the same scenario
 PLANTS = ("actuator", "linearized", "nonlinear", "flexible")
@@ -263,7 +264,7 @@ def test_pack_columns_equals_packing_scenario_by_scenario():
     np.testing.assert_array_equal(table.F, ref.F)
     np.testing.assert_array_equal(table.S, ref.S)
     out, ser = run_table(table)
-    assert ser is None and out.shape == (3, 11)
+    assert ser is None and out.shape == (3, NM)  # issue 13 added 9 metrics (schema.METRICS)
 
 
 def test_external_force_series_is_a_row_input_equal_to_the_oracle(sim):

@@ -159,7 +159,8 @@ def test_scenario_file_runs_onto_one_figure(capsys, tmp_path):
         (["--controller", "mpc"], "controller must be one of"),
         (["--plant", "rigid"], "plant must be one of"),
         (["--lead", "300,20"], "lead must be 3"),
-        (["--vmax", "100"], "need --trajectory trapezoid"),
+        # the profile's loop has a trapezoid (issue 13): without one --vmax is refused
+        (["--trajectory", "none", "--vmax", "100"], "need --trajectory trapezoid"),
         (["--trajectory", "trapezoid", "--vmax", "0"], "vmax_bits_s must be within"),
         (["--ideal", "--deadzone"], "--ideal"),
         (["--from", "1000", "--from-deg", "20"], "not both"),

@@ -88,7 +88,7 @@ def test_worst_cases_reproduce_with_the_reference_engine(small):
         m = Simulator(prof).run(sc, band_pct=2.0).metrics.to_dict()
         got = small.worst[k]["metrics"]
         for key, v in m.items():
-            if key == "settling_band_pct":
+            if key in ("settling_band_pct", "settling_band_deg"):
                 continue
             assert (math.isnan(v) and math.isnan(got[key])) or got[key] == pytest.approx(v), key
 

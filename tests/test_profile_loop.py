@@ -31,7 +31,8 @@ def test_loop_field_names_are_those_of_the_specs():
     names = set()
     for cls in (ControllerSpec, TrajectorySpec, HardwareEffects, Scenario):
         names |= {f.name for f in dataclasses.fields(cls)}
-    assert set(Loop.model_fields) <= names  # "controller" and "trajectory" are Scenario's
+    # "controller" and "trajectory" are Scenario's; band_deg is the metrics' absolute band
+    assert set(Loop.model_fields) - {"band_deg"} <= names
 
 
 def test_builtin_dynamics_and_wind_fields(profile):

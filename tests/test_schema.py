@@ -29,7 +29,8 @@ def test_the_indices_are_generated_from_the_tables():
     names = [c.name for c in PARAMS]
     assert len(set(names)) == len(names)
     assert METRIC_NAMES == tuple(
-        f for f in StepMetrics.__dataclass_fields__ if f != "settling_band_pct"
+        f for f in StepMetrics.__dataclass_fields__
+        if f not in ("settling_band_pct", "settling_band_deg")
     )
 
 

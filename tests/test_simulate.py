@@ -1,5 +1,7 @@
 """Closed-loop simulator: ideal runs against python-control, SPEC 10 behaviours, each effect."""
 
+import math
+
 import control
 import numpy as np
 import pytest
@@ -100,8 +102,11 @@ def test_pi_1_45_2_reaches_zero_error_late_and_the_stall_stop_leaves_it_short(si
 
 def test_deadzone_leaves_a_p_controller_with_an_error_that_pi_removes(sim):
     # P control: the actuator stalls once Kp |e| falls inside the +30/-15 breakaway band.
+    # issue 13: a stalled run is not settled (outside its 4-BIT band): it reports its
+    # final_error_bits, and no steady-state error
     p = sim.run(Scenario(1000, 1200, ControllerSpec("p", kp=1.0), duration_s=10)).metrics
-    assert 5 <= abs(p.steady_state_error_bits) <= 30
+    assert 5 <= abs(p.final_error_bits) <= 30
+    assert not p.settled and math.isnan(p.steady_state_error_bits)
     ideal_p = sim.run(
         Scenario(
             1000, 1200, ControllerSpec("p", kp=1.0), effects=HardwareEffects.ideal(), duration_s=10
@@ -164,7 +169,7 @@ def test_external_force_series_disturbs_and_recovers(sim):
     free = HardwareEffects(back_drivable=True)
     r = sim.run(Scenario(3000, 3000, PI_24_5, None, effects=free, disturbances=d, duration_s=10))
     assert np.max(np.abs(r.error_bits)) > 2
-    assert abs(r.metrics.steady_state_error_bits) <= 3
+    assert abs(r.metrics.final_error_bits) <= 3  # 1 BIT off: outside the 0.5-BIT hold band
     held = sim.run(Scenario(3000, 3000, PI_24_5, None, disturbances=d, duration_s=10))
     assert np.max(np.abs(held.error_bits)) == 0
 

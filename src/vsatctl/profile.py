@@ -189,6 +189,8 @@ class Loop(_Section):
     end_stops: bool = True
     correction: float = Field(default=1.5, allow_inf_nan=False)
     stall_stop_s: float | None = Field(default=None, allow_inf_nan=False)
+    #: the absolute settling band of every command's metrics (settling_abs_s) [deg]
+    band_deg: float = Field(default=0.1, gt=0, le=10, allow_inf_nan=False)
 
     @model_validator(mode="after")
     def _specs(self) -> Loop:

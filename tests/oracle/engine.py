@@ -320,7 +320,9 @@ class Simulator:
         """A :class:`ClosedLoop` to advance by hand (real time, interactive use)."""
         return ClosedLoop(self, scenario)
 
-    def run(self, scenario: Scenario, *, band_pct: float = 2.0) -> SimResult:
+    def run(
+        self, scenario: Scenario, *, band_pct: float = 2.0, band_deg: float | None = None
+    ) -> SimResult:
         """Simulate ``scenario`` for its duration and compute the step metrics."""
         loop = ClosedLoop(self, scenario)
         n = int(round(scenario.duration_s / loop.T)) + 1
@@ -342,6 +344,17 @@ class Simulator:
             )
         lk = self.linkage
         el = lk.elevation_deg(np.clip(out[9], *lk.mechanical_stroke_range_m), limits="mechanical")
+        # the metrics' geometry at the target and the planned move (parameters of the run)
+        from vsatctl.sim.table import context_for, metric_geometry, planned_move_s
+
+        geo = {
+            k: float(v[0])
+            for k, v in metric_geometry(context_for(self.profile), [scenario.target_bits]).items()
+        }
+        plan_end = float(
+            planned_move_s(scenario.trajectory, scenario.start_bits, scenario.target_bits)
+        )
+        band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         metrics = step_metrics(
             out[0],
             out[2],
@@ -354,6 +367,13 @@ class Simulator:
             dt_s=loop.T,
             band_pct=band_pct,
             stalled_at_s=loop.stalled_at_s,
+            velocity_bits_s=out[7],
+            stroke_m=out[9],
+            stroke_limits=(loop.p.stroke_min_m, loop.p.stroke_max_m),
+            saturation=scenario.effects.saturation,
+            band_deg=band_deg,
+            plan_end_s=plan_end,
+            **geo,
         )
         return SimResult(
             scenario=scenario,

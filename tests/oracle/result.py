@@ -42,6 +42,16 @@ class StepMetrics:
     residual_deflection_mm: float
     settling_band_pct: float
     stalled_at_s: float
+    settled: bool = True
+    final_error_bits: float = math.nan
+    final_error_deg: float = math.nan
+    overshoot_deg: float = math.nan
+    settling_abs_s: float = math.nan
+    peak_speed_bits_s: float = math.nan
+    end_stop_s: float = 0.0
+    feedhorn_residual_mm: float = math.nan
+    feedhorn_residual_deg: float = math.nan
+    settling_band_deg: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -62,6 +72,15 @@ def step_metrics(
     rise_limits=(0.1, 0.9),
     stalled_at_s: float = math.nan,
     residual_window_s: float = 2.0,
+    velocity_bits_s=None,
+    stroke_m=None,
+    stroke_limits=(0.0, math.inf),
+    saturation: bool = True,
+    band_deg: float = 0.1,
+    deg_per_bit: float = math.nan,
+    fh_deg_per_mm: float = math.nan,
+    fh_mm_per_mm: float = math.nan,
+    plan_end_s: float = 0.0,
 ) -> StepMetrics:
     """Overshoot, 10-90 % rise, settling within ``band_pct`` of the move, steady-state error,
     peak inputs, time in saturation, and the residual oscillation: the peak-to-peak position
@@ -81,12 +100,13 @@ def step_metrics(
         sgn = 1.0 if move > 0 else -1.0
         rel = (y - start) * sgn / abs(move)  # 0 at start, 1 at target
         over = max(0.0, float(np.max(rel)) - 1.0) * 100.0
+        over_deg = max(0.0, float(np.max(rel)) - 1.0) * abs(move) * deg_per_bit
         lo, hi = rise_limits
         i_lo, i_hi = np.argmax(rel >= lo), np.argmax(rel >= hi)
         rise = float(t[i_hi] - t[i_lo]) if rel[i_hi] >= hi and rel[i_lo] >= lo else nan
         band = max(band_pct / 100.0 * abs(move), 0.5)
     else:
-        over, rise, band = nan, nan, 0.5
+        over, rise, band, over_deg = nan, nan, 0.5, nan
     outside = np.abs(y - target) > band
     if outside[-1]:
         settle = nan
@@ -95,6 +115,19 @@ def step_metrics(
     else:
         last = int(np.flatnonzero(outside)[-1])
         settle = float(t[last + 1])
+    band_abs = band_deg / deg_per_bit
+    out_abs = np.abs(y - target) > band_abs
+    if out_abs[-1]:
+        settle_abs = nan
+    elif not out_abs.any():
+        settle_abs = 0.0
+    else:
+        settle_abs = float((int(np.flatnonzero(out_abs)[-1]) + 1) * dt_s)
+    settled = not outside[-1]
+    xs = np.asarray(stroke_m)
+    at_stop = (xs <= stroke_limits[0]) | (xs >= stroke_limits[1])
+    window = (t >= plan_end_s) & (t <= plan_end_s + residual_window_s)
+    fh = float(np.max(np.abs(np.asarray(deflection_mm)[window]))) if window.any() else 0.0
     # residual oscillation: peak-to-peak over the final window (hunting, limit cycles, ringing)
     i0 = int(np.searchsorted(t, t[-1] - residual_window_s))
     resid = float(np.ptp(y[i0:]))
@@ -104,15 +137,25 @@ def step_metrics(
         overshoot_pct=over,
         rise_time_s=rise,
         settling_time_s=settle,
-        steady_state_error_bits=float(target - final),
+        steady_state_error_bits=float(target - final) if settled else nan,
         final_bits=final,
         peak_u_bits=float(np.max(np.abs(u_calc))),
         peak_u_applied_bits=float(np.max(np.abs(u_applied))),
-        saturated_s=float(np.count_nonzero(np.abs(u_calc) > u_max) * dt_s),
+        saturated_s=float(np.count_nonzero(np.abs(u_calc) > u_max) * dt_s) if saturation else 0.0,
         residual_oscillation_bits=resid,
         residual_deflection_mm=resid_def,
         settling_band_pct=band_pct,
         stalled_at_s=stalled_at_s,
+        settled=bool(settled),
+        final_error_bits=float(target - final),
+        final_error_deg=float((target - final) * deg_per_bit),
+        overshoot_deg=over_deg,
+        settling_abs_s=settle_abs,
+        peak_speed_bits_s=float(max(0.0, np.max(np.abs(velocity_bits_s)))),
+        end_stop_s=float(np.count_nonzero(at_stop) * dt_s),
+        feedhorn_residual_mm=fh * fh_mm_per_mm,
+        feedhorn_residual_deg=fh * fh_deg_per_mm,
+        settling_band_deg=band_deg,
     )
 
 

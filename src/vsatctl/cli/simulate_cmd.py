@@ -54,8 +54,11 @@ def simulate(
     ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
     untuned: Annotated[
         bool,
-        Opt("--untuned", help="None of the profile's [loop]: PI thesis gains, no trajectory, "
-            "correction 1.0, gravity off."),
+        Opt(
+            "--untuned",
+            help="None of the profile's [loop]: PI thesis gains, no trajectory, "
+            "correction 1.0, gravity off.",
+        ),
     ] = False,
     load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
     load_at: Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")] = None,
@@ -63,8 +66,11 @@ def simulate(
     gust: Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")] = None,
     duration: Annotated[
         F,
-        Opt("--duration", help="Simulated time [s] (default: the planned move + a settle "
-            "window, extended until settled, at most 120 s)."),
+        Opt(
+            "--duration",
+            help="Simulated time [s] (default: the planned move + a settle "
+            "window, extended until settled, at most 120 s).",
+        ),
     ] = None,
     band_pct: lo.BandPct = 2.0,
     scenario: Annotated[
@@ -102,7 +108,9 @@ def simulate(
             opts["duration"] = 1.0  # replaced by the planned move + settle window below
         sc = scenario_from_options(opts, sim.linkage)
         title, scenarios = "", [sc]
-        res = sim.run_until_settled(sc, band_pct=band_pct) if auto else sim.run(sc, band_pct=band_pct)
+        res = (
+            sim.run_until_settled(sc, band_pct=band_pct) if auto else sim.run(sc, band_pct=band_pct)
+        )
         results = [res]
     if csv is not None:
         check_out_path(csv, "--csv")

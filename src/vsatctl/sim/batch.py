@@ -25,7 +25,7 @@ from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
 from ..profile import Profile
 from . import kernel as K
-from .result import SimResult, StepMetrics, check_metric_options
+from .result import DEFAULT_BAND_DEG, SimResult, StepMetrics, check_metric_options
 from .scenario import Scenario
 from .schema import METRIC_NAMES, NM, NSIG, SIGNAL_NAMES, P
 from .table import (
@@ -73,11 +73,14 @@ def set_metric_options(
     band_pct: float = 2.0,
     rise_limits: tuple[float, float] = (0.1, 0.9),
     residual_window_s: float = 2.0,
+    band_deg: float = DEFAULT_BAND_DEG,
 ) -> None:
-    """Write the metric settings (validated) into every row of ``table``."""
-    check_metric_options(band_pct, rise_limits, residual_window_s)
+    """Write the metric settings (validated) into every row of ``table``; ``band_deg`` is
+    the absolute settling band, in BITS at each row's target."""
+    check_metric_options(band_pct, rise_limits, residual_window_s, band_deg)
     F = table.F
     F[:, P.BAND_PCT] = float(band_pct)
+    F[:, P.BAND_ABS_BITS] = float(band_deg) / F[:, P.DEG_PER_BIT]
     F[:, P.RISE_LO], F[:, P.RISE_HI] = (float(v) for v in rise_limits)
     F[:, P.RESIDUAL_WINDOW_S] = float(residual_window_s)
 
@@ -88,6 +91,7 @@ def run_table(
     band_pct: float = 2.0,
     rise_limits: tuple[float, float] = (0.1, 0.9),
     residual_window_s: float = 2.0,
+    band_deg: float = DEFAULT_BAND_DEG,
     series: bool = False,
     workers: int | None = None,
     chunk_size: int = DEFAULT_CHUNK,
@@ -99,7 +103,7 @@ def run_table(
     columns schema.SIGNAL_NAMES, NaN after each run's end).  ``shortcut`` False disables the
     exact fixed-point exit (for tests and benchmarks: the results are the same)."""
     warm_up()
-    set_metric_options(table, band_pct, rise_limits, residual_window_s)
+    set_metric_options(table, band_pct, rise_limits, residual_window_s, band_deg)
     n = len(table)
     out = np.full((n, NM), np.nan)
     n_max = int(table.n_steps.max()) if n else 0
@@ -150,7 +154,7 @@ class BatchResult:
     def step_metrics(self, i: int) -> StepMetrics:
         """The metrics of scenario ``i`` as ``Simulator.run`` reports them."""
         m = {k: float(v[i]) for k, v in self.metrics.items()}
-        return StepMetrics(settling_band_pct=self.band_pct, **m)
+        return StepMetrics.from_kernel(m, self.band_pct, DEFAULT_BAND_DEG)
 
     def time_s(self, i: int) -> np.ndarray:
         return np.arange(int(self.n_steps[i])) * self.period_s

@@ -15,7 +15,6 @@ Rules, so that an override means what it says:
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from typing import Any
 
@@ -70,17 +69,10 @@ SETTLED_HOLD_S = 2.0
 
 
 def planned_move_s(scenario: Scenario) -> float:
-    """Duration of the trajectory's planned move [s] (0 without a trajectory: the step is
-    commanded at once): trapezoid D/V + V/2A + V/2D, or the triangle when V is not reached."""
-    tr = scenario.trajectory
-    dist = abs(scenario.target_bits - scenario.start_bits)
-    if tr is None or dist == 0:
-        return 0.0
-    v, a, d = tr.vmax_bits_s, tr.accel_bits_s2, tr.decel
-    if dist >= v * v / (2 * a) + v * v / (2 * d):
-        return dist / v + v / (2 * a) + v / (2 * d)
-    vp = math.sqrt(2 * dist * a * d / (a + d))
-    return vp / a + vp / d
+    """Duration of the trajectory's planned move [s] (0 without a trajectory)."""
+    from .table import planned_move_s as rows
+
+    return float(rows(scenario.trajectory, scenario.start_bits, scenario.target_bits))
 
 
 def auto_duration_s(scenario: Scenario) -> float:

@@ -214,21 +214,24 @@ class Simulator:
         band_pct: float = 2.0,
         rise_limits: tuple[float, float] = (0.1, 0.9),
         residual_window_s: float = 2.0,
+        band_deg: float | None = None,
     ) -> SimResult:
-        """Simulate ``scenario`` for its duration and compute the step metrics."""
+        """Simulate ``scenario`` for its duration and compute the step metrics; ``band_deg``
+        the absolute settling band (None: the profile's ``[loop].band_deg``)."""
+        band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         table = pack_scenarios([scenario], self.profile)
         out, ser = run_table(
             table,
             band_pct=band_pct,
             rise_limits=rise_limits,
             residual_window_s=residual_window_s,
+            band_deg=band_deg,
             series=True,
             workers=1,
         )
         m = {name: float(out[0, j]) for j, name in enumerate(METRIC_NAMES)}
-        metrics = StepMetrics(settling_band_pct=band_pct, **m)
+        metrics = StepMetrics.from_kernel(m, band_pct, band_deg)
         return SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
-
 
     def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
         """Run for the planned move plus the settle window, extended (doubling) until the

@@ -380,6 +380,8 @@ def metric_reset(s):
     s[S.M_Y_MIN] = math.inf
     s[S.M_Y_MAX] = -math.inf
     s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
+    s[S.M_LAST_OUT_ABS] = -1.0
+    s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
 
 
 @njit(inline="always")
@@ -416,10 +418,21 @@ def metric_update(f, s, k, sig):
         s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
         s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
         s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
+    if out_abs:
+        s[S.M_LAST_OUT_ABS] = k
+    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
+    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
+    xs = sig[SIG.STROKE_M]
+    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
+        s[S.M_N_STOP] += 1.0
+    pe = f[P.PLAN_END_S]
+    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
+        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
     au = abs(sig[SIG.U_CALCULATED_BITS])
     s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
-    if au > f[P.U_MAX_BITS]:
-        s[S.M_N_SAT] += 1.0
+    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
+        s[S.M_N_SAT] += 1.0  # only applied saturation
     s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
     s[S.M_Y] = y
 
@@ -430,9 +443,11 @@ def metric_finish(f, s, o):
     start, target = f[P.START_BITS], f[P.TARGET_BITS]
     tc = f[P.PERIOD_S]
     move = target - start
+    dpb = f[P.DEG_PER_BIT]
     if move != 0:
         i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
         o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
+        o[M.OVERSHOOT_DEG] = max(0.0, s[S.M_REL_MAX] - 1.0) * abs(move) * dpb
         jl = i_lo if i_lo >= 0 else 0
         jh = i_hi if i_hi >= 0 else 0
         ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
@@ -440,6 +455,7 @@ def metric_finish(f, s, o):
         o[M.RISE_TIME_S] = jh * tc - jl * tc if (ok_hi and ok_lo) else math.nan
     else:
         o[M.OVERSHOOT_PCT] = math.nan
+        o[M.OVERSHOOT_DEG] = math.nan
         o[M.RISE_TIME_S] = math.nan
     last_out = int(s[S.M_LAST_OUT])
     if s[S.M_OUT_LAST] != 0:
@@ -448,8 +464,23 @@ def metric_finish(f, s, o):
         o[M.SETTLING_TIME_S] = 0.0
     else:
         o[M.SETTLING_TIME_S] = (last_out + 1) * tc
+    last_abs = int(s[S.M_LAST_OUT_ABS])
+    if s[S.M_OUT_LAST_ABS] != 0:
+        o[M.SETTLING_ABS_S] = math.nan
+    elif last_abs < 0:
+        o[M.SETTLING_ABS_S] = 0.0
+    else:
+        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
     y = s[S.M_Y]
-    o[M.STEADY_STATE_ERROR_BITS] = target - y
+    settled = s[S.M_OUT_LAST] == 0
+    o[M.SETTLED] = 1.0 if settled else 0.0
+    o[M.FINAL_ERROR_BITS] = target - y
+    o[M.FINAL_ERROR_DEG] = (target - y) * dpb
+    o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
+    o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
+    o[M.END_STOP_S] = s[S.M_N_STOP] * tc
+    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
+    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
     o[M.FINAL_BITS] = y
     o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
     o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]

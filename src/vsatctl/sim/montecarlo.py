@@ -265,7 +265,10 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
                 "score": float(score[i]),
                 "failed": [SPEC_NAMES[j] for j in range(4) if fails[i, j]],
                 "params": params,
-                "metrics": {name: float(m[name][i]) for name in METRIC_NAMES},
+                "metrics": {
+                    name: bool(m[name][i]) if name == "settled" else float(m[name][i])
+                    for name in METRIC_NAMES
+                },
             }
         )
     return ChunkResult(c, a, kept, fails, worst)

@@ -33,12 +33,36 @@ class StepMetrics:
     residual_deflection_mm: float
     settling_band_pct: float
     stalled_at_s: float
+    # issue 13: physical units, honest ends
+    settled: bool = True
+    final_error_bits: float = math.nan
+    final_error_deg: float = math.nan
+    overshoot_deg: float = math.nan
+    settling_abs_s: float = math.nan
+    peak_speed_bits_s: float = math.nan
+    end_stop_s: float = 0.0
+    feedhorn_residual_mm: float = math.nan
+    feedhorn_residual_deg: float = math.nan
+    settling_band_deg: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
 
+    @classmethod
+    def from_kernel(cls, m: dict, band_pct: float, band_deg: float) -> StepMetrics:
+        """From the kernel's metric columns (schema.METRICS, floats) and the run's bands."""
+        m = dict(m)
+        m["settled"] = bool(m["settled"])
+        return cls(settling_band_pct=band_pct, settling_band_deg=band_deg, **m)
 
-def check_metric_options(band_pct, rise_limits=(0.1, 0.9), residual_window_s=2.0) -> None:
+
+#: the absolute settling band [deg] where the profile does not set one
+DEFAULT_BAND_DEG = 0.1
+
+
+def check_metric_options(
+    band_pct, rise_limits=(0.1, 0.9), residual_window_s=2.0, band_deg=DEFAULT_BAND_DEG
+) -> None:
     """The step-metric settings: the settling band [% of the move], the rise-time fractions
     and the window of the residual oscillation [s] (DESIGN: step metrics)."""
     if not (is_number(band_pct) and 0 < band_pct <= 50):
@@ -52,6 +76,8 @@ def check_metric_options(band_pct, rise_limits=(0.1, 0.9), residual_window_s=2.0
     w = residual_window_s
     if not (is_number(w) and 0 <= w <= 3600):
         raise ConfigError(f"residual_window_s must be within 0..3600 s, got {w!r}")
+    if not (is_number(band_deg) and 0 < band_deg <= 10):
+        raise ConfigError(f"band_deg must be within 0..10 deg (exclusive of 0), got {band_deg!r}")
 
 
 @dataclass(frozen=True)

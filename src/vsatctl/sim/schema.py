@@ -139,6 +139,11 @@ PARAMS = _cols(
     ("rise_lo", "1", "rise time from this fraction of the move"),
     ("rise_hi", "1", "... to this one"),
     ("residual_window_s", "s", "window of the residual oscillation"),
+    ("band_abs_bits", "BITS", "absolute settling band (band_deg at the target)"),
+    ("deg_per_bit", "deg/BITS", "elevation per BIT at the target"),
+    ("fh_deg_per_mm", "deg/mm", "boresight error per mm of feedhorn deflection (stroke)"),
+    ("fh_mm_per_mm", "1", "feedhorn tip deflection per mm of it"),
+    ("plan_end_s", "s", "end of the planned move (the feedhorn window starts here)"),
 )
 
 #: Per-row state: everything that carries from one period to the next (resumable runs).
@@ -182,6 +187,8 @@ STATE = _cols(
     ("m_last_out", "1", ""), ("m_out_last", "1", ""), ("m_y_min", "BITS", ""),
     ("m_y_max", "BITS", ""), ("m_def_max", "mm", ""), ("m_peak_u", "bits", ""),
     ("m_peak_ua", "bits", ""), ("m_n_sat", "1", ""), ("m_y", "BITS", ""),
+    ("m_last_out_abs", "1", ""), ("m_out_last_abs", "1", ""), ("m_peak_v", "BITS/s", ""),
+    ("m_n_stop", "1", ""), ("m_fh_max", "mm", ""),
 )  # fmt: skip
 #: the state columns that decide the future (a fixed point: these repeat exactly)
 _LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
@@ -226,7 +233,7 @@ METRICS = _cols(
     ("overshoot_pct", "%", "overshoot"),
     ("rise_time_s", "s", "rise time"),
     ("settling_time_s", "s", "settling time"),
-    ("steady_state_error_bits", "BITS", "target - final"),
+    ("steady_state_error_bits", "BITS", "target - final if settled (NaN: not settled)"),
     ("final_bits", "BITS", "final reading"),
     ("peak_u_bits", "bits", "peak controller output"),
     ("peak_u_applied_bits", "bits", "peak applied input"),
@@ -234,6 +241,15 @@ METRICS = _cols(
     ("residual_oscillation_bits", "BITS", "peak-to-peak over the final window"),
     ("residual_deflection_mm", "mm", "largest feedhorn deflection over it"),
     ("stalled_at_s", "s", "when the stall stop fired"),
+    ("settled", "bool", "in the settling band at the end of the run"),
+    ("final_error_bits", "BITS", "target - final (settled or not)"),
+    ("final_error_deg", "deg", "the final error in elevation"),
+    ("overshoot_deg", "deg", "overshoot in elevation"),
+    ("settling_abs_s", "s", "settling time into the absolute band (band_deg)"),
+    ("peak_speed_bits_s", "BITS/s", "largest |velocity| of the actuator"),
+    ("end_stop_s", "s", "time at a mechanical end stop"),
+    ("feedhorn_residual_mm", "mm", "peak feedhorn tip deflection after the planned move"),
+    ("feedhorn_residual_deg", "deg", "the boresight error it makes"),
 )
 
 #: Plant models as the kernel's codes.

@@ -24,6 +24,7 @@ from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
 from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition, pose
+from ..plant.lagrange import NonlinearDynamics
 from ..plant.params import AxisParams
 from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..profile import Profile, load_profile
@@ -114,6 +115,8 @@ class Context:
             else THESIS_COEFF_N_S2_M2,
             "wind_lever_m": d.wind_lever_m,
         }  # fmt: skip
+        self.dynamics = NonlinearDynamics(profile)
+        self.feedhorn_m = abs(d.feedhorn_load_lever_m)  # the feedhorn from the elevation axis
         self.x_dz = profile.dynamics.deadzone_position_bits / self.p.bits_per_m
         self.th1_dz, self.tha_dz = pose(
             self.x_dz, *(self.pose[k] for k in ("chassis_m", "r2_m2", "crank_m", "crank2_m2",
@@ -254,6 +257,9 @@ def pack_columns(
     _set(F, "n_steps", n_steps)
     if base.trajectory is not None:
         _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target))
+    for name, v in metric_geometry(ctx, target).items():
+        _set(F, name, v)
+    _set(F, "plan_end_s", planned_move_s(base.trajectory, start, target))
     _set(F, "load_kg", load)
     _set(F, "lever_m", lever)
     _set(F, "wind_m_s", wind)
@@ -272,6 +278,34 @@ def pack_columns(
         fext = samples
         _set(F, "fext_len", samples.size)
     return BatchTable(F, fext)
+
+
+def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
+    """Per-row factors of the physical metrics at the target: elevation per BIT
+    (dtheta1/dx / bits_per_m, in degrees), and per mm of feedhorn deflection (stroke) the
+    boresight error [deg] and the tip deflection [mm] at the feedhorn (|feedhorn lever| from
+    the elevation axis)."""
+    lo, hi = ctx.linkage.mechanical_stroke_range_m
+    x = np.clip(np.asarray(target_bits, float) / ctx.p.bits_per_m, lo, hi)
+    d1 = np.atleast_1d(ctx.dynamics.crank_rate_per_stroke_rad_per_m(x))
+    deg = np.degrees(d1)
+    return {
+        "deg_per_bit": deg / ctx.p.bits_per_m,
+        "fh_deg_per_mm": deg / 1000.0,
+        "fh_mm_per_mm": d1 * ctx.feedhorn_m,
+    }
+
+
+def planned_move_s(trajectory, start_bits, target_bits) -> np.ndarray:
+    """Duration of the planned move [s] per row: the trapezoid's D/V + V/2A + V/2D (the
+    triangle when V is not reached); 0 without a trajectory (the step is commanded at once)."""
+    dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
+    if trajectory is None:
+        return np.zeros_like(dist)
+    v, a, d = trajectory.vmax_bits_s, trajectory.accel_bits_s2, trajectory.decel
+    full = dist >= v * v / (2 * a) + v * v / (2 * d)
+    vp = np.sqrt(2 * dist * a * d / (a + d))
+    return np.where(full, dist / v + v / (2 * a) + v / (2 * d), vp / a + vp / d)
 
 
 def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
@@ -513,6 +547,8 @@ __all__ = [
     "Context",
     "context_for",
     "force_samples",
+    "metric_geometry",
+    "planned_move_s",
     "n_substeps",
     "nominal_params",
     "pack_columns",
