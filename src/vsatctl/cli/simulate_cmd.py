@@ -21,6 +21,7 @@ from .common import (
     fmt,
     get_profile,
     out_file_callback,
+    stderr,
     stdout,
 )
 from .mat_option import MatOpt, write_mat_option
@@ -30,10 +31,19 @@ F = float | None
 
 METRIC_ROWS = (
     ("overshoot_pct", "overshoot", "%"),
+    ("overshoot_deg", "overshoot", "deg"),
     ("rise_time_s", "rise time 10-90 %", "s"),
     ("settling_time_s", "settling time ({band:g} %)", "s"),
+    ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
+    ("settled", "settled", ""),
     ("steady_state_error_bits", "steady-state error", "BITS"),
+    ("final_error_bits", "final error", "BITS"),
+    ("final_error_deg", "final error", "deg"),
     ("final_bits", "final position", "BITS"),
+    ("peak_speed_bits_s", "peak speed", "BITS/s"),
+    ("end_stop_s", "time at an end stop", "s"),
+    ("feedhorn_residual_mm", "feedhorn residual (tip)", "mm"),
+    ("feedhorn_residual_deg", "feedhorn residual (boresight)", "deg"),
     ("peak_u_bits", "peak calculated input", "bits"),
     ("peak_u_applied_bits", "peak applied input", "bits"),
     ("saturated_s", "time in saturation", "s"),
@@ -73,6 +83,9 @@ def simulate(
         ),
     ] = None,
     band_pct: lo.BandPct = 2.0,
+    band_deg: Annotated[
+        F, Opt("--band-deg", help="Absolute settling band [+/- deg] (default: the profile's).")
+    ] = None,
     scenario: Annotated[
         Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
     ] = None,
@@ -100,7 +113,7 @@ def simulate(
         opts["ideal"] = True
     if scenario is not None:
         title, scenarios = load_scenario_file(scenario, sim.linkage, overrides=opts)
-        results = [sim.run(sc, band_pct=band_pct) for sc in scenarios]
+        results = [sim.run(sc, band_pct=band_pct, band_deg=band_deg) for sc in scenarios]
     else:
         auto = duration is None
         opts = with_loop_defaults(prof, {**opts, "untuned": untuned})
@@ -108,10 +121,15 @@ def simulate(
             opts["duration"] = 1.0  # replaced by the planned move + settle window below
         sc = scenario_from_options(opts, sim.linkage)
         title, scenarios = "", [sc]
-        res = (
-            sim.run_until_settled(sc, band_pct=band_pct) if auto else sim.run(sc, band_pct=band_pct)
-        )
-        results = [res]
+        run = sim.run_until_settled if auto else sim.run
+        results = [run(sc, band_pct=band_pct, band_deg=band_deg)]
+    for r in results:
+        m = r.metrics
+        if m.end_stop_s > 0:
+            stderr.print(
+                f"warning: {r.scenario.label or 'the run'} was at a mechanical end stop for "
+                f"{m.end_stop_s:g} s (its overshoot is capped there)"
+            )
     if csv is not None:
         check_out_path(csv, "--csv")
         if len(results) == 1:
@@ -137,8 +155,13 @@ def simulate(
         t.add_column(s["label"], justify="right")
     t.add_column("unit")
     t.add_row("move", *(f"{s['start_bits']:g} -> {s['target_bits']:g}" for s in summaries), "BITS")
+    bdeg = results[0].metrics.settling_band_deg
     for key, name, unit in METRIC_ROWS:
-        t.add_row(name.format(band=band_pct), *(fmt(s[key], 4) for s in summaries), unit)
+        if key == "steady_state_error_bits" and not all(s["settled"] for s in summaries):
+            continue  # an unsettled run has a final error, not a steady-state one
+        cells = (("yes" if s[key] else "no") if key == "settled" else fmt(s[key], 4)
+                 for s in summaries)  # fmt: skip
+        t.add_row(name.format(band=band_pct, band_deg=bdeg), *cells, unit)
     stdout.print(t)
     for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
         stdout.print(f"wrote {path}")
