@@ -27,7 +27,9 @@ def test_json_keys_and_same_result_twice(capsys):
     assert {"n", "summary", "failures", "worst"} <= set(d) and d["n"] == 400
     for metric in ("overshoot_pct", "settling_time_s", "steady_state_error_bits", "peak_u_bits"):
         assert {"min", "p50", "p95", "max"} <= set(d["summary"][metric])
-    assert d["plant"] == "nonlinear" and d["effects"]["gravity"] == "linkage"
+    # issue 13: the loop is the profile's [loop] (one set of defaults; its plant is "actuator")
+    assert d["plant"] == "actuator" and d["effects"]["gravity"] == "linkage"
+    assert d["effects"]["correction"] == 1.5
     assert d["controller"]["kind"] == "pi" and d["trajectory"]["vmax_bits_s"] == 350
     code, out2, _ = run(capsys, *args, "--workers", "1")
     assert out2 == out
@@ -210,3 +212,18 @@ def test_issue_8_done_when_10000_runs_twice_the_same():
         print(f"montecarlo --n 10000 --seed 1 --json: {time.perf_counter() - t0:.1f} s")
     assert outs[0] == outs[1]
     assert json.loads(outs[0])["n"] == 10000
+
+
+def test_workers_and_chunk_size_out_of_range_are_one_line_errors(capsys):
+    # issue 13: --workers 100000 would start 100000 threads; --chunk-size 0 never ends
+    for args, msg in ((["--workers", "100000"], "workers must be"),
+                      (["--chunk-size", "0"], "chunk_size must be")):  # fmt: skip
+        code, out, err = run(capsys, "montecarlo", "--n", "10", *args)
+        assert code == 2 and msg in err and "Traceback" not in err
+        assert len(err.strip().splitlines()) == 1
+
+
+def test_the_table_title_names_the_trajectory(capsys):
+    code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1")
+    assert code == 0, err
+    assert "trapezoid V 350, A 350" in out and "peak speed" in out

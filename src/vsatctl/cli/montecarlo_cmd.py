@@ -11,6 +11,7 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError
+from ..sim.defaults import with_loop_defaults
 from ..sim.options import scenario_from_options
 from . import loop_options as lo
 from .common import (
@@ -31,14 +32,6 @@ F = float | None
 
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
-#: the sweep's defaults where they differ from `vsatctl simulate`'s
-LOOP_DEFAULTS = {
-    "controller": "pi",
-    "trajectory": "trapezoid",
-    "plant": "nonlinear",
-    "correction": 1.5,
-    "gravity": "linkage",
-}
 SUMMARY_ROWS = (
     ("overshoot_pct", "overshoot", "%"),
     ("settling_time_s", "settling time ({band:g} %)", "s"),
@@ -47,6 +40,7 @@ SUMMARY_ROWS = (
     ("rise_time_s", "rise time 10-90 %", "s"),
     ("saturated_s", "time in saturation", "s"),
     ("residual_oscillation_bits", "residual oscillation (p-p)", "BITS"),
+    ("peak_speed_bits_s", "peak speed", "BITS/s"),
 )
 SPEC_OPTIONS = {
     "max_overshoot": "max_overshoot_pct",
@@ -93,8 +87,8 @@ def montecarlo(
     json: JsonOpt = False,
 ) -> None:
     """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
-    against the specs and the worst cases.  The loop defaults to the thesis's tuned one on the
-    nonlinear plant: PI 2.4/5, trapezoid 350/350, correction 1.5, gravity through the linkage."""
+    against the specs and the worst cases.  The loop is the profile's [loop] (built in: the
+    thesis's tuned PI 2.4/5, trapezoid 350/350, correction 1.5, gravity through the linkage)."""
     from ..sim.batch import context_for
     from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
 
@@ -112,9 +106,8 @@ def montecarlo(
             "wind_m_s, gust_m_s)"
         )
     cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
-    opts = {**LOOP_DEFAULTS, **loop_file, **cli}
-    if opts.get("ideal") and "gravity" not in loop_file and "gravity" not in cli:
-        opts.pop("gravity")  # [loop] ideal = true: every effect off, gravity too
+    # one set of defaults (issue 13): the profile's [loop] under the study's and the options
+    opts = with_loop_defaults(prof, {**loop_file, **cli})
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")
     base = scenario_from_options(opts, ctx.linkage)
@@ -199,9 +192,11 @@ def montecarlo(
 def _print_tables(result, profile_name: str, title: str) -> None:
     d = result.to_dict()
     ctrl = d["controller"]
+    from ..figures.montecarlo import trajectory_text
+
     head = title or (
-        f"montecarlo: {ctrl['kind'].upper()} on the {d['plant']} plant ({profile_name}), "
-        f"n = {d['n']}"
+        f"montecarlo: {ctrl['kind'].upper()}, {trajectory_text(d.get('trajectory'))}, on the "
+        f"{d['plant']} plant ({profile_name}), n = {d['n']}"
     )
     t = Table(title=head, header_style="bold")
     for col in ("metric", "min", "p50", "p95", "max", "not reached", "unit"):

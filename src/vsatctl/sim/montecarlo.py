@@ -78,9 +78,12 @@ KEPT = (
     "rise_time_s",
     "saturated_s",
     "residual_oscillation_bits",
+    "peak_speed_bits_s",
     "move_bits",
     "score",
 )
+#: the most local threads a run may ask for
+MAX_WORKERS = 256
 SUMMARY_METRICS = KEPT[:-2]
 SPEC_NAMES = ("overshoot", "settling", "steady_state_error", "peak_input")
 
@@ -440,6 +443,10 @@ def run_montecarlo(
         raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
     if not (_finite(band_pct) and 0 < band_pct <= 50):
         raise ConfigError(f"band_pct must be within 0..50 %, got {band_pct!r}")
+    if workers is not None and not (
+        isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
+    ):
+        raise ConfigError(f"workers must be an integer within 1..{MAX_WORKERS}, got {workers!r}")
     if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
         raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
     for name, value, cls in (
