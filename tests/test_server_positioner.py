@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vsatctl import ControllerSpec, HardwareEffects, Scenario, Simulator, TrajectorySpec
+from vsatctl import Scenario, Simulator
 from vsatctl.errors import ConfigError, OutOfRangeError, ProfileError
 from vsatctl.server import AzimuthServo, AzimuthSpec, Positioner, PositionerBackend, RealTimeDriver
 from vsatctl.server import rotctld as r
@@ -43,13 +43,11 @@ def test_the_elevation_is_the_simulators_prediction_exactly(pos, profile):
     lk = pos.linkage
     start = float(round(lk.bits_from_elevation(profile.park.elevation_deg)))  # at rest on a count
     target = float(lk.bits_from_elevation(40.0))
+    # issue 13: the daemon's loop is the profile's [loop] (the thesis's tuned PI 2.4/5 and
+    # 350/350 trapezoid as before, now with the linkage gravity that the dead zone's friction
+    # is referred to)
     scenario = Scenario(
-        start_bits=start,
-        target_bits=target,
-        controller=ControllerSpec(kind="pi", kp=2.4, ki=5.0),
-        trajectory=TrajectorySpec(350.0, 350.0, 350.0),
-        effects=HardwareEffects(correction=1.5),
-        duration_s=12.0,
+        start_bits=start, target_bits=target, **profile.loop.scenario_fields(), duration_s=12.0
     )
     result = Simulator(profile).run(scenario)
     pos.set_position(120.0, 40.0)
@@ -332,3 +330,35 @@ def test_another_azimuth_range_is_advertised_and_enforced(profile):
     backend = PositionerBackend(Positioner(p))
     assert (backend.min_az, backend.max_az) == (-180.0, 540.0)
     assert backend.set_position(500.0, 40.0) == 0 and backend.set_position(541.0, 40.0) == -1
+
+
+def test_simulate_with_no_options_is_the_serve_move(profile, capsys):
+    # issue 13: one set of defaults. `vsatctl simulate --from 1000 --to 4000 --json` and the
+    # daemon's move 1000 -> 4000 are the same loop (the profile's [loop]) and the same run,
+    # bit for bit, period by period
+    import json
+
+    from vsatctl.cli.main import main
+
+    assert main(["simulate", "--from", "1000", "--to", "4000", "--json"]) in (0, None)
+    cli = json.loads(capsys.readouterr().out)
+    lk = Simulator(profile).linkage
+    pos = Positioner(
+        profile, start_deg=(180.0, float(lk.elevation_deg(1000 / lk.units.bits_per_m)))
+    )
+    assert pos.loop.position_bits == 1000.0
+    lp = profile.loop
+    sc = pos.scenario
+    assert (sc.controller, sc.trajectory, sc.plant, sc.effects) == (
+        lp.controller_spec(),
+        lp.trajectory_spec(),
+        lp.plant,
+        lp.effects(),
+    )
+    ref = Simulator(profile).run_until_settled(sc.replace(target_bits=4000.0, label=""))
+    pos.loop.command(4000.0)
+    got = np.array([pos.loop.step().position_bits for _ in range(ref.time_s.size)])
+    assert np.array_equal(got, ref.position_bits)
+    for key in ("final_bits", "overshoot_pct", "settling_time_s", "peak_u_bits", "settled"):
+        assert cli[key] == getattr(ref.metrics, key), key
+    assert cli["settled"] and cli["final_error_bits"] == 0.0

@@ -22,7 +22,8 @@ from ..pointing import (
     survey,
 )
 from ..pointing import point as point_at
-from ..sim import Scenario, Simulator
+from ..sim import Simulator
+from ..sim.defaults import profile_scenario
 from .common import (
     JsonOpt,
     PlotOpt,
@@ -189,12 +190,17 @@ def parse_site(text: str) -> tuple[float, float, float]:
 
 
 def _simulate_move(sol, linkage: ElevationLinkage, from_bits: float, plot) -> dict:
-    """Run the elevation move to the pointing target with the thesis's tuned controller."""
+    """Run the elevation move to the pointing target with the profile's loop (its [loop], as
+    every command), commanded in whole potentiometer counts as the firmware commands it, until
+    settled (the planned move + the settle window, extended)."""
     d = sol.to_dict()
     if not d["in_range"]:
         raise ConfigError(f"cannot simulate the move: {d['reason']}")
     sim = Simulator(linkage.profile)
-    res = sim.run(Scenario.pointing_move(from_bits, d["bits"]))
+    sc = profile_scenario(
+        linkage.profile, from_bits, float(round(d["bits"])), label="the profile's loop"
+    )
+    res = sim.run_until_settled(sc)
     if plot is not None:
         from ..figures.sim import write_results_figure
 

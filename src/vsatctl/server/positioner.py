@@ -221,15 +221,16 @@ class Positioner:
         self._check_in_limits("park", *self.park_deg)
         az0, el0 = start_deg if start_deg is not None else self.park_deg
         self._check_in_limits("start", az0, el0)
-        self.controller_spec = controller or ControllerSpec(
-            kind="pi", kp=cfg.controller_kp, ki=cfg.controller_ki
-        )
-        self.trajectory_spec = trajectory or TrajectorySpec(
+        # one set of defaults (issue 13): the loop of every command is the profile's [loop]
+        # (the daemon needs a trajectory for its stops: [server]'s if the loop has none)
+        lp = profile.loop
+        self.controller_spec = controller or lp.controller_spec()
+        self.trajectory_spec = trajectory or lp.trajectory_spec() or TrajectorySpec(
             vmax_bits_s=cfg.trajectory_vmax_bits_s,
             accel_bits_s2=cfg.trajectory_accel_bits_s2,
             decel_bits_s2=cfg.trajectory_decel_bits_s2,
         )
-        self.effects = effects or HardwareEffects(correction=cfg.correction)
+        self.effects = effects or lp.effects()
         # at rest on a whole potentiometer count: the first reading is then the start itself
         # (a move from here is exactly Simulator.run of the same scenario)
         exact = float(lk.bits_from_elevation(el0))
@@ -242,7 +243,7 @@ class Positioner:
             target_bits=bits0,
             controller=self.controller_spec,
             trajectory=self.trajectory_spec,
-            plant=plant or cfg.plant,
+            plant=plant or lp.plant,
             effects=self.effects,
             duration_s=3600.0,
             label="vsatctl serve",
