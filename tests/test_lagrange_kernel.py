@@ -169,3 +169,23 @@ def test_wind_is_half_rho_v2_cd_a_through_its_lever_arm():
     m, b = PROFILE.actuator.effective_mass_kg, loop._f[P.BEQ_N_S_PER_M]
     f = v * b / (1 - np.exp(-b * loop.T / m))
     assert f == pytest.approx(dyn.wind_force_n(bits / BPM, 15.0), rel=1e-6)
+
+
+def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
+    # issue 13: the eq.-3.18 plant's worst case fell at -427 710 BITS/s; with the Lagrange arm
+    # and the self-locking jack no sample exceeds the free speed at full PWM (573.75 BITS/s
+    # with correction 1.5).  The issue's 100 000-scenario run is in the report (measured);
+    # 3000 here keep the test short.
+    from vsatctl.plant.params import free_speed_bits_s
+    from vsatctl.sim.montecarlo import run_montecarlo
+
+    lp = PROFILE.loop
+    fx = lp.effects()
+    r = run_montecarlo(
+        3000, seed=1, controller=lp.controller_spec(), trajectory=lp.trajectory_spec(),
+        plant="nonlinear", effects=fx, profile=PROFILE,
+    ).to_dict()  # fmt: skip
+    vmax = free_speed_bits_s(PROFILE, fx.correction)
+    assert vmax == pytest.approx(573.75)
+    assert r["free_speed_bits_s"] == vmax
+    assert 300 < r["summary"]["peak_speed_bits_s"]["max"] <= vmax

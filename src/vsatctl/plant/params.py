@@ -105,6 +105,17 @@ class AxisParams:
         return 2.0 * z * self.feedhorn_wn_rad_s * self.antenna_mass_kg
 
 
+def free_speed_bits_s(profile: Profile, correction: float = 1.0) -> float:
+    """The actuator's physical maximum speed [BITS/s]: its free speed at full PWM,
+    F_bit correction u_max / Beq (the antenna's damping only adds to Beq; the self-locking jack
+    cancels any aiding load while moving).  SF1200: 382.5 BITS/s, 573.75 with correction 1.5."""
+    from ..kinematics import ElevationLinkage
+
+    ax = AxisParams.from_profile(profile, ElevationLinkage(profile))
+    f_max = ax.newtons_per_bit * correction * ax.u_max_bits
+    return f_max / ax.damping_n_s_per_m * ax.bits_per_m
+
+
 def wind_force_n(speed_m_s: float, profile: Profile) -> float:
     """Flat-plate wind force F_w = c_d A_F rho V^2 (thesis eq. 4.13, SPEC 5).
 

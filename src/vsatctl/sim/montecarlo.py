@@ -32,6 +32,7 @@ from ..errors import ConfigError
 from ..plant import PLANTS
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
+from ..plant.params import free_speed_bits_s
 from ..profile import Profile, load_profile, profile_from_dict
 from . import kernel as K
 from .batch import default_workers, set_metric_options, warm_up
@@ -547,6 +548,8 @@ def run_montecarlo(
         "duration_s": duration_s,
         "settle_window_s": settle_window_s,
         "band_pct": band_pct,
+        # the actuator's physical maximum speed, beside the summary's peak_speed_bits_s
+        "free_speed_bits_s": free_speed_bits_s(prof, effects.correction),
         "spread": {k: param_json(v) for k, v in resolved.items()},
         "profile": prof.name,
     }
