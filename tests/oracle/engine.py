@@ -373,6 +373,9 @@ class Simulator:
             saturation=scenario.effects.saturation,
             band_deg=band_deg,
             plan_end_s=plan_end,
+            crank_deg=lambda bits: (
+                loop.plant.pose_angles(bits / loop.p.bits_per_m)[0] * (180.0 / math.pi)
+            ),
             **geo,
         )
         return SimResult(

@@ -81,6 +81,7 @@ def step_metrics(
     fh_deg_per_mm: float = math.nan,
     fh_mm_per_mm: float = math.nan,
     plan_end_s: float = 0.0,
+    crank_deg=None,
 ) -> StepMetrics:
     """Overshoot, 10-90 % rise, settling within ``band_pct`` of the move, steady-state error,
     peak inputs, time in saturation, and the residual oscillation: the peak-to-peak position
@@ -100,7 +101,8 @@ def step_metrics(
         sgn = 1.0 if move > 0 else -1.0
         rel = (y - start) * sgn / abs(move)  # 0 at start, 1 at target
         over = max(0.0, float(np.max(rel)) - 1.0) * 100.0
-        over_deg = max(0.0, float(np.max(rel)) - 1.0) * abs(move) * deg_per_bit
+        peak = start + max(1.0, float(np.max(rel))) * move
+        over_deg = abs(crank_deg(peak) - crank_deg(target))
         lo, hi = rise_limits
         i_lo, i_hi = np.argmax(rel >= lo), np.argmax(rel >= hi)
         rise = float(t[i_hi] - t[i_lo]) if rel[i_hi] >= hi and rel[i_lo] >= lo else nan
@@ -148,7 +150,7 @@ def step_metrics(
         stalled_at_s=stalled_at_s,
         settled=bool(settled),
         final_error_bits=float(target - final),
-        final_error_deg=float((target - final) * deg_per_bit),
+        final_error_deg=float(crank_deg(target) - crank_deg(final)),
         overshoot_deg=over_deg,
         settling_abs_s=settle_abs,
         peak_speed_bits_s=float(max(0.0, np.max(np.abs(velocity_bits_s)))),

@@ -385,6 +385,16 @@ def metric_reset(s):
 
 
 @njit(inline="always")
+def _crank_deg(f, bits):
+    """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
+    th1, _ = pose(
+        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
+        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
+    )  # fmt: skip
+    return th1 * (180.0 / math.pi)
+
+
+@njit(inline="always")
 def _band(f, move):
     if move != 0:
         return max(f[P.BAND_PCT] / 100.0 * abs(move), 0.5)
@@ -443,11 +453,11 @@ def metric_finish(f, s, o):
     start, target = f[P.START_BITS], f[P.TARGET_BITS]
     tc = f[P.PERIOD_S]
     move = target - start
-    dpb = f[P.DEG_PER_BIT]
     if move != 0:
         i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
         o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
-        o[M.OVERSHOOT_DEG] = max(0.0, s[S.M_REL_MAX] - 1.0) * abs(move) * dpb
+        peak = start + max(1.0, s[S.M_REL_MAX]) * move
+        o[M.OVERSHOOT_DEG] = abs(_crank_deg(f, peak) - _crank_deg(f, target))
         jl = i_lo if i_lo >= 0 else 0
         jh = i_hi if i_hi >= 0 else 0
         ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
@@ -475,7 +485,7 @@ def metric_finish(f, s, o):
     settled = s[S.M_OUT_LAST] == 0
     o[M.SETTLED] = 1.0 if settled else 0.0
     o[M.FINAL_ERROR_BITS] = target - y
-    o[M.FINAL_ERROR_DEG] = (target - y) * dpb
+    o[M.FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, y)
     o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
     o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
     o[M.END_STOP_S] = s[S.M_N_STOP] * tc
