@@ -3,9 +3,13 @@ simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the d
 
 * :func:`advance_body` - the actuator body M v' + B v = F with stiction, integrated exactly;
 * :func:`pose` - crank angle theta1 and coupler angle thetaA at a stroke (the linkage);
-* :func:`nonlinear_mass_damping` - the stroke-dependent mass and damping of eq. 3.18;
+* :func:`lagrange_mass_damping`, :func:`lagrange_gravity` - the Lagrange plant (plant/lagrange.py):
+  M(x), B(x), M'(x) and gravity as -dU/dx, every force through dtheta1/dx (the default);
+* :func:`nonlinear_mass_damping`, :func:`linkage_gravity` - the thesis's eq. 3.18 as printed
+  (``moment_arm = "thesis-eq-3.18"``, singular near 137 deg);
 * :func:`linkage_force` - gravity, added load and wind resolved on the actuator (from the
-  geometry of :func:`linkage_gravity`, :func:`load_geometry`, :func:`wind_cosine`);
+  geometry of :func:`load_geometry` and :func:`wind_share`);
+* :func:`lock_band` - the self-locking screw jack's stiction band under a frozen load;
 * :func:`feedhorn_substep` - one plant step of the flexible feedhorn;
 * :func:`oscillator_transition` - its exact transition matrix (computed once per run).
 

@@ -4,7 +4,8 @@
 of :mod:`.schema`) by one controller period, calling the scalar blocks in the firmware's
 order: read the potentiometer, the trajectory generator, the control law and the notch, the
 drive chain (stall stop, integer PWM, saturation, delay, current limit), the forces (drive,
-gravity, load, wind, an external force series) and the plant steps over T.  :func:`run_rows`
+gravity, load, wind, an external force series; the self-locking jack's band under them) and
+the plant steps over T (the Lagrange plant's -1/2 M' v^2 at each plant step).  :func:`run_rows`
 loops over rows and periods with the state held per row, so a run can be resumed one period
 at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``Simulator.run``,
 ``simulate_batch``, ``run_montecarlo``).  The step metrics are accumulated on line.
