@@ -225,10 +225,14 @@ class Positioner:
         # (the daemon needs a trajectory for its stops: [server]'s if the loop has none)
         lp = profile.loop
         self.controller_spec = controller or lp.controller_spec()
-        self.trajectory_spec = trajectory or lp.trajectory_spec() or TrajectorySpec(
-            vmax_bits_s=cfg.trajectory_vmax_bits_s,
-            accel_bits_s2=cfg.trajectory_accel_bits_s2,
-            decel_bits_s2=cfg.trajectory_decel_bits_s2,
+        self.trajectory_spec = (
+            trajectory
+            or lp.trajectory_spec()
+            or TrajectorySpec(
+                vmax_bits_s=cfg.trajectory_vmax_bits_s,
+                accel_bits_s2=cfg.trajectory_accel_bits_s2,
+                decel_bits_s2=cfg.trajectory_decel_bits_s2,
+            )
         )
         self.effects = effects or lp.effects()
         # at rest on a whole potentiometer count: the first reading is then the start itself
