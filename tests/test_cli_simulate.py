@@ -202,3 +202,64 @@ def test_scenario_file_values_of_the_wrong_type_are_refused(capsys, tmp_path, li
     f.write_text(f"[[run]]\n{line}\n")
     code, out, err = run(capsys, "simulate", "--scenario", str(f))
     assert code == 2 and out == "" and message in err and len(err.strip().splitlines()) == 1
+
+
+def _sim_json(capsys, *args):
+    code = main(["simulate", *args, "--json"])
+    cap = capsys.readouterr()
+    assert code in (0, None), cap.err
+    return json.loads(cap.out)
+
+
+def test_issue_13_runs_last_until_the_answer_is_known(capsys):
+    # the 12 -> 117 deg move takes ~21 s to settle: the default run (planned 15.6 s + 5 s,
+    # extended) ends settled; cut at 15 s it says it is not settled and gives no
+    # steady-state error, only its final error (2245 BITS, 40.1 deg short by the kinematics)
+    d = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117")
+    assert d["settled"] and abs(d["final_error_bits"]) <= 1 and d["settling_time_s"] > 15
+    assert abs(d["final_error_deg"]) < 0.05  # the profile's 0.1-deg band
+    cut = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--duration", "15")
+    assert cut["settled"] is False and cut["steady_state_error_bits"] is None
+    assert cut["final_error_bits"] > 2000 and 39 < cut["final_error_deg"] < 41
+
+
+def test_issue_13_physical_metrics_and_bands(capsys):
+    d = _sim_json(capsys, "--from", "1000", "--to", "4000")
+    for key in ("overshoot_deg", "final_error_deg", "settling_abs_s", "peak_speed_bits_s",
+                "end_stop_s", "feedhorn_residual_mm", "feedhorn_residual_deg"):  # fmt: skip
+        assert key in d, key
+    assert d["settling_band_deg"] == 0.1 and d["end_stop_s"] == 0
+    wide = _sim_json(capsys, "--from", "1000", "--to", "4000", "--band-deg", "1.0")
+    assert wide["settling_abs_s"] < d["settling_abs_s"]
+    # the flexible plant rings its feedhorn after the move: tip mm and boresight deg
+    f = _sim_json(capsys, "--from-deg", "20", "--to-deg", "60", "--plant", "flexible",
+                  "--wind", "15")  # fmt: skip
+    assert f["settled"] and f["overshoot_pct"] < 5 and abs(f["final_error_bits"]) < 2
+    assert 0 < f["feedhorn_residual_deg"] < 0.1 and f["feedhorn_residual_mm"] > 0
+
+
+def test_issue_13_saturated_s_counts_only_applied_saturation(capsys):
+    d = _sim_json(capsys, "--from", "1000", "--to", "4000", "--ideal", "--trajectory", "none")
+    assert d["saturated_s"] == 0 and d["peak_u_bits"] > 255
+
+
+def test_issue_13_untuned_and_overrides(capsys):
+    tuned = _sim_json(capsys, "--from", "1000", "--to", "4000")
+    untuned = _sim_json(capsys, "--from", "1000", "--to", "4000", "--untuned")
+    assert untuned["overshoot_pct"] > 50 > tuned["overshoot_pct"]  # no trajectory, c 1.0
+    p = _sim_json(capsys, "--from", "1000", "--to", "4000", "--controller", "p")
+    assert p["label"].startswith("P Kp=1")  # another kind: its thesis gains, not 2.4/5
+
+
+def test_issue_13_a_run_beyond_the_sample_bound_is_refused(tmp_path, capsys):
+    # a profile with a 0.1-ms period and --duration 3600 would be 36 million samples (2.4 GB)
+    from vsatctl.profile import builtin_profile_text
+
+    text = builtin_profile_text().replace("period_s = 0.01", "period_s = 0.0001", 1)
+    assert "period_s = 0.0001" in text
+    prof = tmp_path / "fast.toml"
+    prof.write_text(text)
+    code = main(["simulate", "--duration", "3600", "--profile", str(prof)])
+    err = capsys.readouterr().err
+    assert code == 2 and "36000001 samples; at most 1000000" in err
+    assert len(err.strip().splitlines()) == 1
