@@ -21,37 +21,48 @@ from typing import Any
 from ..profile import Profile
 from .scenario import Scenario
 
-_GAINS = ("kp", "ki", "kd", "acc_limit", "lead", "notch", "notch_poles", "lpf")
-_SWITCHES = ("saturation", "current_limit", "deadzone", "friction", "integer_pwm",
-             "integer_bits", "delay")  # fmt: skip
+
+def _loop_options() -> dict[str, tuple[str, type]]:
+    """Loop field name -> (option key, owner) from the option registry (every option whose
+    dataclass field a ``[loop]`` field names: new options join without a change here)."""
+    from .options import LOOP_OPTIONS
+
+    out = {}
+    for o in LOOP_OPTIONS:
+        name = {"kind": "controller"}.get(o.field, o.field)
+        out.setdefault(name, (o.key, o.owner))
+    return out
 
 
 def loop_defaults(profile: Profile, given: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """The profile's ``[loop]`` as flat loop options, for the options in ``given`` to
     override (see the module's rules); ``given`` with ``untuned`` true gives ``{}``."""
+    from ..control.pid import ControllerSpec
+    from ..control.trajectory import TrajectorySpec
+    from ..plant.effects import HardwareEffects
+
     given = given or {}
     if given.get("untuned"):
         return {}
     lp = profile.loop
-    out: dict[str, Any] = {"controller": lp.controller, "plant": lp.plant}
-    if given.get("controller", lp.controller) == lp.controller:
-        for k in _GAINS:
-            v = getattr(lp, k)
-            if v is not None:
-                out[k] = list(v) if isinstance(v, tuple) else v
-        if lp.fixed_point:
-            out["fixed_point"] = True
-    out["trajectory"] = lp.trajectory
-    if lp.trajectory == "trapezoid" and given.get("trajectory", "trapezoid") == "trapezoid":
-        out |= {"vmax": lp.vmax_bits_s, "accel": lp.accel_bits_s2, "stop_rule": lp.stop_rule}
-        if lp.decel_bits_s2 is not None:
-            out["decel"] = lp.decel_bits_s2
-    if not given.get("ideal"):
-        out |= {k: getattr(lp, k) for k in _SWITCHES}
-        out["gravity"] = lp.gravity
-        if lp.stall_stop_s is not None:
-            out["stall_stop"] = lp.stall_stop_s
-    out["correction"] = lp.correction
+    same_kind = given.get("controller", lp.controller) == lp.controller
+    keep_traj = lp.trajectory != "none" and given.get("trajectory", lp.trajectory) != "none"
+    out: dict[str, Any] = {}
+    for name, (key, owner) in _loop_options().items():
+        if name not in type(lp).model_fields:
+            continue
+        v = getattr(lp, name)
+        always = key in ("controller", "trajectory", "plant", "correction")
+        dropped = (
+            (owner is ControllerSpec and not same_kind)
+            or (owner is TrajectorySpec and not keep_traj)
+            or (owner is HardwareEffects and bool(given.get("ideal")))
+        )
+        if v is None or (dropped and not always):
+            continue
+        if key == "fixed_point" and not v:
+            continue
+        out[key] = list(v) if isinstance(v, tuple) else v
     return out
 
 
