@@ -1,0 +1,40 @@
+"""Issue 13, one set of defaults: sim/defaults.py maps the profile's [loop] onto the loop
+options under the ones given (rules in its docstring)."""
+
+from vsatctl import load_profile
+from vsatctl.sim.defaults import auto_duration_s, loop_defaults, planned_move_s, with_loop_defaults
+from vsatctl.sim.options import scenario_from_options
+from vsatctl.sim.scenario import Scenario
+
+PROFILE = load_profile()
+
+
+def test_the_builtin_loop_as_options_is_the_profiles_loop():
+    from vsatctl import ElevationLinkage
+
+    sc = scenario_from_options(with_loop_defaults(PROFILE, {}), ElevationLinkage(PROFILE))
+    f = PROFILE.loop.scenario_fields()
+    assert (sc.controller, sc.trajectory, sc.plant, sc.effects) == (
+        f["controller"], f["trajectory"], f["plant"], f["effects"]
+    )  # fmt: skip
+
+
+def test_overrides_drop_what_they_replace():
+    d = loop_defaults(PROFILE, {"controller": "pid"})
+    assert "kp" not in d and "ki" not in d  # another kind: its own thesis gains
+    assert "vmax" not in loop_defaults(PROFILE, {"trajectory": "none"})
+    ideal = loop_defaults(PROFILE, {"ideal": True})
+    assert "gravity" not in ideal and "saturation" not in ideal and ideal["correction"] == 1.5
+    assert loop_defaults(PROFILE, {"untuned": True}) == {}
+    assert with_loop_defaults(PROFILE, {"kp": 3.0, "untuned": False})["kp"] == 3.0
+
+
+def test_the_planned_move_and_the_default_duration():
+    # 3000 BITS at V = A = D = 350: 3000/350 + 350/700 + 350/700 = 9.571 s; + 5 s settle window
+    sc = Scenario(1000, 4000, **PROFILE.loop.scenario_fields())
+    assert abs(planned_move_s(sc) - (3000 / 350 + 1.0)) < 1e-12
+    assert abs(auto_duration_s(sc) - (3000 / 350 + 6.0)) < 1e-12
+    # 40 BITS is a triangle: 2 sqrt(40 / 350) = 0.676 s
+    short = sc.replace(target_bits=1040.0)
+    assert abs(planned_move_s(short) - 2 * (40 / 350) ** 0.5) < 1e-12
+    assert planned_move_s(sc.replace(trajectory=None)) == 0.0
