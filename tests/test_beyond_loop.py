@@ -161,7 +161,8 @@ def test_time_optimal_bound_and_ratio_in_the_result():
     assert r.time_optimal_s == bound and 5.9 < bound < 6.1  # issue 14: 5.99 s
     s = r.summary()
     assert s["time_optimal_s"] == bound
-    assert s["time_ratio"] == pytest.approx(r.metrics.settling_time_s / bound)
+    # the ratio is the settling time to the absolute band (--band-deg) over the bound
+    assert s["time_ratio"] == pytest.approx(r.metrics.settling_abs_s / bound)
     # without the dead zone the bound is shorter (no friction to beat)
     no_dz = r.scenario.replace(effects=EVERY.replace(deadzone=False))
     assert scenario_time_optimal_s(no_dz, PROFILE) < bound

@@ -69,7 +69,7 @@ class ActuatorLimits:
     @classmethod
     def from_profile(cls, profile, *, correction: float | None = None, **kw) -> ActuatorLimits:
         act, fr = profile.actuator, profile.friction
-        corr = profile.server.correction if correction is None else correction
+        corr = profile.loop.correction if correction is None else correction
         if not (is_number(corr) and 0.1 <= corr <= 10):
             raise ConfigError(f"correction must be within 0.1..10, got {corr!r}")
         return cls(

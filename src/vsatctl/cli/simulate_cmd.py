@@ -9,6 +9,7 @@ import typer
 from rich.table import Table
 
 from ..sim import Simulator
+from ..sim.defaults import with_loop_defaults
 from ..sim.options import load_scenario_file, scenario_from_options
 from . import loop_options as lo
 from .common import (
@@ -20,6 +21,7 @@ from .common import (
     fmt,
     get_profile,
     out_file_callback,
+    stderr,
     stdout,
 )
 from .mat_option import MatOpt, write_mat_option
@@ -29,10 +31,19 @@ F = float | None
 
 METRIC_ROWS = (
     ("overshoot_pct", "overshoot", "%"),
+    ("overshoot_deg", "overshoot", "deg"),
     ("rise_time_s", "rise time 10-90 %", "s"),
     ("settling_time_s", "settling time ({band:g} %)", "s"),
+    ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
+    ("settled", "settled", ""),
     ("steady_state_error_bits", "steady-state error", "BITS"),
+    ("final_error_bits", "final error", "BITS"),
+    ("final_error_deg", "final error", "deg"),
     ("final_bits", "final position", "BITS"),
+    ("peak_speed_bits_s", "peak speed", "BITS/s"),
+    ("end_stop_s", "time at an end stop", "s"),
+    ("feedhorn_residual_mm", "feedhorn residual (tip)", "mm"),
+    ("feedhorn_residual_deg", "feedhorn residual (boresight)", "deg"),
     ("peak_u_bits", "peak calculated input", "bits"),
     ("peak_u_applied_bits", "peak applied input", "bits"),
     ("saturated_s", "time in saturation", "s"),
@@ -53,12 +64,30 @@ def simulate(
     to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
     loop: lo.LoopOptions = None,
     ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
+    untuned: Annotated[
+        bool,
+        Opt(
+            "--untuned",
+            help="None of the profile's [loop]: PI thesis gains, no trajectory, "
+            "correction 1.0, gravity off.",
+        ),
+    ] = False,
     load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
     load_at: Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")] = None,
     wind: Annotated[F, Opt("--wind", help="Wind speed [m/s].")] = None,
     gust: Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")] = None,
-    duration: Annotated[F, Opt("--duration", help="Simulated time [s] (default 15).")] = None,
+    duration: Annotated[
+        F,
+        Opt(
+            "--duration",
+            help="Simulated time [s] (default: the planned move + a settle "
+            "window, extended until settled, at most 120 s).",
+        ),
+    ] = None,
     band_pct: lo.BandPct = 2.0,
+    band_deg: Annotated[
+        F, Opt("--band-deg", help="Absolute settling band [+/- deg] (default: the profile's).")
+    ] = None,
     scenario: Annotated[
         Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
     ] = None,
@@ -86,9 +115,23 @@ def simulate(
         opts["ideal"] = True
     if scenario is not None:
         title, scenarios = load_scenario_file(scenario, sim.linkage, overrides=opts)
+        results = [sim.run(sc, band_pct=band_pct, band_deg=band_deg) for sc in scenarios]
     else:
-        title, scenarios = "", [scenario_from_options(opts, sim.linkage)]
-    results = [sim.run(sc, band_pct=band_pct) for sc in scenarios]
+        auto = duration is None
+        opts = with_loop_defaults(prof, {**opts, "untuned": untuned})
+        if auto:
+            opts["duration"] = 1.0  # replaced by the planned move + settle window below
+        sc = scenario_from_options(opts, sim.linkage)
+        title, scenarios = "", [sc]
+        run = sim.run_until_settled if auto else sim.run
+        results = [run(sc, band_pct=band_pct, band_deg=band_deg)]
+    for r in results:
+        m = r.metrics
+        if m.end_stop_s > 0:
+            stderr.print(
+                f"warning: {r.scenario.label or 'the run'} was at a mechanical end stop for "
+                f"{m.end_stop_s:g} s (its overshoot is capped there)"
+            )
     if csv is not None:
         check_out_path(csv, "--csv")
         if len(results) == 1:
@@ -114,8 +157,13 @@ def simulate(
         t.add_column(s["label"], justify="right")
     t.add_column("unit")
     t.add_row("move", *(f"{s['start_bits']:g} -> {s['target_bits']:g}" for s in summaries), "BITS")
+    bdeg = results[0].metrics.settling_band_deg
     for key, name, unit in METRIC_ROWS:
-        t.add_row(name.format(band=band_pct), *(fmt(s[key], 4) for s in summaries), unit)
+        if key == "steady_state_error_bits" and not all(s["settled"] for s in summaries):
+            continue  # an unsettled run has a final error, not a steady-state one
+        cells = (("yes" if s[key] else "no") if key == "settled" else fmt(s[key], 4)
+                 for s in summaries)  # fmt: skip
+        t.add_row(name.format(band=band_pct, band_deg=bdeg), *cells, unit)
     stdout.print(t)
     for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
         stdout.print(f"wrote {path}")

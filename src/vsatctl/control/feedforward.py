@@ -97,7 +97,7 @@ class FeedForwardSpec:
     def from_profile(cls, profile, *, gain: float = 1.0, correction: float | None = None, **kw):
         """The profile's identified model; ``correction`` None = the profile's loop correction."""
         act, fr = profile.actuator, profile.friction
-        corr = profile.server.correction if correction is None else correction
+        corr = profile.loop.correction if correction is None else correction
         return cls(
             gain=gain,
             c_bits_per_bit_s=act.model_gain_c * corr,

@@ -8,6 +8,7 @@ computes with exactly the numbers the simulator uses.  Units: counts (potentiome
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -203,16 +204,27 @@ class FirmwareLoop:
         return self.clock_hz // self.rate_hz
 
 
-def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec]:
-    """The loop a profile defines (its [server] section, as `vsatctl serve` runs it)."""
-    s = profile.server
-    spec = ControllerSpec("pi", kp=s.controller_kp, ki=s.controller_ki, fixed_point=True)
-    traj = TrajectorySpec(
-        s.trajectory_vmax_bits_s,
-        s.trajectory_accel_bits_s2,
-        s.trajectory_decel_bits_s2,
-        stop_rule=profile.firmware.trajectory_stop_rule,
-    )
+def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec | None]:
+    """The loop a profile defines: its ``[loop]``, the one every command runs (the firmware's
+    trajectory stop rule from ``[firmware]``).  Blocks the generator has no C for yet (the
+    feed-forward, anti-windup modes other than the accumulated-error limit, the S-curve, input
+    shapers) are refused with the option to change."""
+    lp = profile.loop
+    if lp.feedforward:
+        raise ConfigError("the firmware has no feed-forward yet: set [loop] feedforward = 0")
+    if lp.anti_windup not in (None, "none", "clamp-sum"):
+        raise ConfigError(
+            f"the firmware has no {lp.anti_windup} anti-windup yet: use [loop] acc_limit"
+        )
+    if lp.trajectory == "scurve" or lp.shaper:
+        raise ConfigError(
+            "the firmware runs the trapezoid only: set [loop] trajectory = \"trapezoid\" "
+            "and no shaper"
+        )
+    spec = dataclasses.replace(lp.controller_spec(), fixed_point=True)
+    traj = lp.trajectory_spec()
+    if traj is not None:
+        traj = dataclasses.replace(traj, stop_rule=profile.firmware.trajectory_stop_rule)
     return spec, traj
 
 

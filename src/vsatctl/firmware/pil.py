@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import ctypes
+import dataclasses
 import math
 import subprocess
 import tempfile
@@ -370,7 +371,6 @@ def pil_scenario(
 ):
     """The simulated scenario equal to the firmware's loop (fixed point, the profile's plant
     and correction gain, the firmware's stall stop; or the given hardware ``effects``)."""
-    from ..plant.effects import HardwareEffects
     from ..sim import Scenario
 
     p = fl.profile
@@ -380,29 +380,26 @@ def pil_scenario(
         target_bits=float(target_bits),
         controller=fl.controller,
         trajectory=fl.trajectory,
-        plant=p.server.plant,
+        plant=p.loop.plant,
         effects=effects
         if effects is not None
-        else HardwareEffects(correction=p.server.correction, stall_stop_s=stall_s),
+        else dataclasses.replace(p.loop.effects(), stall_stop_s=stall_s),
         duration_s=duration_s,
         label="firmware loop",
     )
 
 
 def _equivalent_command(fl: FirmwareLoop, start, target, duration) -> str:
-    c, t, p = fl.controller, fl.trajectory, fl.profile
+    """The ``vsatctl simulate`` command of the same move: the profile's ``[loop]`` (simulate's
+    defaults) in fixed point, with the firmware's stop rule and stall stop."""
     cmd = (
         f"vsatctl simulate --from {start:g} --to {target:g} --duration {duration:g} "
-        f"--fixed-point --controller {c.kind} --kp {c.kp:g} --ki {c.ki:g}"
+        "--fixed-point"
     )
-    if t is not None:
-        cmd += (
-            f" --trajectory trapezoid --vmax {t.vmax_bits_s:g} --accel {t.accel_bits_s2:g}"
-            f" --decel {t.decel:g} --stop-rule {t.stop_rule}"
-        )
-    cmd += f" --correction {p.server.correction:g} --plant {p.server.plant}"
+    if fl.trajectory is not None:
+        cmd += f" --stop-rule {fl.trajectory.stop_rule}"
     if fl.stall_periods:
-        cmd += f" --stall-stop {p.firmware.stall_stop_s:g}"
+        cmd += f" --stall-stop {fl.profile.firmware.stall_stop_s:g}"
     return cmd
 
 
@@ -501,7 +498,7 @@ def run_pil(
         metrics=metrics,
         scenario_label=scenario.controller.label()
         + ("" if fl.trajectory is None else f" + trapezoid {fl.trajectory.vmax_bits_s:g}")
-        + f", correction {profile.server.correction:g}, {profile.server.plant} plant",
+        + f", correction {profile.loop.correction:g}, {profile.loop.plant} plant",
         equivalent_command=_equivalent_command(fl, start_bits, target_bits, duration_s),
         build_period_s=fl.period_s,
         host_u_applied_bits=host_u.astype(float),

@@ -242,21 +242,39 @@ class Simulator:
         band_pct: float = 2.0,
         rise_limits: tuple[float, float] = (0.1, 0.9),
         residual_window_s: float = 2.0,
+        band_deg: float | None = None,
     ) -> SimResult:
-        """Simulate ``scenario`` for its duration and compute the step metrics."""
+        """Simulate ``scenario`` for its duration and compute the step metrics; ``band_deg``
+        the absolute settling band (None: the profile's ``[loop].band_deg``)."""
+        band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         table = pack_scenarios([scenario], self.profile)
         out, ser = run_table(
             table,
             band_pct=band_pct,
             rise_limits=rise_limits,
             residual_window_s=residual_window_s,
+            band_deg=band_deg,
             series=True,
             workers=1,
         )
         m = {name: float(out[0, j]) for j, name in enumerate(METRIC_NAMES)}
-        metrics = StepMetrics(settling_band_pct=band_pct, **m)
+        metrics = StepMetrics.from_kernel(m, band_pct, band_deg)
         res = SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
         return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
+
+    def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
+        """Run for the planned move plus the settle window, extended (doubling) until the
+        run ends settled (in its band for the last SETTLED_HOLD_S) or MAX_AUTO_DURATION_S
+        is reached; an unsettled result says so (``settled`` false)."""
+        from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
+
+        d = auto_duration_s(scenario)
+        while True:
+            res = self.run(scenario.replace(duration_s=d), **kw)
+            st = res.metrics.settling_time_s
+            if (st == st and d - st >= SETTLED_HOLD_S) or d >= MAX_AUTO_DURATION_S:
+                return res
+            d = min(2.0 * d, MAX_AUTO_DURATION_S)
 
 
 def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:

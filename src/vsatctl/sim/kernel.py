@@ -4,7 +4,8 @@
 of :mod:`.schema`) by one controller period, calling the scalar blocks in the firmware's
 order: read the potentiometer, the trajectory generator, the control law and the notch, the
 drive chain (stall stop, integer PWM, saturation, delay, current limit), the forces (drive,
-gravity, load, wind, an external force series) and the plant steps over T.  :func:`run_rows`
+gravity, load, wind, an external force series; the self-locking jack's band under them) and
+the plant steps over T (the Lagrange plant's -1/2 M' v^2 at each plant step).  :func:`run_rows`
 loops over rows and periods with the state held per row, so a run can be resumed one period
 at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``Simulator.run``,
 ``simulate_batch``, ``run_montecarlo``).  The step metrics are accumulated on line.
@@ -42,12 +43,16 @@ from ..plant.body import (
     advance_body,
     end_stops,
     feedhorn_substep,
+    lagrange_gravity,
+    lagrange_mass_damping,
     linkage_force,
     linkage_gravity,
     load_geometry,
+    lock_band,
     nonlinear_mass_damping,
     pose,
     wind_cosine,
+    wind_share,
     wind_speed,
 )
 from .schema import N_DYNAMIC, NS, NSIG, SIG, M, P, S
@@ -122,7 +127,7 @@ def stall_update(meas, t, last_meas, last_change, stalled_at, stall_s, target):
     if (
         stall_s == stall_s
         and stalled_at != stalled_at
-        and t - last_change >= stall_s
+        and t - last_change >= stall_s - 1e-9  # to 1 ns: the firmware counts whole periods
         and abs(target - meas) >= 1.0
     ):
         stalled_at = t
@@ -163,23 +168,32 @@ def _pose_cached(f, s, x):
 @njit(inline="always")
 def _external_force(f, s, x, t):
     """Gravity, load and wind on the actuator at stroke ``x`` and time ``t`` (updates the
-    stroke-dependent mass of the nonlinear plant)."""
+    stroke-dependent mass of the nonlinear plant).  ``arm_mode`` 0: every force through the
+    virtual-work arm dtheta1/dx (Lagrange); 1: the thesis's eq. 3.18 as printed."""
     plant = f[P.PLANT]
     gravity = f[P.GRAVITY]
+    lagrange = f[P.ARM_MODE] == 0
     th1 = tha = c_ab = 0.0
     have_pose = False
     if plant == 2:
         th1, tha, c_ab, fresh = _pose_cached(f, s, x)
         have_pose = True
         if fresh:
-            s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
-                c_ab, f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.MA_RA2], f[P.BA_REST]
-            )
+            if lagrange:
+                s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
+                    th1, tha, x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
+                    f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
+                )  # fmt: skip
+            else:
+                s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
+                    c_ab, f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.MA_RA2],
+                    f[P.BA_REST],
+                )  # fmt: skip
     acting = t >= f[P.ONSET_S]
     wind_n = 0.0
     if f[P.WIND_ON] != 0 and acting:
         spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
-        wind_n = f[P.WIND_COEF] * spd * abs(spd)
+        wind_n = f[P.WIND_Q] * spd * abs(spd)
     load = f[P.LOAD_KG] if acting else 0.0
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0
@@ -187,17 +201,36 @@ def _external_force(f, s, x, t):
         th1, tha, c_ab, fresh = _pose_cached(f, s, x)
     linearized = plant == 1
     if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
-        s[S.POSE_GRAV_N] = linkage_gravity(th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF])
-    if load != 0.0 and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
+        if lagrange:
+            s[S.POSE_GRAV_N] = lagrange_gravity(
+                th1, tha, f[P.MA_RA_KG_M], f[P.MM_L1_KG_M], f[P.CRANK_M], f[P.CRANK_REF]
+            )
+        else:
+            s[S.POSE_GRAV_N] = linkage_gravity(
+                th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF]
+            )
+    if (load != 0.0 or wind_n != 0.0) and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
         s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN] = load_geometry(
             th1, tha, f[P.POINT_ANGLE], f[P.CRANK_REFL], f[P.CRANK_M]
         )
     if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
-        s[S.POSE_WIND_COS] = wind_cosine(th1, tha)
+        s[S.POSE_WIND_COS] = wind_share(
+            f[P.WIND_MODE], f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
+            wind_cosine(th1, tha),
+        )  # fmt: skip
     return linkage_force(
         gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
         f[P.XM0_M], s[S.POSE_GRAV_N], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
         s[S.POSE_WIND_COS],
+    )  # fmt: skip
+
+
+@njit(inline="always")
+def _lock(f, s, external):
+    """This period's stiction band under the frozen ``external`` force (the jack's lock)."""
+    s[S.BAND_UP_N], s[S.BAND_DOWN_N], s[S.KIN_UP_N], s[S.KIN_DOWN_N] = lock_band(
+        external, f[P.ST_UP_N], f[P.ST_DOWN_N], f[P.ST_CUP_N], f[P.ST_CDOWN_N], f[P.HOLDING_N],
+        f[P.SELF_LOCKING] != 0,
     )  # fmt: skip
 
 
@@ -344,8 +377,9 @@ def plant_substeps(f, s, force, decay_h, n):
     mass, damping = s[S.MASS], s[S.DAMPING]
     h = f[P.PLANT_DT_S]
     bu, bd, cu, visc, cd = (
-        f[P.ST_UP_N], f[P.ST_DOWN_N], f[P.ST_CUP_N], f[P.ST_VISC_N_S_PER_M], f[P.ST_CDOWN_N]
+        s[S.BAND_UP_N], s[S.BAND_DOWN_N], s[S.KIN_UP_N], f[P.ST_VISC_N_S_PER_M], s[S.KIN_DOWN_N]
     )  # fmt: skip
+    half_dm = 0.5 * s[S.DMASS]  # Lagrange: the force -1/2 M'(x) v^2 at each plant step
     sticky = f[P.STICKY] != 0
     x_lo, x_hi = f[P.X_LO_M], f[P.X_HI_M]
     if f[P.PLANT] == 3:
@@ -361,7 +395,8 @@ def plant_substeps(f, s, force, decay_h, n):
     else:
         for _ in range(n):
             x0, v0 = x, v
-            x, v = advance_body(x, v, mass, damping, force, h, bu, bd, cu, visc, cd, sticky,
+            fk = force - half_dm * v * v if half_dm != 0.0 else force
+            x, v = advance_body(x, v, mass, damping, fk, h, bu, bd, cu, visc, cd, sticky,
                                 decay_h)  # fmt: skip
             x, v = end_stops(x, v, x_lo, x_hi)
             if v == 0.0 and v0 == 0.0 and x == x0:
@@ -400,11 +435,17 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
         f[P.DELAY] != 0, s[S.U_PREV], f[P.CURRENT_LIMIT] != 0, f[P.I_LIM_BITS],
     )  # fmt: skip
     force = f[P.F_BIT_N] * u_i + f[P.F_STATIC_N]
+    external = f[P.F_STATIC_N]  # everything but the drive (for the jack's lock)
     if f[P.X_DEP] != 0:
-        force += _external_force(f, s, x, t)
+        fe = _external_force(f, s, x, t)
+        force += fe
+        external += fe
     n_f = int(f[P.FEXT_LEN])
     if n_f > 0:
-        force += fext[int(f[P.FEXT_OFF]) + k] if k < n_f else 0.0
+        fe = fext[int(f[P.FEXT_OFF]) + k] if k < n_f else 0.0
+        force += fe
+        external += fe
+    _lock(f, s, external)
     sig[SIG.TIME_S] = t
     sig[SIG.DESIRED_BITS] = desired
     sig[SIG.POSITION_BITS] = meas
@@ -457,6 +498,18 @@ def metric_reset(s):
     s[S.M_Y_MIN] = math.inf
     s[S.M_Y_MAX] = -math.inf
     s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
+    s[S.M_LAST_OUT_ABS] = -1.0
+    s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
+
+
+@njit(inline="always")
+def _crank_deg(f, bits):
+    """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
+    th1, _ = pose(
+        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
+        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
+    )  # fmt: skip
+    return th1 * (180.0 / math.pi)
 
 
 @njit(inline="always")
@@ -493,10 +546,21 @@ def metric_update(f, s, k, sig):
         s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
         s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
         s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
+    if out_abs:
+        s[S.M_LAST_OUT_ABS] = k
+    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
+    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
+    xs = sig[SIG.STROKE_M]
+    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
+        s[S.M_N_STOP] += 1.0
+    pe = f[P.PLAN_END_S]
+    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
+        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
     au = abs(sig[SIG.U_CALCULATED_BITS])
     s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
-    if au > f[P.U_MAX_BITS]:
-        s[S.M_N_SAT] += 1.0
+    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
+        s[S.M_N_SAT] += 1.0  # only applied saturation
     s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
     s[S.M_Y] = y
 
@@ -510,6 +574,8 @@ def metric_finish(f, s, o):
     if move != 0:
         i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
         o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
+        peak = start + max(1.0, s[S.M_REL_MAX]) * move
+        o[M.OVERSHOOT_DEG] = abs(_crank_deg(f, peak) - _crank_deg(f, target))
         jl = i_lo if i_lo >= 0 else 0
         jh = i_hi if i_hi >= 0 else 0
         ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
@@ -517,6 +583,7 @@ def metric_finish(f, s, o):
         o[M.RISE_TIME_S] = jh * tc - jl * tc if (ok_hi and ok_lo) else math.nan
     else:
         o[M.OVERSHOOT_PCT] = math.nan
+        o[M.OVERSHOOT_DEG] = math.nan
         o[M.RISE_TIME_S] = math.nan
     last_out = int(s[S.M_LAST_OUT])
     if s[S.M_OUT_LAST] != 0:
@@ -525,8 +592,23 @@ def metric_finish(f, s, o):
         o[M.SETTLING_TIME_S] = 0.0
     else:
         o[M.SETTLING_TIME_S] = (last_out + 1) * tc
+    last_abs = int(s[S.M_LAST_OUT_ABS])
+    if s[S.M_OUT_LAST_ABS] != 0:
+        o[M.SETTLING_ABS_S] = math.nan
+    elif last_abs < 0:
+        o[M.SETTLING_ABS_S] = 0.0
+    else:
+        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
     y = s[S.M_Y]
-    o[M.STEADY_STATE_ERROR_BITS] = target - y
+    settled = s[S.M_OUT_LAST] == 0
+    o[M.SETTLED] = 1.0 if settled else 0.0
+    o[M.FINAL_ERROR_BITS] = target - y
+    o[M.FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, y)
+    o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
+    o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
+    o[M.END_STOP_S] = s[S.M_N_STOP] * tc
+    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
+    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
     o[M.FINAL_BITS] = y
     o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
     o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]
@@ -545,6 +627,8 @@ def init_rows(F, S_):
         s[:] = 0.0
         s[S.X] = f[P.START_BITS] / f[P.BITS_PER_M]
         s[S.MASS], s[S.DAMPING] = f[P.MASS0_KG], f[P.DAMP0_N_S_PER_M]
+        s[S.BAND_UP_N], s[S.BAND_DOWN_N] = f[P.ST_UP_N], f[P.ST_DOWN_N]
+        s[S.KIN_UP_N], s[S.KIN_DOWN_N] = f[P.ST_CUP_N], f[P.ST_CDOWN_N]
         s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0

@@ -33,6 +33,7 @@ from ..errors import ConfigError
 from ..plant import PLANTS
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
+from ..plant.params import free_speed_bits_s
 from ..profile import Profile, load_profile, profile_from_dict
 from . import kernel as K
 from .batch import default_workers, set_metric_options, warm_up
@@ -79,9 +80,12 @@ KEPT = (
     "rise_time_s",
     "saturated_s",
     "residual_oscillation_bits",
+    "peak_speed_bits_s",
     "move_bits",
     "score",
 )
+#: the most local threads a run may ask for
+MAX_WORKERS = 256
 SUMMARY_METRICS = KEPT[:-2]
 SPEC_NAMES = ("overshoot", "settling", "steady_state_error", "peak_input")
 
@@ -273,7 +277,10 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
                 "score": float(score[i]),
                 "failed": [SPEC_NAMES[j] for j in range(4) if fails[i, j]],
                 "params": params,
-                "metrics": {name: float(m[name][i]) for name in METRIC_NAMES},
+                "metrics": {
+                    name: bool(m[name][i]) if name == "settled" else float(m[name][i])
+                    for name in METRIC_NAMES
+                },
             }
         )
     return ChunkResult(c, a, kept, fails, worst)
@@ -447,6 +454,10 @@ def run_montecarlo(
         raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
     if not (_finite(band_pct) and 0 < band_pct <= 50):
         raise ConfigError(f"band_pct must be within 0..50 %, got {band_pct!r}")
+    if workers is not None and not (
+        isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
+    ):
+        raise ConfigError(f"workers must be an integer within 1..{MAX_WORKERS}, got {workers!r}")
     if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
         raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
     for name, value, cls in (
@@ -550,6 +561,8 @@ def run_montecarlo(
         "duration_s": duration_s,
         "settle_window_s": settle_window_s,
         "band_pct": band_pct,
+        # the actuator's physical maximum speed, beside the summary's peak_speed_bits_s
+        "free_speed_bits_s": free_speed_bits_s(prof, effects.correction),
         "spread": {k: param_json(v) for k, v in resolved.items()},
         "profile": prof.name,
     }

@@ -121,8 +121,18 @@ PARAMS = _cols(
     ("wind_m_s", "m/s", "mean wind"),
     ("gust_m_s", "m/s", "gust amplitude"),
     ("gust_period_s", "s", "gust period"),
-    ("wind_coef", "kg/m", "c_d A_F rho"),
     ("onset_s", "s", "load and wind act from here on"),
+    # Lagrange plant, wind model and the screw jack's lock (plant/lagrange.py, friction.py)
+    ("arm_mode", "code", "moment arm: 0 Lagrange dtheta1/dx, 1 thesis eq. 3.18 as printed"),
+    ("i_sum_kg_m2", "kg m^2", "Ma Ra^2 + Mm L1^2 (Lagrange mass)"),
+    ("ma_ra_kg_m", "kg m", "Ma Ra"),
+    ("mm_l1_kg_m", "kg m", "Mm L1"),
+    ("mm_kg", "kg", "Mm"),
+    ("wind_mode", "code", "0 physical 1/2 rho V^2 c_d A torque, 1 the thesis's 600 N (V/15)^2"),
+    ("wind_q", "N s^2/m^2", "1/2 rho c_d A (physical) or the thesis's F / V^2"),
+    ("wind_lever_m", "m", "centre of pressure from the elevation axis"),
+    ("self_locking", "bool", "screw jack holds a static external force up to holding_n"),
+    ("holding_n", "N", "holding force of the self-locking jack"),
     ("fext_len", "1", "periods of the external force series (0: none)"),
     ("fext_off", "1", "its offset in the force buffer"),
     # pose (linkage)
@@ -148,6 +158,11 @@ PARAMS = _cols(
     ("rise_lo", "1", "rise time from this fraction of the move"),
     ("rise_hi", "1", "... to this one"),
     ("residual_window_s", "s", "window of the residual oscillation"),
+    ("band_abs_bits", "BITS", "absolute settling band (band_deg at the target)"),
+    ("deg_per_bit", "deg/BITS", "elevation per BIT at the target"),
+    ("fh_deg_per_mm", "deg/mm", "boresight error per mm of feedhorn deflection (stroke)"),
+    ("fh_mm_per_mm", "1", "feedhorn tip deflection per mm of it"),
+    ("plan_end_s", "s", "end of the planned move (the feedhorn window starts here)"),
 )
 
 #: Per-row state: everything that carries from one period to the next (resumable runs).
@@ -159,6 +174,7 @@ STATE = _cols(
     ("qd", "m/s", "its rate"),
     ("mass", "kg", "body mass now"),
     ("damping", "N s/m", "body damping now"),
+    ("dmass", "kg/m", "dM/dx now (Lagrange: the force -1/2 M' v^2)"),
     ("acc", "BITS", "accumulated error"),
     ("xd", "BITS/s", "previous error / T (PID)"),
     ("deriv", "BITS/s", "differentiated error after the low-pass"),
@@ -183,11 +199,16 @@ STATE = _cols(
     ("pose_load_cos", "1", "cos(elevation)"),
     ("pose_load_den", "m", "L1 sin(theta1 - thetaA)"),
     ("pose_wind_cos", "1", "the wind's share on the actuator"),
+    # this period's stiction band (the jack's lock widens it to hold the external force)
+    ("band_up_n", "N", ""), ("band_down_n", "N", ""), ("kin_up_n", "N", ""),
+    ("kin_down_n", "N", ""),
     # metric accumulators (sim.result.step_metrics on line)
     ("m_rel_max", "1", ""), ("m_i_lo", "1", ""), ("m_i_hi", "1", ""), ("m_rel0", "1", ""),
     ("m_last_out", "1", ""), ("m_out_last", "1", ""), ("m_y_min", "BITS", ""),
     ("m_y_max", "BITS", ""), ("m_def_max", "mm", ""), ("m_peak_u", "bits", ""),
     ("m_peak_ua", "bits", ""), ("m_n_sat", "1", ""), ("m_y", "BITS", ""),
+    ("m_last_out_abs", "1", ""), ("m_out_last_abs", "1", ""), ("m_peak_v", "BITS/s", ""),
+    ("m_n_stop", "1", ""), ("m_fh_max", "mm", ""),
 )  # fmt: skip
 #: the state columns that decide the future (a fixed point: these repeat exactly)
 _LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
@@ -232,7 +253,7 @@ METRICS = _cols(
     ("overshoot_pct", "%", "overshoot"),
     ("rise_time_s", "s", "rise time"),
     ("settling_time_s", "s", "settling time"),
-    ("steady_state_error_bits", "BITS", "target - final"),
+    ("steady_state_error_bits", "BITS", "target - final if settled (NaN: not settled)"),
     ("final_bits", "BITS", "final reading"),
     ("peak_u_bits", "bits", "peak controller output"),
     ("peak_u_applied_bits", "bits", "peak applied input"),
@@ -240,6 +261,15 @@ METRICS = _cols(
     ("residual_oscillation_bits", "BITS", "peak-to-peak over the final window"),
     ("residual_deflection_mm", "mm", "largest feedhorn deflection over it"),
     ("stalled_at_s", "s", "when the stall stop fired"),
+    ("settled", "bool", "in the settling band at the end of the run"),
+    ("final_error_bits", "BITS", "target - final (settled or not)"),
+    ("final_error_deg", "deg", "the final error in elevation (kinematics)"),
+    ("overshoot_deg", "deg", "overshoot in elevation (kinematics)"),
+    ("settling_abs_s", "s", "settling time into the absolute band (band_deg)"),
+    ("peak_speed_bits_s", "BITS/s", "largest |velocity| of the actuator"),
+    ("end_stop_s", "s", "time at a mechanical end stop"),
+    ("feedhorn_residual_mm", "mm", "peak feedhorn tip deflection after the planned move"),
+    ("feedhorn_residual_deg", "deg", "the boresight error it makes"),
 )
 
 #: Plant models as the kernel's codes.

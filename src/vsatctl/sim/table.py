@@ -27,14 +27,19 @@ from ..control.trajectory import thesis_stop_bits, trajectory_code
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
-from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition
+from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition, pose
+from ..plant.lagrange import NonlinearDynamics
 from ..plant.params import AxisParams
+from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..profile import Profile, load_profile
 from . import kernel as K
 from .scenario import Scenario
 from .schema import NP, NS, PLANT_CODES, P
 
 SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models
+#: the most controller periods one run may have (its series: 12 signals x 8 bytes each, so
+#: at most ~100 MB); a longer duration at the profile's period is refused, not allocated
+MAX_SAMPLES = 1_000_000
 
 #: Plant parameters that may differ per scenario: name -> (profile section, field).
 PARAM_FIELDS: dict[str, tuple[str, str]] = {
@@ -108,7 +113,19 @@ class Context:
             "two": 2.0,
         }
         d = profile.disturbance
-        self.wind_coef = d.wind_drag_coefficient * d.wind_area_m2 * d.air_density_kg_m3
+        self.wind = {
+            "wind_mode": 0.0 if d.wind_model == "physical" else 1.0,
+            "wind_q": half_rho_cd_area(profile) if d.wind_model == "physical"
+            else THESIS_COEFF_N_S2_M2,
+            "wind_lever_m": d.wind_lever_m,
+        }  # fmt: skip
+        self.dynamics = NonlinearDynamics(profile)
+        self.feedhorn_m = abs(d.feedhorn_load_lever_m)  # the feedhorn from the elevation axis
+        self.x_dz = profile.dynamics.deadzone_position_bits / self.p.bits_per_m
+        self.th1_dz, self.tha_dz = pose(
+            self.x_dz, *(self.pose[k] for k in ("chassis_m", "r2_m2", "crank_m", "crank2_m2",
+                                                 "sqrt_r2_m", "atan_c", "c1_m", "c2_m", "two"))
+        )  # fmt: skip
         self.levers = {"reflector": d.reflector_load_lever_m, "feedhorn": d.feedhorn_load_lever_m}
         self.T = profile.controller.period_s
         self.scale = profile.controller.fixed_point_scale
@@ -235,10 +252,20 @@ def pack_columns(
     T = ctx.T
     _set(F, "start_bits", start)
     _set(F, "target_bits", target)
-    _set(F, "n_steps", [int(round(d / T)) + 1 for d in dur.tolist()])
+    n_steps = [int(round(d / T)) + 1 for d in dur.tolist()]
+    if max(n_steps, default=0) > MAX_SAMPLES:
+        d = float(dur[int(np.argmax(n_steps))])
+        raise ConfigError(
+            f"duration_s {d:g} s at the controller period {T:g} s is {max(n_steps)} samples; "
+            f"at most {MAX_SAMPLES} (duration_s <= {(MAX_SAMPLES - 1) * T:g} s at this period)"
+        )
+    _set(F, "n_steps", n_steps)
     if base.trajectory is not None:
         grid = T if base.controller.fixed_point else None  # the firmware's integer grid
         _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
+    for name, v in metric_geometry(ctx, target).items():
+        _set(F, name, v)
+    _set(F, "plan_end_s", planned_move_s(base.trajectory, start, target))
     _set(F, "load_kg", load)
     _set(F, "lever_m", lever)
     _set(F, "wind_m_s", wind)
@@ -257,6 +284,34 @@ def pack_columns(
         fext = samples
         _set(F, "fext_len", samples.size)
     return BatchTable(F, fext)
+
+
+def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
+    """Per-row factors of the physical metrics at the target: elevation per BIT
+    (dtheta1/dx / bits_per_m, in degrees), and per mm of feedhorn deflection (stroke) the
+    boresight error [deg] and the tip deflection [mm] at the feedhorn (|feedhorn lever| from
+    the elevation axis)."""
+    lo, hi = ctx.linkage.mechanical_stroke_range_m
+    x = np.clip(np.asarray(target_bits, float) / ctx.p.bits_per_m, lo, hi)
+    d1 = np.atleast_1d(ctx.dynamics.crank_rate_per_stroke_rad_per_m(x))
+    deg = np.degrees(d1)
+    return {
+        "deg_per_bit": deg / ctx.p.bits_per_m,
+        "fh_deg_per_mm": deg / 1000.0,
+        "fh_mm_per_mm": d1 * ctx.feedhorn_m,
+    }
+
+
+def planned_move_s(trajectory, start_bits, target_bits) -> np.ndarray:
+    """Duration of the planned move [s] per row: the trapezoid's D/V + V/2A + V/2D (the
+    triangle when V is not reached); 0 without a trajectory (the step is commanded at once)."""
+    dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
+    if trajectory is None:
+        return np.zeros_like(dist)
+    v, a, d = trajectory.vmax_bits_s, trajectory.accel_bits_s2, trajectory.decel
+    full = dist >= v * v / (2 * a) + v * v / (2 * d)
+    vp = np.sqrt(2 * dist * a * d / (a + d))
+    return np.where(full, dist / v + v / (2 * a) + v / (2 * d), vp / a + vp / d)
 
 
 def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
@@ -306,7 +361,9 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "xm0_m": p.lumped_mass_stroke_m,
         "g_const_n": -p.mass_kg * p.gravity_corr_m_s2,
         "gust_period_s": gust_period_s,
-        "wind_coef": ctx.wind_coef,
+        **ctx.wind,
+        "arm_mode": float(_arm(ctx, fx) == "thesis-eq-3.18"),
+        "holding_n": ctx.profile.dynamics.holding_force_n,
         "band_pct": 2.0,
         "rise_lo": 0.1,
         "rise_hi": 0.9,
@@ -389,9 +446,24 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
     coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)
     viscous = prm["viscous_n_s_per_m"] if fx.friction else np.zeros(n)
+    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
+    g = ctx.linkage.geometry
+    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
+    kk = 1.0 / (a1 * p.crank_m**2)
+    k3 = G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra
     if fx.deadzone:
-        up = prm["deadzone_up_bits"] * f_bit
-        down = prm["deadzone_down_bits"] * f_bit
+        # the dead zone was measured at a position: friction = dead zone minus the gravity
+        # there (in this gravity mode), so gravity is not counted twice (SPEC 5)
+        g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3)
+        up = prm["deadzone_up_bits"] * f_bit + g_dz
+        down = prm["deadzone_down_bits"] * f_bit + g_dz
+        bad = ~((up > 0) & (down < 0))
+        if bad.any():
+            raise ConfigError(
+                f"the dead zone ({fx.correction:g} x the force per bit) measured at "
+                f"{ctx.profile.dynamics.deadzone_position_bits:g} BITS does not straddle the "
+                f"gravity there in gravity mode {fx.gravity!r}: the friction would be negative"
+            )
         cup = np.where(up >= coulomb, up, coulomb)
         cdown = np.where(-down >= coulomb, -down, coulomb)
         sticky = (up > 0) | (down < 0) | (cup > 0) | (cdown != 0)
@@ -405,10 +477,11 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         ("st_visc_n_s_per_m", viscous),
         ("st_cdown_n", cdown),
         ("sticky", sticky),
+        # the screw jack's lock is its friction: only where friction is modelled
+        ("self_locking", sticky & (not _back_drivable(ctx, fx))),
     ):
         _set(F, name, v)  # fmt: skip
     # antenna (Mm, Ra, Ma): nonlinear mass, gravity lever, linearised K1..K3, feedhorn
-    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
     ra2 = _py_square(ra)
     wn = p.feedhorn_wn_rad_s
     ba_rest = 2.0 * p.feedhorn_zeta * wn * ma
@@ -416,10 +489,11 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     _set(F, "ba_rest", ba_rest)
     _set(F, "ba_motion", 2.0 * p.feedhorn_zeta_motion * wn * ma)
     _set(F, "grav_lever", mm * p.crank_m - ma * ra)
-    g = ctx.linkage.geometry
-    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
-    kk = 1.0 / (a1 * p.crank_m**2)
-    _set(F, "k3_n_per_m", G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra)
+    _set(F, "k3_n_per_m", k3)
+    _set(F, "i_sum_kg_m2", ma * ra2 + mm * p.crank_m**2)
+    _set(F, "ma_ra_kg_m", ma * ra)
+    _set(F, "mm_l1_kg_m", mm * p.crank_m)
+    _set(F, "mm_kg", mm)
     if plant == "linearized":
         _set(F, "mass0_kg", jeq + kk * ma * ra2)
         _set(F, "damp0_n_s_per_m", beq + kk * ba_rest)
@@ -427,6 +501,32 @@ def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         _set(F, "mass0_kg", jeq)
         _set(F, "damp0_n_s_per_m", beq)
     _set(F, "ka_n_per_m", ma * wn**2)
+
+
+def _arm(ctx: Context, fx) -> str:
+    return ctx.profile.dynamics.moment_arm if fx.moment_arm is None else fx.moment_arm
+
+
+def _back_drivable(ctx: Context, fx) -> bool:
+    return ctx.profile.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
+
+
+def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3):
+    """Gravity on the actuator at the dead zone's position in the gravity mode of ``fx`` (the
+    kernel's expressions: plant.body.lagrange_gravity / linkage_gravity, or -K3 (x - x_m0))."""
+    p = ctx.p
+    if fx.gravity == "off":
+        return 0.0
+    if fx.gravity == "constant":
+        return -p.mass_kg * p.gravity_corr_m_s2
+    if plant == "linearized":
+        return -k3 * (ctx.x_dz - p.lumped_mass_stroke_m)
+    th1, tha, crank, ref = ctx.th1_dz, ctx.tha_dz, p.crank_m, ctx.pose["crank_ref"]
+    if _arm(ctx, fx) == "lagrange":
+        s_b, c_1, den = math.sin(th1 - ref), math.cos(th1), crank * math.sin(th1 - tha)
+        return G_M_S2 * ((ma * ra) * s_b + (mm * crank) * c_1) / den
+    c_ab = math.cos(tha + (th1 - ref))
+    return -(mm * crank - ma * ra) * G_M_S2 * math.sin(th1 - ref) / (crank * c_ab)
 
 
 def pack_scenarios(
@@ -488,12 +588,15 @@ def pack_scenarios(
 
 
 __all__ = [
+    "MAX_SAMPLES",
     "PARAM_FIELDS",
     "SUBSTEP_S",
     "BatchTable",
     "Context",
     "context_for",
     "force_samples",
+    "metric_geometry",
+    "planned_move_s",
     "n_substeps",
     "nominal_params",
     "pack_columns",
