@@ -44,6 +44,10 @@ def test_pi_figures_match_python_control_on_the_ideal_loop():
     assert p.phase_margin_deg == pytest.approx(pm, rel=1e-6)
     assert math.isinf(p.gain_margin_db) or p.gain_margin_db == pytest.approx(20 * math.log10(gm))
     assert p.ms >= 1.0 and p.mt >= 1.0 and p.stable
+    # the bandwidth is the -3 dB point of T = L/(1+L) itself (T(0) = 1 for the type-2 loop),
+    # found to 1e-9, not the next point of the frequency grid
+    t = control.feedback(loop, 1)
+    assert abs(t(2j * math.pi * p.bandwidth_hz)) == pytest.approx(1 / math.sqrt(2), rel=1e-9)
 
 
 def test_the_one_period_delay_costs_phase():

@@ -184,10 +184,15 @@ def analyze_frequency(
             poles = control.poles(t)
         stable = bool(np.all(np.real(poles) < 0))
         m = margins(loop)
-        # -3 dB bandwidth of T relative to its low-frequency gain
+        # -3 dB bandwidth of T relative to its low-frequency gain: the grid brackets the
+        # first crossing, a root finder places it (the grid alone resolves only ~0.6 %)
         tmag = np.abs(tw)
-        below = np.flatnonzero(tmag < tmag[0] / math.sqrt(2.0))
-        bw = float(w[below[0]] / (2 * math.pi)) if below.size else math.nan
+        t0 = abs(complex(t(0.0))) if stable else tmag[0]  # |T(0)|: the DC gain itself
+        level = (t0 if math.isfinite(t0) and t0 > 0 else tmag[0]) / math.sqrt(2.0)
+        below = np.flatnonzero(tmag < level)
+        bw = math.nan
+        if below.size:
+            bw = _crossing_rad_s(t, w, int(below[0]), level) / (2 * math.pi)
         pts.append(
             FrequencyPoint(
                 float(el), bw, float(np.abs(sw).max()), float(tmag.max()), m.gain_margin_db,
@@ -196,3 +201,16 @@ def analyze_frequency(
             )
         )  # fmt: skip
     return FrequencyAnalysis(ctrl.label, plant, dt if delay is not None else 0.0, tuple(pts))
+
+
+def _crossing_rad_s(sys, w: np.ndarray, i: int, level: float) -> float:
+    """The frequency in (w[i-1], w[i]] where |sys(jw)| falls through ``level``."""
+    if i == 0:
+        return float(w[0])
+    from scipy.optimize import brentq
+
+    def f(log_w: float) -> float:
+        return abs(complex(sys(1j * 10.0**log_w))) - level
+
+    lo, hi = math.log10(w[i - 1]), math.log10(w[i])
+    return float(10.0 ** brentq(f, lo, hi, xtol=1e-12))
