@@ -132,10 +132,10 @@ _BD = BitsDegrees(_LK)
 @settings(max_examples=60, deadline=None)
 @given(st.floats(*_LK.operating_range_deg))
 def test_degree_axis_is_the_kinematics_and_inverts(el):
-    # the secondary axis maps BITS to elevation as the linkage does (table of 801 points,
-    # linear between them: 1e-4 deg) and back
+    # the secondary axis maps BITS to elevation as the linkage does (table of 3201 points,
+    # linear between them: 6.5e-6 deg measured; 801 gave 1.05e-4 near 118 deg) and back
     b = float(_LK.bits_from_elevation(el))
-    assert _BD.to_deg(b) == pytest.approx(el, abs=1e-4)
+    assert _BD.to_deg(b) == pytest.approx(el, abs=2e-5)
     assert _BD.to_bits(_BD.to_deg(b)) == pytest.approx(b, abs=1e-6)
 
 

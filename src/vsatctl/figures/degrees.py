@@ -10,7 +10,7 @@ class BitsDegrees:
     """The potentiometer-to-elevation map of one linkage, tabulated over its mechanical range
     and extended linearly beyond it (so that an axis limit outside the range still maps)."""
 
-    def __init__(self, linkage, n: int = 801):
+    def __init__(self, linkage, n: int = 3201):
         lo, hi = linkage.mechanical_range_deg
         deg = np.linspace(lo, hi, n)
         bits = np.asarray(linkage.bits_from_elevation(deg, limits="mechanical"), dtype=float)
