@@ -223,9 +223,20 @@ def test_loop_saturates_stops_at_limits_and_stalls(fl, lib):
     # the sensor reads past the upper limit while the target is at it: never drives outward
     u, _ = sil.c_loop(lib, fl, hi, np.r_[np.full(10, hi - 300), np.full(n, hi + 5)])
     assert np.all(u[10:] <= 0)
-    # no movement for stall_periods off target: the drive goes to zero and stays there
-    u, _ = sil.c_loop(lib, fl, 2000, np.full(fl.stall_periods + 50, 1990))
-    assert u[fl.stall_periods - 1] > 0 and np.all(u[fl.stall_periods :] == 0)
+    # the stall stop is off by default (SPEC 5): a stalled reading keeps the drive on
+    assert fl.stall_periods == 0
+    u, _ = sil.c_loop(lib, fl, 2000, np.full(250, 1990))
+    assert np.all(u[100:] > 0)  # still driving long after 2 s of no movement
+
+
+def test_the_stall_stop_when_the_profile_sets_it(profile):
+    """With [firmware] stall_stop_s = 2: no movement for 200 periods off target zeroes the
+    drive, and it stays zero."""
+    fl2 = firmware_loop(profile.replace(firmware={"stall_stop_s": 2.0}))
+    lib2 = sil.core_library(fl2)
+    assert fl2.stall_periods == 200
+    u, _ = sil.c_loop(lib2, fl2, 2000, np.full(fl2.stall_periods + 50, 1990))
+    assert u[fl2.stall_periods - 1] > 0 and np.all(u[fl2.stall_periods :] == 0)
 
 
 def test_cli_sil_json(run_cli):

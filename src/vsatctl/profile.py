@@ -328,7 +328,7 @@ class Firmware(_Section):
 
     sensor_interface: str = Field(default="spi-adc", pattern="^spi-adc$")
     sensor_spi_clock_hz: float = Field(default=1e6, gt=0, le=8e6, allow_inf_nan=False)
-    stall_stop_s: float = Field(default=2.0, ge=0, le=600, allow_inf_nan=False)  # 0 = off
+    stall_stop_s: float = Field(default=0.0, ge=0, le=600, allow_inf_nan=False)  # 0 = off
     trajectory_stop_rule: str = Field(default="exact", pattern="^(exact|thesis)$")
     flash_budget_bytes: int = Field(default=16384, gt=0, le=65536)
     ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
