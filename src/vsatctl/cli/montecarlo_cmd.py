@@ -33,6 +33,11 @@ F = float | None
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
 SUMMARY_ROWS = (
+    ("overshoot_deg", "overshoot", "deg"),
+    ("overshoot_db", "  its pointing loss (Tx)", "dB"),
+    ("final_error_deg", "|final pointing error|", "deg"),
+    ("final_error_db", "  its pointing loss (Tx)", "dB"),
+    ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
     ("overshoot_pct", "overshoot", "%"),
     ("settling_time_s", "settling time ({band:g} %)", "s"),
     ("steady_state_error_bits", "|steady-state error|", "BITS"),
@@ -73,12 +78,14 @@ def montecarlo(
         float, Opt("--settle-window", help="Time after the planned move [s].")
     ] = 10.0,
     band_pct: lo.BandPct = 2.0,
-    max_overshoot: Annotated[F, Opt("--max-overshoot", help="Spec: overshoot [%] (5).")] = None,
-    max_settling: Annotated[
-        F, Opt("--max-settling", help="Spec: settling time [s] (default: within the run).")
+    max_overshoot: Annotated[
+        F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
     ] = None,
-    max_sse: Annotated[F, Opt("--max-sse", help="Spec: |steady-state error| [BITS] (5).")] = None,
-    max_u: Annotated[F, Opt("--max-u", help="Spec: peak calculated input [bits] (255).")] = None,
+    max_settling: Annotated[
+        F, Opt("--max-settling", help="Spec: settling time to the deg band [s] (default: in the run).")
+    ] = None,
+    max_sse: Annotated[F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")] = None,
+    max_u: Annotated[F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")] = None,
     worst: Annotated[int, Opt("--worst", help="Worst cases to report.")] = 5,
     chunk_size: Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")] = 1024,
     plot: PlotOpt = None,
@@ -86,8 +93,10 @@ def montecarlo(
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
-    """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
-    against the specs and the worst cases.  The loop is the profile's [loop] (built in: the
+    """Monte-Carlo robustness: simulate N sampled scenarios, report distributions (in deg
+    and dB of pointing loss), failures against the profile's physical [specs] (final pointing
+    error, overshoot, settling to the deg band; percent specs join when given) and the worst
+    cases.  The loop is the profile's [loop] (built in: the
     thesis's tuned PI 2.4/5, trapezoid 350/350, correction 1.5, gravity through the linkage)."""
     from ..sim.batch import context_for
     from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
@@ -205,7 +214,7 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     for key, name, unit in SUMMARY_ROWS:
         s = d["summary"][key]
         t.add_row(
-            name.format(band=d["band_pct"]),
+            name.format(band=d["band_pct"], band_deg=d["failures"]["specs"]["settling_band_deg"]),
             *(_num(s[k]) for k in ("min", "p50", "p95", "max")),
             str(s["not_reached"]),
             unit,
@@ -214,19 +223,20 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     f = d["failures"]
     sp = f["specs"]
     limits = {
-        "overshoot": f"> {fmt(sp['max_overshoot_pct'])} %" if sp["max_overshoot_pct"] else "off",
-        "settling": (
-            f"> {fmt(sp['max_settling_s'])} s"
-            if sp["max_settling_s"]
-            else ("not settled in the run" if sp["require_settled"] else "off")
-        ),
-        "steady_state_error": (
-            f"> {fmt(sp['max_abs_sse_bits'])} BITS" if sp["max_abs_sse_bits"] else "off"
-        ),
-        "peak_input": f"> {fmt(sp['max_peak_u_bits'])} bits" if sp["max_peak_u_bits"] else "off",
+        "final_error_deg": f"|final error| > {fmt(sp['final_error_max_deg'])} deg",
+        "overshoot_deg": f"> {fmt(sp['overshoot_max_deg'])} deg",
+        "settling_deg": f"not within +/-{fmt(sp['settling_band_deg'])} deg in the run"
+        + (f" or after {fmt(sp['max_settling_s'])} s" if sp["max_settling_s"] else ""),
+        "overshoot_pct": f"> {fmt(sp['max_overshoot_pct'])} %",
+        "settling_pct": f"not within {fmt(d['band_pct'])} % of the move in the run",
+        "steady_state_error_bits": f"> {fmt(sp['max_abs_sse_bits'])} BITS",
+        "peak_u_bits": f"> {fmt(sp['max_peak_u_bits'])} bits",
+        "any": "any of the above (each run once)",
     }
     ft = Table(
-        title=f"failures: {f['count']} of {d['n']} ({100 * f['rate']:.2f} %)", header_style="bold"
+        title=f"failures: {f['count']} of {d['n']} ({100 * f['rate']:.2f} %); windup (peak "
+        f"calculated input > {fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
+        header_style="bold",
     )
     ft.add_column("spec")
     ft.add_column("fails when")
@@ -237,7 +247,8 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     if not d["worst"]:
         return
     wt = Table(title="worst cases (score: largest metric / limit)", header_style="bold")
-    for col in ("#", "score", "failed", "move [BITS]", "OS %", "settle s", "sse", "peak u"):
+    for col in ("#", "score", "failed", "move [BITS]", "OS deg", "OS dB", "final err deg",
+                "settle s", "peak u"):  # fmt: skip
         wt.add_column(col, justify="right")
     pt = Table(title="their parameters", header_style="bold")
     cols = ("#", "Mm kg", "Ra m", "coulomb N", "dz up", "dz down", "load kg", "at", "wind m/s")
@@ -250,9 +261,10 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             f"{w['score']:.3g}",
             ", ".join(w["failed"]) or "-",
             f"{p['start_bits']:g} -> {p['target_bits']:g}",
-            fmt(m["overshoot_pct"], 3),
-            fmt(m["settling_time_s"], 3),
-            fmt(m["steady_state_error_bits"], 3),
+            fmt(m["overshoot_deg"], 3),
+            fmt(m["overshoot_db"], 3),
+            fmt(m["final_error_deg"], 3),
+            fmt(m["settling_abs_s"], 3),
             fmt(m["peak_u_bits"], 4),
         )
         pt.add_row(

@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..beam import BeamModel
 from ..control.pid import ControllerSpec
 from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
@@ -73,6 +74,11 @@ DIMS = (
 )
 #: per-scenario values kept for the summary (the rest is reduced inside the chunk)
 KEPT = (
+    "overshoot_deg",
+    "final_error_deg",
+    "overshoot_db",
+    "final_error_db",
+    "settling_abs_s",
     "overshoot_pct",
     "settling_time_s",
     "steady_state_error_bits",
@@ -82,12 +88,12 @@ KEPT = (
     "residual_oscillation_bits",
     "peak_speed_bits_s",
     "move_bits",
+    "windup",
     "score",
 )
 #: the most local threads a run may ask for
 MAX_WORKERS = 256
-SUMMARY_METRICS = KEPT[:-2]
-SPEC_NAMES = ("overshoot", "settling", "steady_state_error", "peak_input")
+SUMMARY_METRICS = KEPT[:-3]
 
 
 # --- jobs and chunks -------------------------------------------------------------------------
@@ -123,7 +129,7 @@ class ChunkResult:
     chunk: int
     start: int
     kept: np.ndarray  # (b - a) x len(KEPT)
-    fails: np.ndarray  # (b - a) x 4
+    fails: np.ndarray  # (b - a) x len(specs.names)
     worst: list[dict]
 
 
@@ -241,23 +247,27 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
         profile=prof,
         check=False,
     )
-    set_metric_options(table, job.band_pct)
+    specs = job.specs  # resolved: every physical limit set
+    set_metric_options(table, job.band_pct, band_deg=specs.settling_band_deg)
     out = np.full((b - a, NM), np.nan)
     n_max = int(table.n_steps.max())
     K.run_rows(table.F, table.S, table.fext, out, np.zeros((1, NSIG, 1)), n_max, False, True)
     m = {name: out[:, j] for j, name in enumerate(METRIC_NAMES)}
     band = np.maximum(job.band_pct / 100.0 * np.abs(move), 0.5)
-    fails, score = job.specs.evaluate(m, band)
+    fails, score = specs.evaluate(m, band)
+    beam = BeamModel.from_profile(prof)
+    derived = {
+        "final_error_deg": np.abs(m["final_error_deg"]),
+        "overshoot_db": beam.loss_db(m["overshoot_deg"]),
+        "final_error_db": beam.loss_db(m["final_error_deg"]),
+        "steady_state_error_bits": np.abs(m["steady_state_error_bits"]),
+        "move_bits": move,
+        "windup": specs.windup(m).astype(float),
+        "score": score,
+    }
     kept = np.empty((b - a, len(KEPT)))
     for j, name in enumerate(KEPT):
-        if name == "steady_state_error_bits":
-            kept[:, j] = np.abs(m[name])
-        elif name == "move_bits":
-            kept[:, j] = move
-        elif name == "score":
-            kept[:, j] = score
-        else:
-            kept[:, j] = m[name]
+        kept[:, j] = derived[name] if name in derived else m[name]
     order = np.lexsort((np.arange(b - a), -score))[: job.n_worst]
     worst = []
     for i in order.tolist():
@@ -275,11 +285,16 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
             {
                 "index": a + i,
                 "score": float(score[i]),
-                "failed": [SPEC_NAMES[j] for j in range(4) if fails[i, j]],
+                "failed": [nm for j, nm in enumerate(specs.names) if fails[i, j]],
+                "windup": bool(derived["windup"][i]),
                 "params": params,
                 "metrics": {
-                    name: bool(m[name][i]) if name == "settled" else float(m[name][i])
-                    for name in METRIC_NAMES
+                    **{
+                        name: bool(m[name][i]) if name == "settled" else float(m[name][i])
+                        for name in METRIC_NAMES
+                    },
+                    "overshoot_db": float(derived["overshoot_db"][i]),
+                    "final_error_db": float(derived["final_error_db"][i]),
                 },
             }
         )
@@ -315,7 +330,8 @@ class MetricSummary(_Record):
 
 @dataclass(frozen=True)
 class FailureSummary(_Record):
-    """How many runs failed the specs, in all and by spec, and the specs themselves."""
+    """How many runs failed the specs, in all and by spec (with ``any``: a run that breaks
+    several specs counts once there; never a sum), and the specs themselves."""
 
     count: int
     rate: float
@@ -334,6 +350,7 @@ class MonteCarloResult:
     seed: int
     summary: dict[str, MetricSummary]
     failures: FailureSummary
+    windup: int
     worst: tuple[dict, ...]
     config: dict
     values: dict[str, np.ndarray] = field(default_factory=dict, repr=False, compare=False)
@@ -346,6 +363,7 @@ class MonteCarloResult:
             "seed": self.seed,
             "summary": {k: v.to_dict() for k, v in self.summary.items()},
             "failures": self.failures.to_dict(),
+            "windup": self.windup,
             "worst": list(self.worst),
             **self.config,
         }
@@ -422,7 +440,8 @@ def run_montecarlo(
         2.4/5 with the 350/350 trapezoid on the full nonlinear plant, every SF1200 effect, the
         correction gain 1.5 and gravity through the linkage).
     spread : what varies (:class:`SpreadSpec`, default: issue 8's uncertainty).
-    specs : the stated specs (:class:`FailureSpecs`).
+    specs : the stated specs (:class:`FailureSpecs`; default: the physical specs of the
+        profile's ``[specs]``, to which any limit given here is added).
     seed : the result depends on ``seed`` and ``n`` only (not on workers, chunks or cluster).
     workers : local threads (default: the available cores).
     scheduler : a Dask scheduler address (``"tcp://host:8786"``) or a
@@ -485,7 +504,7 @@ def run_montecarlo(
         )
     prof = profile or load_profile()
     spread = spread or SpreadSpec()
-    specs = specs or FailureSpecs()
+    specs = (specs or FailureSpecs()).resolve(prof)
     base = Scenario(
         controller=controller,
         trajectory=trajectory,
@@ -512,7 +531,7 @@ def run_montecarlo(
         chunk_size=chunk,
     )
     kept = np.empty((n, len(KEPT)))
-    fails = np.zeros((n, 4), dtype=bool)
+    fails = np.zeros((n, len(specs.names)), dtype=bool)
     worst: list[dict] = []
     done = 0
 
@@ -550,7 +569,10 @@ def run_montecarlo(
     failures = FailureSummary(
         count=int(np.count_nonzero(failed)),
         rate=float(np.count_nonzero(failed) / n),
-        by_spec={name: int(np.count_nonzero(fails[:, j])) for j, name in enumerate(SPEC_NAMES)},
+        by_spec={
+            **{name: int(np.count_nonzero(fails[:, j])) for j, name in enumerate(specs.names)},
+            "any": int(np.count_nonzero(failed)),
+        },
         specs=specs.to_dict(),
     )
     config = {
@@ -571,6 +593,7 @@ def run_montecarlo(
         seed=seed,
         summary=summary,
         failures=failures,
+        windup=int(np.count_nonzero(values["windup"])),
         worst=tuple(worst),
         config=config,
         values=values,

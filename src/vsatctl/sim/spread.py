@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 import tomllib
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -258,31 +258,70 @@ def _param_text(v) -> str:
 
 
 # --- specs -----------------------------------------------------------------------------------
+#: the physical specs always judged (issue 15), in the order of the failure columns
+PHYSICAL_SPECS = ("final_error_deg", "overshoot_deg", "settling_deg")
+#: the percent/BITS specs, judged only when their limit is given (field of each)
+OPTIONAL_SPECS = {
+    "overshoot_pct": "max_overshoot_pct",
+    "settling_pct": "require_settled",
+    "steady_state_error_bits": "max_abs_sse_bits",
+    "peak_u_bits": "max_peak_u_bits",
+}
+#: the physical limits a profile's ``[specs]`` supplies when they are not given
+_FROM_PROFILE = ("final_error_max_deg", "overshoot_max_deg", "settling_band_deg", "windup_u_bits")
+
+
 @dataclass(frozen=True)
 class FailureSpecs:
-    """The stated specs a run must meet (None switches a spec off).
+    """The stated specs a run must meet (issue 15: in degrees of pointing error).
 
-    A run fails when its overshoot exceeds ``max_overshoot_pct`` (5 %), it does not settle
-    into the band within the run (``require_settled``) or settles later than
-    ``max_settling_s`` (default: no limit beyond the run, whose length is the move time plus
-    the settling window), its steady-state error exceeds ``max_abs_sse_bits`` (5 BITS), or its
-    peak calculated input exceeds ``max_peak_u_bits`` (255 bits: the controller asks for
-    more than the hardware gives)."""
+    Always judged, with limits from the profile's ``[specs]`` unless given here:
+    ``final_error_deg`` (|final pointing error| > ``final_error_max_deg``, 0.1 deg),
+    ``overshoot_deg`` (overshoot beyond the target > ``overshoot_max_deg``, 0.2 deg) and
+    ``settling_deg`` (not settled to +/- ``settling_band_deg``, 0.05 deg, within the run, or
+    later than ``max_settling_s`` when that is given).  A peak calculated input above
+    ``windup_u_bits`` (255) is counted as windup, never a failure.
 
-    max_overshoot_pct: float | None = 5.0
+    The percent/BITS specs of issue 8 join only when given: ``overshoot_pct``
+    (``max_overshoot_pct``), ``settling_pct`` (``require_settled``: not in the percent band at
+    the end of the run), ``steady_state_error_bits`` (``max_abs_sse_bits``) and
+    ``peak_u_bits`` (``max_peak_u_bits``)."""
+
+    final_error_max_deg: float | None = None
+    overshoot_max_deg: float | None = None
+    settling_band_deg: float | None = None
+    windup_u_bits: float | None = None
     max_settling_s: float | None = None
-    require_settled: bool = True
-    max_abs_sse_bits: float | None = 5.0
-    max_peak_u_bits: float | None = 255.0
+    max_overshoot_pct: float | None = None
+    require_settled: bool = False
+    max_abs_sse_bits: float | None = None
+    max_peak_u_bits: float | None = None
 
     def __post_init__(self):
-        for name in ("max_overshoot_pct", "max_settling_s", "max_abs_sse_bits", "max_peak_u_bits"):
+        for name in (*_FROM_PROFILE, "max_overshoot_pct", "max_settling_s", "max_abs_sse_bits",
+                     "max_peak_u_bits"):  # fmt: skip
             v = getattr(self, name)
             if v is not None and not (finite(v) and v > 0):
                 raise ConfigError(f"{name} must be a number > 0 (or None: off), got {v!r}")
+        if not isinstance(self.require_settled, bool):
+            raise ConfigError(f"require_settled must be true or false, got {self.require_settled!r}")
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def resolve(self, profile: Profile) -> FailureSpecs:
+        """These specs with the physical limits not given taken from ``profile.specs``."""
+        s = profile.specs
+        return replace(
+            self,
+            **{n: float(getattr(s, n)) for n in _FROM_PROFILE if getattr(self, n) is None},
+        )
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """The specs judged, in the order of the failure columns."""
+        opt = tuple(k for k, f in OPTIONAL_SPECS.items() if getattr(self, f) not in (None, False))
+        return PHYSICAL_SPECS + opt
 
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "specs") -> FailureSpecs:
@@ -295,35 +334,51 @@ class FailureSpecs:
         return cls(**data)
 
     def evaluate(self, m: Mapping[str, np.ndarray], band: np.ndarray):
-        """Failure flags (n x 4, in :data:`SPEC_NAMES` order) and a severity score per run:
-        the largest ratio of a metric to its limit (> 1: failed)."""
-        os_, st = m["overshoot_pct"], m["settling_time_s"]
-        sse, pu = np.abs(m["steady_state_error_bits"]), m["peak_u_bits"]
-        n = os_.size
-        fails = np.zeros((n, 4), dtype=bool)
+        """Failure flags (n x len(:attr:`names`), in that order) and a severity score per run:
+        the largest ratio of a metric to its limit (> 1: failed).  ``m`` holds the kernel's
+        step metrics (the settling ones into +/- ``settling_band_deg``), ``band`` the percent
+        band in BITS.  Call on resolved specs (:meth:`resolve`)."""
+        if any(getattr(self, n) is None for n in _FROM_PROFILE):
+            raise ConfigError("FailureSpecs.evaluate needs resolved specs (call resolve(profile))")
+        names = self.names
+        n = m["overshoot_deg"].size
+        fails = np.zeros((n, len(names)), dtype=bool)
         score = np.zeros(n)
-        if self.max_overshoot_pct is not None:
-            r = np.nan_to_num(os_, nan=0.0) / self.max_overshoot_pct
-            fails[:, 0] = r > 1
-            score = np.maximum(score, r)
+
+        def judge(name, ratio, failed=None):
+            nonlocal score
+            j = names.index(name)
+            fails[:, j] = ratio > 1 if failed is None else failed
+            score = np.maximum(score, ratio)
+
+        fe = np.abs(m["final_error_deg"])
+        judge("final_error_deg", fe / self.final_error_max_deg)
+        # a move of zero length has no overshoot (NaN): nothing to judge
+        judge("overshoot_deg", np.nan_to_num(m["overshoot_deg"], nan=0.0) / self.overshoot_max_deg)
+        st = m["settling_abs_s"]
         unsettled = np.isnan(st)
         r_st = np.zeros(n)
         if self.max_settling_s is not None:
             r_st = np.where(unsettled, 0.0, st) / self.max_settling_s
-            fails[:, 1] = r_st > 1
-        if self.require_settled or self.max_settling_s is not None:
-            r_st = np.where(unsettled, 1.0 + sse / band, r_st)
-            fails[:, 1] |= unsettled
-        score = np.maximum(score, r_st)
+        # not settled: at least 1, and worse the farther from the band it ended
+        r_st = np.where(unsettled, 1.0 + fe / self.settling_band_deg, r_st)
+        judge("settling_deg", r_st, unsettled | (r_st > 1))
+        sse = np.abs(m["steady_state_error_bits"])
+        if self.max_overshoot_pct is not None:
+            judge("overshoot_pct", np.nan_to_num(m["overshoot_pct"], nan=0.0) / self.max_overshoot_pct)
+        if self.require_settled:
+            out = np.isnan(m["settling_time_s"])
+            fin = np.abs(m["final_error_bits"])
+            judge("settling_pct", np.where(out, 1.0 + fin / band, 0.0), out)
         if self.max_abs_sse_bits is not None:
-            r = sse / self.max_abs_sse_bits
-            fails[:, 2] = r > 1
-            score = np.maximum(score, r)
+            judge("steady_state_error_bits", np.nan_to_num(sse, nan=0.0) / self.max_abs_sse_bits)
         if self.max_peak_u_bits is not None:
-            r = pu / self.max_peak_u_bits
-            fails[:, 3] = r > 1
-            score = np.maximum(score, r)
+            judge("peak_u_bits", m["peak_u_bits"] / self.max_peak_u_bits)
         return fails, score
+
+    def windup(self, m: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Runs whose peak calculated input exceeds ``windup_u_bits`` (reported, not failed)."""
+        return m["peak_u_bits"] > self.windup_u_bits
 
 
 def load_spread_file(path: str | Path, linkage=None) -> dict[str, Any]:
