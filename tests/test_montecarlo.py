@@ -42,13 +42,29 @@ def test_json_contract_keys(small):
     d = small.to_dict()
     assert {"n", "summary", "failures", "worst"} <= set(d)
     assert d["n"] == 600
-    for metric in ("overshoot_pct", "settling_time_s", "steady_state_error_bits", "peak_u_bits"):
+    for metric in (
+        "overshoot_deg",
+        "final_error_deg",
+        "overshoot_db",
+        "final_error_db",
+        "settling_abs_s",
+        "overshoot_pct",
+        "settling_time_s",
+        "steady_state_error_bits",
+        "peak_u_bits",
+    ):
         s = d["summary"][metric]
         assert {"min", "p50", "p95", "max"} <= set(s)
         assert s["min"] <= s["p50"] <= s["p95"] <= s["max"]
     f = d["failures"]
     assert 0 <= f["count"] <= 600 and f["rate"] == f["count"] / 600
-    assert set(f["by_spec"]) == {"overshoot", "settling", "steady_state_error", "peak_input"}
+    # issue 15: the physical specs by default, and "any" (a run counts once there)
+    assert set(f["by_spec"]) == {"final_error_deg", "overshoot_deg", "settling_deg", "any"}
+    assert (
+        f["by_spec"]["any"] == f["count"] <= sum(v for k, v in f["by_spec"].items() if k != "any")
+    )
+    assert f["specs"]["final_error_max_deg"] == 0.1 and f["specs"]["settling_band_deg"] == 0.05
+    assert d["windup"] == int(np.count_nonzero(small.values["peak_u_bits"] > 255))
     assert len(d["worst"]) == 5
     w = d["worst"][0]
     assert {"index", "score", "failed", "params", "metrics"} <= set(w)
@@ -85,7 +101,8 @@ def test_a_longer_sweep_extends_a_shorter_one():
 def test_worst_cases_reproduce_with_the_reference_engine(small):
     for k in range(2):
         sc, prof = small.worst_scenario(k)
-        m = Simulator(prof).run(sc, band_pct=2.0).metrics.to_dict()
+        band_deg = small.failures["specs"]["settling_band_deg"]
+        m = Simulator(prof).run(sc, band_pct=2.0, band_deg=band_deg).metrics.to_dict()
         got = small.worst[k]["metrics"]
         for key, v in m.items():
             if key in ("settling_band_pct", "settling_band_deg"):
@@ -98,15 +115,49 @@ def test_worst_cases_explain_their_failures(small):
     for w in small.worst:
         m = w["metrics"]
         broken = {
-            "overshoot": m["overshoot_pct"] > specs["max_overshoot_pct"],
-            "peak_input": m["peak_u_bits"] > specs["max_peak_u_bits"],
-            "steady_state_error": abs(m["steady_state_error_bits"]) > specs["max_abs_sse_bits"],
-            "settling": m["settling_time_s"] is None
-            or m["settling_time_s"] != m["settling_time_s"],
+            "final_error_deg": abs(m["final_error_deg"]) > specs["final_error_max_deg"],
+            "overshoot_deg": m["overshoot_deg"] > specs["overshoot_max_deg"],
+            "settling_deg": m["settling_abs_s"] != m["settling_abs_s"],  # NaN: not settled
         }
         # every listed failure is a broken spec, and every broken spec is listed
         assert set(w["failed"]) == {k for k, bad in broken.items() if bad}, w
         assert (w["score"] > 1) == bool(w["failed"])
+        assert w["windup"] == (m["peak_u_bits"] > specs["windup_u_bits"])
+
+
+def test_losses_in_db_follow_the_beam_model(small, profile):
+    from vsatctl.beam import BeamModel
+
+    beam = BeamModel.from_profile(profile)
+    v = small.values
+    np.testing.assert_allclose(v["overshoot_db"], beam.loss_db(v["overshoot_deg"]), rtol=1e-12)
+    # 12 (theta / theta_3dB)^2 by hand, theta_3dB = 70 c / (f D) at the top of the Tx band
+    bw = (
+        70.0
+        * 299_792_458.0
+        / (profile.specs.tx_freq_high_ghz * 1e9)
+        / profile.specs.dish_diameter_m
+    )
+    np.testing.assert_allclose(v["final_error_db"], 12.0 * (v["final_error_deg"] / bw) ** 2)
+    assert small.summary["overshoot_db"]["max"] == pytest.approx(
+        beam.loss_db(small.summary["overshoot_deg"]["max"])
+    )
+
+
+def test_the_sweep_agrees_with_the_series_path_of_the_design_layer():
+    # oracle: design.evaluate judges the same samples (same sampler, seed) from the series
+    # (issue 15's second path, used by `vsatctl tune`); the metrics agree to the kernel's
+    # resolution and so do the failure counts on this sample
+    from vsatctl.design.evaluate import run_physical_montecarlo
+
+    mc = run_montecarlo(256, seed=1, workers=1)
+    ph = run_physical_montecarlo(256, seed=1, workers=1)
+    np.testing.assert_allclose(mc.values["overshoot_deg"], ph.metrics["overshoot_deg"], atol=0.02)
+    np.testing.assert_allclose(
+        mc.values["final_error_deg"], np.abs(ph.metrics["final_error_deg"]), atol=0.02
+    )
+    assert mc.failures["by_spec"]["overshoot_deg"] == ph.by_spec()["overshoot"]
+    assert mc.failures["by_spec"]["any"] == ph.by_spec()["any"]
 
 
 def test_samples_respect_the_spread(profile):
@@ -199,14 +250,28 @@ def test_spread_resolution_checks_ranges(spread, match):
 
 
 def test_specs_decide_the_failures():
-    loose = FailureSpecs(
-        max_overshoot_pct=None, max_abs_sse_bits=None, max_peak_u_bits=None, require_settled=False
-    )
+    loose = FailureSpecs(final_error_max_deg=50, overshoot_max_deg=50, settling_band_deg=10)
     r = run_montecarlo(300, seed=2, specs=loose)
-    assert r.failures["count"] == 0 and all(w["score"] == 0 for w in r.worst)
-    tight = FailureSpecs(max_overshoot_pct=0.01, max_settling_s=0.5)
+    assert r.failures["count"] == 0 and all(w["score"] <= 1 for w in r.worst)
+    # the percent specs join when given (and only then)
+    tight = loose.__class__(
+        final_error_max_deg=50,
+        overshoot_max_deg=50,
+        settling_band_deg=10,
+        max_overshoot_pct=0.01,
+        max_settling_s=0.01,
+        require_settled=True,
+    )
     r = run_montecarlo(300, seed=2, specs=tight)
-    assert r.failures["count"] == 300 and r.failures["by_spec"]["settling"] == 300
+    bs = r.failures["by_spec"]
+    assert set(bs) == {"final_error_deg", "overshoot_deg", "settling_deg", "overshoot_pct",
+                       "settling_pct", "any"}  # fmt: skip
+    assert r.failures["count"] == 300 and bs["any"] == 300
+    # with a 10 deg band a short move starts in it (settling 0 s): only the others are late
+    st = r.values["settling_abs_s"]
+    assert 0 < bs["settling_deg"] == int(np.count_nonzero(np.isnan(st) | (st > 0.01))) < 300
+    with pytest.raises(ConfigError, match="band_deg must be within 0..10"):
+        run_montecarlo(10, specs=FailureSpecs(settling_band_deg=50))
     with pytest.raises(ConfigError, match="max_overshoot_pct"):
         FailureSpecs(max_overshoot_pct=-1)
     with pytest.raises(ConfigError, match="unknown key"):
@@ -223,10 +288,10 @@ def test_unsettled_runs_fail_and_show_as_not_reached():
         effects=HardwareEffects(stall_stop_s=0.5),
         duration_s=4.0,
     )
-    s = r.summary["settling_time_s"]
+    s = r.summary["settling_abs_s"]
     assert s["not_reached"] > 0
-    assert r.failures["by_spec"]["settling"] >= s["not_reached"]
-    assert json.loads(as_json(r))["summary"]["settling_time_s"]["max"] is None
+    assert r.failures["by_spec"]["settling_deg"] >= s["not_reached"]
+    assert json.loads(as_json(r))["summary"]["settling_abs_s"]["max"] is None
 
 
 @pytest.mark.parametrize(
@@ -247,7 +312,7 @@ def test_without_trajectory_large_moves_saturate():
     with_t = run_montecarlo(200, seed=6)
     without = run_montecarlo(200, seed=6, trajectory=None)
     assert without.summary["saturated_s"]["p50"] > with_t.summary["saturated_s"]["p50"]
-    assert without.failures["by_spec"]["peak_input"] > with_t.failures["by_spec"]["peak_input"]
+    assert without.windup > with_t.windup  # counted, not a failure (issue 15)
 
 
 def test_working_memory_is_bounded_by_the_chunk():
@@ -293,6 +358,8 @@ def test_study_file_example_loads_and_runs(linkage):
     specs = FailureSpecs.from_dict(study["specs"])
     r = run_montecarlo(100, spread=study["spread"], specs=specs, seed=1)
     assert r.failures["specs"]["max_settling_s"] == 20.0
+    # the study's percent specs join the physical ones
+    assert {"overshoot_pct", "steady_state_error_bits", "peak_u_bits"} <= set(r.failures["by_spec"])
 
 
 def test_study_file_errors(tmp_path):

@@ -82,10 +82,17 @@ def montecarlo(
         F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
     ] = None,
     max_settling: Annotated[
-        F, Opt("--max-settling", help="Spec: settling time to the deg band [s] (default: in the run).")
+        F,
+        Opt(
+            "--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."
+        ),
     ] = None,
-    max_sse: Annotated[F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")] = None,
-    max_u: Annotated[F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")] = None,
+    max_sse: Annotated[
+        F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")
+    ] = None,
+    max_u: Annotated[
+        F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
+    ] = None,
     worst: Annotated[int, Opt("--worst", help="Worst cases to report.")] = 5,
     chunk_size: Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")] = 1024,
     plot: PlotOpt = None,

@@ -38,6 +38,7 @@ from ..plant.params import free_speed_bits_s
 from ..profile import Profile, load_profile, profile_from_dict
 from . import kernel as K
 from .batch import default_workers, set_metric_options, warm_up
+from .result import check_metric_options
 from .scenario import Scenario
 from .schema import METRIC_NAMES, NM, NSIG
 from .spread import (
@@ -505,6 +506,7 @@ def run_montecarlo(
     prof = profile or load_profile()
     spread = spread or SpreadSpec()
     specs = (specs or FailureSpecs()).resolve(prof)
+    check_metric_options(band_pct, band_deg=specs.settling_band_deg)  # before any chunk runs
     base = Scenario(
         controller=controller,
         trajectory=trajectory,

@@ -304,7 +304,9 @@ class FailureSpecs:
             if v is not None and not (finite(v) and v > 0):
                 raise ConfigError(f"{name} must be a number > 0 (or None: off), got {v!r}")
         if not isinstance(self.require_settled, bool):
-            raise ConfigError(f"require_settled must be true or false, got {self.require_settled!r}")
+            raise ConfigError(
+                f"require_settled must be true or false, got {self.require_settled!r}"
+            )
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -365,7 +367,9 @@ class FailureSpecs:
         judge("settling_deg", r_st, unsettled | (r_st > 1))
         sse = np.abs(m["steady_state_error_bits"])
         if self.max_overshoot_pct is not None:
-            judge("overshoot_pct", np.nan_to_num(m["overshoot_pct"], nan=0.0) / self.max_overshoot_pct)
+            judge(
+                "overshoot_pct", np.nan_to_num(m["overshoot_pct"], nan=0.0) / self.max_overshoot_pct
+            )
         if self.require_settled:
             out = np.isnan(m["settling_time_s"])
             fin = np.abs(m["final_error_bits"])
