@@ -182,7 +182,8 @@ def test_batch_montecarlo_and_the_stepped_loop_run_the_blocks():
     mc = run_montecarlo(64, controller=sc.controller, trajectory=SCURVE, effects=EVERY,
                         shaper=FEED, seed=3, workers=1, profile=PROFILE)  # fmt: skip
     d = mc.to_dict()
-    assert d["failures"]["by_spec"]["overshoot"] == 0 and math.isfinite(d["failures"]["rate"])
+    # issue 15: judged in degrees (overshoot <= 0.2 deg); the percent spec is an option now
+    assert d["failures"]["by_spec"]["overshoot_deg"] == 0 and math.isfinite(d["failures"]["rate"])
 
 
 def test_the_positioner_daemon_loop_runs_every_block():

@@ -27,6 +27,17 @@ def test_json_keys_and_same_result_twice(capsys):
     assert {"n", "summary", "failures", "worst"} <= set(d) and d["n"] == 400
     for metric in ("overshoot_pct", "settling_time_s", "steady_state_error_bits", "peak_u_bits"):
         assert {"min", "p50", "p95", "max"} <= set(d["summary"][metric])
+    # issue 15: the physical specs by default, per spec and "any" (never summed), windup
+    # counted apart, the degree metrics with their pointing loss in dB
+    f = d["failures"]
+    assert set(f) == {"count", "rate", "by_spec", "specs"}
+    assert set(f["by_spec"]) == {"final_error_deg", "overshoot_deg", "settling_deg", "any"}
+    assert f["by_spec"]["any"] == f["count"]
+    assert f["specs"]["overshoot_max_deg"] == 0.2 and f["specs"]["max_overshoot_pct"] is None
+    assert isinstance(d["windup"], int) and 0 <= d["windup"] <= 400
+    for metric in ("overshoot_deg", "final_error_deg", "overshoot_db", "final_error_db"):
+        assert d["summary"][metric]["min"] >= 0
+    assert d["summary"]["overshoot_db"]["max"] > d["summary"]["final_error_db"]["max"]
     # issue 13: the loop is the profile's [loop] (one set of defaults; its plant is "actuator")
     assert d["plant"] == "actuator" and d["effects"]["gravity"] == "linkage"
     assert d["effects"]["correction"] == 1.5
@@ -43,8 +54,12 @@ def test_table_output_and_plot(capsys, tmp_path):
     assert code == 0, err
     for text in (
         "overshoot",
-        "settling time",
+        "its pointing loss (Tx)",
+        "|final pointing error|",
+        "settling time (+/-0.05 deg)",
         "failures:",
+        "windup",
+        "final error deg",
         "worst cases",
         "their parameters",
         "300 runs in",
@@ -90,6 +105,11 @@ def test_options_reach_the_loop_and_the_specs(capsys):
     assert d["plant"] == "flexible" and d["effects"]["correction"] == 1.0
     assert d["failures"]["specs"]["max_overshoot_pct"] == 50
     assert d["failures"]["specs"]["max_settling_s"] == 30
+    # the percent options join the physical specs (issue 15)
+    assert {"overshoot_pct", "steady_state_error_bits", "peak_u_bits"} <= set(
+        d["failures"]["by_spec"]
+    )
+    assert "settling_deg" in d["failures"]["by_spec"]
     assert d["duration_s"] == 8 and len(d["worst"]) == 2
 
 
@@ -211,7 +231,13 @@ def test_issue_8_done_when_10000_runs_twice_the_same():
         outs.append(p.stdout)
         print(f"montecarlo --n 10000 --seed 1 --json: {time.perf_counter() - t0:.1f} s")
     assert outs[0] == outs[1]
-    assert json.loads(outs[0])["n"] == 10000
+    d = json.loads(outs[0])
+    assert d["n"] == 10000
+    # issue 15 "Done when": by_spec for the physical specs, pointing loss in dB in summary
+    assert {"final_error_deg", "overshoot_deg", "settling_deg", "any"} == set(
+        d["failures"]["by_spec"]
+    )
+    assert {"overshoot_db", "final_error_db"} <= set(d["summary"])
 
 
 def test_workers_and_chunk_size_out_of_range_are_one_line_errors(capsys):
