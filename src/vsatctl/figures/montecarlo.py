@@ -11,7 +11,7 @@ from . import new_figure, save
 from .layout import legend_off_data
 
 
-def _hist(ax, values, limit, label, unit, color="C0"):
+def _hist(ax, values, limit, label, unit, color="C0", what="spec"):
     v = np.asarray(values, float)
     finite = v[np.isfinite(v)]
     if finite.size:
@@ -22,7 +22,7 @@ def _hist(ax, values, limit, label, unit, color="C0"):
             bins = min(60, max(10, int(np.sqrt(finite.size))))
         ax.hist(finite, bins=bins, color=color, alpha=0.8)
     if limit is not None:
-        ax.axvline(limit, color="C3", lw=1.2, ls="--", label=f"spec {limit:g} {unit}")
+        ax.axvline(limit, color="C3", lw=1.2, ls="--", label=f"{what} {limit:g} {unit}")
         legend_off_data(ax, fontsize=7)
     missing = v.size - finite.size
     note = f" ({missing} not reached)" if missing else ""
@@ -36,23 +36,26 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     fig, axes = new_figure(2, 3, figsize=(14, 7.8))
     v = result.values
     sp = result.failures["specs"]
-    _hist(axes[0, 0], v["overshoot_pct"], sp["max_overshoot_pct"], "overshoot", "%")
-    _hist(axes[0, 1], v["settling_time_s"], sp["max_settling_s"], "settling time", "s", "C1")
-    _hist(axes[0, 2], v["steady_state_error_bits"], sp["max_abs_sse_bits"], "|sse|", "BITS", "C2")
-    _hist(axes[1, 0], v["peak_u_bits"], sp["max_peak_u_bits"], "peak calculated input", "bits")
+    # issue 15: the physical specs (the windup line marks a count, not a failure)
+    _hist(axes[0, 0], v["overshoot_deg"], sp["overshoot_max_deg"], "overshoot", "deg")
+    band = f"settling to +/-{sp['settling_band_deg']:g} deg"
+    _hist(axes[0, 1], v["settling_abs_s"], sp["max_settling_s"], band, "s", "C1")
+    _hist(axes[0, 2], v["final_error_deg"], sp["final_error_max_deg"], "|final error|", "deg", "C2")
+    _hist(axes[1, 0], v["peak_u_bits"], sp["windup_u_bits"], "peak calculated input", "bits",
+          what="windup above")  # fmt: skip
     ax = axes[1, 1]
     failed = v["score"] > 1
     move = np.abs(v["move_bits"])
     n_fail = int(np.count_nonzero(failed))
     # the failures first and small, the passing runs over them: the colour that dominates the
     # picture is the one that dominates the sweep
-    ax.scatter(move[failed], v["overshoot_pct"][failed], s=3, color="C3", alpha=0.6,
+    ax.scatter(move[failed], v["overshoot_deg"][failed], s=3, color="C3", alpha=0.6,
                label=f"fails ({n_fail}, {100 * n_fail / max(len(move), 1):.1f} %)")  # fmt: skip
-    ax.scatter(move[~failed], v["overshoot_pct"][~failed], s=3, color="C0", alpha=0.6,
+    ax.scatter(move[~failed], v["overshoot_deg"][~failed], s=3, color="C0", alpha=0.6,
                label=f"meets specs ({len(move) - n_fail})")  # fmt: skip
     ax.set_xscale("log")
     ax.set_xlabel("|move| [BITS]")
-    ax.set_ylabel("overshoot [%]")
+    ax.set_ylabel("overshoot [deg]")
     ax.grid(True, alpha=0.3, which="both")
     legend_off_data(ax, fontsize=7, markerscale=3)
     ax = axes[1, 2]
