@@ -156,6 +156,11 @@ def test_the_sweep_agrees_with_the_series_path_of_the_design_layer():
     np.testing.assert_allclose(
         mc.values["final_error_deg"], np.abs(ph.metrics["final_error_deg"]), atol=0.02
     )
+    # the kernel's time beyond transmit_inhibit_deg (its BITS at the target) against the
+    # series' (elevation through the kinematics, and the slightly different plant run): a
+    # period apart typically, at most 0.5 s (measured 0.32 s on this sample)
+    d_inh = np.abs(mc.values["inhibit_s"] - ph.metrics["inhibit_s"])
+    assert np.median(d_inh) <= 0.02 and d_inh.max() <= 0.5
     assert mc.failures["by_spec"]["overshoot_deg"] == ph.by_spec()["overshoot"]
     assert mc.failures["by_spec"]["any"] == ph.by_spec()["any"]
 

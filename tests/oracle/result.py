@@ -51,6 +51,7 @@ class StepMetrics:
     end_stop_s: float = 0.0
     feedhorn_residual_mm: float = math.nan
     feedhorn_residual_deg: float = math.nan
+    inhibit_s: float = math.nan
     settling_band_deg: float = math.nan
 
     def to_dict(self) -> dict:
@@ -82,6 +83,7 @@ def step_metrics(
     fh_mm_per_mm: float = math.nan,
     plan_end_s: float = 0.0,
     crank_deg=None,
+    inhibit_abs_bits: float = math.inf,
 ) -> StepMetrics:
     """Overshoot, 10-90 % rise, settling within ``band_pct`` of the move, steady-state error,
     peak inputs, time in saturation, and the residual oscillation: the peak-to-peak position
@@ -157,6 +159,8 @@ def step_metrics(
         end_stop_s=float(np.count_nonzero(at_stop) * dt_s),
         feedhorn_residual_mm=fh * fh_mm_per_mm,
         feedhorn_residual_deg=fh * fh_deg_per_mm,
+        # issue 15: periods with |y - target| beyond the transmit-inhibit threshold
+        inhibit_s=float(np.count_nonzero(np.abs(y - target) > inhibit_abs_bits) * dt_s),
         settling_band_deg=band_deg,
     )
 

@@ -38,6 +38,7 @@ SUMMARY_ROWS = (
     ("final_error_deg", "|final pointing error|", "deg"),
     ("final_error_db", "  its pointing loss (Tx)", "dB"),
     ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
+    ("inhibit_s", "time beyond {inhibit_deg:g} deg (Tx inhibited)", "s"),
     ("overshoot_pct", "overshoot", "%"),
     ("settling_time_s", "settling time ({band:g} %)", "s"),
     ("steady_state_error_bits", "|steady-state error|", "BITS"),
@@ -218,10 +219,16 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     t = Table(title=head, header_style="bold")
     for col in ("metric", "min", "p50", "p95", "max", "not reached", "unit"):
         t.add_column(col, justify="left" if col in ("metric", "unit") else "right")
+    sp = d["failures"]["specs"]
+    bands = {
+        "band": d["band_pct"],
+        "band_deg": sp["settling_band_deg"],
+        "inhibit_deg": d["transmit_inhibit_deg"],
+    }
     for key, name, unit in SUMMARY_ROWS:
         s = d["summary"][key]
         t.add_row(
-            name.format(band=d["band_pct"], band_deg=d["failures"]["specs"]["settling_band_deg"]),
+            name.format(**bands),
             *(_num(s[k]) for k in ("min", "p50", "p95", "max")),
             str(s["not_reached"]),
             unit,

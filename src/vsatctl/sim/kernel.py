@@ -500,6 +500,7 @@ def metric_reset(s):
     s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
     s[S.M_LAST_OUT_ABS] = -1.0
     s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
+    s[S.M_N_INHIBIT] = 0.0
 
 
 @njit(inline="always")
@@ -550,6 +551,8 @@ def metric_update(f, s, k, sig):
     if out_abs:
         s[S.M_LAST_OUT_ABS] = k
     s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
+    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
+        s[S.M_N_INHIBIT] += 1.0
     s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
     xs = sig[SIG.STROKE_M]
     if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
@@ -607,6 +610,7 @@ def metric_finish(f, s, o):
     o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
     o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
     o[M.END_STOP_S] = s[S.M_N_STOP] * tc
+    o[M.INHIBIT_S] = s[S.M_N_INHIBIT] * tc
     o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
     o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
     o[M.FINAL_BITS] = y

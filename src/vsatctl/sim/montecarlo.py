@@ -80,6 +80,7 @@ KEPT = (
     "overshoot_db",
     "final_error_db",
     "settling_abs_s",
+    "inhibit_s",
     "overshoot_pct",
     "settling_time_s",
     "steady_state_error_bits",
@@ -585,6 +586,8 @@ def run_montecarlo(
         "duration_s": duration_s,
         "settle_window_s": settle_window_s,
         "band_pct": band_pct,
+        # the threshold of the summary's inhibit_s (the profile's [specs])
+        "transmit_inhibit_deg": prof.specs.transmit_inhibit_deg,
         # the actuator's physical maximum speed, beside the summary's peak_speed_bits_s
         "free_speed_bits_s": free_speed_bits_s(prof, effects.correction),
         "spread": {k: param_json(v) for k, v in resolved.items()},

@@ -43,6 +43,8 @@ class StepMetrics:
     end_stop_s: float = 0.0
     feedhorn_residual_mm: float = math.nan
     feedhorn_residual_deg: float = math.nan
+    # issue 15: time with transmission inhibited (|error| > the profile's transmit_inhibit_deg)
+    inhibit_s: float = math.nan
     settling_band_deg: float = math.nan
 
     def to_dict(self) -> dict:

@@ -163,6 +163,7 @@ PARAMS = _cols(
     ("fh_deg_per_mm", "deg/mm", "boresight error per mm of feedhorn deflection (stroke)"),
     ("fh_mm_per_mm", "1", "feedhorn tip deflection per mm of it"),
     ("plan_end_s", "s", "end of the planned move (the feedhorn window starts here)"),
+    ("inhibit_abs_bits", "BITS", "transmit-inhibit threshold (its deg at the target)"),
 )
 
 #: Per-row state: everything that carries from one period to the next (resumable runs).
@@ -208,7 +209,7 @@ STATE = _cols(
     ("m_y_max", "BITS", ""), ("m_def_max", "mm", ""), ("m_peak_u", "bits", ""),
     ("m_peak_ua", "bits", ""), ("m_n_sat", "1", ""), ("m_y", "BITS", ""),
     ("m_last_out_abs", "1", ""), ("m_out_last_abs", "1", ""), ("m_peak_v", "BITS/s", ""),
-    ("m_n_stop", "1", ""), ("m_fh_max", "mm", ""),
+    ("m_n_stop", "1", ""), ("m_fh_max", "mm", ""), ("m_n_inhibit", "1", ""),
 )  # fmt: skip
 #: the state columns that decide the future (a fixed point: these repeat exactly)
 _LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
@@ -270,6 +271,7 @@ METRICS = _cols(
     ("end_stop_s", "s", "time at a mechanical end stop"),
     ("feedhorn_residual_mm", "mm", "peak feedhorn tip deflection after the planned move"),
     ("feedhorn_residual_deg", "deg", "the boresight error it makes"),
+    ("inhibit_s", "s", "time beyond the transmit-inhibit threshold (transmit_inhibit_deg)"),
 )
 
 #: Plant models as the kernel's codes.

@@ -290,13 +290,15 @@ def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
     """Per-row factors of the physical metrics at the target: elevation per BIT
     (dtheta1/dx / bits_per_m, in degrees), and per mm of feedhorn deflection (stroke) the
     boresight error [deg] and the tip deflection [mm] at the feedhorn (|feedhorn lever| from
-    the elevation axis)."""
+    the elevation axis), and the profile's ``transmit_inhibit_deg`` in BITS at the target."""
     lo, hi = ctx.linkage.mechanical_stroke_range_m
     x = np.clip(np.asarray(target_bits, float) / ctx.p.bits_per_m, lo, hi)
     d1 = np.atleast_1d(ctx.dynamics.crank_rate_per_stroke_rad_per_m(x))
     deg = np.degrees(d1)
+    deg_per_bit = deg / ctx.p.bits_per_m
     return {
-        "deg_per_bit": deg / ctx.p.bits_per_m,
+        "deg_per_bit": deg_per_bit,
+        "inhibit_abs_bits": ctx.profile.specs.transmit_inhibit_deg / deg_per_bit,
         "fh_deg_per_mm": deg / 1000.0,
         "fh_mm_per_mm": d1 * ctx.feedhorn_m,
     }
