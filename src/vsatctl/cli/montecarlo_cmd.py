@@ -101,10 +101,10 @@ def montecarlo(
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
-    """Monte-Carlo robustness: simulate N sampled scenarios, report distributions (in deg
-    and dB of pointing loss), failures against the profile's physical [specs] (final pointing
-    error, overshoot, settling to the deg band; percent specs join when given) and the worst
-    cases.  The loop is the profile's [loop] (built in: the
+    """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
+    against the specs and the worst cases.  The specs are the profile's physical [specs]
+    (final pointing error, overshoot, settling to the deg band; losses in dB); the percent
+    specs join when given.  The loop is the profile's [loop] (built in: the
     thesis's tuned PI 2.4/5, trapezoid 350/350, correction 1.5, gravity through the linkage)."""
     from ..sim.batch import context_for
     from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
