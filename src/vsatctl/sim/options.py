@@ -264,7 +264,9 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
             vmax_down_bits_s=o.get("vmax_down"),
         )
     elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down")):
-        raise ConfigError("--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve")
+        raise ConfigError(
+            "--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve"
+        )
     shaper = None
     if "shaper" in o:
         mode = {k: o[m] for k, m in (("freq_hz", "shaper_freq"), ("zeta", "shaper_zeta"))
