@@ -293,3 +293,10 @@ def test_issue_13_a_run_beyond_the_sample_bound_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and "36000001 samples; at most 1000000" in err
     assert len(err.strip().splitlines()) == 1
+
+
+def test_from_bits_and_to_bits_name_the_same_move_as_from_and_to(capsys):
+    # issue 19: the unit in the name, as `point --simulate --from-bits`; --from/--to stay
+    a = _sim_json(capsys, "--from", "1000", "--to", "1100")
+    b = _sim_json(capsys, "--from-bits", "1000", "--to-bits", "1100")
+    assert a == b

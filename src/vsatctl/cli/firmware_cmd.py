@@ -103,8 +103,12 @@ def sil_cmd(
 
 @app.command("pil")
 def pil_cmd(
-    start: Annotated[float, typer.Option("--from", help="Start position [BITS].")] = 1000.0,
-    target: Annotated[float, typer.Option("--to", help="Target position [BITS].")] = 4000.0,
+    start: Annotated[
+        float, typer.Option("--from", "--from-bits", help="Start position [BITS].")
+    ] = 1000.0,
+    target: Annotated[
+        float, typer.Option("--to", "--to-bits", help="Target position [BITS].")
+    ] = 4000.0,
     duration: Annotated[
         float, typer.Option("--duration", help="Simulated time [s].", min=0.01, max=600)
     ] = 15.0,

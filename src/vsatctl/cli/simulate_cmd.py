@@ -58,8 +58,8 @@ METRIC_ROWS = (
 @lo.with_loop_options
 def simulate(
     ctx: typer.Context,
-    from_bits: Annotated[F, Opt("--from", help="Start position [BITS].")] = None,
-    to_bits: Annotated[F, Opt("--to", help="Target position [BITS].")] = None,
+    from_bits: Annotated[F, Opt("--from", "--from-bits", help="Start position [BITS].")] = None,
+    to_bits: Annotated[F, Opt("--to", "--to-bits", help="Target position [BITS].")] = None,
     from_deg: Annotated[F, Opt("--from-deg", help="Start elevation [deg].")] = None,
     to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
     loop: lo.LoopOptions = None,
