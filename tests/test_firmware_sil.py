@@ -203,7 +203,9 @@ def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, l
     spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
     gen = TrapezoidTrajectory(spec, fl.period_s, fixed_point=True)
     py = gen.sample(start, target).position_bits[1:]
-    c, _ = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, 100_000)
+    # as many periods as the move takes (a slow 10-BITS/s move of 1400 BITS takes > 100 000)
+    n = max(100_000, len(py) + 10)
+    c, _ = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, n)
     m = max(len(py), len(c))
     py_q = np.full(m, target * fl.q)
     py_q[: len(py)] = np.rint(py * fl.q)
