@@ -66,14 +66,22 @@ class Dim:
 _PI = (("controller", PI_KINDS),)
 _TRAJ = (("trajectory", ("trapezoid",)),)
 
-#: The search space over what today's loop supports.  Selectors ("loop" rows) come first:
-#: the other rows depend on them.  ``anti_windup`` "clamp-sum" is today's accumulated-error
-#: limit (``acc_limit``); further modes and blocks join as rows of their own.
+#: The search space.  Selectors ("loop" rows) come first: the other rows depend on them.
+#: ``anti_windup`` "clamp-sum" is the thesis's accumulated-error limit (``acc_limit``);
+#: "conditional" and "back-calculation" limit the integral's contribution (issue 14), and the
+#: trajectory feed-forward gain is searched from 0 (off).  The S-curve and the input shapers
+#: are not searched yet (their rows join here).
 SEARCH_SPACE: tuple[Dim, ...] = (
     Dim("controller", "loop", choices=PI_KINDS),
     Dim("trajectory", "loop", choices=("trapezoid", "none")),
-    Dim("anti_windup", "loop", choices=("none", "clamp-sum"), requires=_PI),
+    Dim(
+        "anti_windup",
+        "loop",
+        choices=("none", "clamp-sum", "conditional", "back-calculation"),
+        requires=_PI,
+    ),
     Dim("kp", "controller", 0.5, 20.0, log=True, requires=_PI),
+    Dim("feedforward", "controller", 0.0, 1.5, requires=_PI),
     Dim("ki", "controller", 0.05, 30.0, log=True, requires=_PI),
     Dim("kd", "controller", 0.005, 2.0, log=True, requires=(("controller", D_KINDS),)),
     Dim(
@@ -173,6 +181,9 @@ def loop_from_params(
             seq = list(out.get(fld) or getattr(defaults, fld))
             seq[d.index] = value
             out[fld] = tuple(seq)
+    aw = selected.get("anti_windup")
+    if aw is not None and any(d.name == "anti_windup" and d.applies(selected) for d in space):
+        ctrl["anti_windup"] = str(aw)
     trajectory = TrajectorySpec(**traj) if has_tr else None
     return Loop(ControllerSpec(**ctrl), trajectory, plant=plant, effects=effects)
 
@@ -184,6 +195,7 @@ BASELINE_PARAMS = {
     "kp": 2.4,
     "ki": 5.0,
     "anti_windup": "none",
+    "feedforward": 0.0,
     "vmax_bits_s": 350.0,
     "accel_bits_s2": 350.0,
     "decel_bits_s2": 350.0,
