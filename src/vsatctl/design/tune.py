@@ -137,7 +137,13 @@ class TuneResult:
 
     def to_dict(self) -> dict:
         w, b = self.winner.to_dict(), self.baseline.to_dict()
-        gain = 100.0 * (1.0 - w["objective_s"] / b["objective_s"]) if b["objective_s"] else None
+        # an improvement is claimed only for a winner that met the failure limit on its
+        # fresh verification sample
+        gain = (
+            100.0 * (1.0 - w["objective_s"] / b["objective_s"])
+            if b["objective_s"] and self.verified
+            else None
+        )
         return {
             "objective": "mean time to transmit over the representative moves [s]",
             "objective_s": w["objective_s"],
