@@ -14,6 +14,9 @@ from vsatctl.plant.effects import HardwareEffects
 def served(profile, out_dir, *, speed=1000.0, correction=1.0):
     """``vsatctl firmware run --pty`` in-process: yields (pty path, emulator)."""
     emu = Emulator(profile, out_dir=out_dir, effects=HardwareEffects(correction=correction))
+    # one period before serving: the plant's compiled step is loaded (or, on a cold numba
+    # cache, compiled for several seconds) before a client starts its wall-clock timeouts
+    emu.step(1)
     master, slave, path = open_pty()
     stop = threading.Event()
     th = threading.Thread(target=serve_pty, args=(emu, master), kwargs={"speed": speed,

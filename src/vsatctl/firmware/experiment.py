@@ -47,9 +47,9 @@ class Session:
         self.rate = fl.rate_hz
         self.timeout_periods = int(timeout_s * self.rate)
         link.telemetry(True)
-        self.last = self._next_frames()[-1]
+        self.last = self._next_frames(wait_s=10.0)[-1]  # the first frame: a start-up allowance
 
-    def _next_frames(self) -> list[tuple]:
+    def _next_frames(self, wait_s: float = 3.0) -> list[tuple]:
         import time
 
         t0 = time.monotonic()
@@ -57,7 +57,7 @@ class Session:
             new = self.link.poll()
             if new:
                 return new
-            if time.monotonic() - t0 > 3.0:
+            if time.monotonic() - t0 > wait_s:
                 raise LinkError(
                     f"--port {self.link.port}: no telemetry (is the vsatctl firmware on it?)"
                 )
