@@ -10,6 +10,9 @@ from vsatctl.control.antiwindup import AntiWindupPI, AntiWindupSpec, integrator_
 from vsatctl.control.pid import PIController
 from vsatctl.errors import ConfigError
 
+#: the blocks' fixed-point formats (scale, rate): floating point, and x100 at 100 Hz
+FLOAT, FIXED = (0.0, 100.0), (100.0, 100.0)
+
 
 def test_none_is_the_firmware_pi_while_unsaturated():
     ref, pi = PIController(2.4, 5.0), AntiWindupPI(2.4, 5.0, anti_windup=AntiWindupSpec("none"))
@@ -34,7 +37,7 @@ def test_conditional_freezes_while_saturated_in_the_error_direction():
     pi.step(-3000.0)  # saturated the other way by the same error: frozen too
     assert pi.acc == 0.0
     # still saturated up, but the error now opposes the command: it integrates (unwinds)
-    assert integrator_update(1000.0, -50.0, 400.0, 255.0, 2, 5100.0, 0.0, False) == 950.0
+    assert integrator_update(1000.0, -50.0, 400.0, 255.0, 2, 5100.0, 0.0, FLOAT) == 950.0
 
 
 def test_integral_contribution_never_exceeds_the_input_limit():
@@ -46,7 +49,7 @@ def test_integral_contribution_never_exceeds_the_input_limit():
 
 
 def test_back_calculation_pulls_the_integral_back_by_the_excess():
-    acc = integrator_update(100.0, 10.0, 400.0, 255.0, 3, math.inf, 0.5, False)
+    acc = integrator_update(100.0, 10.0, 400.0, 255.0, 3, math.inf, 0.5, FLOAT)
     assert acc == pytest.approx(100 + 10 + 0.5 * (255 - 400))
 
 
@@ -116,7 +119,7 @@ def test_back_calculation_fixed_point_update_bound(acc, e, u):
     fl = spec.parameters(2.4, 5.0, 0.01, 255.0)
     fx = spec.parameters(2.4, 5.0, 0.01, 255.0, fixed_point=True)
     sat = max(-255.0, min(255.0, float(u)))
-    a = integrator_update(float(acc), float(e), float(u), sat, fl[0], math.inf, fl[2], False)
-    b = integrator_update(float(acc), float(e), float(u), sat, fx[0], math.inf, fx[2], True)
+    a = integrator_update(float(acc), float(e), float(u), sat, fl[0], math.inf, fl[2], FLOAT)
+    b = integrator_update(float(acc), float(e), float(u), sat, fx[0], math.inf, fx[2], FIXED)
     assert b == round(b)
     assert abs(a - b) <= 0.5 + 0.005 * abs(sat - u) + 1e-9

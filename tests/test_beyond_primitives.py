@@ -25,7 +25,7 @@ def _py(f):
 @settings(max_examples=200, deadline=None)
 @given(F, F, st.floats(0, 3), st.booleans())
 def test_feedforward(v, a, k, fp):
-    args = (v, a, 0.44, 0.02, 30.0, -15.0, k, fp)
+    args = (v, a, 0.44, 0.02, 30.0, -15.0, round(k, 2), (100.0 if fp else 0.0, 100.0))
     assert feedforward_step(*args) == _py(feedforward_step)(*args)
 
 
@@ -33,7 +33,10 @@ def test_feedforward(v, a, k, fp):
 @given(F, F, F, st.integers(0, 3), st.booleans())
 def test_integrator_update(acc, e, u, mode, fp):
     sat = max(-255.0, min(255.0, u))
-    args = (acc, e, u, sat, mode, 5100.0 if mode else math.inf, 0.4, fp)
+    if fp:  # the fixed point's inputs: x, e on the grid 1/10^4, u whole counts
+        acc, e, u = round(acc * 1e4) / 1e4, round(e * 1e4) / 1e4, float(round(u))
+        sat = max(-255.0, min(255.0, u))
+    args = (acc, e, u, sat, mode, 5100.0 if mode else math.inf, 0.4, (100.0 if fp else 0.0, 100.0))
     assert integrator_update(*args) == _py(integrator_update)(*args)
 
 
@@ -41,9 +44,10 @@ def test_integrator_update(acc, e, u, mode, fp):
 @given(st.lists(F, min_size=1, max_size=30), st.integers(0, 3), st.booleans())
 def test_pi_step(errors, mode, fp):
     s1, s2 = np.zeros(2), np.zeros(2)
+    fx = (100.0 if fp else 0.0, 100.0)
     for e in errors:
-        a = pi_step(s1, e, 10.0, 2.4, 0.05, 255.0, mode, 5100.0, 0.4, fp)
-        b = _py(pi_step)(s2, e, 10.0, 2.4, 0.05, 255.0, mode, 5100.0, 0.4, fp)
+        a = pi_step(s1, e, 10.0, 2.4, 0.05, 255.0, mode, 5100.0, 0.4, fx)
+        b = _py(pi_step)(s2, e, 10.0, 2.4, 0.05, 255.0, mode, 5100.0, 0.4, fx)
         assert a == b and np.array_equal(s1, s2)
 
 

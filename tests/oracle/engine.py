@@ -172,13 +172,14 @@ class ClosedLoop:
                 prof, gain=c.feedforward, correction=fx.correction,
                 deadzone_compensation=fx.deadzone, fixed_point=c.fixed_point,
             )  # fmt: skip
-            self.ff = FeedForwardTerm(spec, scale)
+            self.ff = FeedForwardTerm(spec, scale, self.T)
         self.guard = None
         if c.anti_windup in ("conditional", "back-calculation"):
             _, limit, kt_ki = AntiWindupSpec(c.anti_windup, kt_per_s=c.kt).parameters(
                 c.kp, c.ki, self.T, p.u_max_bits, fixed_point=c.fixed_point, scale=scale
             )
-            self.guard = IntegratorGuard(c.anti_windup, limit, kt_ki, c.fixed_point)
+            self.guard = IntegratorGuard(c.anti_windup, limit, kt_ki, c.fixed_point, scale,
+                                         self.T)  # fmt: skip
 
     # --- commands ----------------------------------------------------------------------------
     @property

@@ -526,34 +526,53 @@ class FeedForwardTerm:
     """u_ff = K (v / c + a / (c a) + dead zone in the direction of motion) (control.feedforward),
     with the coefficients of its spec (quantised in fixed point) and the firmware's rounding."""
 
-    def __init__(self, spec, scale: int = 100):
+    def __init__(self, spec, scale: int = 100, dt_s: float = 0.01):
         self.spec = spec
         self.inv_c, self.inv_ca, self.up, self.down, self.gain = spec.coefficients(scale)
+        self.grid = Grid(scale, dt_s) if spec.fixed_point else None
 
     def step(self, velocity: float, acceleration: float) -> float:
         if self.gain == 0.0:
             return 0.0
         direction = velocity if velocity != 0.0 else acceleration
         dz = self.up if direction > 0 else (self.down if direction < 0 else 0.0)
-        u = self.gain * (self.inv_c * velocity + self.inv_ca * acceleration + dz)
-        return round_half_away(u) if self.spec.fixed_point else u
+        g = self.grid
+        if g is None:
+            return self.gain * (self.inv_c * velocity + self.inv_ca * acceleration + dz)
+        # Python ints: G (C v_q + CA a_q + dz scale q) / (scale^2 q), rounded half away
+        num = g.coef(self.inv_c) * g.on(velocity) + g.coef(self.inv_ca) * g.on(acceleration)
+        num = g.coef(self.gain) * (num + int(dz) * g.scale * g.q)
+        den = g.scale * g.scale * g.q
+        mag = (2 * abs(num) + den) // (2 * den)
+        return float(mag if num >= 0 else -mag)
 
 
 class IntegratorGuard:
     """The anti-windup update of the accumulated error after the controller's output is known
     (control.antiwindup): conditional integration or back-calculation, with |Ki T x| <= u_max."""
 
-    def __init__(self, mode: str, limit: float, kt_over_ki: float, fixed_point: bool):
+    def __init__(self, mode: str, limit: float, kt_over_ki: float, fixed_point: bool,
+                 scale: int = 100, dt_s: float = 0.01):  # fmt: skip
         self.mode, self.limit, self.kt_over_ki = mode, limit, kt_over_ki
         self.fixed_point = fixed_point
+        self.grid = Grid(scale, dt_s) if fixed_point else None
 
     def update(self, acc: float, error: float, u_cmd: float, u_sat: float) -> float:
+        g = self.grid
+        if g is not None:  # whole q, Python ints
+            a, e = g.on(acc), g.on(error)
+            if self.mode == "conditional":
+                further = (e > 0 and u_cmd > 0) or (e < 0 and u_cmd < 0)
+                new = a if (u_sat != u_cmd and further) else a + e
+            else:
+                num = g.coef(self.kt_over_ki) * (int(u_sat) - int(u_cmd))
+                mag = (2 * abs(num) + g.scale) // (2 * g.scale)
+                new = a + e + (mag if num >= 0 else -mag) * g.q
+            lim = g.acc_limit(None if math.isinf(self.limit) else self.limit)
+            return max(-lim, min(lim, new)) / g.q
         if self.mode == "conditional":
             saturated_further = u_sat != u_cmd and error * u_cmd > 0.0
             new = acc if saturated_further else acc + error
         else:  # back-calculation
-            correction = self.kt_over_ki * (u_sat - u_cmd)
-            if self.fixed_point:
-                correction = round_half_away(correction)
-            new = acc + error + correction
+            new = acc + error + self.kt_over_ki * (u_sat - u_cmd)
         return max(-self.limit, min(self.limit, new))

@@ -20,13 +20,15 @@ Loop order (one controller period): e = r - y; u_cmd = C(e, x) + u_ff; u_sat = s
 u_sat goes to the delay / plant.  ``u_sat`` is the saturation the controller can know (the
 input limit), not the plant's dead zone.
 
-Fixed point (firmware x100): errors are integer BITS, x is an integer sum; Kt/Ki is quantised
-to 0.01 and the back-calculation correction is rounded to an integer; the bound u_max/(Ki T)
-is rounded down.  With integer errors and gains exact in 0.01 (PI 2.4/5: Kp 2.4, Ki T 0.05) the
-fixed-point x equals the float x for none, clamp-sum and conditional, except where rounding u
-to an integer moves it across the saturation limit (|u| within 1 of u_max); u itself differs
-by at most the two roundings (<= 1 bit).  For back-calculation each update differs by
-<= 0.5 + 0.005 |u_sat - u_cmd| (tests/test_antiwindup.py).
+Fixed point (firmware x100), on the firmware's integer grid (control.fixedpoint): errors and x
+lie on q = 1/rate^2 of a count and are added as integers; Kt/Ki is quantised to 0.01 (the
+integer KT = Kt/Ki x100) and the back-calculation correction is the exact
+KT (u_sat - u_cmd) / 100 rounded half away from zero to whole counts; the bound u_max/(Ki T) is
+rounded down to whole counts.  With integer errors and gains exact in 0.01 (PI 2.4/5: Kp 2.4,
+Ki T 0.05) the fixed-point x equals the float x for none, clamp-sum and conditional, except
+where rounding u to an integer moves it across the saturation limit (|u| within 1 of u_max);
+u itself differs by at most the two roundings (<= 1 bit).  For back-calculation each update
+differs by <= 0.5 + 0.005 |u_sat - u_cmd| (tests/test_antiwindup.py).
 """
 
 from __future__ import annotations
@@ -36,7 +38,16 @@ from dataclasses import asdict, dataclass
 
 from ..errors import ConfigError, is_number
 from ._jit import njit, round_fw
-from .fixedpoint import quantize_coefficient
+from .fixedpoint import (
+    acc_limit_q,
+    clamp_int,
+    coef_int,
+    div_round,
+    fixed_format,
+    quantize_coefficient,
+    to_grid,
+)
+from .pid import pi_step as pi_law
 
 MODES = ("none", "clamp-sum", "conditional", "back-calculation")
 NONE, CLAMP_SUM, CONDITIONAL, BACK_CALCULATION = 0, 1, 2, 3
@@ -51,22 +62,33 @@ def integrator_update(
     mode: int,
     limit: float,
     kt_over_ki: float,
-    fixed_point: bool,
+    fx,
 ) -> float:
     """x(k+1) from x(k) = ``acc``, e(k), the unsaturated command and the saturated one.
 
     ``limit``: the accumulated-error limit for clamp-sum, u_max / (Ki T) for conditional and
-    back-calculation (inf: none).  ``kt_over_ki``: Kt / Ki (back-calculation only)."""
+    back-calculation (inf: none).  ``kt_over_ki``: Kt / Ki (back-calculation only).  ``fx``:
+    the fixed-point format (:func:`.fixedpoint.fixed_format`; scale 0: floating point), in
+    which x, e lie on the grid q and u_cmd, u_sat are whole counts."""
+    if fx[0] != 0.0:
+        q = int(fx[1] * fx[1])
+        aq, eq = to_grid(acc, q), to_grid(error, q)
+        if mode == 2:
+            further = (eq > 0 and u_cmd > 0.0) or (eq < 0 and u_cmd < 0.0)
+            nq = aq if (u_sat != u_cmd and further) else aq + eq
+        elif mode == 3:
+            du = int(u_sat) - int(u_cmd)
+            nq = aq + eq + div_round(coef_int(kt_over_ki, fx[0]) * du, int(fx[0])) * q
+        else:
+            nq = aq + eq
+        return clamp_int(nq, acc_limit_q(limit if mode != 0 else math.inf, q)) / q
     if mode == 2:  # conditional: freeze while saturated in the error's direction
         if u_sat != u_cmd and error * u_cmd > 0.0:
             new = acc
         else:
             new = acc + error
     elif mode == 3:
-        corr = kt_over_ki * (u_sat - u_cmd)
-        if fixed_point:
-            corr = round_fw(corr)
-        new = acc + error + corr
+        new = acc + error + kt_over_ki * (u_sat - u_cmd)
     else:
         new = acc + error
     if mode != 0:
@@ -88,23 +110,22 @@ def pi_step(
     mode: int,
     limit: float,
     kt_over_ki: float,
-    fixed_point: bool,
+    fx,
 ) -> float:
     """One PI period with feed-forward and anti-windup; ``state[0]`` = x (accumulated error),
-    ``state[1]`` = the last u_cmd (unsaturated, for telemetry).  Returns u_sat [bits]."""
+    ``state[1]`` = the last u_cmd (unsaturated, for telemetry).  Returns u_sat [bits].  The
+    PI law is control.pid's (exact on the integer grid in fixed point, ``fx``)."""
     acc = state[0]
-    u = kp * error + kit * (error + acc)
-    if fixed_point:
-        u = round_fw(u)
+    u, _ = pi_law(kp, kit, math.inf, fx, error, acc)
     u_cmd = u + u_ff
-    if fixed_point:
+    if fx[0] != 0.0:
         u_cmd = round_fw(u_cmd)
     u_sat = u_cmd
     if u_sat > u_max:
         u_sat = u_max
     elif u_sat < -u_max:
         u_sat = -u_max
-    state[0] = integrator_update(acc, error, u_cmd, u_sat, mode, limit, kt_over_ki, fixed_point)
+    state[0] = integrator_update(acc, error, u_cmd, u_sat, mode, limit, kt_over_ki, fx)
     state[1] = u_cmd
     return u_sat
 
@@ -198,6 +219,7 @@ class AntiWindupPI:
         )
         import numpy as np
 
+        self._fx = fixed_format(scale if fixed_point else 0, self.dt_s)
         self._state = np.zeros(2)
 
     def __repr__(self):
@@ -221,6 +243,6 @@ class AntiWindupPI:
         return float(
             pi_step(
                 self._state, float(error), float(u_ff), self._kp, self._kit, self.u_max_bits,
-                *self._aw, self.fixed_point,
+                *self._aw, self._fx,
             )
         )  # fmt: skip

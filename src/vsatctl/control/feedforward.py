@@ -15,8 +15,11 @@ acceleration.  K = 0 turns the block off (u_ff = 0 exactly); K = 1 is the model 
 In the loop u = C(e) + u_ff is formed *before* the saturation (the anti-windup block sees the
 sum), with v_d, a_d of the same period as the reference that forms e.
 
-Fixed point (firmware x100): 1/c, 1/(c a) and K are quantised to 0.01, the dead zone is a
-whole number of bits, and the result is rounded to an integer (C's lround).  Bound against the
+Fixed point (firmware x100): 1/c, 1/(c a) and K are quantised to 0.01 (integers C, CA, G x100),
+the dead zone is a whole number of bits, v_d and a_d lie on the grid q = 1/rate^2 (the
+trajectory's exact values), and u_ff is the exact integer quotient
+G (C v_q + CA a_q + 100 dz q) / (100 100 q) rounded half away from zero -- the firmware's integer
+arithmetic, no binary floating point (control.fixedpoint).  Bound against the
 float form (each coefficient off by <= 0.005, one rounding):
 |u_fp - u_float| <= 0.5 + (|K| + 0.005) 0.005 (|v_d| + |a_d|) + 0.005 |u_float / K| — see
 :func:`fixed_point_bound`.
@@ -29,8 +32,11 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import ConfigError, is_number
-from ._jit import njit, round_fw
-from .fixedpoint import quantize_coefficient
+from ._jit import njit
+from .fixedpoint import coef_int, div_round, fixed_format, quantize_coefficient, to_grid
+
+#: |G (C v_q + CA a_q + 100 dz q)| of the fixed point stays below this (the int64 headroom)
+FF_HEADROOM = 2**62
 
 
 @njit(cache=True)
@@ -42,10 +48,11 @@ def feedforward_step(
     deadzone_up_bits: float,
     deadzone_down_bits: float,
     gain: float,
-    fixed_point: bool,
+    fx,
 ) -> float:
     """u_ff [bits] of one period.  Stateless.  Coefficients come precomputed (and quantised in
-    fixed point) from :meth:`FeedForwardSpec.coefficients`."""
+    fixed point) from :meth:`FeedForwardSpec.coefficients`; ``fx`` the fixed-point format
+    (:func:`.fixedpoint.fixed_format`, scale 0: floating point)."""
     if gain == 0.0:
         return 0.0
     if v_bits_s > 0.0:
@@ -58,10 +65,16 @@ def feedforward_step(
         dz = deadzone_down_bits
     else:
         dz = 0.0
-    u = gain * (inv_c * v_bits_s + inv_ca * a_bits_s2 + dz)
-    if fixed_point:
-        return round_fw(u)
-    return u
+    if fx[0] == 0.0:
+        return gain * (inv_c * v_bits_s + inv_ca * a_bits_s2 + dz)
+    sc = int(fx[0])
+    q = int(fx[1] * fx[1])
+    num = (
+        coef_int(inv_c, fx[0]) * to_grid(v_bits_s, q)
+        + coef_int(inv_ca, fx[0]) * to_grid(a_bits_s2, q)
+        + int(dz) * sc * q
+    )
+    return float(div_round(coef_int(gain, fx[0]) * num, sc * sc * q))
 
 
 @dataclass(frozen=True)
@@ -121,6 +134,25 @@ class FeedForwardSpec:
             up, down = float(round(up)), float(round(down))
         return inv_c, inv_ca, up, down, g
 
+    def check_headroom(
+        self, vmax_bits_s: float, amax_bits_s2: float, dt_s: float, scale: int = 100
+    ) -> None:
+        """Refuse a fixed-point feed-forward whose integer products could overflow int64 for
+        reference speeds within ``vmax_bits_s`` and accelerations within ``amax_bits_s2``."""
+        rate = round(1.0 / dt_s)
+        q = rate * rate
+        inv_c, inv_ca, up, down, g = FeedForwardSpec(
+            **{**self.to_dict(), "fixed_point": True}
+        ).coefficients(scale)
+        c = [round(abs(x) * scale) for x in (inv_c, inv_ca, g)]
+        worst = c[2] * (c[0] * (abs(vmax_bits_s) * q + 1) + c[1] * (abs(amax_bits_s2) * q + 1)
+                        + 255 * scale * q)  # fmt: skip
+        if worst >= FF_HEADROOM:
+            raise ConfigError(
+                f"feed-forward too large for the firmware's 64-bit fixed point (worst "
+                f"intermediate {worst:.3g} >= 2^62); lower the gain or the trajectory limits"
+            )
+
     def to_dict(self) -> dict:
         return asdict(self)
 
@@ -128,9 +160,10 @@ class FeedForwardSpec:
 class FeedForward:
     """``reset()``, ``step(v_bits_s, a_bits_s2) -> u_ff_bits`` (stateless, the protocol kept)."""
 
-    def __init__(self, spec: FeedForwardSpec, *, scale: int = 100):
+    def __init__(self, spec: FeedForwardSpec, *, scale: int = 100, dt_s: float = 0.01):
         self.spec = spec
         self._c = spec.coefficients(scale)
+        self._fx = fixed_format(scale if spec.fixed_point else 0, dt_s)
 
     def __repr__(self):
         s = self.spec
@@ -144,18 +177,18 @@ class FeedForward:
         pass
 
     def step(self, v_bits_s: float, a_bits_s2: float) -> float:
-        return float(
-            feedforward_step(float(v_bits_s), float(a_bits_s2), *self._c, self.spec.fixed_point)
-        )
+        return float(feedforward_step(float(v_bits_s), float(a_bits_s2), *self._c, self._fx))
 
 
-def feedforward_bits(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
-    """Vectorised u_ff over arrays of desired velocity and acceleration."""
+def feedforward_bits(v_bits_s, a_bits_s2, spec: FeedForwardSpec, *, dt_s: float = 0.01):
+    """Vectorised u_ff over arrays of desired velocity and acceleration (fixed point: on the
+    grid of the control period ``dt_s``)."""
     v, a = np.broadcast_arrays(np.asarray(v_bits_s, float), np.asarray(a_bits_s2, float))
     c = spec.coefficients()
+    fx = fixed_format(100 if spec.fixed_point else 0, dt_s)
     out = np.array(
         [
-            feedforward_step(float(x), float(y), *c, spec.fixed_point)
+            feedforward_step(float(x), float(y), *c, fx)
             for x, y in zip(v.ravel(), a.ravel(), strict=True)
         ]
     )
@@ -163,8 +196,9 @@ def feedforward_bits(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
     return float(out) if out.ndim == 0 else out
 
 
-def fixed_point_bound(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
-    """The stated bound on |u_fp - u_float| (see the module docstring)."""
+def fixed_point_bound(v_bits_s, a_bits_s2, spec: FeedForwardSpec, *, dt_s: float = 0.01):
+    """The stated bound on |u_fp - u_float| (see the module docstring), plus the placing of
+    v_d, a_d that are off the grid on it (half a q each)."""
     v, a = np.abs(np.asarray(v_bits_s, float)), np.abs(np.asarray(a_bits_s2, float))
     float_spec = FeedForwardSpec(**{**spec.to_dict(), "fixed_point": False})
     u = np.abs(np.asarray(feedforward_bits(v_bits_s, a_bits_s2, float_spec), float))
@@ -174,4 +208,6 @@ def fixed_point_bound(v_bits_s, a_bits_s2, spec: FeedForwardSpec):
         abs(spec.deadzone_up_bits - round(spec.deadzone_up_bits)),
         abs(spec.deadzone_down_bits - round(spec.deadzone_down_bits)),
     )
-    return 0.5 + (k + 0.005) * (0.005 * (v + a) + dz) + 0.005 * base + 1e-9
+    c = spec.c_bits_per_bit_s
+    grid = (k + 0.005) * (1.0 / c + 1.0 / (c * spec.a_per_s) + 0.01) * 0.5 / round(1 / dt_s) ** 2
+    return 0.5 + (k + 0.005) * (0.005 * (v + a) + dz) + 0.005 * base + grid + 1e-9

@@ -344,14 +344,14 @@ def _reference(f, s, target, tc):
 
 
 @njit(inline="always")
-def _beyond(f, s, acc0, e, u, vel, acc_d):
+def _beyond(f, s, acc0, e, u, vel, acc_d, tc):
     """Feed-forward of the reference's velocity and acceleration added to the controller
     output, then the anti-windup update of the accumulated error (conditional integration
     or back-calculation against the saturation the controller knows)."""
-    fixed = f[P.FIXED] != 0
+    fx = fixed_format(f[P.FIXED], tc)  # (scale, rate); scale 0: floating point
     if f[P.FF_GAIN] != 0:
         u += feedforward_step(vel, acc_d, f[P.FF_INV_C], f[P.FF_INV_CA], f[P.FF_DZ_UP],
-                              f[P.FF_DZ_DOWN], f[P.FF_GAIN], fixed)  # fmt: skip
+                              f[P.FF_DZ_DOWN], f[P.FF_GAIN], fx)  # fmt: skip
     mode = f[P.AW_MODE]
     if mode >= 2:
         u_sat = u
@@ -359,7 +359,7 @@ def _beyond(f, s, acc0, e, u, vel, acc_d):
             u_max = f[P.U_MAX_BITS]
             u_sat = u_max if u > u_max else (-u_max if u < -u_max else u)
         s[S.ACC] = integrator_update(acc0, e, u, u_sat, int(mode), f[P.AW_LIMIT],
-                                     f[P.AW_KT_KI], fixed)  # fmt: skip
+                                     f[P.AW_KT_KI], fx)  # fmt: skip
     return u
 
 
@@ -423,7 +423,7 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     acc0 = s[S.ACC]
     if u_external != u_external:
         u_calc = _control(f, s, e, tc)
-        u_calc = _beyond(f, s, acc0, e, u_calc, vel_d, acc_d)
+        u_calc = _beyond(f, s, acc0, e, u_calc, vel_d, acc_d, tc)
     else:
         u_calc = u_external  # an external controller's output
     s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S] = stall_update(

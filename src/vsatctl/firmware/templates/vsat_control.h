@@ -68,10 +68,35 @@ typedef struct {
     uint8_t thesis_rule; /* 1: constant stop distance Vmax^2/2D, 0: exact V^2/2D */
 } vsat_traj_params_t;
 
+/* Feed-forward through the identified actuator model c a / (s (s + a)):
+ * u_ff = K (v / c + a_d / (c a) + dz), v in counts/s, a_d in counts/s^2, dz the dead zone in
+ * the direction of motion (that of the acceleration at rest before a move, 0 at rest). */
+typedef struct {
+    int32_t gain;   /* K x VSAT_SCALE (0: off) */
+    int32_t inv_c;  /* 1/c x VSAT_SCALE */
+    int32_t inv_ca; /* 1/(c a) x VSAT_SCALE */
+    int16_t dz_up;  /* counts, >= 0 */
+    int16_t dz_down; /* counts, <= 0 */
+} vsat_ff_params_t;
+
+enum vsat_aw {
+    VSAT_AW_NONE = 0,        /* (and clamp-sum: the accumulated-error limit of the PI/PID) */
+    VSAT_AW_CONDITIONAL = 2, /* x frozen while saturated in the error's direction */
+    VSAT_AW_BACK_CALC = 3    /* x pulled back by (Kt/Ki) (u_sat - u_cmd) */
+};
+
+/* Anti-windup of the PI/PID accumulated error, applied after the saturation is known. */
+typedef struct {
+    uint8_t mode;    /* enum vsat_aw */
+    int64_t limit_q; /* |x| <= u_max / (Ki T), rounded down to counts, in q */
+    int32_t kt_ki;   /* Kt / Ki x VSAT_SCALE (back-calculation) */
+} vsat_aw_params_t;
+
 typedef struct {
     int32_t position_q;
     int32_t target_q;
     int32_t velocity;   /* signed, 1/VSAT_RATE_HZ counts/s */
+    int32_t accel;      /* signed, counts/s^2 (the speed change of this period, in q) */
     int8_t direction;
     uint8_t done;
     uint8_t short_move; /* thesis rule: the move is too short to reach Vmax */
@@ -82,6 +107,8 @@ typedef struct {
     vsat_ctrl_params_t ctrl;
     vsat_traj_params_t traj;
     uint8_t has_traj;
+    vsat_ff_params_t ff;
+    vsat_aw_params_t aw;
     int16_t u_max;          /* PWM saturation, counts */
     int16_t limit_lo;       /* operating range in counts: targets outside are refused and */
     int16_t limit_hi;       /* the drive never pushes further out once past a limit */
@@ -101,6 +128,13 @@ typedef struct {
 
 void vsat_ctrl_reset(vsat_ctrl_state_t *s);
 int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_t error_q);
+
+/* u_ff in counts for the reference velocity v_q (counts/s, in q) and acceleration a_q
+ * (counts/s^2, in q). */
+int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q);
+/* x(k+1) in q from x(k), e(k) (q), the command u_cmd and its saturated value u_sat (counts). */
+int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
+                       int64_t u_sat);
 
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target);
 int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);
