@@ -130,6 +130,7 @@ def test_sil_every_kind_100k_vectors_bit_exact(sil_result):
     assert set(d) >= {"vectors", "mismatches", "first_mismatch"}
     kinds = set(d["per_kind"])
     assert {"p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch", "trapezoid"} <= kinds
+    assert {"feed-forward K=1", "anti-windup conditional", "anti-windup back-calculation"} <= kinds
     for k, v in d["per_kind"].items():
         assert v["vectors"] >= 100_000, k
         assert v["mismatches"] == 0, (k, d["first_mismatch"])

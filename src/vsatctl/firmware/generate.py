@@ -60,6 +60,9 @@ KIND_ENUM = {
 }
 
 
+AW_ENUM = {0: "VSAT_AW_NONE", 2: "VSAT_AW_CONDITIONAL", 3: "VSAT_AW_BACK_CALC"}
+
+
 def template_text(name: str) -> str:
     return resources.files(__package__).joinpath("templates", name).read_text(encoding="utf-8")
 
@@ -152,6 +155,20 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "decel": 0 if t is None else t.decel,
         "thesis_rule": 0 if t is None else int(t.thesis_rule),
         "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
+        "ff_src": fl.beyond.source.get("feed-forward", "no feed-forward"),
+        "ff_gain": fl.beyond.ff_gain,
+        "ff_inv_c": fl.beyond.ff_inv_c,
+        "ff_inv_ca": fl.beyond.ff_inv_ca,
+        "ff_dz_up": fl.beyond.ff_dz_up,
+        "ff_dz_down": fl.beyond.ff_dz_down,
+        "aw_enum": AW_ENUM[fl.beyond.aw_mode],
+        "aw_src": fl.beyond.source.get("anti-windup", "none beyond the acc_limit"),
+        "aw_limit_q": f"{fl.beyond.aw_limit_q}LL",
+        "aw_kt_ki": fl.beyond.aw_kt_ki,
+        "ff_k": _fmt(fl.controller.feedforward),
+        "aw_name": fl.controller.anti_windup or "none",
+        "has_ff": int(fl.beyond.ff_gain != 0),
+        "has_aw": int(fl.beyond.aw_mode != 0),
     }
     d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}

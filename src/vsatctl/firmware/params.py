@@ -172,6 +172,69 @@ def traj_params(spec: TrajectorySpec, rate_hz: int) -> TrajParams:
 
 
 @dataclass(frozen=True)
+class BeyondParams:
+    """The C ``vsat_ff_params_t`` and ``vsat_aw_params_t``: the feed-forward through the
+    profile's identified model and the anti-windup of the accumulated error."""
+
+    ff_gain: int = 0  # K x scale (0: off)
+    ff_inv_c: int = 0  # 1/c x scale
+    ff_inv_ca: int = 0  # 1/(c a) x scale
+    ff_dz_up: int = 0
+    ff_dz_down: int = 0
+    aw_mode: int = 0  # control.antiwindup code; 0 here also for clamp-sum (the PI's limit)
+    aw_limit_q: int = ACC_GUARD_Q
+    aw_kt_ki: int = 0  # Kt/Ki x scale
+    source: dict = field(default_factory=dict)
+
+    def flat(self) -> list[int]:
+        return [self.ff_gain, self.ff_inv_c, self.ff_inv_ca, self.ff_dz_up, self.ff_dz_down,
+                self.aw_mode, self.aw_limit_q, self.aw_kt_ki]  # fmt: skip
+
+
+def beyond_params(profile: Profile, spec: ControllerSpec, traj: TrajectorySpec | None,
+                  dt_s: float, scale: int, q: int) -> BeyondParams:  # fmt: skip
+    """The integer feed-forward and anti-windup of ``spec``: the simulator's own coefficients
+    (``FeedForwardSpec.coefficients``, ``AntiWindupSpec.parameters`` in fixed point), with the
+    correction gain and dead-zone compensation of the profile's ``[loop]`` effects."""
+    from ..control.antiwindup import AntiWindupSpec
+    from ..control.feedforward import FeedForwardSpec
+
+    kw: dict = {"source": {}}
+    if spec.feedforward:
+        fx = profile.loop.effects()
+        ff = FeedForwardSpec.from_profile(
+            profile, gain=spec.feedforward, correction=fx.correction,
+            deadzone_compensation=fx.deadzone, fixed_point=True,
+        )  # fmt: skip
+        if traj is not None:
+            ff.check_headroom(traj.vmax_bits_s, max(traj.accel_bits_s2, traj.decel), dt_s, scale)
+        inv_c, inv_ca, up, down, g = ff.coefficients(scale)
+        kw |= {
+            "ff_gain": _coef(g, scale),
+            "ff_inv_c": _coef(inv_c, scale),
+            "ff_inv_ca": _coef(inv_ca, scale),
+            "ff_dz_up": int(up),
+            "ff_dz_down": int(down),
+        }
+        kw["source"]["feed-forward"] = (
+            f"K = {spec.feedforward:g}, c = {ff.c_bits_per_bit_s:g} (model c x correction "
+            f"{fx.correction:g}), a = {ff.a_per_s:g} 1/s, dead zone "
+            + (f"+{up:g}/{down:g}" if fx.deadzone else "off")
+        )  # fmt: skip
+    if spec.anti_windup in ("conditional", "back-calculation"):
+        mode, limit, kt_ki = AntiWindupSpec(spec.anti_windup, kt_per_s=spec.kt).parameters(
+            spec.kp, spec.ki, dt_s, profile.limits.u_max_bits, fixed_point=True, scale=scale
+        )
+        lim_q = ACC_GUARD_Q if (math.isinf(limit) or limit * q >= ACC_GUARD_Q) else int(limit) * q
+        kw |= {"aw_mode": mode, "aw_limit_q": lim_q, "aw_kt_ki": _coef(kt_ki, scale)}
+        kw["source"]["anti-windup"] = (
+            f"{spec.anti_windup}, |x| <= u_max / (Ki T) = {limit:g} counts"
+            + (f", Kt/Ki = {kt_ki:g} s" if mode == 3 else "")
+        )
+    return BeyondParams(**kw)
+
+
+@dataclass(frozen=True)
 class FirmwareLoop:
     """Everything the generated firmware needs, in integers, with the sources beside."""
 
@@ -194,6 +257,7 @@ class FirmwareLoop:
     spi_divider: int
     ctrl: CtrlParams
     traj: TrajParams | None
+    beyond: BeyondParams = field(default_factory=BeyondParams)
 
     @property
     def period_s(self) -> float:
@@ -207,18 +271,11 @@ class FirmwareLoop:
 def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec | None]:
     """The loop a profile defines: its ``[loop]``, the one every command runs (the firmware's
     trajectory stop rule from ``[firmware]``).  Blocks the generator has no C for yet (the
-    feed-forward, anti-windup modes other than the accumulated-error limit, the S-curve, input
-    shapers) are refused with the option to change."""
+    S-curve, input shapers) are refused with the option to change."""
     lp = profile.loop
-    if lp.feedforward:
-        raise ConfigError("the firmware has no feed-forward yet: set [loop] feedforward = 0")
-    if lp.anti_windup not in (None, "none", "clamp-sum"):
-        raise ConfigError(
-            f"the firmware has no {lp.anti_windup} anti-windup yet: use [loop] acc_limit"
-        )
     if lp.trajectory == "scurve" or lp.shaper:
         raise ConfigError(
-            "the firmware runs the trapezoid only: set [loop] trajectory = \"trapezoid\" "
+            'the firmware runs the trapezoid only: set [loop] trajectory = "trapezoid" '
             "and no shaper"
         )
     spec = dataclasses.replace(lp.controller_spec(), fixed_point=True)
@@ -292,4 +349,5 @@ def firmware_loop(
         spi_divider=spi[0],
         ctrl=ctrl_params(fspec, c.period_s, c.fixed_point_scale, q),
         traj=None if traj is None else traj_params(traj, rate),
+        beyond=beyond_params(profile, fspec, traj, c.period_s, c.fixed_point_scale, q),
     )

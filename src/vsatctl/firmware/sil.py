@@ -63,8 +63,14 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_traj.argtypes = [i64p, ctypes.c_int32, ctypes.c_int32, i32p, u8p, ctypes.c_size_t]
     so.vsat_sil_traj.restype = ctypes.c_size_t
     u16p, i16p = ctypes.POINTER(ctypes.c_uint16), ctypes.POINTER(ctypes.c_int16)
-    so.vsat_sil_loop.argtypes = [i64p, i64p, i64p, ctypes.c_int16, u16p, i16p, u8p, ctypes.c_size_t]
+    so.vsat_sil_loop.argtypes = [
+        i64p, i64p, i64p, i64p, ctypes.c_int16, u16p, i16p, u8p, ctypes.c_size_t,
+    ]  # fmt: skip
     so.vsat_sil_loop.restype = None
+    so.vsat_sil_ff.argtypes = [i64p, i64p, i64p, i64p, ctypes.c_size_t]
+    so.vsat_sil_ff.restype = None
+    so.vsat_sil_aw.argtypes = [i64p, ctypes.c_int64, i64p, i64p, i64p, i64p, ctypes.c_size_t]
+    so.vsat_sil_aw.restype = None
     return so
 
 
@@ -127,6 +133,7 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         [int(fl.traj is not None), fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods],
         dtype=np.int64,
     )
+    bf = np.ascontiguousarray(fl.beyond.flat(), dtype=np.int64)
     c = np.ascontiguousarray(counts, dtype=np.uint16)
     u = np.empty(len(c), dtype=np.int16)
     ties = np.empty(len(c), dtype=np.uint8)
@@ -134,6 +141,7 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         _ptr(cf, ctypes.c_int64),
         _ptr(tf, ctypes.c_int64),
         _ptr(lf, ctypes.c_int64),
+        _ptr(bf, ctypes.c_int64),
         int(target),
         _ptr(c, ctypes.c_uint16),
         _ptr(u, ctypes.c_int16),
@@ -141,6 +149,28 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         len(c),
     )
     return u, ties
+
+
+def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
+    """The C feed-forward [counts] over reference velocities and accelerations in q."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    v = np.ascontiguousarray(v_q, dtype=np.int64)
+    a = np.ascontiguousarray(a_q, dtype=np.int64)
+    u = np.empty(len(v), dtype=np.int64)
+    lib.vsat_sil_ff(_ptr(f, ctypes.c_int64), _ptr(v, ctypes.c_int64), _ptr(a, ctypes.c_int64),
+                    _ptr(u, ctypes.c_int64), len(v))  # fmt: skip
+    return u
+
+
+def c_antiwindup(lib, flat: list[int], u_max: int, acc_q, e_q, u_cmd) -> np.ndarray:
+    """The C anti-windup update x(k+1) [q] of each (x, e, u_cmd), u_sat = sat(u_cmd)."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    x, e, u = (np.ascontiguousarray(v, dtype=np.int64) for v in (acc_q, e_q, u_cmd))
+    out = np.empty(len(x), dtype=np.int64)
+    lib.vsat_sil_aw(_ptr(f, ctypes.c_int64), int(u_max), _ptr(x, ctypes.c_int64),
+                    _ptr(e, ctypes.c_int64), _ptr(u, ctypes.c_int64), _ptr(out, ctypes.c_int64),
+                    len(x))  # fmt: skip
+    return out
 
 
 # --- the sequences -------------------------------------------------------------------------
@@ -352,8 +382,9 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
 
 
 def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
-    """Every controller kind over at least ``n`` vectors, and the trapezoids over ``n``
-    periods, C against Python."""
+    """Every controller kind over at least ``n`` vectors, the trapezoids over ``n`` periods,
+    and the feed-forward (four gains) and anti-windup (conditional, back-calculation) over
+    ``n`` inputs each, C against Python."""
     fl = firmware_loop(profile)
     lib = core_library(fl)
     rng = np.random.default_rng(seed)
@@ -362,4 +393,10 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     for name, spec in sil_specs().items():
         res.add(name, *compare_controller(lib, spec, fl, errors, reset, family, names))
     res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
+    from .sil_beyond import compare_antiwindup, compare_feedforward
+
+    for name, vectors, mism, first in compare_feedforward(lib, fl, rng, n):
+        res.add(name, vectors, mism, first, 0)
+    for name, vectors, mism, first in compare_antiwindup(lib, fl, rng, n):
+        res.add(name, vectors, mism, first, 0)
     return res

@@ -30,6 +30,45 @@ static void ctrl_params_from(const int64_t *f, vsat_ctrl_params_t *p)
     p->notch.a2 = (int32_t)f[19];
 }
 
+static void beyond_params_from(const int64_t *f, vsat_loop_params_t *p)
+{
+    p->ff.gain = (int32_t)f[0];
+    p->ff.inv_c = (int32_t)f[1];
+    p->ff.inv_ca = (int32_t)f[2];
+    p->ff.dz_up = (int16_t)f[3];
+    p->ff.dz_down = (int16_t)f[4];
+    p->aw.mode = (uint8_t)f[5];
+    p->aw.limit_q = f[6];
+    p->aw.kt_ki = (int32_t)f[7];
+}
+
+/* n feed-forward steps over reference velocities and accelerations (both in q). */
+void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *a_q, int64_t *u,
+                 size_t n)
+{
+    vsat_loop_params_t p;
+    size_t k;
+
+    beyond_params_from(beyond_flat, &p);
+    for (k = 0; k < n; k++) {
+        u[k] = vsat_ff_step(&p.ff, v_q[k], a_q[k]);
+    }
+}
+
+/* n anti-windup updates: x(k+1) of each (x, e, u_cmd) with u_sat = sat(u_cmd, u_max). */
+void vsat_sil_aw(const int64_t *beyond_flat, int64_t u_max, const int64_t *acc_q,
+                 const int64_t *e_q, const int64_t *u_cmd, int64_t *acc_out, size_t n)
+{
+    vsat_loop_params_t p;
+    size_t k;
+
+    beyond_params_from(beyond_flat, &p);
+    for (k = 0; k < n; k++) {
+        int64_t sat = u_cmd[k] > u_max ? u_max : (u_cmd[k] < -u_max ? -u_max : u_cmd[k]);
+        acc_out[k] = vsat_aw_update(&p.aw, acc_q[k], e_q[k], u_cmd[k], sat);
+    }
+}
+
 /* n controller steps; reset[k] != 0 clears the state before step k.  ties[k] counts the
  * roundings of an exact half in step k. */
 void vsat_sil_ctrl(const int64_t *flat, const int32_t *error_q, const uint8_t *reset,
@@ -78,9 +117,10 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
 
 /* The whole loop over recorded sensor readings, as the control interrupt runs it: a move to
  * target from the first reading, then one vsat_loop_step per period.  loop_flat: has_traj,
- * u_max, limit_lo, limit_hi, stall_periods. */
+ * u_max, limit_lo, limit_hi, stall_periods; beyond_flat: the feed-forward and anti-windup. */
 void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int64_t *loop_flat,
-                   int16_t target, const uint16_t *counts, int16_t *u, uint8_t *ties, size_t n)
+                   const int64_t *beyond_flat, int16_t target, const uint16_t *counts,
+                   int16_t *u, uint8_t *ties, size_t n)
 {
     vsat_loop_params_t p;
     vsat_loop_t l;
@@ -96,6 +136,7 @@ void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int
     p.limit_lo = (int16_t)loop_flat[2];
     p.limit_hi = (int16_t)loop_flat[3];
     p.stall_periods = (uint16_t)loop_flat[4];
+    beyond_params_from(beyond_flat, &p);
     for (k = 0; k < n; k++) {
         uint32_t before = vsat_rounding_ties;
         if (k == 0) {

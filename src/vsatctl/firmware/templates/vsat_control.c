@@ -17,6 +17,16 @@
 #define VSAT_OUT_OF_LINE
 #endif
 
+/* The feed-forward and the anti-windup are compiled in when the loop uses them (VSAT_HAS_FF,
+ * VSAT_HAS_AW from the profile), and always in the host SIL build, which tests them alone. */
+#if defined(VSAT_SIL_TRACE)
+#define VSAT_WITH_FF 1
+#define VSAT_WITH_AW 1
+#else
+#define VSAT_WITH_FF VSAT_HAS_FF
+#define VSAT_WITH_AW VSAT_HAS_AW
+#endif
+
 #ifdef VSAT_SIL_TRACE
 uint32_t vsat_rounding_ties;
 #define VSAT_TRACE_TIE(mag, den) \
@@ -136,6 +146,7 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
     return u;
 }
 
+#if VSAT_WITH_FF
 int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
 {
     int64_t dz = 0;
@@ -153,7 +164,9 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
     num = (int64_t)p->inv_c * v_q + (int64_t)p->inv_ca * a_q + dz * VSAT_SCALE * VSAT_Q;
     return div_round((int64_t)p->gain * num, (int64_t)VSAT_SCALE * VSAT_DEN);
 }
+#endif
 
+#if VSAT_WITH_AW
 int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
                        int64_t u_sat)
 {
@@ -170,6 +183,7 @@ int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, in
     }
     return clamp64(x, p->limit_q);
 }
+#endif
 
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target)
 {
@@ -282,17 +296,25 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 {
     const int32_t pos_q = (int32_t)counts * VSAT_Q;
     int32_t desired_q = p->has_traj ? vsat_traj_step(&p->traj, &l->traj) : l->target * VSAT_Q;
+#if VSAT_WITH_AW
     const int64_t acc0_q = l->ctrl.acc_q;
+#endif
     int64_t u = vsat_ctrl_step(&p->ctrl, &l->ctrl, desired_q - pos_q);
 
+#if VSAT_WITH_FF
     if (p->ff.gain != 0 && p->has_traj) {
         /* the trajectory's velocity (q per period) and acceleration (counts/s^2) in q */
         u += vsat_ff_step(&p->ff, (int64_t)l->traj.velocity * VSAT_RATE_HZ,
                           (int64_t)l->traj.accel * VSAT_Q);
     }
+#endif
+#if VSAT_WITH_AW
     if (p->aw.mode != VSAT_AW_NONE) {
+        /* after the saturation is known: the accumulated error from before this period's
+         * PI/PID update, held or pulled back */
         l->ctrl.acc_q = vsat_aw_update(&p->aw, acc0_q, desired_q - pos_q, u, clamp64(u, p->u_max));
     }
+#endif
     l->desired_q = desired_q;
     l->u_calc = u;
 

@@ -1,0 +1,171 @@
+"""Feed-forward and anti-windup in the generated firmware (issue 16 with the issue-14 blocks):
+the C against an exact-integer oracle of the documented equations, against the Python
+fixed-point blocks (SIL), and in closed loop on the emulated AVR (PIL) bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from vsatctl.control import ControllerSpec
+from vsatctl.errors import ConfigError
+from vsatctl.firmware import sil, sil_beyond
+from vsatctl.firmware.params import beyond_params, firmware_loop, profile_loop
+from vsatctl.firmware.toolchain import ToolchainError, avr_tools, host_cc, simavr_flags
+
+try:
+    host_cc()
+except ToolchainError as exc:  # pragma: no cover - depends on the machine
+    pytest.skip(str(exc), allow_module_level=True)
+
+#: the loop of the task: PI 16/10, feed-forward K = 1, conditional integration
+LOOP = {"kp": 16.0, "ki": 10.0, "feedforward": 1.0, "anti_windup": "conditional"}
+
+
+@pytest.fixture(scope="module")
+def ff_profile(profile):
+    return profile.replace(loop=LOOP)
+
+
+@pytest.fixture(scope="module")
+def fl(ff_profile):
+    return firmware_loop(ff_profile)
+
+
+@pytest.fixture(scope="module")
+def lib(fl):
+    return sil.core_library(fl)
+
+
+def rdiv(num: int, den: int) -> int:
+    """num/den rounded half away from zero, exactly (Python ints)."""
+    m = (2 * abs(num) + den) // (2 * den)
+    return m if num >= 0 else -m
+
+
+def exact_ff(bp, v_q: int, a_q: int, scale: int, q: int) -> int:
+    """u_ff = K (v/c + a/(c a) + dz) with the x100 integer coefficients, v and a in q."""
+    if bp.ff_gain == 0:
+        return 0
+    d = v_q if v_q != 0 else a_q
+    dz = bp.ff_dz_up if d > 0 else (bp.ff_dz_down if d < 0 else 0)
+    num = bp.ff_inv_c * v_q + bp.ff_inv_ca * a_q + dz * scale * q
+    return rdiv(bp.ff_gain * num, scale * scale * q)
+
+
+def exact_aw(bp, x: int, e: int, u: int, u_max: int, scale: int, q: int) -> int:
+    sat = max(-u_max, min(u_max, u))
+    if bp.aw_mode == 2:
+        nx = x if (sat != u and e * u > 0) else x + e
+    else:
+        nx = x + e + rdiv(bp.aw_kt_ki * (sat - u), scale) * q
+    return max(-bp.aw_limit_q, min(bp.aw_limit_q, nx))
+
+
+def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
+    spec, _ = profile_loop(ff_profile)
+    assert spec.feedforward == 1.0 and spec.anti_windup == "conditional"
+    b = fl.beyond
+    # SF1200: c 1.5 x correction 1.5 = 2.25 -> 1/c = 0.44, 1/(c a) = 1/45 = 0.02, dead zone
+    # +30/-15 counts (profile [friction]); |Ki T x| <= 255: x <= floor(255 / 0.1) = 2550
+    assert (b.ff_gain, b.ff_inv_c, b.ff_inv_ca, b.ff_dz_up, b.ff_dz_down) == (100, 44, 2, 30, -15)
+    assert b.aw_mode == 2 and b.aw_limit_q == 2550 * fl.q
+    # the S-curve and the shaper still have no C
+    with pytest.raises(ConfigError, match="trapezoid only"):
+        profile_loop(ff_profile.replace(loop={"trajectory": "scurve"}))
+
+
+def test_feedforward_c_equals_exact_integers(fl, lib):
+    rng = np.random.default_rng(5)
+    v, a = sil_beyond.feedforward_inputs(20_000, rng, fl.q, fl.rate_hz)
+    for spec in sil_beyond.feedforward_specs(fl).values():
+        bp = beyond_params(fl.profile, spec, None, fl.period_s, fl.scale, fl.q)
+        u_c = sil.c_feedforward(lib, bp.flat(), v, a)
+        u_x = [
+            exact_ff(bp, x, y, fl.scale, fl.q) for x, y in zip(v.tolist(), a.tolist(), strict=True)
+        ]
+        assert u_c.tolist() == u_x
+        assert np.count_nonzero(u_c) > len(u_c) // 2  # the vectors exercise the block
+
+
+def test_antiwindup_c_equals_exact_integers(fl, lib):
+    rng = np.random.default_rng(6)
+    for spec in sil_beyond.antiwindup_specs(fl).values():
+        bp = beyond_params(fl.profile, spec, None, fl.period_s, fl.scale, fl.q)
+        x, e, u = sil_beyond.antiwindup_inputs(20_000, rng, fl.q, 8191, bp.aw_limit_q, fl.u_max)
+        x_c = sil.c_antiwindup(lib, bp.flat(), fl.u_max, x, e, u)
+        x_x = [exact_aw(bp, *t, fl.u_max, fl.scale, fl.q)
+               for t in zip(x.tolist(), e.tolist(), u.tolist(), strict=True)]  # fmt: skip
+        assert x_c.tolist() == x_x
+        held = np.count_nonzero(x_c == x)  # conditional: frozen; back-calc: pulled back
+        assert 0 < held < len(x)
+        assert np.any(np.abs(x_c) == bp.aw_limit_q)  # the bound |Ki T x| <= u_max reached
+
+
+def test_sil_of_the_blocks_100k_vectors_each_bit_exact(fl, lib):
+    rng = np.random.default_rng(9)
+    rows = sil_beyond.compare_feedforward(lib, fl, rng, 100_000)
+    rows += sil_beyond.compare_antiwindup(lib, fl, rng, 100_000)
+    assert len(rows) == 7
+    for name, vectors, mism, first in rows:
+        assert vectors >= 100_000, name
+        assert mism == 0 and first is None, (name, first)
+
+
+def test_sil_reports_a_feedforward_off_by_one(fl, lib, monkeypatch):
+    """The comparison can fail: a Python feed-forward one count high is every mismatch."""
+    real = sil_beyond.feedforward_step
+
+    def off(*args):
+        return real(*args) + 1.0
+
+    monkeypatch.setattr(sil_beyond, "feedforward_step", off)
+    rows = sil_beyond.compare_feedforward(lib, fl, np.random.default_rng(1), 1000)
+    assert all(m == vectors for _, vectors, m, _ in rows)
+    assert rows[0][3]["u_python"] == rows[0][3]["u_c"] + 1
+
+
+def test_headroom_is_checked():
+    spec = ControllerSpec("pi", kp=2.4, ki=5.0, feedforward=10.0, fixed_point=True)
+    from vsatctl.control import TrajectorySpec
+    from vsatctl.profile import load_profile
+
+    prof = load_profile()
+    bp = beyond_params(prof, spec, TrajectorySpec(350, 350), 0.01, 100, 10_000)
+    assert bp.ff_gain == 1000
+    from vsatctl.control.feedforward import FeedForwardSpec
+
+    with pytest.raises(ConfigError, match="64-bit"):
+        FeedForwardSpec(gain=10.0, c_bits_per_bit_s=1e-6).check_headroom(1e5, 1e5, 0.002)
+
+
+def _pil(profile, start, target, tmp_path):
+    try:
+        avr_tools()
+        simavr_flags()
+    except ToolchainError as exc:  # pragma: no cover - depends on the machine
+        pytest.skip(str(exc))
+    from vsatctl.firmware.pil import run_pil
+
+    return run_pil(profile, start, target, out_dir=tmp_path).to_dict()
+
+
+def test_pil_feedforward_conditional_move_bit_exact(ff_profile, tmp_path):
+    """The benchmark move with PI 16/10 + feed-forward + conditional integration on the
+    emulated AVR: identical to `simulate --fixed-point` of the same loop over the whole move."""
+    d = _pil(ff_profile, 1000, 4000, tmp_path)
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
+    assert "FF=1" in d["scenario"] and "conditional" in d["scenario"]
+    assert d["metrics"]["final_bits"] == 4000
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+
+
+def test_pil_back_calculation_saturating_step_bit_exact(profile, tmp_path):
+    """A step without trajectory saturates the drive for seconds: the back-calculation pulls
+    the integral back identically on the AVR and in the simulation."""
+    prof = profile.replace(loop={**LOOP, "anti_windup": "back-calculation", "trajectory": "none"})
+    d = _pil(prof, 1000, 4000, tmp_path)
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["metrics"]["peak_u_applied_bits"] == 255  # saturated
+    assert d["metrics"]["final_bits"] == 4000
