@@ -169,3 +169,17 @@ def test_pil_back_calculation_saturating_step_bit_exact(profile, tmp_path):
     assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
     assert d["metrics"]["peak_u_applied_bits"] == 255  # saturated
     assert d["metrics"]["final_bits"] == 4000
+
+
+def test_simulate_refuses_a_fixed_point_feedforward_beyond_int64():
+    """The kernel's integer grid has the firmware's headroom check: a model gain so small that
+    1/c x v could overflow int64 is one clear error, not a wrapped value."""
+    from vsatctl.control import TrajectorySpec
+    from vsatctl.profile import load_profile
+    from vsatctl.sim import Scenario, Simulator
+
+    prof = load_profile().replace(actuator={"model_gain_c": 1e-6})
+    spec = ControllerSpec("pi", kp=2.4, ki=5.0, feedforward=10.0, fixed_point=True)
+    sc = Scenario.tuned(1000, 4000, controller=spec, trajectory=TrajectorySpec(1e5, 1e5))
+    with pytest.raises(ConfigError, match="64-bit"):
+        Simulator(prof).run(sc)

@@ -400,6 +400,9 @@ def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]
             ctx.profile, gain=controller.feedforward, correction=fx.correction,
             deadzone_compensation=fx.deadzone, fixed_point=fixed,
         )  # fmt: skip
+        if fixed and tr is not None:  # the integer grid's int64 products
+            vmax = max(tr.vmax_bits_s, tr.vmax_down_bits_s or 0.0)
+            ff.check_headroom(vmax, max(tr.accel_bits_s2, tr.decel), T, ctx.scale)
         names = ("ff_inv_c", "ff_inv_ca", "ff_dz_up", "ff_dz_down", "ff_gain")
         cols |= dict(zip(names, ff.coefficients(ctx.scale), strict=True))
     aw = controller.anti_windup
