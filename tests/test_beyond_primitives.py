@@ -69,5 +69,6 @@ def test_scurve_step(start, dist, fp):
 def test_shaper_step(refs, fp):
     taps, amps = ShaperSpec("2hump-ei", fixed_point=fp).discrete(0.01)
     s1, s2 = shaper_state(int(taps[-1]), refs[0]), shaper_state(int(taps[-1]), refs[0])
+    fx = (100.0 if fp else 0.0, 100.0)
     for r in refs:
-        assert shaper_step(s1, r, taps, amps, fp) == _py(shaper_step)(s2, r, taps, amps, fp)
+        assert shaper_step(s1, r, taps, amps, fx) == _py(shaper_step)(s2, r, taps, amps, fx)

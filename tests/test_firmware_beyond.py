@@ -70,7 +70,7 @@ def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
     # +30/-15 counts (profile [friction]); |Ki T x| <= 255: x <= floor(255 / 0.1) = 2550
     assert (b.ff_gain, b.ff_inv_c, b.ff_inv_ca, b.ff_dz_up, b.ff_dz_down) == (100, 44, 2, 30, -15)
     assert b.aw_mode == 2 and b.aw_limit_q == 2550 * fl.q
-    # the S-curve and the shaper still have no C
+    # the S-curve still has no C
     with pytest.raises(ConfigError, match="trapezoid only"):
         profile_loop(ff_profile.replace(loop={"trajectory": "scurve"}))
 
@@ -183,3 +183,47 @@ def test_simulate_refuses_a_fixed_point_feedforward_beyond_int64():
     sc = Scenario.tuned(1000, 4000, controller=spec, trajectory=TrajectorySpec(1e5, 1e5))
     with pytest.raises(ConfigError, match="64-bit"):
         Simulator(prof).run(sc)
+
+
+# --- the input shaper -------------------------------------------------------------------------
+def test_shaper_c_equals_exact_integers_and_python(profile):
+    """y = sum A_i r(k - n_i) with the x100 amplitudes (summing to 100), rounded half away to
+    1/100 count: the C, an exact-integer oracle and the Python block agree on every sample."""
+    fl = firmware_loop(profile.replace(loop={"shaper": "2hump-ei"}))
+    assert sum(fl.shaper_amps) == fl.scale and len(fl.shaper_taps) >= 4
+    lib = sil.core_library(fl)
+    r, reset = sil_beyond.shaper_inputs(20_000, np.random.default_rng(4), fl.q, 8191)
+    y_c = sil.c_shaper(lib, fl, r, reset).tolist()
+    hist: list[int] = []
+    step = fl.q // fl.scale
+    for k, (x, z) in enumerate(zip(r.tolist(), reset.tolist(), strict=True)):
+        if z or k == 0:
+            hist = [x] * (fl.shaper_taps[-1] + 1)
+        hist = [x, *hist[:-1]]  # hist[i] = r(k - i)
+        num = sum(a * hist[n] for n, a in zip(fl.shaper_taps, fl.shaper_amps, strict=True))
+        assert y_c[k] == rdiv(num, fl.q) * step, k
+
+
+def test_sil_every_shaper_100k_references_bit_exact(profile):
+    rows = sil_beyond.compare_shapers(profile, np.random.default_rng(11), 100_000)
+    assert len(rows) == 5
+    for name, vectors, mism, first in rows:
+        assert vectors >= 100_000, name
+        assert mism == 0 and first is None, (name, first)
+
+
+def test_shaper_with_feedforward_is_refused(profile):
+    with pytest.raises(ConfigError, match="shapes the position reference only"):
+        firmware_loop(profile.replace(loop={**LOOP, "shaper": "zvd"}))
+
+
+def test_pil_zvd_shaped_move_bit_exact(profile, tmp_path):
+    """The benchmark move with the ZVD shaper for the feedhorn mode on the emulated AVR:
+    identical to the simulation of the same shaped loop (which differs from the unshaped one
+    by tens of BITS mid-move, so the shaper is really in both)."""
+    prof = profile.replace(loop={"shaper": "zvd"})
+    d = _pil(prof, 1000, 4000, tmp_path)
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
+    assert d["metrics"]["final_bits"] == 4000
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024

@@ -131,6 +131,7 @@ def test_sil_every_kind_100k_vectors_bit_exact(sil_result):
     kinds = set(d["per_kind"])
     assert {"p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch", "trapezoid"} <= kinds
     assert {"feed-forward K=1", "anti-windup conditional", "anti-windup back-calculation"} <= kinds
+    assert {"shaper zv", "shaper zvd", "shaper mzv", "shaper ei", "shaper 2hump-ei"} <= kinds
     for k, v in d["per_kind"].items():
         assert v["vectors"] >= 100_000, k
         assert v["mismatches"] == 0, (k, d["first_mismatch"])

@@ -26,8 +26,9 @@ The step primitive :func:`shaper_step` is an FIR over the last n_max + 1 referen
 
 Fixed point (firmware x100): amplitudes are quantised to 0.01 with their sum kept exactly 1 (the
 rounding remainder goes to the largest impulse) and the output is rounded to a hundredth of a
-BIT, so a constant reference passes unchanged and |r_fp - r_float| <= sum|A_i - q(A_i)| max|r|
-+ 0.005 (see :func:`fixed_point_bound`).
+BIT (exactly, on the firmware's integer grid: samples in q = 1/rate^2 count, the sum of
+integer products, one rounding half away from zero), so a constant reference passes unchanged
+and |r_fp - r_float| <= sum|A_i - q(A_i)| max|r| + 0.005 (see :func:`fixed_point_bound`).
 """
 
 from __future__ import annotations
@@ -38,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ConfigError, is_number, one_of
-from ._jit import njit, round_fw
+from ._jit import njit
+from .fixedpoint import coef_int, div_round, fixed_format, to_grid
 
 KINDS = ("zv", "zvd", "mzv", "ei", "2hump-ei")
 EI_TOLERANCE = 0.05
@@ -93,26 +95,34 @@ def residual_vibration(amplitudes, times_s, wn_rad_s, zeta):
 
 
 @njit(cache=True)
-def shaper_step(state, r: float, taps, amps, fixed_point: bool) -> float:
+def shaper_step(state, r: float, taps, amps, fx) -> float:
     """One period of the FIR: push reference ``r`` [BITS], return the shaped one.
 
     ``state``: [head, history of n_max + 1 samples ...] (:func:`shaper_state`); ``taps``:
-    integer delays n_i (as floats), ``amps``: A_i (quantised in fixed point)."""
+    integer delays n_i (as floats), ``amps``: A_i (quantised in fixed point); ``fx`` the
+    fixed-point format (:func:`.fixedpoint.fixed_format`; scale 0: floating point).  Fixed
+    point: the samples on the grid q, sum (A_i x scale) r_q exact, rounded half away from zero
+    to 1/scale BIT."""
     size = state.shape[0] - 1
     head = int(state[0])
     state[1 + head] = r
     y = 0.0
+    num = 0
+    q = int(fx[1] * fx[1])
     for i in range(taps.shape[0]):
         j = head - int(taps[i])
         if j < 0:
             j += size
-        y += amps[i] * state[1 + j]
+        if fx[0] == 0.0:
+            y += amps[i] * state[1 + j]
+        else:
+            num += coef_int(amps[i], fx[0]) * to_grid(state[1 + j], q)
     head += 1
     if head >= size:
         head = 0
     state[0] = head
-    if fixed_point:
-        return round_fw(y * 100.0) / 100.0
+    if fx[0] != 0.0:
+        return div_round(num, q) / fx[0]
     return y
 
 
@@ -226,6 +236,7 @@ class InputShaper:
     def __init__(self, spec: ShaperSpec, dt_s: float = 0.01):
         self.spec, self.dt_s = spec, float(dt_s)
         self.taps, self.amps = spec.discrete(self.dt_s)
+        self._fx = fixed_format(100 if spec.fixed_point else 0, self.dt_s)
         self._s = shaper_state(int(self.taps[-1]))
         self.reset(0.0)
 
@@ -241,16 +252,15 @@ class InputShaper:
         self._s[0] = 0.0
 
     def step(self, r_bits: float) -> float:
-        return float(
-            shaper_step(self._s, float(r_bits), self.taps, self.amps, self.spec.fixed_point)
-        )
+        return float(shaper_step(self._s, float(r_bits), self.taps, self.amps, self._fx))
 
 
 def fixed_point_bound(spec: ShaperSpec, r_bits, dt_s: float = 0.01):
     """The stated bound on |r_fp - r_float| for references of magnitude |r| (vectorised)."""
     fl = ShaperSpec(spec.kind, spec.freq_hz, spec.zeta).discrete(dt_s)[1]
     fp = ShaperSpec(spec.kind, spec.freq_hz, spec.zeta, True).discrete(dt_s)[1]
-    return np.abs(fl - fp).sum() * np.abs(np.asarray(r_bits, float)) + 0.005 + 1e-9
+    grid = 0.5 / round(1.0 / dt_s) ** 2  # samples off the grid q placed on it
+    return np.abs(fl - fp).sum() * np.abs(np.asarray(r_bits, float)) + 0.005 + grid + 1e-9
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,27 @@ KIND_ENUM = {
 }
 
 
+def shaper_substitutions(fl: FirmwareLoop) -> dict:
+    """The shaper's constants and tap tables (a single zero entry without a shaper)."""
+    from ..control.shaper import ShaperSpec
+
+    sp, taps = fl.shaper, fl.shaper_taps
+    src = "no shaper"
+    if sp is not None:
+        fl_amps = ShaperSpec(sp.kind, sp.freq_hz, sp.zeta).discrete(fl.period_s)[1]
+        src = (f"{sp.kind} for {sp.freq_hz:g} Hz, zeta {sp.zeta:g}; float amplitudes "
+               f"{[round(a, 4) for a in fl_amps.tolist()]}")  # fmt: skip
+    return {
+        "shaper_name": "none" if sp is None else sp.kind,
+        "shaper_taps": len(taps),
+        "shaper_max_taps": max(1, len(taps)),
+        "shaper_len": (taps[-1] + 1) if taps else 1,
+        "shaper_delays": ", ".join(str(v) for v in taps) or "0",
+        "shaper_amps": ", ".join(str(v) for v in fl.shaper_amps) or "0",
+        "shaper_src": src,
+    }
+
+
 AW_ENUM = {0: "VSAT_AW_NONE", 2: "VSAT_AW_CONDITIONAL", 3: "VSAT_AW_BACK_CALC"}
 
 
@@ -169,6 +190,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "aw_name": fl.controller.anti_windup or "none",
         "has_ff": int(fl.beyond.ff_gain != 0),
         "has_aw": int(fl.beyond.aw_mode != 0),
+        **shaper_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}

@@ -258,6 +258,9 @@ class FirmwareLoop:
     ctrl: CtrlParams
     traj: TrajParams | None
     beyond: BeyondParams = field(default_factory=BeyondParams)
+    shaper: object = None  # the ShaperSpec of [loop] (fixed point), or None
+    shaper_taps: tuple[int, ...] = ()  # delays n_i, periods
+    shaper_amps: tuple[int, ...] = ()  # A_i x scale, summing to scale
 
     @property
     def period_s(self) -> float:
@@ -271,12 +274,17 @@ class FirmwareLoop:
 def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec | None]:
     """The loop a profile defines: its ``[loop]``, the one every command runs (the firmware's
     trajectory stop rule from ``[firmware]``).  Blocks the generator has no C for yet (the
-    S-curve, input shapers) are refused with the option to change."""
+    S-curve; a shaper with the feed-forward) are refused with the option to change."""
     lp = profile.loop
-    if lp.trajectory == "scurve" or lp.shaper:
+    if lp.trajectory == "scurve":
         raise ConfigError(
-            'the firmware runs the trapezoid only: set [loop] trajectory = "trapezoid" '
-            "and no shaper"
+            'the firmware runs the trapezoid only: set [loop] trajectory = "trapezoid"'
+        )
+    if lp.shaper and lp.feedforward:
+        raise ConfigError(
+            "the firmware shapes the position reference only (the shaped velocity and "
+            "acceleration would need 2 more histories of RAM): set [loop] feedforward = 0 "
+            "or no shaper"
         )
     spec = dataclasses.replace(lp.controller_spec(), fixed_point=True)
     traj = lp.trajectory_spec()
@@ -329,6 +337,7 @@ def firmware_loop(
     if stall > 65535:
         raise ConfigError(f"stall_stop_s must be below {65535 / rate:g} s at {rate} Hz")
     fspec = ControllerSpec(**{**spec.to_dict(), "fixed_point": True})
+    shaper, taps, amps = _shaper(profile, c.period_s, c.fixed_point_scale, q)
     return FirmwareLoop(
         profile=profile,
         controller=fspec,
@@ -350,4 +359,33 @@ def firmware_loop(
         ctrl=ctrl_params(fspec, c.period_s, c.fixed_point_scale, q),
         traj=None if traj is None else traj_params(traj, rate),
         beyond=beyond_params(profile, fspec, traj, c.period_s, c.fixed_point_scale, q),
+        shaper=shaper,
+        shaper_taps=taps,
+        shaper_amps=amps,
     )
+
+
+#: the shaper's history in RAM: at most this many periods (int32 each)
+SHAPER_MAX_HISTORY = 128
+
+
+def _shaper(profile: Profile, dt_s: float, scale: int, q: int):
+    """The [loop] shaper's integer taps (the simulator's ``ShaperSpec.discrete`` in fixed
+    point): (spec, delays, amplitudes x scale), or (None, (), ())."""
+    sp = profile.loop.shaper_spec()
+    if sp is None:
+        return None, (), ()
+    sp = dataclasses.replace(sp, fixed_point=True)
+    taps, amps = sp.discrete(dt_s)
+    if q % scale:
+        raise ConfigError(
+            f"the firmware's shaper needs 1/rate^2 to divide 1/{scale}: a control rate that "
+            f"is a multiple of 10 Hz, got {round(1 / dt_s)} Hz"
+        )
+    if taps[-1] + 1 > SHAPER_MAX_HISTORY:
+        raise ConfigError(
+            f"shaper {sp.kind} at {sp.freq_hz:g} Hz needs {int(taps[-1]) + 1} periods of "
+            f"history, more than the firmware's {SHAPER_MAX_HISTORY}; raise shaper_freq_hz"
+        )
+    ints = tuple(int(round(a * scale)) for a in amps.tolist())
+    return sp, tuple(int(t) for t in taps.tolist()), ints

@@ -380,6 +380,7 @@ def pil_scenario(
         target_bits=float(target_bits),
         controller=fl.controller,
         trajectory=fl.trajectory,
+        shaper=fl.shaper,
         plant=p.loop.plant,
         effects=effects
         if effects is not None

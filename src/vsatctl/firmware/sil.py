@@ -64,8 +64,10 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_traj.restype = ctypes.c_size_t
     u16p, i16p = ctypes.POINTER(ctypes.c_uint16), ctypes.POINTER(ctypes.c_int16)
     so.vsat_sil_loop.argtypes = [
-        i64p, i64p, i64p, i64p, ctypes.c_int16, u16p, i16p, u8p, ctypes.c_size_t,
+        i64p, i64p, i64p, i64p, i64p, ctypes.c_int16, u16p, i16p, u8p, ctypes.c_size_t,
     ]  # fmt: skip
+    so.vsat_sil_shaper.argtypes = [i64p, i32p, u8p, i32p, ctypes.c_size_t]
+    so.vsat_sil_shaper.restype = None
     so.vsat_sil_loop.restype = None
     so.vsat_sil_ff.argtypes = [i64p, i64p, i64p, i64p, ctypes.c_size_t]
     so.vsat_sil_ff.restype = None
@@ -134,6 +136,7 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         dtype=np.int64,
     )
     bf = np.ascontiguousarray(fl.beyond.flat(), dtype=np.int64)
+    sf = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
     c = np.ascontiguousarray(counts, dtype=np.uint16)
     u = np.empty(len(c), dtype=np.int16)
     ties = np.empty(len(c), dtype=np.uint8)
@@ -142,6 +145,7 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         _ptr(tf, ctypes.c_int64),
         _ptr(lf, ctypes.c_int64),
         _ptr(bf, ctypes.c_int64),
+        _ptr(sf, ctypes.c_int64),
         int(target),
         _ptr(c, ctypes.c_uint16),
         _ptr(u, ctypes.c_int16),
@@ -149,6 +153,22 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
         len(c),
     )
     return u, ties
+
+
+def shaper_flat(fl: FirmwareLoop) -> list[int]:
+    """The shaper's taps as the SIL shim takes them: n, delays, amplitudes x scale."""
+    return [len(fl.shaper_taps), *fl.shaper_taps, *fl.shaper_amps]
+
+
+def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray) -> np.ndarray:
+    """The C shaper's output [q] over references [q] (restarting at rest where ``reset``)."""
+    f = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
+    r = np.ascontiguousarray(r_q, dtype=np.int32)
+    rs = np.ascontiguousarray(reset, dtype=np.uint8)
+    y = np.empty(len(r), dtype=np.int32)
+    lib.vsat_sil_shaper(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32),
+                        _ptr(rs, ctypes.c_uint8), _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
+    return y
 
 
 def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
@@ -384,7 +404,7 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
 def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     """Every controller kind over at least ``n`` vectors, the trapezoids over ``n`` periods,
     and the feed-forward (four gains) and anti-windup (conditional, back-calculation) over
-    ``n`` inputs each, C against Python."""
+    ``n`` inputs each, and every input shaper kind over ``n`` references, C against Python."""
     fl = firmware_loop(profile)
     lib = core_library(fl)
     rng = np.random.default_rng(seed)
@@ -393,10 +413,12 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     for name, spec in sil_specs().items():
         res.add(name, *compare_controller(lib, spec, fl, errors, reset, family, names))
     res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
-    from .sil_beyond import compare_antiwindup, compare_feedforward
+    from .sil_beyond import compare_antiwindup, compare_feedforward, compare_shapers
 
     for name, vectors, mism, first in compare_feedforward(lib, fl, rng, n):
         res.add(name, vectors, mism, first, 0)
     for name, vectors, mism, first in compare_antiwindup(lib, fl, rng, n):
+        res.add(name, vectors, mism, first, 0)
+    for name, vectors, mism, first in compare_shapers(profile, rng, n):
         res.add(name, vectors, mism, first, 0)
     return res

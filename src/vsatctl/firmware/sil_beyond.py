@@ -141,3 +141,55 @@ def compare_antiwindup(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
                        acc_python=x_py)  # fmt: skip
         out.append((name, len(x), len(bad), first))
     return out
+
+
+def shaper_inputs(n: int, rng: np.random.Generator, q: int, emax: int):
+    """At least ``n`` references [q] with restart flags: steps, trapezoid-like ramps (whole q
+    per period), random walks and arbitrary points of the grid over the sensor range."""
+    segs = [np.full(200, emax * q), np.r_[np.zeros(100), np.full(300, emax * q)]]
+    segs.append(np.tile([0, emax * q], 200))
+    total = sum(len(s) for s in segs)
+    while total < n:
+        m = int(rng.integers(50, 3000))
+        kind = int(rng.integers(0, 3))
+        if kind == 0:  # a ramp at a whole speed, then a hold
+            r0 = int(rng.integers(0, emax * q))
+            v = int(rng.integers(-35_000, 35_001))
+            seg = np.clip(r0 + v * np.minimum(np.arange(m), m // 2), 0, emax * q)
+        elif kind == 1:
+            walk = np.cumsum(rng.integers(-20_000, 20_001, m)) + int(rng.integers(0, emax * q))
+            seg = np.clip(walk, 0, emax * q)
+        else:
+            seg = rng.integers(0, emax * q + 1, m)
+        segs.append(seg)
+        total += m
+    r = np.concatenate(segs).astype(np.int64)
+    reset = np.concatenate([np.r_[1, np.zeros(len(s) - 1)] for s in segs]).astype(np.uint8)
+    return r, reset
+
+
+def compare_shapers(profile, rng: np.random.Generator, n: int):
+    """Per shaper kind (each its own generated configuration): (name, vectors, mismatches,
+    first mismatch)."""
+    from ..control.shaper import KINDS, InputShaper
+    from .params import firmware_loop
+    from .sil import c_shaper, core_library
+
+    out = []
+    for kind in KINDS:
+        fl = firmware_loop(profile.replace(loop={"shaper": kind, "feedforward": 0.0}))
+        lib = core_library(fl)
+        r, reset = shaper_inputs(n, rng, fl.q, 2**fl.adc_bits - 1)
+        y_c = c_shaper(lib, fl, r, reset)
+        block = InputShaper(fl.shaper, fl.period_s)
+        q = fl.q
+        y_py = np.empty(len(r))
+        for k, (x, z) in enumerate(zip(r.tolist(), reset.tolist(), strict=True)):
+            if z or k == 0:
+                block.reset(x / q)
+            y_py[k] = block.step(x / q)
+        y_py_q = np.rint(y_py * q).astype(np.int64)
+        bad = np.flatnonzero((y_py_q != y_c) | (np.abs(y_py * q - y_py_q) > 1e-6))
+        first = _first(f"shaper {kind}", bad, r_bits=r / q, y_c=y_c / q, y_python=y_py)
+        out.append((f"shaper {kind}", len(r), len(bad), first))
+    return out

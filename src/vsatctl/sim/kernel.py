@@ -337,9 +337,10 @@ def _reference(f, s, target, tc):
         n = int(f[P.SH_N_TAPS])
         taps = f[P.SH_TAP0 : P.SH_TAP0 + n]
         amps = f[P.SH_AMP0 : P.SH_AMP0 + n]
-        desired = shaper_step(_shaper_state(f, s, 0), desired, taps, amps, fixed)
-        vel = shaper_step(_shaper_state(f, s, 1), vel, taps, amps, fixed)
-        acc = shaper_step(_shaper_state(f, s, 2), acc, taps, amps, fixed)
+        fx = fixed_format(f[P.FIXED], tc)
+        desired = shaper_step(_shaper_state(f, s, 0), desired, taps, amps, fx)
+        vel = shaper_step(_shaper_state(f, s, 1), vel, taps, amps, fx)
+        acc = shaper_step(_shaper_state(f, s, 2), acc, taps, amps, fx)
     return desired, vel, acc
 
 

@@ -42,6 +42,37 @@ static void beyond_params_from(const int64_t *f, vsat_loop_params_t *p)
     p->aw.kt_ki = (int32_t)f[7];
 }
 
+/* shaper_flat: n_taps, then n_taps delays, then n_taps amplitudes (at most
+ * VSAT_SHAPER_MAX_TAPS: the generated configuration's) */
+static void shaper_params_from(const int64_t *f, vsat_shaper_params_t *p)
+{
+    uint8_t i;
+
+    p->n_taps = (uint8_t)f[0];
+    for (i = 0; i < p->n_taps && i < VSAT_SHAPER_MAX_TAPS; i++) {
+        p->delay[i] = (uint16_t)f[1 + i];
+        p->amp[i] = (int16_t)f[1 + p->n_taps + i];
+    }
+}
+
+/* n shaper steps over references r_q (q) from rest at r_q[0]; reset[k] != 0 restarts at
+ * rest at r_q[k]. */
+void vsat_sil_shaper(const int64_t *shaper_flat, const int32_t *r_q, const uint8_t *reset,
+                     int32_t *y_q, size_t n)
+{
+    vsat_shaper_params_t p;
+    vsat_shaper_t s;
+    size_t k;
+
+    shaper_params_from(shaper_flat, &p);
+    for (k = 0; k < n; k++) {
+        if (k == 0 || reset[k]) {
+            vsat_shaper_reset(&s, r_q[k]);
+        }
+        y_q[k] = vsat_shaper_step(&p, &s, r_q[k]);
+    }
+}
+
 /* n feed-forward steps over reference velocities and accelerations (both in q). */
 void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *a_q, int64_t *u,
                  size_t n)
@@ -119,7 +150,8 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
  * target from the first reading, then one vsat_loop_step per period.  loop_flat: has_traj,
  * u_max, limit_lo, limit_hi, stall_periods; beyond_flat: the feed-forward and anti-windup. */
 void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int64_t *loop_flat,
-                   const int64_t *beyond_flat, int16_t target, const uint16_t *counts,
+                   const int64_t *beyond_flat, const int64_t *shaper_flat, int16_t target,
+                   const uint16_t *counts,
                    int16_t *u, uint8_t *ties, size_t n)
 {
     vsat_loop_params_t p;
@@ -137,6 +169,7 @@ void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int
     p.limit_hi = (int16_t)loop_flat[3];
     p.stall_periods = (uint16_t)loop_flat[4];
     beyond_params_from(beyond_flat, &p);
+    shaper_params_from(shaper_flat, &p.shaper);
     for (k = 0; k < n; k++) {
         uint32_t before = vsat_rounding_ties;
         if (k == 0) {

@@ -22,9 +22,11 @@
 #if defined(VSAT_SIL_TRACE)
 #define VSAT_WITH_FF 1
 #define VSAT_WITH_AW 1
+#define VSAT_WITH_SHAPER 1
 #else
 #define VSAT_WITH_FF VSAT_HAS_FF
 #define VSAT_WITH_AW VSAT_HAS_AW
+#define VSAT_WITH_SHAPER (VSAT_SHAPER_TAPS > 0)
 #endif
 
 #ifdef VSAT_SIL_TRACE
@@ -185,6 +187,36 @@ int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, in
 }
 #endif
 
+void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q)
+{
+    uint16_t i;
+
+    for (i = 0; i < VSAT_SHAPER_LEN; i++) {
+        s->hist_q[i] = r_q;
+    }
+    s->head = 0;
+}
+
+#if VSAT_WITH_SHAPER
+int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t r_q)
+{
+    int64_t num = 0;
+    uint8_t i;
+
+    s->hist_q[s->head] = r_q;
+    for (i = 0; i < p->n_taps; i++) {
+        int32_t j = (int32_t)s->head - (int32_t)p->delay[i];
+        if (j < 0) {
+            j += VSAT_SHAPER_LEN;
+        }
+        num += (int64_t)p->amp[i] * s->hist_q[j];
+    }
+    s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
+    /* sum A_i r_i in 1/VSAT_SCALE counts, rounded; back in q (VSAT_Q is a multiple of it) */
+    return (int32_t)(div_round(num, VSAT_Q) * (VSAT_Q / VSAT_SCALE));
+}
+#endif
+
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target)
 {
     int64_t a = p->accel;
@@ -267,6 +299,7 @@ uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t t
     l->unchanged_periods = 0;
     l->stalled = 0;
     vsat_traj_reset(&p->traj, &l->traj, (int32_t)counts, target_counts);
+    vsat_shaper_reset(&l->shaper, (int32_t)counts * VSAT_Q);
     return 1;
 }
 
@@ -296,6 +329,11 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 {
     const int32_t pos_q = (int32_t)counts * VSAT_Q;
     int32_t desired_q = p->has_traj ? vsat_traj_step(&p->traj, &l->traj) : l->target * VSAT_Q;
+#if VSAT_WITH_SHAPER
+    if (p->shaper.n_taps != 0) {
+        desired_q = vsat_shaper_step(&p->shaper, &l->shaper, desired_q);
+    }
+#endif
 #if VSAT_WITH_AW
     const int64_t acc0_q = l->ctrl.acc_q;
 #endif

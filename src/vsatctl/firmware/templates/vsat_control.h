@@ -103,12 +103,26 @@ typedef struct {
     int32_t dist0_q;
 } vsat_traj_t;
 
+/* Input shaper on the reference: y(k) = sum A_i r(k - n_i), A_i x VSAT_SCALE summing to
+ * VSAT_SCALE, output rounded to 1/VSAT_SCALE count (VSAT_SHAPER_TAPS 0: none). */
+typedef struct {
+    uint8_t n_taps;
+    uint16_t delay[VSAT_SHAPER_MAX_TAPS]; /* n_i, periods */
+    int16_t amp[VSAT_SHAPER_MAX_TAPS];    /* A_i x VSAT_SCALE */
+} vsat_shaper_params_t;
+
+typedef struct {
+    int32_t hist_q[VSAT_SHAPER_LEN]; /* the last VSAT_SHAPER_LEN references, q */
+    uint16_t head;
+} vsat_shaper_t;
+
 typedef struct {
     vsat_ctrl_params_t ctrl;
     vsat_traj_params_t traj;
     uint8_t has_traj;
     vsat_ff_params_t ff;
     vsat_aw_params_t aw;
+    vsat_shaper_params_t shaper;
     int16_t u_max;          /* PWM saturation, counts */
     int16_t limit_lo;       /* operating range in counts: targets outside are refused and */
     int16_t limit_hi;       /* the drive never pushes further out once past a limit */
@@ -118,6 +132,7 @@ typedef struct {
 typedef struct {
     vsat_ctrl_state_t ctrl;
     vsat_traj_t traj;
+    vsat_shaper_t shaper;
     int32_t target;
     int32_t last_counts;
     uint16_t unchanged_periods;
@@ -135,6 +150,10 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q);
 /* x(k+1) in q from x(k), e(k) (q), the command u_cmd and its saturated value u_sat (counts). */
 int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
                        int64_t u_sat);
+
+/* The shaper at rest at r_q; one period: push r_q, return the shaped reference in q. */
+void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q);
+int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t r_q);
 
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target);
 int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);
