@@ -107,9 +107,11 @@ def test_sil_of_the_blocks_100k_vectors_each_bit_exact(fl, lib):
     rows = sil_beyond.compare_feedforward(lib, fl, rng, 100_000)
     rows += sil_beyond.compare_antiwindup(lib, fl, rng, 100_000)
     assert len(rows) == 7
-    for name, vectors, mism, first in rows:
+    for name, vectors, mism, first, _ in rows:
         assert vectors >= 100_000, name
         assert mism == 0 and first is None, (name, first)
+    halves = {name: h for name, *_, h in rows}
+    assert halves["feed-forward K=0.55"] > 0 and halves["anti-windup back-calculation"] > 0
 
 
 def test_sil_reports_a_feedforward_off_by_one(fl, lib, monkeypatch):
@@ -121,7 +123,7 @@ def test_sil_reports_a_feedforward_off_by_one(fl, lib, monkeypatch):
 
     monkeypatch.setattr(sil_beyond, "feedforward_step", off)
     rows = sil_beyond.compare_feedforward(lib, fl, np.random.default_rng(1), 1000)
-    assert all(m == vectors for _, vectors, m, _ in rows)
+    assert all(m == vectors for _, vectors, m, _, _ in rows)
     assert rows[0][3]["u_python"] == rows[0][3]["u_c"] + 1
 
 
@@ -207,7 +209,8 @@ def test_shaper_c_equals_exact_integers_and_python(profile):
 def test_sil_every_shaper_100k_references_bit_exact(profile):
     rows = sil_beyond.compare_shapers(profile, np.random.default_rng(11), 100_000)
     assert len(rows) == 5
-    for name, vectors, mism, first in rows:
+    for name, vectors, mism, first, halves in rows:
+        assert halves > 0, name  # sums landing exactly on k + 1/2 hundredths are reached
         assert vectors >= 100_000, name
         assert mism == 0 and first is None, (name, first)
 

@@ -285,11 +285,11 @@ class SilResult:
         ]
         for k, v in self.per_kind.items():
             lines.append(
-                f"  {k:<22} {v['vectors']:>9,} vectors  {v['mismatches']:>6} mismatches"
+                f"  {k:<30} {v['vectors']:>9,} vectors  {v['mismatches']:>6} mismatches"
                 f"  ({v['exact_halves']:,} exact halves)"
             )
         lines.append(
-            f"  {'total':<22} {self.vectors:>9,} vectors  {self.mismatches:>6} mismatches"
+            f"  {'total':<30} {self.vectors:>9,} vectors  {self.mismatches:>6} mismatches"
             f"  ({self.exact_halves:,} exact halves)"
         )
         if self.first_mismatch:
@@ -415,10 +415,10 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
     from .sil_beyond import compare_antiwindup, compare_feedforward, compare_shapers
 
-    for name, vectors, mism, first in compare_feedforward(lib, fl, rng, n):
-        res.add(name, vectors, mism, first, 0)
-    for name, vectors, mism, first in compare_antiwindup(lib, fl, rng, n):
-        res.add(name, vectors, mism, first, 0)
-    for name, vectors, mism, first in compare_shapers(profile, rng, n):
-        res.add(name, vectors, mism, first, 0)
+    for row in compare_feedforward(lib, fl, rng, n):
+        res.add(*row)
+    for row in compare_antiwindup(lib, fl, rng, n):
+        res.add(*row)
+    for row in compare_shapers(profile, rng, n):
+        res.add(*row)
     return res

@@ -30,6 +30,13 @@ def _first(kind: str, bad: np.ndarray, **cols) -> dict | None:
     return {"kind": kind, "vector": k, **{n: float(v[k]) for n, v in cols.items()}}
 
 
+def exact_halves(num: np.ndarray, den: int) -> int:
+    """How many of the quotients num / den (int64) are exactly k + 1/2: the roundings binary
+    floating point can get wrong, counted to show the vectors reach them."""
+    two = 2 * np.abs(num.astype(np.int64))
+    return int(np.count_nonzero((two % den == 0) & ((two // den) % 2 == 1)))
+
+
 def feedforward_specs(fl: FirmwareLoop) -> dict[str, ControllerSpec]:
     base = dataclasses.replace(fl.controller, anti_windup=None, kt=None, acc_limit=None)
     base = dataclasses.replace(base, kind="pi") if base.kind not in ("pi", "pid") else base
@@ -67,7 +74,7 @@ def feedforward_inputs(n: int, rng: np.random.Generator, q: int, rate: int):
 
 
 def compare_feedforward(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
-    """Per gain: (name, vectors, mismatches, first mismatch)."""
+    """Per gain: (name, vectors, mismatches, first mismatch, exact halves)."""
     dt, q, rate = fl.period_s, fl.q, fl.rate_hz
     v_q, a_q = feedforward_inputs(n, rng, q, rate)
     fx = fixed_format(fl.scale, dt)
@@ -82,7 +89,10 @@ def compare_feedforward(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int)
                          for v, a in zip(v_q.tolist(), a_q.tolist(), strict=True)])  # fmt: skip
         bad = np.flatnonzero(u_py != u_c)
         first = _first(name, bad, v_bits_s=v_q / q, a_bits_s2=a_q / q, u_c=u_c, u_python=u_py)
-        out.append((name, len(v_q), len(bad), first))
+        d = np.where(v_q != 0, v_q, a_q)
+        dz = np.where(d > 0, bp.ff_dz_up, np.where(d < 0, bp.ff_dz_down, 0))
+        num = bp.ff_gain * (bp.ff_inv_c * v_q + bp.ff_inv_ca * a_q + dz * fl.scale * q)
+        out.append((name, len(v_q), len(bad), first, exact_halves(num, fl.scale**2 * q)))
     return out
 
 
@@ -120,7 +130,7 @@ def antiwindup_inputs(n: int, rng: np.random.Generator, q: int, emax: int, lim_q
 
 
 def compare_antiwindup(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
-    """Per mode: (name, vectors, mismatches, first mismatch)."""
+    """Per mode: (name, vectors, mismatches, first mismatch, exact halves)."""
     dt, q = fl.period_s, fl.q
     fx = fixed_format(fl.scale, dt)
     out = []
@@ -139,7 +149,10 @@ def compare_antiwindup(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
         bad = np.flatnonzero((x_py_q != x_c) | (x_py_q / q != x_py))
         first = _first(name, bad, acc_bits=x / q, error_bits=e / q, u_cmd=u, acc_c=x_c / q,
                        acc_python=x_py)  # fmt: skip
-        out.append((name, len(x), len(bad), first))
+        halves = 0
+        if bp.aw_mode == 3:  # the correction's rounding
+            halves = exact_halves(bp.aw_kt_ki * (np.clip(u, -fl.u_max, fl.u_max) - u), fl.scale)
+        out.append((name, len(x), len(bad), first, halves))
     return out
 
 
@@ -168,9 +181,25 @@ def shaper_inputs(n: int, rng: np.random.Generator, q: int, emax: int):
     return r, reset
 
 
+def _shaper_halves(fl, r: np.ndarray, reset: np.ndarray) -> int:
+    """Exact halves among the shaper's sums (each restart at rest, as the C)."""
+    starts = np.flatnonzero(reset)
+    starts = np.r_[0, starts] if (not len(starts) or starts[0] != 0) else starts
+    ends = np.r_[starts[1:], len(r)]
+    total = 0
+    for a, b in zip(starts.tolist(), ends.tolist(), strict=True):
+        seg = r[a:b]
+        num = np.zeros(len(seg), dtype=np.int64)
+        for n_i, a_i in zip(fl.shaper_taps, fl.shaper_amps, strict=True):
+            past = np.r_[np.full(n_i, seg[0]), seg][: len(seg)]
+            num += a_i * past
+        total += exact_halves(num, fl.q)
+    return total
+
+
 def compare_shapers(profile, rng: np.random.Generator, n: int):
     """Per shaper kind (each its own generated configuration): (name, vectors, mismatches,
-    first mismatch)."""
+    first mismatch, exact halves)."""
     from ..control.shaper import KINDS, InputShaper
     from .params import firmware_loop
     from .sil import c_shaper, core_library
@@ -191,5 +220,5 @@ def compare_shapers(profile, rng: np.random.Generator, n: int):
         y_py_q = np.rint(y_py * q).astype(np.int64)
         bad = np.flatnonzero((y_py_q != y_c) | (np.abs(y_py * q - y_py_q) > 1e-6))
         first = _first(f"shaper {kind}", bad, r_bits=r / q, y_c=y_c / q, y_python=y_py)
-        out.append((f"shaper {kind}", len(r), len(bad), first))
+        out.append((f"shaper {kind}", len(r), len(bad), first, _shaper_halves(fl, r, reset)))
     return out
