@@ -60,6 +60,30 @@ KIND_ENUM = {
 }
 
 
+def shaper_substitutions(fl: FirmwareLoop) -> dict:
+    """The shaper's constants and tap tables (a single zero entry without a shaper)."""
+    from ..control.shaper import ShaperSpec
+
+    sp, taps = fl.shaper, fl.shaper_taps
+    src = "no shaper"
+    if sp is not None:
+        fl_amps = ShaperSpec(sp.kind, sp.freq_hz, sp.zeta).discrete(fl.period_s)[1]
+        src = (f"{sp.kind} for {sp.freq_hz:g} Hz, zeta {sp.zeta:g}; float amplitudes "
+               f"{[round(a, 4) for a in fl_amps.tolist()]}")  # fmt: skip
+    return {
+        "shaper_name": "none" if sp is None else sp.kind,
+        "shaper_taps": len(taps),
+        "shaper_max_taps": max(1, len(taps)),
+        "shaper_len": (taps[-1] + 1) if taps else 1,
+        "shaper_delays": ", ".join(str(v) for v in taps) or "0",
+        "shaper_amps": ", ".join(str(v) for v in fl.shaper_amps) or "0",
+        "shaper_src": src,
+    }
+
+
+AW_ENUM = {0: "VSAT_AW_NONE", 2: "VSAT_AW_CONDITIONAL", 3: "VSAT_AW_BACK_CALC"}
+
+
 def template_text(name: str) -> str:
     return resources.files(__package__).joinpath("templates", name).read_text(encoding="utf-8")
 
@@ -152,6 +176,21 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "decel": 0 if t is None else t.decel,
         "thesis_rule": 0 if t is None else int(t.thesis_rule),
         "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
+        "ff_src": fl.beyond.source.get("feed-forward", "no feed-forward"),
+        "ff_gain": fl.beyond.ff_gain,
+        "ff_inv_c": fl.beyond.ff_inv_c,
+        "ff_inv_ca": fl.beyond.ff_inv_ca,
+        "ff_dz_up": fl.beyond.ff_dz_up,
+        "ff_dz_down": fl.beyond.ff_dz_down,
+        "aw_enum": AW_ENUM[fl.beyond.aw_mode],
+        "aw_src": fl.beyond.source.get("anti-windup", "none beyond the acc_limit"),
+        "aw_limit_q": f"{fl.beyond.aw_limit_q}LL",
+        "aw_kt_ki": fl.beyond.aw_kt_ki,
+        "ff_k": _fmt(fl.controller.feedforward),
+        "aw_name": fl.controller.anti_windup or "none",
+        "has_ff": int(fl.beyond.ff_gain != 0),
+        "has_aw": int(fl.beyond.aw_mode != 0),
+        **shaper_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}
