@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from vsatctl import OutOfRangeError
@@ -223,6 +223,7 @@ def test_height_lowers_the_elevation_slightly_and_shortens_the_range():
     sat=st.floats(-180.0, 180.0),
     h=st.floats(-1000.0, 100_000.0),
 )
+@example(lat=1e-9, lon=0.0, sat=0.0, h=0.0)  # a hair off the sub-satellite point
 def test_round_trip_site_plus_look_vector_is_the_satellite(lat, lon, sat, h):
     # ENU -> ECEF: site + range * (az, el) must land on the geostationary satellite.
     la = look_angles(lat, lon, sat, h)
@@ -237,8 +238,12 @@ def test_round_trip_site_plus_look_vector_is_the_satellite(lat, lon, sat, h):
     k = math.cos(el) * (math.sin(az) * east + math.cos(az) * north) + math.sin(el) * up
     got = geodetic_to_ecef_m(lat, lon, h) + la.range_km * 1000 * k
     s = math.radians(sat)
+    # an undefined azimuth (NaN within a hair of the sub-satellite point) is replaced by 0
+    # above: the horizontal part, range * cos(el), may then point the wrong way (hypothesis
+    # found 1.5 mm at lat 1e-9 deg); otherwise the round trip closes to 1 mm
+    tol = 1e-3 + (2 * la.range_km * 1000 * math.cos(el) if math.isnan(la.azimuth_deg) else 0)
     assert got == pytest.approx(
-        [GEO_RADIUS_M * math.cos(s), GEO_RADIUS_M * math.sin(s), 0], abs=1e-3
+        [GEO_RADIUS_M * math.cos(s), GEO_RADIUS_M * math.sin(s), 0], abs=tol
     )
 
 
