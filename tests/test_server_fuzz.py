@@ -178,7 +178,18 @@ def test_after_the_fuzzing_the_server_still_serves_and_the_antenna_obeyed(fuzz_s
     assert healthy(srv.port)
     assert inv.steps > 0 and not inv.violations
     assert srv.call(lambda: srv.server.stats["commands"]) > 0
-    assert any("without a complete command" in n for n in notes)  # huge lines were dropped
+    # a huge line is dropped (sent here once for certain: the fuzz's own huge lines may meet
+    # another limit first, e.g. a client on probation dropped before 1 KiB arrives)
+    with socket.create_connection(("127.0.0.1", srv.port), timeout=5) as s:
+        try:
+            s.sendall(b"1" * 3000)
+            s.recv(16)
+        except OSError:
+            pass
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline and not any("without a complete command" in n for n in notes):
+        time.sleep(0.05)
+    assert any("without a complete command" in n for n in notes)
     assert not [n for n in notes if "internal error" in n]
     # many clients were dropped, none is left hanging beyond the ones still pausing
     assert srv.call(lambda: srv.server.clients) <= 64
