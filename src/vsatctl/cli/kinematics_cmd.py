@@ -134,7 +134,7 @@ def table(
         w.writerows(rows)
         return
     if out is not None:
-        check_out_path(out, "--csv")
+        check_out_path(out, "--csv/--out")
         with out.open("w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=sw.COLUMNS)
             w.writeheader()
