@@ -190,7 +190,7 @@ def test_cli_json_contract_plot_and_profile(capsys, tmp_path):
         "baseline",
     ):
         assert key in d
-    assert set(d["loop"]) == {"controller", "trajectory", "plant", "effects"}
+    assert set(d["loop"]) == {"controller", "trajectory", "plant", "effects", "shaper"}
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "loop" in tomllib.loads(prof.read_text())
     code, out2, _ = run(capsys, *args, "--json", "--workers", "1")

@@ -12,7 +12,10 @@ handles the conditional space (a derivative gain exists only for PID kinds, traj
 only with a trajectory) natively, and with a seed and sequential trials it is deterministic,
 so the same command gives the same result.  (scipy.optimize has no method for a mixed,
 conditional, noisy-but-deterministic black box under a constraint; differential evolution
-would need several times the budget.)  The thesis's loop is the first trial.
+would need several times the budget.)  The thesis's loop is the first trial and the beyond-PI
+loop (:func:`~vsatctl.design.space.beyond_pi_loop`: the profile's ``[loop]`` when it has
+beyond-PI blocks, else the issue-14 loop) the second, so the optimiser starts from a loop that
+is known to pass and the search has a feasible point from its second trial.
 
 The winner is the feasible trial with the lowest objective; it is re-verified on a fresh,
 larger sample (a different seed stream), with the Wilson score 95 % interval of its failure
@@ -44,7 +47,15 @@ from .evaluate import (
     wilson_ci95,
 )
 from .parallel import chunk_mapper
-from .space import BASELINE_PARAMS, SEARCH_SPACE, Dim, Loop, loop_from_params
+from .space import (
+    BASELINE_PARAMS,
+    Dim,
+    Loop,
+    beyond_pi_loop,
+    loop_from_params,
+    params_from_loop,
+    search_space,
+)
 from .specs import PhysicalSpecs
 
 DEFAULT_BUDGET = 200
@@ -191,6 +202,15 @@ def _suggest(trial, space: tuple[Dim, ...]) -> dict:
     return params
 
 
+def seeds(profile: Profile, space: tuple[Dim, ...]) -> list[dict]:
+    """The trials enqueued before the sampler's own: the thesis's loop, then the beyond-PI
+    loop (its point in ``space``; rows ``space`` lacks are left out)."""
+    names = {d.name for d in space}
+    base = {k: v for k, v in BASELINE_PARAMS.items() if k in names}
+    beyond = params_from_loop(beyond_pi_loop(profile), space=space)
+    return [base] + ([beyond] if beyond != base else [])
+
+
 def _check_int(name: str, v, lo: int, hi: int) -> int:
     if not (isinstance(v, int) and not isinstance(v, bool) and lo <= v <= hi):
         raise ConfigError(f"{name} must be an integer within {lo}..{hi}, got {v!r}")
@@ -207,7 +227,7 @@ def tune(
     specs: PhysicalSpecs | None = None,
     profile: Profile | None = None,
     spread: SpreadSpec | None = None,
-    space: tuple[Dim, ...] = SEARCH_SPACE,
+    space: tuple[Dim, ...] | None = None,
     plant: str = "nonlinear",
     moves_deg=REPRESENTATIVE_MOVES_DEG,
     settle_window_s: float = 10.0,
@@ -221,14 +241,16 @@ def tune(
 
     Parameters
     ----------
-    budget : candidate evaluations (trials), 1 .. 10 000; the thesis's loop is the first.
+    budget : candidate evaluations (trials), 1 .. 10 000; the thesis's loop is the first, the
+        beyond-PI loop the second.
     seed : the result depends on it (sampler, tuning and verification samples) and on the
         other arguments, never on ``workers`` or ``scheduler``.
     n, verify_n : Monte-Carlo samples per candidate and for the verification.
     max_failure_rate : the constraint, a fraction (0.01 = 1 %).
     specs : the physical specs (default: the profile's ``[specs]``).
     spread : what varies (default: the Monte-Carlo's default spread).
-    space : the search space (default :data:`~vsatctl.design.space.SEARCH_SPACE`).
+    space : the search space (default :func:`~vsatctl.design.space.search_space` of the
+        profile).
     plant : the plant every candidate and the baseline run on ("nonlinear", the sweep's, or
         "flexible"); the effects are the sweep's (every effect, gravity through the linkage,
         correction 1.5).
@@ -251,6 +273,7 @@ def tune(
     prof = profile or load_profile()
     specs = specs or PhysicalSpecs.from_profile(prof)
     resolved = (spread or SpreadSpec()).resolve(prof)
+    space = search_space(prof) if space is None else space
     tune_seed, verify_seed = 2 * seed, 2 * seed + 1  # two disjoint sample streams
     try:
         import optuna
@@ -284,7 +307,7 @@ def tune(
 
         def objective(trial) -> float:
             params = _suggest(trial, space)
-            loop = loop_from_params(params, space=space, plant=plant)
+            loop = loop_from_params(params, space=space, plant=plant, profile=prof)
             obj = moves(loop).objective_s
             s = judge(loop, n, tune_seed)
             trial.set_user_attr("constraint", s.rate - max_failure_rate)
@@ -303,8 +326,8 @@ def tune(
                 constraints_func=lambda t: (t.user_attrs["constraint"],),
             )
             study = optuna.create_study(direction="minimize", sampler=sampler)
-            names = {d.name for d in space}
-            study.enqueue_trial({k: v for k, v in BASELINE_PARAMS.items() if k in names})
+            for point in seeds(prof, space):
+                study.enqueue_trial(point)
             study.optimize(objective, n_trials=budget, n_jobs=1, catch=())
         feasible = sorted(
             (t for t in records if t.feasible(max_failure_rate)),
@@ -335,7 +358,7 @@ def tune(
             if feasible and v.sample.rate <= max_failure_rate:
                 winner, winner_trial, verified = v, t.number, True
                 break
-        base = loop_from_params(BASELINE_PARAMS, plant=plant)
+        base = loop_from_params(BASELINE_PARAMS, plant=plant, profile=prof)
         baseline = Verified(base, moves(base), judge(base, verify_n, verify_seed))
         if progress is not None:
             progress("verify", steps, steps)
@@ -369,7 +392,9 @@ def tune(
 def loop_table(loop: Loop) -> dict:
     """The loop as the profile's flat ``[loop]`` table (:class:`vsatctl.profile.Loop`:
     ``controller`` is the kind, then the ControllerSpec, TrajectorySpec and HardwareEffects
-    field names; ``trajectory = "none"`` for no trajectory; None values are left out)."""
+    field names; ``trajectory`` the shape or "none"; the S-curve's ``jerk_bits_s3`` and
+    ``vmax_down_bits_s``; ``shaper``, ``shaper_freq_hz``, ``shaper_zeta`` for a shaper; None
+    values are left out)."""
     c = loop.controller.to_dict()
     out: dict = {"controller": c.pop("kind")}
     out.update(c)
@@ -379,6 +404,9 @@ def loop_table(loop: Loop) -> dict:
         t = loop.trajectory.to_dict()
         out["trajectory"] = t.pop("shape", "trapezoid")  # the Loop names the shape here
         out.update(t)
+    if loop.shaper is not None:
+        sh = loop.shaper
+        out.update(shaper=sh.kind, shaper_freq_hz=sh.freq_hz, shaper_zeta=sh.zeta)
     out["plant"] = loop.plant
     out.update(loop.effects.to_dict())
     return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items() if v is not None}
@@ -400,7 +428,9 @@ def loop_from_table(table: dict) -> Loop:
         raise ConfigError(f"[loop].{where}: {what}") from None
     except TypeError as err:
         raise ConfigError(f"[loop]: {err}") from None
-    return Loop(f["controller"], f["trajectory"], plant=f["plant"], effects=f["effects"])
+    return Loop(
+        f["controller"], f["trajectory"], plant=f["plant"], effects=f["effects"], shaper=f["shaper"]
+    )
 
 
 def profile_has_loop() -> bool:
@@ -463,6 +493,7 @@ __all__ = [
     "loop_from_table",
     "loop_table",
     "profile_has_loop",
+    "seeds",
     "tune",
     "wilson_ci95",
     "write_profile",
