@@ -1,13 +1,15 @@
 """Wall and CPU time of `vsatctl tune --budget 200 --seed 1 --json` (issue 15 target: <= 10 min
 on the 2-core machine; a verified failure rate <= 1 % with its upper 95 % bound <= 1.5 %; a
 mean time to transmit at least 30 % below the thesis loop's).  Runs the command twice as a
-subprocess and checks the JSON is the same.  Prints the figures; asserts nothing.
+subprocess and checks the JSON is the same.  The machine is shared: the 1-minute load average
+before and after each run is printed beside its time.  Prints the figures; asserts nothing.
 Run: python benchmarks/bench_tune.py [BUDGET] [SEED]
 """
 
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -15,6 +17,7 @@ import time
 
 
 def run(budget: str, seed: str) -> tuple[dict, str, float, float]:
+    load0 = os.getloadavg()[0]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     cmd = [sys.executable, "-m", "vsatctl", "tune", "--budget", budget, "--seed", seed, "--json"]
@@ -22,6 +25,10 @@ def run(budget: str, seed: str) -> tuple[dict, str, float, float]:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    print(
+        f"  (load average {load0:.2f} before, {os.getloadavg()[0]:.2f} after; "
+        f"{os.cpu_count()} cores)"
+    )
     return json.loads(out), out, wall, cpu
 
 
@@ -36,6 +43,11 @@ def main() -> None:
         f"(target <= 600 s wall on 2 cores)"
     )
     print(f"  winner (trial {d['winner_trial']}): {d['label']}")
+    for t in d["trials"][:2]:  # the seeds: the thesis's loop, the beyond-PI loop
+        print(
+            f"  seed trial {t['number']}: {t['label']}: {t['objective_s']:.3f} s, "
+            f"{100 * t['failure_rate']:.2f} % on the tuning sample"
+        )
     print(
         f"  verified on {d['verify_n']}: failure rate {100 * d['failure_rate']:.3f} % "
         f"[95 % Wilson {100 * lo:.3f}, {100 * hi:.3f}] (targets <= 1 %, upper <= 1.5 %)"

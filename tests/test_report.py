@@ -91,6 +91,7 @@ CANDIDATE_LABELS = {
     "PI + trapezoid (thesis)",
     "PI-notch + trapezoid",
     "PID-LPF + trapezoid",
+    "beyond-PI loop",
     "tuned loop (vsatctl tune)",
 }
 

@@ -441,8 +441,26 @@ def profile_has_loop() -> bool:
 
 def write_profile(result: TuneResult, path: str | Path, source: str | Path | None = None) -> Path:
     """Write a copy of the profile (``source``, default the built-in one) with the winning
-    loop as its ``[loop]`` table, comments kept (tomlkit).  When the profile model has a
-    ``[loop]`` section the copy is validated as a profile before it is written."""
+    loop as its ``[loop]`` table, comments kept (:func:`write_loop_profile`)."""
+    w = result.winner
+    return write_loop_profile(
+        w.loop,
+        path,
+        source,
+        comment=(
+            f"written by vsatctl tune (seed {result.config['seed']}, budget "
+            f"{result.config['budget']}): mean time to transmit {w.moves.objective_s:.3f} s, "
+            f"failure rate {100 * w.sample.rate:.2f} % of {w.sample.n}"
+        ),
+    )
+
+
+def write_loop_profile(
+    loop: Loop, path: str | Path, source: str | Path | None = None, *, comment: str = ""
+) -> Path:
+    """Write a copy of the profile (``source``, default the built-in one) with ``loop`` as its
+    ``[loop]`` table (:func:`loop_table`), comments kept (tomlkit).  When the profile model has
+    a ``[loop]`` section the copy is validated as a profile before it is written."""
     import tomllib
 
     import tomlkit
@@ -451,14 +469,10 @@ def write_profile(result: TuneResult, path: str | Path, source: str | Path | Non
 
     text = builtin_profile_text() if source is None else Path(source).read_text("utf-8")
     doc = tomlkit.parse(text)
-    w = result.winner
     tbl = tomlkit.table()
-    tbl.comment(
-        f"written by vsatctl tune (seed {result.config['seed']}, budget "
-        f"{result.config['budget']}): mean time to transmit {w.moves.objective_s:.3f} s, "
-        f"failure rate {100 * w.sample.rate:.2f} % of {w.sample.n}"
-    )
-    data = loop_table(w.loop)
+    if comment:
+        tbl.comment(comment)
+    data = loop_table(loop)
     for key, value in data.items():
         if isinstance(value, dict):
             sub = tomlkit.table()
@@ -496,5 +510,6 @@ __all__ = [
     "seeds",
     "tune",
     "wilson_ci95",
+    "write_loop_profile",
     "write_profile",
 ]

@@ -1,9 +1,13 @@
 """Report section: the verdict (issue 15 item 3), first in the page.
 
-Every candidate (the thesis's loops and the loop ``vsatctl tune`` finds with the budget below)
-is judged on the same plants and the same Monte-Carlo samples against the physical specs of the
-profile's ``[specs]`` (:func:`vsatctl.design.compare.compare_candidates`).  The comparison is
-kept in the context's cache: the robustness section shows its distributions.
+Every candidate (the thesis's loops, the beyond-PI loop of issue 14 and the loop
+``vsatctl tune`` finds with the budget below) is judged on the same plants, with every hardware
+effect (:data:`vsatctl.design.space.DESIGN_EFFECTS`), and the same Monte-Carlo samples against
+the physical specs of the profile's ``[specs]`` (:func:`vsatctl.design.compare.compare_candidates`).
+The in-report tune starts from the thesis's loop and the beyond-PI loop
+(:func:`vsatctl.design.tune.seeds`), so it has a passing point from its second trial and its
+winner is at worst the beyond-PI loop.  The comparison is kept in the context's cache: the
+robustness section shows its distributions.
 """
 
 from __future__ import annotations
@@ -15,7 +19,7 @@ from ..design.compare import (
     Comparison,
     compare_candidates,
 )
-from ..design.space import BASELINE, Loop
+from ..design.space import BASELINE, DESIGN_EFFECTS, Loop, beyond_pi_loop
 from ..design.specs import PhysicalSpecs
 from ..design.tune import DEFAULT_MAX_FAILURE_RATE, TuneResult, tune
 from ..figures.tune import plot_tune
@@ -34,13 +38,22 @@ TUNE_N, TUNE_N_FAST = 300, 64
 TUNE_VERIFY_N, TUNE_VERIFY_N_FAST = 2000, 128
 TUNE_SEED = 1
 TUNED = "tuned loop (vsatctl tune)"
+BEYOND = "beyond-PI loop"
 #: the linear model whose margins the summary shows (the same for every candidate)
 LINEAR_PLANT = "flexible"
 
 
-def _candidates(tuned: Loop) -> list[Candidate]:
+def _beyond_note(ctx: ReportContext, loop: Loop) -> str:
+    own = ctx.profile.loop
+    if own.controller_spec() == loop.controller and own.trajectory_spec() == loop.trajectory:
+        return "the profile's [loop]"
+    return "issue 14's loop (vsatctl.design.space.BEYOND_PI_PARAMS)"
+
+
+def _candidates(ctx: ReportContext, tuned: Loop) -> list[Candidate]:
     pi, pn, pl = CANDIDATES["PI"], CANDIDATES["PI-notch"], CANDIDATES["PID-LPF"]
-    fx = BASELINE.effects
+    fx = DESIGN_EFFECTS
+    beyond = beyond_pi_loop(ctx.profile)
     return [
         Candidate("PI, no trajectory", Loop(pi, None, effects=fx), "the thesis's PI, a step"),
         Candidate("PI + trapezoid (thesis)", BASELINE, "the thesis's loop"),
@@ -54,6 +67,7 @@ def _candidates(tuned: Loop) -> list[Candidate]:
             Loop(pl, TRAJECTORY, effects=fx),
             "designed for the feedhorn mode",
         ),
+        Candidate(BEYOND, beyond, _beyond_note(ctx, beyond)),
         Candidate(TUNED, tuned, "found by vsatctl tune in this report"),
     ]
 
@@ -78,7 +92,7 @@ def comparison(ctx: ReportContext) -> Comparison:
     if "comparison" not in ctx.cache:
         t = run_tune(ctx)
         ctx.cache["comparison"] = compare_candidates(
-            _candidates(t.winner.loop),
+            _candidates(ctx, t.winner.loop),
             n=VERDICT_N_FAST if ctx.fast else VERDICT_N,
             seed=VERDICT_SEED,
             plants=VERDICT_PLANTS,
@@ -104,14 +118,36 @@ def _loop_words(loop: Loop) -> str:
     g = f"{c.kind.upper()} " + "/".join(f"{v:.4g}" for v in vals)
     if c.acc_limit is not None:
         g += f", accumulated-error limit {c.acc_limit:.4g}"
+    if c.anti_windup in ("conditional", "back-calculation"):
+        g += f", {c.anti_windup} anti-windup"
+    if c.feedforward:
+        g += f", feed-forward {c.feedforward:.3g}"
     t = loop.trajectory
     if t is None:
-        return f"{g}, no trajectory"
-    return (
-        f"{g}, trapezoid V {t.vmax_bits_s:.4g}, A {t.accel_bits_s2:.4g}, D {t.decel:.4g}"
-        if t.decel != t.accel_bits_s2 or t.vmax_bits_s != t.accel_bits_s2
-        else f"{g}, {trapezoid(t)}"
-    )
+        words = f"{g}, no trajectory"
+    elif t.shape == "scurve":
+        down = t.vmax_bits_s if t.vmax_down_bits_s is None else t.vmax_down_bits_s
+        words = (
+            f"{g}, S-curve V {t.vmax_bits_s:.4g} ({down:.4g} down), A {t.accel_bits_s2:.4g}, "
+            f"J {t.jerk_bits_s3:.4g}"
+        )
+    elif t.decel != t.accel_bits_s2 or t.vmax_bits_s != t.accel_bits_s2:
+        words = f"{g}, trapezoid V {t.vmax_bits_s:.4g}, A {t.accel_bits_s2:.4g}, D {t.decel:.4g}"
+    else:
+        words = f"{g}, {trapezoid(t)}"
+    sh = loop.shaper
+    if sh is not None:
+        words += f", {sh.kind.upper()} shaper ({sh.freq_hz:.3g} Hz, zeta {sh.zeta:.3g})"
+    return words
+
+
+def _effects_words(fx) -> str:
+    on = [n.replace("_", " ") for n in ("saturation", "current_limit", "deadzone", "friction",
+                                        "integer_pwm", "integer_bits", "end_stops")
+          if getattr(fx, n)]  # fmt: skip
+    if fx.delay:
+        on.append("the one-period computational delay")
+    return ", ".join(on) + f", gravity {fx.gravity}, correction gain {fx.correction:g}"
 
 
 def _q(j, metric: str, q: str = "p95", beam=None):
@@ -153,7 +189,8 @@ def verdict_section(ctx: ReportContext) -> Section:
     tuned_words = (
         f"The tuned loop is {_loop_words(tuned.candidate.loop)}: vsatctl tune with a budget of "
         f"{tw['budget']} candidate evaluations, {tw['n']} samples each (seed {tw['seed']}, "
-        f"{tw['plant']} plant), verified on {tw['verify_n']} fresh samples at "
+        f"{tw['plant']} plant; its first trials are the thesis's loop and the beyond-PI loop), "
+        f"verified on {tw['verify_n']} fresh samples at "
         f"{_pct(t.winner.sample.rate)} (95 % CI {_pct(t.winner.ci95[0])}-{_pct(t.winner.ci95[1])})"
         + (
             ""
@@ -183,6 +220,8 @@ def verdict_section(ctx: ReportContext) -> Section:
         f"Every candidate runs on the same {cmp_.n} Monte-Carlo samples (seed {cmp_.seed}: the "
         "same antennas, loads, winds and moves for all) on each plant: "
         + "; ".join(f"<b>{p}</b> = {PLANT_WORDS.get(p, p)}" for p in plants)
+        + ". Every plant has every hardware effect: "
+        + _effects_words(DESIGN_EFFECTS)
         + ". Today's plant models are separate, so each candidate is judged on all of them "
         "(the notch and low-pass designs target the feedhorn mode); one constant "
         "(<code>vsatctl.design.compare.VERDICT_PLANTS</code>) switches the verdict to a "
@@ -198,8 +237,9 @@ def verdict_section(ctx: ReportContext) -> Section:
         tuned_words,
         "Settling is the first time after which the error stays within "
         f"+/-{specs.settling_band_deg:g} deg, measured from the command (the start of the "
-        "move) and from the end of the planned move (the trapezoid's duration; without a "
-        "trajectory the move at the actuator's top speed). The mean time to transmit is over "
+        "move) and from the end of the planned move (the trajectory's duration, with the "
+        "S-curve's averaging window and the shaper's last impulse; without a trajectory the "
+        "move at the actuator's top speed). The mean time to transmit is over "
         "the representative moves on the nominal plant (the slower of the plants).",
     ]
     text = [head, short]
