@@ -115,13 +115,22 @@ def test_verdict_recommends_nothing_that_fails(report):
     # plainly when nothing is recommended
     summary = sec["tables"][0]
     for row in summary["rows"]:
-        label = row[0].removesuffix(" (recommended)")
+        name = row[0]["value"] if isinstance(row[0], dict) else row[0]  # the best row marked
+        label = name.removesuffix(" (recommended)")
         assert (row[2] == "PASSES") == cmp_["candidates"][label]["passes"]
-        assert row[0].endswith("(recommended)") == (label == rec)
+        assert name.endswith("(recommended)") == (label == rec) == isinstance(row[0], dict)
     if rec is None:
         assert "No candidate passes" in sec["text"][0] and "none is recommended" in sec["text"][0]
     else:
         assert f"Recommended: {rec}." in sec["text"][0]
+    # the beyond-PI loop passes (0 of 10 000 measured, issue 14), so something is recommended;
+    # the tuned loop starts from it, so it verifies, and it is recommended only if it passes
+    assert cmp_["candidates"]["beyond-PI loop"]["passes"] and rec is not None
+    assert d["tune"]["verified"]
+    tuned = cmp_["candidates"]["tuned loop (vsatctl tune)"]
+    assert rec != "tuned loop (vsatctl tune)" or tuned["passes"]
+    # the thesis's loop overshoots by ~0.5-0.8 deg (issue 14): it fails, and the page says so
+    assert "PI + trapezoid (thesis)" in d["failing"] and "PI + trapezoid (thesis)" in sec["text"][0]
     # the tuned loop is judged like the others, and the page says what budget it used
     tune = d["tune"]
     assert f"budget of {tune['budget']} candidate evaluations" in " ".join(sec["text"])

@@ -91,8 +91,10 @@ def tune(
 ) -> None:
     """Tune the loop against the physical pointing specs and verify the winner.
 
-    Searches the controller kind and gains, the accumulated-error limit and the trajectory
-    limits; minimises the mean time to transmit over representative moves subject to the
+    Searches the controller kind and gains, feed-forward, anti-windup, the trajectory (none,
+    trapezoid or S-curve with its jerk and down speed) and the input shaper (kind, damping
+    ratio at the profile's feedhorn mode), starting from the thesis's loop and the beyond-PI
+    loop; minimises the mean time to transmit over representative moves subject to the
     Monte-Carlo failure rate against the physical specs (nonlinear plant, every effect, default
     spread), then verifies the winner on a fresh larger sample with a 95 % confidence interval.
     """
