@@ -193,6 +193,13 @@ def test_cli_json_contract_plot_and_profile(capsys, tmp_path):
     assert set(d["loop"]) == {"controller", "trajectory", "plant", "effects", "shaper"}
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert "loop" in tomllib.loads(prof.read_text())
+    # the written profile loads and its [loop] is the winning loop, every setting (the winner
+    # of two trials is the beyond-PI loop: S-curve and MZV shaper keys included)
+    from vsatctl.design.space import profile_loop
+
+    written = load_profile(prof)
+    assert profile_loop(written, plant=written.loop.plant).to_dict() == d["loop"]
+    assert d["loop"]["shaper"]["kind"] == "mzv" and written.loop.jerk_bits_s3 == 8000.0
     code, out2, _ = run(capsys, *args, "--json", "--workers", "1")
     assert out2 == out
     code, text, err = run(capsys, *args, "--overshoot-deg", "0.3")
