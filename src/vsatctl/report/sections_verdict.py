@@ -141,13 +141,24 @@ def _loop_words(loop: Loop) -> str:
     return words
 
 
+_EFFECT_WORDS = {
+    "saturation": "input saturation",
+    "current_limit": "current limit",
+    "deadzone": "dead zone",
+    "friction": "friction",
+    "integer_pwm": "integer PWM counts",
+    "integer_bits": "integer potentiometer counts",
+    "end_stops": "end stops",
+    "delay": "the one-period computational delay",
+}
+
+
 def _effects_words(fx) -> str:
-    on = [n.replace("_", " ") for n in ("saturation", "current_limit", "deadzone", "friction",
-                                        "integer_pwm", "integer_bits", "end_stops")
-          if getattr(fx, n)]  # fmt: skip
-    if fx.delay:
-        on.append("the one-period computational delay")
-    return ", ".join(on) + f", gravity {fx.gravity}, correction gain {fx.correction:g}"
+    on = [w for n, w in _EFFECT_WORDS.items() if getattr(fx, n)]
+    grav = {"linkage": "gravity through the linkage", "constant": "constant gravity"}
+    if fx.gravity in grav:
+        on.append(grav[fx.gravity])
+    return ", ".join(on) + f", correction gain {fx.correction:g}"
 
 
 def _q(j, metric: str, q: str = "p95", beam=None):
