@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -25,6 +25,7 @@ from ..profile import Profile, load_profile
 from ..sim.batch import simulate_batch
 from ..sim.montecarlo import (
     BLOCK,
+    MC_EFFECTS,
     SAMPLED_PARAMS,
     FailureSpecs,
     MonteCarloJob,
@@ -34,6 +35,10 @@ from ..sim.montecarlo import (
 )
 from .space import BASELINE, Loop
 from .specs import PhysicalSpecs, SpecEvaluation, evaluate_series
+
+#: the thesis's loop with the sweep's own effects (``vsatctl montecarlo``'s default: no
+#: computational delay), the default of :func:`run_physical_montecarlo`
+SWEEP_BASELINE = replace(BASELINE, effects=MC_EFFECTS)
 
 #: The representative moves of the objective [deg]: small (2 deg) and large, up and down, at
 #: low, mid and high elevation, on the nominal plant.
@@ -348,7 +353,7 @@ def evaluate_sample(
 def run_physical_montecarlo(
     n: int,
     *,
-    loop: Loop = BASELINE,
+    loop: Loop = SWEEP_BASELINE,
     seed: int = 0,
     specs: PhysicalSpecs | None = None,
     profile: Profile | None = None,
@@ -357,7 +362,8 @@ def run_physical_montecarlo(
     workers: int | None = None,
     scheduler=None,
 ) -> SampleOutcome:
-    """A Monte-Carlo of ``loop`` (default: the thesis's) judged against the physical specs:
+    """A Monte-Carlo of ``loop`` (default: the thesis's, with the sweep's effects) judged
+    against the physical specs:
     the same samples as ``run_montecarlo(n, seed=seed)`` (its sampler, its default spread),
     failures per spec and "any", and the distributions in deg and dB.
 
@@ -391,6 +397,7 @@ def run_physical_montecarlo(
 
 __all__ = [
     "REPRESENTATIVE_MOVES_DEG",
+    "SWEEP_BASELINE",
     "ChunkTask",
     "MovesOutcome",
     "SampleOutcome",
