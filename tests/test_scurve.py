@@ -5,7 +5,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vsatctl.control.scurve import FIXED_POINT_BOUND_BITS, SCurveSpec, SCurveTrajectory
+from vsatctl.control.scurve import (
+    FIXED_POINT_BOUND_BITS,
+    SCurveSpec,
+    SCurveTrajectory,
+    largest_speed,
+    stop_units,
+)
 from vsatctl.errors import ConfigError
 
 T = 0.01
@@ -109,7 +115,80 @@ def test_fixed_point_runs_on_whole_numbers_within_the_limits(v, a, tj, start, di
     smp = tr.sample(start, start + dist, max_time_s=abs(dist) / v + v / a + tj + 5)
     assert smp.position_bits[-1] == start + dist
     assert np.diff(smp.position_bits * np.sign(dist)).min() >= 0
-    _limits_hold(smp, spec)
+    # v and a are handed over on the feed-forward's grid 1/R^2 = 1e-4 BIT/s (/s^2): each within
+    # half a step of the exact average's, so the jerk of the rounded a within 1e-4 / T
+    _limits_hold(smp, spec, q=1e-4)
+
+
+def _brute_largest(lo, hi, periods, lim, at):
+    best = lo
+    for v in range(lo, hi + 1):
+        if periods * v + stop_units(v, at) <= lim:
+            best = v
+    return best
+
+
+@settings(max_examples=400, deadline=None)
+@given(st.integers(0, 3000), st.integers(0, 3000), st.integers(1, 60), st.integers(0, 10**6),
+       st.integers(1, 400))  # fmt: skip
+def test_closed_form_largest_speed_equals_the_search(lo, span, periods, lim, at):
+    """The fixed point's closed form (integer square root, +-1 correction, one division)
+    finds the largest whole speed with periods v + E(v) <= lim, as a search over every speed
+    does."""
+    hi = lo + span
+    assert largest_speed(lo, hi, periods, lim, at) == _brute_largest(lo, hi, periods, lim, at)
+
+
+def _rdiv(num: int, den: int) -> int:
+    m = (2 * abs(num) + den) // (2 * den)
+    return m if num >= 0 else -m
+
+
+@pytest.mark.parametrize("dt_s", [0.01, 0.02, 0.04, 0.005, 1 / 30])
+@pytest.mark.parametrize(
+    "spec",
+    [SCurveSpec(500, 2000, 8000, True, 460), SCurveSpec(350, 350, 3500, True),
+     SCurveSpec(123, 457, 3001, True)],
+)  # fmt: skip
+def test_fixed_point_is_integer_arithmetic_at_any_rate(spec, dt_s):
+    """Positions, speeds and the window sum are whole numbers; the reference is the window
+    sum / (100 N) rounded half away (0.01 BIT); v and a are the exact rationals dS R^3/(1e4 N)
+    and ddS R^4/(1e4 N) rounded half away on the grid 1/R^2 (an exact-integer oracle from the
+    window sums); the move arrives exactly, monotone, within the limits."""
+    tr = SCurveTrajectory(spec, dt_s)
+    rate, n = round(1 / dt_s), tr.window
+    for start, target in ((1000, 4000), (4000, 1000), (2000, 2100), (3000, 2999)):
+        tr.reset(start, target)
+        sums = [int(tr._s[4])] * 2
+        out, vel, acc = [], [], []
+        for _ in range(int((abs(target - start) / 100 + 15) / dt_s)):
+            p = tr.step()
+            s = tr._s
+            assert s[0] == int(s[0]) and s[1] == int(s[1]) and s[4] == int(s[4])
+            total = int(s[4])
+            assert total == sum(int(x) for x in s[16 : 16 + n])
+            ref = _rdiv(total, 100 * n) if not tr.done else _rdiv(int(s[6]), 100)
+            assert p == ref / 100
+            ds, dds = total - sums[-1], total - 2 * sums[-1] + sums[-2]
+            r2 = rate * rate
+            assert round(tr.velocity * r2) == _rdiv(ds * rate * r2, 10_000 * n)
+            assert round(tr.acceleration * r2) == _rdiv(dds * r2 * r2, 10_000 * n)
+            assert abs(tr.velocity * r2 - round(tr.velocity * r2)) < 1e-6  # on the grid
+            sums.append(total)
+            out.append(p)
+            vel.append(abs(tr.velocity))
+            acc.append(abs(tr.acceleration))
+            if tr.done:
+                break
+        assert tr.done and out[-1] == target
+        assert np.diff(np.array(out) * np.sign(target - start)).min() >= 0
+        if 100 % rate == 0:  # a period's step 100 v / R is exact (the firmware's rates)
+            # the limits: v, a on the grid 1/R^2, half a step each beyond the exact mean's
+            assert max(vel) <= max(spec.vmax_bits_s, spec.vmax_down) + 0.5 / rate**2
+            assert max(acc) <= spec.accel_bits_s2 + 0.5 / rate**2
+        # else the steps are rounded to 1e-4 BIT and the stopping distances planned without
+        # that rounding: it arrives exactly and monotone, but a few % over A on the last step
+        # (measured 353.4 for A = 350 at 200 Hz); the firmware refuses such rates
 
 
 def test_too_low_a_jerk_and_bad_limits_are_errors():

@@ -24,15 +24,29 @@ State (a float array of ``STATE_HEAD + N``, :func:`scurve_state`):
   0 P (inner position)  1 V (inner velocity)  2 sign of the last non-zero inner acceleration
   3 periods since it  4 running sum of the window  5 window head  6 target (in P's units)
   7 output P [BITS]  8 output V [BITS/s]  9 output A [BITS/s^2]  10 periods the inner
-  generator has sat on target  11 N  12 spare  13 the unrounded average (P's units)
-  14..15 spare; then the window of N inner positions.  P's units: BITS, or 1e-4 BIT in fixed
-  point (V: 0.01 BIT/s).
+  generator has sat on target  11 N  12 spare (fixed point: the last S_k - S_k-1)
+  13 the unrounded average (P's units; fixed point: the last window sum S_k-1)  14..15 spare;
+  then the window of N inner positions.  P's units: BITS, or 1e-4 BIT in fixed point
+  (V: 0.01 BIT/s).
 
-Fixed point (firmware x100): the generator runs on whole numbers -- positions in 1e-4 BIT
-(8191 BITS fit an int32), speeds in 0.01 BIT/s, A T and Vmax rounded *down* to whole units (so
-the limits still hold), the stopping-distance search over whole speeds -- and the reference it
-hands the controller is rounded to 0.01 BIT (the firmware's x100 value).  At T = 0.01 s every
-position step is a whole number of units, so the window sum is exact.  The output stays within
+Fixed point (firmware x100): pure integer arithmetic, the definition the generated firmware
+computes bit for bit (``vsatctl firmware``).  Positions in 1e-4 BIT (an int32 holds 8191
+BITS), speeds in 0.01 BIT/s, A T and Vmax rounded *down* to whole units (so the limits still
+hold); with R = 1/T the control rate, a speed v moves 100 v / R position units a period
+(rounded half away from zero: exact at rates dividing 100 Hz).  Every test "distance >= T x speeds" is
+taken as ``100 x speeds <= R x distance`` on integers.  The largest whole speed v with
+``periods v T + D(v) <= dist`` is found in closed form (no search): D(v) is piecewise linear
+in v between the multiples of A T, its break points k A T satisfy
+``k (k + 2 periods - 1) <= 2 L / (A T)`` (L = floor(R dist / 100)), whose largest k is an
+integer square root corrected by +-1, and the segment past it is one division.  The window sum
+S of the last N inner positions is an exact integer.  A remainder at rest that rule (a) cannot
+start on with whole speeds (under (N + 1) speed units of travel: a retarget by 1e-4 BIT, or
+the rounded steps of a rate that does not divide 100 Hz) is crept in at the least speed
+that moves (0.01 BIT/s at rates up to 200 Hz). the reference is S / (100 N) rounded to
+0.01 BIT (the firmware's x100 value); the velocity and acceleration of the average are the
+exact rationals (S_k - S_k-1) R / N and (S_k - 2 S_k-1 + S_k-2) R^2 / N in position units,
+rounded to the feed-forward's grid 1/R^2 BIT/s (/s^2) -- what ``feedforward_step`` takes,
+so the firmware hands it the same integers.  The output stays within
 :data:`FIXED_POINT_BOUND_BITS` of the float form (tests/test_scurve.py draws moves) and arrives
 on the target exactly.
 """
@@ -81,7 +95,8 @@ def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool
     state[8] = 0.0
     state[9] = 0.0
     state[10] = 0.0
-    state[13] = p
+    state[12] = 0.0  # fixed point: S_k - S_k-1 (at rest)
+    state[13] = p * n if fixed_point else p  # fixed point: the last window sum
 
 
 @njit(cache=True)
@@ -104,22 +119,11 @@ def _dmin(v: float, at: float, dt_s: float) -> float:
 
 
 @njit(cache=True)
-def _largest(
-    lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float, whole: bool
-) -> float:
-    """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none); a whole
-    number when ``whole`` (fixed point: lo, hi and at are whole then)."""
+def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float) -> float:
+    """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none): floating
+    point (fixed point: :func:`largest_speed`)."""
     if periods * hi * dt_s + _dmin(hi, at, dt_s) <= dist:
         return hi
-    if whole:
-        a, b = lo, hi  # f(a) <= dist < f(b)
-        while b - a > 1.0:
-            mid = math.floor(0.5 * (a + b))
-            if periods * mid * dt_s + _dmin(mid, at, dt_s) <= dist:
-                a = mid
-            else:
-                b = mid
-        return a
     a, b = lo, hi
     for _ in range(60):
         mid = 0.5 * (a + b)
@@ -131,6 +135,167 @@ def _largest(
             break
     return a
 
+# --- fixed point: integers only (the firmware's arithmetic, vsatctl firmware) ---------------
+@njit(cache=True)
+def fixed_limits(vmax: float, vmax_down: float, amax: float, dt_s: float):
+    """(Vmax up, Vmax down, A T) in whole 0.01 BIT/s (rounded down, so the limits hold) and the
+    control rate R [Hz] of the fixed-point generator."""
+    at = max(1, int(math.floor(amax * dt_s * V_UNITS + 1e-9)))
+    vu = int(math.floor(vmax * V_UNITS + 1e-9))
+    vd = int(math.floor(vmax_down * V_UNITS + 1e-9))
+    rate = int(math.floor(1.0 / dt_s + 0.5))
+    return vu, vd, at, rate
+
+
+@njit(cache=True)
+def _div_round(num, den):
+    """num / den (den > 0) rounded half away from zero, exactly (integers)."""
+    mag = -num if num < 0 else num
+    q = (2 * mag + den) // (2 * den)
+    return -q if num < 0 else q
+
+
+@njit(cache=True)
+def _muldiv_round(x, num, den):
+    """x num / den rounded half away from zero, exactly, without forming x num (num, den > 0)."""
+    mag = -x if x < 0 else x
+    qq = mag // den
+    rr = mag - qq * den
+    res = qq * num + (2 * rr * num + den) // (2 * den)
+    return -res if x < 0 else res
+
+
+@njit(cache=True)
+def stop_units(v, at):
+    """E(v) = m v - A T m (m + 1)/2, m = ceil(v / A T) - 1: the speeds summed over the
+    shortest stop from whole speed v (D(v) = T E(v))."""
+    if v <= at:
+        return 0
+    m = (v - 1) // at
+    return m * v - at * (m * (m + 1) // 2)
+
+
+@njit(cache=True)
+def isqrt(x):
+    """floor(sqrt(x)) of an integer x >= 0, exactly."""
+    r = int(math.sqrt(float(x)))
+    while r * r > x:
+        r -= 1
+    while (r + 1) * (r + 1) <= x:
+        r += 1
+    return r
+
+
+@njit(cache=True)
+def largest_speed(lo, hi, periods, lim, at):
+    """The largest whole v in [lo, hi] with periods v + E(v) <= lim (lo if none), in closed
+    form: the largest break point k A T with A T k (2 periods + k - 1) / 2 <= lim (an integer
+    square root, then a +-1 correction), then the linear segment above it."""
+    if periods * hi + stop_units(hi, at) <= lim:
+        return hi
+    w = (2 * lim) // at  # k (k + 2 periods - 1) <= w
+    b = 2 * periods - 1
+    k = (isqrt(b * b + 4 * w) - b) // 2
+    while (k + 1) * (k + 1 + b) <= w:
+        k += 1
+    while k > 0 and k * (k + b) > w:
+        k -= 1
+    v = (lim + at * (k * (k + 1) // 2)) // (periods + k)
+    return v if v > lo else lo
+
+
+@njit(cache=True)
+def _step_fixed(state, vmax: float, vmax_down: float, amax: float, dt_s: float) -> float:
+    """:func:`scurve_step` in fixed point: every quantity a whole number (kept in the float
+    state exactly, |x| < 2^53), the firmware's arithmetic."""
+    vu, vd, at, rate = fixed_limits(vmax, vmax_down, amax, dt_s)
+    n = int(state[11])
+    p = int(state[0])
+    v = int(state[1])
+    tgt = int(state[6])
+    rem = tgt - p
+    acc_sign = 0
+    if rem == 0 and v == 0:
+        new_v = 0
+        state[10] += 1.0
+    else:
+        if rem > 0:
+            d = 1
+        elif rem < 0:
+            d = -1
+        else:
+            d = -1 if v > 0 else 1
+        s = v * d
+        dist = rem * d
+        lim = (rate * dist) // 100  # 100 x speeds <= R dist  <=>  speeds <= lim
+        vm = vu if d > 0 else vd
+        last, since = state[2], state[3]
+        if s < 0:  # moving away from the target: brake (acceleration toward it)
+            if _allowed(float(d), last, since, float(n)):
+                hi = min(s + at, vm)
+                new_s = largest_speed(0, hi, n + 1, lim, at) if hi > 0 else hi
+            else:
+                new_s = s
+        elif s + stop_units(s, at) > lim:  # coasting on would overrun: brake
+            if _allowed(float(-d), last, since, float(n)):
+                new_s = largest_speed(max(s - at, 0), s, 1, lim, at)
+            else:
+                new_s = s
+        else:
+            hi = min(s + at, vm)
+            new_s = s
+            if hi > s and _allowed(float(d), last, since, float(n)):
+                new_s = max(s, largest_speed(s, hi, n + 1, lim, at))
+                if new_s == 0:  # at rest, closer than rule (a) resolves in whole speeds:
+                    new_s = max(1, (rate + 199) // 200)  # creep (the least speed that moves)
+        step = _div_round(100 * new_s, rate)
+        if new_s >= 0 and step >= dist:
+            dv = d * dist * rate - 100 * v  # the sign of (dist / T) d - v
+            p = tgt
+            new_v = 0
+        else:
+            dv = d * new_s - v
+            p = p + d * step
+            new_v = d * new_s
+        acc_sign = 1 if dv > 0 else (-1 if dv < 0 else 0)
+    if new_v == 0 and v != 0:
+        acc_sign = -1 if v > 0 else 1
+    if acc_sign != 0:
+        state[2] = float(acc_sign)
+        state[3] = 0.0
+    else:
+        state[3] += 1.0
+    if p != int(state[0]) or new_v != 0:
+        state[10] = 0.0
+    state[0] = float(p)
+    state[1] = float(new_v)
+    # the window sum of the last N inner positions (exact)
+    head = int(state[5])
+    old = int(state[STATE_HEAD + head])
+    state[STATE_HEAD + head] = float(p)
+    total = int(state[4]) + p - old
+    head += 1
+    state[5] = 0.0 if head >= n else float(head)
+    state[4] = float(total)
+    if state[10] >= n:
+        out_x100 = _div_round(tgt, 100)  # on the target: the target itself
+    else:
+        out_x100 = _div_round(total, 100 * n)  # the x100 reference (0.01 BIT)
+    # velocity and acceleration of the exact average on the feed-forward's grid 1/R^2:
+    # dS R / N units/s = dS R^3 / (1e4 N) grid steps; ddS R^4 / (1e4 N)
+    ds = total - int(state[13])
+    dds = ds - int(state[12])
+    r2 = rate * rate
+    v_g = _muldiv_round(ds, rate * r2, int(P_UNITS) * n)
+    a_g = _muldiv_round(dds, r2 * r2, int(P_UNITS) * n)
+    state[13] = float(total)
+    state[12] = float(ds)
+    state[8] = v_g / r2
+    state[9] = a_g / r2
+    out = out_x100 / 100.0
+    state[7] = out
+    return out
+
 
 @njit(cache=True)
 def scurve_step(
@@ -140,16 +305,11 @@ def scurve_step(
     acceleration in state[9], BITS/s and BITS/s^2).  ``vmax`` (moving up), ``vmax_down``
     (moving down: the actuator is faster down, SPEC 5 dead zone -15 vs +30), ``amax`` in
     BITS/s(^2), quantised to 0.01 by the caller in fixed point."""
+    if fixed_point:
+        return _step_fixed(state, vmax, vmax_down, amax, dt_s)
     n = state[11]
-    if fixed_point:  # whole units: positions 1e-4 BIT, speeds 0.01 BIT/s
-        ts = dt_s * (P_UNITS / V_UNITS)  # position units per (speed unit x period)
-        # rounded down, so the limits hold in fixed point too
-        at = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
-        vmax = math.floor(vmax * V_UNITS + 1e-9)
-        vmax_down = math.floor(vmax_down * V_UNITS + 1e-9)
-    else:
-        ts = dt_s
-        at = amax * dt_s
+    ts = dt_s
+    at = amax * dt_s
     p = state[0]
     v = state[1]
     tgt = state[6]
@@ -172,14 +332,14 @@ def scurve_step(
             if _allowed(d, state[2], state[3], n):
                 hi = min(s + at, vm)
                 if hi > 0.0:
-                    new_s = _largest(0.0, hi, n + 1.0, dist, at, ts, fixed_point)
+                    new_s = _largest(0.0, hi, n + 1.0, dist, at, ts)
                 else:
                     new_s = hi
             else:
                 new_s = s
         elif s * ts + _dmin(s, at, ts) > dist:  # coasting on would overrun: brake
             if _allowed(-d, state[2], state[3], n):
-                new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, ts, fixed_point)
+                new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, ts)
             else:
                 new_s = s
         else:
@@ -187,10 +347,8 @@ def scurve_step(
             new_s = s
             if hi > s and _allowed(d, state[2], state[3], n):
                 # never faster than a speed it can coast N periods at and still stop from
-                new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts, fixed_point))
+                new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts))
         step = new_s * ts
-        if fixed_point:
-            step = round_fw(step)
         if new_s >= 0.0 and step >= dist - 1e-11 * (1.0 + abs(tgt)):
             dv = (dist / ts) * d - v
             p = tgt
@@ -232,16 +390,9 @@ def scurve_step(
     mean = state[4] / n
     if state[10] >= n:
         mean = tgt
-    if fixed_point:
-        out = round_fw(mean / (P_UNITS / 100.0)) / 100.0  # the x100 reference
-        if state[10] >= n:
-            out = tgt / P_UNITS
-    else:
-        out = tgt if state[10] >= n else mean
+    out = tgt if state[10] >= n else mean
     # velocity and acceleration of the unrounded average (what the feed-forward wants)
     v_out = (mean - state[13]) / dt_s
-    if fixed_point:
-        v_out = v_out / P_UNITS
     state[13] = mean
     state[9] = (v_out - state[8]) / dt_s
     state[8] = v_out
