@@ -33,8 +33,8 @@ Fixed point (firmware x100): pure integer arithmetic, the definition the generat
 computes bit for bit (``vsatctl firmware``).  Positions in 1e-4 BIT (an int32 holds 8191
 BITS), speeds in 0.01 BIT/s, A T and Vmax rounded *down* to whole units (so the limits still
 hold); with R = 1/T the control rate, a speed v moves 100 v / R position units a period
-(rounded half away from zero: exact at rates dividing 100 Hz).  Every test "distance >= T x speeds" is
-taken as ``100 x speeds <= R x distance`` on integers.  The largest whole speed v with
+(rounded half away from zero: exact at rates dividing 100 Hz).  Every test "distance >= T x
+speeds" is taken as ``100 x speeds <= R x distance`` on integers.  The largest whole speed v with
 ``periods v T + D(v) <= dist`` is found in closed form (no search): D(v) is piecewise linear
 in v between the multiples of A T, its break points k A T satisfy
 ``k (k + 2 periods - 1) <= 2 L / (A T)`` (L = floor(R dist / 100)), whose largest k is an
