@@ -135,6 +135,7 @@ def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s:
             break
     return a
 
+
 # --- fixed point: integers only (the firmware's arithmetic, vsatctl firmware) ---------------
 @njit(cache=True)
 def fixed_limits(vmax: float, vmax_down: float, amax: float, dt_s: float):
