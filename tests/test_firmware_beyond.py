@@ -70,9 +70,6 @@ def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
     # +30/-15 counts (profile [friction]); |Ki T x| <= 255: x <= floor(255 / 0.1) = 2550
     assert (b.ff_gain, b.ff_inv_c, b.ff_inv_ca, b.ff_dz_up, b.ff_dz_down) == (100, 44, 2, 30, -15)
     assert b.aw_mode == 2 and b.aw_limit_q == 2550 * fl.q
-    # the S-curve still has no C
-    with pytest.raises(ConfigError, match="trapezoid only"):
-        profile_loop(ff_profile.replace(loop={"trajectory": "scurve"}))
 
 
 def test_feedforward_c_equals_exact_integers(fl, lib):
@@ -213,11 +210,6 @@ def test_sil_every_shaper_100k_references_bit_exact(profile):
         assert halves > 0, name  # sums landing exactly on k + 1/2 hundredths are reached
         assert vectors >= 100_000, name
         assert mism == 0 and first is None, (name, first)
-
-
-def test_shaper_with_feedforward_is_refused(profile):
-    with pytest.raises(ConfigError, match="shapes the position reference only"):
-        firmware_loop(profile.replace(loop={**LOOP, "shaper": "zvd"}))
 
 
 def test_pil_zvd_shaped_move_bit_exact(profile, tmp_path):

@@ -82,6 +82,52 @@ def shaper_substitutions(fl: FirmwareLoop) -> dict:
 
 
 AW_ENUM = {0: "VSAT_AW_NONE", 2: "VSAT_AW_CONDITIONAL", 3: "VSAT_AW_BACK_CALC"}
+TRAJ_ENUM = {0: "VSAT_TRAJ_NONE", 1: "VSAT_TRAJ_TRAPEZOID", 2: "VSAT_TRAJ_SCURVE"}
+
+
+def trajectory_label(fl: FirmwareLoop) -> str:
+    tr = fl.trajectory
+    if tr is None:
+        return ""
+    if fl.scurve is not None:
+        down = "" if tr.vmax_down_bits_s is None else f" (down {tr.vmax_down_bits_s:g})"
+        return (f", S-curve V={tr.vmax_bits_s:g}{down} A={tr.accel_bits_s2:g} "
+                f"J={tr.jerk_bits_s3:g} BITS/s(^2,^3)")  # fmt: skip
+    return (f", trapezoid V={tr.vmax_bits_s:g} A={tr.accel_bits_s2:g} D={tr.decel:g} "
+            "BITS/s(^2)")  # fmt: skip
+
+
+def scurve_substitutions(fl: FirmwareLoop) -> dict:
+    """The S-curve's constants and limits (a window of 1 and zero limits without one)."""
+    from math import gcd
+
+    sc = fl.scurve
+    if sc is None:  # the host SIL build still compiles the generator: a valid window of 1
+        r3, units = fl.rate_hz**3, 10_000
+        gv, ga = gcd(r3, units), gcd(r3 * fl.rate_hz, units)
+        step = 100 // fl.rate_hz if 100 % fl.rate_hz == 0 else 1
+        return {
+            "traj_name": "trapezoid" if fl.traj is not None else "none",
+            "has_trapezoid": int(fl.traj is not None), "has_scurve": 0, "sc_src": "none",
+            "sc_n": 1, "sc_step": step, "sc_sum_t": "int64_t", "sc_sum_bits": 64,
+            "sc_sum_fits": "(none)", "sc_v_num": r3 // gv, "sc_v_den": units // gv,
+            "sc_a_num": r3 * fl.rate_hz // ga, "sc_a_den": units // ga,
+            "sc_vmax_up": 0, "sc_vmax_down": 0, "sc_at": 0, "sc_vmax_src": "-",
+            "sc_vmax_down_src": "-", "sc_accel_src": "-",
+        }  # fmt: skip
+    src = sc.source
+    return {
+        "traj_name": "scurve", "has_trapezoid": 0, "has_scurve": 1,
+        "sc_src": f"V {src['vmax']:g}/{src['vmax_down']:g} BITS/s, A {src['accel']:g} BITS/s^2, "
+                  f"J {src['jerk']:g} BITS/s^3",
+        "sc_n": sc.n, "sc_step": sc.step,
+        "sc_sum_t": "int32_t" if sc.sum_bits == 32 else "int64_t", "sc_sum_bits": sc.sum_bits,
+        "sc_sum_fits": "< 2^31" if sc.sum_bits == 32 else ">= 2^31",
+        "sc_v_num": sc.v_num, "sc_v_den": sc.v_den, "sc_a_num": sc.a_num, "sc_a_den": sc.a_den,
+        "sc_vmax_up": sc.vmax_up, "sc_vmax_down": sc.vmax_down, "sc_at": sc.at,
+        "sc_vmax_src": _fmt(src["vmax"]), "sc_vmax_down_src": _fmt(src["vmax_down"]),
+        "sc_accel_src": _fmt(src["accel"]),
+    }  # fmt: skip
 
 
 def template_text(name: str) -> str:
@@ -139,13 +185,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "acc_guard_q": ACC_GUARD_Q,
         "output_guard": OUTPUT_GUARD,
         "acc_guard_counts": f"{ACC_GUARD_Q / fl.q:.3g}",
-        "loop_label": fl.controller.label()
-        + (
-            ""
-            if fl.trajectory is None
-            else f", trapezoid V={fl.trajectory.vmax_bits_s:g} A={fl.trajectory.accel_bits_s2:g} "
-            f"D={fl.trajectory.decel:g} BITS/s(^2)"
-        ),
+        "loop_label": fl.controller.label() + trajectory_label(fl),
         "kind_enum": KIND_ENUM[c.kind],
         "has_lpf": int(c.has_lpf),
         "has_notch": int(c.has_notch),
@@ -169,7 +209,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "lpf_src": _fmt(src.get("lpf b, a", sec)),
         "notch": ", ".join(str(v) for v in c.notch),
         "notch_src": _fmt(src.get("notch b, a", sec)),
-        "has_traj": int(t is not None),
+        "traj_enum": TRAJ_ENUM[fl.traj_kind],
         "vmax": 0 if t is None else t.vmax,
         "vmax_src": "-" if t is None else _fmt(fl.trajectory.vmax_bits_s),
         "accel": 0 if t is None else t.accel,
@@ -191,6 +231,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "has_ff": int(fl.beyond.ff_gain != 0),
         "has_aw": int(fl.beyond.aw_mode != 0),
         **shaper_substitutions(fl),
+        **scurve_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}

@@ -172,6 +172,65 @@ def traj_params(spec: TrajectorySpec, rate_hz: int) -> TrajParams:
 
 
 @dataclass(frozen=True)
+class SCurveParams:
+    """The C ``vsat_scurve_params_t`` and the S-curve's generated constants: the simulator's own
+    whole-unit limits (``control.scurve.fixed_limits``: 0.01 counts/s, rounded down) and the
+    rationals of its velocity and acceleration outputs, reduced."""
+
+    vmax_up: int  # 0.01 counts/s
+    vmax_down: int
+    at: int  # speed change per period, 0.01 counts/s
+    n: int  # window, periods
+    step: int  # position units (1e-4 count) a period per 0.01 counts/s: 100 / rate
+    v_num: int  # velocity on the grid 1/q: dS v_num / v_den
+    v_den: int
+    a_num: int  # acceleration: ddS a_num / a_den
+    a_den: int
+    sum_bits: int  # 32 or 64: the type of the window sum
+    source: dict = field(default_factory=dict)
+
+    def flat(self) -> list[int]:
+        return [self.vmax_up, self.vmax_down, self.at]
+
+
+def scurve_params(spec: TrajectorySpec, rate_hz: int, dt_s: float, adc_bits: int) -> SCurveParams:
+    """The integer S-curve of ``spec`` (an S-curve :class:`TrajectorySpec`) at ``rate_hz``."""
+    from ..control.scurve import P_UNITS, fixed_limits
+
+    if 100 % rate_hz or (rate_hz * rate_hz) % 100:
+        raise ConfigError(
+            "the firmware's S-curve needs a control rate that divides 100 Hz and whose square is "
+            f"a multiple of 100 (10, 20, 50 or 100 Hz), got {rate_hz} Hz"
+        )
+    sc = spec.scurve(fixed_point=True)
+    n = sc.window(dt_s)
+    vu, vd, at, rate = fixed_limits(sc.vmax_bits_s, sc.vmax_down, sc.accel_bits_s2, dt_s)
+    vm = max(vu, vd)
+    # every intermediate of the generator in 32 bits: G(v) = periods v + E(v) up to Vmax,
+    # the closed form's b^2 + 4 w and k (k + b)
+    g_max = (n + 1) * vm + vm * (vm // at + 1)
+    q = rate * rate
+    if (g_max >= 2**30 or (2 * n + 1) ** 2 + 8 * g_max // at >= 2**31
+            or vm * (100 // rate) >= 2**31 or vm * q // 100 >= 2**31
+            or at * rate * q // 100 >= 2**31):  # fmt: skip
+        raise ConfigError(
+            "S-curve limits too large for the firmware's 32-bit generator: lower vmax_bits_s "
+            "or raise accel_bits_s2"
+        )
+    r2 = rate * rate
+    units = int(P_UNITS)
+    gv, ga = math.gcd(rate * r2, units * n), math.gcd(r2 * r2, units * n)
+    pos_max = (2**adc_bits) * units
+    return SCurveParams(
+        vmax_up=vu, vmax_down=vd, at=at, n=n, step=100 // rate,
+        v_num=rate * r2 // gv, v_den=units * n // gv, a_num=r2 * r2 // ga, a_den=units * n // ga,
+        sum_bits=32 if n * pos_max < 2**31 else 64,
+        source={"vmax": sc.vmax_bits_s, "vmax_down": sc.vmax_down, "accel": sc.accel_bits_s2,
+                "jerk": sc.jerk_bits_s3},
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
 class BeyondParams:
     """The C ``vsat_ff_params_t`` and ``vsat_aw_params_t``: the feed-forward through the
     profile's identified model and the anti-windup of the accumulated error."""
@@ -261,6 +320,12 @@ class FirmwareLoop:
     shaper: object = None  # the ShaperSpec of [loop] (fixed point), or None
     shaper_taps: tuple[int, ...] = ()  # delays n_i, periods
     shaper_amps: tuple[int, ...] = ()  # A_i x scale, summing to scale
+    scurve: SCurveParams | None = None  # the S-curve of [loop] (then traj is None)
+
+    @property
+    def traj_kind(self) -> int:
+        """The C ``has_traj``: 0 none, 1 trapezoid, 2 S-curve."""
+        return 2 if self.scurve is not None else (1 if self.traj is not None else 0)
 
     @property
     def period_s(self) -> float:
@@ -273,22 +338,11 @@ class FirmwareLoop:
 
 def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec | None]:
     """The loop a profile defines: its ``[loop]``, the one every command runs (the firmware's
-    trajectory stop rule from ``[firmware]``).  Blocks the generator has no C for yet (the
-    S-curve; a shaper with the feed-forward) are refused with the option to change."""
+    trajectory stop rule from ``[firmware]`` for a trapezoid)."""
     lp = profile.loop
-    if lp.trajectory == "scurve":
-        raise ConfigError(
-            'the firmware runs the trapezoid only: set [loop] trajectory = "trapezoid"'
-        )
-    if lp.shaper and lp.feedforward:
-        raise ConfigError(
-            "the firmware shapes the position reference only (the shaped velocity and "
-            "acceleration would need 2 more histories of RAM): set [loop] feedforward = 0 "
-            "or no shaper"
-        )
     spec = dataclasses.replace(lp.controller_spec(), fixed_point=True)
     traj = lp.trajectory_spec()
-    if traj is not None:
+    if traj is not None and traj.shape == "trapezoid":
         traj = dataclasses.replace(traj, stop_rule=profile.firmware.trajectory_stop_rule)
     return spec, traj
 
@@ -357,7 +411,9 @@ def firmware_loop(
         timer3_top=timer[0][1] - 1,
         spi_divider=spi[0],
         ctrl=ctrl_params(fspec, c.period_s, c.fixed_point_scale, q),
-        traj=None if traj is None else traj_params(traj, rate),
+        traj=None if traj is None or traj.shape == "scurve" else traj_params(traj, rate),
+        scurve=(scurve_params(traj, rate, c.period_s, profile.sensor.adc_resolution_bits)
+                if traj is not None and traj.shape == "scurve" else None),  # fmt: skip
         beyond=beyond_params(profile, fspec, traj, c.period_s, c.fixed_point_scale, q),
         shaper=shaper,
         shaper_taps=taps,

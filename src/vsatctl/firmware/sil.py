@@ -73,6 +73,8 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_ff.restype = None
     so.vsat_sil_aw.argtypes = [i64p, ctypes.c_int64, i64p, i64p, i64p, i64p, ctypes.c_size_t]
     so.vsat_sil_aw.restype = None
+    so.vsat_sil_scurve.argtypes = [i64p, u8p, i32p, i32p, i32p, i32p, i32p, u8p, ctypes.c_size_t]
+    so.vsat_sil_scurve.restype = None
     return so
 
 
@@ -131,8 +133,9 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
     (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
     cf = np.ascontiguousarray(fl.ctrl.flat(), dtype=np.int64)
     tf = np.ascontiguousarray(fl.traj.flat() if fl.traj else [0, 0, 0, 0], dtype=np.int64)
+    sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0]
     lf = np.ascontiguousarray(
-        [int(fl.traj is not None), fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods],
+        [fl.traj_kind, fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods, *sc],
         dtype=np.int64,
     )
     bf = np.ascontiguousarray(fl.beyond.flat(), dtype=np.int64)
@@ -169,6 +172,22 @@ def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray) -> np.nd
     lib.vsat_sil_shaper(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32),
                         _ptr(rs, ctypes.c_uint8), _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
     return y
+
+
+def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np.ndarray):
+    """The C S-curve over a sequence of operations (0 step, 1 reset, 2 retarget, 3 stop before
+    the step): (desired [q], velocity [q], acceleration [q], done) per period."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    o = np.ascontiguousarray(op, dtype=np.uint8)
+    st, tg = (np.ascontiguousarray(x, dtype=np.int32) for x in (start, target))
+    n = len(o)
+    out, v, a = (np.empty(n, dtype=np.int32) for _ in range(3))
+    done = np.empty(n, dtype=np.uint8)
+    lib.vsat_sil_scurve(_ptr(f, ctypes.c_int64), _ptr(o, ctypes.c_uint8),
+                        _ptr(st, ctypes.c_int32), _ptr(tg, ctypes.c_int32),
+                        _ptr(out, ctypes.c_int32), _ptr(v, ctypes.c_int32),
+                        _ptr(a, ctypes.c_int32), _ptr(done, ctypes.c_uint8), n)  # fmt: skip
+    return out, v, a, done
 
 
 def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
@@ -365,7 +384,7 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
     """C and Python fixed-point trapezoids period by period: (vectors, mismatches, first,
     moves with a decision taken at an exact equality)."""
     lo, hi = fl.limit_lo, fl.limit_hi
-    specs = [fl.trajectory or TrajectorySpec()] + [
+    specs = [fl.trajectory if fl.traj is not None else TrajectorySpec()] + [
         TrajectorySpec(v, a, d, stop_rule=rule)
         for v, a, d in ((350, 350, None), (500, 400, 200), (350, 200, 200), (100, 1000, 50))
         for rule in ("exact", "thesis")
@@ -404,7 +423,8 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
 def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     """Every controller kind over at least ``n`` vectors, the trapezoids over ``n`` periods,
     and the feed-forward (four gains) and anti-windup (conditional, back-calculation) over
-    ``n`` inputs each, and every input shaper kind over ``n`` references, C against Python."""
+    ``n`` inputs each, every input shaper kind over ``n`` references and the S-curves (the
+    profile's and two more) over ``n`` periods each, C against Python."""
     fl = firmware_loop(profile)
     lib = core_library(fl)
     rng = np.random.default_rng(seed)
@@ -413,12 +433,19 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     for name, spec in sil_specs().items():
         res.add(name, *compare_controller(lib, spec, fl, errors, reset, family, names))
     res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
-    from .sil_beyond import compare_antiwindup, compare_feedforward, compare_shapers
+    from .sil_beyond import (
+        compare_antiwindup,
+        compare_feedforward,
+        compare_scurves,
+        compare_shapers,
+    )
 
     for row in compare_feedforward(lib, fl, rng, n):
         res.add(*row)
     for row in compare_antiwindup(lib, fl, rng, n):
         res.add(*row)
     for row in compare_shapers(profile, rng, n):
+        res.add(*row)
+    for row in compare_scurves(profile, rng, n):
         res.add(*row)
     return res

@@ -20,7 +20,7 @@ from ..control.antiwindup import integrator_update
 from ..control.feedforward import feedforward_step
 from ..control.fixedpoint import fixed_format
 from .params import FirmwareLoop, beyond_params
-from .sil import c_antiwindup, c_feedforward
+from .sil import c_antiwindup, c_feedforward, c_scurve
 
 
 def _first(kind: str, bad: np.ndarray, **cols) -> dict | None:
@@ -221,4 +221,132 @@ def compare_shapers(profile, rng: np.random.Generator, n: int):
         bad = np.flatnonzero((y_py_q != y_c) | (np.abs(y_py * q - y_py_q) > 1e-6))
         first = _first(f"shaper {kind}", bad, r_bits=r / q, y_c=y_c / q, y_python=y_py)
         out.append((f"shaper {kind}", len(r), len(bad), first, _shaper_halves(fl, r, reset)))
+    return out
+
+
+# --- the S-curve ------------------------------------------------------------------------------
+def scurve_programs(n: int, rng: np.random.Generator, lo: int, hi: int, per_move: int = 2500):
+    """Operation sequences for the S-curve: (op, start, target) per period, at least ``n``
+    periods.  op 1 resets at rest at start heading for target, 2 retargets, 3 stops (the
+    nearest whole count the generator can stop at), 0 steps on.  Moves: random, short (1..60
+    counts), onto and between the operating limits, retargets mid-move (reversals among them),
+    stops mid-move and retargets of a move at rest."""
+    ops, starts, targets = [], [], []
+
+    def move(a: int, b: int, events: list[tuple[int, int, int]], length: int):
+        op = np.zeros(length, dtype=np.uint8)
+        st = np.full(length, a, dtype=np.int32)
+        tg = np.full(length, b, dtype=np.int32)
+        op[0] = 1
+        for k, code, t in events:
+            if 0 < k < length:
+                op[k] = code
+                tg[k:] = t
+        ops.append(op)
+        starts.append(st)
+        targets.append(tg)
+        return length
+
+    fixed = [(lo, hi), (hi, lo), (lo, lo + 1), (hi, hi - 1), (1000, 4000), (4000, 1000),
+             (1000, 1100), (1100, 1000), (2000, 2000)]  # fmt: skip
+    total = 0
+    for a, b in fixed:
+        total += move(a, b, [], per_move)
+    total += move(1000, 4000, [(300, 2, 1500)], per_move)  # reversal while cruising up
+    total += move(4000, 1000, [(120, 2, 4500)], per_move)  # reversal while accelerating down
+    total += move(1000, 4000, [(400, 3, 0)], per_move)  # stop while cruising
+    total += move(2000, 2000, [(10, 2, 2003)], 600)  # retarget at rest
+    while total < n:
+        kind = int(rng.integers(0, 5))
+        a = int(rng.integers(lo, hi + 1))
+        if kind == 0:  # random move
+            b = int(rng.integers(lo, hi + 1))
+            ev = []
+        elif kind == 1:  # short move
+            b = int(np.clip(a + rng.integers(-60, 61), lo, hi))
+            ev = []
+        elif kind == 2:  # retargets mid-move (anywhere in range: reversals included)
+            b = int(rng.integers(lo, hi + 1))
+            ks = np.sort(rng.integers(1, 800, int(rng.integers(1, 4))))
+            ev = [(int(k), 2, int(rng.integers(lo, hi + 1))) for k in ks]
+        elif kind == 3:  # a stop mid-move
+            b = int(rng.integers(lo, hi + 1))
+            ev = [(int(rng.integers(1, 600)), 3, 0)]
+        else:  # onto a limit, from near it or far
+            b = lo if rng.random() < 0.5 else hi
+            ev = []
+        total += move(a, b, ev, per_move)
+    return np.concatenate(ops), np.concatenate(starts), np.concatenate(targets)
+
+
+def compare_scurve(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int, spec=None):
+    """The C S-curve against ``control.scurve`` in fixed point over at least ``n`` periods:
+    (name, vectors, mismatches, first mismatch, exact halves).  Every period compares the
+    desired position, the velocity and acceleration handed to the feed-forward, and done."""
+    from ..control.scurve import P_UNITS, SCurveTrajectory, fixed_limits, stop_units
+
+    tr_spec = spec or fl.trajectory
+    sc = tr_spec.scurve(fixed_point=True)
+    gen = SCurveTrajectory(sc, fl.period_s)
+    vu, vd, at, rate = fixed_limits(sc.vmax_bits_s, sc.vmax_down, sc.accel_bits_s2, fl.period_s)
+    op, st, tg = scurve_programs(n, rng, fl.limit_lo, fl.limit_hi)
+    out_c, v_c, a_c, done_c = c_scurve(lib, [vu, vd, at], op, st, tg)
+    q, units, step = fl.q, int(P_UNITS), 100 // rate
+    m = len(op)
+    out_py = np.empty(m, dtype=np.int64)
+    v_py, a_py = np.empty(m, dtype=np.int64), np.empty(m, dtype=np.int64)
+    done_py = np.empty(m, dtype=np.uint8)
+    sums = np.empty(m, dtype=np.int64)
+    s = gen._s
+    for k, (o, a, b) in enumerate(zip(op.tolist(), st.tolist(), tg.tolist(), strict=True)):
+        if o == 1:
+            gen.reset(a, b)
+        elif o == 2:
+            gen.retarget(b)
+        elif o == 3:  # the nearest whole count the inner generator can stop at, outward
+            p, v = int(s[0]), int(s[1])
+            d = step * stop_units(abs(v), at)
+            gen.retarget(-(-(p + d) // units) if v >= 0 else (p - d) // units)
+        out_py[k] = round(gen.step() * q)
+        v_py[k], a_py[k] = round(gen.velocity * q), round(gen.acceleration * q)
+        done_py[k] = gen.done
+        sums[k] = int(s[4])
+    bad = np.flatnonzero((out_py != out_c) | (v_py != v_c) | (a_py != a_c) | (done_py != done_c))
+    name = (f"S-curve V={sc.vmax_bits_s:g}/{sc.vmax_down:g} A={sc.accel_bits_s2:g} "
+            f"J={sc.jerk_bits_s3:g}")  # fmt: skip
+    first = _first(name, bad, op=op, target=tg, desired_c=out_c / q, desired_python=out_py / q,
+                   v_c=v_c / q, v_python=v_py / q, a_c=a_c / q, a_python=a_py / q)  # fmt: skip
+    # the reference's roundings of an exact half (window sums of k + 1/2 hundredths)
+    halves = exact_halves(sums[done_py == 0], 100 * gen.window)
+    return name, m, len(bad), first, halves
+
+
+#: the S-curves of the SIL besides the profile's own: the issue-14 loop's (down slower than up)
+#: and the thesis's trapezoid limits with a jerk of 10 A
+SIL_SCURVES = (
+    {"vmax_bits_s": 500.0, "vmax_down_bits_s": 460.0, "accel_bits_s2": 2000.0,
+     "jerk_bits_s3": 8000.0},
+    {"vmax_bits_s": 350.0, "accel_bits_s2": 350.0, "jerk_bits_s3": 3500.0},
+)  # fmt: skip
+
+
+def compare_scurves(profile, rng: np.random.Generator, n: int):
+    """The profile's S-curve (if its loop has one) and :data:`SIL_SCURVES`, each its own
+    generated configuration (the window is a compile-time size), over ``n`` periods each."""
+    from .params import firmware_loop
+    from .sil import core_library
+
+    loops = []
+    if profile.loop.trajectory == "scurve":
+        loops.append(profile)
+    for lim in SIL_SCURVES:
+        loops.append(profile.replace(loop={"trajectory": "scurve", **lim}))
+    out, seen = [], set()
+    for prof in loops:
+        fl = firmware_loop(prof)
+        key = (fl.scurve.vmax_up, fl.scurve.vmax_down, fl.scurve.at, fl.scurve.n)
+        if key in seen:
+            continue
+        seen.add(key)
+        out.append(compare_scurve(core_library(fl), fl, rng, n))
     return out

@@ -146,16 +146,47 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
     return k;
 }
 
+/* S-curve sequences: before period k, op[k] = 1 resets at rest at start[k] heading for
+ * target[k] (counts), 2 retargets to target[k], 3 stops (the nearest whole count it can stop
+ * at), 0 nothing; then one step.  Out: the desired position (q), the velocity and acceleration
+ * handed to the feed-forward (q), done. */
+void vsat_sil_scurve(const int64_t *flat, const uint8_t *op, const int32_t *start,
+                     const int32_t *target, int32_t *out_q, int32_t *v_q, int32_t *a_q,
+                     uint8_t *done, size_t n)
+{
+    vsat_scurve_params_t p;
+    static vsat_scurve_t s;
+    size_t k;
+
+    p.vmax_up = (int32_t)flat[0];
+    p.vmax_down = (int32_t)flat[1];
+    p.at = (int32_t)flat[2];
+    for (k = 0; k < n; k++) {
+        if (op[k] == 1) {
+            vsat_scurve_reset(&s, start[k], target[k]);
+        } else if (op[k] == 2) {
+            vsat_scurve_retarget(&s, target[k]);
+        } else if (op[k] == 3) {
+            vsat_scurve_retarget(&s, vsat_scurve_stop_counts(&p, &s));
+        }
+        out_q[k] = vsat_scurve_step(&p, &s);
+        v_q[k] = s.velocity_q;
+        a_q[k] = s.accel_q;
+        done[k] = s.done;
+    }
+}
+
 /* The whole loop over recorded sensor readings, as the control interrupt runs it: a move to
  * target from the first reading, then one vsat_loop_step per period.  loop_flat: has_traj,
- * u_max, limit_lo, limit_hi, stall_periods; beyond_flat: the feed-forward and anti-windup. */
+ * u_max, limit_lo, limit_hi, stall_periods, then the S-curve's vmax_up, vmax_down, at;
+ * beyond_flat: the feed-forward and anti-windup. */
 void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int64_t *loop_flat,
                    const int64_t *beyond_flat, const int64_t *shaper_flat, int16_t target,
                    const uint16_t *counts,
                    int16_t *u, uint8_t *ties, size_t n)
 {
     vsat_loop_params_t p;
-    vsat_loop_t l;
+    static vsat_loop_t l;
     size_t k;
 
     ctrl_params_from(ctrl_flat, &p.ctrl);
@@ -168,6 +199,9 @@ void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int
     p.limit_lo = (int16_t)loop_flat[2];
     p.limit_hi = (int16_t)loop_flat[3];
     p.stall_periods = (uint16_t)loop_flat[4];
+    p.scurve.vmax_up = (int32_t)loop_flat[5];
+    p.scurve.vmax_down = (int32_t)loop_flat[6];
+    p.scurve.at = (int32_t)loop_flat[7];
     beyond_params_from(beyond_flat, &p);
     shaper_params_from(shaper_flat, &p.shaper);
     for (k = 0; k < n; k++) {

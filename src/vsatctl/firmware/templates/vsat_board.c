@@ -120,7 +120,10 @@ static void take_request(uint16_t counts)
             p_control.ctrl.kp = vsat_command.kp_x100;
             p = &p_control;
         }
-        if (vsat_loop_command(p, &loop, vsat_command.target_counts, counts)) {
+        /* the same loop already moving: a new target continues the motion (S-curve) */
+        if ((running && !open_loop && active == p)
+                ? vsat_loop_retarget(p, &loop, vsat_command.target_counts, counts)
+                : vsat_loop_command(p, &loop, vsat_command.target_counts, counts)) {
             active = p;
             running = 1;
             open_loop = 0;

@@ -17,17 +17,7 @@
 #define VSAT_OUT_OF_LINE
 #endif
 
-/* The feed-forward and the anti-windup are compiled in when the loop uses them (VSAT_HAS_FF,
- * VSAT_HAS_AW from the profile), and always in the host SIL build, which tests them alone. */
-#if defined(VSAT_SIL_TRACE)
-#define VSAT_WITH_FF 1
-#define VSAT_WITH_AW 1
-#define VSAT_WITH_SHAPER 1
-#else
-#define VSAT_WITH_FF VSAT_HAS_FF
-#define VSAT_WITH_AW VSAT_HAS_AW
-#define VSAT_WITH_SHAPER (VSAT_SHAPER_TAPS > 0)
-#endif
+/* The blocks compiled in: VSAT_WITH_* of vsat_control.h. */
 
 #ifdef VSAT_SIL_TRACE
 uint32_t vsat_rounding_ties;
@@ -217,6 +207,233 @@ int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_
 }
 #endif
 
+
+#if VSAT_WITH_SCURVE
+#define VSAT_SC_UNITS 10000 /* inner positions: 1e-4 count */
+
+/* num / den (den > 0) rounded half away from zero, 32-bit */
+static int32_t div_round32(int32_t num, int32_t den)
+{
+    uint32_t mag = (num < 0) ? (uint32_t)0 - (uint32_t)num : (uint32_t)num;
+    uint32_t d = (uint32_t)den;
+    uint32_t q = mag / d;
+
+    if (2u * (mag - q * d) >= d) {
+        q++;
+    }
+    VSAT_TRACE_TIE(mag, d);
+    return (num < 0) ? -(int32_t)q : (int32_t)q;
+}
+
+#if VSAT_SC_SUM_BITS == 32
+#define SC_DIV_SUM(s, d) div_round32((s), (d))
+#else
+#define SC_DIV_SUM(s, d) ((int32_t)div_round((s), (d)))
+#endif
+#if VSAT_SC_V_DEN == 1
+#define SC_VELOCITY(ds) ((int32_t)((int64_t)(ds) * VSAT_SC_V_NUM))
+#else
+#define SC_VELOCITY(ds) ((int32_t)div_round((int64_t)(ds) * VSAT_SC_V_NUM, VSAT_SC_V_DEN))
+#endif
+#if VSAT_SC_A_DEN == 1
+#define SC_ACCEL(dds) ((int32_t)((int64_t)(dds) * VSAT_SC_A_NUM))
+#else
+#define SC_ACCEL(dds) ((int32_t)div_round((int64_t)(dds) * VSAT_SC_A_NUM, VSAT_SC_A_DEN))
+#endif
+
+/* floor(sqrt(x)), digit by digit */
+static uint32_t isqrt32(uint32_t x)
+{
+    uint32_t r = 0;
+    uint32_t bit = (uint32_t)1 << 30;
+
+    while (bit > x) {
+        bit >>= 2;
+    }
+    while (bit != 0u) {
+        if (x >= r + bit) {
+            x -= r + bit;
+            r = (r >> 1) + bit;
+        } else {
+            r >>= 1;
+        }
+        bit >>= 2;
+    }
+    return r;
+}
+
+/* E(v): the speeds summed over the shortest stop from speed v (v - A T, v - 2 A T, ... > 0) */
+static int32_t sc_stop_units(int32_t v, int32_t at)
+{
+    int32_t m;
+
+    if (v <= at) {
+        return 0;
+    }
+    m = (v - 1) / at;
+    return m * v - at * ((m * (m + 1)) / 2);
+}
+
+/* The largest v in [lo, hi] with periods v + E(v) <= lim (lo if none), in closed form: the
+ * largest break point k A T with k (k + 2 periods - 1) <= 2 lim / A T (integer square root,
+ * corrected by +-1), then the linear segment above it. */
+static int32_t sc_largest(int32_t lo, int32_t hi, int32_t periods, int32_t lim, int32_t at)
+{
+    int32_t w, b, k, v;
+
+    if (periods * hi + sc_stop_units(hi, at) <= lim) {
+        return hi;
+    }
+    w = (int32_t)(((uint32_t)lim * 2u) / (uint32_t)at);
+    b = 2 * periods - 1;
+    k = ((int32_t)isqrt32((uint32_t)(b * b + 4 * w)) - b) / 2;
+    while ((k + 1) * (k + 1 + b) <= w) {
+        k++;
+    }
+    while (k > 0 && k * (k + b) > w) {
+        k--;
+    }
+    v = (lim + at * ((k * (k + 1)) / 2)) / (periods + k);
+    return (v > lo) ? v : lo;
+}
+
+/* rule (b): the inner acceleration changes sign only after VSAT_SCURVE_N periods of none */
+static uint8_t sc_allowed(const vsat_scurve_t *s, int8_t sign)
+{
+    return sign == s->last_sign || s->last_sign == 0 || s->since >= VSAT_SCURVE_N;
+}
+
+void vsat_scurve_reset(vsat_scurve_t *s, int32_t start_counts, int32_t target_counts)
+{
+    const int32_t p = start_counts * VSAT_SC_UNITS;
+    uint16_t i;
+
+    s->p = p;
+    s->v = 0;
+    s->last_sign = 0;
+    s->since = 0;
+    for (i = 0; i < VSAT_SCURVE_N; i++) {
+        s->window[i] = p;
+    }
+    s->sum = (VSAT_SC_SUM_T)p * VSAT_SCURVE_N;
+    s->sum1 = s->sum;
+    s->ds1 = 0;
+    s->head = 0;
+    s->tgt = target_counts * VSAT_SC_UNITS;
+    s->on_target = 0;
+    s->velocity_q = 0;
+    s->accel_q = 0;
+    s->done = 0;
+}
+
+void vsat_scurve_retarget(vsat_scurve_t *s, int32_t target_counts)
+{
+    s->tgt = target_counts * VSAT_SC_UNITS;
+    s->on_target = 0;
+    s->done = 0;
+}
+
+int32_t vsat_scurve_stop_counts(const vsat_scurve_params_t *p, const vsat_scurve_t *s)
+{
+    const int32_t speed = (s->v >= 0) ? s->v : -s->v;
+    const int32_t dist = VSAT_SC_STEP * sc_stop_units(speed, p->at);
+
+    if (s->v >= 0) {
+        return (s->p + dist + VSAT_SC_UNITS - 1) / VSAT_SC_UNITS;
+    }
+    return (s->p - dist) / VSAT_SC_UNITS;
+}
+
+int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
+{
+    const int32_t at = p->at;
+    int32_t pos = s->p;
+    const int32_t v = s->v;
+    const int32_t rem = s->tgt - pos;
+    int32_t new_v, old, ds, out_x100;
+    VSAT_SC_SUM_T total;
+    int8_t acc_sign = 0;
+
+    if (rem == 0 && v == 0) {
+        new_v = 0;
+        if (s->on_target < UINT16_MAX) {
+            s->on_target++;
+        }
+    } else {
+        const int8_t d = (rem > 0) ? 1 : ((rem < 0) ? -1 : ((v > 0) ? -1 : 1));
+        const int32_t sp = (d > 0) ? v : -v;
+        const int32_t dist = (d > 0) ? rem : -rem;
+        const int32_t lim = dist / VSAT_SC_STEP; /* 100 x speeds <= rate x dist */
+        const int32_t vm = (d > 0) ? p->vmax_up : p->vmax_down;
+        int32_t new_s, hi, step, dv;
+
+        if (sp < 0) { /* moving away from the target: brake toward it */
+            new_s = sp;
+            if (sc_allowed(s, d)) {
+                hi = (sp + at < vm) ? sp + at : vm;
+                new_s = (hi > 0) ? sc_largest(0, hi, VSAT_SCURVE_N + 1, lim, at) : hi;
+            }
+        } else if (sp + sc_stop_units(sp, at) > lim) { /* coasting on would overrun: brake */
+            new_s = sp;
+            if (sc_allowed(s, (int8_t)-d)) {
+                new_s = sc_largest((sp > at) ? sp - at : 0, sp, 1, lim, at);
+            }
+        } else { /* accelerate, never beyond a speed it can coast N periods at and stop from */
+            hi = (sp + at < vm) ? sp + at : vm;
+            new_s = sp;
+            if (hi > sp && sc_allowed(s, d)) {
+                int32_t l = sc_largest(sp, hi, VSAT_SCURVE_N + 1, lim, at);
+                new_s = (l > sp) ? l : sp;
+                if (new_s == 0) {
+                    new_s = VSAT_SC_CREEP; /* a remainder rule (a) cannot start on */
+                }
+            }
+        }
+        step = new_s * VSAT_SC_STEP;
+        if (new_s >= 0 && step >= dist) { /* this period reaches the target */
+            dv = d * dist - VSAT_SC_STEP * v;
+            pos = s->tgt;
+            new_v = 0;
+        } else {
+            dv = d * new_s - v;
+            pos += d * step;
+            new_v = d * new_s;
+        }
+        acc_sign = (int8_t)((dv > 0) ? 1 : ((dv < 0) ? -1 : 0));
+    }
+    if (new_v == 0 && v != 0) {
+        acc_sign = (int8_t)((v > 0) ? -1 : 1);
+    }
+    if (acc_sign != 0) {
+        s->last_sign = acc_sign;
+        s->since = 0;
+    } else if (s->since < UINT16_MAX) {
+        s->since++;
+    }
+    if (pos != s->p || new_v != 0) {
+        s->on_target = 0;
+    }
+    s->p = pos;
+    s->v = new_v;
+    /* the moving average: the window sum, exact */
+    old = s->window[s->head];
+    s->window[s->head] = pos;
+    total = s->sum + pos - old;
+    s->head = (s->head + 1u >= VSAT_SCURVE_N) ? 0u : (uint16_t)(s->head + 1u);
+    s->sum = total;
+    s->done = s->on_target >= VSAT_SCURVE_N;
+    out_x100 = s->done ? div_round32(s->tgt, 100) : SC_DIV_SUM(total, 100 * VSAT_SCURVE_N);
+    /* the average's velocity and acceleration on the grid 1/VSAT_Q counts/s (/s^2) */
+    ds = (int32_t)(total - s->sum1);
+    s->velocity_q = SC_VELOCITY(ds);
+    s->accel_q = SC_ACCEL(ds - s->ds1);
+    s->sum1 = total;
+    s->ds1 = ds;
+    return out_x100 * (VSAT_Q / 100);
+}
+#endif
+
+#if VSAT_WITH_TRAPEZOID
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target)
 {
     int64_t a = p->accel;
@@ -286,6 +503,7 @@ int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t)
     t->velocity = (int32_t)(t->direction * next);
     return t->position_q;
 }
+#endif
 
 uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t target_counts,
                           uint16_t counts)
@@ -298,16 +516,42 @@ uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t t
     l->last_counts = -1;
     l->unchanged_periods = 0;
     l->stalled = 0;
+#if VSAT_WITH_TRAPEZOID
     vsat_traj_reset(&p->traj, &l->traj, (int32_t)counts, target_counts);
+#endif
+#if VSAT_WITH_SCURVE
+    vsat_scurve_reset(&l->sc, (int32_t)counts, target_counts);
+#endif
     vsat_shaper_reset(&l->shaper, (int32_t)counts * VSAT_Q);
+#if VSAT_WITH_SHAPER_FF
+    vsat_shaper_reset(&l->shaper_v, 0);
+    vsat_shaper_reset(&l->shaper_a, 0);
+#endif
     return 1;
+}
+
+uint8_t vsat_loop_retarget(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t target_counts,
+                           uint16_t counts)
+{
+#if VSAT_WITH_SCURVE
+    if (p->has_traj == VSAT_TRAJ_SCURVE && !l->sc.done && !l->stalled) {
+        if (target_counts < p->limit_lo || target_counts > p->limit_hi) {
+            return 0;
+        }
+        l->target = target_counts;
+        vsat_scurve_retarget(&l->sc, target_counts);
+        return 1;
+    }
+#endif
+    return vsat_loop_command(p, l, target_counts, counts);
 }
 
 uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts)
 {
+#if VSAT_WITH_TRAPEZOID
     vsat_traj_t *t = &l->traj;
 
-    if (p->has_traj && !t->done && t->velocity != 0 && p->traj.decel > 0) {
+    if (p->has_traj == VSAT_TRAJ_TRAPEZOID && !t->done && t->velocity != 0 && p->traj.decel > 0) {
         int64_t v = (t->velocity > 0) ? t->velocity : -(int64_t)t->velocity;
         /* the braking distance of the trajectory's stop rule: V^2/2D + V T/2, in q */
         int64_t dist_q = div_round(v * v + (int64_t)p->traj.decel * v, 2 * (int64_t)p->traj.decel);
@@ -322,16 +566,52 @@ uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
         l->target = (int32_t)stop;
         return 1;
     }
+#endif
+#if VSAT_WITH_SCURVE
+    if (p->has_traj == VSAT_TRAJ_SCURVE && !l->sc.done && l->sc.v != 0) {
+        /* brake now: the nearest whole count the inner generator can stop at, within range */
+        int32_t stop = vsat_scurve_stop_counts(&p->scurve, &l->sc);
+        if (stop < p->limit_lo) {
+            stop = p->limit_lo;
+        } else if (stop > p->limit_hi) {
+            stop = p->limit_hi;
+        }
+        vsat_scurve_retarget(&l->sc, stop);
+        l->target = stop;
+        return 1;
+    }
+#endif
     return vsat_loop_command(p, l, (int16_t)counts, counts);
 }
 
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts)
 {
     const int32_t pos_q = (int32_t)counts * VSAT_Q;
-    int32_t desired_q = p->has_traj ? vsat_traj_step(&p->traj, &l->traj) : l->target * VSAT_Q;
+    int32_t desired_q = l->target * VSAT_Q;
+    int32_t v_q = 0; /* the reference's velocity [counts/s] and acceleration [counts/s^2] in q */
+    int32_t a_q = 0;
+
+#if VSAT_WITH_TRAPEZOID
+    if (p->has_traj == VSAT_TRAJ_TRAPEZOID) {
+        desired_q = vsat_traj_step(&p->traj, &l->traj);
+        v_q = l->traj.velocity * VSAT_RATE_HZ; /* q per period -> q per second */
+        a_q = l->traj.accel * VSAT_Q;
+    }
+#endif
+#if VSAT_WITH_SCURVE
+    if (p->has_traj == VSAT_TRAJ_SCURVE) {
+        desired_q = vsat_scurve_step(&p->scurve, &l->sc);
+        v_q = l->sc.velocity_q;
+        a_q = l->sc.accel_q;
+    }
+#endif
 #if VSAT_WITH_SHAPER
     if (p->shaper.n_taps != 0) {
         desired_q = vsat_shaper_step(&p->shaper, &l->shaper, desired_q);
+#if VSAT_WITH_SHAPER_FF
+        v_q = vsat_shaper_step(&p->shaper, &l->shaper_v, v_q);
+        a_q = vsat_shaper_step(&p->shaper, &l->shaper_a, a_q);
+#endif
     }
 #endif
 #if VSAT_WITH_AW
@@ -340,11 +620,12 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
     int64_t u = vsat_ctrl_step(&p->ctrl, &l->ctrl, desired_q - pos_q);
 
 #if VSAT_WITH_FF
-    if (p->ff.gain != 0 && p->has_traj) {
-        /* the trajectory's velocity (q per period) and acceleration (counts/s^2) in q */
-        u += vsat_ff_step(&p->ff, (int64_t)l->traj.velocity * VSAT_RATE_HZ,
-                          (int64_t)l->traj.accel * VSAT_Q);
+    if (p->ff.gain != 0 && p->has_traj != VSAT_TRAJ_NONE) {
+        u += vsat_ff_step(&p->ff, v_q, a_q);
     }
+#else
+    (void)v_q; /* no feed-forward: the trajectory's velocity and acceleration unused */
+    (void)a_q;
 #endif
 #if VSAT_WITH_AW
     if (p->aw.mode != VSAT_AW_NONE) {

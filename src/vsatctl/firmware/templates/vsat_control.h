@@ -17,6 +17,24 @@
 
 #include "vsat_config.h"
 
+/* The blocks compiled in: those of the profile's loop on the AVR (VSAT_HAS_* of
+ * vsat_config.h), every one in the host SIL build, which tests them alone. */
+#if defined(VSAT_SIL_TRACE)
+#define VSAT_WITH_FF 1
+#define VSAT_WITH_AW 1
+#define VSAT_WITH_SHAPER 1
+#define VSAT_WITH_TRAPEZOID 1
+#define VSAT_WITH_SCURVE 1
+#define VSAT_WITH_SHAPER_FF 1
+#else
+#define VSAT_WITH_FF VSAT_HAS_FF
+#define VSAT_WITH_AW VSAT_HAS_AW
+#define VSAT_WITH_SHAPER (VSAT_SHAPER_TAPS > 0)
+#define VSAT_WITH_TRAPEZOID VSAT_HAS_TRAPEZOID
+#define VSAT_WITH_SCURVE VSAT_HAS_SCURVE
+#define VSAT_WITH_SHAPER_FF (VSAT_SHAPER_TAPS > 0 && VSAT_HAS_FF)
+#endif
+
 enum vsat_kind {
     VSAT_KIND_NONE = 0, /* no controller: the error goes straight into the notch */
     VSAT_KIND_P = 1,
@@ -103,6 +121,32 @@ typedef struct {
     int32_t dist0_q;
 } vsat_traj_t;
 
+/* Jerk-limited S-curve (vsatctl control.scurve, fixed point): an inner generator with
+ * |V| <= Vmax, |dV| <= A T per period, and the moving average of its position over the last
+ * VSAT_SCURVE_N periods.  Positions in 1e-4 count, speeds in 0.01 counts/s. */
+typedef struct {
+    int32_t vmax_up;   /* Vmax moving up, 0.01 counts/s (rounded down) */
+    int32_t vmax_down; /* Vmax moving down */
+    int32_t at;        /* A T: the speed change of one period, 0.01 counts/s (rounded down) */
+} vsat_scurve_params_t;
+
+typedef struct {
+    int32_t p;      /* inner position, 1e-4 count */
+    int32_t v;      /* inner speed, 0.01 counts/s, signed */
+    int32_t tgt;    /* target, 1e-4 count */
+    int8_t last_sign;   /* sign of the last non-zero inner acceleration */
+    uint16_t since;     /* periods since it (saturating) */
+    uint16_t on_target; /* periods the inner generator has sat on the target (saturating) */
+    uint16_t head;      /* oldest window entry */
+    VSAT_SC_SUM_T sum;  /* sum of the window */
+    VSAT_SC_SUM_T sum1; /* the sum one period ago */
+    int32_t ds1;        /* sum - sum1 one period ago */
+    int32_t velocity_q; /* the average's velocity, 1/VSAT_Q counts/s */
+    int32_t accel_q;    /* and acceleration, 1/VSAT_Q counts/s^2 */
+    uint8_t done;       /* the output sits on the target */
+    int32_t window[VSAT_SCURVE_N]; /* the last VSAT_SCURVE_N inner positions */
+} vsat_scurve_t;
+
 /* Input shaper on the reference: y(k) = sum A_i r(k - n_i), A_i x VSAT_SCALE summing to
  * VSAT_SCALE, output rounded to 1/VSAT_SCALE count (VSAT_SHAPER_TAPS 0: none). */
 typedef struct {
@@ -116,10 +160,17 @@ typedef struct {
     uint16_t head;
 } vsat_shaper_t;
 
+enum vsat_traj_kind {
+    VSAT_TRAJ_NONE = 0,      /* a step to the target */
+    VSAT_TRAJ_TRAPEZOID = 1,
+    VSAT_TRAJ_SCURVE = 2
+};
+
 typedef struct {
     vsat_ctrl_params_t ctrl;
     vsat_traj_params_t traj;
-    uint8_t has_traj;
+    vsat_scurve_params_t scurve;
+    uint8_t has_traj; /* enum vsat_traj_kind */
     vsat_ff_params_t ff;
     vsat_aw_params_t aw;
     vsat_shaper_params_t shaper;
@@ -131,8 +182,18 @@ typedef struct {
 
 typedef struct {
     vsat_ctrl_state_t ctrl;
+#if VSAT_WITH_TRAPEZOID
     vsat_traj_t traj;
+#endif
+#if VSAT_WITH_SCURVE
+    vsat_scurve_t sc;
+#endif
     vsat_shaper_t shaper;
+#if VSAT_WITH_SHAPER_FF
+    vsat_shaper_t shaper_v; /* the reference's velocity and acceleration, shaped alike for the
+                             * feed-forward */
+    vsat_shaper_t shaper_a;
+#endif
     int32_t target;
     int32_t last_counts;
     uint16_t unchanged_periods;
@@ -158,13 +219,25 @@ int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target);
 int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);
 
+/* The S-curve at rest at start_counts heading for target_counts; a new target mid-move (the
+ * motion continues from its present state); one period: the desired position in q. */
+void vsat_scurve_reset(vsat_scurve_t *s, int32_t start_counts, int32_t target_counts);
+void vsat_scurve_retarget(vsat_scurve_t *s, int32_t target_counts);
+int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s);
+/* Where the inner generator comes to rest braking now, rounded outward to whole counts. */
+int32_t vsat_scurve_stop_counts(const vsat_scurve_params_t *p, const vsat_scurve_t *s);
+
 /* Start a move to target_counts from position counts; returns 0 if the target is outside the
  * operating range (the command is refused and the loop keeps its current move). */
 uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t target_counts,
                           uint16_t counts);
-/* Stop: during a trajectory move, brake at the trajectory's deceleration to the nearest
- * whole count it can stop at (within the operating range); otherwise hold the present
- * position.  Returns 0 if there is nothing to hold (outside the operating range). */
+/* A new target: an S-curve move under way continues toward it from its present motion (no
+ * reset); otherwise as vsat_loop_command. */
+uint8_t vsat_loop_retarget(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t target_counts,
+                           uint16_t counts);
+/* Stop: during a trajectory move, brake at the trajectory's deceleration (the S-curve: its
+ * shortest stop) to the nearest whole count it can stop at (within the operating range);
+ * otherwise hold the present position.  Returns 0 if there is nothing to hold (outside the operating range). */
 uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts);
 /* One control period: the sensor reading in, the PWM command (signed, |u| <= u_max) out. */
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts);
