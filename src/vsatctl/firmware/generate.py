@@ -97,6 +97,30 @@ def trajectory_label(fl: FirmwareLoop) -> str:
             "BITS/s(^2)")  # fmt: skip
 
 
+def magic_divisor(d: int) -> tuple[int, int]:
+    """(m, s) with floor(x / d) == (x m) >> s for every 0 <= x <= 2^31 and m < 2^32: the
+    division by a constant as a multiply (x m / 2^s exceeds x / d by x e / (d 2^s) < 1/d,
+    e = m d - 2^s, so it never reaches the next integer)."""
+    for sh in range(32, 64):
+        m = -(-(1 << sh) // d)
+        if m >= 1 << 32:
+            break
+        if (m * d - (1 << sh)) * (1 << 31) < 1 << sh:
+            return m, sh
+    raise ConfigError(f"no 32-bit multiply divides by {d} exactly")  # pragma: no cover
+
+
+def divisor_substitutions(fl: FirmwareLoop) -> dict:
+    """The magic multipliers of the constant divisors of the 32-bit paths."""
+    n = fl.scurve.n if fl.scurve is not None else 1
+    out = {}
+    for name, d in (("q", fl.q), ("k", max(1, fl.q // fl.scale)), ("den", fl.scale * fl.q),
+                    ("scout", 100 * n), ("hund", 100)):  # fmt: skip
+        m, sh = magic_divisor(d)
+        out[f"magic_{name}"], out[f"shift_{name}"] = f"{m}ULL", sh
+    return out
+
+
 def scurve_substitutions(fl: FirmwareLoop) -> dict:
     """The S-curve's constants and limits (a window of 1 and zero limits without one)."""
     from math import gcd
@@ -113,7 +137,8 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
             "sc_sum_fits": "(none)", "sc_v_num": r3 // gv, "sc_v_den": units // gv,
             "sc_a_num": r3 * fl.rate_hz // ga, "sc_a_den": units // ga,
             "sc_vmax_up": 0, "sc_vmax_down": 0, "sc_at": 0, "sc_vmax_src": "-",
-            "sc_vmax_down_src": "-", "sc_accel_src": "-",
+            "sc_vmax_down_src": "-", "sc_accel_src": "-", "sc_v_fits": 0, "sc_a_fits": 0,
+            "sc_m_max": 1,
         }  # fmt: skip
     src = sc.source
     return {
@@ -127,6 +152,9 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
         "sc_vmax_up": sc.vmax_up, "sc_vmax_down": sc.vmax_down, "sc_at": sc.at,
         "sc_vmax_src": _fmt(src["vmax"]), "sc_vmax_down_src": _fmt(src["vmax_down"]),
         "sc_accel_src": _fmt(src["accel"]),
+        "sc_v_fits": int(sc.n * sc.vmax * sc.step * sc.v_num < 2**31),
+        "sc_a_fits": int(2 * sc.vmax * sc.step * sc.a_num < 2**31),
+        "sc_m_max": -(-sc.vmax // sc.at),
     }  # fmt: skip
 
 
@@ -189,6 +217,9 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "kind_enum": KIND_ENUM[c.kind],
         "has_lpf": int(c.has_lpf),
         "has_notch": int(c.has_notch),
+        "has_lead": int(c.kind == "lead"),
+        "has_pid": int(c.kind == "pid"),
+        "ctrl_kind": fl.controller.kind,
         "kp": c.kp,
         "kp_src": _fmt(src.get("kp", sec)),
         "kit": c.kit,
@@ -232,6 +263,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "has_aw": int(fl.beyond.aw_mode != 0),
         **shaper_substitutions(fl),
         **scurve_substitutions(fl),
+        **divisor_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
     return {k: str(v) for k, v in d.items()}

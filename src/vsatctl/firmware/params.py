@@ -189,6 +189,10 @@ class SCurveParams:
     sum_bits: int  # 32 or 64: the type of the window sum
     source: dict = field(default_factory=dict)
 
+    @property
+    def vmax(self) -> int:
+        return max(self.vmax_up, self.vmax_down)
+
     def flat(self) -> list[int]:
         return [self.vmax_up, self.vmax_down, self.at]
 

@@ -31,6 +31,9 @@
 #define ADDR_SPH 0x5E
 #define DIR_BIT 6
 #define UART_RING 8192u /* host-side rings, bytes (a power of two) */
+#define ADDR_SPCR 0x2D
+#define ADDR_SPSR 0x2E
+#define ADDR_SPDR 0x2F
 
 typedef struct {
     avr_t *avr;
@@ -49,6 +52,7 @@ typedef struct {
     uint8_t out_buf[UART_RING];
     uint32_t out_head, out_tail;
     uint32_t out_dropped;
+    void *spi_io; /* simavr's SPI module (the parameter of its transfer-complete timer) */
 } pil_t;
 
 static void no_sleep(avr_t *avr, avr_cycle_count_t how_long)
@@ -62,6 +66,33 @@ static void on_chip_select(struct avr_irq_t *irq, uint32_t value, void *param)
     (void)irq;
     if (value == 0) {
         ((pil_t *)param)->frame_byte = 0;
+    }
+}
+
+/* simavr 1.6 completes every SPI byte after a fixed 100 us (1600 cycles at 16 MHz) whatever
+ * the SPI clock; the ATmega64 takes 8 SCK periods (128 cycles at F_CPU/16).  After each SPDR
+ * write (simavr's own handler has scheduled its timer), move that timer to the byte's real
+ * duration, so the control interrupt is timed as on the chip. */
+static void on_spdr_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+    static const uint8_t div[4] = {4, 16, 64, 128};
+    pil_t *h = (pil_t *)param;
+    avr_cycle_timer_slot_p t;
+    uint8_t spcr = avr->data[ADDR_SPCR];
+    uint32_t cycles = 8u * div[spcr & 3u] / ((avr->data[ADDR_SPSR] & 1u) ? 2u : 1u);
+
+    (void)addr;
+    (void)v;
+    if (!(spcr & 0x40u) || !(spcr & 0x10u)) { /* SPE and MSTR: a master transfer started */
+        return;
+    }
+    for (t = avr->cycle_timers.timer; t != NULL; t = t->next) {
+        if (t->param == h->spi_io && t->when > avr->cycle) {
+            avr_cycle_timer_t fn = t->timer;
+            avr_cycle_timer_cancel(avr, fn, h->spi_io);
+            avr_cycle_timer_register(avr, cycles, fn, h->spi_io);
+            return;
+        }
     }
 }
 
@@ -207,6 +238,14 @@ pil_t *pil_open(const char *elf, uint32_t frequency, uint8_t vector, char *err, 
                             on_spi_byte, h);
     avr_irq_register_notify(avr_io_getirq(h->avr, AVR_IOCTL_IOPORT_GETIRQ('B'), 0),
                             on_chip_select, h);
+    for (struct avr_io_t *io = h->avr->io_port; io != NULL; io = io->next) {
+        if (io->kind != NULL && strcmp(io->kind, "spi") == 0) {
+            h->spi_io = io;
+        }
+    }
+    if (h->spi_io != NULL) {
+        avr_register_io_write(h->avr, ADDR_SPDR, on_spdr_write, h);
+    }
     {
         uint32_t f = 0;
         avr_ioctl(h->avr, AVR_IOCTL_UART_GET_FLAGS('0'), &f);

@@ -3,6 +3,7 @@
  */
 #include <avr/interrupt.h>
 #include <avr/io.h>
+#include <avr/pgmspace.h>
 #include <util/atomic.h>
 
 #include "vsat_board.h"
@@ -16,8 +17,10 @@
 vsat_command_t vsat_command;
 
 static vsat_loop_t loop;
-static vsat_loop_params_t p_control; /* the profile's loop with P control (XK) */
-static const vsat_loop_params_t *active = &vsat_loop_params;
+/* the loop that runs: the profile's (vsat_loop_params, in flash) or its P-control variant
+ * (XK, kp_x100 != 0), loaded by load_params */
+static vsat_loop_params_t params;
+static int32_t params_kp; /* 0: the profile's loop, else P control with this Kp x 100 */
 static uint8_t seen_seq;
 static uint8_t running;
 static uint8_t open_loop;
@@ -86,14 +89,23 @@ static void control_timer_init(void)
     ETIMSK |= _BV(OCIE3A);
 }
 
+static void load_params(int32_t kp_x100)
+{
+    memcpy_P(&params, &vsat_loop_params, sizeof params);
+    params_kp = kp_x100;
+    if (kp_x100 != 0) {
+        params.ctrl.kind = VSAT_KIND_P;
+        params.ctrl.kp = kp_x100;
+        params.ctrl.has_lpf = 0;
+        params.ctrl.has_notch = 0;
+        params.has_traj = VSAT_TRAJ_NONE;
+        params.stall_periods = 0; /* a dead-zone stall must show the u that stalled */
+    }
+}
+
 void vsat_board_init(void)
 {
-    p_control = vsat_loop_params;
-    p_control.ctrl.kind = VSAT_KIND_P;
-    p_control.ctrl.has_lpf = 0;
-    p_control.ctrl.has_notch = 0;
-    p_control.has_traj = 0;
-    p_control.stall_periods = 0; /* a dead-zone stall must show the u that stalled */
+    load_params(0);
     spi_init();
     pwm_init();
     control_timer_init();
@@ -112,25 +124,28 @@ static int16_t sat16(int64_t v)
 /* A new request from the mailbox (refused requests leave the present motion as it is). */
 static void take_request(uint16_t counts)
 {
-    const vsat_loop_params_t *p = &vsat_loop_params;
+    uint8_t same;
 
     switch (vsat_command.mode) {
     case VSAT_MODE_MOVE:
-        if (vsat_command.kp_x100 != 0) {
-            p_control.ctrl.kp = vsat_command.kp_x100;
-            p = &p_control;
+        if (vsat_command.target_counts < params.limit_lo ||
+            vsat_command.target_counts > params.limit_hi) {
+            flags |= VSAT_FLAG_REFUSED; /* the present motion goes on as it is */
+            break;
         }
         /* the same loop already moving: a new target continues the motion (S-curve) */
-        if ((running && !open_loop && active == p)
-                ? vsat_loop_retarget(p, &loop, vsat_command.target_counts, counts)
-                : vsat_loop_command(p, &loop, vsat_command.target_counts, counts)) {
-            active = p;
-            running = 1;
-            open_loop = 0;
-            flags &= (uint8_t)~VSAT_FLAG_REFUSED;
-        } else {
-            flags |= VSAT_FLAG_REFUSED;
+        same = running && !open_loop && params_kp == vsat_command.kp_x100;
+        if (params_kp != vsat_command.kp_x100) {
+            load_params(vsat_command.kp_x100);
         }
+        if (same) {
+            (void)vsat_loop_retarget(&params, &loop, vsat_command.target_counts, counts);
+        } else {
+            (void)vsat_loop_command(&params, &loop, vsat_command.target_counts, counts);
+        }
+        running = 1;
+        open_loop = 0;
+        flags &= (uint8_t)~VSAT_FLAG_REFUSED;
         break;
     case VSAT_MODE_OPEN:
         open_loop = 1;
@@ -142,7 +157,7 @@ static void take_request(uint16_t counts)
         if (open_loop) {
             open_pwm = 0;
         } else {
-            running = vsat_loop_stop(active, &loop, counts);
+            running = vsat_loop_stop(&params, &loop, counts);
         }
         break;
     }
@@ -175,10 +190,10 @@ ISR(TIMER3_COMPA_vect)
         loop.u_calc = u;
     } else {
         if (!running) { /* no move yet: hold where the antenna is */
-            running = vsat_loop_command(active, &loop, (int16_t)counts, counts);
+            running = vsat_loop_command(&params, &loop, (int16_t)counts, counts);
         }
         if (running) { /* outside the operating range and no valid command: never drive */
-            u = vsat_loop_step(active, &loop, counts);
+            u = vsat_loop_step(&params, &loop, counts);
         }
     }
     pwm_write(u);
@@ -196,7 +211,7 @@ ISR(TIMER3_COMPA_vect)
                                 (running ? VSAT_FLAG_CLOSED : 0u) |
                                 (open_loop ? VSAT_FLAG_OPEN : 0u) |
                                 (loop.stalled && running ? VSAT_FLAG_STALLED : 0u) |
-                                (active == &p_control ? VSAT_FLAG_P_CONTROL : 0u));
+                                (params_kp != 0 ? VSAT_FLAG_P_CONTROL : 0u));
 }
 
 uint16_t vsat_position_counts(void)

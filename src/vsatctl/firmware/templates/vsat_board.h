@@ -54,7 +54,7 @@ typedef struct {
 } vsat_telemetry_t;
 
 extern vsat_command_t vsat_command;
-extern const vsat_loop_params_t vsat_loop_params;
+extern const vsat_loop_params_t vsat_loop_params; /* PROGMEM: read with memcpy_P */
 
 void vsat_board_init(void);
 /* The last position reading (counts), read atomically. */

@@ -48,6 +48,33 @@ VSAT_OUT_OF_LINE static int64_t div_round(int64_t num, int64_t den)
     return (num < 0) ? -(int64_t)q : (int64_t)q;
 }
 
+#if defined(__GNUC__)
+#define VSAT_MAYBE_UNUSED __attribute__((unused))
+#else
+#define VSAT_MAYBE_UNUSED
+#endif
+
+/* floor(x / d) of 0 <= x <= 2^31 for a constant d with its multiplier (vsat_config.h) */
+#define VSAT_UDIV(x, m, s) ((uint32_t)(((uint64_t)(uint32_t)(x) * (m)) >> (s)))
+
+/* num / D rounded half away from zero (32-bit num, D a constant: one multiply) */
+#define VSAT_DEF_DIV_ROUND(name, D, M, S)                                                      \
+    VSAT_MAYBE_UNUSED static int32_t name(int32_t num)                                         \
+    {                                                                                           \
+        uint32_t mag = (num < 0) ? (uint32_t)0 - (uint32_t)num : (uint32_t)num;                 \
+        uint32_t q = VSAT_UDIV(mag, M, S);                                                      \
+        if (2u * (mag - q * (uint32_t)(D)) >= (uint32_t)(D)) {                                  \
+            q++;                                                                                \
+        }                                                                                       \
+        VSAT_TRACE_TIE(mag, (uint32_t)(D));                                                     \
+        return (num < 0) ? -(int32_t)q : (int32_t)q;                                            \
+    }
+VSAT_DEF_DIV_ROUND(div_round_q, VSAT_Q, VSAT_MAGIC_Q, VSAT_SHIFT_Q)
+VSAT_DEF_DIV_ROUND(div_round_den32, VSAT_DEN, VSAT_MAGIC_DEN, VSAT_SHIFT_DEN)
+VSAT_DEF_DIV_ROUND(div_round_scout, 100 * VSAT_SCURVE_N, VSAT_MAGIC_SCOUT, VSAT_SHIFT_SCOUT)
+VSAT_DEF_DIV_ROUND(div_round_hund, 100, VSAT_MAGIC_HUND, VSAT_SHIFT_HUND)
+
+
 VSAT_OUT_OF_LINE static int64_t clamp64(int64_t v, int64_t limit)
 {
     if (v > limit) {
@@ -59,6 +86,7 @@ VSAT_OUT_OF_LINE static int64_t clamp64(int64_t v, int64_t limit)
     return v;
 }
 
+#if VSAT_WITH_LPF || VSAT_WITH_NOTCH
 static void biquad_reset(vsat_biquad_t *f)
 {
     f->r1_q = 0;
@@ -79,16 +107,27 @@ static int64_t biquad_step(const vsat_biquad_coef_t *c, vsat_biquad_t *f, int64_
     f->y1 = y;
     return y;
 }
+#endif
 
 void vsat_ctrl_reset(vsat_ctrl_state_t *s)
 {
     s->acc_q = 0;
+#if VSAT_WITH_PID
     s->xd_q = 0;
+#endif
+#if VSAT_WITH_LEAD
     s->lead_e1_q = 0;
     s->lead_u1 = 0;
+#endif
+#if VSAT_WITH_LPF || VSAT_WITH_NOTCH
     s->inner = 0;
+#endif
+#if VSAT_WITH_LPF
     biquad_reset(&s->lpf);
+#endif
+#if VSAT_WITH_NOTCH
     biquad_reset(&s->notch);
+#endif
 }
 
 /* The controller output u(k) in counts (before saturation) for the error e(k) in q. */
@@ -96,12 +135,12 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
 {
     const int64_t e = error_q;
     int64_t u = 0;
-    int64_t d_q;
 
     switch (p->kind) {
     case VSAT_KIND_P:
         u = div_round((int64_t)p->kp * e, VSAT_DEN);
         break;
+#if VSAT_WITH_LEAD
     case VSAT_KIND_LEAD:
         u = div_round((int64_t)p->lead_b0 * e + (int64_t)p->lead_b1 * s->lead_e1_q
                           - (int64_t)p->lead_a1 * s->lead_u1 * VSAT_Q,
@@ -110,35 +149,46 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
         s->lead_e1_q = e;
         s->lead_u1 = u;
         break;
+#endif
     case VSAT_KIND_PI:
         /* u(k) = Kp e(k) + Ki T (e(k) + x(k));  x(k+1) = x(k) + e(k), |x| <= limit */
         u = div_round((int64_t)p->kp * e + (int64_t)p->kit * (e + s->acc_q), VSAT_DEN);
         s->acc_q = clamp64(s->acc_q + e, p->acc_limit_q);
         break;
-    case VSAT_KIND_PID:
+#if VSAT_WITH_PID
+    case VSAT_KIND_PID: {
         /* u(k) = Kp e(k) + Kd (e(k)/T - xD(k)) + Ki T (e(k) + xI(k)), xD(k+1) = e(k)/T */
-        d_q = e * VSAT_RATE_HZ - s->xd_q;
+        int64_t d_q = e * VSAT_RATE_HZ - s->xd_q;
+#if VSAT_WITH_LPF
         if (p->has_lpf) {
             s->inner = biquad_step(&p->lpf, &s->lpf, d_q);
             d_q = s->inner * VSAT_Q;
         }
+#endif
         u = div_round((int64_t)p->kp * e + (int64_t)p->kd * d_q
                           + (int64_t)p->kit * (e + s->acc_q),
                       VSAT_DEN);
         s->xd_q = e * VSAT_RATE_HZ;
         s->acc_q = clamp64(s->acc_q + e, p->acc_limit_q);
         break;
+    }
+#endif
     default: /* VSAT_KIND_NONE: the notch alone filters the error */
         break;
     }
+#if VSAT_WITH_NOTCH
     if (p->has_notch) {
         s->inner = u;
         u = biquad_step(&p->notch, &s->notch, p->kind == VSAT_KIND_NONE ? e : u * VSAT_Q);
     }
+#endif
     return u;
 }
 
 #if VSAT_WITH_FF
+#define FF_V_FAST (1L << 23)
+#define FF_A_FAST (1L << 25)
+
 int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
 {
     int64_t dz = 0;
@@ -151,6 +201,14 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
         dz = p->dz_up;
     } else if (v_q < 0 || a_q < 0) {
         dz = p->dz_down;
+    }
+    /* K = 1 and the reference within 2^23 q (838 counts/s) and 2^25 q (3355 counts/s^2), the
+     * coefficients below 64 and 16 (x VSAT_SCALE): |C v + CA a + dz| < 2^30, the 32-bit path */
+    if (p->gain == VSAT_SCALE && v_q < FF_V_FAST && v_q > -FF_V_FAST && a_q < FF_A_FAST &&
+        a_q > -FF_A_FAST && p->inv_c < 64 && p->inv_c > -64 && p->inv_ca < 16 &&
+        p->inv_ca > -16 && 255L * VSAT_SCALE * VSAT_Q < (1L << 28)) {
+        return div_round_den32((int32_t)p->inv_c * (int32_t)v_q + (int32_t)p->inv_ca * (int32_t)a_q
+                               + (int32_t)dz * ((int32_t)VSAT_SCALE * VSAT_Q));
     }
     /* K (C v + CA a + dz) with every term x VSAT_SCALE and in q */
     num = (int64_t)p->inv_c * v_q + (int64_t)p->inv_ca * a_q + dz * VSAT_SCALE * VSAT_Q;
@@ -188,59 +246,103 @@ void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q)
 }
 
 #if VSAT_WITH_SHAPER
+#define SHAPER_K (VSAT_Q / VSAT_SCALE) /* q per 1/VSAT_SCALE count */
+/* a history sample this far from the newest keeps the 32-bit sum of the position shaper
+ * below 2^31 (else the 64-bit sum is taken) */
+#define SHAPER_D_MAX ((INT32_MAX - 2 * VSAT_Q) / VSAT_SCALE)
+
 int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t r_q)
 {
-    int64_t num = 0;
+    int32_t x = 0;
     uint8_t i;
 
     s->hist_q[s->head] = r_q;
+    /* sum A_i r_i = VSAT_SCALE r_0 + sum A_i (r_i - r_0) (the A_i sum to VSAT_SCALE): the
+     * differences from the newest sample r_0 are small along a trajectory */
+    for (i = 0; i < p->n_taps; i++) {
+        int32_t j = (int32_t)s->head - (int32_t)p->delay[i];
+        int32_t dlt;
+        if (j < 0) {
+            j += VSAT_SHAPER_LEN;
+        }
+        dlt = s->hist_q[j] - r_q;
+        if (dlt > SHAPER_D_MAX || dlt < -SHAPER_D_MAX) {
+            break;
+        }
+        x += (int32_t)p->amp[i] * dlt;
+    }
+    s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
+    if (i == p->n_taps) {
+        /* positions (r >= 0, the sum too): round(sum / VSAT_Q) = c + floor((VSAT_SCALE rem +
+         * x + VSAT_Q/2) / VSAT_Q) with r_0 = c SHAPER_K + rem */
+        const int32_t c = (int32_t)VSAT_UDIV(r_q, VSAT_MAGIC_K, VSAT_SHIFT_K);
+        int32_t y = VSAT_SCALE * (r_q - c * SHAPER_K) + x + VSAT_Q / 2;
+        VSAT_TRACE_TIE((uint32_t)(y >= VSAT_Q / 2 ? y - VSAT_Q / 2 : VSAT_Q / 2 - y), VSAT_Q);
+        y = (y >= 0) ? (int32_t)VSAT_UDIV(y, VSAT_MAGIC_Q, VSAT_SHIFT_Q)
+                     : -(int32_t)VSAT_UDIV(VSAT_Q - 1 - y, VSAT_MAGIC_Q, VSAT_SHIFT_Q);
+        return (c + y) * SHAPER_K;
+    } else { /* a step larger than SHAPER_D_MAX in the history: the 64-bit sum */
+        int64_t num = 0;
+        uint16_t h = (s->head == 0u) ? VSAT_SHAPER_LEN - 1u : s->head - 1u;
+        for (i = 0; i < p->n_taps; i++) {
+            int32_t j = (int32_t)h - (int32_t)p->delay[i];
+            if (j < 0) {
+                j += VSAT_SHAPER_LEN;
+            }
+            num += (int64_t)p->amp[i] * s->hist_q[j];
+        }
+        /* sum A_i r_i in 1/VSAT_SCALE counts, rounded; back in q */
+        return (int32_t)(div_round(num, VSAT_Q) * SHAPER_K);
+    }
+}
+
+#if VSAT_WITH_SHAPER_FF
+/* The reference's velocity or acceleration (signed, in q): |sum A_i x_i| < 2^31 for the
+ * loop's limits (checked when the firmware is generated), the 32-bit sum. */
+int32_t vsat_shaper_step_signal(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t x_q)
+{
+    int32_t num = 0;
+    uint8_t i;
+
+    s->hist_q[s->head] = x_q;
     for (i = 0; i < p->n_taps; i++) {
         int32_t j = (int32_t)s->head - (int32_t)p->delay[i];
         if (j < 0) {
             j += VSAT_SHAPER_LEN;
         }
-        num += (int64_t)p->amp[i] * s->hist_q[j];
+        num += (int32_t)p->amp[i] * s->hist_q[j];
     }
     s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
-    /* sum A_i r_i in 1/VSAT_SCALE counts, rounded; back in q (VSAT_Q is a multiple of it) */
-    return (int32_t)(div_round(num, VSAT_Q) * (VSAT_Q / VSAT_SCALE));
+    return div_round_q(num) * SHAPER_K;
 }
+#endif
 #endif
 
 
 #if VSAT_WITH_SCURVE
 #define VSAT_SC_UNITS 10000 /* inner positions: 1e-4 count */
 
-/* num / den (den > 0) rounded half away from zero, 32-bit */
-static int32_t div_round32(int32_t num, int32_t den)
-{
-    uint32_t mag = (num < 0) ? (uint32_t)0 - (uint32_t)num : (uint32_t)num;
-    uint32_t d = (uint32_t)den;
-    uint32_t q = mag / d;
-
-    if (2u * (mag - q * d) >= d) {
-        q++;
-    }
-    VSAT_TRACE_TIE(mag, d);
-    return (num < 0) ? -(int32_t)q : (int32_t)q;
-}
-
 #if VSAT_SC_SUM_BITS == 32
-#define SC_DIV_SUM(s, d) div_round32((s), (d))
+#define SC_DIV_SUM(s) div_round_scout(s)
 #else
-#define SC_DIV_SUM(s, d) ((int32_t)div_round((s), (d)))
+#define SC_DIV_SUM(s) ((int32_t)div_round((s), 100 * VSAT_SCURVE_N))
 #endif
-#if VSAT_SC_V_DEN == 1
+#if VSAT_SC_V_DEN == 1 && VSAT_SC_V_FITS32
+#define SC_VELOCITY(ds) ((ds) * (int32_t)VSAT_SC_V_NUM)
+#elif VSAT_SC_V_DEN == 1
 #define SC_VELOCITY(ds) ((int32_t)((int64_t)(ds) * VSAT_SC_V_NUM))
 #else
 #define SC_VELOCITY(ds) ((int32_t)div_round((int64_t)(ds) * VSAT_SC_V_NUM, VSAT_SC_V_DEN))
 #endif
-#if VSAT_SC_A_DEN == 1
+#if VSAT_SC_A_DEN == 1 && VSAT_SC_A_FITS32
+#define SC_ACCEL(dds) ((dds) * (int32_t)VSAT_SC_A_NUM)
+#elif VSAT_SC_A_DEN == 1
 #define SC_ACCEL(dds) ((int32_t)((int64_t)(dds) * VSAT_SC_A_NUM))
 #else
 #define SC_ACCEL(dds) ((int32_t)div_round((int64_t)(dds) * VSAT_SC_A_NUM, VSAT_SC_A_DEN))
 #endif
 
+#if VSAT_SC_M_MAX > VSAT_SC_LOOP_MAX
 /* floor(sqrt(x)), digit by digit */
 static uint32_t isqrt32(uint32_t x)
 {
@@ -261,10 +363,20 @@ static uint32_t isqrt32(uint32_t x)
     }
     return r;
 }
+#endif
 
 /* E(v): the speeds summed over the shortest stop from speed v (v - A T, v - 2 A T, ... > 0) */
 static int32_t sc_stop_units(int32_t v, int32_t at)
 {
+#if VSAT_SC_M_MAX <= VSAT_SC_LOOP_MAX
+    /* at most VSAT_SC_M_MAX = ceil(Vmax / A T) terms: summed, no division */
+    int32_t e = 0;
+
+    for (v -= at; v > 0; v -= at) {
+        e += v;
+    }
+    return e;
+#else
     int32_t m;
 
     if (v <= at) {
@@ -272,18 +384,37 @@ static int32_t sc_stop_units(int32_t v, int32_t at)
     }
     m = (v - 1) / at;
     return m * v - at * ((m * (m + 1)) / 2);
+#endif
 }
 
 /* The largest v in [lo, hi] with periods v + E(v) <= lim (lo if none), in closed form: the
  * largest break point k A T with k (k + 2 periods - 1) <= 2 lim / A T (integer square root,
- * corrected by +-1), then the linear segment above it. */
-static int32_t sc_largest(int32_t lo, int32_t hi, int32_t periods, int32_t lim, int32_t at)
+ * corrected by +-1; or summed up to it when there are at most VSAT_SC_LOOP_MAX), then the
+ * linear segment above it.  e_hi = E(hi). */
+static int32_t sc_largest(int32_t lo, int32_t hi, int32_t e_hi, int32_t periods, int32_t lim,
+                          int32_t at)
 {
     int32_t w, b, k, v;
 
-    if (periods * hi + sc_stop_units(hi, at) <= lim) {
+    if (periods * hi + e_hi <= lim) {
         return hi;
     }
+#if VSAT_SC_M_MAX <= VSAT_SC_LOOP_MAX
+    /* G(k A T) = A T k (2 periods + k - 1) / 2 grows by A T (periods + k): at most
+     * VSAT_SC_M_MAX steps to the last break point within lim */
+    {
+        int32_t inc = at * periods; /* G((k + 1) A T) - G(k A T) = A T (periods + k) */
+        int32_t g = inc;            /* G((k + 1) A T) */
+        k = 0;
+        while (g <= lim) {
+            k++;
+            inc += at;
+            g += inc;
+        }
+    }
+    (void)w;
+    (void)b;
+#else
     w = (int32_t)(((uint32_t)lim * 2u) / (uint32_t)at);
     b = 2 * periods - 1;
     k = ((int32_t)isqrt32((uint32_t)(b * b + 4 * w)) - b) / 2;
@@ -293,6 +424,7 @@ static int32_t sc_largest(int32_t lo, int32_t hi, int32_t periods, int32_t lim, 
     while (k > 0 && k * (k + b) > w) {
         k--;
     }
+#endif
     v = (lim + at * ((k * (k + 1)) / 2)) / (periods + k);
     return (v > lo) ? v : lo;
 }
@@ -367,22 +499,26 @@ int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
         const int32_t vm = (d > 0) ? p->vmax_up : p->vmax_down;
         int32_t new_s, hi, step, dv;
 
+        const int32_t e_sp = (sp > 0) ? sc_stop_units(sp, at) : 0;
+
         if (sp < 0) { /* moving away from the target: brake toward it */
             new_s = sp;
             if (sc_allowed(s, d)) {
-                hi = (sp + at < vm) ? sp + at : vm;
-                new_s = (hi > 0) ? sc_largest(0, hi, VSAT_SCURVE_N + 1, lim, at) : hi;
+                hi = (sp + at < vm) ? sp + at : vm; /* < A T: E(hi) = 0 */
+                new_s = (hi > 0) ? sc_largest(0, hi, 0, VSAT_SCURVE_N + 1, lim, at) : hi;
             }
-        } else if (sp + sc_stop_units(sp, at) > lim) { /* coasting on would overrun: brake */
+        } else if (sp + e_sp > lim) { /* coasting on would overrun: brake */
             new_s = sp;
             if (sc_allowed(s, (int8_t)-d)) {
-                new_s = sc_largest((sp > at) ? sp - at : 0, sp, 1, lim, at);
+                new_s = sc_largest((sp > at) ? sp - at : 0, sp, e_sp, 1, lim, at);
             }
         } else { /* accelerate, never beyond a speed it can coast N periods at and stop from */
             hi = (sp + at < vm) ? sp + at : vm;
             new_s = sp;
             if (hi > sp && sc_allowed(s, d)) {
-                int32_t l = sc_largest(sp, hi, VSAT_SCURVE_N + 1, lim, at);
+                /* E(sp + A T) = E(sp) + sp */
+                const int32_t e_hi = (hi == sp + at) ? e_sp + sp : sc_stop_units(hi, at);
+                int32_t l = sc_largest(sp, hi, e_hi, VSAT_SCURVE_N + 1, lim, at);
                 new_s = (l > sp) ? l : sp;
                 if (new_s == 0) {
                     new_s = VSAT_SC_CREEP; /* a remainder rule (a) cannot start on */
@@ -422,7 +558,7 @@ int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
     s->head = (s->head + 1u >= VSAT_SCURVE_N) ? 0u : (uint16_t)(s->head + 1u);
     s->sum = total;
     s->done = s->on_target >= VSAT_SCURVE_N;
-    out_x100 = s->done ? div_round32(s->tgt, 100) : SC_DIV_SUM(total, 100 * VSAT_SCURVE_N);
+    out_x100 = s->done ? div_round_hund(s->tgt) : SC_DIV_SUM(total);
     /* the average's velocity and acceleration on the grid 1/VSAT_Q counts/s (/s^2) */
     ds = (int32_t)(total - s->sum1);
     s->velocity_q = SC_VELOCITY(ds);
@@ -609,8 +745,8 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
     if (p->shaper.n_taps != 0) {
         desired_q = vsat_shaper_step(&p->shaper, &l->shaper, desired_q);
 #if VSAT_WITH_SHAPER_FF
-        v_q = vsat_shaper_step(&p->shaper, &l->shaper_v, v_q);
-        a_q = vsat_shaper_step(&p->shaper, &l->shaper_a, a_q);
+        v_q = vsat_shaper_step_signal(&p->shaper, &l->shaper_v, v_q);
+        a_q = vsat_shaper_step_signal(&p->shaper, &l->shaper_a, a_q);
 #endif
     }
 #endif

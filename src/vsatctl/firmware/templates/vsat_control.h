@@ -26,6 +26,10 @@
 #define VSAT_WITH_TRAPEZOID 1
 #define VSAT_WITH_SCURVE 1
 #define VSAT_WITH_SHAPER_FF 1
+#define VSAT_WITH_LEAD 1
+#define VSAT_WITH_PID 1
+#define VSAT_WITH_LPF 1
+#define VSAT_WITH_NOTCH 1
 #else
 #define VSAT_WITH_FF VSAT_HAS_FF
 #define VSAT_WITH_AW VSAT_HAS_AW
@@ -33,6 +37,10 @@
 #define VSAT_WITH_TRAPEZOID VSAT_HAS_TRAPEZOID
 #define VSAT_WITH_SCURVE VSAT_HAS_SCURVE
 #define VSAT_WITH_SHAPER_FF (VSAT_SHAPER_TAPS > 0 && VSAT_HAS_FF)
+#define VSAT_WITH_LEAD VSAT_HAS_LEAD /* P and PI are always in (XK runs P control) */
+#define VSAT_WITH_PID VSAT_HAS_PID
+#define VSAT_WITH_LPF VSAT_HAS_LPF
+#define VSAT_WITH_NOTCH VSAT_HAS_NOTCH
 #endif
 
 enum vsat_kind {
@@ -60,22 +68,40 @@ typedef struct {
     uint8_t has_notch; /* notch on the controller output (or on the error, kind NONE) */
     int32_t kp;        /* Kp x VSAT_SCALE */
     int32_t kit;       /* Ki T x VSAT_SCALE */
-    int32_t kd;        /* Kd x VSAT_SCALE */
-    int32_t lead_b0, lead_b1, lead_a1; /* u = b0 e + b1 e1 - a1 u1, x VSAT_SCALE */
     int64_t acc_limit_q; /* |accumulated error| limit in q (VSAT_ACC_GUARD_Q if none) */
+#if VSAT_WITH_PID
+    int32_t kd;        /* Kd x VSAT_SCALE */
+#endif
+#if VSAT_WITH_LEAD
+    int32_t lead_b0, lead_b1, lead_a1; /* u = b0 e + b1 e1 - a1 u1, x VSAT_SCALE */
+#endif
+#if VSAT_WITH_LPF
     vsat_biquad_coef_t lpf;
+#endif
+#if VSAT_WITH_NOTCH
     vsat_biquad_coef_t notch;
-} vsat_ctrl_params_t;
+#endif
+} vsat_ctrl_params_t; /* (the blocks the loop does not use are left out on the AVR) */
 
 typedef struct {
     int64_t acc_q;   /* accumulated error x(k) */
+#if VSAT_WITH_PID
     int64_t xd_q;    /* e(k-1)/T, in q per second */
+#endif
+#if VSAT_WITH_LEAD
     int64_t lead_e1_q;
     int64_t lead_u1;
+#endif
+#if VSAT_WITH_LPF
     vsat_biquad_t lpf;
+#endif
+#if VSAT_WITH_NOTCH
     vsat_biquad_t notch;
+#endif
+#if VSAT_WITH_LPF || VSAT_WITH_NOTCH
     int64_t inner; /* telemetry: the filtered derivative (PID + low-pass) or the output
                     * before the notch */
+#endif
 } vsat_ctrl_state_t;
 
 /* Trapezoid: speeds in 1/VSAT_RATE_HZ counts/s, so that one period's step is the speed in q. */
@@ -212,9 +238,13 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q);
 int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
                        int64_t u_sat);
 
-/* The shaper at rest at r_q; one period: push r_q, return the shaped reference in q. */
+/* The shaper at rest at r_q; one period: push r_q, return the shaped reference in q.
+ * vsat_shaper_step: positions (r_q >= 0); vsat_shaper_step_signal: a signed velocity or
+ * acceleration whose sum |sum A_i x_i| stays below 2^31 (the generator checks the loop's
+ * limits). */
 void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q);
 int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t r_q);
+int32_t vsat_shaper_step_signal(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t x_q);
 
 void vsat_traj_reset(const vsat_traj_params_t *p, vsat_traj_t *t, int32_t start, int32_t target);
 int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);

@@ -1,0 +1,18 @@
+#include <avr/io.h>
+#include <avr/interrupt.h>
+#include <avr/sleep.h>
+#include "vsat_board.h"
+void __vector_26(void);
+extern volatile uint16_t prof_max[8];
+volatile uint16_t results[10];
+int main(void){
+  vsat_board_init();
+  ETIMSK = 0;
+  TCCR1A=0; TCCR1B=_BV(CS10); ICR1 = 0xFFFF;
+  vsat_command.target_counts = 4000; vsat_command.mode = 0; vsat_command.seq = 1;
+  uint16_t mx = 0;
+  for (uint16_t i = 0; i < 1500; i++) { cli(); uint16_t t0 = TCNT1; __vector_26(); uint16_t c = TCNT1 - t0; if (i > 0 && c > mx) mx = c; }
+  results[0] = mx; for (uint8_t i = 0; i < 6; i++) results[1+i] = prof_max[i];
+  cli(); sleep_enable(); sleep_cpu();
+  for(;;);
+}
