@@ -1,8 +1,11 @@
 """Firmware figures: AVR build size, SIL throughput, PIL wall time of the 15-s benchmark move.
 
 Issue 16 targets: flash <= 16 KiB, RAM <= 1 KiB, SIL >= 100 000 vectors per controller kind in
-seconds, a 15-s PIL move in <= 5 s of wall time, CPU load < 10 %.  Prints figures; asserts
-nothing (shared, noisy machines).
+seconds, a 15-s PIL move in <= 5 s of wall time, CPU load < 10 %.  Flash, RAM and CPU are
+printed for two loops: the built-in (thesis) loop and the issue-14 loop (PI 16/10 +
+feed-forward + conditional integration, S-curve 500/460/2000/8000, MZV shaper, nonlinear
+plant), which the project makes the default.  Prints figures; asserts nothing (shared, noisy
+machines).
 Run: python benchmarks/bench_firmware.py
 """
 
@@ -17,16 +20,38 @@ from vsatctl.firmware.pil import run_pil
 from vsatctl.firmware.sil import run_sil
 from vsatctl.profile import load_profile
 
+#: the issue-14 loop (tests/test_firmware_scurve.py ISSUE14_LOOP)
+ISSUE14_LOOP = {
+    "controller": "pi", "kp": 16.0, "ki": 10.0, "feedforward": 1.0,
+    "anti_windup": "conditional", "trajectory": "scurve", "vmax_bits_s": 500.0,
+    "vmax_down_bits_s": 460.0, "accel_bits_s2": 2000.0, "jerk_bits_s3": 8000.0,
+    "shaper": "mzv", "shaper_zeta": 0.05, "correction": 1.5, "plant": "nonlinear",
+}  # fmt: skip
+
+
+def loop_figures(name: str, profile, out: str) -> None:
+    """Flash, RAM and the worst control ISR of the benchmark move and a 100-BITS move."""
+    t0 = time.perf_counter()
+    b = build(firmware_loop(profile), out)
+    print(
+        f"{name}: build {time.perf_counter() - t0:.2f} s, flash {b.flash_bytes} B "
+        f"({b.flash_pct:.1f} % of 64 KiB), RAM {b.ram_bytes} B ({b.ram_pct:.1f} % of 4 KiB)"
+    )
+    for a, z in ((1000, 4000), (1000, 1100)):
+        d = run_pil(profile, a, z, out_dir=out).to_dict()
+        print(
+            f"  PIL {a} -> {z}: ISR {d['isr_cycles_min']}..{d['isr_cycles_max']} cycles, "
+            f"CPU load {d['cpu_load_pct']:.2f} %, stack {d['stack_high_water_bytes']} B, "
+            f"max |diff| {d['max_abs_diff_bits']:g} BITS / {d['max_abs_diff_u_bits']:g} bits u "
+            f"vs simulate --fixed-point, wall {d['wall_s']:.2f} s"
+        )
+
 
 def main() -> None:
     profile = load_profile()
     out = tempfile.mkdtemp(prefix="bench-fw-")
-    t0 = time.perf_counter()
-    b = build(firmware_loop(profile), out)
-    print(
-        f"build: {time.perf_counter() - t0:.2f} s, flash {b.flash_bytes} B "
-        f"({b.flash_pct:.1f} % of 64 KiB), RAM {b.ram_bytes} B ({b.ram_pct:.1f} % of 4 KiB)"
-    )
+    loop_figures("thesis loop (built-in)", profile, out)
+    loop_figures("issue-14 loop", profile.replace(loop=ISSUE14_LOOP), out)
 
     t0 = time.perf_counter()
     s = run_sil(profile, n=100_000)

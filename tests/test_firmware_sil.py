@@ -132,6 +132,8 @@ def test_sil_every_kind_100k_vectors_bit_exact(sil_result):
     assert {"p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch", "trapezoid"} <= kinds
     assert {"feed-forward K=1", "anti-windup conditional", "anti-windup back-calculation"} <= kinds
     assert {"shaper zv", "shaper zvd", "shaper mzv", "shaper ei", "shaper 2hump-ei"} <= kinds
+    assert {"shaper mzv (velocity/acceleration)", "S-curve V=500/460 A=2000 J=8000",
+            "S-curve V=350/350 A=350 J=3500"} <= kinds  # fmt: skip
     for k, v in d["per_kind"].items():
         assert v["vectors"] >= 100_000, k
         assert v["mismatches"] == 0, (k, d["first_mismatch"])

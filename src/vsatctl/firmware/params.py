@@ -396,6 +396,8 @@ def firmware_loop(
         raise ConfigError(f"stall_stop_s must be below {65535 / rate:g} s at {rate} Hz")
     fspec = ControllerSpec(**{**spec.to_dict(), "fixed_point": True})
     shaper, taps, amps = _shaper(profile, c.period_s, c.fixed_point_scale, q)
+    if shaper is not None and fspec.feedforward and traj is not None:
+        _check_shaped_reference(traj, rate, c.fixed_point_scale, q)
     return FirmwareLoop(
         profile=profile,
         controller=fspec,
@@ -425,7 +427,20 @@ def firmware_loop(
     )
 
 
-#: the shaper's history in RAM: at most this many periods (int32 each)
+def _check_shaped_reference(traj: TrajectorySpec, rate: int, scale: int, q: int) -> None:
+    """The shaped velocity and acceleration are summed in 32 bits (the amplitudes x scale sum to
+    scale): scale x the largest |v| and |a| of the trajectory, in q, must stay below 2^31."""
+    v = max(traj.vmax_bits_s, traj.vmax_down_bits_s or 0.0)
+    a = max(traj.accel_bits_s2, traj.decel)
+    if scale * v * q >= 2**31 or scale * a * q >= 2**31:
+        raise ConfigError(
+            "trajectory limits too large for the firmware's 32-bit shaped feed-forward "
+            f"(x{scale} x {v:g} BITS/s or {a:g} BITS/s^2 in 1/{q} BIT >= 2^31): lower them"
+        )
+
+
+#: the shaper's history in RAM: at most this many periods (int32 each; three histories with
+#: the feed-forward: position, velocity, acceleration)
 SHAPER_MAX_HISTORY = 128
 
 

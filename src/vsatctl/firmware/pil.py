@@ -29,7 +29,7 @@ import numpy as np
 from ..errors import ConfigError, VsatctlError
 from ..profile import Profile
 from .build import BuildResult, build
-from .generate import template_text
+from .generate import template_text, trajectory_label
 from .params import FirmwareLoop, firmware_loop
 from .toolchain import BudgetError, avr_tools, host_cc, run, simavr_flags
 
@@ -397,7 +397,7 @@ def _equivalent_command(fl: FirmwareLoop, start, target, duration) -> str:
         f"vsatctl simulate --from {start:g} --to {target:g} --duration {duration:g} "
         "--fixed-point"
     )
-    if fl.trajectory is not None:
+    if fl.traj is not None:  # the trapezoid's stop rule (the firmware's)
         cmd += f" --stop-rule {fl.trajectory.stop_rule}"
     if fl.stall_periods:
         cmd += f" --stall-stop {fl.profile.firmware.stall_stop_s:g}"
@@ -498,7 +498,8 @@ def run_pil(
         wall_s=wall,
         metrics=metrics,
         scenario_label=scenario.controller.label()
-        + ("" if fl.trajectory is None else f" + trapezoid {fl.trajectory.vmax_bits_s:g}")
+        + trajectory_label(fl).replace(", ", " + ", 1)
+        + ("" if fl.shaper is None else f" + {fl.shaper.kind} shaper")
         + f", correction {profile.loop.correction:g}, {profile.loop.plant} plant",
         equivalent_command=_equivalent_command(fl, start_bits, target_bits, duration_s),
         build_period_s=fl.period_s,

@@ -8,7 +8,8 @@ walks), edge cases (saturating errors, sign changes, +/-1, +/-255, +/-256, the s
 scale, the int32 limits of the error input, long one-signed runs that wind the accumulator up
 to and through its limit, targets at the operating limits) and errors recorded from simulated
 fixed-point moves.  Trapezoids: random, short, at-the-limit and asymmetric moves, both stop
-rules.
+rules.  S-curves (``sil_beyond``): random, short and at-the-limit moves, retargets mid-move
+(reversals) and stops.
 """
 
 from __future__ import annotations
@@ -73,6 +74,8 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_ff.restype = None
     so.vsat_sil_aw.argtypes = [i64p, ctypes.c_int64, i64p, i64p, i64p, i64p, ctypes.c_size_t]
     so.vsat_sil_aw.restype = None
+    so.vsat_sil_shaper_signal.argtypes = [i64p, i32p, u8p, i32p, ctypes.c_size_t]
+    so.vsat_sil_shaper_signal.restype = None
     so.vsat_sil_scurve.argtypes = [i64p, u8p, i32p, i32p, i32p, i32p, i32p, u8p, ctypes.c_size_t]
     so.vsat_sil_scurve.restype = None
     return so
@@ -163,14 +166,16 @@ def shaper_flat(fl: FirmwareLoop) -> list[int]:
     return [len(fl.shaper_taps), *fl.shaper_taps, *fl.shaper_amps]
 
 
-def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray) -> np.ndarray:
-    """The C shaper's output [q] over references [q] (restarting at rest where ``reset``)."""
+def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray, *, signal=False):
+    """The C shaper's output [q] over references [q] (restarting at rest where ``reset``: at
+    the first reference, or at 0 for a ``signal``, the velocity/acceleration shaper)."""
     f = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
     r = np.ascontiguousarray(r_q, dtype=np.int32)
     rs = np.ascontiguousarray(reset, dtype=np.uint8)
     y = np.empty(len(r), dtype=np.int32)
-    lib.vsat_sil_shaper(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32),
-                        _ptr(rs, ctypes.c_uint8), _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
+    fn = lib.vsat_sil_shaper_signal if signal else lib.vsat_sil_shaper
+    fn(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32), _ptr(rs, ctypes.c_uint8),
+       _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
     return y
 
 
@@ -437,6 +442,7 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
         compare_antiwindup,
         compare_feedforward,
         compare_scurves,
+        compare_shaper_signal,
         compare_shapers,
     )
 
@@ -446,6 +452,7 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
         res.add(*row)
     for row in compare_shapers(profile, rng, n):
         res.add(*row)
+    res.add(*compare_shaper_signal(profile, rng, n))
     for row in compare_scurves(profile, rng, n):
         res.add(*row)
     return res

@@ -197,6 +197,62 @@ def _shaper_halves(fl, r: np.ndarray, reset: np.ndarray) -> int:
     return total
 
 
+def signal_inputs(n: int, rng: np.random.Generator, q: int, vmax_q: int, amax_q: int):
+    """At least ``n`` signed velocities/accelerations [q] with restart flags: the S-curve's and
+    the trapezoid's shapes (ramps, plateaus, sign changes), random walks and arbitrary values
+    up to the limits the generator allows (scale x |x| < 2^31)."""
+    segs = [np.full(200, vmax_q), np.full(200, -vmax_q), np.tile([amax_q, -amax_q], 200)]
+    total = sum(len(s) for s in segs)
+    while total < n:
+        m = int(rng.integers(50, 3000))
+        kind = int(rng.integers(0, 3))
+        lim = vmax_q if rng.random() < 0.5 else amax_q
+        if kind == 0:  # a ramp to a plateau and back, either sign
+            k = np.arange(m)
+            seg = np.minimum(np.minimum(k, m - k) * int(rng.integers(1, lim // 20 + 2)), lim)
+            seg = seg * (1 if rng.random() < 0.5 else -1)
+        elif kind == 1:
+            seg = np.clip(np.cumsum(rng.integers(-lim // 50, lim // 50 + 1, m)), -lim, lim)
+        else:
+            seg = rng.integers(-lim, lim + 1, m)
+        segs.append(seg)
+        total += m
+    x = np.concatenate(segs).astype(np.int64)
+    reset = np.concatenate([np.r_[1, np.zeros(len(s) - 1)] for s in segs]).astype(np.uint8)
+    return x, reset
+
+
+def compare_shaper_signal(profile, rng: np.random.Generator, n: int):
+    """The velocity/acceleration shaper (32-bit sums) of the issue-14 loop's MZV against the
+    Python block on signed inputs: (name, vectors, mismatches, first mismatch, exact halves)."""
+    from ..control.shaper import InputShaper
+    from .params import firmware_loop
+    from .sil import c_shaper, core_library
+
+    fl = firmware_loop(profile.replace(loop={"shaper": "mzv", "feedforward": 0.0}))
+    lib = core_library(fl)
+    q = fl.q
+    lim = (2**31 - 1) // fl.scale
+    x, reset = signal_inputs(n, rng, q, min(lim, 2000 * q), lim)
+    y_c = c_shaper(lib, fl, x, reset, signal=True)
+    block = InputShaper(fl.shaper, fl.period_s)
+    y_py = np.empty(len(x))
+    for k, (v, z) in enumerate(zip(x.tolist(), reset.tolist(), strict=True)):
+        if z or k == 0:
+            block.reset(0.0)
+        y_py[k] = block.step(v / q)
+    y_py_q = np.rint(y_py * q).astype(np.int64)
+    bad = np.flatnonzero((y_py_q != y_c) | (np.abs(y_py * q - y_py_q) > 1e-6))
+    first = _first("shaper mzv (velocity/acceleration)", bad, x_q=x, y_c=y_c / q, y_python=y_py)
+    num = np.zeros(len(x), dtype=np.int64)
+    starts = np.flatnonzero(reset)
+    for a, b in zip(starts.tolist(), [*starts[1:].tolist(), len(x)], strict=True):
+        seg = x[a:b]
+        for n_i, a_i in zip(fl.shaper_taps, fl.shaper_amps, strict=True):
+            num[a:b] += a_i * np.r_[np.zeros(n_i, dtype=np.int64), seg][: len(seg)]
+    return ("shaper mzv (velocity/acceleration)", len(x), len(bad), first, exact_halves(num, q))
+
+
 def compare_shapers(profile, rng: np.random.Generator, n: int):
     """Per shaper kind (each its own generated configuration): (name, vectors, mismatches,
     first mismatch, exact halves)."""

@@ -73,6 +73,23 @@ void vsat_sil_shaper(const int64_t *shaper_flat, const int32_t *r_q, const uint8
     }
 }
 
+/* The same for a signed velocity or acceleration (vsat_shaper_step_signal), from rest at 0. */
+void vsat_sil_shaper_signal(const int64_t *shaper_flat, const int32_t *x_q, const uint8_t *reset,
+                            int32_t *y_q, size_t n)
+{
+    vsat_shaper_params_t p;
+    vsat_shaper_t s;
+    size_t k;
+
+    shaper_params_from(shaper_flat, &p);
+    for (k = 0; k < n; k++) {
+        if (k == 0 || reset[k]) {
+            vsat_shaper_reset(&s, 0);
+        }
+        y_q[k] = vsat_shaper_step_signal(&p, &s, x_q[k]);
+    }
+}
+
 /* n feed-forward steps over reference velocities and accelerations (both in q). */
 void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *a_q, int64_t *u,
                  size_t n)
