@@ -166,3 +166,36 @@ def test_pil_of_the_loop_bit_exact_within_budget(loop_profile, start, target, tm
     assert d["metrics"]["final_bits"] == target
     assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
     assert d["ram_with_stack_bytes"] < 4096
+
+
+def test_a_new_target_mid_move_continues_the_s_curve(loop_profile, tmp_path):
+    """On the emulated controller a new target while the S-curve moves retargets it (no reset
+    to rest): the reference (telemetry) reverses from cruising up to 2000 with its speed and
+    acceleration within the limits every period, and arrives."""
+    _needs_avr()
+    try:
+        simavr_flags()
+    except ToolchainError as exc:  # pragma: no cover - depends on the machine
+        pytest.skip(str(exc))
+    from vsatctl.firmware.emulator import Emulator
+    from vsatctl.firmware.wire import FIELD_NAMES, FrameDecoder
+
+    with Emulator(loop_profile, start_bits=1000, out_dir=tmp_path) as emu:
+        emu.send(b"XT1\n")
+        emu.send(b"XG4000\n")
+        data = emu.run_for(2.0)
+        emu.send(b"XG2000\n")  # while cruising up at ~500 BITS/s
+        data += emu.run_for(8.0)
+        q = emu.fl.q
+    frames = FrameDecoder().feed(data)
+    desired = np.array([f[FIELD_NAMES.index("desired_q")] for f in frames]) / q
+    target = np.array([f[FIELD_NAMES.index("target")] for f in frames])
+    moving = np.flatnonzero(target == 4000)
+    assert len(moving) > 100 and target[-1] == 2000
+    step = np.diff(desired[moving[0] :])
+    # |v| <= 500 BITS/s: 5 BITS a period; |a| <= 2000 BITS/s^2: 0.2 BITS a period^2 (each
+    # reference rounded to 0.01 BIT: +0.02 on a step, +0.04 on its change); a reset to rest at
+    # the reversal would change the step by ~5 BITS at once
+    assert np.abs(step).max() <= 5.0 + 0.02
+    assert np.abs(np.diff(step)).max() <= 0.2 + 0.04
+    assert desired.max() < 4000 and desired[-1] == 2000
