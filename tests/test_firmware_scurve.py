@@ -199,3 +199,30 @@ def test_a_new_target_mid_move_continues_the_s_curve(loop_profile, tmp_path):
     assert np.abs(step).max() <= 5.0 + 0.02
     assert np.abs(np.diff(step)).max() <= 0.2 + 0.04
     assert desired.max() < 4000 and desired[-1] == 2000
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="sim/defaults.py loop_defaults drops [loop] shaper_zeta/shaper_freq_hz (the option "
+    "registry names them zeta/freq_hz), so `vsatctl simulate` shapes for the feedhorn's zeta "
+    "0.0133 instead of the profile's 0.05; the PIL compares with the profile's own loop",
+)
+def test_pil_s_compared_with_command_is_the_same_scenario(loop_profile):
+    """`firmware pil` prints the `vsatctl simulate` command of its comparison: with the
+    profile's [loop] as simulate's defaults it must build the very scenario the PIL ran."""
+    import dataclasses
+
+    from vsatctl.firmware.pil import pil_scenario
+    from vsatctl.kinematics import ElevationLinkage
+    from vsatctl.sim.defaults import with_loop_defaults
+    from vsatctl.sim.options import scenario_from_options
+
+    opts = {"from": 1000, "to": 1100, "duration": 15.0, "fixed_point": True}
+    cli = scenario_from_options(with_loop_defaults(loop_profile, opts),
+                                ElevationLinkage(loop_profile))  # fmt: skip
+    pil = pil_scenario(firmware_loop(loop_profile), 1000, 1100, 15.0)
+    fields = [f.name for f in dataclasses.fields(cli) if f.name != "label"]
+    diff = {n: (getattr(cli, n), getattr(pil, n)) for n in fields
+            if n != "shaper" and getattr(cli, n) != getattr(pil, n)}  # fmt: skip
+    assert not diff
+    assert dataclasses.replace(cli.shaper, fixed_point=True) == pil.shaper

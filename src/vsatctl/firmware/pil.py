@@ -390,13 +390,15 @@ def pil_scenario(
     )
 
 
-def _equivalent_command(fl: FirmwareLoop, start, target, duration) -> str:
+def _equivalent_command(fl: FirmwareLoop, start, target, duration, profile_source="built-in"):
     """The ``vsatctl simulate`` command of the same move: the profile's ``[loop]`` (simulate's
     defaults) in fixed point, with the firmware's stop rule and stall stop."""
     cmd = (
         f"vsatctl simulate --from {start:g} --to {target:g} --duration {duration:g} "
         "--fixed-point"
     )
+    if profile_source != "built-in":
+        cmd += f" --profile {profile_source}"
     if fl.traj is not None:  # the trapezoid's stop rule (the firmware's)
         cmd += f" --stop-rule {fl.trajectory.stop_rule}"
     if fl.stall_periods:
@@ -501,7 +503,9 @@ def run_pil(
         + trajectory_label(fl).replace(", ", " + ", 1)
         + ("" if fl.shaper is None else f" + {fl.shaper.kind} shaper")
         + f", correction {profile.loop.correction:g}, {profile.loop.plant} plant",
-        equivalent_command=_equivalent_command(fl, start_bits, target_bits, duration_s),
+        equivalent_command=_equivalent_command(
+            fl, start_bits, target_bits, duration_s, profile_source
+        ),
         build_period_s=fl.period_s,
         host_u_applied_bits=host_u.astype(float),
         first_divergence=first,

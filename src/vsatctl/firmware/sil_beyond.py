@@ -382,7 +382,8 @@ def compare_scurve(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int, spec
 SIL_SCURVES = (
     {"vmax_bits_s": 500.0, "vmax_down_bits_s": 460.0, "accel_bits_s2": 2000.0,
      "jerk_bits_s3": 8000.0},
-    {"vmax_bits_s": 350.0, "accel_bits_s2": 350.0, "jerk_bits_s3": 3500.0},
+    {"vmax_bits_s": 350.0, "vmax_down_bits_s": None, "accel_bits_s2": 350.0,
+     "jerk_bits_s3": 3500.0},
 )  # fmt: skip
 
 

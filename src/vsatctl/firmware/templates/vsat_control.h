@@ -194,8 +194,12 @@ enum vsat_traj_kind {
 
 typedef struct {
     vsat_ctrl_params_t ctrl;
+#if VSAT_WITH_TRAPEZOID
     vsat_traj_params_t traj;
+#endif
+#if VSAT_WITH_SCURVE
     vsat_scurve_params_t scurve;
+#endif
     uint8_t has_traj; /* enum vsat_traj_kind */
     vsat_ff_params_t ff;
     vsat_aw_params_t aw;
