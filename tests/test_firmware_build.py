@@ -44,6 +44,8 @@ def test_generate_tree_and_constants(profile, tmp_path):
         "vsat_config.h",
         "vsat_control.c",
         "vsat_control.h",
+        "vsat_fixed.h",
+        "vsat_scurve.c",
         "vsat_params.c",
         "vsat_kin.c",
         "vsat_kin.h",

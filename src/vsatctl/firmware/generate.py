@@ -21,6 +21,8 @@ from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 STATIC = (
     "vsat_control.h",
     "vsat_control.c",
+    "vsat_fixed.h",
+    "vsat_scurve.c",
     "vsat_board.h",
     "vsat_board.c",
     "vsat_kin.h",
@@ -37,7 +39,8 @@ RENDERED = {
     "vsat_tables.c.in": "vsat_tables.c",
     "Makefile.in": "Makefile",
 }
-CORE_SOURCES = ("vsat_control.c",)  # what the host SIL build compiles
+CORE_SOURCES = ("vsat_control.c", "vsat_scurve.c")  # what the host SIL build compiles
+CORE_HEADERS = ("vsat_control.h", "vsat_fixed.h")
 #: compiler flags of the AVR build (the Makefile and `vsatctl firmware build` use these)
 AVR_CFLAGS = (
     "-std=c99",

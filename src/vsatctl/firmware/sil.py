@@ -26,7 +26,7 @@ import numpy as np
 from ..control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
 from ..control.pid import KINDS
 from ..profile import Profile
-from .generate import generate, template_text
+from .generate import CORE_HEADERS, CORE_SOURCES, generate, template_text
 from .params import FirmwareLoop, ctrl_params, firmware_loop, traj_params
 from .toolchain import host_cc, run
 
@@ -46,14 +46,14 @@ INT32_MAX = 2**31 - 1
 # --- the C side ----------------------------------------------------------------------------
 @cache
 def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
-    """Compile vsat_control.c + the SIL shim into a shared library (cached per config)."""
+    """Compile the control core + the SIL shim into a shared library (cached per config)."""
     d = Path(tempfile.mkdtemp(prefix=f"vsat-sil-{tree_key[:8]}-"))
-    for name in ("vsat_control.h", "vsat_control.c", "sil_shim.c"):
+    for name in (*CORE_HEADERS, *CORE_SOURCES, "sil_shim.c"):
         (d / name).write_text(template_text(name), encoding="utf-8")
     (d / "vsat_config.h").write_text(config_h, encoding="utf-8")
     lib = d / "libvsat_sil.so"
     run(
-        [host_cc(), *HOST_CFLAGS, "-o", str(lib), "vsat_control.c", "sil_shim.c"],
+        [host_cc(), *HOST_CFLAGS, "-o", str(lib), *CORE_SOURCES, "sil_shim.c"],
         "host cc (SIL)",
         cwd=d,
     )
