@@ -70,9 +70,6 @@ def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
     # +30/-15 counts (profile [friction]); |Ki T x| <= 255: x <= floor(255 / 0.1) = 2550
     assert (b.ff_gain, b.ff_inv_c, b.ff_inv_ca, b.ff_dz_up, b.ff_dz_down) == (100, 44, 2, 30, -15)
     assert b.aw_mode == 2 and b.aw_limit_q == 2550 * fl.q
-    # the S-curve still has no C
-    with pytest.raises(ConfigError, match="trapezoid only"):
-        profile_loop(ff_profile.replace(loop={"trajectory": "scurve"}))
 
 
 def test_feedforward_c_equals_exact_integers(fl, lib):
@@ -215,11 +212,6 @@ def test_sil_every_shaper_100k_references_bit_exact(profile):
         assert mism == 0 and first is None, (name, first)
 
 
-def test_shaper_with_feedforward_is_refused(profile):
-    with pytest.raises(ConfigError, match="shapes the position reference only"):
-        firmware_loop(profile.replace(loop={**LOOP, "shaper": "zvd"}))
-
-
 def test_pil_zvd_shaped_move_bit_exact(profile, tmp_path):
     """The benchmark move with the ZVD shaper for the feedhorn mode on the emulated AVR:
     identical to the simulation of the same shaped loop (which differs from the unshaped one
@@ -228,5 +220,16 @@ def test_pil_zvd_shaped_move_bit_exact(profile, tmp_path):
     d = _pil(prof, 1000, 4000, tmp_path)
     assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
+    assert d["metrics"]["final_bits"] == 4000
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+
+
+def test_pil_trapezoid_feedforward_with_shaper_bit_exact(ff_profile, tmp_path):
+    """The shaper with the feed-forward on the trapezoid: the trajectory's velocity and
+    acceleration shaped alike (two more histories) on the AVR and in the simulation."""
+    d = _pil(ff_profile.replace(loop={"shaper": "zvd"}), 1000, 4000, tmp_path)
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
+    assert "zvd shaper" in d["scenario"] and "trapezoid" in d["scenario"]
     assert d["metrics"]["final_bits"] == 4000
     assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024

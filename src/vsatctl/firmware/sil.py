@@ -8,7 +8,8 @@ walks), edge cases (saturating errors, sign changes, +/-1, +/-255, +/-256, the s
 scale, the int32 limits of the error input, long one-signed runs that wind the accumulator up
 to and through its limit, targets at the operating limits) and errors recorded from simulated
 fixed-point moves.  Trapezoids: random, short, at-the-limit and asymmetric moves, both stop
-rules.
+rules.  S-curves (``sil_beyond``): random, short and at-the-limit moves, retargets mid-move
+(reversals) and stops.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ import numpy as np
 from ..control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
 from ..control.pid import KINDS
 from ..profile import Profile
-from .generate import generate, template_text
+from .generate import CORE_HEADERS, CORE_SOURCES, generate, template_text
 from .params import FirmwareLoop, ctrl_params, firmware_loop, traj_params
 from .toolchain import host_cc, run
 
@@ -45,14 +46,14 @@ INT32_MAX = 2**31 - 1
 # --- the C side ----------------------------------------------------------------------------
 @cache
 def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
-    """Compile vsat_control.c + the SIL shim into a shared library (cached per config)."""
+    """Compile the control core + the SIL shim into a shared library (cached per config)."""
     d = Path(tempfile.mkdtemp(prefix=f"vsat-sil-{tree_key[:8]}-"))
-    for name in ("vsat_control.h", "vsat_control.c", "sil_shim.c"):
+    for name in (*CORE_HEADERS, *CORE_SOURCES, "sil_shim.c"):
         (d / name).write_text(template_text(name), encoding="utf-8")
     (d / "vsat_config.h").write_text(config_h, encoding="utf-8")
     lib = d / "libvsat_sil.so"
     run(
-        [host_cc(), *HOST_CFLAGS, "-o", str(lib), "vsat_control.c", "sil_shim.c"],
+        [host_cc(), *HOST_CFLAGS, "-o", str(lib), *CORE_SOURCES, "sil_shim.c"],
         "host cc (SIL)",
         cwd=d,
     )
@@ -73,6 +74,10 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_ff.restype = None
     so.vsat_sil_aw.argtypes = [i64p, ctypes.c_int64, i64p, i64p, i64p, i64p, ctypes.c_size_t]
     so.vsat_sil_aw.restype = None
+    so.vsat_sil_shaper_signal.argtypes = [i64p, i32p, u8p, i32p, ctypes.c_size_t]
+    so.vsat_sil_shaper_signal.restype = None
+    so.vsat_sil_scurve.argtypes = [i64p, u8p, i32p, i32p, i32p, i32p, i32p, u8p, ctypes.c_size_t]
+    so.vsat_sil_scurve.restype = None
     return so
 
 
@@ -131,8 +136,9 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
     (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
     cf = np.ascontiguousarray(fl.ctrl.flat(), dtype=np.int64)
     tf = np.ascontiguousarray(fl.traj.flat() if fl.traj else [0, 0, 0, 0], dtype=np.int64)
+    sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0]
     lf = np.ascontiguousarray(
-        [int(fl.traj is not None), fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods],
+        [fl.traj_kind, fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods, *sc],
         dtype=np.int64,
     )
     bf = np.ascontiguousarray(fl.beyond.flat(), dtype=np.int64)
@@ -160,15 +166,33 @@ def shaper_flat(fl: FirmwareLoop) -> list[int]:
     return [len(fl.shaper_taps), *fl.shaper_taps, *fl.shaper_amps]
 
 
-def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray) -> np.ndarray:
-    """The C shaper's output [q] over references [q] (restarting at rest where ``reset``)."""
+def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray, *, signal=False):
+    """The C shaper's output [q] over references [q] (restarting at rest where ``reset``: at
+    the first reference, or at 0 for a ``signal``, the velocity/acceleration shaper)."""
     f = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
     r = np.ascontiguousarray(r_q, dtype=np.int32)
     rs = np.ascontiguousarray(reset, dtype=np.uint8)
     y = np.empty(len(r), dtype=np.int32)
-    lib.vsat_sil_shaper(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32),
-                        _ptr(rs, ctypes.c_uint8), _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
+    fn = lib.vsat_sil_shaper_signal if signal else lib.vsat_sil_shaper
+    fn(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32), _ptr(rs, ctypes.c_uint8),
+       _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
     return y
+
+
+def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np.ndarray):
+    """The C S-curve over a sequence of operations (0 step, 1 reset, 2 retarget, 3 stop before
+    the step): (desired [q], velocity [q], acceleration [q], done) per period."""
+    f = np.ascontiguousarray(flat, dtype=np.int64)
+    o = np.ascontiguousarray(op, dtype=np.uint8)
+    st, tg = (np.ascontiguousarray(x, dtype=np.int32) for x in (start, target))
+    n = len(o)
+    out, v, a = (np.empty(n, dtype=np.int32) for _ in range(3))
+    done = np.empty(n, dtype=np.uint8)
+    lib.vsat_sil_scurve(_ptr(f, ctypes.c_int64), _ptr(o, ctypes.c_uint8),
+                        _ptr(st, ctypes.c_int32), _ptr(tg, ctypes.c_int32),
+                        _ptr(out, ctypes.c_int32), _ptr(v, ctypes.c_int32),
+                        _ptr(a, ctypes.c_int32), _ptr(done, ctypes.c_uint8), n)  # fmt: skip
+    return out, v, a, done
 
 
 def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
@@ -365,7 +389,7 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
     """C and Python fixed-point trapezoids period by period: (vectors, mismatches, first,
     moves with a decision taken at an exact equality)."""
     lo, hi = fl.limit_lo, fl.limit_hi
-    specs = [fl.trajectory or TrajectorySpec()] + [
+    specs = [fl.trajectory if fl.traj is not None else TrajectorySpec()] + [
         TrajectorySpec(v, a, d, stop_rule=rule)
         for v, a, d in ((350, 350, None), (500, 400, 200), (350, 200, 200), (100, 1000, 50))
         for rule in ("exact", "thesis")
@@ -404,7 +428,8 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
 def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     """Every controller kind over at least ``n`` vectors, the trapezoids over ``n`` periods,
     and the feed-forward (four gains) and anti-windup (conditional, back-calculation) over
-    ``n`` inputs each, and every input shaper kind over ``n`` references, C against Python."""
+    ``n`` inputs each, every input shaper kind over ``n`` references and the S-curves (the
+    profile's and two more) over ``n`` periods each, C against Python."""
     fl = firmware_loop(profile)
     lib = core_library(fl)
     rng = np.random.default_rng(seed)
@@ -413,12 +438,21 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     for name, spec in sil_specs().items():
         res.add(name, *compare_controller(lib, spec, fl, errors, reset, family, names))
     res.add("trapezoid", *compare_trajectories(lib, fl, rng, n))
-    from .sil_beyond import compare_antiwindup, compare_feedforward, compare_shapers
+    from .sil_beyond import (
+        compare_antiwindup,
+        compare_feedforward,
+        compare_scurves,
+        compare_shaper_signal,
+        compare_shapers,
+    )
 
     for row in compare_feedforward(lib, fl, rng, n):
         res.add(*row)
     for row in compare_antiwindup(lib, fl, rng, n):
         res.add(*row)
     for row in compare_shapers(profile, rng, n):
+        res.add(*row)
+    res.add(*compare_shaper_signal(profile, rng, n))
+    for row in compare_scurves(profile, rng, n):
         res.add(*row)
     return res
