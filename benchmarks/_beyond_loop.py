@@ -38,13 +38,17 @@ class Loop:
     shaper: str | None = None
     shaper_zeta: float | None = None  # None: the profile's feedhorn zeta (at rest)
     label: str = ""
+    governor_bits: float | None = None  # the S-curve's following-error governor (None: off)
+    governor_decel: float | None = None
 
     def scenario(self, start, target, *, plant, effects, duration_s, profile) -> Scenario:
         ctrl = ControllerSpec("pi", kp=self.kp, ki=self.ki, feedforward=self.feedforward,
                               anti_windup=self.anti_windup)  # fmt: skip
         if self.trajectory == "scurve":
             tr = TrajectorySpec(self.vmax, self.accel, shape="scurve", jerk_bits_s3=self.jerk,
-                                vmax_down_bits_s=self.vmax_down)  # fmt: skip
+                                vmax_down_bits_s=self.vmax_down,
+                                governor_bits=self.governor_bits,
+                                governor_decel_bits_s2=self.governor_decel)  # fmt: skip
         else:
             tr = TrajectorySpec(self.vmax, self.accel)
         kw = {} if self.shaper_zeta is None else {"zeta": self.shaper_zeta}

@@ -10,9 +10,12 @@ from vsatctl.errors import ConfigError
 
 T = 0.01
 TOL = 1e-6  # relative slack on the limits for floating-point round-off
-# the jerk is a second difference of running sums of positions up to ~1e4 BITS: its round-off
-# reaches ~1e-5 BITS/s^3 (hypothesis found 1.34e-5 over a 13.3 BITS/s^3 limit)
-JERK_ROUNDOFF = 1e-4
+# the jerk is a third difference (over T^3) of the mean of a window of N positions up to 8192
+# BITS: a worst-case round-off of 8 (N + 1) ulps of 8192 / T^3 -- 2.2e-3 BITS/s^3 at N = 150,
+# T = 0.01 s (hypothesis found 1.34e-5 at N = 8, and 1.19e-4 at N = 150 over a 96-s move)
+def _jerk_roundoff(spec) -> float:
+    n = spec.window(T)
+    return 8.0 * (n + 1) * np.finfo(float).eps * 8192.0 / T**3
 
 
 def _limits_hold(smp, spec, q=0.0):
@@ -20,7 +23,7 @@ def _limits_hold(smp, spec, q=0.0):
     jerk = np.diff(smp.acceleration_bits_s2) / T
     assert np.abs(smp.velocity_bits_s).max() <= v * (1 + TOL)
     assert np.abs(smp.acceleration_bits_s2).max() <= a * (1 + TOL)
-    assert np.abs(jerk).max() <= spec.jerk_bits_s3 * (1 + TOL) + JERK_ROUNDOFF + (
+    assert np.abs(jerk).max() <= spec.jerk_bits_s3 * (1 + TOL) + _jerk_roundoff(spec) + (
         q / T if q else 0.0
     )
 

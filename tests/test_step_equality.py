@@ -4,6 +4,7 @@ retargets and stops, on random scenarios covering every controller kind, traject
 hardware effect, disturbance and the firmware's fixed point -- and issue 14's blocks: the
 feed-forward, every anti-windup, the S-curve and every input shaper."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -94,6 +95,14 @@ trajectories = st.one_of(
         shape=st.just("scurve"),
         jerk_bits_s3=st.one_of(st.none(), st.floats(600.0, 60000.0)),
         vmax_down_bits_s=st.one_of(st.none(), st.floats(50.0, 800.0)),
+        # the following-error governor: from a hair (fires on every period a drive lags)
+        # to never; its deceleration from gentle to a whole A T a period
+        governor_bits=st.one_of(st.none(), st.floats(0.5, 100.0)),
+    ).flatmap(
+        lambda tr: st.just(tr) if tr.governor_bits is None else st.builds(
+            dataclasses.replace, st.just(tr),
+            governor_decel_bits_s2=st.floats(10.0, 5000.0),
+        )
     ),
 )
 shapers = st.one_of(

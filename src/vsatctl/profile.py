@@ -180,6 +180,8 @@ class Loop(_Section):
     kt: float | None = Field(default=None, allow_inf_nan=False)
     jerk_bits_s3: float | None = Field(default=None, allow_inf_nan=False)
     vmax_down_bits_s: float | None = Field(default=None, allow_inf_nan=False)
+    governor_bits: float | None = Field(default=None, allow_inf_nan=False)
+    governor_decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
     shaper: str | None = None
     shaper_freq_hz: float | None = Field(default=None, allow_inf_nan=False)
     shaper_zeta: float | None = Field(default=None, allow_inf_nan=False)
@@ -236,7 +238,8 @@ class Loop(_Section):
         return TrajectorySpec(
             self.vmax_bits_s, self.accel_bits_s2, self.decel_bits_s2, self.stop_rule,
             shape=self.trajectory, jerk_bits_s3=self.jerk_bits_s3,
-            vmax_down_bits_s=self.vmax_down_bits_s,
+            vmax_down_bits_s=self.vmax_down_bits_s, governor_bits=self.governor_bits,
+            governor_decel_bits_s2=self.governor_decel_bits_s2,
         )  # fmt: skip
 
     def shaper_spec(self, profile=None):

@@ -156,6 +156,7 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(sc.start_bits, sc.target_bits)
+            self._ref_prev = self.trajectory.position  # the governor's lead starts at 0
         if self.shaper is not None:
             self.shaper.reset(sc.start_bits)
 
@@ -220,6 +221,7 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(self.position_bits, self.target_bits)
+            self._ref_prev = self.trajectory.position
         if self.shaper is not None:
             self.shaper.reset(self.position_bits)
 
@@ -263,13 +265,17 @@ class ClosedLoop:
         if fx.integer_bits:
             meas = float(min(max(round(meas), 0.0), p.adc_max_bits))
         tr = self.trajectory
-        if tr is not None:
+        if isinstance(tr, SCurveGenerator):  # its governor sees the lead of the reference
+            desired = tr.step(self._ref_prev - meas)
+        elif tr is not None:
             desired = tr.step()
+        if tr is not None:
             v_d, a_d, raw_done = tr.velocity, tr.acceleration, tr.done
         else:
             desired, v_d, a_d, raw_done = self.target_bits, 0.0, 0.0, True
         if self.shaper is not None:
             desired, v_d, a_d = self.shaper.step(desired, v_d, a_d, raw_done)
+        self._ref_prev = desired
         e = desired - meas
         inner = getattr(self.controller, "controller", self.controller)
         acc_before = getattr(inner, "acc", 0.0)

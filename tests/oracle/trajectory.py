@@ -212,8 +212,8 @@ class SCurveGenerator:
         self._gen.retarget(value)
         self._target = float(value)
 
-    def step(self) -> float:
-        return self._gen.step()
+    def step(self, lag_bits: float = 0.0) -> float:
+        return self._gen.step(lag_bits)
 
     position = property(lambda self: self._gen.position)
     velocity = property(lambda self: self._gen.velocity)

@@ -185,7 +185,9 @@ def scurve_step(
         else:
             hi = min(s + at, vm)
             new_s = s
-            if hi > s and _allowed(d, state[2], state[3], n):
+            if s > vm and _allowed(-d, state[2], state[3], n):
+                new_s = max(vm, s - at)  # the speed cap came down (the governor): brake to it
+            elif hi > s and _allowed(d, state[2], state[3], n):
                 # never faster than a speed it can coast N periods at and still stop from
                 new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts, fixed_point))
         step = new_s * ts
@@ -249,6 +251,39 @@ def scurve_step(
     return out
 
 
+@njit(cache=True)
+def governed_speeds(
+    state, vmax: float, vmax_down: float, amax: float, dt_s: float, lag_bits: float,
+    governor_bits: float, governor_decel_bits_s2: float, fixed_point: bool
+):
+    """The following-error governor: the (up, down) speed caps to hand :func:`scurve_step`
+    this period.  While the reference leads the reading by more than ``governor_bits`` in
+    the direction the inner generator moves (``lag_bits`` = last period's reference - this
+    reading), the cap of that direction is the inner speed less ``governor_decel`` T (never
+    below A T, so the move always finishes): a drive that cannot follow the planned speed
+    (a heavier load, more friction, a weaker motor) slows the plan instead of falling behind
+    it and overshooting when the plan stops.  ``governor_bits`` <= 0: off."""
+    if governor_bits <= 0.0:
+        return vmax, vmax_down
+    if fixed_point:  # whole units of 0.01 BIT/s, as scurve_step quantises them
+        vin = state[1]
+        step = math.floor(governor_decel_bits_s2 * dt_s * V_UNITS + 1e-9)
+        low = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
+        lead = round_fw(lag_bits * 100.0)  # the x100 reading and reference: whole numbers
+        limit = round_fw(governor_bits * 100.0)
+        if vin > 0.0 and lead > limit:
+            vmax = max(low, vin - step) / V_UNITS
+        elif vin < 0.0 and -lead > limit:
+            vmax_down = max(low, -vin - step) / V_UNITS
+        return vmax, vmax_down
+    vin = state[1]
+    if vin > 0.0 and lag_bits > governor_bits:
+        vmax = max(amax * dt_s, vin - governor_decel_bits_s2 * dt_s)
+    elif vin < 0.0 and -lag_bits > governor_bits:
+        vmax_down = max(amax * dt_s, -vin - governor_decel_bits_s2 * dt_s)
+    return vmax, vmax_down
+
+
 def window_periods(amax_bits_s2: float, jerk_bits_s3: float, dt_s: float) -> int:
     """N = ceil(A / (J T)) (at least 1)."""
     x = amax_bits_s2 / (jerk_bits_s3 * dt_s)
@@ -261,6 +296,28 @@ def scurve_state(n: int) -> np.ndarray:
     return s
 
 
+#: the governor's default deceleration of the plan when only its threshold is given
+GOVERNOR_DECEL_DEFAULT = 200.0
+
+
+def check_governor(governor_bits, governor_decel_bits_s2) -> None:
+    """One message for a governor setting out of range."""
+    if governor_bits is not None and not (is_number(governor_bits) and 0 < governor_bits <= 8191):
+        raise ConfigError(
+            f"governor_bits (the following error that slows the plan) must be within "
+            f"0..8191 BITS (exclusive of 0), got {governor_bits!r}"
+        )
+    d = governor_decel_bits_s2
+    if d is not None:
+        if governor_bits is None:
+            raise ConfigError("--governor-decel needs --governor-bits")
+        if not (is_number(d) and 0 < d <= 1e5):
+            raise ConfigError(
+                f"governor_decel_bits_s2 must be within 0..1e5 BITS/s^2 (exclusive of 0), "
+                f"got {d!r}"
+            )
+
+
 @dataclass(frozen=True)
 class SCurveSpec:
     """S-curve limits: speed [BITS/s], acceleration [BITS/s^2], jerk [BITS/s^3]; the speed
@@ -271,6 +328,10 @@ class SCurveSpec:
     jerk_bits_s3: float = 3500.0
     fixed_point: bool = False
     vmax_down_bits_s: float | None = None
+    #: the following-error governor (:func:`governed_speeds`): lead [BITS] beyond which the
+    #: plan slows, and how fast [BITS/s^2]; None: off
+    governor_bits: float | None = None
+    governor_decel_bits_s2: float | None = None
 
     @property
     def vmax_down(self) -> float:
@@ -283,6 +344,7 @@ class SCurveSpec:
                 continue
             if not (is_number(v) and 0 < v <= 1e7):
                 raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
+        check_governor(self.governor_bits, self.governor_decel_bits_s2)
 
     def window(self, dt_s: float) -> int:
         n = window_periods(self.accel_bits_s2, self.jerk_bits_s3, dt_s)
@@ -309,6 +371,9 @@ class SCurveTrajectory:
         self.window = spec.window(self.dt_s)
         self._s = scurve_state(self.window)
         self._limits = (spec.vmax_bits_s, spec.vmax_down, spec.accel_bits_s2)
+        g = spec.governor_bits
+        self._governor = (0.0, 0.0) if g is None else (
+            float(g), float(spec.governor_decel_bits_s2 or GOVERNOR_DECEL_DEFAULT))
         self.reset(0.0, 0.0)
 
     def __repr__(self):
@@ -324,9 +389,14 @@ class SCurveTrajectory:
     def retarget(self, target_bits: float) -> None:
         scurve_retarget(self._s, float(target_bits), self.spec.fixed_point)
 
-    def step(self) -> float:
+    def step(self, lag_bits: float = 0.0) -> float:
+        """One period; ``lag_bits`` (last reference - this reading) feeds the governor."""
         s = self.spec
-        return float(scurve_step(self._s, *self._limits, self.dt_s, s.fixed_point))
+        up, down, amax = self._limits
+        if self._governor[0] > 0.0:
+            up, down = governed_speeds(self._s, up, down, amax, self.dt_s, float(lag_bits),
+                                       *self._governor, s.fixed_point)  # fmt: skip
+        return float(scurve_step(self._s, up, down, amax, self.dt_s, s.fixed_point))
 
     @property
     def position(self) -> float:

@@ -154,6 +154,9 @@ class TrajectorySpec:
     shape: str = "trapezoid"
     jerk_bits_s3: float | None = None
     vmax_down_bits_s: float | None = None
+    #: the S-curve's following-error governor (control.scurve.governed_speeds); None: off
+    governor_bits: float | None = None
+    governor_decel_bits_s2: float | None = None
 
     def __post_init__(self):
         for name in ("vmax_bits_s", "accel_bits_s2", "decel_bits_s2", "vmax_down_bits_s"):
@@ -179,15 +182,23 @@ class TrajectorySpec:
                     "an S-curve is symmetric (its accel brakes too): --decel and --stop-rule "
                     "apply to the trapezoid"
                 )
+            from .scurve import GOVERNOR_DECEL_DEFAULT, check_governor
+
+            check_governor(self.governor_bits, self.governor_decel_bits_s2)
+            if self.governor_bits is not None and self.governor_decel_bits_s2 is None:
+                object.__setattr__(self, "governor_decel_bits_s2", GOVERNOR_DECEL_DEFAULT)
         elif self.jerk_bits_s3 is not None or self.vmax_down_bits_s is not None:
             raise ConfigError("--jerk and --vmax-down need --trajectory scurve")
+        elif self.governor_bits is not None or self.governor_decel_bits_s2 is not None:
+            raise ConfigError("--governor-bits and --governor-decel need --trajectory scurve")
 
     def scurve(self, fixed_point: bool = False):
         """The S-curve generator's spec (control.scurve.SCurveSpec) of an S-curve trajectory."""
         from .scurve import SCurveSpec
 
         return SCurveSpec(self.vmax_bits_s, self.accel_bits_s2, self.jerk_bits_s3, fixed_point,
-                          self.vmax_down_bits_s)  # fmt: skip
+                          self.vmax_down_bits_s, self.governor_bits,
+                          self.governor_decel_bits_s2)  # fmt: skip
 
     @property
     def decel(self) -> float:

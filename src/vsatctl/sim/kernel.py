@@ -36,7 +36,7 @@ from ..control.feedforward import feedforward_step
 from ..control.filters import biquad_step
 from ..control.fixedpoint import fixed_format, round_half_even
 from ..control.pid import lead_step, p_step, pi_step, pid_step
-from ..control.scurve import STATE_HEAD, scurve_reset, scurve_step
+from ..control.scurve import STATE_HEAD, governed_speeds, scurve_reset, scurve_step
 from ..control.shaper import shaper_step
 from ..control.trajectory import trapezoid_step
 from ..plant.body import (
@@ -290,6 +290,7 @@ def reference_reset(f, s, start, target):
         sc[:] = 0.0
         sc[11] = f[P.SC_N]
         scurve_reset(sc, start, target, fixed)
+        s[S.REF_PREV] = sc[7]  # the reference sits at the start: no lead yet
         s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = sc[7], 0.0, 0.0
         s[S.TRAJ_DONE] = 0.0
     if f[P.SH_ON] != 0:
@@ -308,16 +309,19 @@ def shaper_settled(f, s):
 
 
 @njit(inline="always")
-def _reference(f, s, target, tc):
-    """The trajectory generator and the input shaper: (p, v, a) of the reference."""
+def _reference(f, s, target, tc, meas):
+    """The trajectory generator and the input shaper: (p, v, a) of the reference (``meas``,
+    this period's reading, feeds the S-curve's following-error governor)."""
     traj = f[P.TRAJECTORY]
     fixed = f[P.FIXED] != 0
     if traj == 0:
         desired, vel, acc, done = target, 0.0, 0.0, True
     elif traj == 3:
         sc = _scurve_state(f, s)
-        desired = scurve_step(sc, f[P.VMAX_BITS_S], f[P.SC_VMAX_DOWN], f[P.ACCEL_BITS_S2], tc,
-                              fixed)  # fmt: skip
+        up, down = governed_speeds(sc, f[P.VMAX_BITS_S], f[P.SC_VMAX_DOWN], f[P.ACCEL_BITS_S2],
+                                   tc, s[S.REF_PREV] - meas, f[P.SC_GOV_BITS],
+                                   f[P.SC_GOV_DECEL], fixed)  # fmt: skip
+        desired = scurve_step(sc, up, down, f[P.ACCEL_BITS_S2], tc, fixed)
         vel, acc, done = sc[8], sc[9], sc[10] >= sc[11]
         s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = desired, vel, acc
         s[S.TRAJ_DONE] = 1.0 if done else 0.0
@@ -341,6 +345,7 @@ def _reference(f, s, target, tc):
         desired = shaper_step(_shaper_state(f, s, 0), desired, taps, amps, fx)
         vel = shaper_step(_shaper_state(f, s, 1), vel, taps, amps, fx)
         acc = shaper_step(_shaper_state(f, s, 2), acc, taps, amps, fx)
+    s[S.REF_PREV] = desired
     return desired, vel, acc
 
 
@@ -419,7 +424,7 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     x = s[S.X]
     v_now = s[S.V]
     meas = read_sensor(x, f[P.BITS_PER_M], f[P.INTEGER_BITS] != 0, f[P.ADC_MAX_BITS])
-    desired, vel_d, acc_d = _reference(f, s, target, tc)
+    desired, vel_d, acc_d = _reference(f, s, target, tc, meas)
     e = desired - meas
     acc0 = s[S.ACC]
     if u_external != u_external:

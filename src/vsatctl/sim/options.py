@@ -101,6 +101,15 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "stop_rule": ("stop_rule", "exact | thesis (midpoint rule)."),
             "jerk": ("jerk_bits_s3", "S-curve jerk [BITS/s^3] (10 x accel)."),
             "vmax_down": ("vmax_down_bits_s", "S-curve max velocity moving down [BITS/s]."),
+            "governor_bits": (
+                "governor_bits",
+                "S-curve following-error governor: lead of the reference [BITS] beyond which "
+                "the plan slows (off).",
+            ),
+            "governor_decel": (
+                "governor_decel_bits_s2",
+                "How fast the governor slows the plan [BITS/s^2] (200).",
+            ),
         },
     ),
     LoopOption("shaper", Scenario, "shaper", "Input shaper: zv | zvd | mzv | ei | 2hump-ei."),
@@ -262,8 +271,11 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
             shape=kind,
             jerk_bits_s3=o.get("jerk"),
             vmax_down_bits_s=o.get("vmax_down"),
+            governor_bits=o.get("governor_bits"),
+            governor_decel_bits_s2=o.get("governor_decel"),
         )
-    elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down")):
+    elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down", "governor_bits",
+                              "governor_decel")):  # fmt: skip
         raise ConfigError(
             "--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve"
         )

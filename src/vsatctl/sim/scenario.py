@@ -97,7 +97,8 @@ class Scenario:
             d.pop("shaper")
         tr = d.get("trajectory")
         if tr is not None:  # the S-curve's fields only on an S-curve
-            for k in ("jerk_bits_s3", "vmax_down_bits_s"):
+            for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits",
+                      "governor_decel_bits_s2"):
                 if tr[k] is None:
                     tr.pop(k)
             if tr["shape"] == "trapezoid":

@@ -418,7 +418,8 @@ def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]
         sc = tr.scurve(fixed)
         n = sc.window(T)
         cols |= {"sc_vmax_down": sc.vmax_down, "sc_n": n, "sc_off": tail,
-                 "decel_bits_s2": tr.accel_bits_s2}  # fmt: skip
+                 "decel_bits_s2": tr.accel_bits_s2, "sc_gov_bits": sc.governor_bits or 0.0,
+                 "sc_gov_decel": sc.governor_decel_bits_s2 or 0.0}  # fmt: skip
         tail += STATE_HEAD + n
     if shaper is not None:
         taps, amps = ShaperSpec(shaper.kind, shaper.freq_hz, shaper.zeta, fixed).discrete(T)
