@@ -6,7 +6,10 @@ Rules, so that an override means what it says:
 
 * ``--controller`` of another kind than the profile's drops the profile's gains (the kind's
   thesis gains apply, as ControllerSpec documents);
-* ``--trajectory none`` drops the trapezoid's speeds;
+* ``--trajectory none`` drops the trajectory's speeds; ``--trajectory`` of another shape than
+  the profile's drops the profile's shape-specific settings (the S-curve's jerk, down speed and
+  governor);
+* ``--shaper none`` drops the profile's input shaper (and its mode);
 * ``--ideal`` turns every hardware effect off (the profile's switches and gravity are not
   applied; its correction gain still is);
 * ``--untuned`` (``untuned = true``) takes none of the profile's loop: the library's plain
@@ -22,14 +25,22 @@ from ..profile import Profile
 from .scenario import Scenario
 
 
+#: the S-curve's own trajectory options (dropped when the user picks another shape)
+_SHAPE_KEYS = frozenset({"jerk", "vmax_down", "governor_bits", "governor_decel"})
+
+
 def _loop_options() -> dict[str, tuple[str, type]]:
     """Loop field name -> (option key, owner) from the option registry (every option whose
     dataclass field a ``[loop]`` field names: new options join without a change here)."""
     from .options import LOOP_OPTIONS
 
+    from ..control.shaper import ShaperSpec
+
     out = {}
     for o in LOOP_OPTIONS:
         name = {"kind": "controller"}.get(o.field, o.field)
+        if o.owner is ShaperSpec:  # [loop] names the shaper's mode shaper_freq_hz, shaper_zeta
+            name = f"shaper_{name}"
         out.setdefault(name, (o.key, o.owner))
     return out
 
@@ -38,6 +49,7 @@ def loop_defaults(profile: Profile, given: Mapping[str, Any] | None = None) -> d
     """The profile's ``[loop]`` as flat loop options, for the options in ``given`` to
     override (see the module's rules); ``given`` with ``untuned`` true gives ``{}``."""
     from ..control.pid import ControllerSpec
+    from ..control.shaper import ShaperSpec
     from ..control.trajectory import TrajectorySpec
     from ..plant.effects import HardwareEffects
 
@@ -47,6 +59,8 @@ def loop_defaults(profile: Profile, given: Mapping[str, Any] | None = None) -> d
     lp = profile.loop
     same_kind = given.get("controller", lp.controller) == lp.controller
     keep_traj = lp.trajectory != "none" and given.get("trajectory", lp.trajectory) != "none"
+    same_shape = given.get("trajectory", lp.trajectory) == lp.trajectory
+    keep_shaper = given.get("shaper", lp.shaper) not in (None, "none")
     out: dict[str, Any] = {}
     for name, (key, owner) in _loop_options().items():
         if name not in type(lp).model_fields:
@@ -56,6 +70,8 @@ def loop_defaults(profile: Profile, given: Mapping[str, Any] | None = None) -> d
         dropped = (
             (owner is ControllerSpec and not same_kind)
             or (owner is TrajectorySpec and not keep_traj)
+            or (owner is TrajectorySpec and not same_shape and key in _SHAPE_KEYS)
+            or (owner is ShaperSpec and not keep_shaper)
             or (owner is HardwareEffects and bool(given.get("ideal")))
         )
         if v is None or (dropped and not always):

@@ -112,7 +112,7 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             ),
         },
     ),
-    LoopOption("shaper", Scenario, "shaper", "Input shaper: zv | zvd | mzv | ei | 2hump-ei."),
+    LoopOption("shaper", Scenario, "shaper", "Input shaper: none | zv | zvd | mzv | ei | 2hump-ei."),
     *_options(
         ShaperSpec,
         {
@@ -280,7 +280,10 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
             "--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve"
         )
     shaper = None
-    if "shaper" in o:
+    if o.get("shaper") == "none":  # off (the profile's shaper dropped)
+        if "shaper_freq" in o or "shaper_zeta" in o:
+            raise ConfigError("--shaper-freq/--shaper-zeta need --shaper zv|zvd|mzv|ei|2hump-ei")
+    elif "shaper" in o:
         mode = {k: o[m] for k, m in (("freq_hz", "shaper_freq"), ("zeta", "shaper_zeta"))
                 if m in o}  # fmt: skip
         shaper = ShaperSpec.from_profile(linkage.profile, o["shaper"], **mode)
