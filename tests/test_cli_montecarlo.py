@@ -41,7 +41,8 @@ def test_json_keys_and_same_result_twice(capsys):
     # issue 13: the loop is the profile's [loop] (one set of defaults; its plant is "actuator")
     assert d["plant"] == "actuator" and d["effects"]["gravity"] == "linkage"
     assert d["effects"]["correction"] == 1.5
-    assert d["controller"]["kind"] == "pi" and d["trajectory"]["vmax_bits_s"] == 350
+    assert d["controller"]["kind"] == "pi" and d["trajectory"]["vmax_bits_s"] == 500
+    assert d["trajectory"]["shape"] == "scurve" and d["shaper"]["kind"] == "mzv"
     code, out2, _ = run(capsys, *args, "--workers", "1")
     assert out2 == out
     code, out3, _ = run(capsys, "montecarlo", "--n", "400", "--seed", "2", "--json")
@@ -252,4 +253,9 @@ def test_workers_and_chunk_size_out_of_range_are_one_line_errors(capsys):
 def test_the_table_title_names_the_trajectory(capsys):
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1")
     assert code == 0, err
-    assert "trapezoid V 350, A 350" in out and "peak speed" in out
+    assert "S-curve V 500 (540 down), A 2000, J 8000, governor 40 BITS + MZV shaper" in out
+    assert "peak speed" in out
+    code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", "--trajectory",
+                         "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
+    assert code == 0, err
+    assert "trapezoid V 350, A 350" in out and "shaper" not in out.split("\n")[0]

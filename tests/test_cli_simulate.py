@@ -225,7 +225,7 @@ def test_scenario_file_values_of_the_wrong_type_are_refused(capsys, tmp_path, li
         (["--trajectory", "none", "--jerk", "100"], "need --trajectory trapezoid or scurve"),
         (["--trajectory", "trapezoid", "--jerk", "100"], "--jerk and --vmax-down need"),
         (["--shaper", "zz"], "shaper must be one of"),
-        (["--shaper-freq", "2"], "need --shaper"),
+        (["--shaper", "none", "--shaper-freq", "2"], "need --shaper"),
         (["--shaper", "zv", "--shaper-freq", "0"], "shaper frequency must be within"),
     ],
 )
@@ -242,15 +242,21 @@ def _sim_json(capsys, *args):
 
 
 def test_issue_13_runs_last_until_the_answer_is_known(capsys):
-    # the 12 -> 117 deg move takes ~21 s to settle: the default run (planned 15.6 s + 5 s,
-    # extended) ends settled; cut at 15 s it says it is not settled and gives no
-    # steady-state error, only its final error (2245 BITS, 40.1 deg short by the kinematics)
+    # the 12 -> 117 deg move (7325 BITS) on the profile's loop takes 14.7 s to settle (its
+    # S-curve plans 7325/500 + 0.25 + 0.25 + the shaper's 0.30 = 15.45 s): the default run
+    # (planned move + 5 s) ends settled; cut at 10 s it says it is not settled and gives no
+    # steady-state error, only its final error (2509 BITS short, 43.7 deg by the kinematics)
     d = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117")
-    assert d["settled"] and abs(d["final_error_bits"]) <= 1 and d["settling_time_s"] > 15
+    assert d["settled"] and abs(d["final_error_bits"]) <= 1 and d["settling_time_s"] > 14
     assert abs(d["final_error_deg"]) < 0.05  # the profile's 0.1-deg band
-    cut = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--duration", "15")
+    cut = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--duration", "10")
     assert cut["settled"] is False and cut["steady_state_error_bits"] is None
-    assert cut["final_error_bits"] > 2000 and 39 < cut["final_error_deg"] < 41
+    assert cut["final_error_bits"] > 2000 and 42 < cut["final_error_deg"] < 45
+    # the thesis's loop (trapezoid 350/350) is slower still: 21 s to settle
+    thesis = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--kp", "2.4", "--ki",
+                       "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
+                       "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
+    assert thesis["settled"] and thesis["settling_time_s"] > 15
 
 
 def test_issue_13_physical_metrics_and_bands(capsys):
@@ -289,7 +295,9 @@ def test_issue_13_a_run_beyond_the_sample_bound_is_refused(tmp_path, capsys):
     assert "period_s = 0.0001" in text
     prof = tmp_path / "fast.toml"
     prof.write_text(text)
-    code = main(["simulate", "--duration", "3600", "--profile", str(prof)])
+    # (the thesis's trapezoid: the profile's S-curve window would be 2500 periods long here)
+    code = main(["simulate", "--duration", "3600", "--profile", str(prof), "--trajectory",
+                 "trapezoid", "--shaper", "none"])  # fmt: skip
     err = capsys.readouterr().err
     assert code == 2 and "36000001 samples; at most 1000000" in err
     assert len(err.strip().splitlines()) == 1

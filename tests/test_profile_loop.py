@@ -1,6 +1,7 @@
 """The profile's [loop] (every command's default loop) and [dynamics] sections (issue 13)."""
 
 import dataclasses
+import math
 import tomllib
 
 import pytest
@@ -13,18 +14,30 @@ from vsatctl.profile import Loop, builtin_profile_text, profile_from_dict
 from vsatctl.sim.scenario import Scenario
 
 
-def test_builtin_loop_is_the_thesiss_tuned_loop(profile):
-    # SPEC 10 / thesis 4.3: PI Kp 2.4, Ki 5, trapezoid V = A = 350, correction gain 1.5
+def test_builtin_loop_is_the_beyond_pi_loop(profile):
+    # issue 14: the built-in [loop] is the beyond-PI loop (benchmarks/bench_beyond_pi.py
+    # measures its targets): PI 16/10, feed-forward 1, conditional integration, S-curve
+    # 500 (540 down) / 2000 / 8000 with a 40-BITS following-error governor, MZV at zeta 0.05
     f = profile.loop.scenario_fields()
-    assert f["controller"] == ControllerSpec("pi", kp=2.4, ki=5.0)
-    assert f["trajectory"] == TrajectorySpec(350.0, 350.0)
+    assert f["controller"] == ControllerSpec(
+        "pi", kp=16.0, ki=10.0, feedforward=1.0, anti_windup="conditional"
+    )
+    assert f["trajectory"] == TrajectorySpec(
+        500.0, 2000.0, shape="scurve", jerk_bits_s3=8000.0, vmax_down_bits_s=540.0,
+        governor_bits=40.0, governor_decel_bits_s2=200.0,
+    )  # fmt: skip
+    assert (f["shaper"].kind, f["shaper"].zeta) == ("mzv", 0.05)
+    # at the feedhorn's identified 16 rad/s mode
+    assert f["shaper"].freq_hz == pytest.approx(profile.antenna.feedhorn_wd_rad_s / (2 * math.pi))
     assert f["plant"] == "actuator"
     assert f["effects"] == HardwareEffects(correction=1.5, gravity="linkage")
+    assert Scenario(**f).effects.correction == 1.5
+    # the thesis's tuned loop (SPEC 10 / thesis 4.3) stays one call away
     tuned = Scenario.tuned(1000, 4000)
-    assert (tuned.controller, tuned.trajectory) == (f["controller"], f["trajectory"])
+    assert tuned.controller == ControllerSpec("pi", kp=2.4, ki=5.0)
+    assert tuned.trajectory == TrajectorySpec(350.0, 350.0)
     sv = profile.server
     assert (sv.controller_kp, sv.controller_ki, sv.correction) == (2.4, 5.0, 1.5)
-    assert Scenario(**f).effects.correction == 1.5
 
 
 def test_loop_field_names_are_those_of_the_specs():
@@ -57,7 +70,12 @@ def test_a_profile_without_the_new_sections_loads_with_the_builtin_defaults(prof
     for key in ("wind_lever_m", "wind_model"):
         del data["disturbance"][key]
     p = profile_from_dict(data, source="old.toml")
-    assert p.loop.scenario_fields() == profile.loop.scenario_fields()
+    # an old profile (of another antenna, maybe) gets the thesis's tuned loop, the [loop]
+    # model's defaults -- not the SF1200's beyond-PI gains, tuned for this antenna only
+    old = p.loop.scenario_fields()
+    assert old["controller"] == ControllerSpec("pi", kp=2.4, ki=5.0)
+    assert old["trajectory"] == TrajectorySpec(350.0, 350.0) and old["shaper"] is None
+    assert old["effects"] == profile.loop.scenario_fields()["effects"]
     assert p.dynamics == profile.dynamics
     assert p.disturbance == profile.disturbance
 

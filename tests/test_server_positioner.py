@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from vsatctl import Scenario, Simulator
 from vsatctl.errors import ConfigError, OutOfRangeError, ProfileError
+from vsatctl.sim.schema import P
 from vsatctl.server import AzimuthServo, AzimuthSpec, Positioner, PositionerBackend, RealTimeDriver
 from vsatctl.server import rotctld as r
 
@@ -39,13 +40,11 @@ def test_it_starts_at_the_park_position(pos, profile):
 
 
 def test_the_elevation_is_the_simulators_prediction_exactly(pos, profile):
-    # SPEC 10 setup the server runs: PI 2.4/5, trapezoid 350/350, correction 1.5
+    # the server runs the profile's [loop] (the beyond-PI loop of the SF1200, correction 1.5)
     lk = pos.linkage
     start = float(round(lk.bits_from_elevation(profile.park.elevation_deg)))  # at rest on a count
     target = float(lk.bits_from_elevation(40.0))
-    # issue 13: the daemon's loop is the profile's [loop] (the thesis's tuned PI 2.4/5 and
-    # 350/350 trapezoid as before, now with the linkage gravity that the dead zone's friction
-    # is referred to)
+    # issue 13: the daemon's loop is the profile's [loop], its shaper included
     scenario = Scenario(
         start_bits=start, target_bits=target, **profile.loop.scenario_fields(), duration_s=12.0
     )
@@ -132,16 +131,23 @@ def test_stop_decelerates_both_axes_with_the_configured_deceleration(pos, profil
     assert v == pytest.approx(-3.0)
     el_v0 = pos.loop.velocity_bits_s
     assert el_v0 > 200
+    here = pos.loop.position_bits
     pos.stop()
     d = profile.azimuth.decel_deg_s2
     assert pos.azimuth.target_deg == pytest.approx(p0 - v * v / (2 * d))
     t = run_until(pos, lambda: not pos.moving, 20.0)
     assert t < 40.0
     assert pos.azimuth_deg == pytest.approx(p0 - v * v / (2 * d), abs=1e-9)
-    # the elevation trajectory braked at D = 350 BITS/s^2 from ~350 BITS/s: ~175 BITS further
+    # the elevation plan braked at once: it rests at most its own stopping distance past the
+    # plan's inner position, which leads the reading by the S-curve's window and the shaper's
+    # delay (each at most v T a period): v^2 / (2 A) + (N + shaper history) v T
     stop_bits = pos.loop.target_bits
-    assert 50 < stop_bits - (pos.linkage.bits_from_elevation(20.0)) < 3000
+    tr = profile.loop.trajectory_spec()
+    n = tr.scurve().window(pos.T) + int(pos.loop._f[P.SH_LEN])
+    reach = el_v0**2 / (2 * tr.accel_bits_s2) + n * el_v0 * pos.T
+    assert 0 < stop_bits - here < reach
     assert not pos.moving and pos.target_el_deg < 100.0
+    assert pos.loop.position_bits == pytest.approx(stop_bits, abs=1.0)
 
 
 def test_park_returns_to_the_park_position(pos, profile):
@@ -165,7 +171,9 @@ def test_the_same_target_does_not_restart_the_move(pos):
 def test_the_speed_level_scales_both_rate_limits(pos):
     pos.set_speed(50)
     pos.set_position(90.0, 60.0)
-    assert pos.loop.trajectory.spec.vmax_bits_s == 175.0
+    tr = pos.trajectory_spec  # the profile's: both of the S-curve's speeds halve
+    assert pos.loop.trajectory.spec.vmax_bits_s == tr.vmax_bits_s / 2
+    assert pos.loop.trajectory.spec.vmax_down_bits_s == tr.vmax_down_bits_s / 2
     run_until(pos, lambda: False, 20.0)
     assert abs(pos.azimuth.velocity_deg_s) <= 1.5 + 1e-12
     with pytest.raises(ConfigError):

@@ -1,7 +1,11 @@
 """Issue 13, one set of defaults: sim/defaults.py maps the profile's [loop] onto the loop
 options under the ones given (rules in its docstring)."""
 
+import pytest
+
 from vsatctl import load_profile
+from vsatctl.control import TrajectorySpec
+from vsatctl.control.scurve import SCurveTrajectory
 from vsatctl.sim.defaults import auto_duration_s, loop_defaults, planned_move_s, with_loop_defaults
 from vsatctl.sim.options import scenario_from_options
 from vsatctl.sim.scenario import Scenario
@@ -30,11 +34,23 @@ def test_overrides_drop_what_they_replace():
 
 
 def test_the_planned_move_and_the_default_duration():
-    # 3000 BITS at V = A = D = 350: 3000/350 + 350/700 + 350/700 = 9.571 s; + 5 s settle window
-    sc = Scenario(1000, 4000, **PROFILE.loop.scenario_fields())
+    # the thesis's trapezoid, 3000 BITS at V = A = D = 350: 3000/350 + 350/700 + 350/700 =
+    # 9.571 s; + 5 s settle window
+    sc = Scenario(1000, 4000, trajectory=TrajectorySpec(350, 350))
     assert abs(planned_move_s(sc) - (3000 / 350 + 1.0)) < 1e-12
     assert abs(auto_duration_s(sc) - (3000 / 350 + 6.0)) < 1e-12
     # 40 BITS is a triangle: 2 sqrt(40 / 350) = 0.676 s
     short = sc.replace(target_bits=1040.0)
     assert abs(planned_move_s(short) - 2 * (40 / 350) ** 0.5) < 1e-12
     assert planned_move_s(sc.replace(trajectory=None)) == 0.0
+    # the profile's S-curve (500 up, 540 down, A 2000, window N T = 0.25 s) and MZV shaper
+    # (0.30 s at 16 rad/s, T = 0.01 s): D/V + V/A + N T + 0.30 = 6 + 0.25 + 0.25 + 0.30
+    prof = Scenario(1000, 4000, **PROFILE.loop.scenario_fields())
+    assert planned_move_s(prof) == pytest.approx(6.80, abs=1e-12)
+    down = prof.replace(start_bits=4000.0, target_bits=1000.0)
+    assert planned_move_s(down) == pytest.approx(3000 / 540 + 540 / 2000 + 0.25 + 0.30)
+    # and within 2 periods of the generator's own run (shaper aside)
+    tr = prof.trajectory.scurve()
+    for d in (1, 40, 100, 3000):
+        gen = SCurveTrajectory(tr).duration_s(1000, 1000 + d)
+        assert abs(planned_move_s(prof.replace(target_bits=1000.0 + d)) - 0.30 - gen) <= 0.02

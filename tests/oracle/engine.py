@@ -158,7 +158,7 @@ class ClosedLoop:
             self.trajectory.reset(sc.start_bits, sc.target_bits)
             self._ref_prev = self.trajectory.position  # the governor's lead starts at 0
         if self.shaper is not None:
-            self.shaper.reset(sc.start_bits)
+            self.shaper.reset(sc.start_bits, sc.target_bits)
 
     def _beyond_blocks(self, prof, sc, p) -> None:
         """Issue 14: the feed-forward through the profile's identified model and the
@@ -223,16 +223,19 @@ class ClosedLoop:
             self.trajectory.reset(self.position_bits, self.target_bits)
             self._ref_prev = self.trajectory.position
         if self.shaper is not None:
-            self.shaper.reset(self.position_bits)
+            self.shaper.reset(self.position_bits, self.target_bits)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
         lo, hi = (s * self.p.bits_per_m for s in self.sim.linkage.operating_stroke_range_m)
         if self.trajectory is not None and not self.trajectory.done:
             tr = self.trajectory
-            v = tr.velocity
-            d = tr.spec.decel
-            stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
+            if isinstance(tr, SCurveGenerator):  # where its inner generator can stop
+                stop_at = tr.stop_target()
+            else:
+                v = tr.velocity
+                d = tr.spec.decel
+                stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
             stop_at = min(max(stop_at, lo), hi)
             tr.target = stop_at
             self.target_bits = stop_at

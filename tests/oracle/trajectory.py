@@ -215,6 +215,9 @@ class SCurveGenerator:
     def step(self, lag_bits: float = 0.0) -> float:
         return self._gen.step(lag_bits)
 
+    def stop_target(self) -> float:
+        return self._gen.stop_target()
+
     position = property(lambda self: self._gen.position)
     velocity = property(lambda self: self._gen.velocity)
     acceleration = property(lambda self: self._gen.acceleration)
@@ -233,10 +236,10 @@ class ReferenceShaper:
         self.history = int(self.filters[0].taps[-1]) + 2
         self.after = 0
 
-    def reset(self, start_bits: float) -> None:
+    def reset(self, start_bits: float, target_bits: float) -> None:
         for f, r0 in zip(self.filters, (start_bits, 0.0, 0.0), strict=True):
             f.reset(r0)
-        self.after = 0
+        self.after = self.history + 1 if start_bits == target_bits else 0  # at rest: settled
 
     def step(self, p: float, v: float, a: float, raw_done: bool) -> tuple[float, float, float]:
         self.after = self.after + 1 if raw_done else 0

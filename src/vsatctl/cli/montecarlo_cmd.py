@@ -212,8 +212,9 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     ctrl = d["controller"]
     from ..figures.montecarlo import trajectory_text
 
+    traj = trajectory_text(d.get("trajectory"), d.get("shaper"))
     head = title or (
-        f"montecarlo: {ctrl['kind'].upper()}, {trajectory_text(d.get('trajectory'))}, on the "
+        f"montecarlo: {ctrl['kind'].upper()}, {traj}, on the "
         f"{d['plant']} plant ({profile_name}), n = {d['n']}"
     )
     t = Table(title=head, header_style="bold")

@@ -80,7 +80,8 @@ def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool
     state[7] = round_fw(start_bits * 100.0) / 100.0 if fixed_point else start_bits
     state[8] = 0.0
     state[9] = 0.0
-    state[10] = 0.0
+    # at rest on its target it is done already (it has sat there for ever)
+    state[10] = float(n) if state[6] == p else 0.0
     state[13] = p
 
 
@@ -284,6 +285,48 @@ def governed_speeds(
     return vmax, vmax_down
 
 
+@njit(cache=True)
+def scurve_stop_target(state, amax: float, dt_s: float, fixed_point: bool) -> float:
+    """Where the generator comes to rest if told to stop now [BITS]: the inner position plus
+    the periods it must still coast (rule (b): it accelerated less than N periods ago) and
+    its shortest discrete stopping distance, so a retarget there brakes at once and never
+    reverses (the output, an average of the inner path, arrives there N periods later)."""
+    v = state[1]
+    if v == 0.0:
+        return state[0] / P_UNITS if fixed_point else state[0]
+    d = 1.0 if v > 0.0 else -1.0
+    sp = abs(v)
+    if fixed_point:
+        ts = dt_s * (P_UNITS / V_UNITS)
+        at = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
+    else:
+        ts = dt_s
+        at = amax * dt_s
+    coast = 0.0
+    if not _allowed(-d, state[2], state[3], state[11]):
+        coast = state[11] - state[3]
+    dist = coast * sp * ts + _dmin(sp, at, ts)
+    if fixed_point:
+        dist = float(round_fw(coast * sp * ts)) + _dmin(sp, at, ts)
+        return (state[0] + d * dist) / P_UNITS
+    return state[0] + d * dist
+
+
+def scurve_planned_s(dist_bits, vmax_bits_s, accel_bits_s2, window_s):
+    """The S-curve's move time [s], closed form (vectorised): the inner generator's
+    trapezoid D/V + V/A, or for a move too short for V the peak speed v_p its rules allow
+    (accelerate, coast the window, brake: D = v_p^2 / A + w v_p), then the window w of the
+    average.  Within 2 periods of :meth:`SCurveTrajectory.duration_s` (tests/test_scurve.py);
+    0 for no move."""
+    d = np.asarray(dist_bits, float)
+    v = np.asarray(vmax_bits_s, float)
+    a, w = float(accel_bits_s2), float(window_s)
+    full = d >= v * v / a + w * v
+    vp = 0.5 * (-w * a + np.sqrt((w * a) ** 2 + 4.0 * a * d))
+    t = np.where(full, d / np.where(v > 0, v, 1.0) + v / a + w, 2.0 * vp / a + 2.0 * w)
+    return np.where(d > 0, t, 0.0)
+
+
 def window_periods(amax_bits_s2: float, jerk_bits_s3: float, dt_s: float) -> int:
     """N = ceil(A / (J T)) (at least 1)."""
     x = amax_bits_s2 / (jerk_bits_s3 * dt_s)
@@ -397,6 +440,11 @@ class SCurveTrajectory:
             up, down = governed_speeds(self._s, up, down, amax, self.dt_s, float(lag_bits),
                                        *self._governor, s.fixed_point)  # fmt: skip
         return float(scurve_step(self._s, up, down, amax, self.dt_s, s.fixed_point))
+
+    def stop_target(self) -> float:
+        """Where it comes to rest if retargeted now to stop (:func:`scurve_stop_target`)."""
+        s = self.spec
+        return float(scurve_stop_target(self._s, s.accel_bits_s2, self.dt_s, s.fixed_point))
 
     @property
     def position(self) -> float:

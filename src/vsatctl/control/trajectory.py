@@ -212,7 +212,7 @@ class TrajectorySpec:
     def to_dict(self) -> dict:
         """The fields; the S-curve's only on an S-curve (a trapezoid's dict is unchanged)."""
         d = asdict(self)
-        for k in ("jerk_bits_s3", "vmax_down_bits_s"):
+        for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits", "governor_decel_bits_s2"):
             if d[k] is None:
                 d.pop(k)
         if self.shape == "trapezoid":

@@ -83,9 +83,10 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     ax.grid(True, alpha=0.3)
     f = result.failures
     ctrl = result.config["controller"]["kind"].upper()
+    traj = trajectory_text(result.config.get("trajectory"), result.config.get("shaper"))
     fig.suptitle(
         title
-        or f"Monte-Carlo: {ctrl}, {trajectory_text(result.config.get('trajectory'))}, on the "
+        or f"Monte-Carlo: {ctrl}, {traj}, on the "
         f"{result.config['plant']} plant, n = {result.n}, seed {result.seed}: "
         f"{100 * f['rate']:.2f} % fail the specs"
     )
@@ -142,13 +143,23 @@ def plot_comparison(comparison, plant: str, title: str = ""):
     return fig
 
 
-def trajectory_text(traj: dict | None) -> str:
-    """'no trajectory' or 'trapezoid V 350, A 350[, D 100]' from a config's trajectory."""
+def trajectory_text(traj: dict | None, shaper: dict | None = None) -> str:
+    """'no trajectory', 'trapezoid V 350, A 350[, D 100]' or 'S-curve V 500 (540 down), A
+    2000, J 8000[, governor 40 BITS]' from a config's trajectory[, ' + MZV shaper']."""
+    sh = f" + {shaper['kind'].upper()} shaper" if shaper else ""
     if not traj:
-        return "no trajectory"
+        return "no trajectory" + sh
+    if traj.get("shape") == "scurve":
+        text = f"S-curve V {traj['vmax_bits_s']:g}"
+        down = traj.get("vmax_down_bits_s")
+        if down is not None and down != traj["vmax_bits_s"]:
+            text += f" ({down:g} down)"
+        text += f", A {traj['accel_bits_s2']:g}, J {traj['jerk_bits_s3']:g}"
+        g = traj.get("governor_bits")
+        return text + (f", governor {g:g} BITS" if g is not None else "") + sh
     text = f"trapezoid V {traj['vmax_bits_s']:g}, A {traj['accel_bits_s2']:g}"
     d = traj.get("decel_bits_s2")
-    return text + (f", D {d:g}" if d is not None and d != traj["accel_bits_s2"] else "")
+    return text + (f", D {d:g}" if d is not None and d != traj["accel_bits_s2"] else "") + sh
 
 
 def _zoom(ax):

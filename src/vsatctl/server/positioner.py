@@ -191,11 +191,12 @@ class Positioner:
         The antenna (default: built-in SF1200).  Its ``[server]`` section sets the elevation
         loop, ``[azimuth]`` the assumed azimuth servo and ``[park]`` the park/start position.
     controller, trajectory, effects, plant :
-        Override the elevation loop of the profile's ``[server]`` section.
+        Override the elevation loop of the profile's ``[loop]``.
     start_deg : (azimuth, elevation), optional
         Initial position (default: the park position).
-    shaper : ShaperSpec, optional
-        An input shaper on the elevation reference (issue 14).
+    shaper : ShaperSpec or None, optional
+        The input shaper on the elevation reference (issue 14); default the ``[loop]``'s,
+        None: off.
 
     Raises
     ------
@@ -212,7 +213,7 @@ class Positioner:
         effects: HardwareEffects | None = None,
         plant: str | None = None,
         start_deg: tuple[float, float] | None = None,
-        shaper=None,
+        shaper="profile",
     ):
         self.profile = profile = profile or load_profile()
         cfg = profile.server
@@ -254,7 +255,9 @@ class Positioner:
             effects=self.effects,
             duration_s=3600.0,
             label="vsatctl serve",
-            shaper=shaper,  # issue 14: an input shaper on the reference (ShaperSpec)
+            # issue 14: an input shaper on the reference (a ShaperSpec; None: off; by default
+            # the profile's [loop] shaper)
+            shaper=lp.shaper_spec(profile) if isinstance(shaper, str) else shaper,
         )
         self.loop = self.sim.loop(self.scenario)
         self.T = self.loop.T

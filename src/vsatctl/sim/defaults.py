@@ -95,16 +95,19 @@ MAX_AUTO_DURATION_S = 120.0
 SETTLED_HOLD_S = 2.0
 
 
-def planned_move_s(scenario: Scenario) -> float:
-    """Duration of the trajectory's planned move [s] (0 without a trajectory)."""
+def planned_move_s(scenario: Scenario, dt_s: float = 0.01) -> float:
+    """Duration of the planned move [s]: the trajectory's and the input shaper's (0 for a
+    step with no shaper); ``dt_s`` the controller period (the S-curve's window and the
+    shaper's taps are whole periods)."""
     from .table import planned_move_s as rows
 
-    return float(rows(scenario.trajectory, scenario.start_bits, scenario.target_bits))
+    sc = scenario
+    return float(rows(sc.trajectory, sc.start_bits, sc.target_bits, dt_s, sc.shaper))
 
 
-def auto_duration_s(scenario: Scenario) -> float:
+def auto_duration_s(scenario: Scenario, dt_s: float = 0.01) -> float:
     """The default duration: the planned move plus the settle window."""
-    return min(planned_move_s(scenario) + SETTLE_WINDOW_S, MAX_AUTO_DURATION_S)
+    return min(planned_move_s(scenario, dt_s) + SETTLE_WINDOW_S, MAX_AUTO_DURATION_S)
 
 
 def profile_scenario(profile: Profile, start_bits: float, target_bits: float, **kw) -> Scenario:

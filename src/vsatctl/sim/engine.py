@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..analysis.time_optimal import scenario_time_optimal_s
-from ..control.scurve import scurve_retarget
+from ..control.scurve import STATE_HEAD, scurve_retarget, scurve_stop_target
 from ..control.trajectory import thesis_stop_bits
 from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
@@ -148,18 +148,35 @@ class ClosedLoop:
         )
 
     # --- commands ----------------------------------------------------------------------------
-    def command(self, target_bits: float, *, vmax_bits_s: float | None = None) -> None:
+    def command(
+        self,
+        target_bits: float,
+        *,
+        vmax_bits_s: float | None = None,
+        vmax_down_bits_s: float | None = None,
+    ) -> None:
         """Start a move to ``target_bits`` (within the operating range) from the current
-        state; ``vmax_bits_s`` changes the trajectory's top speed from this move on."""
+        state; ``vmax_bits_s`` changes the trajectory's top speed from this move on (and
+        ``vmax_down_bits_s`` an S-curve's speed moving down; unset, it keeps its ratio)."""
         self.scenario.replace(target_bits=target_bits).check_range(self.sim.linkage)
         f, s = self._f, self._s
-        if vmax_bits_s is not None:
+        if vmax_bits_s is not None or vmax_down_bits_s is not None:
             if self._spec is None:
                 raise ConfigError("vmax_bits_s needs a loop with a trajectory")
-            if not (is_number(vmax_bits_s) and 0 < vmax_bits_s <= 1e5):
-                raise ConfigError(f"vmax_bits_s must be within 0..1e5, got {vmax_bits_s!r}")
-            self._spec = replace(self._spec, vmax_bits_s=float(vmax_bits_s))
+            new = {}
+            for name, v in (("vmax_bits_s", vmax_bits_s), ("vmax_down_bits_s", vmax_down_bits_s)):
+                if v is None:
+                    continue
+                if not (is_number(v) and 0 < v <= 1e5):
+                    raise ConfigError(f"{name} must be within 0..1e5, got {v!r}")
+                new[name] = float(v)
+            old = self._spec
+            if old.shape == "scurve" and vmax_down_bits_s is None and old.vmax_down_bits_s:
+                new["vmax_down_bits_s"] = old.vmax_down_bits_s * new["vmax_bits_s"] / old.vmax_bits_s
+            self._spec = replace(old, **new)  # validates (vmax_down needs an S-curve)
             f[P.VMAX_BITS_S] = self._spec.vmax_bits_s
+            if self._spec.shape == "scurve":
+                f[P.SC_VMAX_DOWN] = self._spec.scurve().vmax_down
         target = float(target_bits)
         f[P.TARGET_BITS] = target
         s[_CONTROLLER_STATE] = 0.0
@@ -177,14 +194,20 @@ class ClosedLoop:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
         lo, hi = (x * self._f[P.BITS_PER_M] for x in self.sim.linkage.operating_stroke_range_m)
         tr = self.trajectory
+        f = self._f
         if tr is not None and not tr.done:
-            v, d = tr.velocity, float(self._f[P.DECEL_BITS_S2])
-            stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
-            stop_at = float(min(max(stop_at, lo), hi))
-            self._f[P.TARGET_BITS] = stop_at
-            if self._f[P.TRAJECTORY] == 3:  # the S-curve keeps its target in its memory
-                a = NS + int(self._f[P.SC_OFF])
-                scurve_retarget(self._s[a:], stop_at, self._f[P.FIXED] != 0)
+            if f[P.TRAJECTORY] == 3:  # the S-curve: where its inner generator can stop
+                a = NS + int(f[P.SC_OFF])
+                sc = self._s[a : a + STATE_HEAD + int(f[P.SC_N])]
+                fixed = f[P.FIXED] != 0
+                stop_at = float(scurve_stop_target(sc, f[P.ACCEL_BITS_S2], self.T, fixed))
+                stop_at = float(min(max(stop_at, lo), hi))
+                scurve_retarget(sc, stop_at, fixed)  # it keeps its target in its memory
+            else:
+                v, d = tr.velocity, float(f[P.DECEL_BITS_S2])
+                stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
+                stop_at = float(min(max(stop_at, lo), hi))
+            f[P.TARGET_BITS] = stop_at
             return stop_at
         here = float(min(max(self.position_bits, lo), hi))
         self.command(here)
@@ -268,7 +291,7 @@ class Simulator:
         is reached; an unsettled result says so (``settled`` false)."""
         from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
 
-        d = auto_duration_s(scenario)
+        d = auto_duration_s(scenario, self.profile.controller.period_s)
         while True:
             res = self.run(scenario.replace(duration_s=d), **kw)
             st = res.metrics.settling_time_s

@@ -292,13 +292,14 @@ def reference_reset(f, s, start, target):
         scurve_reset(sc, start, target, fixed)
         s[S.REF_PREV] = sc[7]  # the reference sits at the start: no lead yet
         s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = sc[7], 0.0, 0.0
-        s[S.TRAJ_DONE] = 0.0
+        s[S.TRAJ_DONE] = 1.0 if sc[10] >= sc[11] else 0.0
     if f[P.SH_ON] != 0:
         for i in range(3):
             h = _shaper_state(f, s, i)
             h[:] = start if i == 0 else 0.0
             h[0] = 0.0
-        s[S.REF_AFTER] = 0.0
+        # at rest on its target the shaped reference is constant already (settled)
+        s[S.REF_AFTER] = f[P.SH_LEN] + 1.0 if start == target else 0.0
 
 
 @njit(inline="always")

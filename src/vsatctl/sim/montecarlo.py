@@ -581,6 +581,7 @@ def run_montecarlo(
     config = {
         "controller": controller.to_dict(),
         "trajectory": None if trajectory is None else trajectory.to_dict(),
+        "shaper": None if shaper is None else shaper.to_dict(),
         "plant": plant,
         "effects": effects.to_dict(),
         "duration_s": duration_s,

@@ -21,7 +21,7 @@ import numpy as np
 from ..control.antiwindup import AntiWindupSpec
 from ..control.feedforward import FeedForwardSpec
 from ..control.pid import kernel_columns
-from ..control.scurve import STATE_HEAD
+from ..control.scurve import STATE_HEAD, scurve_planned_s
 from ..control.shaper import ShaperSpec
 from ..control.trajectory import thesis_stop_bits, trajectory_code
 from ..errors import ConfigError
@@ -265,7 +265,7 @@ def pack_columns(
         _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
     for name, v in metric_geometry(ctx, target).items():
         _set(F, name, v)
-    _set(F, "plan_end_s", planned_move_s(base.trajectory, start, target))
+    _set(F, "plan_end_s", planned_move_s(base.trajectory, start, target, T, base.shaper))
     _set(F, "load_kg", load)
     _set(F, "lever_m", lever)
     _set(F, "wind_m_s", wind)
@@ -304,16 +304,27 @@ def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
     }
 
 
-def planned_move_s(trajectory, start_bits, target_bits) -> np.ndarray:
-    """Duration of the planned move [s] per row: the trapezoid's D/V + V/2A + V/2D (the
-    triangle when V is not reached); 0 without a trajectory (the step is commanded at once)."""
+def planned_move_s(trajectory, start_bits, target_bits, dt_s=0.01, shaper=None) -> np.ndarray:
+    """Duration of the planned move [s] per row, the input shaper's length added: the
+    trapezoid's D/V + V/2A + V/2D (the triangle when V is not reached); the S-curve's
+    closed form (control.scurve.planned_s, within 2 periods of the generator); 0 without a
+    trajectory (the step is commanded at once, only the shaper spreads it)."""
     dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
+    extra = 0.0
+    if shaper is not None:
+        taps, _ = ShaperSpec(shaper.kind, shaper.freq_hz, shaper.zeta).discrete(dt_s)
+        extra = float(taps[-1]) * dt_s
     if trajectory is None:
-        return np.zeros_like(dist)
+        return np.where(dist > 0, extra, 0.0)
+    if trajectory.shape == "scurve":
+        sc = trajectory.scurve()
+        up = np.asarray(target_bits, float) >= np.asarray(start_bits, float)
+        v = np.where(up, sc.vmax_bits_s, sc.vmax_down)
+        return scurve_planned_s(dist, v, sc.accel_bits_s2, sc.window(dt_s) * dt_s) + extra
     v, a, d = trajectory.vmax_bits_s, trajectory.accel_bits_s2, trajectory.decel
     full = dist >= v * v / (2 * a) + v * v / (2 * d)
     vp = np.sqrt(2 * dist * a * d / (a + d))
-    return np.where(full, dist / v + v / (2 * a) + v / (2 * d), vp / a + vp / d)
+    return np.where(full, dist / v + v / (2 * a) + v / (2 * d), vp / a + vp / d) + extra
 
 
 def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
