@@ -255,7 +255,7 @@ def test_the_table_title_names_the_trajectory(capsys):
     assert code == 0, err
     assert "S-curve V 500 (540 down), A 2000, J 8000, governor 40 BITS + MZV shaper" in out
     assert "peak speed" in out
-    code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", "--trajectory",
-                         "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
+    thesis = ("--trajectory", "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")
+    code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", *thesis)
     assert code == 0, err
     assert "trapezoid V 350, A 350" in out and "shaper" not in out.split("\n")[0]

@@ -255,7 +255,8 @@ def test_issue_13_runs_last_until_the_answer_is_known(capsys):
     # the thesis's loop (trapezoid 350/350) is slower still: 21 s to settle
     thesis = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--kp", "2.4", "--ki",
                        "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
-                       "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
+                       "trapezoid", "--vmax", "350", "--accel", "350", "--shaper",
+                       "none")  # fmt: skip
     assert thesis["settled"] and thesis["settling_time_s"] > 15
 
 

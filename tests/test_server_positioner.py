@@ -11,9 +11,9 @@ from hypothesis import strategies as st
 
 from vsatctl import Scenario, Simulator
 from vsatctl.errors import ConfigError, OutOfRangeError, ProfileError
-from vsatctl.sim.schema import P
 from vsatctl.server import AzimuthServo, AzimuthSpec, Positioner, PositionerBackend, RealTimeDriver
 from vsatctl.server import rotctld as r
+from vsatctl.sim.schema import P
 
 
 @pytest.fixture

@@ -24,7 +24,6 @@ from typing import Any
 from ..profile import Profile
 from .scenario import Scenario
 
-
 #: the S-curve's own trajectory options (dropped when the user picks another shape)
 _SHAPE_KEYS = frozenset({"jerk", "vmax_down", "governor_bits", "governor_decel"})
 
@@ -32,9 +31,8 @@ _SHAPE_KEYS = frozenset({"jerk", "vmax_down", "governor_bits", "governor_decel"}
 def _loop_options() -> dict[str, tuple[str, type]]:
     """Loop field name -> (option key, owner) from the option registry (every option whose
     dataclass field a ``[loop]`` field names: new options join without a change here)."""
-    from .options import LOOP_OPTIONS
-
     from ..control.shaper import ShaperSpec
+    from .options import LOOP_OPTIONS
 
     out = {}
     for o in LOOP_OPTIONS:

@@ -172,7 +172,8 @@ class ClosedLoop:
                 new[name] = float(v)
             old = self._spec
             if old.shape == "scurve" and vmax_down_bits_s is None and old.vmax_down_bits_s:
-                new["vmax_down_bits_s"] = old.vmax_down_bits_s * new["vmax_bits_s"] / old.vmax_bits_s
+                ratio = new["vmax_bits_s"] / old.vmax_bits_s
+                new["vmax_down_bits_s"] = old.vmax_down_bits_s * ratio
             self._spec = replace(old, **new)  # validates (vmax_down needs an S-curve)
             f[P.VMAX_BITS_S] = self._spec.vmax_bits_s
             if self._spec.shape == "scurve":

@@ -112,7 +112,9 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             ),
         },
     ),
-    LoopOption("shaper", Scenario, "shaper", "Input shaper: none | zv | zvd | mzv | ei | 2hump-ei."),
+    LoopOption(
+        "shaper", Scenario, "shaper", "Input shaper: none | zv | zvd | mzv | ei | 2hump-ei."
+    ),
     *_options(
         ShaperSpec,
         {
