@@ -156,8 +156,9 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(sc.start_bits, sc.target_bits)
+            self._ref_prev = self.trajectory.position  # the governor's lead starts at 0
         if self.shaper is not None:
-            self.shaper.reset(sc.start_bits)
+            self.shaper.reset(sc.start_bits, sc.target_bits)
 
     def _beyond_blocks(self, prof, sc, p) -> None:
         """Issue 14: the feed-forward through the profile's identified model and the
@@ -220,17 +221,21 @@ class ClosedLoop:
         self._holding = False
         if self.trajectory is not None:
             self.trajectory.reset(self.position_bits, self.target_bits)
+            self._ref_prev = self.trajectory.position
         if self.shaper is not None:
-            self.shaper.reset(self.position_bits)
+            self.shaper.reset(self.position_bits, self.target_bits)
 
     def stop(self) -> float:
         """Decelerate to rest; returns the stop target [BITS] (clamped to the operating range)."""
         lo, hi = (s * self.p.bits_per_m for s in self.sim.linkage.operating_stroke_range_m)
         if self.trajectory is not None and not self.trajectory.done:
             tr = self.trajectory
-            v = tr.velocity
-            d = tr.spec.decel
-            stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
+            if isinstance(tr, SCurveGenerator):  # where its inner generator can stop
+                stop_at = tr.stop_target()
+            else:
+                v = tr.velocity
+                d = tr.spec.decel
+                stop_at = tr.position + math.copysign(v * v / (2 * d), v) if v else tr.position
             stop_at = min(max(stop_at, lo), hi)
             tr.target = stop_at
             self.target_bits = stop_at
@@ -263,13 +268,17 @@ class ClosedLoop:
         if fx.integer_bits:
             meas = float(min(max(round(meas), 0.0), p.adc_max_bits))
         tr = self.trajectory
-        if tr is not None:
+        if isinstance(tr, SCurveGenerator):  # its governor sees the lead of the reference
+            desired = tr.step(self._ref_prev - meas)
+        elif tr is not None:
             desired = tr.step()
+        if tr is not None:
             v_d, a_d, raw_done = tr.velocity, tr.acceleration, tr.done
         else:
             desired, v_d, a_d, raw_done = self.target_bits, 0.0, 0.0, True
         if self.shaper is not None:
             desired, v_d, a_d = self.shaper.step(desired, v_d, a_d, raw_done)
+        self._ref_prev = desired
         e = desired - meas
         inner = getattr(self.controller, "controller", self.controller)
         acc_before = getattr(inner, "acc", 0.0)

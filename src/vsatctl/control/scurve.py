@@ -94,7 +94,8 @@ def scurve_reset(state, start_bits: float, target_bits: float, fixed_point: bool
     state[7] = round_fw(start_bits * 100.0) / 100.0 if fixed_point else start_bits
     state[8] = 0.0
     state[9] = 0.0
-    state[10] = 0.0
+    # at rest on its target it is done already (it has sat there for ever)
+    state[10] = float(n) if state[6] == p else 0.0
     state[12] = 0.0  # fixed point: S_k - S_k-1 (at rest)
     state[13] = p * n if fixed_point else p  # fixed point: the last window sum
 
@@ -245,7 +246,9 @@ def _step_fixed(state, vmax: float, vmax_down: float, amax: float, dt_s: float) 
         else:
             hi = min(s + at, vm)
             new_s = s
-            if hi > s and _allowed(float(d), last, since, float(n)):
+            if s > vm and _allowed(float(-d), last, since, float(n)):
+                new_s = max(vm, s - at)  # the speed cap came down (the governor): brake to it
+            elif hi > s and _allowed(float(d), last, since, float(n)):
                 new_s = max(s, largest_speed(s, hi, n + 1, lim, at))
                 if new_s == 0:  # at rest, closer than rule (a) resolves in whole speeds:
                     new_s = max(1, (rate + 199) // 200)  # creep (the least speed that moves)
@@ -346,7 +349,9 @@ def scurve_step(
         else:
             hi = min(s + at, vm)
             new_s = s
-            if hi > s and _allowed(d, state[2], state[3], n):
+            if s > vm and _allowed(-d, state[2], state[3], n):
+                new_s = max(vm, s - at)  # the speed cap came down (the governor): brake to it
+            elif hi > s and _allowed(d, state[2], state[3], n):
                 # never faster than a speed it can coast N periods at and still stop from
                 new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts))
         step = new_s * ts
@@ -401,6 +406,81 @@ def scurve_step(
     return out
 
 
+@njit(cache=True)
+def governed_speeds(
+    state, vmax: float, vmax_down: float, amax: float, dt_s: float, lag_bits: float,
+    governor_bits: float, governor_decel_bits_s2: float, fixed_point: bool
+):
+    """The following-error governor: the (up, down) speed caps to hand :func:`scurve_step`
+    this period.  While the reference leads the reading by more than ``governor_bits`` in
+    the direction the inner generator moves (``lag_bits`` = last period's reference - this
+    reading), the cap of that direction is the inner speed less ``governor_decel`` T (never
+    below A T, so the move always finishes): a drive that cannot follow the planned speed
+    (a heavier load, more friction, a weaker motor) slows the plan instead of falling behind
+    it and overshooting when the plan stops.  ``governor_bits`` <= 0: off."""
+    if governor_bits <= 0.0:
+        return vmax, vmax_down
+    if fixed_point:  # whole units of 0.01 BIT/s, as scurve_step quantises them
+        vin = state[1]
+        step = math.floor(governor_decel_bits_s2 * dt_s * V_UNITS + 1e-9)
+        low = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
+        lead = round_fw(lag_bits * 100.0)  # the x100 reading and reference: whole numbers
+        limit = round_fw(governor_bits * 100.0)
+        if vin > 0.0 and lead > limit:
+            vmax = max(low, vin - step) / V_UNITS
+        elif vin < 0.0 and -lead > limit:
+            vmax_down = max(low, -vin - step) / V_UNITS
+        return vmax, vmax_down
+    vin = state[1]
+    if vin > 0.0 and lag_bits > governor_bits:
+        vmax = max(amax * dt_s, vin - governor_decel_bits_s2 * dt_s)
+    elif vin < 0.0 and -lag_bits > governor_bits:
+        vmax_down = max(amax * dt_s, -vin - governor_decel_bits_s2 * dt_s)
+    return vmax, vmax_down
+
+
+@njit(cache=True)
+def scurve_stop_target(state, amax: float, dt_s: float, fixed_point: bool) -> float:
+    """Where the generator comes to rest if told to stop now [BITS]: the inner position plus
+    the periods it must still coast (rule (b): it accelerated less than N periods ago) and
+    its shortest discrete stopping distance, so a retarget there brakes at once and never
+    reverses (the output, an average of the inner path, arrives there N periods later)."""
+    v = state[1]
+    if v == 0.0:
+        return state[0] / P_UNITS if fixed_point else state[0]
+    d = 1.0 if v > 0.0 else -1.0
+    sp = abs(v)
+    if fixed_point:
+        ts = dt_s * (P_UNITS / V_UNITS)
+        at = max(1.0, math.floor(amax * dt_s * V_UNITS + 1e-9))
+    else:
+        ts = dt_s
+        at = amax * dt_s
+    coast = 0.0
+    if not _allowed(-d, state[2], state[3], state[11]):
+        coast = state[11] - state[3]
+    dist = coast * sp * ts + _dmin(sp, at, ts)
+    if fixed_point:
+        dist = float(round_fw(coast * sp * ts)) + _dmin(sp, at, ts)
+        return (state[0] + d * dist) / P_UNITS
+    return state[0] + d * dist
+
+
+def scurve_planned_s(dist_bits, vmax_bits_s, accel_bits_s2, window_s):
+    """The S-curve's move time [s], closed form (vectorised): the inner generator's
+    trapezoid D/V + V/A, or for a move too short for V the peak speed v_p its rules allow
+    (accelerate, coast the window, brake: D = v_p^2 / A + w v_p), then the window w of the
+    average.  Within 2 periods of :meth:`SCurveTrajectory.duration_s` (tests/test_scurve.py);
+    0 for no move."""
+    d = np.asarray(dist_bits, float)
+    v = np.asarray(vmax_bits_s, float)
+    a, w = float(accel_bits_s2), float(window_s)
+    full = d >= v * v / a + w * v
+    vp = 0.5 * (-w * a + np.sqrt((w * a) ** 2 + 4.0 * a * d))
+    t = np.where(full, d / np.where(v > 0, v, 1.0) + v / a + w, 2.0 * vp / a + 2.0 * w)
+    return np.where(d > 0, t, 0.0)
+
+
 def window_periods(amax_bits_s2: float, jerk_bits_s3: float, dt_s: float) -> int:
     """N = ceil(A / (J T)) (at least 1)."""
     x = amax_bits_s2 / (jerk_bits_s3 * dt_s)
@@ -413,6 +493,28 @@ def scurve_state(n: int) -> np.ndarray:
     return s
 
 
+#: the governor's default deceleration of the plan when only its threshold is given
+GOVERNOR_DECEL_DEFAULT = 200.0
+
+
+def check_governor(governor_bits, governor_decel_bits_s2) -> None:
+    """One message for a governor setting out of range."""
+    if governor_bits is not None and not (is_number(governor_bits) and 0 < governor_bits <= 8191):
+        raise ConfigError(
+            f"governor_bits (the following error that slows the plan) must be within "
+            f"0..8191 BITS (exclusive of 0), got {governor_bits!r}"
+        )
+    d = governor_decel_bits_s2
+    if d is not None:
+        if governor_bits is None:
+            raise ConfigError("--governor-decel needs --governor-bits")
+        if not (is_number(d) and 0 < d <= 1e5):
+            raise ConfigError(
+                f"governor_decel_bits_s2 must be within 0..1e5 BITS/s^2 (exclusive of 0), "
+                f"got {d!r}"
+            )
+
+
 @dataclass(frozen=True)
 class SCurveSpec:
     """S-curve limits: speed [BITS/s], acceleration [BITS/s^2], jerk [BITS/s^3]; the speed
@@ -423,6 +525,10 @@ class SCurveSpec:
     jerk_bits_s3: float = 3500.0
     fixed_point: bool = False
     vmax_down_bits_s: float | None = None
+    #: the following-error governor (:func:`governed_speeds`): lead [BITS] beyond which the
+    #: plan slows, and how fast [BITS/s^2]; None: off
+    governor_bits: float | None = None
+    governor_decel_bits_s2: float | None = None
 
     @property
     def vmax_down(self) -> float:
@@ -435,6 +541,7 @@ class SCurveSpec:
                 continue
             if not (is_number(v) and 0 < v <= 1e7):
                 raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
+        check_governor(self.governor_bits, self.governor_decel_bits_s2)
 
     def window(self, dt_s: float) -> int:
         n = window_periods(self.accel_bits_s2, self.jerk_bits_s3, dt_s)
@@ -461,6 +568,9 @@ class SCurveTrajectory:
         self.window = spec.window(self.dt_s)
         self._s = scurve_state(self.window)
         self._limits = (spec.vmax_bits_s, spec.vmax_down, spec.accel_bits_s2)
+        g = spec.governor_bits
+        self._governor = (0.0, 0.0) if g is None else (
+            float(g), float(spec.governor_decel_bits_s2 or GOVERNOR_DECEL_DEFAULT))
         self.reset(0.0, 0.0)
 
     def __repr__(self):
@@ -476,9 +586,19 @@ class SCurveTrajectory:
     def retarget(self, target_bits: float) -> None:
         scurve_retarget(self._s, float(target_bits), self.spec.fixed_point)
 
-    def step(self) -> float:
+    def step(self, lag_bits: float = 0.0) -> float:
+        """One period; ``lag_bits`` (last reference - this reading) feeds the governor."""
         s = self.spec
-        return float(scurve_step(self._s, *self._limits, self.dt_s, s.fixed_point))
+        up, down, amax = self._limits
+        if self._governor[0] > 0.0:
+            up, down = governed_speeds(self._s, up, down, amax, self.dt_s, float(lag_bits),
+                                       *self._governor, s.fixed_point)  # fmt: skip
+        return float(scurve_step(self._s, up, down, amax, self.dt_s, s.fixed_point))
+
+    def stop_target(self) -> float:
+        """Where it comes to rest if retargeted now to stop (:func:`scurve_stop_target`)."""
+        s = self.spec
+        return float(scurve_stop_target(self._s, s.accel_bits_s2, self.dt_s, s.fixed_point))
 
     @property
     def position(self) -> float:

@@ -101,9 +101,20 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "stop_rule": ("stop_rule", "exact | thesis (midpoint rule)."),
             "jerk": ("jerk_bits_s3", "S-curve jerk [BITS/s^3] (10 x accel)."),
             "vmax_down": ("vmax_down_bits_s", "S-curve max velocity moving down [BITS/s]."),
+            "governor_bits": (
+                "governor_bits",
+                "S-curve following-error governor: lead of the reference [BITS] beyond which "
+                "the plan slows (off).",
+            ),
+            "governor_decel": (
+                "governor_decel_bits_s2",
+                "How fast the governor slows the plan [BITS/s^2] (200).",
+            ),
         },
     ),
-    LoopOption("shaper", Scenario, "shaper", "Input shaper: zv | zvd | mzv | ei | 2hump-ei."),
+    LoopOption(
+        "shaper", Scenario, "shaper", "Input shaper: none | zv | zvd | mzv | ei | 2hump-ei."
+    ),
     *_options(
         ShaperSpec,
         {
@@ -262,13 +273,19 @@ def scenario_from_options(opts: dict[str, Any], linkage: ElevationLinkage) -> Sc
             shape=kind,
             jerk_bits_s3=o.get("jerk"),
             vmax_down_bits_s=o.get("vmax_down"),
+            governor_bits=o.get("governor_bits"),
+            governor_decel_bits_s2=o.get("governor_decel"),
         )
-    elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down")):
+    elif any(k in o for k in ("vmax", "accel", "decel", "jerk", "vmax_down", "governor_bits",
+                              "governor_decel")):  # fmt: skip
         raise ConfigError(
             "--vmax/--accel/--decel/--jerk need --trajectory trapezoid or scurve"
         )
     shaper = None
-    if "shaper" in o:
+    if o.get("shaper") == "none":  # off (the profile's shaper dropped)
+        if "shaper_freq" in o or "shaper_zeta" in o:
+            raise ConfigError("--shaper-freq/--shaper-zeta need --shaper zv|zvd|mzv|ei|2hump-ei")
+    elif "shaper" in o:
         mode = {k: o[m] for k, m in (("freq_hz", "shaper_freq"), ("zeta", "shaper_zeta"))
                 if m in o}  # fmt: skip
         shaper = ShaperSpec.from_profile(linkage.profile, o["shaper"], **mode)
