@@ -77,12 +77,16 @@ def test_sil_of_the_s_curves_100k_periods_each_bit_exact(loop_profile):
     short and at-the-limit moves, retargets mid-move (reversals) and stops: the desired
     position, the velocity and acceleration handed to the feed-forward and done, every
     period."""
+    # with the following-error governor fed a lead that crosses its limit both ways (the
+    # loop's 40-BITS one, and one that fires on any lead over 0.5 BIT)
     rows = sil_beyond.compare_scurves(loop_profile, np.random.default_rng(21), 100_000)
-    assert len(rows) == 2
+    names = [r[0] for r in rows]
+    assert len(rows) == 3 and any("governor 0.5/5000" in n for n in names), names
     for name, vectors, mism, first, _ in rows:
         assert vectors >= 100_000, name
         assert mism == 0 and first is None, (name, first)
-    assert rows[1][4] > 0  # the references reach exact halves (rounded away by both)
+    thesis = next(r for r in rows if "V=350/350" in r[0])
+    assert thesis[4] > 0  # the references reach exact halves (rounded away by both)
 
 
 def test_sil_reports_an_s_curve_off_by_a_hundredth(fl, lib, monkeypatch):
@@ -90,7 +94,7 @@ def test_sil_reports_an_s_curve_off_by_a_hundredth(fl, lib, monkeypatch):
     from vsatctl.control.scurve import SCurveTrajectory
 
     real = SCurveTrajectory.step
-    monkeypatch.setattr(SCurveTrajectory, "step", lambda self: real(self) + 0.01)
+    monkeypatch.setattr(SCurveTrajectory, "step", lambda self, lag=0.0: real(self, lag) + 0.01)
     name, vectors, mism, first, _ = sil_beyond.compare_scurve(
         lib, fl, np.random.default_rng(1), 3000
     )
@@ -168,6 +172,26 @@ def test_pil_of_the_loop_bit_exact_within_budget(loop_profile, start, target, tm
     assert d["ram_with_stack_bytes"] < 4096
 
 
+def test_pil_with_the_governor_firing_bit_exact(loop_profile, tmp_path):
+    """The following-error governor on the emulated AVR: at a 0.5-BIT lead it fires through
+    the benchmark move (the plan slows: the move differs from the ungoverned one), and the
+    firmware still equals `simulate --fixed-point` period for period."""
+    _needs_avr()
+    try:
+        simavr_flags()
+    except ToolchainError as exc:  # pragma: no cover - depends on the machine
+        pytest.skip(str(exc))
+    from vsatctl.firmware.pil import run_pil
+
+    tight = loop_profile.replace(loop={"governor_bits": 0.5, "governor_decel_bits_s2": 5000.0})
+    d = run_pil(tight, 1000, 4000, out_dir=tmp_path / "tight").to_dict()
+    assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
+    assert d["first_divergence"] is None and d["metrics"]["final_bits"] == 4000
+    free = run_pil(loop_profile, 1000, 4000, out_dir=tmp_path / "free").to_dict()
+    assert d["metrics"]["settling_time_s"] != free["metrics"]["settling_time_s"]
+    assert d["cpu_load_pct"] < 10
+
+
 def test_a_new_target_mid_move_continues_the_s_curve(loop_profile, tmp_path):
     """On the emulated controller a new target while the S-curve moves retargets it (no reset
     to rest): the reference (telemetry) reverses from cruising up to 2000 with its speed and
@@ -201,12 +225,6 @@ def test_a_new_target_mid_move_continues_the_s_curve(loop_profile, tmp_path):
     assert desired.max() < 4000 and desired[-1] == 2000
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="sim/defaults.py loop_defaults drops [loop] shaper_zeta/shaper_freq_hz (the option "
-    "registry names them zeta/freq_hz), so `vsatctl simulate` shapes for the feedhorn's zeta "
-    "0.0133 instead of the profile's 0.05; the PIL compares with the profile's own loop",
-)
 def test_pil_s_compared_with_command_is_the_same_scenario(loop_profile):
     """`firmware pil` prints the `vsatctl simulate` command of its comparison: with the
     profile's [loop] as simulate's defaults it must build the very scenario the PIL ran."""

@@ -141,7 +141,8 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
             "sc_a_num": r3 * fl.rate_hz // ga, "sc_a_den": units // ga,
             "sc_vmax_up": 0, "sc_vmax_down": 0, "sc_at": 0, "sc_vmax_src": "-",
             "sc_vmax_down_src": "-", "sc_accel_src": "-", "sc_v_fits": 0, "sc_a_fits": 0,
-            "sc_m_max": 1,
+            "sc_m_max": 1, "sc_gov_lead": 0, "sc_gov_step": 0, "sc_gov_src": "off",
+            "sc_gov_decel_src": "-",
         }  # fmt: skip
     src = sc.source
     return {
@@ -158,6 +159,9 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
         "sc_v_fits": int(sc.n * sc.vmax * sc.step * sc.v_num < 2**31),
         "sc_a_fits": int(2 * sc.vmax * sc.step * sc.a_num < 2**31),
         "sc_m_max": -(-sc.vmax // sc.at),
+        "sc_gov_lead": sc.gov_lead_x100, "sc_gov_step": sc.gov_step,
+        "sc_gov_src": "off" if src["governor"] is None else _fmt(src["governor"]),
+        "sc_gov_decel_src": "-" if src["governor"] is None else _fmt(src["governor_decel"]),
     }  # fmt: skip
 
 

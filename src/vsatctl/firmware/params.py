@@ -21,6 +21,7 @@ from ..control import (
     lowpass_coefficients,
     notch_coefficients,
 )
+from ..control._jit import round_fw
 from ..control.fixedpoint import (  # the accumulator guard: the blocks' own
     ACC_GUARD_Q,
     INT64_HEADROOM,
@@ -188,13 +189,15 @@ class SCurveParams:
     a_den: int
     sum_bits: int  # 32 or 64: the type of the window sum
     source: dict = field(default_factory=dict)
+    gov_lead_x100: int = 0  # the following-error governor: its lead limit, 0.01 count (0: off)
+    gov_step: int = 0  # and its speed step, 0.01 counts/s a period
 
     @property
     def vmax(self) -> int:
         return max(self.vmax_up, self.vmax_down)
 
     def flat(self) -> list[int]:
-        return [self.vmax_up, self.vmax_down, self.at]
+        return [self.vmax_up, self.vmax_down, self.at, self.gov_lead_x100, self.gov_step]
 
 
 def scurve_params(spec: TrajectorySpec, rate_hz: int, dt_s: float, adc_bits: int) -> SCurveParams:
@@ -223,6 +226,12 @@ def scurve_params(spec: TrajectorySpec, rate_hz: int, dt_s: float, adc_bits: int
         )
     r2 = rate * rate
     units = int(P_UNITS)
+    # the governor as control.scurve.governed_speeds quantises it: a whole 0.01 count of lead,
+    # its speed step rounded down to 0.01 count/s
+    gov_lead = gov_step = 0
+    if sc.governor_bits is not None:
+        gov_lead = int(round_fw(sc.governor_bits * 100.0))
+        gov_step = int(math.floor(sc.governor_decel_bits_s2 * dt_s * 100.0 + 1e-9))
     gv, ga = math.gcd(rate * r2, units * n), math.gcd(r2 * r2, units * n)
     pos_max = (2**adc_bits) * units
     return SCurveParams(
@@ -230,7 +239,9 @@ def scurve_params(spec: TrajectorySpec, rate_hz: int, dt_s: float, adc_bits: int
         v_num=rate * r2 // gv, v_den=units * n // gv, a_num=r2 * r2 // ga, a_den=units * n // ga,
         sum_bits=32 if n * pos_max < 2**31 else 64,
         source={"vmax": sc.vmax_bits_s, "vmax_down": sc.vmax_down, "accel": sc.accel_bits_s2,
-                "jerk": sc.jerk_bits_s3},
+                "jerk": sc.jerk_bits_s3, "governor": sc.governor_bits,
+                "governor_decel": sc.governor_decel_bits_s2},
+        gov_lead_x100=gov_lead, gov_step=gov_step,
     )  # fmt: skip
 
 

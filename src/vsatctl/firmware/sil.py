@@ -76,7 +76,9 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_aw.restype = None
     so.vsat_sil_shaper_signal.argtypes = [i64p, i32p, u8p, i32p, ctypes.c_size_t]
     so.vsat_sil_shaper_signal.restype = None
-    so.vsat_sil_scurve.argtypes = [i64p, u8p, i32p, i32p, i32p, i32p, i32p, u8p, ctypes.c_size_t]
+    so.vsat_sil_scurve.argtypes = [
+        i64p, u8p, i32p, i32p, i32p, i32p, i32p, i32p, u8p, ctypes.c_size_t
+    ]  # fmt: skip
     so.vsat_sil_scurve.restype = None
     return so
 
@@ -136,7 +138,7 @@ def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
     (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
     cf = np.ascontiguousarray(fl.ctrl.flat(), dtype=np.int64)
     tf = np.ascontiguousarray(fl.traj.flat() if fl.traj else [0, 0, 0, 0], dtype=np.int64)
-    sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0]
+    sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0, 0, 0]
     lf = np.ascontiguousarray(
         [fl.traj_kind, fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods, *sc],
         dtype=np.int64,
@@ -179,19 +181,25 @@ def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray, *, signa
     return y
 
 
-def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np.ndarray):
+def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np.ndarray,
+             lead_x100: np.ndarray | None = None):  # fmt: skip
     """The C S-curve over a sequence of operations (0 step, 1 reset, 2 retarget, 3 stop before
-    the step): (desired [q], velocity [q], acceleration [q], done) per period."""
-    f = np.ascontiguousarray(flat, dtype=np.int64)
+    the step) and the governor's lead of each period [0.01 count] (default 0): (desired [q],
+    velocity [q], acceleration [q], done) per period.  ``flat``: vmax up, down, A T, the
+    governor's lead limit and step (:meth:`SCurveParams.flat`)."""
+    f = np.ascontiguousarray([*flat, 0, 0][:5], dtype=np.int64)
     o = np.ascontiguousarray(op, dtype=np.uint8)
     st, tg = (np.ascontiguousarray(x, dtype=np.int32) for x in (start, target))
+    ld = np.ascontiguousarray(np.zeros(len(o)) if lead_x100 is None else lead_x100,
+                              dtype=np.int32)  # fmt: skip
     n = len(o)
     out, v, a = (np.empty(n, dtype=np.int32) for _ in range(3))
     done = np.empty(n, dtype=np.uint8)
     lib.vsat_sil_scurve(_ptr(f, ctypes.c_int64), _ptr(o, ctypes.c_uint8),
                         _ptr(st, ctypes.c_int32), _ptr(tg, ctypes.c_int32),
-                        _ptr(out, ctypes.c_int32), _ptr(v, ctypes.c_int32),
-                        _ptr(a, ctypes.c_int32), _ptr(done, ctypes.c_uint8), n)  # fmt: skip
+                        _ptr(ld, ctypes.c_int32), _ptr(out, ctypes.c_int32),
+                        _ptr(v, ctypes.c_int32), _ptr(a, ctypes.c_int32),
+                        _ptr(done, ctypes.c_uint8), n)  # fmt: skip
     return out, v, a, done
 
 

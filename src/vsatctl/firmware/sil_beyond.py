@@ -12,10 +12,12 @@ zero, commands saturated, exactly at the limit, one past it and far past it, of 
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
 from ..control import ControllerSpec
+from ..control._jit import round_fw
 from ..control.antiwindup import integrator_update
 from ..control.feedforward import feedforward_step
 from ..control.fixedpoint import fixed_format
@@ -346,7 +348,15 @@ def compare_scurve(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int, spec
     gen = SCurveTrajectory(sc, fl.period_s)
     vu, vd, at, rate = fixed_limits(sc.vmax_bits_s, sc.vmax_down, sc.accel_bits_s2, fl.period_s)
     op, st, tg = scurve_programs(n, rng, fl.limit_lo, fl.limit_hi)
-    out_c, v_c, a_c, done_c = c_scurve(lib, [vu, vd, at], op, st, tg)
+    # the governor's input: a lead of the reference over the reading that crosses its limit
+    # both ways (any lead when it is off: it must change nothing then)
+    gov = [0, 0]
+    if sc.governor_bits is not None:  # quantised as firmware.params.scurve_params does
+        gov = [int(round_fw(sc.governor_bits * 100.0)),
+               int(math.floor(sc.governor_decel_bits_s2 * fl.period_s * 100.0 + 1e-9))]
+    span = 2 * max(gov[0], 100)
+    lead = rng.integers(-span, span + 1, size=len(op))
+    out_c, v_c, a_c, done_c = c_scurve(lib, [vu, vd, at, *gov], op, st, tg, lead)
     q, units, step = fl.q, int(P_UNITS), 100 // rate
     m = len(op)
     out_py = np.empty(m, dtype=np.int64)
@@ -363,13 +373,15 @@ def compare_scurve(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int, spec
             p, v = int(s[0]), int(s[1])
             d = step * stop_units(abs(v), at)
             gen.retarget(-(-(p + d) // units) if v >= 0 else (p - d) // units)
-        out_py[k] = round(gen.step() * q)
+        out_py[k] = round(gen.step(lead[k] / 100.0) * q)
         v_py[k], a_py[k] = round(gen.velocity * q), round(gen.acceleration * q)
         done_py[k] = gen.done
         sums[k] = int(s[4])
     bad = np.flatnonzero((out_py != out_c) | (v_py != v_c) | (a_py != a_c) | (done_py != done_c))
     name = (f"S-curve V={sc.vmax_bits_s:g}/{sc.vmax_down:g} A={sc.accel_bits_s2:g} "
             f"J={sc.jerk_bits_s3:g}")  # fmt: skip
+    if sc.governor_bits is not None:
+        name += f" governor {sc.governor_bits:g}/{sc.governor_decel_bits_s2:g}"
     first = _first(name, bad, op=op, target=tg, desired_c=out_c / q, desired_python=out_py / q,
                    v_c=v_c / q, v_python=v_py / q, a_c=a_c / q, a_python=a_py / q)  # fmt: skip
     # the reference's roundings of an exact half (window sums of k + 1/2 hundredths)
@@ -382,6 +394,9 @@ def compare_scurve(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int, spec
 SIL_SCURVES = (
     {"vmax_bits_s": 500.0, "vmax_down_bits_s": 460.0, "accel_bits_s2": 2000.0,
      "jerk_bits_s3": 8000.0},
+    # a governor that fires on any lead over 0.5 BIT and cuts 50 BITS/s a period
+    {"vmax_bits_s": 500.0, "vmax_down_bits_s": 540.0, "accel_bits_s2": 2000.0,
+     "jerk_bits_s3": 8000.0, "governor_bits": 0.5, "governor_decel_bits_s2": 5000.0},
     {"vmax_bits_s": 350.0, "vmax_down_bits_s": None, "accel_bits_s2": 350.0,
      "jerk_bits_s3": 3500.0},
 )  # fmt: skip
@@ -401,7 +416,7 @@ def compare_scurves(profile, rng: np.random.Generator, n: int):
     out, seen = [], set()
     for prof in loops:
         fl = firmware_loop(prof)
-        key = (fl.scurve.vmax_up, fl.scurve.vmax_down, fl.scurve.at, fl.scurve.n)
+        key = (*fl.scurve.flat(), fl.scurve.n)
         if key in seen:
             continue
         seen.add(key)

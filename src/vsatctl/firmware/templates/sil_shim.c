@@ -168,8 +168,8 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
  * at), 0 nothing; then one step.  Out: the desired position (q), the velocity and acceleration
  * handed to the feed-forward (q), done. */
 void vsat_sil_scurve(const int64_t *flat, const uint8_t *op, const int32_t *start,
-                     const int32_t *target, int32_t *out_q, int32_t *v_q, int32_t *a_q,
-                     uint8_t *done, size_t n)
+                     const int32_t *target, const int32_t *lead_x100, int32_t *out_q,
+                     int32_t *v_q, int32_t *a_q, uint8_t *done, size_t n)
 {
     vsat_scurve_params_t p;
     static vsat_scurve_t s;
@@ -178,6 +178,8 @@ void vsat_sil_scurve(const int64_t *flat, const uint8_t *op, const int32_t *star
     p.vmax_up = (int32_t)flat[0];
     p.vmax_down = (int32_t)flat[1];
     p.at = (int32_t)flat[2];
+    p.gov_lead_x100 = (int32_t)flat[3];
+    p.gov_step = (int32_t)flat[4];
     for (k = 0; k < n; k++) {
         if (op[k] == 1) {
             vsat_scurve_reset(&s, start[k], target[k]);
@@ -186,7 +188,7 @@ void vsat_sil_scurve(const int64_t *flat, const uint8_t *op, const int32_t *star
         } else if (op[k] == 3) {
             vsat_scurve_retarget(&s, vsat_scurve_stop_counts(&p, &s));
         }
-        out_q[k] = vsat_scurve_step(&p, &s);
+        out_q[k] = vsat_scurve_step(&p, &s, lead_x100[k]);
         v_q[k] = s.velocity_q;
         a_q[k] = s.accel_q;
         done[k] = s.done;
@@ -219,6 +221,8 @@ void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int
     p.scurve.vmax_up = (int32_t)loop_flat[5];
     p.scurve.vmax_down = (int32_t)loop_flat[6];
     p.scurve.at = (int32_t)loop_flat[7];
+    p.scurve.gov_lead_x100 = (int32_t)loop_flat[8];
+    p.scurve.gov_step = (int32_t)loop_flat[9];
     beyond_params_from(beyond_flat, &p);
     shaper_params_from(shaper_flat, &p.shaper);
     for (k = 0; k < n; k++) {

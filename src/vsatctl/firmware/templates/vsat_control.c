@@ -361,6 +361,7 @@ uint8_t vsat_loop_command(const vsat_loop_params_t *p, vsat_loop_t *l, int16_t t
 #if VSAT_WITH_SCURVE
     vsat_scurve_reset(&l->sc, (int32_t)counts, target_counts);
 #endif
+    l->desired_q = (int32_t)counts * VSAT_Q; /* the reference sits at the start: no lead */
     vsat_shaper_reset(&l->shaper, (int32_t)counts * VSAT_Q);
 #if VSAT_WITH_SHAPER_FF
     vsat_shaper_reset(&l->shaper_v, 0);
@@ -439,7 +440,9 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 #endif
 #if VSAT_WITH_SCURVE
     if (p->has_traj == VSAT_TRAJ_SCURVE) {
-        desired_q = vsat_scurve_step(&p->scurve, &l->sc);
+        /* the lead of last period's reference over this reading, 0.01 count (exact) */
+        const int32_t lead_x100 = (l->desired_q - pos_q) / (VSAT_Q / 100);
+        desired_q = vsat_scurve_step(&p->scurve, &l->sc, lead_x100);
         v_q = l->sc.velocity_q;
         a_q = l->sc.accel_q;
     }

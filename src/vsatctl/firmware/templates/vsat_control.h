@@ -154,6 +154,11 @@ typedef struct {
     int32_t vmax_up;   /* Vmax moving up, 0.01 counts/s (rounded down) */
     int32_t vmax_down; /* Vmax moving down */
     int32_t at;        /* A T: the speed change of one period, 0.01 counts/s (rounded down) */
+    /* the following-error governor: while the reference leads the reading by more than
+     * gov_lead_x100 (0.01 count) in the direction of motion, that direction's speed cap is
+     * the inner speed less gov_step (never below A T); gov_lead_x100 0: off */
+    int32_t gov_lead_x100;
+    int32_t gov_step; /* 0.01 counts/s a period (rounded down) */
 } vsat_scurve_params_t;
 
 typedef struct {
@@ -257,7 +262,7 @@ int32_t vsat_traj_step(const vsat_traj_params_t *p, vsat_traj_t *t);
  * motion continues from its present state); one period: the desired position in q. */
 void vsat_scurve_reset(vsat_scurve_t *s, int32_t start_counts, int32_t target_counts);
 void vsat_scurve_retarget(vsat_scurve_t *s, int32_t target_counts);
-int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s);
+int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s, int32_t lead_x100);
 /* Where the inner generator comes to rest braking now, rounded outward to whole counts. */
 int32_t vsat_scurve_stop_counts(const vsat_scurve_params_t *p, const vsat_scurve_t *s);
 

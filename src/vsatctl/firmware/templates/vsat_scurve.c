@@ -143,10 +143,11 @@ void vsat_scurve_reset(vsat_scurve_t *s, int32_t start_counts, int32_t target_co
     s->ds1 = 0;
     s->head = 0;
     s->tgt = target_counts * VSAT_SC_UNITS;
-    s->on_target = 0;
+    /* at rest on its target it is done already (it has sat there for ever) */
+    s->on_target = (start_counts == target_counts) ? VSAT_SCURVE_N : 0;
     s->velocity_q = 0;
     s->accel_q = 0;
-    s->done = 0;
+    s->done = (start_counts == target_counts);
 }
 
 void vsat_scurve_retarget(vsat_scurve_t *s, int32_t target_counts)
@@ -167,9 +168,11 @@ int32_t vsat_scurve_stop_counts(const vsat_scurve_params_t *p, const vsat_scurve
     return (s->p - dist) / VSAT_SC_UNITS;
 }
 
-int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
+int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s, int32_t lead_x100)
 {
     const int32_t at = p->at;
+    int32_t vm_up = p->vmax_up;
+    int32_t vm_down = p->vmax_down;
     int32_t pos = s->p;
     const int32_t v = s->v;
     const int32_t rem = s->tgt - pos;
@@ -177,6 +180,14 @@ int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
     VSAT_SC_SUM_T total;
     int8_t acc_sign = 0;
 
+    /* the governor: a drive that cannot follow the plan slows it (control.scurve.governed_speeds) */
+    if (p->gov_lead_x100 > 0) {
+        if (v > 0 && lead_x100 > p->gov_lead_x100) {
+            vm_up = (v - p->gov_step > at) ? v - p->gov_step : at;
+        } else if (v < 0 && -lead_x100 > p->gov_lead_x100) {
+            vm_down = (-v - p->gov_step > at) ? -v - p->gov_step : at;
+        }
+    }
     if (rem == 0 && v == 0) {
         new_v = 0;
         if (s->on_target < UINT16_MAX) {
@@ -187,7 +198,7 @@ int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
         const int32_t sp = (d > 0) ? v : -v;
         const int32_t dist = (d > 0) ? rem : -rem;
         const int32_t lim = dist / VSAT_SC_STEP; /* 100 x speeds <= rate x dist */
-        const int32_t vm = (d > 0) ? p->vmax_up : p->vmax_down;
+        const int32_t vm = (d > 0) ? vm_up : vm_down;
         int32_t new_s, hi, step, dv;
 
         const int32_t e_sp = (sp > 0) ? sc_stop_units(sp, at) : 0;
@@ -206,7 +217,9 @@ int32_t vsat_scurve_step(const vsat_scurve_params_t *p, vsat_scurve_t *s)
         } else { /* accelerate, never beyond a speed it can coast N periods at and stop from */
             hi = (sp + at < vm) ? sp + at : vm;
             new_s = sp;
-            if (hi > sp && sc_allowed(s, d)) {
+            if (sp > vm && sc_allowed(s, (int8_t)-d)) {
+                new_s = (sp - at > vm) ? sp - at : vm; /* the cap came down: brake to it */
+            } else if (hi > sp && sc_allowed(s, d)) {
                 /* E(sp + A T) = E(sp) + sp */
                 const int32_t e_hi = (hi == sp + at) ? e_sp + sp : sc_stop_units(hi, at);
                 int32_t l = sc_largest(sp, hi, e_hi, VSAT_SCURVE_N + 1, lim, at);
