@@ -23,6 +23,12 @@ LOOP = {"kp": 16.0, "ki": 10.0, "feedforward": 1.0, "anti_windup": "conditional"
 
 
 @pytest.fixture(scope="module")
+def profile(thesis_profile):
+    """These tests add the blocks one at a time to the thesis's loop (PI 2.4/5 + trapezoid)."""
+    return thesis_profile
+
+
+@pytest.fixture(scope="module")
 def ff_profile(profile):
     return profile.replace(loop=LOOP)
 

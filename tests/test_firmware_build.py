@@ -69,8 +69,10 @@ def test_generate_tree_and_constants(profile, tmp_path):
     b_lo, b_hi = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
     assert b_lo <= lo < b_lo + 1 and b_hi - 1 < hi <= b_hi
     p = (tmp_path / "vsat_params.c").read_text()
-    assert ".kp = 240, /* Kp = 2.4 */" in p and ".kit = 5, /* Ki T = 0.05 */" in p
-    assert ".vmax = 35000" in p
+    # the built-in [loop]: PI 16/10, the S-curve 500 (540 down) with its 40-BITS governor
+    assert ".kp = 1600, /* Kp = 16 */" in p and ".kit = 10, /* Ki T = 0.1 */" in p
+    assert ".vmax_up = 50000" in p and ".vmax_down = 54000" in p
+    assert ".gov_lead_x100 = 4000" in p and ".gov_step = 200" in p
     src = "".join((tmp_path / f).read_text() for f in tree.files if f.endswith((".c", ".h")))
     src = re.sub(r"/\*.*?\*/", "", src, flags=re.S)  # code, not comments
     assert not re.search(r"\b(float|double|malloc|free)\b", src)

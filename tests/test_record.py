@@ -62,8 +62,11 @@ def test_recorded_move_matches_the_firmware_command(emulated, tmp_path):
     rec = frames_to_recording(frames, 100)
     c = rec.columns
     assert c["target_bits"][-1] == start + 600
-    # the trapezoid: desired position moves by at most Vmax T = 3.5 BITS per period
-    assert np.max(np.abs(np.diff(c["desired_bits"]))) <= 3.5 + 1e-9
+    # the profile's S-curve: the desired position moves by at most Vmax T a period (5 BITS
+    # up at 500 BITS/s, 5.4 down)
+    tr = emu.fl.trajectory
+    vmax = max(tr.vmax_bits_s, tr.vmax_down_bits_s or 0.0)
+    assert np.max(np.abs(np.diff(c["desired_bits"]))) <= vmax * emu.fl.period_s + 1e-9
     assert abs(c["position_bits"][-1] - (start + 600)) <= 10
     assert np.max(np.abs(c["u_bits"])) <= 255
     assert np.any(c["u_calc_bits"] != c["u_bits"]) or np.max(np.abs(c["u_calc_bits"])) <= 255

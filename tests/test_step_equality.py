@@ -68,8 +68,11 @@ def controllers(draw):
         beyond["anti_windup"] = aw
         if aw == "back-calculation":
             beyond["kt"] = draw(st.one_of(st.none(), st.floats(0.1, 50.0)))
-    kw = {"kp": draw(gain), "ki": draw(small_gain), "acc_limit": acc, "fixed_point": fixed,
-          **beyond}
+    # back-calculation: Kt / Ki is its gain on (u_sat - u); with Ki -> 0 (hypothesis found
+    # 1e-9) it reaches 1e10 and the kernel's and the oracle's round-off part at 1e12 BITS: a
+    # gain a designer never sets, so Ki >= 0.01 there
+    ki = draw(st.floats(0.01, 10.0) if aw == "back-calculation" else small_gain)
+    kw = {"kp": draw(gain), "ki": ki, "acc_limit": acc, "fixed_point": fixed, **beyond}
     if kind in ("pid", "pid-lpf"):
         kw["kd"] = draw(st.one_of(st.just(0.0), st.floats(1e-9, 1.0)))
     if kind == "pid-lpf":

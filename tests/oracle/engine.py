@@ -414,7 +414,8 @@ class Simulator:
             for k, v in metric_geometry(context_for(self.profile), [scenario.target_bits]).items()
         }
         plan_end = float(
-            planned_move_s(scenario.trajectory, scenario.start_bits, scenario.target_bits)
+            planned_move_s(scenario.trajectory, scenario.start_bits, scenario.target_bits,
+                           self.profile.controller.period_s, scenario.shaper)  # fmt: skip
         )
         band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         metrics = step_metrics(

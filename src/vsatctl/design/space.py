@@ -101,6 +101,9 @@ ACCEL_RANGE = (100.0, 3000.0)
 VMAX_LOW = 150.0
 #: the S-curve's down speed per its up speed: the lowest fraction searched
 VMAX_DOWN_RATIO_LOW = 0.7
+#: the S-curve governor's lead [BITS] and deceleration [BITS/s^2]: the ranges searched
+GOVERNOR_RANGE_BITS = (5.0, 200.0)
+GOVERNOR_DECEL_RANGE = (20.0, 2000.0)
 #: the shaper's damping ratio: the range searched (the identified feedhorn's is 0.0133)
 SHAPER_ZETA_RANGE = (0.005, 0.12)
 
@@ -170,11 +173,16 @@ def search_space(profile: Profile | None = None) -> tuple[Dim, ...]:
             "vmax_down_ratio",
             "trajectory",
             VMAX_DOWN_RATIO_LOW,
-            min(1.0, v_down / v_up),
+            v_down / v_up,  # the actuator is faster moving down (its smaller dead zone)
             requires=_SCURVE,
             field="vmax_down_bits_s",
             per="vmax_bits_s",
         ),
+        # the S-curve's following-error governor: from a lead of a few BITS (slows the plan
+        # as soon as the drive lags) to one it practically never reaches
+        Dim("governor_bits", "trajectory", *GOVERNOR_RANGE_BITS, log=True, requires=_SCURVE),
+        Dim("governor_decel_bits_s2", "trajectory", *GOVERNOR_DECEL_RANGE, log=True,
+            requires=_SCURVE),  # fmt: skip
         Dim("shaper_zeta", "shaper", *SHAPER_ZETA_RANGE, log=True, requires=_SHAPED, field="zeta"),
     )
 
@@ -385,7 +393,9 @@ BEYOND_PI_PARAMS = {
     "vmax_bits_s": 500.0,
     "accel_bits_s2": 2000.0,
     "jerk_bits_s3": 8000.0,
-    "vmax_down_ratio": 0.92,
+    "vmax_down_ratio": 1.08,
+    "governor_bits": 40.0,
+    "governor_decel_bits_s2": 200.0,
     "shaper_zeta": 0.05,
 }
 

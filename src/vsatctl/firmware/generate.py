@@ -94,8 +94,10 @@ def trajectory_label(fl: FirmwareLoop) -> str:
         return ""
     if fl.scurve is not None:
         down = "" if tr.vmax_down_bits_s is None else f" (down {tr.vmax_down_bits_s:g})"
+        gov = ("" if tr.governor_bits is None else
+               f", governor {tr.governor_bits:g} BITS / {tr.governor_decel_bits_s2:g} BITS/s^2")
         return (f", S-curve V={tr.vmax_bits_s:g}{down} A={tr.accel_bits_s2:g} "
-                f"J={tr.jerk_bits_s3:g} BITS/s(^2,^3)")  # fmt: skip
+                f"J={tr.jerk_bits_s3:g} BITS/s(^2,^3){gov}")  # fmt: skip
     return (f", trapezoid V={tr.vmax_bits_s:g} A={tr.accel_bits_s2:g} D={tr.decel:g} "
             "BITS/s(^2)")  # fmt: skip
 
