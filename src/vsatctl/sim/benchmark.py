@@ -386,10 +386,10 @@ def run_benchmark(
 
 def _sim_seconds(res) -> np.ndarray:
     """Simulated seconds of each run of a sweep (planned move time + settling window)."""
-    from .montecarlo import _job_profile, move_time_s
+    from .montecarlo import job_profile, move_time_s
 
     job = res.job
-    return move_time_s(job, res.values["move_bits"], _job_profile(job)) + job.settle_window_s
+    return move_time_s(job, res.values["move_bits"], job_profile(job)) + job.settle_window_s
 
 
 def _version(name: str) -> str | None:

@@ -34,7 +34,7 @@ from .._jit import HAVE_NUMBA, njit
 from ..control.antiwindup import integrator_update
 from ..control.feedforward import feedforward_step
 from ..control.filters import biquad_step
-from ..control.fixedpoint import fixed_format, round_half_even
+from ..control.fixedpoint import fixed_format
 from ..control.pid import lead_step, p_step, pi_step, pid_step
 from ..control.scurve import STATE_HEAD, scurve_reset, scurve_step
 from ..control.shaper import shaper_step
@@ -55,7 +55,9 @@ from ..plant.body import (
     wind_share,
     wind_speed,
 )
-from .schema import N_DYNAMIC, NS, NSIG, SIG, M, P, S
+from .drive_kernel import drive_chain, read_sensor, stall_update
+from .metrics_kernel import metric_finish, metric_reset, metric_update
+from .schema import N_DYNAMIC, NS, NSIG, SIG, P, S
 
 __all__ = [
     "HAVE_NUMBA",
@@ -64,6 +66,7 @@ __all__ = [
     "end_period",
     "init_rows",
     "metric_finish",
+    "metric_reset",
     "metric_update",
     "plant_decay",
     "plant_substeps",
@@ -107,49 +110,7 @@ if HAVE_NUMBA:  # pragma: no branch
         return impl
 
 
-# --- blocks of the step that belong to the loop itself ---------------------------------------
-@njit
-def read_sensor(x, bits_per_m, integer_bits, adc_max):
-    """The potentiometer reading [BITS] of stroke ``x`` (rounded and clipped to the ADC)."""
-    meas = x * bits_per_m
-    if integer_bits:
-        meas = min(max(round_half_even(meas), 0.0), adc_max)
-    return meas
-
-
-@njit
-def stall_update(meas, t, last_meas, last_change, stalled_at, stall_s, target):
-    """The firmware's stall stop: no change of the reading for ``stall_s`` while at least a
-    count off target zeroes the output from then on.  Returns (last_meas, last_change,
-    stalled_at); NaN ``last_meas`` counts as a change, NaN ``stall_s`` is off."""
-    if meas != last_meas:
-        return meas, t, stalled_at
-    if (
-        stall_s == stall_s
-        and stalled_at != stalled_at
-        and t - last_change >= stall_s - 1e-9  # to 1 ns: the firmware counts whole periods
-        and abs(target - meas) >= 1.0
-    ):
-        stalled_at = t
-    return last_meas, last_change, stalled_at
-
-
-@njit
-def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, curlim, i_lim):
-    """Controller output to drive input: stall stop, integer PWM, saturation, one period of
-    delay, current limit.  Returns (u_applied, u_current_limited, u_out for the delay)."""
-    u_out = 0.0 if stalled else u_calc
-    if integer_pwm:
-        u_out = round_half_even(u_out)
-    if saturation:
-        u_out = u_max if u_out > u_max else (-u_max if u_out < -u_max else u_out)
-    u_apply = u_prev if delay else u_out
-    u_i = u_apply
-    if curlim:
-        u_i = i_lim if u_apply > i_lim else (-i_lim if u_apply < -i_lim else u_apply)
-    return u_apply, u_i, u_out
-
-
+# --- the step (the loop's own blocks: .drive_kernel; its metrics: .metrics_kernel) ----------
 @njit(inline="always")
 def _pose_cached(f, s, x):
     """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged."""
@@ -488,139 +449,6 @@ def step_external(F, S_, fext, series, u_bits):
     plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
     end_period(s, sig)
     metric_update(f, s, k, sig)
-
-
-# --- metrics (sim.result.step_metrics, on line) -----------------------------------------------
-@njit
-def metric_reset(s):
-    s[S.M_REL_MAX] = -math.inf
-    s[S.M_I_LO] = s[S.M_I_HI] = s[S.M_LAST_OUT] = -1.0
-    s[S.M_REL0] = s[S.M_OUT_LAST] = s[S.M_DEF_MAX] = 0.0
-    s[S.M_Y_MIN] = math.inf
-    s[S.M_Y_MAX] = -math.inf
-    s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
-    s[S.M_LAST_OUT_ABS] = -1.0
-    s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
-    s[S.M_N_INHIBIT] = 0.0
-
-
-@njit(inline="always")
-def _crank_deg(f, bits):
-    """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
-    th1, _ = pose(
-        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
-        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
-    )  # fmt: skip
-    return th1 * (180.0 / math.pi)
-
-
-@njit(inline="always")
-def _band(f, move):
-    if move != 0:
-        return max(f[P.BAND_PCT] / 100.0 * abs(move), 0.5)
-    return 0.5
-
-
-@njit(inline="always")
-def metric_update(f, s, k, sig):
-    """Fold period ``k``'s signals into the row's metric accumulators."""
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    move = target - start
-    y = sig[SIG.POSITION_BITS]
-    t = sig[SIG.TIME_S]
-    if move != 0:
-        sgn = 1.0 if move > 0 else -1.0
-        rel = (y - start) * sgn / abs(move)
-        if k == 0:
-            s[S.M_REL0] = rel
-        if rel > s[S.M_REL_MAX]:
-            s[S.M_REL_MAX] = rel
-        if s[S.M_I_LO] < 0 and rel >= f[P.RISE_LO]:
-            s[S.M_I_LO] = k
-        if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
-            s[S.M_I_HI] = k
-    out_now = abs(y - target) > _band(f, move)
-    if out_now:
-        s[S.M_LAST_OUT] = k
-    s[S.M_OUT_LAST] = 1.0 if out_now else 0.0
-    tc = f[P.PERIOD_S]
-    if t >= (f[P.N_STEPS] - 1) * tc - f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
-        s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
-        s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
-    if out_abs:
-        s[S.M_LAST_OUT_ABS] = k
-    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
-    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
-        s[S.M_N_INHIBIT] += 1.0
-    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
-    xs = sig[SIG.STROKE_M]
-    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
-        s[S.M_N_STOP] += 1.0
-    pe = f[P.PLAN_END_S]
-    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    au = abs(sig[SIG.U_CALCULATED_BITS])
-    s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
-    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
-        s[S.M_N_SAT] += 1.0  # only applied saturation
-    s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
-    s[S.M_Y] = y
-
-
-@njit
-def metric_finish(f, s, o):
-    """The step metrics of a finished row (columns of schema.METRICS) into ``o``."""
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    tc = f[P.PERIOD_S]
-    move = target - start
-    if move != 0:
-        i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
-        o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
-        peak = start + max(1.0, s[S.M_REL_MAX]) * move
-        o[M.OVERSHOOT_DEG] = abs(_crank_deg(f, peak) - _crank_deg(f, target))
-        jl = i_lo if i_lo >= 0 else 0
-        jh = i_hi if i_hi >= 0 else 0
-        ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
-        ok_hi = i_hi >= 0 or s[S.M_REL0] >= f[P.RISE_HI]
-        o[M.RISE_TIME_S] = jh * tc - jl * tc if (ok_hi and ok_lo) else math.nan
-    else:
-        o[M.OVERSHOOT_PCT] = math.nan
-        o[M.OVERSHOOT_DEG] = math.nan
-        o[M.RISE_TIME_S] = math.nan
-    last_out = int(s[S.M_LAST_OUT])
-    if s[S.M_OUT_LAST] != 0:
-        o[M.SETTLING_TIME_S] = math.nan
-    elif last_out < 0:
-        o[M.SETTLING_TIME_S] = 0.0
-    else:
-        o[M.SETTLING_TIME_S] = (last_out + 1) * tc
-    last_abs = int(s[S.M_LAST_OUT_ABS])
-    if s[S.M_OUT_LAST_ABS] != 0:
-        o[M.SETTLING_ABS_S] = math.nan
-    elif last_abs < 0:
-        o[M.SETTLING_ABS_S] = 0.0
-    else:
-        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
-    y = s[S.M_Y]
-    settled = s[S.M_OUT_LAST] == 0
-    o[M.SETTLED] = 1.0 if settled else 0.0
-    o[M.FINAL_ERROR_BITS] = target - y
-    o[M.FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, y)
-    o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
-    o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
-    o[M.END_STOP_S] = s[S.M_N_STOP] * tc
-    o[M.INHIBIT_S] = s[S.M_N_INHIBIT] * tc
-    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
-    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
-    o[M.FINAL_BITS] = y
-    o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
-    o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]
-    o[M.SATURATED_S] = s[S.M_N_SAT] * tc
-    o[M.RESIDUAL_OSCILLATION_BITS] = s[S.M_Y_MAX] - s[S.M_Y_MIN]
-    o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX]
-    o[M.STALLED_AT_S] = s[S.STALLED_AT_S]
 
 
 # --- rows ----------------------------------------------------------------------------------

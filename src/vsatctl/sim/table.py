@@ -18,21 +18,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.antiwindup import AntiWindupSpec
-from ..control.feedforward import FeedForwardSpec
 from ..control.pid import kernel_columns
-from ..control.scurve import STATE_HEAD
-from ..control.shaper import ShaperSpec
 from ..control.trajectory import thesis_stop_bits, trajectory_code
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..plant import make_plant
-from ..plant.body import G_M_S2, GRAVITY_CODES, oscillator_transition, pose
+from ..plant.body import GRAVITY_CODES, oscillator_transition, pose
 from ..plant.lagrange import NonlinearDynamics
 from ..plant.params import AxisParams
 from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from ..profile import Profile, load_profile
 from . import kernel as K
+from .columns import beyond_columns, moment_arm, param_columns, set_column
 from .scenario import Scenario
 from .schema import NP, NS, PLANT_CODES, P
 
@@ -73,11 +70,6 @@ def nominal_params(profile: Profile) -> dict[str, float]:
     """The profile's values of :data:`PARAM_FIELDS`."""
     d = profile.to_dict()
     return {name: float(d[sec][fld]) for name, (sec, fld) in PARAM_FIELDS.items()}
-
-
-def _py_square(values: np.ndarray) -> np.ndarray:
-    """``v ** 2`` as CPython computes it (libm pow, not v * v: they differ in the last bit)."""
-    return np.array([v**2 for v in np.asarray(values, float).tolist()], dtype=float)
 
 
 def n_substeps(plant: str, plant_dt_s: float | None, period_s: float) -> int:
@@ -186,10 +178,6 @@ def _broadcast(value, n: int) -> np.ndarray:
     return arr
 
 
-def _set(F: np.ndarray, name: str, value) -> None:
-    F[:, P[name.upper()]] = value
-
-
 def pack_columns(
     base: Scenario,
     n: int,
@@ -248,10 +236,10 @@ def pack_columns(
     F = np.repeat(F0[None, :], n, axis=0)
     if given:
         prm = {k: given.get(k, np.full(n, v)) for k, v in ctx.nominal.items()}
-        _param_columns(ctx, F, base.effects, base.plant, prm)
+        param_columns(ctx, F, base.effects, base.plant, prm)
     T = ctx.T
-    _set(F, "start_bits", start)
-    _set(F, "target_bits", target)
+    set_column(F, "start_bits", start)
+    set_column(F, "target_bits", target)
     n_steps = [int(round(d / T)) + 1 for d in dur.tolist()]
     if max(n_steps, default=0) > MAX_SAMPLES:
         d = float(dur[int(np.argmax(n_steps))])
@@ -259,30 +247,30 @@ def pack_columns(
             f"duration_s {d:g} s at the controller period {T:g} s is {max(n_steps)} samples; "
             f"at most {MAX_SAMPLES} (duration_s <= {(MAX_SAMPLES - 1) * T:g} s at this period)"
         )
-    _set(F, "n_steps", n_steps)
+    set_column(F, "n_steps", n_steps)
     if base.trajectory is not None:
         grid = T if base.controller.fixed_point else None  # the firmware's integer grid
-        _set(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
+        set_column(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
     for name, v in metric_geometry(ctx, target).items():
-        _set(F, name, v)
-    _set(F, "plan_end_s", planned_move_s(base.trajectory, start, target))
-    _set(F, "load_kg", load)
-    _set(F, "lever_m", lever)
-    _set(F, "wind_m_s", wind)
-    _set(F, "gust_m_s", gust)
-    _set(F, "onset_s", onset)
+        set_column(F, name, v)
+    set_column(F, "plan_end_s", planned_move_s(base.trajectory, start, target))
+    set_column(F, "load_kg", load)
+    set_column(F, "lever_m", lever)
+    set_column(F, "wind_m_s", wind)
+    set_column(F, "gust_m_s", gust)
+    set_column(F, "onset_s", onset)
     # what the force depends on
     grav = F0[P.GRAVITY]
     wind_on = (wind > 0) | (gust > 0)
     x_dep = (grav == 2) | (load > 0) | wind_on | (F0[P.PLANT] == PLANT_CODES["nonlinear"])
-    _set(F, "wind_on", wind_on)
-    _set(F, "x_dep", x_dep)
-    _set(F, "f_static_n", np.where(x_dep, 0.0, F0[P.G_CONST_N] if grav == 1 else 0.0))
+    set_column(F, "wind_on", wind_on)
+    set_column(F, "x_dep", x_dep)
+    set_column(F, "f_static_n", np.where(x_dep, 0.0, F0[P.G_CONST_N] if grav == 1 else 0.0))
     fext = np.zeros(1)
     if dist.force_n:
         samples = force_samples(dist, T, F[:, P.N_STEPS].max())
         fext = samples
-        _set(F, "fext_len", samples.size)
+        set_column(F, "fext_len", samples.size)
     return BatchTable(F, fext)
 
 
@@ -336,9 +324,9 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
     p, T = ctx.p, ctx.T
     F = np.zeros((1, NP))
     for name, v in kernel_columns(controller, T, ctx.scale).items():
-        _set(F, name, v)
+        set_column(F, name, v)
     for name, v in ctx.pose.items():
-        _set(F, name, v)
+        set_column(F, name, v)
     n_sub = n_substeps(plant, plant_dt_s, T)
     h = T / n_sub
     cols = {
@@ -364,7 +352,7 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "g_const_n": -p.mass_kg * p.gravity_corr_m_s2,
         "gust_period_s": gust_period_s,
         **ctx.wind,
-        "arm_mode": float(_arm(ctx, fx) == "thesis-eq-3.18"),
+        "arm_mode": float(moment_arm(ctx, fx) == "thesis-eq-3.18"),
         "holding_n": ctx.profile.dynamics.holding_force_n,
         "band_pct": 2.0,
         "rise_lo": 0.1,
@@ -381,157 +369,13 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
     cols["wn2"] = wn * wn
     cols |= beyond_columns(ctx, controller, tr, fx, shaper)
     for name, v in cols.items():
-        _set(F, name, v)
-    _param_columns(ctx, F, fx, plant, {k: np.full(1, v) for k, v in ctx.nominal.items()})
+        set_column(F, name, v)
+    param_columns(ctx, F, fx, plant, {k: np.full(1, v) for k, v in ctx.nominal.items()})
     out = F[0].copy()
     if len(ctx.templates) > 256:
         ctx.templates.clear()
     ctx.templates[key] = out
     return out
-
-
-def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]:
-    """The columns of the issue-14 blocks: feed-forward through the profile's identified
-    model (the correction and the dead zone of the effects), anti-windup, the S-curve's window
-    and the shaper's taps, with the offsets of their memory in the row's state tail."""
-    T, fixed, cols = ctx.T, bool(controller.fixed_point), {}
-    if controller.feedforward:
-        ff = FeedForwardSpec.from_profile(
-            ctx.profile, gain=controller.feedforward, correction=fx.correction,
-            deadzone_compensation=fx.deadzone, fixed_point=fixed,
-        )  # fmt: skip
-        if fixed and tr is not None:  # the integer grid's int64 products
-            vmax = max(tr.vmax_bits_s, tr.vmax_down_bits_s or 0.0)
-            ff.check_headroom(vmax, max(tr.accel_bits_s2, tr.decel), T, ctx.scale)
-        names = ("ff_inv_c", "ff_inv_ca", "ff_dz_up", "ff_dz_down", "ff_gain")
-        cols |= dict(zip(names, ff.coefficients(ctx.scale), strict=True))
-    aw = controller.anti_windup
-    cols["aw_limit"] = math.inf
-    if aw in ("conditional", "back-calculation"):
-        mode, limit, kt_ki = AntiWindupSpec(aw, kt_per_s=controller.kt).parameters(
-            controller.kp, controller.ki, T, ctx.p.u_max_bits, fixed_point=fixed,
-            scale=ctx.scale,
-        )  # fmt: skip
-        cols |= {"aw_mode": mode, "aw_limit": limit, "aw_kt_ki": kt_ki}
-    tail = 0
-    if tr is not None and tr.shape == "scurve":
-        sc = tr.scurve(fixed)
-        n = sc.window(T)
-        cols |= {"sc_vmax_down": sc.vmax_down, "sc_n": n, "sc_off": tail,
-                 "decel_bits_s2": tr.accel_bits_s2}  # fmt: skip
-        tail += STATE_HEAD + n
-    if shaper is not None:
-        taps, amps = ShaperSpec(shaper.kind, shaper.freq_hz, shaper.zeta, fixed).discrete(T)
-        if taps.size > 8:  # pragma: no cover - two taps per impulse, at most 4 impulses
-            raise ConfigError(f"shaper {shaper.kind} has {taps.size} taps, more than 8")
-        size = int(taps[-1]) + 2
-        cols |= {"sh_on": 1.0, "sh_n_taps": taps.size, "sh_len": size, "sh_off": tail}
-        for i, (n_i, a_i) in enumerate(zip(taps.tolist(), amps.tolist(), strict=True)):
-            cols[f"sh_tap{i}"], cols[f"sh_amp{i}"] = n_i, a_i
-        tail += 3 * size
-    cols["tail_len"] = tail
-    return cols
-
-
-def _param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
-    """The columns that follow from the plant parameters (:data:`PARAM_FIELDS`), computed
-    with the operations of AxisParams, the effects' stiction and the plant models."""
-    p = ctx.p
-    n = F.shape[0]
-    # actuator (AxisParams.from_profile)
-    jeq = p.mass_kg
-    ca = prm["model_gain_c"] * prm["model_pole_a_per_s"]
-    npb = ca * jeq / p.bits_per_m
-    beq = prm["model_pole_a_per_s"] * jeq
-    f_bit = npb * fx.correction
-    _set(F, "f_bit_n", f_bit)
-    _set(F, "jeq_kg", jeq)
-    _set(F, "beq_n_s_per_m", beq)
-    # friction of the actuator body for the effects switched on: the dead zone is the
-    # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
-    coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)
-    viscous = prm["viscous_n_s_per_m"] if fx.friction else np.zeros(n)
-    ma, mm, ra = prm["antenna_mass_kg"], prm["moving_mass_kg"], prm["antenna_radius_m"]
-    g = ctx.linkage.geometry
-    a1 = g.c1 / (g.actuator_chassis_m + p.lumped_mass_stroke_m)
-    kk = 1.0 / (a1 * p.crank_m**2)
-    k3 = G_M_S2 / (p.crank_m * a1) * mm - G_M_S2 * kk * ma * ra
-    if fx.deadzone:
-        # the dead zone was measured at a position: friction = dead zone minus the gravity
-        # there (in this gravity mode), so gravity is not counted twice (SPEC 5)
-        g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3)
-        up = prm["deadzone_up_bits"] * f_bit + g_dz
-        down = prm["deadzone_down_bits"] * f_bit + g_dz
-        bad = ~((up > 0) & (down < 0))
-        if bad.any():
-            raise ConfigError(
-                f"the dead zone ({fx.correction:g} x the force per bit) measured at "
-                f"{ctx.profile.dynamics.deadzone_position_bits:g} BITS does not straddle the "
-                f"gravity there in gravity mode {fx.gravity!r}: the friction would be negative"
-            )
-        cup = np.where(up >= coulomb, up, coulomb)
-        cdown = np.where(-down >= coulomb, -down, coulomb)
-        sticky = (up > 0) | (down < 0) | (cup > 0) | (cdown != 0)
-    else:
-        up, down, cup, cdown = coulomb, -coulomb, coulomb, coulomb
-        sticky = (up > 0) | (down < 0) | (cup > 0)
-    for name, v in (
-        ("st_up_n", up),
-        ("st_down_n", down),
-        ("st_cup_n", cup),
-        ("st_visc_n_s_per_m", viscous),
-        ("st_cdown_n", cdown),
-        ("sticky", sticky),
-        # the screw jack's lock is its friction: only where friction is modelled
-        ("self_locking", sticky & (not _back_drivable(ctx, fx))),
-    ):
-        _set(F, name, v)  # fmt: skip
-    # antenna (Mm, Ra, Ma): nonlinear mass, gravity lever, linearised K1..K3, feedhorn
-    ra2 = _py_square(ra)
-    wn = p.feedhorn_wn_rad_s
-    ba_rest = 2.0 * p.feedhorn_zeta * wn * ma
-    _set(F, "ma_ra2", ma * ra2)
-    _set(F, "ba_rest", ba_rest)
-    _set(F, "ba_motion", 2.0 * p.feedhorn_zeta_motion * wn * ma)
-    _set(F, "grav_lever", mm * p.crank_m - ma * ra)
-    _set(F, "k3_n_per_m", k3)
-    _set(F, "i_sum_kg_m2", ma * ra2 + mm * p.crank_m**2)
-    _set(F, "ma_ra_kg_m", ma * ra)
-    _set(F, "mm_l1_kg_m", mm * p.crank_m)
-    _set(F, "mm_kg", mm)
-    if plant == "linearized":
-        _set(F, "mass0_kg", jeq + kk * ma * ra2)
-        _set(F, "damp0_n_s_per_m", beq + kk * ba_rest)
-    else:
-        _set(F, "mass0_kg", jeq)
-        _set(F, "damp0_n_s_per_m", beq)
-    _set(F, "ka_n_per_m", ma * wn**2)
-
-
-def _arm(ctx: Context, fx) -> str:
-    return ctx.profile.dynamics.moment_arm if fx.moment_arm is None else fx.moment_arm
-
-
-def _back_drivable(ctx: Context, fx) -> bool:
-    return ctx.profile.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
-
-
-def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3):
-    """Gravity on the actuator at the dead zone's position in the gravity mode of ``fx`` (the
-    kernel's expressions: plant.body.lagrange_gravity / linkage_gravity, or -K3 (x - x_m0))."""
-    p = ctx.p
-    if fx.gravity == "off":
-        return 0.0
-    if fx.gravity == "constant":
-        return -p.mass_kg * p.gravity_corr_m_s2
-    if plant == "linearized":
-        return -k3 * (ctx.x_dz - p.lumped_mass_stroke_m)
-    th1, tha, crank, ref = ctx.th1_dz, ctx.tha_dz, p.crank_m, ctx.pose["crank_ref"]
-    if _arm(ctx, fx) == "lagrange":
-        s_b, c_1, den = math.sin(th1 - ref), math.cos(th1), crank * math.sin(th1 - tha)
-        return G_M_S2 * ((ma * ra) * s_b + (mm * crank) * c_1) / den
-    c_ab = math.cos(tha + (th1 - ref))
-    return -(mm * crank - ma * ra) * G_M_S2 * math.sin(th1 - ref) / (crank * c_ab)
 
 
 def pack_scenarios(

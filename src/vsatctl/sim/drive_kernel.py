@@ -1,0 +1,53 @@
+"""The closed loop's own blocks of the step (not the plant's, not the controller's): the
+potentiometer reading, the firmware's stall stop and the drive chain (stall stop, integer
+PWM, saturation, one period of delay, current limit).  Compiled with numba; the batch kernel
+(:mod:`.kernel`) calls them in the firmware's order."""
+
+from __future__ import annotations
+
+from .._jit import njit
+from ..control.fixedpoint import round_half_even
+
+__all__ = ["drive_chain", "read_sensor", "stall_update"]
+
+
+@njit
+def read_sensor(x, bits_per_m, integer_bits, adc_max):
+    """The potentiometer reading [BITS] of stroke ``x`` (rounded and clipped to the ADC)."""
+    meas = x * bits_per_m
+    if integer_bits:
+        meas = min(max(round_half_even(meas), 0.0), adc_max)
+    return meas
+
+
+@njit
+def stall_update(meas, t, last_meas, last_change, stalled_at, stall_s, target):
+    """The firmware's stall stop: no change of the reading for ``stall_s`` while at least a
+    count off target zeroes the output from then on.  Returns (last_meas, last_change,
+    stalled_at); NaN ``last_meas`` counts as a change, NaN ``stall_s`` is off."""
+    if meas != last_meas:
+        return meas, t, stalled_at
+    if (
+        stall_s == stall_s
+        and stalled_at != stalled_at
+        and t - last_change >= stall_s - 1e-9  # to 1 ns: the firmware counts whole periods
+        and abs(target - meas) >= 1.0
+    ):
+        stalled_at = t
+    return last_meas, last_change, stalled_at
+
+
+@njit
+def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, curlim, i_lim):
+    """Controller output to drive input: stall stop, integer PWM, saturation, one period of
+    delay, current limit.  Returns (u_applied, u_current_limited, u_out for the delay)."""
+    u_out = 0.0 if stalled else u_calc
+    if integer_pwm:
+        u_out = round_half_even(u_out)
+    if saturation:
+        u_out = u_max if u_out > u_max else (-u_max if u_out < -u_max else u_out)
+    u_apply = u_prev if delay else u_out
+    u_i = u_apply
+    if curlim:
+        u_i = i_lim if u_apply > i_lim else (-i_lim if u_apply < -i_lim else u_apply)
+    return u_apply, u_i, u_out

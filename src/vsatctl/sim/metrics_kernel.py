@@ -1,0 +1,146 @@
+"""The step metrics of the closed loop (:func:`vsatctl.sim.result.step_metrics`), folded in
+on line one period at a time by the batch kernel (:mod:`.kernel`): the accumulators live in
+the row's state (schema.STATE ``m_*``), :func:`metric_finish` turns them into the columns of
+schema.METRICS when the row's run is complete."""
+
+from __future__ import annotations
+
+import math
+
+from .._jit import njit
+from ..plant.body import pose
+from .schema import SIG, M, P, S
+
+__all__ = ["metric_finish", "metric_reset", "metric_update"]
+
+
+@njit
+def metric_reset(s):
+    s[S.M_REL_MAX] = -math.inf
+    s[S.M_I_LO] = s[S.M_I_HI] = s[S.M_LAST_OUT] = -1.0
+    s[S.M_REL0] = s[S.M_OUT_LAST] = s[S.M_DEF_MAX] = 0.0
+    s[S.M_Y_MIN] = math.inf
+    s[S.M_Y_MAX] = -math.inf
+    s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
+    s[S.M_LAST_OUT_ABS] = -1.0
+    s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
+    s[S.M_N_INHIBIT] = 0.0
+
+
+@njit(inline="always")
+def _crank_deg(f, bits):
+    """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
+    th1, _ = pose(
+        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
+        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
+    )  # fmt: skip
+    return th1 * (180.0 / math.pi)
+
+
+@njit(inline="always")
+def _band(f, move):
+    if move != 0:
+        return max(f[P.BAND_PCT] / 100.0 * abs(move), 0.5)
+    return 0.5
+
+
+@njit(inline="always")
+def metric_update(f, s, k, sig):
+    """Fold period ``k``'s signals into the row's metric accumulators."""
+    start, target = f[P.START_BITS], f[P.TARGET_BITS]
+    move = target - start
+    y = sig[SIG.POSITION_BITS]
+    t = sig[SIG.TIME_S]
+    if move != 0:
+        sgn = 1.0 if move > 0 else -1.0
+        rel = (y - start) * sgn / abs(move)
+        if k == 0:
+            s[S.M_REL0] = rel
+        if rel > s[S.M_REL_MAX]:
+            s[S.M_REL_MAX] = rel
+        if s[S.M_I_LO] < 0 and rel >= f[P.RISE_LO]:
+            s[S.M_I_LO] = k
+        if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
+            s[S.M_I_HI] = k
+    out_now = abs(y - target) > _band(f, move)
+    if out_now:
+        s[S.M_LAST_OUT] = k
+    s[S.M_OUT_LAST] = 1.0 if out_now else 0.0
+    tc = f[P.PERIOD_S]
+    if t >= (f[P.N_STEPS] - 1) * tc - f[P.RESIDUAL_WINDOW_S]:
+        s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
+        s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
+        s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
+    if out_abs:
+        s[S.M_LAST_OUT_ABS] = k
+    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
+    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
+        s[S.M_N_INHIBIT] += 1.0
+    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
+    xs = sig[SIG.STROKE_M]
+    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
+        s[S.M_N_STOP] += 1.0
+    pe = f[P.PLAN_END_S]
+    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
+        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    au = abs(sig[SIG.U_CALCULATED_BITS])
+    s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
+    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
+        s[S.M_N_SAT] += 1.0  # only applied saturation
+    s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
+    s[S.M_Y] = y
+
+
+@njit
+def metric_finish(f, s, o):
+    """The step metrics of a finished row (columns of schema.METRICS) into ``o``."""
+    start, target = f[P.START_BITS], f[P.TARGET_BITS]
+    tc = f[P.PERIOD_S]
+    move = target - start
+    if move != 0:
+        i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
+        o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
+        peak = start + max(1.0, s[S.M_REL_MAX]) * move
+        o[M.OVERSHOOT_DEG] = abs(_crank_deg(f, peak) - _crank_deg(f, target))
+        jl = i_lo if i_lo >= 0 else 0
+        jh = i_hi if i_hi >= 0 else 0
+        ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
+        ok_hi = i_hi >= 0 or s[S.M_REL0] >= f[P.RISE_HI]
+        o[M.RISE_TIME_S] = jh * tc - jl * tc if (ok_hi and ok_lo) else math.nan
+    else:
+        o[M.OVERSHOOT_PCT] = math.nan
+        o[M.OVERSHOOT_DEG] = math.nan
+        o[M.RISE_TIME_S] = math.nan
+    last_out = int(s[S.M_LAST_OUT])
+    if s[S.M_OUT_LAST] != 0:
+        o[M.SETTLING_TIME_S] = math.nan
+    elif last_out < 0:
+        o[M.SETTLING_TIME_S] = 0.0
+    else:
+        o[M.SETTLING_TIME_S] = (last_out + 1) * tc
+    last_abs = int(s[S.M_LAST_OUT_ABS])
+    if s[S.M_OUT_LAST_ABS] != 0:
+        o[M.SETTLING_ABS_S] = math.nan
+    elif last_abs < 0:
+        o[M.SETTLING_ABS_S] = 0.0
+    else:
+        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
+    y = s[S.M_Y]
+    settled = s[S.M_OUT_LAST] == 0
+    o[M.SETTLED] = 1.0 if settled else 0.0
+    o[M.FINAL_ERROR_BITS] = target - y
+    o[M.FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, y)
+    o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
+    o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
+    o[M.END_STOP_S] = s[S.M_N_STOP] * tc
+    o[M.INHIBIT_S] = s[S.M_N_INHIBIT] * tc
+    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
+    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
+    o[M.FINAL_BITS] = y
+    o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
+    o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]
+    o[M.SATURATED_S] = s[S.M_N_SAT] * tc
+    o[M.RESIDUAL_OSCILLATION_BITS] = s[S.M_Y_MAX] - s[S.M_Y_MIN]
+    o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX]
+    o[M.STALLED_AT_S] = s[S.STALLED_AT_S]
