@@ -8,7 +8,7 @@ simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the d
 * :func:`nonlinear_mass_damping`, :func:`linkage_gravity` - the thesis's eq. 3.18 as printed
   (``moment_arm = "thesis-eq-3.18"``, singular near 137 deg);
 * :func:`linkage_force` - gravity, added load and wind resolved on the actuator (from the
-  geometry of :func:`load_geometry` and :func:`wind_share`);
+  geometry of :func:`load_cos_elevation` and :func:`wind_share`);
 * :func:`lock_band` - the self-locking screw jack's stiction band under a frozen load;
 * :func:`feedhorn_substep` - one plant step of the flexible feedhorn;
 * :func:`oscillator_transition` - its exact transition matrix (computed once per run).
@@ -30,7 +30,7 @@ HALF_PI = math.pi / 2
 GRAVITY_CODES = {"off": 0, "constant": 1, "linkage": 2}
 
 
-@njit
+@njit(inline="always")  # inlined into the plant-step loops (its 1/rate hoisted)
 def advance_body(x, v, mass, damping, force, dt, bu, bd, cu, visc, cd, sticky, decay_dt):
     """Advance position ``x`` [m] and velocity ``v`` [m/s] over ``dt`` with frozen ``force``.
 
@@ -90,13 +90,22 @@ def pose(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two):
     run-time square stays a libm ``pow`` as CPython computes ``x ** 2`` (a constant exponent
     would compile to ``x * x``, which differs in the last bit).
     """
+    th1, tha, _ = pose_cos(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two)
+    return th1, tha
+
+
+@njit
+def pose_cos(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two):
+    """:func:`pose` with the cos(theta1) it computes on the way: (theta1, thetaA, cos theta1)
+    (the gravity of :func:`lagrange_gravity` takes it instead of computing it again)."""
     s = chassis + x
     c = (r2 + crank2 - s**two) / (2.0 * crank)
     arg = c / sqrt_r2
     arg = max(-1.0, min(1.0, arg))
     th1 = atan_c + math.acos(arg)
-    tha = math.atan2(c2 - crank * math.sin(th1), c1 - crank * math.cos(th1))
-    return th1, tha
+    cos1 = math.cos(th1)
+    tha = math.atan2(c2 - crank * math.sin(th1), c1 - crank * cos1)
+    return th1, tha, cos1
 
 
 @njit
@@ -107,13 +116,12 @@ def nonlinear_mass_damping(c_ab, crank2, jeq, beq, ma_ra2, ba_rest):
 
 
 @njit
-def lagrange_mass_damping(th1, tha, x, chassis, crank, jeq, beq, i_sum, mm, ba_rest):
+def lagrange_mass_damping(sphi, cphi, x, chassis, crank, jeq, beq, i_sum, mm, ba_rest):
     """Mass M(x), damping B(x) and dM/dx of the Lagrange plant (plant/lagrange.py) from the
-    pose: theta1' = 1/(L1 sin phi), phi = theta1 - thetaA, thetaA' = -cos phi/((LR + x) sin phi),
+    pose (``sphi``, ``cphi``: sin and cos of phi = theta1 - thetaA, computed once per pose):
+    theta1' = 1/(L1 sin phi), thetaA' = -cos phi/((LR + x) sin phi),
     theta1'' = -L1 cos phi (theta1' - thetaA') theta1'^2; M = Jeq + (Ma Ra^2 + Mm L1^2)
     theta1'^2 - Mm, M' = 2 (Ma Ra^2 + Mm L1^2) theta1' theta1'', B = Beq + Ba theta1'^2."""
-    phi = th1 - tha
-    sphi, cphi = math.sin(phi), math.cos(phi)
     d1 = 1.0 / (crank * sphi)
     da = -cphi / ((chassis + x) * sphi)
     d2 = -crank * cphi * (d1 - da) * d1 * d1
@@ -121,14 +129,13 @@ def lagrange_mass_damping(th1, tha, x, chassis, crank, jeq, beq, i_sum, mm, ba_r
 
 
 @njit
-def lagrange_gravity(th1, tha, ma_ra, mm_l1, crank, crank_ref):
+def lagrange_gravity(sin_b, cos1, arm, ma_ra, mm_l1):
     """Gravity of the lumped masses on the actuator by virtual work [N]: -dU/dx with
     U = g (Ma Ra cos theta_b - Mm L1 sin theta1), i.e.
-    g (Ma Ra sin theta_b + Mm L1 cos theta1) / (L1 sin(theta1 - thetaA))."""
-    return (
-        G_M_S2 * (ma_ra * math.sin(th1 - crank_ref) + mm_l1 * math.cos(th1))
-        / (crank * math.sin(th1 - tha))
-    )  # fmt: skip
+    g (Ma Ra sin theta_b + Mm L1 cos theta1) / (L1 sin(theta1 - thetaA)), from the pose's
+    terms: ``sin_b`` = sin(theta1 - crank_ref), ``cos1`` = cos theta1 (:func:`pose_cos`) and
+    ``arm`` = L1 sin(theta1 - thetaA) (each computed once per pose)."""
+    return G_M_S2 * (ma_ra * sin_b + mm_l1 * cos1) / arm
 
 
 @njit
@@ -167,10 +174,11 @@ def linkage_gravity(th1, c_ab, grav_lever, crank, crank_ref):
 
 
 @njit
-def load_geometry(th1, tha, point_angle, crank_refl, crank):
-    """(cos(elevation), L1 sin(theta1 - thetaA)): the lever geometry of an added load."""
+def load_cos_elevation(th1, point_angle, crank_refl):
+    """cos(elevation) at the crank angle ``th1``: with the arm L1 sin(theta1 - thetaA) the
+    lever geometry of an added load."""
     elev = th1 + point_angle + crank_refl - math.pi
-    return math.cos(elev), crank * math.sin(th1 - tha)
+    return math.cos(elev)
 
 
 @njit
@@ -186,7 +194,7 @@ def linkage_force(
 ):  # fmt: skip
     """Gravity (``gravity`` 0 off, 1 constant ``g_const``, 2 through the linkage: ``grav_n``
     from :func:`linkage_gravity`, or the linearised stiffness -K3 (x - x_m0) if
-    ``linearized``), an added load at ``lever_m`` (geometry from :func:`load_geometry`) and
+    ``linearized``), an added load at ``lever_m`` (geometry from :func:`load_cos_elevation`) and
     the wind ``wind_n`` = q V|V| (times :func:`wind_share`) on the actuator [N]."""
     fe = g_const if gravity == 1 else 0.0
     if gravity == 2:
@@ -249,10 +257,11 @@ __all__ = [
     "linkage_force",
     "linkage_gravity",
     "lock_band",
-    "load_geometry",
+    "load_cos_elevation",
     "nonlinear_mass_damping",
     "oscillator_transition",
     "pose",
+    "pose_cos",
     "wind_cosine",
     "wind_share",
     "wind_speed",

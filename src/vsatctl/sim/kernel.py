@@ -12,10 +12,15 @@ at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``
 
 Exact shortcuts (bit-identical results):
 
-* the pose (and the nonlinear mass) is reused while the stroke has not changed;
+* the pose (and the nonlinear mass) is reused while the stroke has not changed, and each of
+  its terms is computed once per pose (cos theta1 from the pose itself, sin(theta1 - thetaA)
+  shared by the Lagrange mass, the gravity's and the load's arm; cos(thetaA + thetaB) and
+  the thesis's wind cosine only where a model uses them);
+* the body's decay exp(-(B + viscous)/M h) is reused while its inputs repeat;
 * a row that reaches an exact fixed point (every state that decides the future repeats
   bit for bit and no input depends on time any more) repeats its last sample to the end of
-  the run without stepping the physics.
+  the run without stepping the physics; without series (the Monte-Carlo sweep) the rest of
+  the call is folded into the metrics at once (``metrics_kernel.metric_fill``).
 
 Two details keep the compiled step equal to plain Python on the same IEEE doubles: Python's
 ``round`` (halves to even, exact beyond 2^63) is ``control.fixedpoint.round_half_even``, and
@@ -47,16 +52,16 @@ from ..plant.body import (
     lagrange_mass_damping,
     linkage_force,
     linkage_gravity,
-    load_geometry,
+    load_cos_elevation,
     lock_band,
     nonlinear_mass_damping,
-    pose,
+    pose_cos,
     wind_cosine,
     wind_share,
     wind_speed,
 )
 from .drive_kernel import drive_chain, read_sensor, stall_update
-from .metrics_kernel import metric_finish, metric_reset, metric_update
+from .metrics_kernel import metric_fill, metric_finish, metric_reset, metric_update
 from .schema import N_DYNAMIC, NS, NSIG, SIG, P, S
 
 __all__ = [
@@ -113,17 +118,29 @@ if HAVE_NUMBA:  # pragma: no branch
 # --- the step (the loop's own blocks: .drive_kernel; its metrics: .metrics_kernel) ----------
 @njit(inline="always")
 def _pose_cached(f, s, x):
-    """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged."""
+    """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged
+    (cos(thetaA + thetaB) only for the thesis's eq. 3.18, the one user: NaN otherwise)."""
     if s[S.POSE_X] == x:
         return s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB], False
-    th1, tha = pose(
+    th1, tha, cos1 = pose_cos(
         x, f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2], f[P.SQRT_R2_M],
         f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
     )  # fmt: skip
-    c_ab = math.cos(tha + (th1 - f[P.CRANK_REF]))
+    c_ab = math.cos(tha + (th1 - f[P.CRANK_REF])) if f[P.ARM_MODE] != 0 else math.nan
     s[S.POSE_X], s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB] = x, th1, tha, c_ab
+    s[S.POSE_COS1] = cos1
     s[S.POSE_GRAV_N] = s[S.POSE_LOAD_COS] = s[S.POSE_LOAD_DEN] = s[S.POSE_WIND_COS] = math.nan
+    s[S.POSE_SPHI] = math.nan
     return th1, tha, c_ab, True
+
+
+@njit(inline="always")
+def _pose_sphi(s):
+    """sin(theta1 - thetaA) at the cached pose, computed once (the Lagrange mass, the
+    gravity's and the load's arm L1 sin(theta1 - thetaA) share it)."""
+    if s[S.POSE_SPHI] != s[S.POSE_SPHI]:
+        s[S.POSE_SPHI] = math.sin(s[S.POSE_TH1] - s[S.POSE_THA])
+    return s[S.POSE_SPHI]
 
 
 @njit(inline="always")
@@ -141,9 +158,11 @@ def _external_force(f, s, x, t):
         have_pose = True
         if fresh:
             if lagrange:
+                phi = th1 - tha
+                s[S.POSE_SPHI] = sphi = math.sin(phi)
                 s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
-                    th1, tha, x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
-                    f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
+                    sphi, math.cos(phi), x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG],
+                    f[P.BEQ_N_S_PER_M], f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
                 )  # fmt: skip
             else:
                 s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
@@ -164,20 +183,21 @@ def _external_force(f, s, x, t):
     if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
         if lagrange:
             s[S.POSE_GRAV_N] = lagrange_gravity(
-                th1, tha, f[P.MA_RA_KG_M], f[P.MM_L1_KG_M], f[P.CRANK_M], f[P.CRANK_REF]
-            )
+                math.sin(th1 - f[P.CRANK_REF]), s[S.POSE_COS1], f[P.CRANK_M] * _pose_sphi(s),
+                f[P.MA_RA_KG_M], f[P.MM_L1_KG_M],
+            )  # fmt: skip
         else:
             s[S.POSE_GRAV_N] = linkage_gravity(
                 th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF]
             )
     if (load != 0.0 or wind_n != 0.0) and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
-        s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN] = load_geometry(
-            th1, tha, f[P.POINT_ANGLE], f[P.CRANK_REFL], f[P.CRANK_M]
-        )
+        s[S.POSE_LOAD_COS] = load_cos_elevation(th1, f[P.POINT_ANGLE], f[P.CRANK_REFL])
+        s[S.POSE_LOAD_DEN] = f[P.CRANK_M] * _pose_sphi(s)
     if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
+        mode = f[P.WIND_MODE]  # the thesis's (1) is the only one that uses wind_cosine
         s[S.POSE_WIND_COS] = wind_share(
-            f[P.WIND_MODE], f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
-            wind_cosine(th1, tha),
+            mode, f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
+            wind_cosine(th1, tha) if mode != 0 else 0.0,
         )  # fmt: skip
     return linkage_force(
         gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
@@ -328,8 +348,17 @@ def _beyond(f, s, acc0, e, u, vel, acc_d, tc):
 @njit(inline="always")
 def plant_decay(f, s):
     """exp(-(B + viscous) / M h): the body's decay over one plant step of this period (mass
-    and damping are frozen over the period)."""
-    return math.exp(-((s[S.DAMPING] + f[P.ST_VISC_N_S_PER_M]) / s[S.MASS]) * f[P.PLANT_DT_S])
+    and damping are frozen over the period); reused while B, viscous, M and h repeat."""
+    mass, damping, visc, h = s[S.MASS], s[S.DAMPING], f[P.ST_VISC_N_S_PER_M], f[P.PLANT_DT_S]
+    if (
+        mass == s[S.DECAY_MASS] and damping == s[S.DECAY_DAMPING] and visc == s[S.DECAY_VISC]
+        and h == s[S.DECAY_H]
+    ):  # fmt: skip
+        return s[S.DECAY]
+    decay = math.exp(-((damping + visc) / mass) * h)
+    s[S.DECAY_MASS], s[S.DECAY_DAMPING], s[S.DECAY_VISC], s[S.DECAY_H] = mass, damping, visc, h
+    s[S.DECAY] = decay
+    return decay
 
 
 @njit(inline="always")
@@ -462,7 +491,7 @@ def init_rows(F, S_):
         s[S.MASS], s[S.DAMPING] = f[P.MASS0_KG], f[P.DAMP0_N_S_PER_M]
         s[S.BAND_UP_N], s[S.BAND_DOWN_N] = f[P.ST_UP_N], f[P.ST_DOWN_N]
         s[S.KIN_UP_N], s[S.KIN_DOWN_N] = f[P.ST_CUP_N], f[P.ST_CDOWN_N]
-        s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = math.nan
+        s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = s[S.DECAY_MASS] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0
         reference_reset(f, s, f[P.START_BITS], f[P.TARGET_BITS])
@@ -518,6 +547,11 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
         fixed = False
         while j < n_periods and s[S.K] < n_steps:
             k = int(s[S.K])
+            if fixed and not want_series:  # the rest of this call at once
+                k_end = min(n_steps, k + (n_periods - j))
+                metric_fill(f, s, k, k_end, sig)
+                s[S.K] = k_end
+                break
             if fixed:
                 sig[SIG.TIME_S] = k * f[P.PERIOD_S]
                 s[S.K] = k + 1

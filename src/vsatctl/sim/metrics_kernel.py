@@ -11,7 +11,7 @@ from .._jit import njit
 from ..plant.body import pose
 from .schema import SIG, M, P, S
 
-__all__ = ["metric_finish", "metric_reset", "metric_update"]
+__all__ = ["metric_fill", "metric_finish", "metric_reset", "metric_update"]
 
 
 @njit
@@ -88,6 +88,71 @@ def metric_update(f, s, k, sig):
     s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
     if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
         s[S.M_N_SAT] += 1.0  # only applied saturation
+    s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
+    s[S.M_Y] = y
+
+
+@njit(inline="always")
+def metric_fill(f, s, k0, k1, sig):
+    """:func:`metric_update` for the periods ``k0 .. k1 - 1`` of a row at an exact fixed
+    point (its signals are ``sig``'s in every one of them, only the time k T advances), in
+    O(1): the maxima and minima repeat (one update is all of them), the counters add the
+    number of periods (whole numbers: exact), the "last period out of the band" is the last
+    one, and the time windows (k T is monotone in k) hold some of the periods or none."""
+    if k1 <= k0:
+        return
+    start, target = f[P.START_BITS], f[P.TARGET_BITS]
+    move = target - start
+    y = sig[SIG.POSITION_BITS]
+    if move != 0:
+        sgn = 1.0 if move > 0 else -1.0
+        rel = (y - start) * sgn / abs(move)
+        if k0 == 0:
+            s[S.M_REL0] = rel
+        if rel > s[S.M_REL_MAX]:
+            s[S.M_REL_MAX] = rel
+        if s[S.M_I_LO] < 0 and rel >= f[P.RISE_LO]:
+            s[S.M_I_LO] = k0
+        if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
+            s[S.M_I_HI] = k0
+    out_now = abs(y - target) > _band(f, move)
+    if out_now:
+        s[S.M_LAST_OUT] = k1 - 1
+    s[S.M_OUT_LAST] = 1.0 if out_now else 0.0
+    tc = f[P.PERIOD_S]
+    t_first, t_last = k0 * tc, (k1 - 1) * tc
+    if t_last >= (f[P.N_STEPS] - 1) * tc - f[P.RESIDUAL_WINDOW_S]:
+        s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
+        s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
+        s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
+    if out_abs:
+        s[S.M_LAST_OUT_ABS] = k1 - 1
+    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
+    n = float(k1 - k0)
+    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
+        s[S.M_N_INHIBIT] += n
+    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
+    xs = sig[SIG.STROKE_M]
+    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
+        s[S.M_N_STOP] += n
+    pe = f[P.PLAN_END_S]
+    pe_end = pe + f[P.RESIDUAL_WINDOW_S]
+    if pe <= t_last and t_first <= pe_end:
+        kk = k0  # the first period at or after the plan's end: in the window or none is
+        if t_first < pe:
+            kk = min(max(int(pe / tc) - 2, k0), k1 - 1)
+            while kk > k0 and (kk - 1) * tc >= pe:
+                kk -= 1
+            while kk < k1 - 1 and kk * tc < pe:
+                kk += 1
+        t = kk * tc
+        if pe <= t <= pe_end:
+            s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
+    au = abs(sig[SIG.U_CALCULATED_BITS])
+    s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
+    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
+        s[S.M_N_SAT] += n
     s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
     s[S.M_Y] = y
 

@@ -200,6 +200,14 @@ STATE = _cols(
     ("pose_load_cos", "1", "cos(elevation)"),
     ("pose_load_den", "m", "L1 sin(theta1 - thetaA)"),
     ("pose_wind_cos", "1", "the wind's share on the actuator"),
+    ("pose_cos1", "1", "cos theta1 of the cached pose"),
+    ("pose_sphi", "1", "sin(theta1 - thetaA) of the cached pose (the arms' L1 sin phi)"),
+    # the body's decay over one plant step (plant_decay), reused while its inputs repeat
+    ("decay_mass", "kg", "mass it was computed for (NaN: none)"),
+    ("decay_damping", "N s/m", "damping it was computed for"),
+    ("decay_visc", "N s/m", "viscous friction it was computed for"),
+    ("decay_h", "s", "plant step it was computed for"),
+    ("decay", "1", "exp(-(B + viscous) / M h)"),
     # this period's stiction band (the jack's lock widens it to hold the external force)
     ("band_up_n", "N", ""), ("band_down_n", "N", ""), ("kin_up_n", "N", ""),
     ("kin_down_n", "N", ""),
