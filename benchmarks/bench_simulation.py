@@ -8,7 +8,9 @@ throughput, memory, compile time.
     at the 1-ms plant step (``python_control_s``), python-control driving the compiled step
     (its own overhead), and the step as plain Python; medians of several runs; the largest
     difference of the trajectories;
-(b) Monte-Carlo throughput for N = 1, 100, 10 000 and 100 000 scenarios (wall, 2 cores);
+(b) Monte-Carlo throughput for N = 1, 100, 10 000 and 100 000 scenarios (wall, 2 cores), and
+    both 100 000-scenario sweeps (the default loop and the issue-14 loop) as whole
+    ``vsatctl montecarlo`` processes: wall, CPU-s and peak RSS, with the machine's load;
 (c) tracemalloc peak and chunk working memory beside the process's peak RSS; numba compile
     and cache-load times.
 
@@ -51,6 +53,15 @@ def main(argv: list[str]) -> None:
     ):
         v = result.get(key)
         print(f"{key:32s} {'-' if v is None else f'{v:.6g}'}")
+    for name, c in (result.get("montecarlo_sweeps") or {}).items():
+        if c is None:
+            print(f"montecarlo {name:21s} failed")
+            continue
+        print(
+            f"montecarlo {name:21s} {c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, "
+            f"peak RSS {c['peak_rss_mb']:.0f} MB (load {c['load_1min_before']:.1f} -> "
+            f"{c['load_1min_after']:.1f})"
+        )
     print(
         "targets:",
         ", ".join(

@@ -184,6 +184,52 @@ def _subprocess_json(code: str, env: dict) -> dict | None:
         return None
 
 
+#: The Monte-Carlo sweeps whose whole-process cost the benchmark reports: the default loop
+#: (the profile's [loop]) and the issue-14 loop the project is about to make the default
+#: (PI 16/10 with feed-forward and conditional anti-windup, the S-curve 500/460 BITS/s,
+#: 2000 BITS/s^2, jerk 8000, the MZV shaper at zeta 0.05, the nonlinear plant).
+SWEEPS: dict[str, tuple[str, ...]] = {
+    "default": (),
+    "beyond_pi": (
+        "--plant", "nonlinear", "--kp", "16", "--ki", "10", "--feedforward", "1",
+        "--anti-windup", "conditional", "--trajectory", "scurve", "--vmax", "500",
+        "--vmax-down", "460", "--accel", "2000", "--jerk", "8000", "--shaper", "mzv",
+        "--shaper-zeta", "0.05",
+    ),
+}  # fmt: skip
+
+
+def sweep_cost(loop_args: tuple[str, ...] = (), n: int = 100_000, seed: int = 1) -> dict | None:
+    """The whole-process cost of ``vsatctl montecarlo --n N --seed S --json <loop_args>`` in a
+    fresh interpreter, as ``/usr/bin/time -v`` reports it: wall [s], CPU [s] (user + system),
+    peak RSS [MB], with the machine's 1-minute load average before and after (the machine is
+    shared: the wall time means little without it).  None if the run failed."""
+    import subprocess
+    import sys
+
+    cmd = [sys.executable, "-m", "vsatctl", "montecarlo", "--n", str(n), "--seed", str(seed),
+           "--json", *loop_args]  # fmt: skip
+    load0 = os.getloadavg()[0]
+    t0 = time.perf_counter()
+    try:
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        _, status, ru = os.wait4(p.pid, 0)
+    except OSError:  # pragma: no cover - no fork
+        return None
+    wall = time.perf_counter() - t0
+    p.returncode = os.waitstatus_to_exitcode(status)
+    if p.returncode != 0:
+        return None
+    return {
+        "n": n,
+        "wall_s": wall,
+        "cpu_s": ru.ru_utime + ru.ru_stime,
+        "peak_rss_mb": ru.ru_maxrss / 1024,
+        "load_1min_before": load0,
+        "load_1min_after": os.getloadavg()[0],
+    }
+
+
 def measure_jit() -> dict:
     """Compile time of the kernel with an empty numba cache, then its cache-load time (each
     in a fresh interpreter, import excluded)."""
@@ -333,6 +379,17 @@ def run_benchmark(
         out["montecarlo_cpu_s"] = time.process_time() - cpu0
         say(f"(b) {montecarlo_n} Monte-Carlo scenarios: {wall:.2f} s wall, "
             f"{out['montecarlo_cpu_s']:.1f} CPU-s")  # fmt: skip
+        if subprocesses:  # each sweep as a user runs it: a whole `vsatctl montecarlo` process
+            out["montecarlo_sweeps"] = {}
+            for name, args in SWEEPS.items():
+                c = sweep_cost(args, montecarlo_n, seed=1)
+                out["montecarlo_sweeps"][name] = c
+                if c is not None:
+                    say(
+                        f"(b) `vsatctl montecarlo --n {montecarlo_n}` {name} loop: "
+                        f"{c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, peak RSS "
+                        f"{c['peak_rss_mb']:.0f} MB (load {c['load_1min_before']:.1f})"
+                    )
     if memory:
         n_small, n_big = 2048, max(10_000, big)
         peak_small, work_small = chunk_memory(n_small, seed=seed, workers=w)
@@ -409,4 +466,6 @@ __all__ = [
     "python_control_systems",
     "run_benchmark",
     "run_python_control",
+    "SWEEPS",
+    "sweep_cost",
 ]
