@@ -545,6 +545,7 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
         n_steps = int(f[P.N_STEPS])
         j = 0
         fixed = False
+        acc_seen = math.nan  # the accumulated error at the start of the last resting period
         while j < n_periods and s[S.K] < n_steps:
             k = int(s[S.K])
             if fixed and not want_series:  # the rest of this call at once
@@ -557,6 +558,13 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
                 s[S.K] = k + 1
             else:
                 check = shortcut and s[S.V] == 0.0
+                if check:
+                    # an integrator winding up against stiction changes every period: test
+                    # (and copy the state) only once it has held for a period (a fixed point
+                    # is then found one period later, which changes nothing)
+                    acc = s[S.ACC]
+                    check = acc == acc_seen
+                    acc_seen = acc
                 if check:
                     for i in range(1, N_DYNAMIC):
                         prev[i] = s[i]
