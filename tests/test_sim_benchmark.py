@@ -17,3 +17,16 @@ def test_sweep_cost_measures_a_real_montecarlo_process():
 
 def test_sweep_cost_reports_a_failed_run_as_none():
     assert sweep_cost(("--plant", "no-such-plant"), n=256) is None
+
+
+def test_the_python_control_baselines_run_on_the_kernel_state():
+    # the 1-ms form appends its own states to the kernel's (schema.STATE): names must not clash
+    from vsatctl.sim.benchmark import bench_scenario, run_python_control
+    from vsatctl.sim.schema import STATE
+
+    names = [c.name for c in STATE]
+    assert len(set(names)) == len(names) and not {"force", "decay", "plant_step"} & set(names)
+    sc = bench_scenario().replace(duration_s=0.3)
+    y_fast, _ = run_python_control("fastest", scenario=sc)
+    y_ms, _ = run_python_control("one_ms", scenario=sc)
+    assert y_fast.size == y_ms.size == 31 and (y_fast == y_ms).all()

@@ -354,10 +354,10 @@ def plant_decay(f, s):
         mass == s[S.DECAY_MASS] and damping == s[S.DECAY_DAMPING] and visc == s[S.DECAY_VISC]
         and h == s[S.DECAY_H]
     ):  # fmt: skip
-        return s[S.DECAY]
+        return s[S.DECAY_FACTOR]
     decay = math.exp(-((damping + visc) / mass) * h)
     s[S.DECAY_MASS], s[S.DECAY_DAMPING], s[S.DECAY_VISC], s[S.DECAY_H] = mass, damping, visc, h
-    s[S.DECAY] = decay
+    s[S.DECAY_FACTOR] = decay
     return decay
 
 

@@ -207,7 +207,7 @@ STATE = _cols(
     ("decay_damping", "N s/m", "damping it was computed for"),
     ("decay_visc", "N s/m", "viscous friction it was computed for"),
     ("decay_h", "s", "plant step it was computed for"),
-    ("decay", "1", "exp(-(B + viscous) / M h)"),
+    ("decay_factor", "1", "exp(-(B + viscous) / M h)"),
     # this period's stiction band (the jack's lock widens it to hold the external force)
     ("band_up_n", "N", ""), ("band_down_n", "N", ""), ("kin_up_n", "N", ""),
     ("kin_down_n", "N", ""),
