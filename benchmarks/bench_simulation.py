@@ -57,9 +57,10 @@ def main(argv: list[str]) -> None:
         if c is None:
             print(f"montecarlo {name:21s} failed")
             continue
+        rss = "-" if c["peak_rss_mb"] is None else f"{c['peak_rss_mb']:.0f}"
         print(
             f"montecarlo {name:21s} {c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, "
-            f"peak RSS {c['peak_rss_mb']:.0f} MB (load {c['load_1min_before']:.1f} -> "
+            f"peak RSS {rss} MB (load {c['load_1min_before']:.1f} -> "
             f"{c['load_1min_after']:.1f})"
         )
     print(

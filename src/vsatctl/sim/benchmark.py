@@ -211,9 +211,17 @@ def sweep_cost(loop_args: tuple[str, ...] = (), n: int = 100_000, seed: int = 1)
            "--json", *loop_args]  # fmt: skip
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
+    hwm_kb = 0
     try:
         p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        _, status, ru = os.wait4(p.pid, 0)
+        while True:
+            pid, status, ru = os.wait4(p.pid, os.WNOHANG)
+            if pid:
+                break
+            # the child's own high-water mark (its ru_maxrss would include this process's
+            # RSS: Linux carries the forking parent's peak across exec)
+            hwm_kb = max(hwm_kb, _vm_hwm_kb(p.pid))
+            time.sleep(0.02)
     except OSError:  # pragma: no cover - no fork
         return None
     wall = time.perf_counter() - t0
@@ -224,10 +232,22 @@ def sweep_cost(loop_args: tuple[str, ...] = (), n: int = 100_000, seed: int = 1)
         "n": n,
         "wall_s": wall,
         "cpu_s": ru.ru_utime + ru.ru_stime,
-        "peak_rss_mb": ru.ru_maxrss / 1024,
+        "peak_rss_mb": hwm_kb / 1024 if hwm_kb else None,
         "load_1min_before": load0,
         "load_1min_after": os.getloadavg()[0],
     }
+
+
+def _vm_hwm_kb(pid: int) -> int:
+    """Peak resident set (VmHWM) of process ``pid`` [kB]; 0 if unknown (gone, not Linux)."""
+    try:
+        with open(f"/proc/{pid}/status") as fh:
+            for line in fh:
+                if line.startswith("VmHWM:"):
+                    return int(line.split()[1])
+    except (OSError, ValueError, IndexError):
+        pass
+    return 0
 
 
 def measure_jit() -> dict:
@@ -388,7 +408,7 @@ def run_benchmark(
                     say(
                         f"(b) `vsatctl montecarlo --n {montecarlo_n}` {name} loop: "
                         f"{c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, peak RSS "
-                        f"{c['peak_rss_mb']:.0f} MB (load {c['load_1min_before']:.1f})"
+                        f"{c['peak_rss_mb'] or 0:.0f} MB (load {c['load_1min_before']:.1f})"
                     )
     if memory:
         n_small, n_big = 2048, max(10_000, big)
