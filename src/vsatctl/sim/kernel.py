@@ -12,10 +12,15 @@ at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``
 
 Exact shortcuts (bit-identical results):
 
-* the pose (and the nonlinear mass) is reused while the stroke has not changed;
+* the pose (and the nonlinear mass) is reused while the stroke has not changed, and each of
+  its terms is computed once per pose (cos theta1 from the pose itself, sin(theta1 - thetaA)
+  shared by the Lagrange mass, the gravity's and the load's arm; cos(thetaA + thetaB) and
+  the thesis's wind cosine only where a model uses them);
+* the body's decay exp(-(B + viscous)/M h) is reused while its inputs repeat;
 * a row that reaches an exact fixed point (every state that decides the future repeats
   bit for bit and no input depends on time any more) repeats its last sample to the end of
-  the run without stepping the physics.
+  the run without stepping the physics; without series (the Monte-Carlo sweep) the rest of
+  the call is folded into the metrics at once (``metrics_kernel.metric_fill``).
 
 Two details keep the compiled step equal to plain Python on the same IEEE doubles: Python's
 ``round`` (halves to even, exact beyond 2^63) is ``control.fixedpoint.round_half_even``, and
@@ -34,7 +39,7 @@ from .._jit import HAVE_NUMBA, njit
 from ..control.antiwindup import integrator_update
 from ..control.feedforward import feedforward_step
 from ..control.filters import biquad_step
-from ..control.fixedpoint import fixed_format, round_half_even
+from ..control.fixedpoint import fixed_format
 from ..control.pid import lead_step, p_step, pi_step, pid_step
 from ..control.scurve import STATE_HEAD, governed_speeds, scurve_reset, scurve_step
 from ..control.shaper import shaper_step
@@ -47,15 +52,17 @@ from ..plant.body import (
     lagrange_mass_damping,
     linkage_force,
     linkage_gravity,
-    load_geometry,
+    load_cos_elevation,
     lock_band,
     nonlinear_mass_damping,
-    pose,
+    pose_cos,
     wind_cosine,
     wind_share,
     wind_speed,
 )
-from .schema import N_DYNAMIC, NS, NSIG, SIG, M, P, S
+from .drive_kernel import drive_chain, read_sensor, stall_update
+from .metrics_kernel import metric_fill, metric_finish, metric_reset, metric_update
+from .schema import N_DYNAMIC, NS, NSIG, SIG, P, S
 
 __all__ = [
     "HAVE_NUMBA",
@@ -64,6 +71,7 @@ __all__ = [
     "end_period",
     "init_rows",
     "metric_finish",
+    "metric_reset",
     "metric_update",
     "plant_decay",
     "plant_substeps",
@@ -107,62 +115,32 @@ if HAVE_NUMBA:  # pragma: no branch
         return impl
 
 
-# --- blocks of the step that belong to the loop itself ---------------------------------------
-@njit
-def read_sensor(x, bits_per_m, integer_bits, adc_max):
-    """The potentiometer reading [BITS] of stroke ``x`` (rounded and clipped to the ADC)."""
-    meas = x * bits_per_m
-    if integer_bits:
-        meas = min(max(round_half_even(meas), 0.0), adc_max)
-    return meas
-
-
-@njit
-def stall_update(meas, t, last_meas, last_change, stalled_at, stall_s, target):
-    """The firmware's stall stop: no change of the reading for ``stall_s`` while at least a
-    count off target zeroes the output from then on.  Returns (last_meas, last_change,
-    stalled_at); NaN ``last_meas`` counts as a change, NaN ``stall_s`` is off."""
-    if meas != last_meas:
-        return meas, t, stalled_at
-    if (
-        stall_s == stall_s
-        and stalled_at != stalled_at
-        and t - last_change >= stall_s - 1e-9  # to 1 ns: the firmware counts whole periods
-        and abs(target - meas) >= 1.0
-    ):
-        stalled_at = t
-    return last_meas, last_change, stalled_at
-
-
-@njit
-def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, curlim, i_lim):
-    """Controller output to drive input: stall stop, integer PWM, saturation, one period of
-    delay, current limit.  Returns (u_applied, u_current_limited, u_out for the delay)."""
-    u_out = 0.0 if stalled else u_calc
-    if integer_pwm:
-        u_out = round_half_even(u_out)
-    if saturation:
-        u_out = u_max if u_out > u_max else (-u_max if u_out < -u_max else u_out)
-    u_apply = u_prev if delay else u_out
-    u_i = u_apply
-    if curlim:
-        u_i = i_lim if u_apply > i_lim else (-i_lim if u_apply < -i_lim else u_apply)
-    return u_apply, u_i, u_out
-
-
+# --- the step (the loop's own blocks: .drive_kernel; its metrics: .metrics_kernel) ----------
 @njit(inline="always")
 def _pose_cached(f, s, x):
-    """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged."""
+    """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged
+    (cos(thetaA + thetaB) only for the thesis's eq. 3.18, the one user: NaN otherwise)."""
     if s[S.POSE_X] == x:
         return s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB], False
-    th1, tha = pose(
+    th1, tha, cos1 = pose_cos(
         x, f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2], f[P.SQRT_R2_M],
         f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
     )  # fmt: skip
-    c_ab = math.cos(tha + (th1 - f[P.CRANK_REF]))
+    c_ab = math.cos(tha + (th1 - f[P.CRANK_REF])) if f[P.ARM_MODE] != 0 else math.nan
     s[S.POSE_X], s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB] = x, th1, tha, c_ab
+    s[S.POSE_COS1] = cos1
     s[S.POSE_GRAV_N] = s[S.POSE_LOAD_COS] = s[S.POSE_LOAD_DEN] = s[S.POSE_WIND_COS] = math.nan
+    s[S.POSE_SPHI] = math.nan
     return th1, tha, c_ab, True
+
+
+@njit(inline="always")
+def _pose_sphi(s):
+    """sin(theta1 - thetaA) at the cached pose, computed once (the Lagrange mass, the
+    gravity's and the load's arm L1 sin(theta1 - thetaA) share it)."""
+    if s[S.POSE_SPHI] != s[S.POSE_SPHI]:
+        s[S.POSE_SPHI] = math.sin(s[S.POSE_TH1] - s[S.POSE_THA])
+    return s[S.POSE_SPHI]
 
 
 @njit(inline="always")
@@ -180,9 +158,11 @@ def _external_force(f, s, x, t):
         have_pose = True
         if fresh:
             if lagrange:
+                phi = th1 - tha
+                s[S.POSE_SPHI] = sphi = math.sin(phi)
                 s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
-                    th1, tha, x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
-                    f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
+                    sphi, math.cos(phi), x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG],
+                    f[P.BEQ_N_S_PER_M], f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
                 )  # fmt: skip
             else:
                 s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
@@ -203,20 +183,21 @@ def _external_force(f, s, x, t):
     if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
         if lagrange:
             s[S.POSE_GRAV_N] = lagrange_gravity(
-                th1, tha, f[P.MA_RA_KG_M], f[P.MM_L1_KG_M], f[P.CRANK_M], f[P.CRANK_REF]
-            )
+                math.sin(th1 - f[P.CRANK_REF]), s[S.POSE_COS1], f[P.CRANK_M] * _pose_sphi(s),
+                f[P.MA_RA_KG_M], f[P.MM_L1_KG_M],
+            )  # fmt: skip
         else:
             s[S.POSE_GRAV_N] = linkage_gravity(
                 th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF]
             )
     if (load != 0.0 or wind_n != 0.0) and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
-        s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN] = load_geometry(
-            th1, tha, f[P.POINT_ANGLE], f[P.CRANK_REFL], f[P.CRANK_M]
-        )
+        s[S.POSE_LOAD_COS] = load_cos_elevation(th1, f[P.POINT_ANGLE], f[P.CRANK_REFL])
+        s[S.POSE_LOAD_DEN] = f[P.CRANK_M] * _pose_sphi(s)
     if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
+        mode = f[P.WIND_MODE]  # the thesis's (1) is the only one that uses wind_cosine
         s[S.POSE_WIND_COS] = wind_share(
-            f[P.WIND_MODE], f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
-            wind_cosine(th1, tha),
+            mode, f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
+            wind_cosine(th1, tha) if mode != 0 else 0.0,
         )  # fmt: skip
     return linkage_force(
         gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
@@ -373,8 +354,17 @@ def _beyond(f, s, acc0, e, u, vel, acc_d, tc):
 @njit(inline="always")
 def plant_decay(f, s):
     """exp(-(B + viscous) / M h): the body's decay over one plant step of this period (mass
-    and damping are frozen over the period)."""
-    return math.exp(-((s[S.DAMPING] + f[P.ST_VISC_N_S_PER_M]) / s[S.MASS]) * f[P.PLANT_DT_S])
+    and damping are frozen over the period); reused while B, viscous, M and h repeat."""
+    mass, damping, visc, h = s[S.MASS], s[S.DAMPING], f[P.ST_VISC_N_S_PER_M], f[P.PLANT_DT_S]
+    if (
+        mass == s[S.DECAY_MASS] and damping == s[S.DECAY_DAMPING] and visc == s[S.DECAY_VISC]
+        and h == s[S.DECAY_H]
+    ):  # fmt: skip
+        return s[S.DECAY_FACTOR]
+    decay = math.exp(-((damping + visc) / mass) * h)
+    s[S.DECAY_MASS], s[S.DECAY_DAMPING], s[S.DECAY_VISC], s[S.DECAY_H] = mass, damping, visc, h
+    s[S.DECAY_FACTOR] = decay
+    return decay
 
 
 @njit(inline="always")
@@ -496,139 +486,6 @@ def step_external(F, S_, fext, series, u_bits):
     metric_update(f, s, k, sig)
 
 
-# --- metrics (sim.result.step_metrics, on line) -----------------------------------------------
-@njit
-def metric_reset(s):
-    s[S.M_REL_MAX] = -math.inf
-    s[S.M_I_LO] = s[S.M_I_HI] = s[S.M_LAST_OUT] = -1.0
-    s[S.M_REL0] = s[S.M_OUT_LAST] = s[S.M_DEF_MAX] = 0.0
-    s[S.M_Y_MIN] = math.inf
-    s[S.M_Y_MAX] = -math.inf
-    s[S.M_PEAK_U] = s[S.M_PEAK_UA] = s[S.M_N_SAT] = s[S.M_Y] = 0.0
-    s[S.M_LAST_OUT_ABS] = -1.0
-    s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
-    s[S.M_N_INHIBIT] = 0.0
-
-
-@njit(inline="always")
-def _crank_deg(f, bits):
-    """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
-    th1, _ = pose(
-        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
-        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
-    )  # fmt: skip
-    return th1 * (180.0 / math.pi)
-
-
-@njit(inline="always")
-def _band(f, move):
-    if move != 0:
-        return max(f[P.BAND_PCT] / 100.0 * abs(move), 0.5)
-    return 0.5
-
-
-@njit(inline="always")
-def metric_update(f, s, k, sig):
-    """Fold period ``k``'s signals into the row's metric accumulators."""
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    move = target - start
-    y = sig[SIG.POSITION_BITS]
-    t = sig[SIG.TIME_S]
-    if move != 0:
-        sgn = 1.0 if move > 0 else -1.0
-        rel = (y - start) * sgn / abs(move)
-        if k == 0:
-            s[S.M_REL0] = rel
-        if rel > s[S.M_REL_MAX]:
-            s[S.M_REL_MAX] = rel
-        if s[S.M_I_LO] < 0 and rel >= f[P.RISE_LO]:
-            s[S.M_I_LO] = k
-        if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
-            s[S.M_I_HI] = k
-    out_now = abs(y - target) > _band(f, move)
-    if out_now:
-        s[S.M_LAST_OUT] = k
-    s[S.M_OUT_LAST] = 1.0 if out_now else 0.0
-    tc = f[P.PERIOD_S]
-    if t >= (f[P.N_STEPS] - 1) * tc - f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
-        s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
-        s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
-    if out_abs:
-        s[S.M_LAST_OUT_ABS] = k
-    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
-    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
-        s[S.M_N_INHIBIT] += 1.0
-    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
-    xs = sig[SIG.STROKE_M]
-    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
-        s[S.M_N_STOP] += 1.0
-    pe = f[P.PLAN_END_S]
-    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    au = abs(sig[SIG.U_CALCULATED_BITS])
-    s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
-    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
-        s[S.M_N_SAT] += 1.0  # only applied saturation
-    s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
-    s[S.M_Y] = y
-
-
-@njit
-def metric_finish(f, s, o):
-    """The step metrics of a finished row (columns of schema.METRICS) into ``o``."""
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    tc = f[P.PERIOD_S]
-    move = target - start
-    if move != 0:
-        i_lo, i_hi = int(s[S.M_I_LO]), int(s[S.M_I_HI])
-        o[M.OVERSHOOT_PCT] = max(0.0, s[S.M_REL_MAX] - 1.0) * 100.0
-        peak = start + max(1.0, s[S.M_REL_MAX]) * move
-        o[M.OVERSHOOT_DEG] = abs(_crank_deg(f, peak) - _crank_deg(f, target))
-        jl = i_lo if i_lo >= 0 else 0
-        jh = i_hi if i_hi >= 0 else 0
-        ok_lo = i_lo >= 0 or s[S.M_REL0] >= f[P.RISE_LO]
-        ok_hi = i_hi >= 0 or s[S.M_REL0] >= f[P.RISE_HI]
-        o[M.RISE_TIME_S] = jh * tc - jl * tc if (ok_hi and ok_lo) else math.nan
-    else:
-        o[M.OVERSHOOT_PCT] = math.nan
-        o[M.OVERSHOOT_DEG] = math.nan
-        o[M.RISE_TIME_S] = math.nan
-    last_out = int(s[S.M_LAST_OUT])
-    if s[S.M_OUT_LAST] != 0:
-        o[M.SETTLING_TIME_S] = math.nan
-    elif last_out < 0:
-        o[M.SETTLING_TIME_S] = 0.0
-    else:
-        o[M.SETTLING_TIME_S] = (last_out + 1) * tc
-    last_abs = int(s[S.M_LAST_OUT_ABS])
-    if s[S.M_OUT_LAST_ABS] != 0:
-        o[M.SETTLING_ABS_S] = math.nan
-    elif last_abs < 0:
-        o[M.SETTLING_ABS_S] = 0.0
-    else:
-        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
-    y = s[S.M_Y]
-    settled = s[S.M_OUT_LAST] == 0
-    o[M.SETTLED] = 1.0 if settled else 0.0
-    o[M.FINAL_ERROR_BITS] = target - y
-    o[M.FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, y)
-    o[M.STEADY_STATE_ERROR_BITS] = target - y if settled else math.nan
-    o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
-    o[M.END_STOP_S] = s[S.M_N_STOP] * tc
-    o[M.INHIBIT_S] = s[S.M_N_INHIBIT] * tc
-    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
-    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
-    o[M.FINAL_BITS] = y
-    o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
-    o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]
-    o[M.SATURATED_S] = s[S.M_N_SAT] * tc
-    o[M.RESIDUAL_OSCILLATION_BITS] = s[S.M_Y_MAX] - s[S.M_Y_MIN]
-    o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX]
-    o[M.STALLED_AT_S] = s[S.STALLED_AT_S]
-
-
 # --- rows ----------------------------------------------------------------------------------
 @njit
 def init_rows(F, S_):
@@ -640,7 +497,7 @@ def init_rows(F, S_):
         s[S.MASS], s[S.DAMPING] = f[P.MASS0_KG], f[P.DAMP0_N_S_PER_M]
         s[S.BAND_UP_N], s[S.BAND_DOWN_N] = f[P.ST_UP_N], f[P.ST_DOWN_N]
         s[S.KIN_UP_N], s[S.KIN_DOWN_N] = f[P.ST_CUP_N], f[P.ST_CDOWN_N]
-        s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = math.nan
+        s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = s[S.DECAY_MASS] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0
         reference_reset(f, s, f[P.START_BITS], f[P.TARGET_BITS])
@@ -694,13 +551,26 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
         n_steps = int(f[P.N_STEPS])
         j = 0
         fixed = False
+        acc_seen = math.nan  # the accumulated error at the start of the last resting period
         while j < n_periods and s[S.K] < n_steps:
             k = int(s[S.K])
+            if fixed and not want_series:  # the rest of this call at once
+                k_end = min(n_steps, k + (n_periods - j))
+                metric_fill(f, s, k, k_end, sig)
+                s[S.K] = k_end
+                break
             if fixed:
                 sig[SIG.TIME_S] = k * f[P.PERIOD_S]
                 s[S.K] = k + 1
             else:
                 check = shortcut and s[S.V] == 0.0
+                if check:
+                    # an integrator winding up against stiction changes every period: test
+                    # (and copy the state) only once it has held for a period (a fixed point
+                    # is then found one period later, which changes nothing)
+                    acc = s[S.ACC]
+                    check = acc == acc_seen
+                    acc_seen = acc
                 if check:
                     for i in range(1, N_DYNAMIC):
                         prev[i] = s[i]

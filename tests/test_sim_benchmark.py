@@ -1,0 +1,36 @@
+"""The benchmark's whole-process sweep measurement (sim.benchmark.sweep_cost): a real
+`vsatctl montecarlo` process, its wall, CPU-s and peak RSS (bench_simulation.py prints them
+for both 100 000-scenario sweeps)."""
+
+import numpy as np
+
+from vsatctl.sim.benchmark import SWEEPS, sweep_cost
+
+
+def test_sweep_cost_measures_a_real_montecarlo_process():
+    assert set(SWEEPS) == {"default", "beyond_pi"}
+    ballast = np.ones(60_000_000)  # 480 MB here: the child's own peak must not include it
+    c = sweep_cost(SWEEPS["beyond_pi"], n=256, seed=1)
+    del ballast
+    assert c is not None and c["n"] == 256
+    # a Python process with numpy and numba loaded: tens of MB at least, and it did work
+    assert 50 < c["peak_rss_mb"] < 400
+    assert 0 < c["cpu_s"] and 0 < c["wall_s"] < 600
+    assert c["load_1min_before"] >= 0 and c["load_1min_after"] >= 0
+
+
+def test_sweep_cost_reports_a_failed_run_as_none():
+    assert sweep_cost(("--plant", "no-such-plant"), n=256) is None
+
+
+def test_the_python_control_baselines_run_on_the_kernel_state():
+    # the 1-ms form appends its own states to the kernel's (schema.STATE): names must not clash
+    from vsatctl.sim.benchmark import bench_scenario, run_python_control
+    from vsatctl.sim.schema import STATE
+
+    names = [c.name for c in STATE]
+    assert len(set(names)) == len(names) and not {"force", "decay", "plant_step"} & set(names)
+    sc = bench_scenario().replace(duration_s=0.3)
+    y_fast, _ = run_python_control("fastest", scenario=sc)
+    y_ms, _ = run_python_control("one_ms", scenario=sc)
+    assert y_fast.size == y_ms.size == 31 and (y_fast == y_ms).all()
