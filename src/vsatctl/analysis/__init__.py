@@ -2,71 +2,81 @@
 characteristics, margins, Pade delay, z-plane poles, root locus, filter design, gain helpers,
 and the thesis's tables recomputed.
 
-python-control is imported lazily (on first use), like everywhere in vsatctl.
+python-control is imported lazily (on first use), like everywhere in vsatctl; so are this
+package's submodules.
 """
 
-from .design import (
-    FilterDesign,
-    FilterResponse,
-    PIDGains,
-    PIGains,
-    design_lowpass,
-    design_notch,
-    filter_response,
-    pi_from_gains,
-    pi_from_zero,
-    pid_from_gains,
-    pid_from_zeros,
-)
-from .locus import (
-    BodeData,
-    PoleZeroMap,
-    RootLocus,
-    StepComparison,
-    bode_data,
-    breakaway_points,
-    loop_root_locus,
-    pole_zero_map,
-    root_locus,
-    step_comparison,
-)
-from .lti import (
-    CONTROLLER_KINDS,
-    PLANT_KINDS,
-    DelayEffect,
-    DiscreteLoop,
-    DiscreteSpec,
-    Eigenvalue,
-    LoopAnalysis,
-    LoopController,
-    LoopPlant,
-    Margins,
-    SteadyState,
-    StepCharacteristics,
-    analyze_loop,
-    build_loop,
-    closed_loop_poles,
-    discrete_closed_loop,
-    discretize_tf,
-    eigenvalues,
-    format_factored,
-    format_tf,
-    margins,
-    pade_delay,
-    parse_tf,
-    resolve_controller,
-    resolve_plant,
-    steady_state,
-    step_characteristics,
-)
-from .thesis_tables import (
-    DiscretisationSearch,
-    ThesisCell,
-    ThesisTable,
-    table_4_3_discretisation_search,
-    thesis_summary,
-    thesis_tables,
-)
+#: each public name and the submodule that defines it: imported on first use (PEP 562),
+#: so that `vsatctl.analysis.time_optimal` (the simulator's bound) does not pull in the
+#: python-control loops, the locus and the thesis tables (about 0.3 s of start-up)
+_WHERE = {
+    "FilterDesign": "design",
+    "FilterResponse": "design",
+    "PIDGains": "design",
+    "PIGains": "design",
+    "design_lowpass": "design",
+    "design_notch": "design",
+    "filter_response": "design",
+    "pi_from_gains": "design",
+    "pi_from_zero": "design",
+    "pid_from_gains": "design",
+    "pid_from_zeros": "design",
+    "BodeData": "locus",
+    "PoleZeroMap": "locus",
+    "RootLocus": "locus",
+    "StepComparison": "locus",
+    "bode_data": "locus",
+    "breakaway_points": "locus",
+    "loop_root_locus": "locus",
+    "pole_zero_map": "locus",
+    "root_locus": "locus",
+    "step_comparison": "locus",
+    "CONTROLLER_KINDS": "lti",
+    "PLANT_KINDS": "lti",
+    "DelayEffect": "lti",
+    "DiscreteLoop": "lti",
+    "DiscreteSpec": "lti",
+    "Eigenvalue": "lti",
+    "LoopAnalysis": "lti",
+    "LoopController": "lti",
+    "LoopPlant": "lti",
+    "Margins": "lti",
+    "SteadyState": "lti",
+    "StepCharacteristics": "lti",
+    "analyze_loop": "lti",
+    "build_loop": "lti",
+    "closed_loop_poles": "lti",
+    "discrete_closed_loop": "lti",
+    "discretize_tf": "lti",
+    "eigenvalues": "lti",
+    "format_factored": "lti",
+    "format_tf": "lti",
+    "margins": "lti",
+    "pade_delay": "lti",
+    "parse_tf": "lti",
+    "resolve_controller": "lti",
+    "resolve_plant": "lti",
+    "steady_state": "lti",
+    "step_characteristics": "lti",
+    "DiscretisationSearch": "thesis_tables",
+    "ThesisCell": "thesis_tables",
+    "ThesisTable": "thesis_tables",
+    "table_4_3_discretisation_search": "thesis_tables",
+    "thesis_summary": "thesis_tables",
+    "thesis_tables": "thesis_tables",
+}
+
+
+def __getattr__(name: str):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
 
 __all__ = [
     "BodeData",

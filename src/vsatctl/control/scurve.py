@@ -122,19 +122,26 @@ def _dmin(v: float, at: float, dt_s: float) -> float:
 @njit(cache=True)
 def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s: float) -> float:
     """The largest v in [lo, hi] with periods v T + dmin(v) <= dist (lo if none): floating
-    point (fixed point: :func:`largest_speed`)."""
+    point, in closed form (fixed point: :func:`largest_speed`).  f(v) = periods v T + dmin(v)
+    is continuous and increasing, linear on each (k A T, (k + 1) A T] where dmin(v) =
+    T (k v - A T k (k + 1) / 2): the segment is the largest k with f(k A T) <= dist (a
+    quadratic in k), and on it v = (dist / T + A T k (k + 1) / 2) / (periods + k)."""
     if periods * hi * dt_s + _dmin(hi, at, dt_s) <= dist:
         return hi
-    a, b = lo, hi
-    for _ in range(60):
-        mid = 0.5 * (a + b)
-        if periods * mid * dt_s + _dmin(mid, at, dt_s) <= dist:
-            a = mid
-        else:
-            b = mid
-        if b - a <= 1e-12 * (1.0 + b):
-            break
-    return a
+    if periods * lo * dt_s + _dmin(lo, at, dt_s) > dist:
+        return lo
+    g = dist / dt_s
+    c = periods - 0.5
+    k = max(0.0, math.floor(-c + math.sqrt(c * c + 2.0 * g / at)))
+    while k > 0.0 and periods * k * at + at * k * (k - 1.0) * 0.5 > g:
+        k -= 1.0  # the square root's round-off, either way
+    while periods * (k + 1.0) * at + at * (k + 1.0) * k * 0.5 <= g:
+        k += 1.0
+    v = (g + at * k * (k + 1.0) * 0.5) / (periods + k)
+    v = min(max(v, lo), hi)
+    while v > lo and periods * v * dt_s + _dmin(v, at, dt_s) > dist:
+        v = max(lo, v - 1e-12 * (1.0 + v))  # within the bisection's old tolerance, below
+    return v
 
 
 # --- fixed point: integers only (the firmware's arithmetic, vsatctl firmware) ---------------
