@@ -370,3 +370,18 @@ def test_simulate_with_no_options_is_the_serve_move(profile, capsys):
     for key in ("final_bits", "overshoot_pct", "settling_time_s", "peak_u_bits", "settled"):
         assert cli[key] == getattr(ref.metrics, key), key
     assert cli["settled"] and cli["final_error_bits"] == 0.0
+
+
+def test_a_new_target_mid_move_continues_the_s_curve(pos):
+    # Gpredict re-aims every second while tracking: an S-curve in motion is retargeted, not
+    # restarted from rest (the firmware's vsat_loop_retarget does the same)
+    pos.set_position(120.0, 60.0)
+    run_until(pos, lambda: False, 2.0)
+    tr = pos.loop.trajectory
+    v0 = tr.velocity
+    assert v0 > 300
+    pos.set_position(120.0, 62.0)
+    pos.step()
+    assert tr.velocity >= v0 - pos.profile.loop.accel_bits_s2 * pos.T  # at most one A T less
+    t = run_until(pos, lambda: not pos.moving, 30.0)
+    assert t < 30.0 and pos.elevation_deg == pytest.approx(62.0, abs=0.05)

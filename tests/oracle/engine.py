@@ -214,6 +214,12 @@ class ClosedLoop:
     def command(self, target_bits: float) -> None:
         """Start a move to ``target_bits`` (within the operating range) from the current state."""
         self.scenario.replace(target_bits=target_bits).check_range(self.sim.linkage)
+        tr = self.trajectory
+        moving = isinstance(tr, SCurveGenerator) and not tr.done
+        if moving and self.stalled_at_s != self.stalled_at_s:
+            tr.target = float(target_bits)  # an S-curve in motion goes on to the new target
+            self.target_bits = float(target_bits)
+            return
         self.target_bits = float(target_bits)
         self.controller.reset()
         self.stalled_at_s = math.nan

@@ -131,6 +131,9 @@ def _loop_words(loop: Loop) -> str:
             f"{g}, S-curve V {t.vmax_bits_s:.4g} ({down:.4g} down), A {t.accel_bits_s2:.4g}, "
             f"J {t.jerk_bits_s3:.4g}"
         )
+        if t.governor_bits is not None:
+            words += (f", following-error governor {t.governor_bits:.4g} BITS "
+                      f"({t.governor_decel_bits_s2:.4g} BITS/s^2)")  # fmt: skip
     elif t.decel != t.accel_bits_s2 or t.vmax_bits_s != t.accel_bits_s2:
         words = f"{g}, trapezoid V {t.vmax_bits_s:.4g}, A {t.accel_bits_s2:.4g}, D {t.decel:.4g}"
     else:

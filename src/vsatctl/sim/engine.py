@@ -157,7 +157,9 @@ class ClosedLoop:
     ) -> None:
         """Start a move to ``target_bits`` (within the operating range) from the current
         state; ``vmax_bits_s`` changes the trajectory's top speed from this move on (and
-        ``vmax_down_bits_s`` an S-curve's speed moving down; unset, it keeps its ratio)."""
+        ``vmax_down_bits_s`` an S-curve's speed moving down; unset, it keeps its ratio).  An
+        S-curve still moving is retargeted instead (it goes on from its speed and the
+        controller keeps its state, as the firmware does); at rest, a new move starts."""
         self.scenario.replace(target_bits=target_bits).check_range(self.sim.linkage)
         f, s = self._f, self._s
         if vmax_bits_s is not None or vmax_down_bits_s is not None:
@@ -179,6 +181,14 @@ class ClosedLoop:
             if self._spec.shape == "scurve":
                 f[P.SC_VMAX_DOWN] = self._spec.scurve().vmax_down
         target = float(target_bits)
+        if (f[P.TRAJECTORY] == 3 and s[S.TRAJ_DONE] == 0.0
+                and s[S.STALLED_AT_S] != s[S.STALLED_AT_S]):  # fmt: skip
+            # an S-curve in motion is retargeted, not restarted (as the firmware's
+            # vsat_loop_retarget): the plan goes on from its speed, the controller keeps its state
+            f[P.TARGET_BITS] = target
+            a = NS + int(f[P.SC_OFF])
+            scurve_retarget(s[a : a + STATE_HEAD + int(f[P.SC_N])], target, f[P.FIXED] != 0)
+            return
         f[P.TARGET_BITS] = target
         s[_CONTROLLER_STATE] = 0.0
         s[S.STALLED_AT_S] = s[S.LAST_MEAS] = math.nan
