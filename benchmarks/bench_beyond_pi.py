@@ -48,9 +48,21 @@ LOOPS = (
     Loop(8, 5, 1, "conditional", "scurve", 500, 530, 1200, 6000, "2hump-ei", 0.05,
          label="smooth: FF 1 + PI 8/5 conditional + S-curve 500(530)/1200/6000 + 2-hump EI"),
     Loop(16, 10, 1, "conditional", "scurve", 500, 540, 2000, 8000, "mzv", 0.05,
-         label="candidate (engineer K's scan): FF 1 + PI 16/10 conditional + S-curve "
-               "500(540 down)/2000/8000 + MZV"),
+         label="ungoverned: FF 1 + PI 16/10 conditional + S-curve 500(540 down)/2000/8000 "
+               "+ MZV"),
 )  # fmt: skip
+
+
+def builtin_loop(prof) -> Loop:
+    """The profile's own [loop] (the SF1200's: the beyond-PI loop with its governor)."""
+    lp = prof.loop
+    return Loop(lp.kp, lp.ki, lp.feedforward, lp.anti_windup, lp.trajectory, lp.vmax_bits_s,
+                lp.vmax_down_bits_s, lp.accel_bits_s2, lp.jerk_bits_s3, lp.shaper, lp.shaper_zeta,
+                label=f"the {prof.name} profile's [loop] (PI {lp.kp:g}/{lp.ki:g}, FF "
+                      f"{lp.feedforward:g}, {lp.anti_windup}, {lp.trajectory} "
+                      f"{lp.vmax_bits_s:g}/{lp.accel_bits_s2:g}, governor {lp.governor_bits}, "
+                      f"{lp.shaper})",
+                governor_bits=lp.governor_bits, governor_decel=lp.governor_decel_bits_s2)  # fmt: skip
 #: every hardware effect of the loop (the one-period delay included); gravity is a force of
 #: the plant, judged both ways: off (as engineer F measured) and through the linkage
 EFFECTS = {
@@ -69,7 +81,7 @@ def closed_loop(prof) -> None:
     """The issue's targets (band 0.05 deg) for each loop."""
     sim = Simulator(prof)
     base = {}
-    for loop in LOOPS:
+    for loop in (*LOOPS, builtin_loop(prof)):
         print(loop.label)
         for name, fx in EFFECTS.items():
             for a, b in ((1000, 4000), (4000, 1000)):

@@ -18,15 +18,7 @@ from vsatctl.firmware.build import build
 from vsatctl.firmware.params import firmware_loop
 from vsatctl.firmware.pil import run_pil
 from vsatctl.firmware.sil import run_sil
-from vsatctl.profile import load_profile
-
-#: the issue-14 loop (tests/test_firmware_scurve.py ISSUE14_LOOP)
-ISSUE14_LOOP = {
-    "controller": "pi", "kp": 16.0, "ki": 10.0, "feedforward": 1.0,
-    "anti_windup": "conditional", "trajectory": "scurve", "vmax_bits_s": 500.0,
-    "vmax_down_bits_s": 460.0, "accel_bits_s2": 2000.0, "jerk_bits_s3": 8000.0,
-    "shaper": "mzv", "shaper_zeta": 0.05, "correction": 1.5, "plant": "nonlinear",
-}  # fmt: skip
+from vsatctl.profile import THESIS_LOOP, load_profile
 
 
 def loop_figures(name: str, profile, out: str) -> None:
@@ -50,8 +42,8 @@ def loop_figures(name: str, profile, out: str) -> None:
 def main() -> None:
     profile = load_profile()
     out = tempfile.mkdtemp(prefix="bench-fw-")
-    loop_figures("thesis loop (built-in)", profile, out)
-    loop_figures("issue-14 loop", profile.replace(loop=ISSUE14_LOOP), out)
+    loop_figures("built-in loop (beyond-PI)", profile, out)
+    loop_figures("thesis loop", profile.replace(loop=THESIS_LOOP), out)
 
     t0 = time.perf_counter()
     s = run_sil(profile, n=100_000)

@@ -152,6 +152,16 @@ class Dynamics(_Section):
     holding_force_n: float = Field(default=5560.0, gt=0, le=1e6, allow_inf_nan=False)
 
 
+#: the thesis's tuned loop (SPEC 10, thesis 4.3) as ``[loop]`` keys: PI 2.4/5 with the 350/350
+#: trapezoid and none of the beyond-PI blocks (``profile.replace(loop=THESIS_LOOP)``)
+THESIS_LOOP: dict[str, Any] = {
+    "controller": "pi", "kp": 2.4, "ki": 5.0, "feedforward": 0.0, "anti_windup": None,
+    "trajectory": "trapezoid", "vmax_bits_s": 350.0, "accel_bits_s2": 350.0,
+    "jerk_bits_s3": None, "vmax_down_bits_s": None, "governor_bits": None,
+    "governor_decel_bits_s2": None, "shaper": None, "shaper_zeta": None, "shaper_freq_hz": None,
+}  # fmt: skip
+
+
 class Loop(_Section):
     """The default closed loop of every command (simulate, montecarlo, point --simulate, serve).
 
@@ -159,7 +169,8 @@ class Loop(_Section):
     ``kind``), :class:`~vsatctl.control.trajectory.TrajectorySpec` (``trajectory`` "trapezoid"
     or "none"), :class:`~vsatctl.sim.scenario.Scenario` (``plant``) and
     :class:`~vsatctl.plant.effects.HardwareEffects`.  Unset gains take the kind's thesis values.
-    Built-in: the thesis's tuned loop (PI 2.4/5, trapezoid V = A = 350, correction 1.5)."""
+    Built-in: the beyond-PI loop (PI 16/10 + feed-forward, conditional integration, S-curve
+    with its governor, MZV shaper; :data:`THESIS_LOOP` is the thesis's)."""
 
     controller: str = "pi"
     kp: float | None = Field(default=None, allow_inf_nan=False)
