@@ -62,7 +62,10 @@ def builtin_loop(prof) -> Loop:
                       f"{lp.feedforward:g}, {lp.anti_windup}, {lp.trajectory} "
                       f"{lp.vmax_bits_s:g}/{lp.accel_bits_s2:g}, governor {lp.governor_bits}, "
                       f"{lp.shaper})",
-                governor_bits=lp.governor_bits, governor_decel=lp.governor_decel_bits_s2)  # fmt: skip
+                governor_bits=lp.governor_bits,
+                governor_decel=lp.governor_decel_bits_s2)  # fmt: skip
+
+
 #: every hardware effect of the loop (the one-period delay included); gravity is a force of
 #: the plant, judged both ways: off (as engineer F measured) and through the linkage
 EFFECTS = {
