@@ -178,18 +178,27 @@ def test_after_the_fuzzing_the_server_still_serves_and_the_antenna_obeyed(fuzz_s
     assert healthy(srv.port)
     assert inv.steps > 0 and not inv.violations
     assert srv.call(lambda: srv.server.stats["commands"]) > 0
-    # a huge line is dropped (sent here once for certain: the fuzz's own huge lines may meet
-    # another limit first, e.g. a client on probation dropped before 1 KiB arrives)
-    with socket.create_connection(("127.0.0.1", srv.port), timeout=5) as s:
-        try:
-            s.sendall(b"1" * 3000)
-            s.recv(16)
-        except OSError:
-            pass
-    deadline = time.monotonic() + 5
-    while time.monotonic() < deadline and not any("without a complete command" in n for n in notes):
-        time.sleep(0.05)
-    assert any("without a complete command" in n for n in notes)
+    # a huge line is dropped (sent here for certain: the fuzz may send none, and its own may
+    # meet another limit first, e.g. a client on probation dropped before 1 KiB arrives).  Not
+    # "1" x 3000: "1" is a whole command (dump_caps) and is answered 3000 times.  A newcomer may
+    # find the probation pool full of the fuzz's protected clients, so it is sent again until
+    # the server has taken one whole
+    def dropped():
+        return any("without a complete command" in n for n in notes)
+
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and not dropped():
+        with socket.create_connection(("127.0.0.1", srv.port), timeout=5) as s:
+            try:
+                s.sendall(b"P 1" + b"0" * 3000)  # an argument that never ends
+                s.recv(16)
+            except OSError:
+                pass
+        for _ in range(20):
+            if dropped():
+                break
+            time.sleep(0.05)
+    assert dropped(), notes[-5:]
     assert not [n for n in notes if "internal error" in n]
     # many clients were dropped, none is left hanging beyond the ones still pausing
     assert srv.call(lambda: srv.server.clients) <= 64
