@@ -28,7 +28,6 @@ import math
 from dataclasses import asdict, dataclass, replace
 
 import numpy as np
-from scipy.optimize import brentq
 
 from ..errors import ConfigError, is_number
 
@@ -143,6 +142,8 @@ def bang_bang(distance_bits: float, limits: ActuatorLimits) -> BangBang:
             cruise = (d - x1 - x2) / vmax
             return BangBang(d, t_hit + cruise + t2, t_hit, cruise, t2, vmax)
     hi = d / v1 + 10.0 / a + 1.0
+    from scipy.optimize import brentq  # on first use: scipy.optimize takes ~0.3 s to import
+
     t1 = brentq(total, 0.0, hi, xtol=1e-12, rtol=1e-14, maxiter=200)
     v, _ = _accel(t1, v1, a)
     t2, _ = _brake(v, v2, a)
