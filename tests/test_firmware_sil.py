@@ -33,6 +33,13 @@ def lib(fl):
 
 
 @pytest.fixture(scope="module")
+def trap_lib(thesis_profile):
+    """The core built for a trapezoid loop (the built-in loop's S-curve build compiles the
+    trapezoid out)."""
+    return sil.core_library(firmware_loop(thesis_profile))
+
+
+@pytest.fixture(scope="module")
 def sil_result(profile):
     return sil.run_sil(profile, n=100_000, seed=7)
 
@@ -206,7 +213,7 @@ def test_core_equals_python_blocks(kind, kp, ki, errors, fl, lib):
     decel=st.integers(10, 2000),
     rule=st.sampled_from(["exact", "thesis"]),
 )
-def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, lib):
+def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, trap_lib):
     """C trapezoid == the Python fixed-point trapezoid, period by period, on the 1/rate^2
     grid, decisions at an exact equality included."""
     spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
@@ -214,7 +221,7 @@ def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, l
     py = gen.sample(start, target).position_bits[1:]
     # as many periods as the move takes (a slow 10-BITS/s move of 1400 BITS takes > 100 000)
     n = max(100_000, len(py) + 10)
-    c, _ = sil.c_trajectory(lib, traj_params(spec, fl.rate_hz).flat(), start, target, n)
+    c, _ = sil.c_trajectory(trap_lib, traj_params(spec, fl.rate_hz).flat(), start, target, n)
     m = max(len(py), len(c))
     py_q = np.full(m, target * fl.q)
     py_q[: len(py)] = np.rint(py * fl.q)

@@ -150,7 +150,7 @@ def test_twenty_clients_poll_while_one_commands(profile):
             try:
                 s = connect(srv)
                 go.wait(5)
-                seen = []
+                seen = results[i] = []  # read live below
                 while not stop.is_set():
                     buf = ask(s, b"p\n")
                     lines = buf.split(b"\n")
@@ -159,7 +159,6 @@ def test_twenty_clients_poll_while_one_commands(profile):
                     time.sleep(0.02)
                 s.sendall(b"q\n")
                 s.close()
-                results[i] = seen
             except Exception as err:  # reported below
                 errors.append(err)
 
@@ -175,7 +174,9 @@ def test_twenty_clients_poll_while_one_commands(profile):
         assert ask(cmd, b"S\n") == b"RPRT 0\n"
         assert ask(cmd, b"+\\get_pos\n").startswith(b"get_pos:\nAzimuth: ")
         cmd.close()
-        time.sleep(0.05)
+        # the move takes under a second of wall time at the test server's speed: each poller
+        # keeps polling at rest until it has a few samples (a loaded machine starves threads)
+        assert wait_for(lambda: all(len(results.get(i, ())) >= 5 for i in range(n_pollers)), 10)
         stop.set()
         for t in threads:
             t.join(10)
