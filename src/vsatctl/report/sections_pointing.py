@@ -7,7 +7,7 @@ import math
 from ..figures.sim import plot_results
 from ..pointing import point, survey
 from ..pointing.catalog import slot_text
-from ..sim import Scenario
+from ..sim.defaults import profile_scenario
 from .context import ReportContext
 from .model import Figure, Section, Table
 
@@ -37,7 +37,11 @@ def pointing_section(ctx: ReportContext) -> Section:
             ]
         )
     start = ctx.thesis_bits(START_BITS)
-    move = ctx.sim.run(Scenario.pointing_move(start, sol["bits"]))
+    # the move `vsatctl point --simulate` makes: the profile's [loop], to a whole count
+    prof = ctx.sim.profile
+    move = ctx.sim.run(
+        profile_scenario(prof, start, float(round(sol["bits"])), label=f"{prof.name} [loop]")
+    )
     target = move.scenario.target_bits
     slot = slot_text(SATELLITE_LON_DEG)
     m = move.metrics
@@ -50,9 +54,10 @@ def pointing_section(ctx: ReportContext) -> Section:
             f"{sol['range_km']:.0f} km, feed skew {sol['skew_deg']:+.2f} deg; the inverse "
             f"kinematics put the actuator at {sol['stroke_m']:.4f} m = {sol['bits']:.1f} BITS.",
             f"{reachable} of the {len(rows)} catalogue satellites are within the antenna's "
-            f"operating range from this site. The elevation move from {start:g} BITS to the "
-            f"{slot} target settles in {m.settling_time_s:.1f} s with {m.overshoot_pct:.1f} % "
-            f"overshoot and ends {abs(m.steady_state_error_bits):.0f} BITS from it.",
+            f"operating range from this site. With the profile's loop (as `vsatctl point "
+            f"--simulate`), the elevation move from {start:g} BITS to the {slot} target settles "
+            f"in {m.settling_time_s:.1f} s with {m.overshoot_pct:.1f} % overshoot "
+            f"({m.overshoot_deg:.3f} deg) and ends {abs(m.final_error_bits):.0f} BITS from it.",
         ],
         tables=[
             Table(
