@@ -45,12 +45,11 @@ def _band(f, move):
 
 
 @njit(inline="always")
-def metric_update(f, s, k, sig):
-    """Fold period ``k``'s signals into the row's metric accumulators."""
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    move = target - start
-    y = sig[SIG.POSITION_BITS]
-    t = sig[SIG.TIME_S]
+def _progress(f, s, k, y):
+    """The move's progress at period ``k`` (reading ``y``): the first period's, the largest,
+    and the periods the rise thresholds are first reached; returns the move [BITS]."""
+    start = f[P.START_BITS]
+    move = f[P.TARGET_BITS] - start
     if move != 0:
         sgn = 1.0 if move > 0 else -1.0
         rel = (y - start) * sgn / abs(move)
@@ -62,6 +61,16 @@ def metric_update(f, s, k, sig):
             s[S.M_I_LO] = k
         if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
             s[S.M_I_HI] = k
+    return move
+
+
+@njit(inline="always")
+def metric_update(f, s, k, sig):
+    """Fold period ``k``'s signals into the row's metric accumulators."""
+    target = f[P.TARGET_BITS]
+    y = sig[SIG.POSITION_BITS]
+    t = sig[SIG.TIME_S]
+    move = _progress(f, s, k, y)
     out_now = abs(y - target) > _band(f, move)
     if out_now:
         s[S.M_LAST_OUT] = k
@@ -101,20 +110,9 @@ def metric_fill(f, s, k0, k1, sig):
     one, and the time windows (k T is monotone in k) hold some of the periods or none."""
     if k1 <= k0:
         return
-    start, target = f[P.START_BITS], f[P.TARGET_BITS]
-    move = target - start
+    target = f[P.TARGET_BITS]
     y = sig[SIG.POSITION_BITS]
-    if move != 0:
-        sgn = 1.0 if move > 0 else -1.0
-        rel = (y - start) * sgn / abs(move)
-        if k0 == 0:
-            s[S.M_REL0] = rel
-        if rel > s[S.M_REL_MAX]:
-            s[S.M_REL_MAX] = rel
-        if s[S.M_I_LO] < 0 and rel >= f[P.RISE_LO]:
-            s[S.M_I_LO] = k0
-        if s[S.M_I_HI] < 0 and rel >= f[P.RISE_HI]:
-            s[S.M_I_HI] = k0
+    move = _progress(f, s, k0, y)  # the first of the periods decides (the rest repeat it)
     out_now = abs(y - target) > _band(f, move)
     if out_now:
         s[S.M_LAST_OUT] = k1 - 1
