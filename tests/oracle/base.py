@@ -115,9 +115,14 @@ class PlantModel:
         self.linkage = linkage
         g = linkage.geometry
         self._g = g
-        self._crank_ref = float(
-            np.radians(linkage.pose(params.lumped_mass_stroke_m, limits="mechanical").crank_deg)
-        )
+        self._crank_ref = float(lm.crank_angle_rad(g, params.lumped_mass_stroke_m))
+        # the pose's constants: L0 = |(C1, C2)|, theta0 = atan2(C2, C1), and the offset from
+        # theta1 to the elevation
+        self._l0 = math.hypot(g.c1, g.c2)
+        self._cs0 = (g.c1 / self._l0, g.c2 / self._l0)
+        self._cs_ref = (math.cos(self._crank_ref), math.sin(self._crank_ref))
+        off = g.point_angle_rad + g.crank_reflector_angle_rad - math.pi
+        self._cs_off = (math.cos(off), math.sin(off))
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.kind}>"
@@ -157,9 +162,32 @@ class PlantModel:
         return 0.0
 
     # --- forces resolved through the linkage (evaluated once per controller period) ---------
-    def pose_angles(self, x: float) -> tuple[float, float]:
-        """Crank angle theta1 and coupler angle thetaA [rad] at stroke ``x`` (scalar maths)."""
-        return lm.crank_and_coupler_rad(self._g, x)
+    def pose_sc(self, x: float) -> tuple[float, float, float, float]:
+        """(cos theta1, sin theta1, cos thetaA, sin thetaA) at stroke ``x``: the law of cosines
+        for theta1 - theta0, the angle sum for theta1, the actuator vector for thetaA."""
+        g, l0 = self._g, self._l0
+        c0, s0 = self._cs0
+        s = g.actuator_chassis_m + x
+        u = (l0 * l0 + g.crank_m * g.crank_m - s * s) / (2.0 * g.crank_m * l0)
+        u = max(-1.0, min(1.0, u))
+        sb = math.sqrt(1.0 - u * u)
+        ct, st = c0 * u - s0 * sb, s0 * u + c0 * sb
+        return ct, st, (g.c1 - g.crank_m * ct) / s, (g.c2 - g.crank_m * st) / s
+
+    def pose_terms(self, x: float) -> tuple[float, float, float, float, float, float]:
+        """(cos theta1, sin theta1, sin phi, cos phi, sin thetaB, cos(thetaA + thetaB)),
+        phi = theta1 - thetaA, thetaB = theta1 - theta1(x_m0), by the angle identities."""
+        ct, st, ca, sa = self.pose_sc(x)
+        cr, sr = self._cs_ref
+        stb = st * cr - ct * sr
+        ctb = ct * cr + st * sr
+        return ct, st, st * ca - ct * sa, ct * ca + st * sa, stb, ca * ctb - sa * stb
+
+    def crank_angle_rad(self, x: float) -> float:
+        """theta1 [rad] in [0, 2 pi)."""
+        ct, st, _, _ = self.pose_sc(x)
+        th1 = math.atan2(st, ct)
+        return th1 + 2.0 * math.pi if th1 < 0.0 else th1
 
     #: "lagrange" (every force through dtheta1/dx) or "thesis-eq-3.18"; wind model (0
     #: physical, 1 thesis) and the wind's lever: set by the engine from the profile/effects
@@ -180,39 +208,34 @@ class PlantModel:
             f = None
         if f is not None and load_kg == 0.0 and wind_n == 0.0:
             return f
-        th1, tha = self.pose_angles(x)
-        p, g = self.p, self._g
+        ct, st, sphi, _, stb, cab = self.pose_terms(x)
+        p = self.p
         if f is None:
-            f = self._gravity_linkage(x, th1, tha)
+            f = self._gravity_linkage(x, ct, sphi, stb, cab)
+        if load_kg or wind_n:
+            co, so = self._cs_off
+            cos_el = ct * co - st * so  # cos(theta1 + thetaP + theta_beta - pi)
         if load_kg:
-            elev = th1 + g.point_angle_rad + g.crank_reflector_angle_rad - math.pi
-            f += load_kg * G_M_S2 * lever_m * math.cos(elev) / (p.crank_m * math.sin(th1 - tha))
+            f += load_kg * G_M_S2 * lever_m * cos_el / (p.crank_m * sphi)
         if wind_n:
             if self.wind_mode == 0:
                 # torque lever q V|V| cos(el)|cos(el)| through the arm dtheta1/dx
-                elev = th1 + g.point_angle_rad + g.crank_reflector_angle_rad - math.pi
-                c = math.cos(elev)
-                share = self.wind_lever_m * c * abs(c) / (p.crank_m * math.sin(th1 - tha))
+                share = self.wind_lever_m * cos_el * abs(cos_el) / (p.crank_m * sphi)
             else:
-                share = math.cos(math.pi / 2 - th1 - tha)
+                _, _, ca, sa = self.pose_sc(x)
+                share = st * ca + ct * sa  # cos(90 deg - theta1 - thetaA)
             f += wind_n * share
         return f
 
-    def _gravity_linkage(self, x: float, th1: float, tha: float) -> float:
+    def _gravity_linkage(self, x: float, ct: float, sphi: float, stb: float, cab: float) -> float:
         p = self.p
         if self.moment_arm == "lagrange":
             # -dU/dx, U = g (Ma Ra cos theta_b - Mm L1 sin theta1), through dtheta1/dx
-            return (
-                G_M_S2
-                * (
-                    (p.antenna_mass_kg * p.antenna_radius_m) * math.sin(th1 - self._crank_ref)
-                    + (p.moving_mass_kg * p.crank_m) * math.cos(th1)
-                )
-                / (p.crank_m * math.sin(th1 - tha))
-            )
-        tb = th1 - self._crank_ref
+            ma_ra = p.antenna_mass_kg * p.antenna_radius_m
+            mm_l1 = p.moving_mass_kg * p.crank_m
+            return G_M_S2 * (ma_ra * stb + mm_l1 * ct) / (p.crank_m * sphi)
         lever = p.moving_mass_kg * p.crank_m - p.antenna_mass_kg * p.antenna_radius_m
-        return -lever * G_M_S2 * math.sin(tb) / (p.crank_m * math.cos(tha + tb))
+        return -lever * G_M_S2 * stb / (p.crank_m * cab)
 
     def gravity_force_n(self, x: float, mode: str) -> float:
         """Gravity on the actuator (positive = extending).
@@ -224,5 +247,5 @@ class PlantModel:
             return 0.0
         if mode == "constant":
             return -self.p.mass_kg * self.p.gravity_corr_m_s2
-        th1, tha = self.pose_angles(x)
-        return self._gravity_linkage(x, th1, tha)
+        ct, _, sphi, _, stb, cab = self.pose_terms(x)
+        return self._gravity_linkage(x, ct, sphi, stb, cab)

@@ -443,7 +443,7 @@ class Simulator:
             band_deg=band_deg,
             plan_end_s=plan_end,
             crank_deg=lambda bits: (
-                loop.plant.pose_angles(bits / loop.p.bits_per_m)[0] * (180.0 / math.pi)
+                loop.plant.crank_angle_rad(bits / loop.p.bits_per_m) * (180.0 / math.pi)
             ),
             **geo,
         )

@@ -64,5 +64,5 @@ class LinearizedPlant(PlantModel):
             c = self.__dict__["_coef"] = self.coefficients()
         return c
 
-    def _gravity_linkage(self, x: float, th1: float, tha: float) -> float:
+    def _gravity_linkage(self, x: float, *_pose: float) -> float:
         return -self.coefficients_cached.k3_n_per_m * (x - self.p.lumped_mass_stroke_m)

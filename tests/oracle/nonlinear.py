@@ -10,8 +10,6 @@ and damping are Jeq and a Jeq (the thesis's Mm x_m'' + Bm x_m' with the identifi
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from vsatctl._lazy import control
@@ -28,9 +26,7 @@ class NonlinearPlant(PlantModel):
         if self.moment_arm != "lagrange":
             return (*self.mass_damping(x), 0.0)
         p = self.p
-        th1, tha = self.pose_angles(x)
-        phi = th1 - tha
-        sphi, cphi = math.sin(phi), math.cos(phi)
+        _, _, sphi, cphi, _, _ = self.pose_terms(x)
         d1 = 1.0 / (p.crank_m * sphi)
         da = -cphi / ((self._g.actuator_chassis_m + x) * sphi)
         d2 = -p.crank_m * cphi * (d1 - da) * d1 * d1
@@ -42,9 +38,8 @@ class NonlinearPlant(PlantModel):
     def mass_damping(self, x: float) -> tuple[float, float]:
         """The thesis's eq. 3.18 mass and damping."""
         p = self.p
-        th1, tha = self.pose_angles(x)
-        tb = th1 - self._crank_ref
-        den = p.crank_m**2 * math.cos(tha + tb)
+        cab = self.pose_terms(x)[5]
+        den = p.crank_m**2 * cab
         m = p.mass_kg + p.antenna_mass_kg * p.antenna_radius_m**2 / den
         b = p.damping_n_s_per_m + p.feedhorn_damping_n_s_per_m() / den
         return m, b

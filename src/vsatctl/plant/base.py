@@ -111,7 +111,7 @@ class PlantModel:
         p = self.p
         c_ab = math.cos(tha + (th1 - self.crank_ref_rad))
         lever = p.moving_mass_kg * p.crank_m - p.antenna_mass_kg * p.antenna_radius_m
-        return linkage_gravity(th1, c_ab, lever, p.crank_m, self.crank_ref_rad)
+        return linkage_gravity(math.sin(th1 - self.crank_ref_rad), c_ab, lever, p.crank_m)
 
     def gravity_force_n(self, x: float, mode: str) -> float:
         """Gravity on the actuator (positive = extending).

@@ -2,7 +2,9 @@
 simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the daemon).
 
 * :func:`advance_body` - the actuator body M v' + B v = F with stiction, integrated exactly;
-* :func:`pose` - crank angle theta1 and coupler angle thetaA at a stroke (the linkage);
+* :func:`pose` - cos/sin of the crank angle theta1 and the coupler angle thetaA at a stroke (the
+  linkage, no trigonometry), :func:`pose_arms` the angle differences the forces take,
+  :func:`crank_angle` theta1 itself;
 * :func:`lagrange_mass_damping`, :func:`lagrange_gravity` - the Lagrange plant (plant/lagrange.py):
   M(x), B(x), M'(x) and gravity as -dU/dx, every force through dtheta1/dx (the default);
 * :func:`nonlinear_mass_damping`, :func:`linkage_gravity` - the thesis's eq. 3.18 as printed
@@ -24,7 +26,6 @@ import math
 from .._jit import njit
 
 G_M_S2 = 9.81
-HALF_PI = math.pi / 2
 
 #: gravity modes (HardwareEffects.gravity) as the kernel's integer codes
 GRAVITY_CODES = {"off": 0, "constant": 1, "linkage": 2}
@@ -82,30 +83,32 @@ def end_stops(x, v, x_lo, x_hi):
 
 
 @njit
-def pose(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two):
-    """Crank angle theta1 and coupler angle thetaA [rad] at stroke ``x`` [m].
+def pose(x, chassis, crank, l0, cos_t0, sin_t0, c1, c2):
+    """The pose at stroke ``x`` [m] without trigonometry: (cos theta1, sin theta1, cos thetaA,
+    sin thetaA).
 
-    ``chassis`` LR, ``r2`` = C1^2 + C2^2, ``crank`` L1, ``crank2`` L1^2, ``sqrt_r2``,
-    ``atan_c`` = atan2(C2, C1).  ``two`` is the exponent 2.0 passed as data, so that the one
-    run-time square stays a libm ``pow`` as CPython computes ``x ** 2`` (a constant exponent
-    would compile to ``x * x``, which differs in the last bit).
+    SPEC 3: theta1 = theta0 + acos(u), theta0 = atan2(C2, C1), u = (L0^2 + L1^2 - (LR + x)^2)
+    / (2 L1 L0) (the law of cosines in the triangle elevation axis - crank joint - actuator
+    pivot, L0 = |(C1, C2)|); so cos/sin theta1 follow from u and sqrt(1 - u^2) by the angle sum,
+    and thetaA from the actuator vector (C1 - L1 cos theta1, C2 - L1 sin theta1), whose length
+    is LR + x.  ``chassis`` LR, ``crank`` L1, ``l0`` L0, ``cos_t0``/``sin_t0`` = C1/L0, C2/L0.
+    One square root and two divisions (the angle form takes an acos, an atan2 and a sincos).
     """
-    th1, tha, _ = pose_cos(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two)
-    return th1, tha
+    s = chassis + x
+    u = (l0 * l0 + crank * crank - s * s) / (2.0 * crank * l0)
+    u = max(-1.0, min(1.0, u))
+    sb = math.sqrt(1.0 - u * u)
+    ct = cos_t0 * u - sin_t0 * sb
+    st = sin_t0 * u + cos_t0 * sb
+    return ct, st, (c1 - crank * ct) / s, (c2 - crank * st) / s
 
 
 @njit
-def pose_cos(x, chassis, r2, crank, crank2, sqrt_r2, atan_c, c1, c2, two):
-    """:func:`pose` with the cos(theta1) it computes on the way: (theta1, thetaA, cos theta1)
-    (the gravity of :func:`lagrange_gravity` takes it instead of computing it again)."""
-    s = chassis + x
-    c = (r2 + crank2 - s**two) / (2.0 * crank)
-    arg = c / sqrt_r2
-    arg = max(-1.0, min(1.0, arg))
-    th1 = atan_c + math.acos(arg)
-    cos1 = math.cos(th1)
-    tha = math.atan2(c2 - crank * math.sin(th1), c1 - crank * cos1)
-    return th1, tha, cos1
+def crank_angle(ct, st):
+    """theta1 [rad] in [0, 2 pi) from its cosine and sine (the crank reaches 182 deg at the
+    mechanical top of SF1200's travel, past atan2's branch cut)."""
+    th1 = math.atan2(st, ct)
+    return th1 + 2.0 * math.pi if th1 < 0.0 else th1
 
 
 @njit
@@ -133,7 +136,7 @@ def lagrange_gravity(sin_b, cos1, arm, ma_ra, mm_l1):
     """Gravity of the lumped masses on the actuator by virtual work [N]: -dU/dx with
     U = g (Ma Ra cos theta_b - Mm L1 sin theta1), i.e.
     g (Ma Ra sin theta_b + Mm L1 cos theta1) / (L1 sin(theta1 - thetaA)), from the pose's
-    terms: ``sin_b`` = sin(theta1 - crank_ref), ``cos1`` = cos theta1 (:func:`pose_cos`) and
+    terms: ``sin_b`` = sin(theta1 - crank_ref), ``cos1`` = cos theta1 (:func:`pose`) and
     ``arm`` = L1 sin(theta1 - thetaA) (each computed once per pose)."""
     return G_M_S2 * (ma_ra * sin_b + mm_l1 * cos1) / arm
 
@@ -166,25 +169,38 @@ def lock_band(external, bu, bd, cu, cd, holding, self_locking):
 
 
 @njit
-def linkage_gravity(th1, c_ab, grav_lever, crank, crank_ref):
+def linkage_gravity(sin_b, c_ab, grav_lever, crank):
     """Gravity of the lumped masses through the linkage (eq. 3.18) on the actuator [N]:
     -(Mm L1 - Ma Ra) g sin(thetaB) / (L1 cos(thetaA + thetaB)), thetaB = theta1 - theta1(x_m0),
-    given ``c_ab`` = cos(thetaA + thetaB)."""
-    return -grav_lever * G_M_S2 * math.sin(th1 - crank_ref) / (crank * c_ab)
+    given ``sin_b`` = sin(thetaB) and ``c_ab`` = cos(thetaA + thetaB) (:func:`pose_arms`)."""
+    return -grav_lever * G_M_S2 * sin_b / (crank * c_ab)
 
 
 @njit
-def load_cos_elevation(th1, point_angle, crank_refl):
-    """cos(elevation) at the crank angle ``th1``: with the arm L1 sin(theta1 - thetaA) the
-    lever geometry of an added load."""
-    elev = th1 + point_angle + crank_refl - math.pi
-    return math.cos(elev)
+def load_cos_elevation(ct, st, cos_off, sin_off):
+    """cos(elevation) = cos(theta1 + offset) from cos/sin theta1 (elevation = theta1 + thetaP +
+    theta_beta - pi; ``cos_off``/``sin_off`` of that offset): with the arm L1 sin(theta1 -
+    thetaA) the lever geometry of an added load."""
+    return ct * cos_off - st * sin_off
 
 
 @njit
-def wind_cosine(th1, tha):
-    """cos(theta'), theta' = 90 deg - theta1 - thetaA: the wind force's share on the actuator."""
-    return math.cos(HALF_PI - th1 - tha)
+def wind_cosine(ct, st, ca, sa):
+    """cos(theta') = sin(theta1 + thetaA), theta' = 90 deg - theta1 - thetaA: the thesis's
+    share of the wind force on the actuator."""
+    return st * ca + ct * sa
+
+
+@njit
+def pose_arms(ct, st, ca, sa, cos_ref, sin_ref):
+    """The pose's angle differences by the angle-difference identities: (sin phi, cos phi,
+    sin thetaB, cos(thetaA + thetaB)) with phi = theta1 - thetaA (the arm L1 sin phi of
+    dtheta1/dx) and thetaB = theta1 - theta1(x_m0) (``cos_ref``/``sin_ref`` of theta1(x_m0))."""
+    sphi = st * ca - ct * sa
+    cphi = ct * ca + st * sa
+    stb = st * cos_ref - ct * sin_ref
+    ctb = ct * cos_ref + st * sin_ref
+    return sphi, cphi, stb, ca * ctb - sa * stb
 
 
 @njit
@@ -260,8 +276,9 @@ __all__ = [
     "load_cos_elevation",
     "nonlinear_mass_damping",
     "oscillator_transition",
+    "crank_angle",
     "pose",
-    "pose_cos",
+    "pose_arms",
     "wind_cosine",
     "wind_share",
     "wind_speed",

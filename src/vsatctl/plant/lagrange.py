@@ -52,6 +52,8 @@ from ..errors import ConfigError, is_number, require_finite
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
 from ._jit import njit
+from .body import crank_angle, load_cos_elevation, pose_arms
+from .body import pose as body_pose
 from .params import G_M_S2, AxisParams
 from .wind import (
     THESIS_COEFF_N_S2_M2,
@@ -127,22 +129,11 @@ def axis_params(profile: Profile, *, moment_arm: str | None = None) -> np.ndarra
 @njit(cache=True, nogil=True)
 def pose(x, prm):
     """The pose at stroke ``x`` without trigonometry: (cos theta1, sin theta1, cos thetaA,
-    sin thetaA, dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2]).
-
-    theta1 = atan2(C2, C1) + acos(u) (SPEC 3), so cos/sin theta1 follow from u and
-    sqrt(1 - u^2); thetaA from the actuator vector (C1 - L1 cos theta1, C2 - L1 sin theta1),
-    whose length is LR + x."""
-    l1, r = prm[L1], prm[L0]
-    s = prm[LR] + x
-    u = (r * r + l1 * l1 - s * s) / (2.0 * l1 * r)
-    u = max(-1.0, min(1.0, u))
-    sb = math.sqrt(1.0 - u * u)
-    ct = prm[COS_T0] * u - prm[SIN_T0] * sb
-    st = prm[SIN_T0] * u + prm[COS_T0] * sb
-    ca = (prm[C1] - l1 * ct) / s
-    sa = (prm[C2] - l1 * st) / s
-    sphi = st * ca - ct * sa  # sin(theta1 - thetaA) > 0 up to the lock
-    cphi = ct * ca + st * sa
+    sin thetaA, dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2]): :func:`vsatctl.plant.body.pose`,
+    the simulator's pose, and the derivatives of theta1 from it."""
+    l1, s = prm[L1], prm[LR] + x
+    ct, st, ca, sa = body_pose(x, prm[LR], l1, prm[L0], prm[COS_T0], prm[SIN_T0], prm[C1], prm[C2])
+    sphi, cphi, _, _ = pose_arms(ct, st, ca, sa, 1.0, 0.0)  # sin phi > 0 up to the lock
     d1 = 1.0 / (l1 * sphi)
     da = -cphi / (s * sphi)  # dthetaA/dx
     d2 = -l1 * cphi * (d1 - da) * d1 * d1
@@ -153,7 +144,7 @@ def pose(x, prm):
 def crank_terms(x, prm):
     """theta1, thetaA [rad], dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2] at stroke ``x``."""
     ct, st, ca, sa, d1, d2 = pose(x, prm)
-    return math.atan2(st, ct), math.atan2(sa, ca), d1, d2
+    return crank_angle(ct, st), math.atan2(sa, ca), d1, d2
 
 
 @njit(cache=True, nogil=True)
@@ -180,7 +171,7 @@ def pose_terms(ct, st, ca, sa, d1, d2, prm):
 @njit(cache=True, nogil=True)
 def cos_elevation(ct, st, prm):
     """cos(elevation) = cos(theta1 + EL_OFFSET) from cos/sin theta1."""
-    return ct * prm[COS_OFF] - st * prm[SIN_OFF]
+    return load_cos_elevation(ct, st, prm[COS_OFF], prm[SIN_OFF])
 
 
 @njit(cache=True, nogil=True)

@@ -17,7 +17,7 @@ from ..control.feedforward import FeedForwardSpec
 from ..control.scurve import STATE_HEAD
 from ..control.shaper import ShaperSpec
 from ..errors import ConfigError
-from ..plant.body import G_M_S2
+from ..plant.body import G_M_S2, lagrange_gravity, linkage_gravity, pose_arms
 from .schema import P
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -172,9 +172,14 @@ def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3):
         return -p.mass_kg * p.gravity_corr_m_s2
     if plant == "linearized":
         return -k3 * (ctx.x_dz - p.lumped_mass_stroke_m)
-    th1, tha, crank, ref = ctx.th1_dz, ctx.tha_dz, p.crank_m, ctx.pose["crank_ref"]
+    # the kernel's blocks themselves, elementwise on the sampled masses (numpy, same doubles)
+    sphi, _, s_b, c_ab = _py(pose_arms)(*ctx.pose_dz, ctx.pose["cos_ref"], ctx.pose["sin_ref"])
+    crank = p.crank_m
     if moment_arm(ctx, fx) == "lagrange":
-        s_b, c_1, den = math.sin(th1 - ref), math.cos(th1), crank * math.sin(th1 - tha)
-        return G_M_S2 * ((ma * ra) * s_b + (mm * crank) * c_1) / den
-    c_ab = math.cos(tha + (th1 - ref))
-    return -(mm * crank - ma * ra) * G_M_S2 * math.sin(th1 - ref) / (crank * c_ab)
+        return _py(lagrange_gravity)(s_b, ctx.pose_dz[0], crank * sphi, ma * ra, mm * crank)
+    return _py(linkage_gravity)(s_b, c_ab, mm * crank - ma * ra, crank)
+
+
+def _py(fn):
+    """The plain-Python body of a compiled block (to apply it to numpy arrays)."""
+    return getattr(fn, "py_func", fn)

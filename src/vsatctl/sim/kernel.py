@@ -12,19 +12,19 @@ at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``
 
 Exact shortcuts (bit-identical results):
 
-* the pose (and the nonlinear mass) is reused while the stroke has not changed, and each of
-  its terms is computed once per pose (cos theta1 from the pose itself, sin(theta1 - thetaA)
-  shared by the Lagrange mass, the gravity's and the load's arm; cos(thetaA + thetaB) and
-  the thesis's wind cosine only where a model uses them);
+* the pose (and the nonlinear mass) is reused while the stroke has not changed; the pose
+  itself takes no trigonometry (``plant.body.pose``: cos/sin of theta1 and thetaA from one
+  square root, the angle differences by their identities), and the force geometry built on
+  it (gravity, the load's cos(elevation) and arm, the wind's share) is computed once per
+  pose, where a model uses it;
 * the body's decay exp(-(B + viscous)/M h) is reused while its inputs repeat;
 * a row that reaches an exact fixed point (every state that decides the future repeats
   bit for bit and no input depends on time any more) repeats its last sample to the end of
   the run without stepping the physics; without series (the Monte-Carlo sweep) the rest of
   the call is folded into the metrics at once (``metrics_kernel.metric_fill``).
 
-Two details keep the compiled step equal to plain Python on the same IEEE doubles: Python's
-``round`` (halves to even, exact beyond 2^63) is ``control.fixedpoint.round_half_even``, and
-the pose's one run-time square uses an exponent passed as data (``plant.body.pose``).  The
+One detail keeps the compiled step equal to plain Python on the same IEEE doubles: Python's
+``round`` (halves to even, exact beyond 2^63) is ``control.fixedpoint.round_half_even``.  The
 functions release the GIL: threads run chunks of rows in parallel.  Inside the loop the arrays
 are unmanaged views (:func:`unmanaged`): the blocks take rows without atomic reference counts.
 """
@@ -55,7 +55,8 @@ from ..plant.body import (
     load_cos_elevation,
     lock_band,
     nonlinear_mass_damping,
-    pose_cos,
+    pose,
+    pose_arms,
     wind_cosine,
     wind_share,
     wind_speed,
@@ -118,29 +119,21 @@ if HAVE_NUMBA:  # pragma: no branch
 # --- the step (the loop's own blocks: .drive_kernel; its metrics: .metrics_kernel) ----------
 @njit(inline="always")
 def _pose_cached(f, s, x):
-    """theta1, thetaA and cos(thetaA + thetaB) at ``x``, reused while ``x`` is unchanged
-    (cos(thetaA + thetaB) only for the thesis's eq. 3.18, the one user: NaN otherwise)."""
+    """The pose at ``x`` (plant.body.pose) and its angle differences (plant.body.pose_arms),
+    reused while ``x`` is unchanged; True if computed afresh (the force geometry cached with
+    it is then recomputed where it is used)."""
     if s[S.POSE_X] == x:
-        return s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB], False
-    th1, tha, cos1 = pose_cos(
-        x, f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2], f[P.SQRT_R2_M],
-        f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
+        return False
+    ct, st, ca, sa = pose(
+        x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.L0_M], f[P.COS_T0], f[P.SIN_T0], f[P.C1_M],
+        f[P.C2_M],
     )  # fmt: skip
-    c_ab = math.cos(tha + (th1 - f[P.CRANK_REF])) if f[P.ARM_MODE] != 0 else math.nan
-    s[S.POSE_X], s[S.POSE_TH1], s[S.POSE_THA], s[S.POSE_CAB] = x, th1, tha, c_ab
-    s[S.POSE_COS1] = cos1
+    s[S.POSE_X], s[S.POSE_CT], s[S.POSE_ST], s[S.POSE_CA], s[S.POSE_SA] = x, ct, st, ca, sa
+    s[S.POSE_SPHI], s[S.POSE_CPHI], s[S.POSE_STB], s[S.POSE_CAB] = pose_arms(
+        ct, st, ca, sa, f[P.COS_REF], f[P.SIN_REF]
+    )
     s[S.POSE_GRAV_N] = s[S.POSE_LOAD_COS] = s[S.POSE_LOAD_DEN] = s[S.POSE_WIND_COS] = math.nan
-    s[S.POSE_SPHI] = math.nan
-    return th1, tha, c_ab, True
-
-
-@njit(inline="always")
-def _pose_sphi(s):
-    """sin(theta1 - thetaA) at the cached pose, computed once (the Lagrange mass, the
-    gravity's and the load's arm L1 sin(theta1 - thetaA) share it)."""
-    if s[S.POSE_SPHI] != s[S.POSE_SPHI]:
-        s[S.POSE_SPHI] = math.sin(s[S.POSE_TH1] - s[S.POSE_THA])
-    return s[S.POSE_SPHI]
+    return True
 
 
 @njit(inline="always")
@@ -151,23 +144,20 @@ def _external_force(f, s, x, t):
     plant = f[P.PLANT]
     gravity = f[P.GRAVITY]
     lagrange = f[P.ARM_MODE] == 0
-    th1 = tha = c_ab = 0.0
     have_pose = False
     if plant == 2:
-        th1, tha, c_ab, fresh = _pose_cached(f, s, x)
         have_pose = True
-        if fresh:
+        if _pose_cached(f, s, x):
             if lagrange:
-                phi = th1 - tha
-                s[S.POSE_SPHI] = sphi = math.sin(phi)
                 s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
-                    sphi, math.cos(phi), x, f[P.CHASSIS_M], f[P.CRANK_M], f[P.JEQ_KG],
-                    f[P.BEQ_N_S_PER_M], f[P.I_SUM_KG_M2], f[P.MM_KG], f[P.BA_REST],
+                    s[S.POSE_SPHI], s[S.POSE_CPHI], x, f[P.CHASSIS_M], f[P.CRANK_M],
+                    f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.I_SUM_KG_M2], f[P.MM_KG],
+                    f[P.BA_REST],
                 )  # fmt: skip
             else:
                 s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
-                    c_ab, f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.MA_RA2],
-                    f[P.BA_REST],
+                    s[S.POSE_CAB], f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
+                    f[P.MA_RA2], f[P.BA_REST],
                 )  # fmt: skip
     acting = t >= f[P.ONSET_S]
     wind_n = 0.0
@@ -178,27 +168,32 @@ def _external_force(f, s, x, t):
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0
     if not have_pose:
-        th1, tha, c_ab, fresh = _pose_cached(f, s, x)
+        _pose_cached(f, s, x)
     linearized = plant == 1
     if gravity == 2 and not linearized and s[S.POSE_GRAV_N] != s[S.POSE_GRAV_N]:
         if lagrange:
             s[S.POSE_GRAV_N] = lagrange_gravity(
-                math.sin(th1 - f[P.CRANK_REF]), s[S.POSE_COS1], f[P.CRANK_M] * _pose_sphi(s),
-                f[P.MA_RA_KG_M], f[P.MM_L1_KG_M],
+                s[S.POSE_STB], s[S.POSE_CT], f[P.CRANK_M] * s[S.POSE_SPHI], f[P.MA_RA_KG_M],
+                f[P.MM_L1_KG_M],
             )  # fmt: skip
         else:
             s[S.POSE_GRAV_N] = linkage_gravity(
-                th1, c_ab, f[P.GRAV_LEVER], f[P.CRANK_M], f[P.CRANK_REF]
+                s[S.POSE_STB], s[S.POSE_CAB], f[P.GRAV_LEVER], f[P.CRANK_M]
             )
     if (load != 0.0 or wind_n != 0.0) and s[S.POSE_LOAD_COS] != s[S.POSE_LOAD_COS]:
-        s[S.POSE_LOAD_COS] = load_cos_elevation(th1, f[P.POINT_ANGLE], f[P.CRANK_REFL])
-        s[S.POSE_LOAD_DEN] = f[P.CRANK_M] * _pose_sphi(s)
+        s[S.POSE_LOAD_COS] = load_cos_elevation(
+            s[S.POSE_CT], s[S.POSE_ST], f[P.COS_OFF], f[P.SIN_OFF]
+        )
+        s[S.POSE_LOAD_DEN] = f[P.CRANK_M] * s[S.POSE_SPHI]
     if wind_n != 0.0 and s[S.POSE_WIND_COS] != s[S.POSE_WIND_COS]:
         mode = f[P.WIND_MODE]  # the thesis's (1) is the only one that uses wind_cosine
-        s[S.POSE_WIND_COS] = wind_share(
-            mode, f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],
-            wind_cosine(th1, tha) if mode != 0 else 0.0,
+        thesis_cos = (
+            wind_cosine(s[S.POSE_CT], s[S.POSE_ST], s[S.POSE_CA], s[S.POSE_SA])
+            if mode != 0 else 0.0
         )  # fmt: skip
+        s[S.POSE_WIND_COS] = wind_share(
+            mode, f[P.WIND_LEVER_M], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN], thesis_cos
+        )
     return linkage_force(
         gravity, linearized, x, load, f[P.LEVER_M], wind_n, f[P.G_CONST_N], f[P.K3_N_PER_M],
         f[P.XM0_M], s[S.POSE_GRAV_N], s[S.POSE_LOAD_COS], s[S.POSE_LOAD_DEN],

@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 
 from .._jit import njit
-from ..plant.body import pose
+from ..plant.body import crank_angle, pose
 from .schema import SIG, M, P, S
 
 __all__ = ["metric_fill", "metric_finish", "metric_reset", "metric_update"]
@@ -30,10 +30,11 @@ def metric_reset(s):
 @njit(inline="always")
 def _crank_deg(f, bits):
     """theta1 [deg] at the reading ``bits`` (elevation = theta1 + a constant)."""
-    th1, _ = pose(
-        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.R2_M2], f[P.CRANK_M], f[P.CRANK2_M2],
-        f[P.SQRT_R2_M], f[P.ATAN_C], f[P.C1_M], f[P.C2_M], f[P.TWO],
+    ct, st, _, _ = pose(
+        bits / f[P.BITS_PER_M], f[P.CHASSIS_M], f[P.CRANK_M], f[P.L0_M], f[P.COS_T0],
+        f[P.SIN_T0], f[P.C1_M], f[P.C2_M],
     )  # fmt: skip
+    th1 = crank_angle(ct, st)
     return th1 * (180.0 / math.pi)
 
 

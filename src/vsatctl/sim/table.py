@@ -24,7 +24,7 @@ from ..control.shaper import ShaperSpec
 from ..control.trajectory import thesis_stop_bits, trajectory_code
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
-from ..plant import make_plant
+from ..plant import lagrange as LG
 from ..plant.body import GRAVITY_CODES, oscillator_transition, pose
 from ..plant.lagrange import NonlinearDynamics
 from ..plant.params import AxisParams
@@ -89,22 +89,22 @@ class Context:
         self.profile = profile
         self.linkage = lk = ElevationLinkage(profile)
         self.p: AxisParams = AxisParams.from_profile(profile, lk)
-        crank_ref = make_plant("nonlinear", profile, lk).crank_ref_rad
         g = lk.geometry
-        r2 = g.c1 * g.c1 + g.c2 * g.c2
+        self.dynamics = dyn = NonlinearDynamics(profile)
+        ax = dyn.params  # the pose's constants, as plant.lagrange derives them (one source)
         self.pose = {
             "c1_m": float(g.c1),
             "c2_m": float(g.c2),
             "crank_m": float(g.crank_m),
             "chassis_m": float(g.actuator_chassis_m),
-            "r2_m2": float(r2),
-            "sqrt_r2_m": math.sqrt(r2),
-            "atan_c": math.atan2(g.c2, g.c1),
-            "point_angle": float(g.point_angle_rad),
-            "crank_refl": float(g.crank_reflector_angle_rad),
             "crank2_m2": g.crank_m**2,
-            "crank_ref": float(crank_ref),
-            "two": 2.0,
+            "l0_m": float(ax[LG.L0]),
+            "cos_t0": float(ax[LG.COS_T0]),
+            "sin_t0": float(ax[LG.SIN_T0]),
+            "cos_ref": float(ax[LG.COS_REF]),
+            "sin_ref": float(ax[LG.SIN_REF]),
+            "cos_off": float(ax[LG.COS_OFF]),
+            "sin_off": float(ax[LG.SIN_OFF]),
         }
         d = profile.disturbance
         self.wind = {
@@ -113,12 +113,11 @@ class Context:
             else THESIS_COEFF_N_S2_M2,
             "wind_lever_m": d.wind_lever_m,
         }  # fmt: skip
-        self.dynamics = NonlinearDynamics(profile)
         self.feedhorn_m = abs(d.feedhorn_load_lever_m)  # the feedhorn from the elevation axis
         self.x_dz = profile.dynamics.deadzone_position_bits / self.p.bits_per_m
-        self.th1_dz, self.tha_dz = pose(
-            self.x_dz, *(self.pose[k] for k in ("chassis_m", "r2_m2", "crank_m", "crank2_m2",
-                                                 "sqrt_r2_m", "atan_c", "c1_m", "c2_m", "two"))
+        self.pose_dz = pose(
+            self.x_dz, *(self.pose[k] for k in ("chassis_m", "crank_m", "l0_m", "cos_t0",
+                                                 "sin_t0", "c1_m", "c2_m"))
         )  # fmt: skip
         self.levers = {"reflector": d.reflector_load_lever_m, "feedhorn": d.feedhorn_load_lever_m}
         self.T = profile.controller.period_s
