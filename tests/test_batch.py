@@ -303,6 +303,31 @@ def test_plant_parameters_per_scenario_change_the_result_as_the_profile_would(si
     assert _metrics_equal(b.step_metrics(1), ref.metrics)
 
 
+def test_a_scenarios_own_plant_parameters_leave_the_controller_nominal(sim):
+    # the Monte-Carlo's worst case: the true plant's dead zone differs, the controller's
+    # feed-forward keeps the profile's (the firmware's) model
+    from vsatctl.sim.defaults import profile_scenario
+
+    sc = profile_scenario(sim.profile, 1000, 1400, duration_s=4.0)
+    assert sc.controller.feedforward > 0
+    prm = {"deadzone_up_bits": 38.0, "moving_mass_kg": 12.0}
+    own = sc.replace(plant_params=prm)
+    assert own.plant_params == (("deadzone_up_bits", 38.0), ("moving_mass_kg", 12.0))
+    assert own.to_dict()["plant_params"] == prm and "plant_params" not in sc.to_dict()
+    a = simulate_batch([own], series=True)
+    b = simulate_batch([sc], params=[prm], series=True)
+    np.testing.assert_array_equal(a.series["u_applied_bits"], b.series["u_applied_bits"])
+    assert _metrics_equal(sim.run(own).metrics, a.step_metrics(0))
+    # a profile with that dead zone retunes the feed-forward too: another controller
+    other = Simulator(profile_with(sim.profile, prm)).run(sc)
+    n = other.u_applied_bits.size
+    assert not np.array_equal(other.u_applied_bits, a.series["u_applied_bits"][0][:n])
+    with pytest.raises(ConfigError, match="plant_params"):
+        Scenario(plant_params={"moving_mass_kg": "heavy"})
+    with pytest.raises(ConfigError, match="unknown plant parameter"):
+        sim.run(sc.replace(plant_params={"Mm": 3.0}))
+
+
 def test_profile_with_and_nominal_params_round_trip(profile):
     nom = nominal_params(profile)
     assert set(nom) == set(PARAM_FIELDS)

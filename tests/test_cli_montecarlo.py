@@ -259,3 +259,19 @@ def test_the_table_title_names_the_trajectory(capsys):
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", *thesis)
     assert code == 0, err
     assert "trapezoid V 350, A 350" in out and "shaper" not in out.split("\n")[0]
+
+
+def test_the_api_default_is_the_command_default(capsys):
+    # one set of defaults: run_montecarlo(n) sweeps the loop `vsatctl montecarlo` sweeps (the
+    # profile's [loop], built in the beyond-PI loop), to the same numbers
+    from vsatctl.jsonable import to_jsonable
+    from vsatctl.sim.montecarlo import run_montecarlo
+
+    code, out, err = run(capsys, "montecarlo", "--n", "256", "--seed", "5", "--json")
+    assert code == 0, err
+    cli = json.loads(out)
+    api = to_jsonable(run_montecarlo(256, seed=5).to_dict())
+    assert api["controller"] == cli["controller"] and api["trajectory"] == cli["trajectory"]
+    assert api["controller"]["kind"] == "pi" and api["controller"]["kp"] == 16.0
+    assert api["trajectory"]["shape"] == "scurve" and api["plant"] == cli["plant"] == "actuator"
+    assert api["summary"] == cli["summary"] and api["failures"] == cli["failures"]

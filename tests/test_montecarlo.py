@@ -17,6 +17,9 @@ from vsatctl.sim import Simulator
 from vsatctl.sim.montecarlo import (
     BLOCK,
     KEPT,
+    MC_CONTROLLER,
+    MC_EFFECTS,
+    MC_TRAJECTORY,
     FailureSpecs,
     Relative,
     SpreadSpec,
@@ -27,6 +30,9 @@ from vsatctl.sim.montecarlo import (
 )
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "montecarlo_spread.toml"
+#: the thesis's loop (run_montecarlo's default is the profile's [loop], the beyond-PI one)
+THESIS = dict(controller=MC_CONTROLLER, trajectory=MC_TRAJECTORY, plant="nonlinear",
+              effects=MC_EFFECTS, shaper=None)  # fmt: skip
 
 
 def as_json(result) -> str:
@@ -150,7 +156,7 @@ def test_the_sweep_agrees_with_the_series_path_of_the_design_layer():
     # resolution and so do the failure counts on this sample
     from vsatctl.design.evaluate import run_physical_montecarlo
 
-    mc = run_montecarlo(256, seed=1, workers=1)
+    mc = run_montecarlo(256, seed=1, workers=1, **THESIS)  # the design layer's default loop
     ph = run_physical_montecarlo(256, seed=1, workers=1)
     np.testing.assert_allclose(mc.values["overshoot_deg"], ph.metrics["overshoot_deg"], atol=0.02)
     np.testing.assert_allclose(
@@ -267,7 +273,7 @@ def test_specs_decide_the_failures():
         max_settling_s=0.01,
         require_settled=True,
     )
-    r = run_montecarlo(300, seed=2, specs=tight)
+    r = run_montecarlo(300, seed=2, specs=tight, **THESIS)  # it overshoots in every run
     bs = r.failures["by_spec"]
     assert set(bs) == {"final_error_deg", "overshoot_deg", "settling_deg", "overshoot_pct",
                        "settling_pct", "any"}  # fmt: skip

@@ -4,13 +4,13 @@ for both 100 000-scenario sweeps)."""
 
 import numpy as np
 
-from vsatctl.sim.benchmark import SWEEPS, sweep_cost
+from vsatctl.sim.benchmark import SWEEPS, THESIS_SWEEP, sweep_cost
 
 
 def test_sweep_cost_measures_a_real_montecarlo_process():
-    assert set(SWEEPS) == {"default", "beyond_pi"}
+    assert set(SWEEPS) == {"default", "thesis"}
     ballast = np.ones(60_000_000)  # 480 MB here: the child's own peak must not include it
-    c = sweep_cost(SWEEPS["beyond_pi"], n=256, seed=1)
+    c = sweep_cost(SWEEPS["thesis"], n=256, seed=1)
     del ballast
     assert c is not None and c["n"] == 256
     # a Python process with numpy and numba loaded: tens of MB at least, and it did work
@@ -34,3 +34,18 @@ def test_the_python_control_baselines_run_on_the_kernel_state():
     y_fast, _ = run_python_control("fastest", scenario=sc)
     y_ms, _ = run_python_control("one_ms", scenario=sc)
     assert y_fast.size == y_ms.size == 31 and (y_fast == y_ms).all()
+
+
+def test_the_thesis_sweep_is_the_same_loop_from_the_command_line_and_the_api(capsys):
+    import json
+
+    from vsatctl.cli.main import main
+    from vsatctl.jsonable import to_jsonable
+    from vsatctl.sim.montecarlo import run_montecarlo
+
+    assert main(["montecarlo", "--n", "128", "--seed", "2", "--json", *SWEEPS["thesis"]]) == 0
+    cli = json.loads(capsys.readouterr().out)
+    api = to_jsonable(run_montecarlo(128, seed=2, **THESIS_SWEEP).to_dict())
+    assert cli["controller"] == api["controller"] and cli["trajectory"] == api["trajectory"]
+    assert cli["summary"] == api["summary"] and cli["failures"] == api["failures"]
+    assert api["failures"]["rate"] > 0.9  # the thesis loop overshoots 0.2 deg nearly always

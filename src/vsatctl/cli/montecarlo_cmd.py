@@ -104,8 +104,10 @@ def montecarlo(
     """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
     against the specs and the worst cases.  The specs are the profile's physical [specs]
     (final pointing error, overshoot, settling to the deg band; losses in dB); the percent
-    specs join when given.  The loop is the profile's [loop] (built in: the
-    thesis's tuned PI 2.4/5, trapezoid 350/350, correction 1.5, gravity through the linkage)."""
+    specs join when given.  The loop is the profile's [loop] (built in: the beyond-PI loop,
+    PI 16/10 with feed-forward, the governed S-curve and the MZV shaper; the thesis's loop is
+    --kp 2.4 --ki 5 --feedforward 0 --anti-windup none --trajectory trapezoid --vmax 350
+    --accel 350 --shaper none)."""
     from ..sim.batch import context_for
     from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
 

@@ -11,8 +11,11 @@
     the 1-ms plant step with the controller every 10th step (``python_control_s``).  Beside
     them, the same step as plain Python (numba disabled, in a subprocess:
     ``plain_python_s``).  Every time is the median of several runs.
-(b) Batch throughput: N = 1, 100, 10 000 Monte-Carlo scenarios of the default sweep, and
-    ``montecarlo_1e5_s``: 100 000 of them, wall time on the available cores.
+(b) Batch throughput: N = 1, 100, 10 000 Monte-Carlo scenarios of the default sweep (the
+    profile's ``[loop]``, what ``vsatctl montecarlo`` runs), and ``montecarlo_1e5_s``: 100 000
+    of them, wall time on the available cores; beside it the same 100 000 with the thesis's
+    loop on the nonlinear plant (``montecarlo_1e5_thesis_loop_s``) and both as whole
+    ``vsatctl montecarlo`` processes.
 (c) Peak memory (tracemalloc) of the 10 000 sweep and the working memory of one chunk for two
     sweep sizes (it must not grow with N), beside the process's peak RSS.
 
@@ -36,7 +39,7 @@ from ..plant.effects import HardwareEffects
 from ..profile import Profile
 from . import kernel as K
 from .batch import default_workers, set_metric_options, simulate_batch, warm_up
-from .montecarlo import KEPT, run_montecarlo
+from .montecarlo import KEPT, MC_CONTROLLER, MC_EFFECTS, MC_TRAJECTORY, run_montecarlo
 from .scenario import Scenario
 from .schema import NM, NS, NSIG, STATE, M, P, S
 from .table import pack_scenarios
@@ -189,14 +192,16 @@ def _subprocess_json(code: str, env: dict) -> dict | None:
 #: (PI 16/10 with feed-forward and conditional anti-windup, the S-curve 500/460 BITS/s,
 #: 2000 BITS/s^2, jerk 8000, the MZV shaper at zeta 0.05, the nonlinear plant).
 SWEEPS: dict[str, tuple[str, ...]] = {
-    "default": (),
-    "beyond_pi": (
-        "--plant", "nonlinear", "--kp", "16", "--ki", "10", "--feedforward", "1",
-        "--anti-windup", "conditional", "--trajectory", "scurve", "--vmax", "500",
-        "--vmax-down", "460", "--accel", "2000", "--jerk", "8000", "--shaper", "mzv",
-        "--shaper-zeta", "0.05",
+    "default": (),  # the profile's [loop] (built in: the beyond-PI loop)
+    "thesis": (
+        "--plant", "nonlinear", "--kp", "2.4", "--ki", "5", "--feedforward", "0",
+        "--anti-windup", "none", "--trajectory", "trapezoid", "--vmax", "350", "--accel", "350",
+        "--shaper", "none",
     ),
 }  # fmt: skip
+#: run_montecarlo's arguments for the thesis's loop (the same as SWEEPS["thesis"])
+THESIS_SWEEP = dict(controller=MC_CONTROLLER, trajectory=MC_TRAJECTORY, plant="nonlinear",
+                    effects=MC_EFFECTS, shaper=None)  # fmt: skip
 
 
 def sweep_cost(loop_args: tuple[str, ...] = (), n: int = 100_000, seed: int = 1) -> dict | None:
@@ -399,6 +404,14 @@ def run_benchmark(
         out["montecarlo_cpu_s"] = time.process_time() - cpu0
         say(f"(b) {montecarlo_n} Monte-Carlo scenarios: {wall:.2f} s wall, "
             f"{out['montecarlo_cpu_s']:.1f} CPU-s")  # fmt: skip
+        cpu0, t_mc = time.process_time(), time.perf_counter()
+        run_montecarlo(montecarlo_n, seed=seed, workers=w, **THESIS_SWEEP)
+        wall = time.perf_counter() - t_mc
+        name = "montecarlo_1e5" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}"
+        out[f"{name}_thesis_loop_s"] = wall
+        out["montecarlo_thesis_loop_cpu_s"] = time.process_time() - cpu0
+        say(f"(b) the same with the thesis's loop (nonlinear plant): {wall:.2f} s wall, "
+            f"{out['montecarlo_thesis_loop_cpu_s']:.1f} CPU-s")  # fmt: skip
         if subprocesses:  # each sweep as a user runs it: a whole `vsatctl montecarlo` process
             out["montecarlo_sweeps"] = {}
             for name, args in SWEEPS.items():

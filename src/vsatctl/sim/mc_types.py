@@ -14,7 +14,6 @@ from ..plant.disturbances import Disturbances
 from ..profile import Profile, profile_from_dict
 from .scenario import Scenario
 from .spread import SAMPLED_PARAMS, FailureSpecs
-from .table import profile_with
 
 __all__ = [
     "ChunkResult",
@@ -146,13 +145,16 @@ class MonteCarloResult:
 
     def worst_scenario(self, k: int = 0) -> tuple[Scenario, Profile]:
         """The ``k``-th worst case as a scenario and profile for the reference engine:
-        ``Simulator(profile).run(scenario)`` reproduces its metrics."""
+        ``Simulator(profile).run(scenario)`` reproduces its metrics.  The sampled plant
+        parameters are the scenario's ``plant_params``; the profile is the sweep's own (the
+        controller's feed-forward model stays the nominal one, as in the sweep)."""
         if self.job is None:
             raise ConfigError("this result carries no job to rebuild scenarios from")
         w = self.worst[k]["params"]
-        prof = profile_with(job_profile(self.job), {n: w[n] for n in SAMPLED_PARAMS})
+        prof = job_profile(self.job)
         base = self.job.base
         sc = base.replace(
+            plant_params={n: w[n] for n in SAMPLED_PARAMS},
             start_bits=w["start_bits"],
             target_bits=w["target_bits"],
             duration_s=w["duration_s"],

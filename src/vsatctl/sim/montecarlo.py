@@ -3,7 +3,8 @@
 :func:`run_montecarlo` samples ``n`` scenarios from a :class:`SpreadSpec` (by default the
 thesis's inconclusive Mm, Ra and coulomb friction +/- 50 %, the dead zone +/- 30 %, a load of
 0-14 kg, wind 0-15 m/s, start and target anywhere in the operating range), simulates them with
-the batch simulator (full nonlinear plant, every hardware effect), and reports the
+the batch simulator (by default the profile's ``[loop]``, as ``vsatctl montecarlo`` runs it,
+with every hardware effect of the profile), and reports the
 distributions of overshoot, settling time, steady-state error and peak input, the failure rate
 against :class:`FailureSpecs`, and the worst cases with their parameters.
 
@@ -63,11 +64,14 @@ from .table import PARAM_FIELDS, context_for, pack_columns
 BLOCK = 256  # sampling unit: block b draws from SeedSequence([seed, b])
 DEFAULT_CHUNK = 1024  # scenarios per chunk (a multiple of BLOCK)
 
-#: Default effects of a sweep: the SF1200 defaults with the thesis's correction gain 1.5 and
-#: gravity resolved through the linkage (without it the moving mass Mm has no effect at all).
+#: The thesis's loop for a sweep (issue 8's default; the default now is the profile's [loop]):
+#: the SF1200 effects with the thesis's correction gain 1.5 and gravity resolved through the
+#: linkage (without it the moving mass Mm has no effect at all), PI 2.4/5, trapezoid 350/350.
 MC_EFFECTS = HardwareEffects(correction=1.5, gravity="linkage")
 MC_CONTROLLER = ControllerSpec("pi", kp=2.4, ki=5.0)
 MC_TRAJECTORY = TrajectorySpec(350.0, 350.0)
+#: a loop argument of :func:`run_montecarlo` left at this takes the profile's ``[loop]``
+PROFILE_LOOP = "profile"
 
 #: The random dimensions, in the order of the uniform draws (fixed: adding a fixed value
 #: never changes the others' samples).
@@ -264,10 +268,10 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
 def run_montecarlo(
     n: int,
     *,
-    controller: ControllerSpec = MC_CONTROLLER,
-    trajectory: TrajectorySpec | None = MC_TRAJECTORY,
-    plant: str = "nonlinear",
-    effects: HardwareEffects = MC_EFFECTS,
+    controller: ControllerSpec | str = PROFILE_LOOP,
+    trajectory: TrajectorySpec | str | None = PROFILE_LOOP,
+    plant: str = PROFILE_LOOP,
+    effects: HardwareEffects | str = PROFILE_LOOP,
     spread: SpreadSpec | None = None,
     specs: FailureSpecs | None = None,
     seed: int = 0,
@@ -283,16 +287,17 @@ def run_montecarlo(
     chunk_size: int = DEFAULT_CHUNK,
     retries: int = 2,
     progress: Callable[[int, int], None] | None = None,
-    shaper: ShaperSpec | None = None,
+    shaper: ShaperSpec | str | None = PROFILE_LOOP,
 ) -> MonteCarloResult:
     """Simulate ``n`` sampled scenarios of one controller and summarise its robustness.
 
     Parameters
     ----------
     n : number of scenarios (1 .. 10 000 000).
-    controller, trajectory, plant, effects : the loop under test (default: the thesis's PI
-        2.4/5 with the 350/350 trapezoid on the full nonlinear plant, every SF1200 effect, the
-        correction gain 1.5 and gravity through the linkage).
+    controller, trajectory, plant, effects, shaper : the loop under test; each one left at
+        ``"profile"`` is the profile's ``[loop]`` (what ``vsatctl montecarlo`` runs with no loop
+        options; built in: the beyond-PI loop).  The thesis's loop: ``MC_CONTROLLER``,
+        ``MC_TRAJECTORY``, ``plant="nonlinear"``, ``MC_EFFECTS``, ``shaper=None``.
     spread : what varies (:class:`SpreadSpec`, default: issue 8's uncertainty).
     specs : the stated specs (:class:`FailureSpecs`; default: the physical specs of the
         profile's ``[specs]``, to which any limit given here is added).
@@ -308,7 +313,6 @@ def run_montecarlo(
     retries : Dask only: resubmissions of a chunk whose task failed (a chunk on a worker that
         was lost is rescheduled by Dask itself).
     progress : ``progress(done, n)`` as chunks complete.
-    shaper : an input shaper on the reference (issue 14), or None.
 
     Examples
     --------
@@ -321,6 +325,15 @@ def run_montecarlo(
         raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
     if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
         raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    if profile is not None and not isinstance(profile, Profile):
+        raise ConfigError(f"profile must be a Profile, got {profile!r}")
+    prof = profile or load_profile()
+    loop = prof.loop.scenario_fields()  # the arguments left at "profile"
+    given = {"controller": controller, "trajectory": trajectory, "plant": plant,
+             "effects": effects, "shaper": shaper}  # fmt: skip
+    controller, trajectory, plant, effects, shaper = (
+        loop[k] if isinstance(v, str) and v == PROFILE_LOOP else v for k, v in given.items()
+    )
     if plant not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {plant!r}")
     if not (_finite(settle_window_s) and 0 < settle_window_s <= 600):
@@ -356,7 +369,6 @@ def run_montecarlo(
         raise ConfigError(
             f"duration_s must be within 0..3600 s (exclusive of 0), got {duration_s!r}"
         )
-    prof = profile or load_profile()
     spread = spread or SpreadSpec()
     specs = (specs or FailureSpecs()).resolve(prof)
     check_metric_options(band_pct, band_deg=specs.settling_band_deg)  # before any chunk runs
@@ -466,6 +478,7 @@ __all__ = [
     "MC_CONTROLLER",
     "MC_EFFECTS",
     "MC_TRAJECTORY",
+    "PROFILE_LOOP",
     "FailureSpecs",
     "MonteCarloJob",
     "MonteCarloResult",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 
 from ..control.pid import ControllerSpec
@@ -35,8 +36,25 @@ class Scenario:
     #: issue 14: an input shaper on the reference (control.shaper.ShaperSpec; its fixed point
     #: follows the controller's)
     shaper: ShaperSpec | None = None
+    #: this antenna's own plant parameters over the profile's (names of
+    #: ``vsatctl.sim.table.PARAM_FIELDS``: Mm, Ra, Ma, friction, dead zone, c, a): the true
+    #: plant of a Monte-Carlo case, while the controller (its feed-forward model, the firmware's
+    #: constants) keeps the profile's nominal values.  A mapping or (name, value) pairs.
+    plant_params: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self):
+        pp = self.plant_params
+        items = pp.items() if isinstance(pp, Mapping) else pp
+        try:
+            pairs = tuple(sorted((str(k), v) for k, v in items))
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"plant_params must map parameter names to numbers, got {pp!r}"
+            ) from None
+        for k, v in pairs:
+            if not is_number(v):
+                raise ConfigError(f"plant_params[{k!r}] must be a finite number, got {v!r}")
+        object.__setattr__(self, "plant_params", tuple((k, float(v)) for k, v in pairs))
         if self.plant not in PLANTS:
             raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {self.plant!r}")
         d = self.duration_s
@@ -95,6 +113,10 @@ class Scenario:
         d["controller"] = self.controller.to_dict()
         if self.shaper is None:
             d.pop("shaper")
+        if self.plant_params:
+            d["plant_params"] = dict(self.plant_params)
+        else:
+            d.pop("plant_params")
         tr = d.get("trajectory")
         if tr is not None:  # the S-curve's fields only on an S-curve
             for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits",

@@ -396,17 +396,22 @@ def pack_scenarios(
     params: Sequence[Mapping[str, float] | None] | None = None,
 ) -> BatchTable:
     """Pack a list of scenarios (each may differ in every field); ``params[i]`` replaces
-    :data:`PARAM_FIELDS` for scenario ``i``."""
+    :data:`PARAM_FIELDS` for scenario ``i`` (None or absent: the scenario's own
+    ``plant_params``)."""
     ctx = context_for(profile)
     n = len(scenarios)
     if params is not None and len(params) != n:
         raise ConfigError(f"params must have one entry per scenario ({n}), got {len(params)}")
+    params = [
+        (params[i] if params is not None else None) or dict(sc.plant_params)
+        for i, sc in enumerate(scenarios)
+    ]
     F = np.zeros((n, NP))
     # scenarios that differ only in the move, loads, wind and plant parameters pack together
     groups: dict[tuple, list[int]] = {}
     for i, sc in enumerate(scenarios):
         sc.check_range(ctx.linkage)
-        prm = (params[i] if params is not None else None) or {}
+        prm = params[i]
         unknown = set(prm) - set(PARAM_FIELDS)
         if unknown:
             raise ConfigError(
@@ -422,7 +427,7 @@ def pack_scenarios(
     for idx in groups.values():
         scs = [scenarios[i] for i in idx]
         cols: dict[str, list] = {}
-        given = [params[i] or {} for i in idx] if params is not None else []
+        given = [params[i] for i in idx]
         for name in {k for g in given for k in g}:
             cols[name] = [float(g.get(name, ctx.nominal[name])) for g in given]
         t = pack_columns(
