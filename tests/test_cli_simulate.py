@@ -309,3 +309,16 @@ def test_from_bits_and_to_bits_name_the_same_move_as_from_and_to(capsys):
     a = _sim_json(capsys, "--from", "1000", "--to", "1100")
     b = _sim_json(capsys, "--from-bits", "1000", "--to-bits", "1100")
     assert a == b
+
+
+def test_the_label_names_the_whole_loop(capsys):
+    # the controller, the trajectory with its governor and the shaper: the loop that ran
+    d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3")
+    assert d["label"] == ("PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down), A 2000, "
+                          "J 8000, governor 40 BITS + MZV shaper")  # fmt: skip
+    d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3", "--kp", "2.4",
+                  "--ki", "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
+                  "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
+    assert d["label"] == "PI Kp=2.4 Ki=5, trapezoid V 350, A 350"
+    code, out, err = run(capsys, "simulate", "--from", "1000", "--to", "1500", "--duration", "3")
+    assert code == 0 and "governor 40 BITS" in out  # the table's caption

@@ -149,12 +149,15 @@ def simulate(
     if json:
         emit_json(summaries[0] if scenario is None else {"title": title, "runs": summaries})
         return
+    one = len(summaries) == 1
     t = Table(
-        title=title or f"simulate ({prof.name}, {scenarios[0].plant} plant)", header_style="bold"
+        title=title or f"simulate ({prof.name}, {scenarios[0].plant} plant)",
+        caption=summaries[0]["label"] if one else None,  # the loop, in one line
+        header_style="bold",
     )
     t.add_column("metric")
-    for s in summaries:
-        t.add_column(s["label"], justify="right")
+    for s in summaries:  # several runs: each column headed by its loop, wrapped
+        t.add_column("value" if one else s["label"], justify="right", max_width=None if one else 30)
     t.add_column("unit")
     t.add_row("move", *(f"{s['start_bits']:g} -> {s['target_bits']:g}" for s in summaries), "BITS")
     bdeg = results[0].metrics.settling_band_deg

@@ -203,6 +203,10 @@ class ShaperSpec:
         res = np.atleast_1d(residual_vibration(a, t, self.wn_rad_s() * r, self.zeta))
         return ShaperRobustness(self.kind, r, res)
 
+    def label(self) -> str:
+        """'MZV shaper' (its mode in :meth:`to_dict`)."""
+        return f"{self.kind.upper()} shaper"
+
     def to_dict(self) -> dict:
         return {"kind": self.kind, "freq_hz": self.freq_hz, "zeta": self.zeta,
                 "fixed_point": self.fixed_point}  # fmt: skip

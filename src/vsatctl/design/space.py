@@ -38,7 +38,7 @@ from ..plant.effects import HardwareEffects
 from ..profile import Profile, load_profile
 from ..sim.montecarlo import MC_EFFECTS
 from ..sim.options import LOOP_OPTIONS
-from ..sim.scenario import Scenario
+from ..sim.scenario import Scenario, loop_label
 
 PI_KINDS = ("pi", "pid", "pi-notch", "pid-lpf")
 D_KINDS = ("pid", "pid-lpf")
@@ -231,20 +231,7 @@ class Loop:
         )
 
     def label(self) -> str:
-        tr = self.trajectory
-        if tr is None:
-            traj = "no trajectory"
-        elif tr.shape == "scurve":
-            down = tr.vmax_bits_s if tr.vmax_down_bits_s is None else tr.vmax_down_bits_s
-            traj = (
-                f"S-curve {tr.vmax_bits_s:.4g}/{down:.4g} down/{tr.accel_bits_s2:.4g}/"
-                f"J {tr.jerk_bits_s3:.4g}"
-            )
-        else:
-            traj = f"trapezoid {tr.vmax_bits_s:.4g}/{tr.accel_bits_s2:.4g}/{tr.decel:.4g}"
-        sh = self.shaper
-        shaped = "" if sh is None else f", {sh.kind.upper()} shaper zeta {sh.zeta:.3g}"
-        return f"{self.controller.label()}, {traj}{shaped}"
+        return loop_label(self.controller, self.trajectory, self.shaper)
 
     def to_dict(self) -> dict:
         """Every setting, with the field names of ControllerSpec, TrajectorySpec,

@@ -144,22 +144,14 @@ def plot_comparison(comparison, plant: str, title: str = ""):
 
 
 def trajectory_text(traj: dict | None, shaper: dict | None = None) -> str:
-    """'no trajectory', 'trapezoid V 350, A 350[, D 100]' or 'S-curve V 500 (540 down), A
-    2000, J 8000[, governor 40 BITS]' from a config's trajectory[, ' + MZV shaper']."""
-    sh = f" + {shaper['kind'].upper()} shaper" if shaper else ""
-    if not traj:
-        return "no trajectory" + sh
-    if traj.get("shape") == "scurve":
-        text = f"S-curve V {traj['vmax_bits_s']:g}"
-        down = traj.get("vmax_down_bits_s")
-        if down is not None and down != traj["vmax_bits_s"]:
-            text += f" ({down:g} down)"
-        text += f", A {traj['accel_bits_s2']:g}, J {traj['jerk_bits_s3']:g}"
-        g = traj.get("governor_bits")
-        return text + (f", governor {g:g} BITS" if g is not None else "") + sh
-    text = f"trapezoid V {traj['vmax_bits_s']:g}, A {traj['accel_bits_s2']:g}"
-    d = traj.get("decel_bits_s2")
-    return text + (f", D {d:g}" if d is not None and d != traj["accel_bits_s2"] else "") + sh
+    """A sweep's trajectory[ + shaper] from its config's dicts (``TrajectorySpec.label``,
+    ``ShaperSpec.label``): 'no trajectory', 'trapezoid V 350, A 350' or 'S-curve V 500 (540
+    down), A 2000, J 8000, governor 40 BITS + MZV shaper'."""
+    from ..control.shaper import ShaperSpec
+    from ..control.trajectory import TrajectorySpec
+
+    text = TrajectorySpec(**traj).label() if traj else "no trajectory"
+    return text + (f" + {ShaperSpec(**shaper).label()}" if shaper else "")
 
 
 def _zoom(ax):

@@ -27,7 +27,7 @@ def plot_results(results: Sequence[SimResult], title: str = "", *, linkage=None)
     handles = []
     for i, r in enumerate(results):
         c = f"C{i}"
-        lab = r.scenario.label or r.scenario.controller.label()
+        lab = r.scenario.label or r.scenario.loop_label()
         handles.append(Line2D([], [], color=c, lw=2, label=lab))
         ax_p.plot(r.time_s, r.position_bits, color=c)
         if r.scenario.trajectory is not None or i == 0:
@@ -103,7 +103,7 @@ def plot_positions(
 
     ref = series(results[0]) if delta else None
     for i, r in enumerate(results):
-        lab = r.scenario.label or r.scenario.controller.label()
+        lab = r.scenario.label or r.scenario.loop_label()
         y = series(r)
         if delta:
             if i == 0:
@@ -122,7 +122,7 @@ def plot_positions(
     unit = "BITS" if what != "u" else "bits"
     name = {"position": "position", "error": "error", "u": "applied control input"}[what]
     if delta:
-        first = results[0].scenario.label or results[0].scenario.controller.label()
+        first = results[0].scenario.label or results[0].scenario.loop_label()
         ax.set_ylabel(f"{name} - {first} [{unit}]")
     else:
         ax.set_ylabel(f"{name} [{unit}]")

@@ -89,17 +89,8 @@ TRAJ_ENUM = {0: "VSAT_TRAJ_NONE", 1: "VSAT_TRAJ_TRAPEZOID", 2: "VSAT_TRAJ_SCURVE
 
 
 def trajectory_label(fl: FirmwareLoop) -> str:
-    tr = fl.trajectory
-    if tr is None:
-        return ""
-    if fl.scurve is not None:
-        down = "" if tr.vmax_down_bits_s is None else f" (down {tr.vmax_down_bits_s:g})"
-        gov = ("" if tr.governor_bits is None else
-               f", governor {tr.governor_bits:g} BITS / {tr.governor_decel_bits_s2:g} BITS/s^2")
-        return (f", S-curve V={tr.vmax_bits_s:g}{down} A={tr.accel_bits_s2:g} "
-                f"J={tr.jerk_bits_s3:g} BITS/s(^2,^3){gov}")  # fmt: skip
-    return (f", trapezoid V={tr.vmax_bits_s:g} A={tr.accel_bits_s2:g} D={tr.decel:g} "
-            "BITS/s(^2)")  # fmt: skip
+    """', <TrajectorySpec.label()>' of the loop's trajectory ('' without one)."""
+    return "" if fl.trajectory is None else f", {fl.trajectory.label()}"
 
 
 def magic_divisor(d: int) -> tuple[int, int]:

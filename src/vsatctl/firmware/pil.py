@@ -28,8 +28,9 @@ import numpy as np
 
 from ..errors import ConfigError, VsatctlError
 from ..profile import Profile
+from ..sim.scenario import loop_label
 from .build import BuildResult, build
-from .generate import template_text, trajectory_label
+from .generate import template_text
 from .params import FirmwareLoop, firmware_loop
 from .toolchain import BudgetError, avr_tools, host_cc, run, simavr_flags
 
@@ -499,9 +500,7 @@ def run_pil(
         cpu_budget_pct=profile.firmware.cpu_budget_pct,
         wall_s=wall,
         metrics=metrics,
-        scenario_label=scenario.controller.label()
-        + trajectory_label(fl).replace(", ", " + ", 1)
-        + ("" if fl.shaper is None else f" + {fl.shaper.kind} shaper")
+        scenario_label=loop_label(scenario.controller, fl.trajectory, fl.shaper)
         + f", correction {profile.loop.correction:g}, {profile.loop.plant} plant",
         equivalent_command=_equivalent_command(
             fl, start_bits, target_bits, duration_s, profile_source

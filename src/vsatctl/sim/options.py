@@ -379,6 +379,6 @@ def load_scenario_file(
         except ConfigError as err:
             raise ConfigError(f"scenario file {p}, run {i}: {err}") from None
         if not sc.label:
-            sc = sc.replace(label=f"run {i}: {sc.controller.label()}")
+            sc = sc.replace(label=f"run {i}: {sc.loop_label()}")
         scenarios.append(sc)
     return str(data.get("title", p.stem)), scenarios

@@ -152,7 +152,7 @@ class SimResult:
         """The metrics plus the move, for tables and ``--json``."""
         s = self.scenario
         return {
-            "label": s.label or s.controller.label(),
+            "label": s.label or s.loop_label(),
             "plant": s.plant,
             "start_bits": s.start_bits,
             "target_bits": s.target_bits,

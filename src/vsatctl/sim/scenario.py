@@ -68,6 +68,11 @@ class Scenario:
             if not (is_number(v)):
                 raise ConfigError(f"{name} must be a finite number, got {v!r}")
 
+    def loop_label(self) -> str:
+        """The loop in one line: 'PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down),
+        A 2000, J 8000, governor 40 BITS + MZV shaper' (controller, trajectory, shaper)."""
+        return loop_label(self.controller, self.trajectory, self.shaper)
+
     def replace(self, **changes) -> Scenario:
         return replace(self, **changes)
 
@@ -126,3 +131,12 @@ class Scenario:
             if tr["shape"] == "trapezoid":
                 tr.pop("shape")
         return d
+
+
+def loop_label(
+    controller: ControllerSpec, trajectory: TrajectorySpec | None, shaper: ShaperSpec | None
+) -> str:
+    """One line naming a loop (:meth:`Scenario.loop_label`; the design layer's candidates and
+    the firmware's comments use it too)."""
+    traj = "no trajectory" if trajectory is None else trajectory.label()
+    return f"{controller.label()}, {traj}" + ("" if shaper is None else f" + {shaper.label()}")
