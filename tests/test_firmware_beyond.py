@@ -236,6 +236,6 @@ def test_pil_trapezoid_feedforward_with_shaper_bit_exact(ff_profile, tmp_path):
     d = _pil(ff_profile.replace(loop={"shaper": "zvd"}), 1000, 4000, tmp_path)
     assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
-    assert "zvd shaper" in d["scenario"] and "trapezoid" in d["scenario"]
+    assert "ZVD shaper" in d["scenario"] and "trapezoid" in d["scenario"]
     assert d["metrics"]["final_bits"] == 4000
     assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024

@@ -38,6 +38,45 @@ def test_the_step_uses_the_lagrange_mass_and_gravity(bits):
     assert s[S.POSE_GRAV_N] == pytest.approx(dyn.gravity_force_n(x), rel=1e-9)
 
 
+@pytest.mark.parametrize(("bits", "at"), [(1500.0, "reflector"), (7000.0, "feedhorn")])
+def test_an_added_load_adds_its_inertia_through_the_arm(bits, at):
+    # the derivation module (plant/lagrange.py load_terms: m lever^2 theta1'^2 on M, twice its
+    # product with theta1'' on M') against the step, with the load's force; none before onset
+    from vsatctl.plant import Disturbances
+    from vsatctl.plant import lagrange as LG
+
+    dyn = NonlinearDynamics(PROFILE)
+    fx = HardwareEffects.ideal().replace(gravity="linkage", back_drivable=True)
+    load = Disturbances(load_kg=12.0, load_at=at, onset_s=0.02)
+    sc = Scenario(bits, bits, ControllerSpec("p", kp=1e-9), plant="nonlinear", effects=fx,
+                  disturbances=load)  # fmt: skip
+    loop = _drive_off(Simulator(PROFILE).loop(sc))
+    x = bits / BPM
+    loop.step()  # t = 0: the load does not act yet
+    assert loop._s[S.MASS] == pytest.approx(dyn.effective_mass_kg(x), rel=1e-12)
+    loop.step()
+    loop.step()  # t = 0.02 s: it does (at the stroke this period began at)
+    x = loop._s[S.POSE_X]
+    lever = dyn._lever(at)
+    mass, dmass, force, _ = LG.axis_terms(x, dyn.params, True, 12.0, lever, 0.0)
+    s = loop._s
+    assert s[S.MASS] == pytest.approx(mass, rel=1e-9)
+    assert s[S.DMASS] == pytest.approx(dmass, rel=1e-9)
+    assert s[S.MASS] - dyn.effective_mass_kg(x) == pytest.approx(
+        12.0 * lever**2 * dyn.crank_rate_per_stroke_rad_per_m(x) ** 2, rel=1e-6
+    )
+    # held by the self-locking jack: the pose is reused at the onset, the mass is not
+    held = sc.replace(effects=HardwareEffects().replace(gravity="linkage"))
+    loop = _drive_off(Simulator(PROFILE).loop(held))
+    loop.step()
+    x0, m0 = loop._s[S.X], loop._s[S.MASS]
+    loop.step()
+    loop.step()
+    assert loop._s[S.X] == x0 and loop._s[S.POSE_X] == x0
+    assert loop._s[S.MASS] == pytest.approx(LG.axis_terms(x0, dyn.params, True, 12.0, lever,
+                                                          0.0)[0], rel=1e-9) != m0  # fmt: skip
+
+
 def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4.0):
     """A free swing through the kernel (friction and drive off, gravity through the linkage):
     the energy balance T + U + W_damping at each period, and the potential energy exchanged.

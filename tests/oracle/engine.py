@@ -323,9 +323,10 @@ class ClosedLoop:
         force = self.f_bit * u_i + self.f_static
         external = self.f_static  # everything but the drive (the jack's lock)
         if self.x_dependent:
-            if self.variable_mass:
-                self.mass, self.damping, self.dmass = plant.mass_terms(x)
             acting = t >= dist.onset_s
+            if self.variable_mass:  # with the added load's inertia once it acts
+                load_i = dist.load_kg * self.lever * self.lever if acting else 0.0
+                self.mass, self.damping, self.dmass = plant.mass_terms(x, load_i)
             if self.wind_on and acting:
                 spd = dist.wind_speed_m_s(t)
                 wind_n = self.wind_q * spd * abs(spd)

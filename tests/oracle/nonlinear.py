@@ -20,9 +20,10 @@ from .base import PlantModel
 class NonlinearPlant(PlantModel):
     kind = "nonlinear"
 
-    def mass_terms(self, x: float) -> tuple[float, float, float]:
-        """(M, B, dM/dx) at ``x``: Lagrange (M = Jeq + (Ma Ra^2 + Mm L1^2) theta1'^2 - Mm,
-        B = Beq + Ba theta1'^2) or the thesis's eq. 3.18 (dM/dx 0)."""
+    def mass_terms(self, x: float, load_inertia: float = 0.0) -> tuple[float, float, float]:
+        """(M, B, dM/dx) at ``x``: Lagrange (M = Jeq + (Ma Ra^2 + Mm L1^2 + I_load)
+        theta1'^2 - Mm, B = Beq + Ba theta1'^2, ``load_inertia`` I_load = m lever^2 of an added
+        load) or the thesis's eq. 3.18 (dM/dx 0, no added inertia)."""
         if self.moment_arm != "lagrange":
             return (*self.mass_damping(x), 0.0)
         p = self.p
@@ -31,6 +32,7 @@ class NonlinearPlant(PlantModel):
         da = -cphi / ((self._g.actuator_chassis_m + x) * sphi)
         d2 = -p.crank_m * cphi * (d1 - da) * d1 * d1
         i_sum = p.antenna_mass_kg * p.antenna_radius_m**2 + p.moving_mass_kg * p.crank_m**2
+        i_sum = i_sum + load_inertia
         m = p.mass_kg + i_sum * d1 * d1 - p.moving_mass_kg
         b = p.damping_n_s_per_m + p.feedhorn_damping_n_s_per_m() * d1 * d1
         return m, b, 2.0 * i_sum * d1 * d2

@@ -144,27 +144,28 @@ def _external_force(f, s, x, t):
     plant = f[P.PLANT]
     gravity = f[P.GRAVITY]
     lagrange = f[P.ARM_MODE] == 0
+    acting = t >= f[P.ONSET_S]
+    load = f[P.LOAD_KG] if acting else 0.0
     have_pose = False
     if plant == 2:
         have_pose = True
-        if _pose_cached(f, s, x):
-            if lagrange:
+        if _pose_cached(f, s, x) or s[S.MASS_LOAD_KG] != load:
+            s[S.MASS_LOAD_KG] = load
+            if lagrange:  # the added load's inertia m lever^2 swings with Ma Ra^2 + Mm L1^2
+                i_sum = f[P.I_SUM_KG_M2] + load * f[P.LEVER_M] * f[P.LEVER_M]
                 s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
                     s[S.POSE_SPHI], s[S.POSE_CPHI], x, f[P.CHASSIS_M], f[P.CRANK_M],
-                    f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], f[P.I_SUM_KG_M2], f[P.MM_KG],
-                    f[P.BA_REST],
+                    f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], i_sum, f[P.MM_KG], f[P.BA_REST],
                 )  # fmt: skip
-            else:
+            else:  # the thesis's eq. 3.18 as printed: no added inertia
                 s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
                     s[S.POSE_CAB], f[P.CRANK2_M2], f[P.JEQ_KG], f[P.BEQ_N_S_PER_M],
                     f[P.MA_RA2], f[P.BA_REST],
                 )  # fmt: skip
-    acting = t >= f[P.ONSET_S]
     wind_n = 0.0
     if f[P.WIND_ON] != 0 and acting:
         spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
         wind_n = f[P.WIND_Q] * spd * abs(spd)
-    load = f[P.LOAD_KG] if acting else 0.0
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0
     if not have_pose:
@@ -493,6 +494,7 @@ def init_rows(F, S_):
         s[S.BAND_UP_N], s[S.BAND_DOWN_N] = f[P.ST_UP_N], f[P.ST_DOWN_N]
         s[S.KIN_UP_N], s[S.KIN_DOWN_N] = f[P.ST_CUP_N], f[P.ST_CDOWN_N]
         s[S.LAST_MEAS] = s[S.STALLED_AT_S] = s[S.POSE_X] = s[S.DECAY_MASS] = math.nan
+        s[S.MASS_LOAD_KG] = math.nan
         s[S.TRAJ_POS] = f[P.START_BITS]
         s[S.TRAJ_DONE] = 1.0 if abs(f[P.TARGET_BITS] - f[P.START_BITS]) == 0.0 else 0.0
         reference_reset(f, s, f[P.START_BITS], f[P.TARGET_BITS])

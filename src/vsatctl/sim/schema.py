@@ -203,6 +203,7 @@ STATE = _cols(
     ("pose_cphi", "1", "cos(theta1 - thetaA)"),
     ("pose_stb", "1", "sin thetaB (thetaB = theta1 - theta1(x_m0))"),
     ("pose_cab", "1", "cos(thetaA + thetaB)"),
+    ("mass_load_kg", "kg", "added load the nonlinear mass was computed with (NaN: none)"),
     # the pose's force geometry, reused with it (NaN: not computed at this pose)
     ("pose_grav_n", "N", "gravity through the linkage"),
     ("pose_load_cos", "1", "cos(elevation)"),
