@@ -36,8 +36,14 @@ def test_builtin_loop_is_the_beyond_pi_loop(profile):
     tuned = Scenario.tuned(1000, 4000)
     assert tuned.controller == ControllerSpec("pi", kp=2.4, ki=5.0)
     assert tuned.trajectory == TrajectorySpec(350.0, 350.0)
-    sv = profile.server
-    assert (sv.controller_kp, sv.controller_ki, sv.correction) == (2.4, 5.0, 1.5)
+    # [server] holds no second loop: its first-release loop keys are refused, naming [loop]
+    from vsatctl.errors import ProfileError
+    from vsatctl.profile import profile_from_dict
+
+    data = profile.model_dump()
+    data["server"]["controller_kp"] = 3.0
+    with pytest.raises(ProfileError, match=r"server.controller_kp is no longer read.*\[loop\] kp"):
+        profile_from_dict(data)
 
 
 def test_loop_field_names_are_those_of_the_specs():

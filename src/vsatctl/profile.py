@@ -315,23 +315,39 @@ class Park(_Section):
     elevation_deg: float = Field(default=20.0, ge=-90, le=180, allow_inf_nan=False)
 
 
-class Server(_Section):
-    """``vsatctl serve``: the elevation loop it runs (default: the thesis's tuned PI 2.4/5 with
-    the 350/350 trapezoid and correction 1.5) and its network limits."""
+#: [server] keys of the first release whose loop is now the profile's [loop] (refused with
+#: the key to set instead: a daemon that silently ignored them would run another loop)
+_SERVER_MOVED = {
+    "controller_kp": "[loop] kp", "controller_ki": "[loop] ki",
+    "correction": "[loop] correction", "plant": "[loop] plant",
+}  # fmt: skip
 
-    controller_kp: float = Field(default=2.4, ge=0, le=1e6, allow_inf_nan=False)
-    controller_ki: float = Field(default=5.0, ge=0, le=1e6, allow_inf_nan=False)
+
+class Server(_Section):
+    """``vsatctl serve``: its network limits, and the trajectory its stops use when the
+    profile's ``[loop]`` has none (the loop it runs is ``[loop]``, as every command's)."""
+
     trajectory_vmax_bits_s: float = Field(default=350.0, gt=0, le=1e5, allow_inf_nan=False)
     trajectory_accel_bits_s2: float = Field(default=350.0, gt=0, le=1e5, allow_inf_nan=False)
     trajectory_decel_bits_s2: float = Field(default=350.0, gt=0, le=1e5, allow_inf_nan=False)
-    correction: float = Field(default=1.5, ge=0.1, le=10, allow_inf_nan=False)
-    plant: str = Field(default="actuator", pattern="^(actuator|linearized|nonlinear|flexible)$")
     max_clients: int = Field(default=32, ge=1, le=1024)
     idle_timeout_s: float = Field(default=300.0, gt=0, le=86400, allow_inf_nan=False)
     rate_limit_per_s: float = Field(default=50.0, gt=0, le=1e6, allow_inf_nan=False)
     rate_burst: int = Field(default=100, ge=1, le=1000000)
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
     command_timeout_s: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_to_loop(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key, where in _SERVER_MOVED.items():
+                if key in data:
+                    raise ValueError(
+                        f"@{key}: is no longer read: `vsatctl serve` runs the profile's [loop] "
+                        f"like every command; set {where} instead"
+                    )
+        return data
 
 
 class Firmware(_Section):
