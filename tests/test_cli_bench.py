@@ -12,6 +12,7 @@ KEYS = {
     "python_control_s",
     "plain_python_s",
     "montecarlo_1e5_s",
+    "montecarlo_1e5_thesis_loop_s",
     "jit_compile_s",
     "jit_cache_load_s",
     "peak_rss_mb",
@@ -42,7 +43,8 @@ def test_quick_bench_json_has_the_contract_keys(capsys):
     assert d["python_control_s"] > 0 and d["speedup_vs_python_control"] > 0
     assert d["python_control_fastest_s"] < d["python_control_s"]  # T beats the 1-ms form
     assert d["plain_python_final_bits"] == d["vsatctl_final_bits"]
-    assert d["montecarlo_1e5_s"] is None and d["jit_cache_load_s"] > 0
+    assert d["montecarlo_1e5_s"] is None and d["montecarlo_1e5_thesis_loop_s"] is None
+    assert d["jit_cache_load_s"] > 0
     assert d["vsatctl_final_bits"] == d["python_control_final_bits"]
 
 
@@ -76,4 +78,5 @@ def test_full_bench_json(capsys):
     assert KEYS <= set(d) and d["batch_10000_s"] is not None
     assert d["max_abs_diff_bits"] == 0.0
     assert d["memory_bounded"] is True and d["montecarlo_1e5_s"] > 0
+    assert d["montecarlo_1e5_thesis_loop_s"] > d["montecarlo_1e5_s"]  # the longer hunting
     print(json.dumps({k: d[k] for k in sorted(KEYS)}))

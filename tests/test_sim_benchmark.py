@@ -49,3 +49,13 @@ def test_the_thesis_sweep_is_the_same_loop_from_the_command_line_and_the_api(cap
     assert cli["controller"] == api["controller"] and cli["trajectory"] == api["trajectory"]
     assert cli["summary"] == api["summary"] and cli["failures"] == api["failures"]
     assert api["failures"]["rate"] > 0.9  # the thesis loop overshoots 0.2 deg nearly always
+
+
+def test_a_small_sweep_is_named_by_its_size_beside_the_thesis_loop():
+    from vsatctl.sim.benchmark import run_benchmark
+
+    d = run_benchmark(sizes=(8,), repeats=1, python_control=False, memory=False,
+                      montecarlo_n=256, subprocesses=False)  # fmt: skip
+    assert d["montecarlo_1e5_s"] is None and d["montecarlo_1e5_thesis_loop_s"] is None
+    assert d["montecarlo_256_s"] > 0 and d["montecarlo_256_thesis_loop_s"] > 0
+    assert d["targets"]["montecarlo_1e5_s"] is None  # a target only at its own size

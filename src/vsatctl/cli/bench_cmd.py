@@ -69,7 +69,9 @@ def bench(
     rows += [
         ("throughput", r["scenarios_per_s"], "scenarios/s"),
         ("simulated time per scenario (mean)", r["mean_simulated_s_per_scenario"], "s"),
-        ("100 000 Monte-Carlo scenarios, wall", r["montecarlo_1e5_s"], "s"),
+        ("100 000 Monte-Carlo scenarios, wall (default loop)", r["montecarlo_1e5_s"], "s"),
+        ("the same, the thesis's loop (nonlinear plant)", r.get("montecarlo_1e5_thesis_loop_s"),
+         "s"),
         ("peak memory (c), tracemalloc", r["peak_mem_mb"], "MB"),
         ("process peak RSS", r["peak_rss_mb"], "MB"),
         ("JIT warm-up in this process", r["jit_warmup_s"], "s"),

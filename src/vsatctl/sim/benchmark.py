@@ -393,7 +393,7 @@ def run_benchmark(
     out["scenarios_per_s"] = big / batch[str(big)]
     out["scenarios_per_s_at_n"] = big
     out["mean_simulated_s_per_scenario"] = float(np.mean(_sim_seconds(res)))
-    out["montecarlo_1e5_s"] = None
+    out["montecarlo_1e5_s"] = out["montecarlo_1e5_thesis_loop_s"] = None
     if montecarlo_n:
         cpu0, t_mc = time.process_time(), time.perf_counter()
         run_montecarlo(montecarlo_n, seed=seed, workers=w)
