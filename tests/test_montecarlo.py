@@ -336,8 +336,12 @@ def test_working_memory_is_bounded_by_the_chunk():
             tracemalloc.stop()
         return peak - n * (len(KEPT) * 8 + 4)  # less what is kept per scenario
 
-    small, big = working(1024), working(8192)
-    assert big < 1.5 * small + 200_000
+    # finished chunks are collected and dropped while the sweep runs (a future kept per chunk
+    # held every chunk's result to the end: +2.4 MB at 16384 scenarios, growing with n); the
+    # one-time costs (compiled code, the profile's context) go first, outside the measure
+    run_montecarlo(1024, seed=2, duration_s=0.5, workers=2, chunk_size=512)
+    small, big = working(1024), working(16384)
+    assert big < 1.2 * small + 200_000, (small, big)
 
 
 def test_progress_and_validation():

@@ -21,7 +21,8 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ThreadPoolExecutor, wait
+from itertools import islice
 
 import numpy as np
 
@@ -426,10 +427,18 @@ def run_montecarlo(
             for c in chunks:
                 collect(run_chunk(job, c))
         else:
-            with ThreadPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
-                futs = [pool.submit(run_chunk, job, c) for c in chunks]
-                for f in as_completed(futs):
-                    collect(f.result())
+            w = min(workers, len(chunks))
+            # at most two chunks per thread in flight: a finished chunk's result is collected
+            # and dropped before the next is submitted (memory does not grow with n)
+            todo = iter(chunks)
+            with ThreadPoolExecutor(max_workers=w) as pool:
+                pending = {pool.submit(run_chunk, job, c) for c in islice(todo, 2 * w)}
+                while pending:
+                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                    for f in finished:
+                        collect(f.result())
+                    pending |= {pool.submit(run_chunk, job, c) for c in islice(todo, len(finished))}
+                    del finished, f
     values = {name: kept[:, j] for j, name in enumerate(KEPT)}
     summary = {name: quantile_summary(values[name]) for name in SUMMARY_METRICS}
     failed = fails.any(axis=1)
