@@ -48,6 +48,29 @@ def test_crank_derivatives_equal_numerical_derivatives_of_the_forward_kinematics
     assert dyn.crank_curvature_rad_per_m2(x) == pytest.approx(d2, rel=1e-3, abs=5e-5)
 
 
+@settings(max_examples=200, deadline=None)
+@given(st.floats(0.0, 0.2012))
+def test_the_trig_free_pose_equals_the_angle_form_of_the_kinematics(dyn, x):
+    # the simulator's pose (plant.body.pose: one sqrt, the angle sum, the actuator vector) and
+    # its angle identities (pose_arms) against linkage_math's acos/atan2 angles and libm
+    from vsatctl.plant.body import crank_angle, pose, pose_arms
+
+    g, p = dyn.linkage.geometry, dyn.params
+    th1, tha = lm.crank_and_coupler_rad(g, x)
+    ct, st_, ca, sa = pose(x, g.actuator_chassis_m, g.crank_m, p[L.L0], p[L.COS_T0],
+                           p[L.SIN_T0], g.c1, g.c2)  # fmt: skip
+    for got, want in ((ct, math.cos(th1)), (st_, math.sin(th1)), (ca, math.cos(tha)),
+                      (sa, math.sin(tha))):  # fmt: skip
+        assert got == pytest.approx(want, abs=1e-12)
+    assert crank_angle(ct, st_) == pytest.approx(th1, abs=1e-12)  # also past 180 deg
+    ref = p[L.TH1_REF]
+    sphi, cphi, stb, cab = pose_arms(ct, st_, ca, sa, math.cos(ref), math.sin(ref))
+    assert sphi == pytest.approx(math.sin(th1 - tha), abs=1e-12)
+    assert cphi == pytest.approx(math.cos(th1 - tha), abs=1e-12)
+    assert stb == pytest.approx(math.sin(th1 - ref), abs=1e-12)
+    assert cab == pytest.approx(math.cos(tha + th1 - ref), abs=1e-12)
+
+
 @settings(max_examples=40, deadline=None)
 @given(st.lists(st.floats(0.0, 0.2012), min_size=1, max_size=8))
 def test_vectorised_wrappers_equal_the_scalar_primitives(dyn, xs):

@@ -92,7 +92,7 @@ def pose(x, chassis, crank, l0, cos_t0, sin_t0, c1, c2):
     pivot, L0 = |(C1, C2)|); so cos/sin theta1 follow from u and sqrt(1 - u^2) by the angle sum,
     and thetaA from the actuator vector (C1 - L1 cos theta1, C2 - L1 sin theta1), whose length
     is LR + x.  ``chassis`` LR, ``crank`` L1, ``l0`` L0, ``cos_t0``/``sin_t0`` = C1/L0, C2/L0.
-    One square root and two divisions (the angle form takes an acos, an atan2 and a sincos).
+    One square root and three divisions (the angle form takes an acos, an atan2 and a sincos).
     """
     s = chassis + x
     u = (l0 * l0 + crank * crank - s * s) / (2.0 * crank * l0)
