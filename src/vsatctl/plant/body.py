@@ -43,6 +43,13 @@ def advance_body(x, v, mass, damping, force, dt, bu, bd, cu, visc, cd, sticky, d
     """
     b = damping + visc
     rate = b / mass
+    if v != 0.0:  # the common step: moving, and still moving the same way at its end
+        c = cu if v > 0.0 else cd
+        sgn = 1.0 if v > 0.0 else -1.0
+        v_inf = (force - sgn * c) / b
+        v_end = v_inf + (v - v_inf) * decay_dt
+        if v_end * sgn >= 0.0 or not sticky:
+            return x + (v_inf * dt + (v - v_inf) * (1.0 - decay_dt) / rate), v_end
     t_left = dt
     for _ in range(4):  # at most: move, stop, break away the other way, move
         if v == 0.0:
