@@ -7,9 +7,9 @@ import struct
 
 from hypothesis import given, settings
 from hypothesis import strategies as st
+
 from oracle.base import Stiction
 from oracle.base import advance_body as oracle_advance
-
 from vsatctl.plant.body import advance_body
 
 speed = st.one_of(st.just(0.0), st.floats(-0.02, 0.02, allow_subnormal=False))
