@@ -77,7 +77,8 @@ def test_an_added_load_adds_its_inertia_through_the_arm(bits, at):
                                                           0.0)[0], rel=1e-9) != m0  # fmt: skip
 
 
-def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4.0):
+def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4.0,
+           load_kg=0.0, load_at="feedhorn"):  # fmt: skip
     """A free swing through the kernel (friction and drive off, gravity through the linkage):
     the energy balance T + U + W_damping at each period, and the potential energy exchanged.
     The exponential body integrator needs some damping (B = a Jeq + Ba theta1'^2, its work
@@ -89,13 +90,25 @@ def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4
     dyn = NonlinearDynamics(prof)
     fx = HardwareEffects.ideal().replace(gravity="linkage", back_drivable=True)
     start = LK.bits_from_elevation(start_deg)
+    from vsatctl.plant import Disturbances
+    from vsatctl.plant import lagrange as LG
+
     sc = Scenario(
         start, start, ControllerSpec("p", kp=1e-9), plant="nonlinear", effects=fx,
-        plant_dt_s=plant_dt_s,
+        plant_dt_s=plant_dt_s, disturbances=Disturbances(load_kg=load_kg, load_at=load_at),
     )  # fmt: skip
     loop = _drive_off(Simulator(prof).loop(sc))
     lo, hi = LK.mechanical_stroke_range_m
-    u0 = dyn.potential_energy_j(start / BPM)
+    lever = dyn._lever(load_at)
+
+    def potential(x):  # the lumped masses', and the load's at height -lever sin(elevation)
+        el = np.radians(LK.pose(x, limits="mechanical").elevation_deg)
+        return dyn.potential_energy_j(x) - load_kg * 9.81 * lever * np.sin(el)
+
+    def mass(x):  # M(x) with the load's inertia m lever^2 theta1'^2 (plant.lagrange)
+        return LG.axis_terms(x, dyn.params, True, load_kg, lever, 0.0)[0]
+
+    u0 = potential(start / BPM)
     balance, work, p_prev, exchange = [], 0.0, 0.0, 0.0
     for _ in range(int(round(duration_s / period_s))):
         loop.step()
@@ -105,8 +118,8 @@ def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4
         p_now = dyn.damping_n_s_per_m(x) * v * v
         work += 0.5 * (p_prev + p_now) * loop.T
         p_prev = p_now
-        u = dyn.potential_energy_j(x)
-        balance.append(0.5 * dyn.effective_mass_kg(x) * v * v + u + work)
+        u = potential(x)
+        balance.append(0.5 * mass(x) * v * v + u + work)
         exchange = max(exchange, abs(u0 - u))
     return np.array(balance), exchange
 
@@ -123,6 +136,21 @@ def test_a_free_swing_through_the_kernel_conserves_energy():
         drifts[period] = (balance.max() - balance.min()) / exchange
     assert drifts[0.01] < 0.03
     assert drifts[0.001] < drifts[0.01] / 5
+
+
+def test_a_free_swing_with_a_feedhorn_load_conserves_energy():
+    # 60 kg on the feedhorn (0.5 m in front of the axis): its potential -m g lever sin(el) in
+    # U and its inertia m lever^2 theta1'^2 in M.  The heavier, faster swing (116 J exchanged)
+    # drifts more per frozen period: measured 10.3 % of the exchange at T = 10 ms, 1.5 % at
+    # 1 ms.  With the load's inertia left out of the kernel's M the drift is 218 % and 376 %,
+    # with its sign flipped 1095 % and 5423 %: neither converges.
+    drifts = {}
+    for period in (0.01, 0.001):
+        balance, exchange = _swing(100.0, period_s=period, load_kg=60.0)
+        assert exchange > 100.0
+        drifts[period] = (balance.max() - balance.min()) / exchange
+    assert drifts[0.01] < 0.15
+    assert drifts[0.001] < min(0.02, drifts[0.01] / 5)
 
 
 @pytest.mark.parametrize("back_drivable", [False, True])
