@@ -253,12 +253,14 @@ def test_workers_and_chunk_size_out_of_range_are_one_line_errors(capsys):
 def test_the_table_title_names_the_trajectory(capsys):
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1")
     assert code == 0, err
-    assert "S-curve V 500 (540 down), A 2000, J 8000, governor 40 BITS + MZV shaper" in out
+    flat = " ".join(out.split())  # the title wraps
+    assert ("S-curve V 500 (540 down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3, governor 40 "
+            "BITS at 200 BITS/s^2 + MZV shaper (2.55 Hz, zeta 0.05)") in flat  # fmt: skip
     assert "peak speed" in out
     thesis = ("--trajectory", "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", *thesis)
     assert code == 0, err
-    assert "trapezoid V 350, A 350" in out and "shaper" not in out.split("\n")[0]
+    assert "trapezoid V 350 BITS/s, A 350 BITS/s^2," in out and "shaper" not in out
 
 
 def test_the_api_default_is_the_command_default(capsys):

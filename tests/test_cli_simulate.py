@@ -314,11 +314,12 @@ def test_from_bits_and_to_bits_name_the_same_move_as_from_and_to(capsys):
 def test_the_label_names_the_whole_loop(capsys):
     # the controller, the trajectory with its governor and the shaper: the loop that ran
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3")
-    assert d["label"] == ("PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down), A 2000, "
-                          "J 8000, governor 40 BITS + MZV shaper")  # fmt: skip
+    assert d["label"] == ("PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down) BITS/s, "
+                          "A 2000 BITS/s^2, J 8000 BITS/s^3, governor 40 BITS at 200 BITS/s^2 "
+                          "+ MZV shaper (2.55 Hz, zeta 0.05)")  # fmt: skip
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3", "--kp", "2.4",
                   "--ki", "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
                   "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
-    assert d["label"] == "PI Kp=2.4 Ki=5, trapezoid V 350, A 350"
+    assert d["label"] == "PI Kp=2.4 Ki=5, trapezoid V 350 BITS/s, A 350 BITS/s^2"
     code, out, err = run(capsys, "simulate", "--from", "1000", "--to", "1500", "--duration", "3")
-    assert code == 0 and "governor 40 BITS" in out  # the table's caption
+    assert code == 0 and "governor 40 BITS at 200" in " ".join(out.split())  # the caption, wrapped

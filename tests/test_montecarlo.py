@@ -395,7 +395,8 @@ def test_study_file_errors(tmp_path):
 @pytest.mark.parametrize(
     "kw, message",
     [
-        ({"trajectory": "none"}, "trajectory must be a TrajectorySpec or None"),
+        ({"trajectory": "none"},
+         "trajectory must be a TrajectorySpec, None .no trajectory. or \"profile\""),
         ({"controller": "pi"}, "controller must be a ControllerSpec"),
         ({"effects": {"delay": True}}, "effects must be a HardwareEffects"),
         ({"spread": {"load_kg": 3}}, "spread must be a SpreadSpec"),

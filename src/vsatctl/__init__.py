@@ -6,7 +6,7 @@ use (PEP 562), so ``import vsatctl`` and the command line start fast.
 
 from __future__ import annotations
 
-import importlib
+from ._lazy import lazy_names
 
 __version__ = "0.1.0"
 
@@ -110,14 +110,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    mod = _SOURCES.get(name)
-    if mod is None:
-        raise AttributeError(f"module 'vsatctl' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(_SOURCES))
+__getattr__, __dir__ = lazy_names(__name__, _SOURCES, globals())

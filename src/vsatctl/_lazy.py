@@ -1,5 +1,6 @@
-"""Lazy import of python-control: it pulls in scipy.signal (~2 s), which the kinematics, the
-simulator's inner loop and most commands never need."""
+"""Lazy imports: python-control (it pulls in scipy.signal, ~2 s, which the kinematics, the
+simulator's inner loop and most commands never need) and a package's public names
+(:func:`lazy_names`, PEP 562)."""
 
 from __future__ import annotations
 
@@ -24,3 +25,22 @@ class _LazyModule(ModuleType):
 
 
 control = _LazyModule("control")
+
+
+def lazy_names(package: str, where: dict[str, str], namespace: dict):
+    """``(__getattr__, __dir__)`` for ``package`` whose public names ``where`` maps to the
+    submodule defining each: a name is imported on first use and kept in ``namespace`` (the
+    package's globals)."""
+
+    def __getattr__(name: str):
+        mod = where.get(name)
+        if mod is None:
+            raise AttributeError(f"module {package!r} has no attribute {name!r}")
+        value = getattr(importlib.import_module(f".{mod}", package), name)
+        namespace[name] = value
+        return value
+
+    def __dir__():
+        return sorted(set(namespace) | set(where))
+
+    return __getattr__, __dir__

@@ -6,6 +6,8 @@ python-control is imported lazily (on first use), like everywhere in vsatctl; so
 package's submodules.
 """
 
+from .._lazy import lazy_names
+
 #: each public name and the submodule that defines it: imported on first use (PEP 562),
 #: so that `vsatctl.analysis.time_optimal` (the simulator's bound) does not pull in the
 #: python-control loops, the locus and the thesis tables (about 0.3 s of start-up)
@@ -67,15 +69,7 @@ _WHERE = {
 }
 
 
-def __getattr__(name: str):
-    mod = _WHERE.get(name)
-    if mod is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    import importlib
-
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
-    globals()[name] = value
-    return value
+__getattr__, __dir__ = lazy_names(__name__, _WHERE, globals())
 
 
 __all__ = [

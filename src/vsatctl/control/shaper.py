@@ -204,8 +204,8 @@ class ShaperSpec:
         return ShaperRobustness(self.kind, r, res)
 
     def label(self) -> str:
-        """'MZV shaper' (its mode in :meth:`to_dict`)."""
-        return f"{self.kind.upper()} shaper"
+        """'MZV shaper (2.55 Hz, zeta 0.05)': the kind and the mode it cancels."""
+        return f"{self.kind.upper()} shaper ({self.freq_hz:.3g} Hz, zeta {self.zeta:.3g})"
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "freq_hz": self.freq_hz, "zeta": self.zeta,

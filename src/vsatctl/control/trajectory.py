@@ -210,18 +210,20 @@ class TrajectorySpec:
         return self.vmax_bits_s**2 / (2.0 * self.decel)
 
     def label(self) -> str:
-        """'trapezoid V 350, A 350[, D 100]' or 'S-curve V 500[ (540 down)], A 2000, J 8000[,
-        governor 40 BITS]' (speeds in BITS/s, A and D in BITS/s^2, J in BITS/s^3)."""
+        """'trapezoid V 350 BITS/s, A 350 BITS/s^2[, D 100 BITS/s^2]' or 'S-curve V 500 (540
+        down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3[, governor 40 BITS at 200 BITS/s^2]'."""
         if self.shape == "scurve":
             text = f"S-curve V {self.vmax_bits_s:g}"
             down = self.vmax_down_bits_s
             if down is not None and down != self.vmax_bits_s:
                 text += f" ({down:g} down)"
-            text += f", A {self.accel_bits_s2:g}, J {self.jerk_bits_s3:g}"
-            g = self.governor_bits
-            return text + (f", governor {g:g} BITS" if g is not None else "")
-        text = f"trapezoid V {self.vmax_bits_s:g}, A {self.accel_bits_s2:g}"
-        return text + (f", D {self.decel:g}" if self.decel != self.accel_bits_s2 else "")
+            text += f" BITS/s, A {self.accel_bits_s2:g} BITS/s^2, J {self.jerk_bits_s3:g} BITS/s^3"
+            if self.governor_bits is not None:
+                text += (f", governor {self.governor_bits:g} BITS at "
+                         f"{self.governor_decel_bits_s2:g} BITS/s^2")  # fmt: skip
+            return text
+        text = f"trapezoid V {self.vmax_bits_s:g} BITS/s, A {self.accel_bits_s2:g} BITS/s^2"
+        return text + (f", D {self.decel:g} BITS/s^2" if self.decel != self.accel_bits_s2 else "")
 
     def to_dict(self) -> dict:
         """The fields; the S-curve's only on an S-curve (a trapezoid's dict is unchanged)."""

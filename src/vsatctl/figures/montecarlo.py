@@ -145,8 +145,8 @@ def plot_comparison(comparison, plant: str, title: str = ""):
 
 def trajectory_text(traj: dict | None, shaper: dict | None = None) -> str:
     """A sweep's trajectory[ + shaper] from its config's dicts (``TrajectorySpec.label``,
-    ``ShaperSpec.label``): 'no trajectory', 'trapezoid V 350, A 350' or 'S-curve V 500 (540
-    down), A 2000, J 8000, governor 40 BITS + MZV shaper'."""
+    ``ShaperSpec.label``): 'no trajectory', 'trapezoid V 350 BITS/s, A 350 BITS/s^2' or
+    'S-curve V 500 (540 down) BITS/s, ... + MZV shaper (2.55 Hz, zeta 0.05)'."""
     from ..control.shaper import ShaperSpec
     from ..control.trajectory import TrajectorySpec
 

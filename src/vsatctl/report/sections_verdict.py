@@ -26,7 +26,7 @@ from ..figures.tune import plot_tune
 from .context import CANDIDATES, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
 from .sections_analysis import stability_margins
-from .text import loss_cell, trapezoid
+from .text import loss_cell
 
 #: the verdict's sample (every candidate, every plant); tests use the fast sizes
 VERDICT_N, VERDICT_N_FAST = 2000, 200
@@ -122,26 +122,9 @@ def _loop_words(loop: Loop) -> str:
         g += f", {c.anti_windup} anti-windup"
     if c.feedforward:
         g += f", feed-forward {c.feedforward:.3g}"
-    t = loop.trajectory
-    if t is None:
-        words = f"{g}, no trajectory"
-    elif t.shape == "scurve":
-        down = t.vmax_bits_s if t.vmax_down_bits_s is None else t.vmax_down_bits_s
-        words = (
-            f"{g}, S-curve V {t.vmax_bits_s:.4g} ({down:.4g} down), A {t.accel_bits_s2:.4g}, "
-            f"J {t.jerk_bits_s3:.4g}"
-        )
-        if t.governor_bits is not None:
-            words += (f", following-error governor {t.governor_bits:.4g} BITS "
-                      f"({t.governor_decel_bits_s2:.4g} BITS/s^2)")  # fmt: skip
-    elif t.decel != t.accel_bits_s2 or t.vmax_bits_s != t.accel_bits_s2:
-        words = f"{g}, trapezoid V {t.vmax_bits_s:.4g}, A {t.accel_bits_s2:.4g}, D {t.decel:.4g}"
-    else:
-        words = f"{g}, {trapezoid(t)}"
-    sh = loop.shaper
-    if sh is not None:
-        words += f", {sh.kind.upper()} shaper ({sh.freq_hz:.3g} Hz, zeta {sh.zeta:.3g})"
-    return words
+    t, sh = loop.trajectory, loop.shaper
+    words = f"{g}, {'no trajectory' if t is None else t.label()}"
+    return words + ("" if sh is None else f", {sh.label()}")
 
 
 _EFFECT_WORDS = {

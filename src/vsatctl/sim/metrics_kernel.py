@@ -156,6 +156,15 @@ def metric_fill(f, s, k0, k1, sig):
     s[S.M_Y] = y
 
 
+@njit(inline="always")
+def _settling_s(out_at_end, last_out, tc):
+    """Settling time [s] into a band: NaN if the run ended outside it, 0 if it never left
+    it, else the end of the last period outside it (``last_out`` its index)."""
+    if out_at_end != 0:
+        return math.nan
+    return 0.0 if last_out < 0 else (int(last_out) + 1) * tc
+
+
 @njit
 def metric_finish(f, s, o):
     """The step metrics of a finished row (columns of schema.METRICS) into ``o``."""
@@ -176,20 +185,8 @@ def metric_finish(f, s, o):
         o[M.OVERSHOOT_PCT] = math.nan
         o[M.OVERSHOOT_DEG] = math.nan
         o[M.RISE_TIME_S] = math.nan
-    last_out = int(s[S.M_LAST_OUT])
-    if s[S.M_OUT_LAST] != 0:
-        o[M.SETTLING_TIME_S] = math.nan
-    elif last_out < 0:
-        o[M.SETTLING_TIME_S] = 0.0
-    else:
-        o[M.SETTLING_TIME_S] = (last_out + 1) * tc
-    last_abs = int(s[S.M_LAST_OUT_ABS])
-    if s[S.M_OUT_LAST_ABS] != 0:
-        o[M.SETTLING_ABS_S] = math.nan
-    elif last_abs < 0:
-        o[M.SETTLING_ABS_S] = 0.0
-    else:
-        o[M.SETTLING_ABS_S] = (last_abs + 1) * tc
+    o[M.SETTLING_TIME_S] = _settling_s(s[S.M_OUT_LAST], s[S.M_LAST_OUT], tc)
+    o[M.SETTLING_ABS_S] = _settling_s(s[S.M_OUT_LAST_ABS], s[S.M_LAST_OUT_ABS], tc)
     y = s[S.M_Y]
     settled = s[S.M_OUT_LAST] == 0
     o[M.SETTLED] = 1.0 if settled else 0.0

@@ -336,7 +336,9 @@ def run_montecarlo(
         loop[k] if isinstance(v, str) and v == PROFILE_LOOP else v for k, v in given.items()
     )
     if plant not in PLANTS:
-        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {plant!r}")
+        raise ConfigError(
+            f"plant must be one of {', '.join(PLANTS)} or \"{PROFILE_LOOP}\"; got {plant!r}"
+        )
     if not (_finite(settle_window_s) and 0 < settle_window_s <= 600):
         raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
     if not (_finite(band_pct) and 0 < band_pct <= 50):
@@ -347,22 +349,22 @@ def run_montecarlo(
         raise ConfigError(f"workers must be an integer within 1..{MAX_WORKERS}, got {workers!r}")
     if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
         raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
+    own = f'"{PROFILE_LOOP}" (the profile\'s [loop])'
     for name, value, cls in (
         ("controller", controller, ControllerSpec),
         ("effects", effects, HardwareEffects),
         ("spread", spread, SpreadSpec),
         ("specs", specs, FailureSpecs),
-        ("profile", profile, Profile),
     ):
-        if not (value is None and name in ("spread", "specs", "profile")) and not isinstance(
-            value, cls
-        ):
-            raise ConfigError(f"{name} must be a {cls.__name__}, got {value!r}")
+        if not (value is None and name in ("spread", "specs")) and not isinstance(value, cls):
+            alt = f" or {own}" if name in given else ""
+            raise ConfigError(f"{name} must be a {cls.__name__}{alt}, got {value!r}")
     if shaper is not None and not isinstance(shaper, ShaperSpec):
-        raise ConfigError(f"shaper must be a ShaperSpec or None, got {shaper!r}")
+        raise ConfigError(f"shaper must be a ShaperSpec, None or {own}, got {shaper!r}")
     if trajectory is not None and not isinstance(trajectory, TrajectorySpec):
         raise ConfigError(
-            f"trajectory must be a TrajectorySpec or None (no trajectory), got {trajectory!r}"
+            f"trajectory must be a TrajectorySpec, None (no trajectory) or {own}, got "
+            f"{trajectory!r}"
         )
     if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool) and chunk_size >= 1):
         raise ConfigError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")

@@ -69,8 +69,8 @@ class Scenario:
                 raise ConfigError(f"{name} must be a finite number, got {v!r}")
 
     def loop_label(self) -> str:
-        """The loop in one line: 'PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down),
-        A 2000, J 8000, governor 40 BITS + MZV shaper' (controller, trajectory, shaper)."""
+        """The loop in one line: 'PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down)
+        BITS/s, ... + MZV shaper (2.55 Hz, zeta 0.05)' (controller, trajectory, shaper)."""
         return loop_label(self.controller, self.trajectory, self.shaper)
 
     def replace(self, **changes) -> Scenario:
