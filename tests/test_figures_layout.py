@@ -157,3 +157,16 @@ def test_degree_axis_only_from_a_matching_linkage():
     d = p.to_dict()
     other = p.replace(linkage={**d["linkage"], "crank_m": 0.12})  # same name, other geometry
     assert mapping_for([Simulator(other).run(sc)]) is None
+
+
+def test_a_histogram_of_equal_values_is_one_narrow_bar_on_the_right_side_of_zero():
+    # every run of a sweep may end with no final error: one bar at 0, not a bar over
+    # -0.5..0.5 deg (the integer-data bins) that puts a |value| axis below zero
+    from vsatctl.figures.montecarlo import _hist
+
+    fig, axes = new_figure(1, 1)
+    ax = axes[0, 0] if np.ndim(axes) == 2 else (axes[0] if np.ndim(axes) else axes)
+    _hist(ax, np.zeros(500), 0.1, "|final error|", "deg")
+    (lo, hi), bars = ax.get_xlim(), ax.patches
+    assert len(bars) == 1 and bars[0].get_x() == 0.0 and bars[0].get_width() == pytest.approx(2e-3)
+    assert lo > -0.01 and hi >= 0.1  # the spec line in view, nothing far below zero

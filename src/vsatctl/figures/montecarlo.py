@@ -3,6 +3,7 @@ size, and the worst cases' responses (re-simulated with their parameters)."""
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +17,10 @@ def _hist(ax, values, limit, label, unit, color="C0", what="spec"):
     finite = v[np.isfinite(v)]
     if finite.size:
         lo, hi = float(finite.min()), float(finite.max())
-        if np.all(finite == np.round(finite)) and hi - lo < 60:  # integer data: one bar each
+        if hi == lo:  # every run the same (e.g. no final error at all): one narrow bar at it
+            w = (limit if limit else max(abs(lo), 1.0)) / 50
+            bins = np.array([lo - w / 2, lo + w / 2]) if lo != 0 else np.array([0.0, w])
+        elif np.all(finite == np.round(finite)) and hi - lo < 60:  # integers: one bar each
             bins = np.arange(lo - 0.5, hi + 1.5)
         else:
             bins = min(60, max(10, int(np.sqrt(finite.size))))
@@ -84,12 +88,11 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     f = result.failures
     ctrl = result.config["controller"]["kind"].upper()
     traj = trajectory_text(result.config.get("trajectory"), result.config.get("shaper"))
-    fig.suptitle(
-        title
-        or f"Monte-Carlo: {ctrl}, {traj}, on the "
-        f"{result.config['plant']} plant, n = {result.n}, seed {result.seed}: "
-        f"{100 * f['rate']:.2f} % fail the specs"
+    text = title or (
+        f"Monte-Carlo: {ctrl}, {traj}, on the {result.config['plant']} plant, n = {result.n}, "
+        f"seed {result.seed}: {100 * f['rate']:.2f} % fail the specs"
     )
+    fig.suptitle("\n".join(textwrap.wrap(text, 120)))  # a long loop's title in lines
     return fig
 
 

@@ -47,8 +47,8 @@ class RunStats:
 
 class Emulator:
     """The built firmware on simavr, closed over the plant, started at ``start_bits`` (the
-    profile's park elevation by default).  The plant is the PIL's (the [server] plant and
-    correction gain with the default hardware effects) unless ``effects`` are given."""
+    profile's park elevation by default).  The plant is the PIL's (the [loop]'s plant and
+    hardware effects) unless ``effects`` are given."""
 
     def __init__(
         self,

@@ -6,6 +6,7 @@ the loop parameters and the Makefile are rendered from the profile with ``string
 
 from __future__ import annotations
 
+import textwrap
 from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
@@ -14,6 +15,7 @@ from string import Template
 from ..control.fixedpoint import OUTPUT_GUARD
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
+from ..sim.scenario import loop_label
 from . import kintable, wire
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
@@ -86,11 +88,6 @@ def shaper_substitutions(fl: FirmwareLoop) -> dict:
 
 AW_ENUM = {0: "VSAT_AW_NONE", 2: "VSAT_AW_CONDITIONAL", 3: "VSAT_AW_BACK_CALC"}
 TRAJ_ENUM = {0: "VSAT_TRAJ_NONE", 1: "VSAT_TRAJ_TRAPEZOID", 2: "VSAT_TRAJ_SCURVE"}
-
-
-def trajectory_label(fl: FirmwareLoop) -> str:
-    """', <TrajectorySpec.label()>' of the loop's trajectory ('' without one)."""
-    return "" if fl.trajectory is None else f", {fl.trajectory.label()}"
 
 
 def magic_divisor(d: int) -> tuple[int, int]:
@@ -213,7 +210,10 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "acc_guard_q": ACC_GUARD_Q,
         "output_guard": OUTPUT_GUARD,
         "acc_guard_counts": f"{ACC_GUARD_Q / fl.q:.3g}",
-        "loop_label": fl.controller.label() + trajectory_label(fl),
+        # the loop in words (sim.scenario.loop_label), wrapped as the comment's lines
+        "loop_label": "\n * ".join(
+            textwrap.wrap(loop_label(fl.controller, fl.trajectory, fl.shaper), 92)
+        ),
         "kind_enum": KIND_ENUM[c.kind],
         "has_lpf": int(c.has_lpf),
         "has_notch": int(c.has_notch),

@@ -188,8 +188,9 @@ class Positioner:
     Parameters
     ----------
     profile : Profile, optional
-        The antenna (default: built-in SF1200).  Its ``[server]`` section sets the elevation
-        loop, ``[azimuth]`` the assumed azimuth servo and ``[park]`` the park/start position.
+        The antenna (default: built-in SF1200).  Its ``[loop]`` sets the elevation loop (as
+        for every command), ``[server]`` the network limits, ``[azimuth]`` the assumed azimuth
+        servo and ``[park]`` the park/start position.
     controller, trajectory, effects, plant :
         Override the elevation loop of the profile's ``[loop]``.
     start_deg : (azimuth, elevation), optional

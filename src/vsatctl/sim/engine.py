@@ -181,8 +181,7 @@ class ClosedLoop:
             if self._spec.shape == "scurve":
                 f[P.SC_VMAX_DOWN] = self._spec.scurve().vmax_down
         target = float(target_bits)
-        if (f[P.TRAJECTORY] == 3 and s[S.TRAJ_DONE] == 0.0
-                and s[S.STALLED_AT_S] != s[S.STALLED_AT_S]):  # fmt: skip
+        if f[P.TRAJECTORY] == 3 and s[S.TRAJ_DONE] == 0.0 and math.isnan(s[S.STALLED_AT_S]):
             # an S-curve in motion is retargeted, not restarted (as the firmware's
             # vsat_loop_retarget): the plan goes on from its speed, the controller keeps its state
             f[P.TARGET_BITS] = target
