@@ -67,48 +67,19 @@ def _progress(f, s, k, y):
 
 @njit(inline="always")
 def metric_update(f, s, k, sig):
-    """Fold period ``k``'s signals into the row's metric accumulators."""
-    target = f[P.TARGET_BITS]
-    y = sig[SIG.POSITION_BITS]
-    t = sig[SIG.TIME_S]
-    move = _progress(f, s, k, y)
-    out_now = abs(y - target) > _band(f, move)
-    if out_now:
-        s[S.M_LAST_OUT] = k
-    s[S.M_OUT_LAST] = 1.0 if out_now else 0.0
-    tc = f[P.PERIOD_S]
-    if t >= (f[P.N_STEPS] - 1) * tc - f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_Y_MIN] = min(s[S.M_Y_MIN], y)
-        s[S.M_Y_MAX] = max(s[S.M_Y_MAX], y)
-        s[S.M_DEF_MAX] = max(s[S.M_DEF_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    out_abs = abs(y - target) > f[P.BAND_ABS_BITS]
-    if out_abs:
-        s[S.M_LAST_OUT_ABS] = k
-    s[S.M_OUT_LAST_ABS] = 1.0 if out_abs else 0.0
-    if abs(y - target) > f[P.INHIBIT_ABS_BITS]:
-        s[S.M_N_INHIBIT] += 1.0
-    s[S.M_PEAK_V] = max(s[S.M_PEAK_V], abs(sig[SIG.VELOCITY_BITS_S]))
-    xs = sig[SIG.STROKE_M]
-    if xs <= f[P.X_LO_M] or xs >= f[P.X_HI_M]:
-        s[S.M_N_STOP] += 1.0
-    pe = f[P.PLAN_END_S]
-    if pe <= t <= pe + f[P.RESIDUAL_WINDOW_S]:
-        s[S.M_FH_MAX] = max(s[S.M_FH_MAX], abs(sig[SIG.FEEDHORN_DEFLECTION_MM]))
-    au = abs(sig[SIG.U_CALCULATED_BITS])
-    s[S.M_PEAK_U] = max(s[S.M_PEAK_U], au)
-    if au > f[P.U_MAX_BITS] and f[P.SATURATION] != 0:
-        s[S.M_N_SAT] += 1.0  # only applied saturation
-    s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
-    s[S.M_Y] = y
+    """Fold period ``k``'s signals into the row's metric accumulators (:func:`metric_fill`
+    of that one period)."""
+    metric_fill(f, s, k, k + 1, sig)
 
 
 @njit(inline="always")
 def metric_fill(f, s, k0, k1, sig):
-    """:func:`metric_update` for the periods ``k0 .. k1 - 1`` of a row at an exact fixed
-    point (its signals are ``sig``'s in every one of them, only the time k T advances), in
-    O(1): the maxima and minima repeat (one update is all of them), the counters add the
-    number of periods (whole numbers: exact), the "last period out of the band" is the last
-    one, and the time windows (k T is monotone in k) hold some of the periods or none."""
+    """Fold the periods ``k0 .. k1 - 1`` into the metric accumulators, their signals
+    ``sig``'s in every one of them (only the time k T advances: one period, or a row at an
+    exact fixed point), in O(1): the maxima and minima repeat (one update is all of them),
+    the counters add the number of periods (whole numbers: exact), the "last period out of
+    the band" is the last one, and the time windows (k T is monotone in k) hold some of the
+    periods or none."""
     if k1 <= k0:
         return
     target = f[P.TARGET_BITS]
