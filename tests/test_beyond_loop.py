@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from vsatctl.loop import resolve_loop
 from vsatctl import load_profile
 from vsatctl.analysis.time_optimal import scenario_time_optimal_s
 from vsatctl.control import ControllerSpec, TrajectorySpec
@@ -191,8 +192,9 @@ def test_the_positioner_daemon_loop_runs_every_block():
     # S-curve and a shaper moves to a commanded elevation and comes to rest there
     from vsatctl.server.positioner import Positioner
 
-    pos = Positioner(PROFILE, controller=_fast().controller, trajectory=SCURVE,
-                     effects=EVERY, shaper=FEED)  # fmt: skip
+    loop = resolve_loop(PROFILE).replace(controller=_fast().controller, trajectory=SCURVE,
+                                         effects=EVERY, shaper=FEED)  # fmt: skip
+    pos = Positioner(PROFILE, loop=loop)
     loop = pos.loop
     target = loop.position_bits + 400.0
     loop.command(target)

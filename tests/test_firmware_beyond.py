@@ -10,8 +10,9 @@ import pytest
 from vsatctl.control import ControllerSpec
 from vsatctl.errors import ConfigError
 from vsatctl.firmware import sil, sil_beyond
-from vsatctl.firmware.params import beyond_params, firmware_loop, profile_loop
+from vsatctl.firmware.params import beyond_params, firmware_loop
 from vsatctl.firmware.toolchain import ToolchainError, avr_tools, host_cc, simavr_flags
+from vsatctl.loop import resolve_loop
 
 try:
     host_cc()
@@ -69,7 +70,7 @@ def exact_aw(bp, x: int, e: int, u: int, u_max: int, scale: int, q: int) -> int:
 
 
 def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
-    spec, _ = profile_loop(ff_profile)
+    spec = resolve_loop(ff_profile).controller
     assert spec.feedforward == 1.0 and spec.anti_windup == "conditional"
     b = fl.beyond
     # SF1200: c 1.5 x correction 1.5 = 2.25 -> 1/c = 0.44, 1/(c a) = 1/45 = 0.02, dead zone
@@ -82,7 +83,7 @@ def test_feedforward_c_equals_exact_integers(fl, lib):
     rng = np.random.default_rng(5)
     v, a = sil_beyond.feedforward_inputs(20_000, rng, fl.q, fl.rate_hz)
     for spec in sil_beyond.feedforward_specs(fl).values():
-        bp = beyond_params(fl.profile, spec, None, fl.period_s, fl.scale, fl.q)
+        bp = beyond_params(fl.profile, fl.loop.effects, spec, None, fl.period_s, fl.scale, fl.q)
         u_c = sil.c_feedforward(lib, bp.flat(), v, a)
         u_x = [
             exact_ff(bp, x, y, fl.scale, fl.q) for x, y in zip(v.tolist(), a.tolist(), strict=True)
@@ -94,7 +95,7 @@ def test_feedforward_c_equals_exact_integers(fl, lib):
 def test_antiwindup_c_equals_exact_integers(fl, lib):
     rng = np.random.default_rng(6)
     for spec in sil_beyond.antiwindup_specs(fl).values():
-        bp = beyond_params(fl.profile, spec, None, fl.period_s, fl.scale, fl.q)
+        bp = beyond_params(fl.profile, fl.loop.effects, spec, None, fl.period_s, fl.scale, fl.q)
         x, e, u = sil_beyond.antiwindup_inputs(20_000, rng, fl.q, 8191, bp.aw_limit_q, fl.u_max)
         x_c = sil.c_antiwindup(lib, bp.flat(), fl.u_max, x, e, u)
         x_x = [exact_aw(bp, *t, fl.u_max, fl.scale, fl.q)
@@ -136,7 +137,8 @@ def test_headroom_is_checked():
     from vsatctl.profile import load_profile
 
     prof = load_profile()
-    bp = beyond_params(prof, spec, TrajectorySpec(350, 350), 0.01, 100, 10_000)
+    bp = beyond_params(prof, resolve_loop(prof).effects, spec, TrajectorySpec(350, 350), 0.01,
+                       100, 10_000)  # fmt: skip
     assert bp.ff_gain == 1000
     from vsatctl.control.feedforward import FeedForwardSpec
 
@@ -185,7 +187,7 @@ def test_simulate_refuses_a_fixed_point_feedforward_beyond_int64():
 
     prof = load_profile().replace(actuator={"model_gain_c": 1e-6})
     spec = ControllerSpec("pi", kp=2.4, ki=5.0, feedforward=10.0, fixed_point=True)
-    sc = Scenario.tuned(1000, 4000, controller=spec, trajectory=TrajectorySpec(1e5, 1e5))
+    sc = Scenario(1000, 4000, controller=spec, trajectory=TrajectorySpec(1e5, 1e5))
     with pytest.raises(ConfigError, match="64-bit"):
         Simulator(prof).run(sc)
 

@@ -14,10 +14,12 @@ import pytest
 
 from vsatctl.cli.main import main
 from vsatctl.control import ControllerSpec
+from vsatctl.control.coefficients import KIND_LAYOUT
 from vsatctl.firmware.build import build
 from vsatctl.firmware.generate import generate
-from vsatctl.firmware.params import KIND_LAYOUT, firmware_loop
+from vsatctl.firmware.params import firmware_loop
 from vsatctl.firmware.toolchain import BudgetError, ToolchainError, avr_tools
+from vsatctl.loop import resolve_loop
 
 try:
     avr_tools()
@@ -80,7 +82,7 @@ def test_generate_tree_and_constants(profile, tmp_path):
 
 def test_generate_every_kind(profile, tmp_path):
     for kind in KIND_LAYOUT:
-        fl = firmware_loop(profile, controller=ControllerSpec(kind, fixed_point=True))
+        fl = firmware_loop(profile, resolve_loop(profile).replace(controller=ControllerSpec(kind)))
         generate(fl, tmp_path / kind)
         assert "VSAT_KIND_" in (tmp_path / kind / "vsat_params.c").read_text()
 
@@ -90,9 +92,13 @@ def test_bad_loop_is_one_clear_error(profile):
     from vsatctl.errors import ConfigError
 
     with pytest.raises(ConfigError, match="whole number of BITS"):
-        firmware_loop(profile, trajectory=TrajectorySpec(350.5, 350.0))
+        firmware_loop(
+            profile, resolve_loop(profile).replace(trajectory=TrajectorySpec(350.5, 350.0))
+        )
     with pytest.raises(ConfigError, match="multiple of 1/10000"):
-        firmware_loop(profile, controller=ControllerSpec("pi", acc_limit=1e-5))
+        firmware_loop(
+            profile, resolve_loop(profile).replace(controller=ControllerSpec("pi", acc_limit=1e-5))
+        )
     odd = profile.replace(controller={"period_s": 0.0123})
     with pytest.raises(ConfigError, match="whole control rate"):
         firmware_loop(odd)
@@ -101,7 +107,7 @@ def test_bad_loop_is_one_clear_error(profile):
 @needs_avr
 @pytest.mark.parametrize("kind", list(KIND_LAYOUT))
 def test_build_every_kind_without_warnings(kind, profile, tmp_path):
-    fl = firmware_loop(profile, controller=ControllerSpec(kind, fixed_point=True))
+    fl = firmware_loop(profile, resolve_loop(profile).replace(controller=ControllerSpec(kind)))
     res = build(fl, tmp_path)  # -Wall -Wextra -Werror
     assert res.warnings == 0 and res.elf.exists()
     assert res.flash_bytes <= 16 * 1024 and res.ram_bytes <= 1024

@@ -232,12 +232,10 @@ def test_pil_s_compared_with_command_is_the_same_scenario(loop_profile):
 
     from vsatctl.firmware.pil import pil_scenario
     from vsatctl.kinematics import ElevationLinkage
-    from vsatctl.sim.defaults import with_loop_defaults
     from vsatctl.sim.options import scenario_from_options
 
     opts = {"from": 1000, "to": 1100, "duration": 15.0, "fixed_point": True}
-    cli = scenario_from_options(with_loop_defaults(loop_profile, opts),
-                                ElevationLinkage(loop_profile))  # fmt: skip
+    cli = scenario_from_options(opts, ElevationLinkage(loop_profile))
     pil = pil_scenario(firmware_loop(loop_profile), 1000, 1100, 15.0)
     fields = [f.name for f in dataclasses.fields(cli) if f.name != "label"]
     diff = {n: (getattr(cli, n), getattr(pil, n)) for n in fields

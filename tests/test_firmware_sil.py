@@ -12,8 +12,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vsatctl.control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
+from vsatctl.control.coefficients import ctrl_params
 from vsatctl.firmware import sil
-from vsatctl.firmware.params import ctrl_params, firmware_loop, traj_params
+from vsatctl.firmware.params import firmware_loop, traj_params
 from vsatctl.firmware.toolchain import ToolchainError, host_cc
 
 try:
@@ -248,9 +249,9 @@ def test_loop_saturates_stops_at_limits_and_stalls(fl, lib):
 
 
 def test_the_stall_stop_when_the_profile_sets_it(profile):
-    """With [firmware] stall_stop_s = 2: no movement for 200 periods off target zeroes the
+    """With [loop] stall_stop_s = 2: no movement for 200 periods off target zeroes the
     drive, and it stays zero."""
-    fl2 = firmware_loop(profile.replace(firmware={"stall_stop_s": 2.0}))
+    fl2 = firmware_loop(profile.replace(loop={"stall_stop_s": 2.0}))
     lib2 = sil.core_library(fl2)
     assert fl2.stall_periods == 200
     u, _ = sil.c_loop(lib2, fl2, 2000, np.full(fl2.stall_periods + 50, 1990))

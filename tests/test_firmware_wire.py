@@ -24,6 +24,7 @@ from vsatctl.firmware.params import firmware_loop
 from vsatctl.firmware.toolchain import ToolchainError, avr_tools, host_cc, simavr_flags
 from vsatctl.firmware.wire import FRAME_BYTES, FrameDecoder, encode_frame
 from vsatctl.kinematics import ElevationLinkage
+from vsatctl.loop import resolve_loop
 
 try:
     avr_tools()
@@ -386,7 +387,7 @@ def test_stop_brakes_along_the_trajectory_without_reversing(profile, tmp_path):
     # the profile's S-curve: the new target is the whole count where its inner generator
     # stops braking at once, ahead of the (averaged, shaped) reference by at most its stopping
     # distance v^2/2A plus the window's and the shaper's lag (each at most v T a period)
-    tr, fl = profile.loop.trajectory_spec(), emu.fl
+    tr, fl = resolve_loop(profile).trajectory, emu.fl
     v, n = tr.vmax_bits_s, tr.scurve().window(fl.period_s) + fl.shaper_taps[-1] + 1
     ahead = tgt[k] - des[k - 1]
     assert 0 < ahead <= v * v / (2 * tr.accel_bits_s2) + n * v * fl.period_s + 1

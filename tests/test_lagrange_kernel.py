@@ -7,6 +7,7 @@ import pytest
 
 from vsatctl import ElevationLinkage, load_profile
 from vsatctl.control import ControllerSpec
+from vsatctl.loop import resolve_loop
 from vsatctl.plant import HardwareEffects
 from vsatctl.plant.lagrange import NonlinearDynamics
 from vsatctl.sim import Scenario, Simulator
@@ -246,10 +247,10 @@ def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
     from vsatctl.plant.params import free_speed_bits_s
     from vsatctl.sim.montecarlo import run_montecarlo
 
-    lp = PROFILE.loop
+    lp = resolve_loop(PROFILE)
     fx = lp.effects()
     r = run_montecarlo(
-        3000, seed=1, controller=lp.controller_spec(), trajectory=lp.trajectory_spec(),
+        3000, seed=1, controller=lp.controller, trajectory=lp.trajectory,
         plant="nonlinear", effects=fx, profile=PROFILE,
     ).to_dict()  # fmt: skip
     vmax = free_speed_bits_s(PROFILE, fx.correction)

@@ -9,6 +9,7 @@ import pytest
 from vsatctl import ProfileError
 from vsatctl.control.pid import ControllerSpec
 from vsatctl.control.trajectory import TrajectorySpec
+from vsatctl.loop import ResolvedLoop, resolve_loop
 from vsatctl.plant.effects import HardwareEffects
 from vsatctl.profile import Loop, builtin_profile_text, profile_from_dict
 from vsatctl.sim.scenario import Scenario
@@ -18,7 +19,7 @@ def test_builtin_loop_is_the_beyond_pi_loop(profile):
     # issue 14: the built-in [loop] is the beyond-PI loop (benchmarks/bench_beyond_pi.py
     # measures its targets): PI 16/10, feed-forward 1, conditional integration, S-curve
     # 500 (540 down) / 2000 / 8000 with a 40-BITS following-error governor, MZV at zeta 0.05
-    f = profile.loop.scenario_fields()
+    f = resolve_loop(profile).scenario_fields()
     assert f["controller"] == ControllerSpec(
         "pi", kp=16.0, ki=10.0, feedforward=1.0, anti_windup="conditional"
     )
@@ -32,10 +33,12 @@ def test_builtin_loop_is_the_beyond_pi_loop(profile):
     assert f["plant"] == "actuator"
     assert f["effects"] == HardwareEffects(correction=1.5, gravity="linkage")
     assert Scenario(**f).effects.correction == 1.5
-    # the thesis's tuned loop (SPEC 10 / thesis 4.3) stays one call away
-    tuned = Scenario.tuned(1000, 4000)
+    # the thesis's tuned loop (SPEC 10 / thesis 4.3) stays one call away, on this antenna's
+    # plant and effects
+    tuned = resolve_loop(profile, "thesis")
     assert tuned.controller == ControllerSpec("pi", kp=2.4, ki=5.0)
     assert tuned.trajectory == TrajectorySpec(350.0, 350.0)
+    assert tuned.shaper is None and tuned.effects == f["effects"]
     # [server] holds no second loop: its first-release loop keys are refused, naming [loop]
     from vsatctl.errors import ProfileError
     from vsatctl.profile import profile_from_dict
@@ -48,7 +51,7 @@ def test_builtin_loop_is_the_beyond_pi_loop(profile):
 
 def test_loop_field_names_are_those_of_the_specs():
     names = set()
-    for cls in (ControllerSpec, TrajectorySpec, HardwareEffects, Scenario):
+    for cls in (ControllerSpec, TrajectorySpec, HardwareEffects, ResolvedLoop):
         names |= {f.name for f in dataclasses.fields(cls)}
     # the shaper's mode: ShaperSpec's fields under "shaper_" (Scenario's "shaper" is its kind)
     from vsatctl.control.shaper import ShaperSpec
@@ -78,10 +81,10 @@ def test_a_profile_without_the_new_sections_loads_with_the_builtin_defaults(prof
     p = profile_from_dict(data, source="old.toml")
     # an old profile (of another antenna, maybe) gets the thesis's tuned loop, the [loop]
     # model's defaults -- not the SF1200's beyond-PI gains, tuned for this antenna only
-    old = p.loop.scenario_fields()
+    old = resolve_loop(p).scenario_fields()
     assert old["controller"] == ControllerSpec("pi", kp=2.4, ki=5.0)
     assert old["trajectory"] == TrajectorySpec(350.0, 350.0) and old["shaper"] is None
-    assert old["effects"] == profile.loop.scenario_fields()["effects"]
+    assert old["effects"] == resolve_loop(profile).effects
     assert p.dynamics == profile.dynamics
     assert p.disturbance == profile.disturbance
 
@@ -89,12 +92,12 @@ def test_a_profile_without_the_new_sections_loads_with_the_builtin_defaults(prof
 @pytest.mark.parametrize(
     ("section", "changes", "message"),
     [
-        ("loop", {"controller": "pd"}, "controller must be one of"),
+        ("loop", {"controller": "pd"}, "loop.controller"),
         ("loop", {"kp": -1.0}, "kp must be a finite number >= 0"),
         ("loop", {"kd": 0.5}, "kd does not apply to a pi controller"),
         ("loop", {"trajectory": "s-curve"}, "loop.trajectory"),
         ("loop", {"vmax_bits_s": 0.0}, "vmax_bits_s must be within"),
-        ("loop", {"gravity": "on"}, "gravity must be off, constant or linkage"),
+        ("loop", {"gravity": "on"}, "loop.gravity"),
         ("loop", {"correction": 20.0}, "correction must be within 0.1..10"),
         ("loop", {"plant": "rigid"}, "loop.plant"),
         ("loop", {"stall_stop_s": -1.0}, "stall_stop_s must be within"),
@@ -107,13 +110,15 @@ def test_a_profile_without_the_new_sections_loads_with_the_builtin_defaults(prof
     ],
 )
 def test_bad_fields_are_named_with_the_reason(profile, section, changes, message):
+    # the profile is plain data: a [loop] whose values do not make a loop is refused when it
+    # is resolved (every command resolves it first), naming the profile and [loop]
     with pytest.raises(ProfileError, match=message):
-        profile.replace(**{section: changes})
+        resolve_loop(profile.replace(**{section: changes}))
 
 
 def test_loop_variants_build_their_specs(profile):
     p = profile.replace(loop={"controller": "pid", "kd": 0.3, "trajectory": "none"})
-    f = p.loop.scenario_fields()
+    f = resolve_loop(p).scenario_fields()
     assert f["controller"].kind == "pid" and f["controller"].kd == 0.3
     assert f["trajectory"] is None
     assert "kd" not in profile.to_dict()["loop"]  # unset optional fields are left out

@@ -11,6 +11,7 @@ from hypothesis import strategies as st
 
 from vsatctl import Scenario, Simulator
 from vsatctl.errors import ConfigError, OutOfRangeError, ProfileError
+from vsatctl.loop import resolve_loop
 from vsatctl.server import AzimuthServo, AzimuthSpec, Positioner, PositionerBackend, RealTimeDriver
 from vsatctl.server import rotctld as r
 from vsatctl.sim.schema import P
@@ -46,7 +47,8 @@ def test_the_elevation_is_the_simulators_prediction_exactly(pos, profile):
     target = float(lk.bits_from_elevation(40.0))
     # issue 13: the daemon's loop is the profile's [loop], its shaper included
     scenario = Scenario(
-        start_bits=start, target_bits=target, **profile.loop.scenario_fields(), duration_s=12.0
+        start_bits=start, target_bits=target, **resolve_loop(profile).scenario_fields(),
+        duration_s=12.0,
     )
     result = Simulator(profile).run(scenario)
     pos.set_position(120.0, 40.0)
@@ -142,7 +144,7 @@ def test_stop_decelerates_both_axes_with_the_configured_deceleration(pos, profil
     # plan's inner position, which leads the reading by the S-curve's window and the shaper's
     # delay (each at most v T a period): v^2 / (2 A) + (N + shaper history) v T
     stop_bits = pos.loop.target_bits
-    tr = profile.loop.trajectory_spec()
+    tr = resolve_loop(profile).trajectory
     n = tr.scurve().window(pos.T) + int(pos.loop._f[P.SH_LEN])
     reach = el_v0**2 / (2 * tr.accel_bits_s2) + n * el_v0 * pos.T
     assert 0 < stop_bits - here < reach
@@ -355,14 +357,11 @@ def test_simulate_with_no_options_is_the_serve_move(profile, capsys):
         profile, start_deg=(180.0, float(lk.elevation_deg(1000 / lk.units.bits_per_m)))
     )
     assert pos.loop.position_bits == 1000.0
-    lp = profile.loop
+    lp = resolve_loop(profile)
     sc = pos.scenario
-    assert (sc.controller, sc.trajectory, sc.plant, sc.effects) == (
-        lp.controller_spec(),
-        lp.trajectory_spec(),
-        lp.plant,
-        lp.effects(),
-    )
+    assert (sc.controller, sc.trajectory, sc.plant, sc.effects, sc.shaper) == (
+        lp.controller, lp.trajectory, lp.plant, lp.effects, lp.shaper
+    )  # fmt: skip
     ref = Simulator(profile).run_until_settled(sc.replace(target_bits=4000.0, label=""))
     pos.loop.command(4000.0)
     got = np.array([pos.loop.step().position_bits for _ in range(ref.time_s.size)])

@@ -1,12 +1,14 @@
-"""Issue 13, one set of defaults: sim/defaults.py maps the profile's [loop] onto the loop
-options under the ones given (rules in its docstring)."""
+"""One set of defaults (issues 13, 28): vsatctl.loop.resolve_loop maps the profile's [loop]
+onto the loop options under the ones given (rules in its docstring); sim/defaults.py the run's
+duration."""
 
 import pytest
 
 from vsatctl import load_profile
 from vsatctl.control import TrajectorySpec
 from vsatctl.control.scurve import SCurveTrajectory
-from vsatctl.sim.defaults import auto_duration_s, loop_defaults, planned_move_s, with_loop_defaults
+from vsatctl.loop import resolve_loop, section_options
+from vsatctl.sim.defaults import auto_duration_s, planned_move_s
 from vsatctl.sim.options import scenario_from_options
 from vsatctl.sim.scenario import Scenario
 
@@ -16,21 +18,21 @@ PROFILE = load_profile()
 def test_the_builtin_loop_as_options_is_the_profiles_loop():
     from vsatctl import ElevationLinkage
 
-    sc = scenario_from_options(with_loop_defaults(PROFILE, {}), ElevationLinkage(PROFILE))
-    f = PROFILE.loop.scenario_fields()
+    sc = scenario_from_options({}, ElevationLinkage(PROFILE))
+    f = resolve_loop(PROFILE).scenario_fields()
     assert (sc.controller, sc.trajectory, sc.plant, sc.effects) == (
         f["controller"], f["trajectory"], f["plant"], f["effects"]
     )  # fmt: skip
 
 
 def test_overrides_drop_what_they_replace():
-    d = loop_defaults(PROFILE, {"controller": "pid"})
+    d = section_options(PROFILE.loop, {"controller": "pid"})
     assert "kp" not in d and "ki" not in d  # another kind: its own thesis gains
-    assert "vmax" not in loop_defaults(PROFILE, {"trajectory": "none"})
-    ideal = loop_defaults(PROFILE, {"ideal": True})
+    assert "vmax" not in section_options(PROFILE.loop, {"trajectory": "none"})
+    ideal = section_options(PROFILE.loop, {"ideal": True})
     assert "gravity" not in ideal and "saturation" not in ideal and ideal["correction"] == 1.5
-    assert loop_defaults(PROFILE, {"untuned": True}) == {}
-    assert with_loop_defaults(PROFILE, {"kp": 3.0, "untuned": False})["kp"] == 3.0
+    assert resolve_loop(PROFILE, "bare").controller.kp == 2.4  # none of the profile's loop
+    assert resolve_loop(PROFILE, "profile", {"kp": 3.0}).controller.kp == 3.0
 
 
 def test_the_planned_move_and_the_default_duration():
@@ -45,7 +47,7 @@ def test_the_planned_move_and_the_default_duration():
     assert planned_move_s(sc.replace(trajectory=None)) == 0.0
     # the profile's S-curve (500 up, 540 down, A 2000, window N T = 0.25 s) and MZV shaper
     # (0.30 s at 16 rad/s, T = 0.01 s): D/V + V/A + N T + 0.30 = 6 + 0.25 + 0.25 + 0.30
-    prof = Scenario(1000, 4000, **PROFILE.loop.scenario_fields())
+    prof = Scenario.from_loop(resolve_loop(PROFILE), start_bits=1000, target_bits=4000)
     assert planned_move_s(prof) == pytest.approx(6.80, abs=1e-12)
     down = prof.replace(start_bits=4000.0, target_bits=1000.0)
     assert planned_move_s(down) == pytest.approx(3000 / 540 + 540 / 2000 + 0.25 + 0.30)

@@ -30,8 +30,10 @@ from vsatctl.design.space import (
 )
 from vsatctl.design.specs import PhysicalSpecs, evaluate_series
 from vsatctl.design.tune import loop_from_table, loop_table, seeds, tune, write_loop_profile
+from vsatctl.loop import resolve_loop
 from vsatctl.profile import load_profile
 from vsatctl.sim import Simulator
+from vsatctl.sim.scenario import Scenario
 
 PROF = load_profile()
 SPECS = PhysicalSpecs.from_profile(PROF)
@@ -123,7 +125,7 @@ def test_every_point_round_trips_through_a_written_profile(tmp_path_factory, p):
     back = profile_loop(prof, plant=prof.loop.plant)
     assert back == loop
     assert replace(loop_from_table(table), effects=loop.effects) == loop
-    assert prof.loop.effects() == loop.effects
+    assert resolve_loop(prof).effects == loop.effects
 
 
 def test_the_study_is_seeded_with_the_thesis_and_the_beyond_pi_loop():
@@ -181,7 +183,9 @@ def test_a_shaped_s_curve_candidate_runs_on_the_kernel():
     lk = Simulator(PROF).linkage
     a, b = (float(np.rint(lk.bits_from_elevation(x))) for x in moves[1])
     dur = float(m["loop"].duration_s[1])
-    run = Simulator(PROF).run(loop.scenario(start_bits=a, target_bits=b, duration_s=dur))
+    run = Simulator(PROF).run(
+        Scenario.from_loop(loop, start_bits=a, target_bits=b, duration_s=dur)
+    )
     assert run.scenario.shaper == loop.shaper and run.scenario.trajectory.shape == "scurve"
     ev = evaluate_series(
         run.stroke_m[None, :] * lk.units.bits_per_m,

@@ -163,16 +163,18 @@ THESIS_LOOP: dict[str, Any] = {
 
 
 class Loop(_Section):
-    """The default closed loop of every command (simulate, montecarlo, point --simulate, serve).
+    """The default closed loop of every command (simulate, montecarlo, point --simulate, serve,
+    tune, report, firmware), as plain data: :func:`vsatctl.loop.resolve_loop` makes the one
+    :class:`~vsatctl.loop.ResolvedLoop` of it (and names a key that does not make a loop).
 
     Field names are those of :class:`~vsatctl.control.pid.ControllerSpec` (``controller`` is its
-    ``kind``), :class:`~vsatctl.control.trajectory.TrajectorySpec` (``trajectory`` "trapezoid"
-    or "none"), :class:`~vsatctl.sim.scenario.Scenario` (``plant``) and
+    ``kind``), :class:`~vsatctl.control.trajectory.TrajectorySpec` (``trajectory`` "trapezoid",
+    "scurve" or "none"), the plant model (``plant``) and
     :class:`~vsatctl.plant.effects.HardwareEffects`.  Unset gains take the kind's thesis values.
     Built-in: the beyond-PI loop (PI 16/10 + feed-forward, conditional integration, S-curve
     with its governor, MZV shaper; :data:`THESIS_LOOP` is the thesis's)."""
 
-    controller: str = "pi"
+    controller: Literal["p", "lead", "pi", "pid", "pi-notch", "pid-lpf", "notch"] = "pi"
     kp: float | None = Field(default=None, allow_inf_nan=False)
     ki: float | None = Field(default=None, allow_inf_nan=False)
     kd: float | None = Field(default=None, allow_inf_nan=False)
@@ -181,32 +183,34 @@ class Loop(_Section):
     notch: tuple[float, float] | None = None  # wn [rad/s], zeta
     notch_poles: tuple[float, float] | None = None  # n1, n2 [rad/s]
     lpf: tuple[float, float] | None = None  # wc [rad/s], zeta
-    method: str = "backward_euler"  # discretisation of the lead
+    method: Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"] = (
+        "backward_euler"  # discretisation of the lead
+    )
     fixed_point: bool = False
     # issue 14: feed-forward gain (0: off), anti-windup (None: clamp-sum with acc_limit, else
     # none), back-calculation Kt [1/s]; S-curve jerk and down speed; input shaper (None: off;
     # its mode None: the profile's feedhorn)
     feedforward: float = Field(default=0.0, allow_inf_nan=False)
-    anti_windup: str | None = None
+    anti_windup: Literal["none", "clamp-sum", "conditional", "back-calculation"] | None = None
     kt: float | None = Field(default=None, allow_inf_nan=False)
     jerk_bits_s3: float | None = Field(default=None, allow_inf_nan=False)
     vmax_down_bits_s: float | None = Field(default=None, allow_inf_nan=False)
     governor_bits: float | None = Field(default=None, allow_inf_nan=False)
     governor_decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
-    shaper: str | None = None
+    shaper: Literal["zv", "zvd", "mzv", "ei", "2hump-ei"] | None = None
     shaper_freq_hz: float | None = Field(default=None, allow_inf_nan=False)
     shaper_zeta: float | None = Field(default=None, allow_inf_nan=False)
     trajectory: Literal["trapezoid", "scurve", "none"] = "trapezoid"
     vmax_bits_s: float = Field(default=350.0, allow_inf_nan=False)
     accel_bits_s2: float = Field(default=350.0, allow_inf_nan=False)
     decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
-    stop_rule: str = "exact"
+    stop_rule: Literal["exact", "thesis"] = "exact"
     plant: Literal["actuator", "linearized", "nonlinear", "flexible"] = "actuator"
     saturation: bool = True
     current_limit: bool = True
     deadzone: bool = True
     friction: bool = True
-    gravity: str = "linkage"
+    gravity: Literal["off", "constant", "linkage"] = "linkage"
     integer_pwm: bool = True
     integer_bits: bool = True
     delay: bool = False
@@ -215,78 +219,6 @@ class Loop(_Section):
     stall_stop_s: float | None = Field(default=None, allow_inf_nan=False)
     #: the absolute settling band of every command's metrics (settling_abs_s) [deg]
     band_deg: float = Field(default=0.1, gt=0, le=10, allow_inf_nan=False)
-
-    @model_validator(mode="after")
-    def _specs(self) -> Loop:
-        self.controller_spec()
-        self.trajectory_spec()
-        self.shaper_spec()
-        self.effects()
-        return self
-
-    def controller_spec(self):
-        """The :class:`ControllerSpec` of this loop."""
-        from .control.pid import ControllerSpec
-
-        names = ("kp", "ki", "kd", "acc_limit", "lead", "notch", "notch_poles", "lpf")
-        gains = {k: getattr(self, k) for k in names}
-        return ControllerSpec(
-            self.controller,
-            **{k: v for k, v in gains.items() if v is not None},
-            method=self.method,
-            fixed_point=self.fixed_point,
-            feedforward=self.feedforward,
-            anti_windup=self.anti_windup,
-            kt=self.kt,
-        )
-
-    def trajectory_spec(self):
-        """The :class:`TrajectorySpec` of this loop, or None (``trajectory = "none"``)."""
-        from .control.trajectory import TrajectorySpec
-
-        if self.trajectory == "none":
-            return None
-        return TrajectorySpec(
-            self.vmax_bits_s, self.accel_bits_s2, self.decel_bits_s2, self.stop_rule,
-            shape=self.trajectory, jerk_bits_s3=self.jerk_bits_s3,
-            vmax_down_bits_s=self.vmax_down_bits_s, governor_bits=self.governor_bits,
-            governor_decel_bits_s2=self.governor_decel_bits_s2,
-        )  # fmt: skip
-
-    def shaper_spec(self, profile=None):
-        """The input shaper of this loop (a ShaperSpec), or None; an unset mode is the
-        feedhorn's of ``profile`` (default: the built-in SF1200's identified mode)."""
-        from .control.shaper import ShaperSpec
-
-        if self.shaper is None:
-            if self.shaper_freq_hz is not None or self.shaper_zeta is not None:
-                raise ValueError("shaper_freq_hz and shaper_zeta need shaper")
-            return None
-        mode = {k: v for k, v in (("freq_hz", self.shaper_freq_hz), ("zeta", self.shaper_zeta))
-                if v is not None}  # fmt: skip
-        if profile is not None:
-            return ShaperSpec.from_profile(profile, self.shaper, **mode)
-        return ShaperSpec(self.shaper, **mode)
-
-    def effects(self):
-        """The :class:`HardwareEffects` of this loop."""
-        from .plant.effects import HardwareEffects
-
-        names = (
-            "saturation current_limit deadzone friction gravity integer_pwm integer_bits delay "
-            "end_stops correction stall_stop_s"
-        ).split()
-        return HardwareEffects(**{k: getattr(self, k) for k in names})
-
-    def scenario_fields(self) -> dict[str, Any]:
-        """``controller``, ``trajectory``, ``plant`` and ``effects`` for a Scenario."""
-        return {
-            "controller": self.controller_spec(),
-            "trajectory": self.trajectory_spec(),
-            "plant": self.plant,
-            "effects": self.effects(),
-            "shaper": self.shaper_spec(),
-        }
 
 
 class Azimuth(_Section):
@@ -323,6 +255,24 @@ _SERVER_MOVED = {
 }  # fmt: skip
 
 
+#: [firmware] keys that duplicated a [loop] key (issue 28: one resolved loop, so the firmware
+#: cannot run another stop rule or stall stop than the simulator)
+_FIRMWARE_MOVED = {
+    "trajectory_stop_rule": "[loop] stop_rule", "stall_stop_s": "[loop] stall_stop_s",
+}  # fmt: skip
+
+
+def _refuse_moved(data: Any, moved: dict[str, str], why: str) -> Any:
+    """Refuse the keys of ``moved`` (key -> the [loop] key to set instead)."""
+    if isinstance(data, dict):
+        for key, where in moved.items():
+            if key in data:
+                raise ValueError(
+                    f"@{key}: is no longer read: {why} like every command; set {where} instead"
+                )
+    return data
+
+
 class Server(_Section):
     """``vsatctl serve``: its network limits, and the trajectory its stops use when the
     profile's ``[loop]`` has none (the loop it runs is ``[loop]``, as every command's)."""
@@ -340,14 +290,7 @@ class Server(_Section):
     @model_validator(mode="before")
     @classmethod
     def _moved_to_loop(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            for key, where in _SERVER_MOVED.items():
-                if key in data:
-                    raise ValueError(
-                        f"@{key}: is no longer read: `vsatctl serve` runs the profile's [loop] "
-                        f"like every command; set {where} instead"
-                    )
-        return data
+        return _refuse_moved(data, _SERVER_MOVED, "`vsatctl serve` runs the profile's [loop]")
 
 
 class Firmware(_Section):
@@ -358,11 +301,14 @@ class Firmware(_Section):
 
     sensor_interface: str = Field(default="spi-adc", pattern="^spi-adc$")
     sensor_spi_clock_hz: float = Field(default=1e6, gt=0, le=8e6, allow_inf_nan=False)
-    stall_stop_s: float = Field(default=0.0, ge=0, le=600, allow_inf_nan=False)  # 0 = off
-    trajectory_stop_rule: str = Field(default="exact", pattern="^(exact|thesis)$")
     flash_budget_bytes: int = Field(default=16384, gt=0, le=65536)
     ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
     cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_to_loop(cls, data: Any) -> Any:
+        return _refuse_moved(data, _FIRMWARE_MOVED, "the firmware runs the profile's [loop]")
 
 
 class Specs(_Section):

@@ -1,6 +1,6 @@
 """Options shared by the commands that configure one closed loop (`simulate`, `montecarlo`).
 
-The options are :data:`vsatctl.sim.options.LOOP_OPTIONS` (each a field of a dataclass);
+The options are :data:`vsatctl.sim.options.RUN_OPTIONS` (each a field of a dataclass);
 :func:`with_loop_options` puts them, once, into a command's signature in place of its
 ``loop`` parameter and hands the given ones to the command as the ``loop`` dict (keys of
 :func:`vsatctl.sim.options.scenario_from_options`).
@@ -14,10 +14,22 @@ from typing import Annotated, Any
 
 import typer
 
-from ..sim.options import LOOP_KEYS, LOOP_OPTIONS, LoopOption, option_kind
+from ..loop import LoopOption
+from ..sim.options import RUN_KEYS, RUN_OPTIONS, option_kind
 
 Opt = typer.Option
 BandPct = Annotated[float, Opt("--band-pct", help="Settling band [% of the move].")]
+#: the base loop the other loop options override (vsatctl.loop.resolve_loop)
+LoopBase = Annotated[
+    str,
+    Opt(
+        "--loop",
+        help="The base loop the other options override: profile (its [loop]), thesis (PI "
+        "2.4/5 + trapezoid 350, the thesis's tuned loop) or bare (PI thesis gains, no "
+        "trajectory, correction 1.0, gravity off).",
+    ),
+]
+
 #: the placeholder of the loop options in a command's signature
 LoopOptions = dict[str, Any] | None
 
@@ -43,13 +55,13 @@ def with_loop_options(func):
         params += [
             inspect.Parameter(o.key, inspect.Parameter.KEYWORD_ONLY, default=None,
                               annotation=_annotation(o))
-            for o in LOOP_OPTIONS
+            for o in RUN_OPTIONS
         ]  # fmt: skip
     params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in params]
 
     @functools.wraps(func)
     def command(*args, **kwargs):
-        loop = {k: kwargs.pop(k) for k in LOOP_KEYS if k in kwargs}
+        loop = {k: kwargs.pop(k) for k in RUN_KEYS if k in kwargs}
         return func(*args, loop={k: v for k, v in loop.items() if v is not None}, **kwargs)
 
     command.__signature__ = sig.replace(parameters=params)

@@ -11,7 +11,6 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError
-from ..sim.defaults import with_loop_defaults
 from ..sim.options import scenario_from_options
 from . import loop_options as lo
 from .common import (
@@ -60,6 +59,7 @@ SPEC_OPTIONS = {
 def montecarlo(
     typer_ctx: typer.Context,
     n: Annotated[int, Opt("--n", help="Number of sampled scenarios.")] = 1000,
+    base_loop: lo.LoopBase = "profile",
     spread: Annotated[
         Path | None,
         Opt("--spread", help="Study TOML: [spread] ranges, [specs], [loop] options."),
@@ -106,8 +106,7 @@ def montecarlo(
     (final pointing error, overshoot, settling to the deg band; losses in dB); the percent
     specs join when given.  The loop is the profile's [loop] (built in: the beyond-PI loop,
     PI 16/10 with feed-forward, the governed S-curve and the MZV shaper; the thesis's loop is
-    --kp 2.4 --ki 5 --feedforward 0 --anti-windup none --trajectory trapezoid --vmax 350
-    --accel 350 --shaper none)."""
+    --loop thesis)."""
     from ..sim.batch import context_for
     from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
 
@@ -125,11 +124,11 @@ def montecarlo(
             "wind_m_s, gust_m_s)"
         )
     cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
-    # one set of defaults (issue 13): the profile's [loop] under the study's and the options
-    opts = with_loop_defaults(prof, {**loop_file, **cli})
+    # one resolved loop (issue 28): --loop's base under the study's [loop] and the options
+    opts = {**loop_file, **cli}
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")
-    base = scenario_from_options(opts, ctx.linkage)
+    base = scenario_from_options(opts, ctx.linkage, base=base_loop)
     spec_kw = dict(study["specs"])
     given = {
         "max_overshoot": max_overshoot,
@@ -202,6 +201,7 @@ def montecarlo(
     if json:
         emit_json(result.to_dict())
         return
+    stdout.print(f"loop: {base.loop_label()}", highlight=False, soft_wrap=True)
     _print_tables(result, prof.name, study["title"])
     where = f"on {scheduler}" if scheduler else "locally"
     stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")

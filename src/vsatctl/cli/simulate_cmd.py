@@ -9,7 +9,6 @@ import typer
 from rich.table import Table
 
 from ..sim import Simulator
-from ..sim.defaults import with_loop_defaults
 from ..sim.options import load_scenario_file, scenario_from_options
 from . import loop_options as lo
 from .common import (
@@ -63,13 +62,13 @@ def simulate(
     from_deg: Annotated[F, Opt("--from-deg", help="Start elevation [deg].")] = None,
     to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
     loop: lo.LoopOptions = None,
+    base: lo.LoopBase = "profile",
     ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
     untuned: Annotated[
         bool,
         Opt(
             "--untuned",
-            help="None of the profile's [loop]: PI thesis gains, no trajectory, "
-            "correction 1.0, gravity off.",
+            help="The same as --loop bare (kept for earlier scripts).",
         ),
     ] = False,
     load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
@@ -100,8 +99,12 @@ def simulate(
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
-    """Simulate a closed-loop elevation move with the real hardware effects."""
+    """Simulate a closed-loop elevation move with the real hardware effects.  The loop is
+    --loop's (the profile's [loop] by default) with the loop options over it; the output's
+    first line names it."""
     prof = get_profile(profile)
+    if untuned:
+        base = "bare"
     sim = Simulator(prof)
     opts = {
         **(loop or {}),
@@ -114,14 +117,13 @@ def simulate(
     if ideal:
         opts["ideal"] = True
     if scenario is not None:
-        title, scenarios = load_scenario_file(scenario, sim.linkage, overrides=opts)
+        title, scenarios = load_scenario_file(scenario, sim.linkage, overrides=opts, base=base)
         results = [sim.run(sc, band_pct=band_pct, band_deg=band_deg) for sc in scenarios]
     else:
         auto = duration is None
-        opts = with_loop_defaults(prof, {**opts, "untuned": untuned})
         if auto:
             opts["duration"] = 1.0  # replaced by the planned move + settle window below
-        sc = scenario_from_options(opts, sim.linkage)
+        sc = scenario_from_options(opts, sim.linkage, base=base)
         title, scenarios = "", [sc]
         run = sim.run_until_settled if auto else sim.run
         results = [run(sc, band_pct=band_pct, band_deg=band_deg)]
@@ -150,9 +152,10 @@ def simulate(
         emit_json(summaries[0] if scenario is None else {"title": title, "runs": summaries})
         return
     one = len(summaries) == 1
+    if one:  # the first line: the loop, in one line
+        stdout.print(f"loop: {scenarios[0].loop_label()}", highlight=False, soft_wrap=True)
     t = Table(
         title=title or f"simulate ({prof.name}, {scenarios[0].plant} plant)",
-        caption=summaries[0]["label"] if one else None,  # the loop, in one line
         header_style="bold",
     )
     t.add_column("metric")

@@ -615,35 +615,47 @@ def kernel_columns(spec: ControllerSpec, dt_s: float, scale: int = 100) -> dict[
     return col
 
 
+def discrete_gains(spec: ControllerSpec, dt_s: float, scale: int = 100) -> tuple[float, ...]:
+    """(Kp, Ki T, Kd) of ``spec``'s discrete law at period ``dt_s`` [s], as the controller
+    objects compute with them: quantised to 1/``scale`` in fixed point (0 where unused)."""
+    def q(c):
+        return quantize_coefficient(c, scale) if spec.fixed_point else float(c)
+
+    return q(spec.kp or 0.0), q((spec.ki or 0.0) * dt_s), q(spec.kd or 0.0)
+
+
 def _kernel_columns(spec: ControllerSpec, dt_s: float, scale: int) -> dict[str, float]:
-    c = build_controller(spec, dt_s, scale=scale)
+    """The columns from the spec's own pure functions (gains: :func:`discrete_gains`;
+    difference equations: the filters' and the lead's public coefficients)."""
+    fp = {"fixed_point": spec.fixed_point, "scale": scale}
     col: dict[str, float] = {"fixed": float(scale) if spec.fixed_point else 0.0,
                              "acc_limit": math.inf}  # fmt: skip
-    inner = c
-    if isinstance(c, ControllerChain):
+    k = spec.kind
+    c = build_controller(spec, dt_s, scale=scale)  # validates the frequencies against Nyquist
+    if k in ("pi-notch", "notch"):
         col["has_notch"] = 1.0
-        col.update(zip((f"notch_{k}" for k in _COEF), c.filter.difference_equation, strict=True))
-        inner = c.controller
-    if inner is None:
+        col.update(zip((f"notch_{n}" for n in _COEF), c.filter.difference_equation, strict=True))
+    if k == "notch":
         col["law"] = LAW_CODES["none"]
-    elif isinstance(inner, LeadController):
+        return col
+    if k == "lead":
         col["law"] = LAW_CODES["lead"]
-        col.update(zip((f"lead_{k}" for k in _COEF), inner.difference_equation, strict=True))
-    else:
-        col["kp"] = float(inner._kp)
-        if isinstance(inner, PController):
-            col["law"] = LAW_CODES["p"]
-            return col
-        col["kit"] = float(inner._kit)
-        if inner.acc_limit is not None:
-            col["acc_limit"] = float(inner.acc_limit)
-        col["law"] = LAW_CODES["pi"]
-        if isinstance(inner, PIDController):
-            col["law"] = LAW_CODES["pid"]
-            col["kd"] = float(inner._kd)
-            if inner.lpf is not None:
-                col["has_lpf"] = 1.0
-                col.update(
-                    zip((f"lpf_{k}" for k in _COEF), inner.lpf.difference_equation, strict=True)
-                )
+        col.update(zip((f"lead_{n}" for n in _COEF), c.difference_equation, strict=True))
+        return col
+    kp, kit, kd = discrete_gains(spec, dt_s, scale)
+    col["kp"] = kp
+    if k == "p":
+        col["law"] = LAW_CODES["p"]
+        return col
+    col["kit"] = kit
+    if spec.acc_limit is not None:
+        col["acc_limit"] = float(spec.acc_limit)
+    col["law"] = LAW_CODES["pi"]
+    if k in ("pid", "pid-lpf"):
+        col["law"] = LAW_CODES["pid"]
+        col["kd"] = kd
+        if k == "pid-lpf":
+            col["has_lpf"] = 1.0
+            lpf = LowPassFilter(spec.lpf[0], spec.lpf[1], dt_s, **fp)
+            col.update(zip((f"lpf_{n}" for n in _COEF), lpf.difference_equation, strict=True))
     return col

@@ -23,6 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..errors import ConfigError, is_number
+from ..loop import ResolvedLoop
 from ..plant import PLANTS
 from ..profile import Profile, load_profile
 from ..sim.montecarlo import BLOCK, SpreadSpec, sample
@@ -35,7 +36,6 @@ from .evaluate import (
     wilson_ci95,
 )
 from .parallel import chunk_mapper
-from .space import Loop
 from .specs import PhysicalSpecs
 
 #: The plants every candidate is judged on.  The one hook for a combined plant (linkage and
@@ -57,7 +57,7 @@ class Candidate:
     """A loop under comparison (its ``plant`` is replaced by each plant judged)."""
 
     label: str
-    loop: Loop
+    loop: ResolvedLoop
     note: str = ""
 
 
@@ -245,7 +245,7 @@ def compare_candidates(
 
 
 def sample_rows(
-    loop: Loop,
+    loop: ResolvedLoop,
     indices: Sequence[int],
     *,
     n: int,

@@ -20,6 +20,7 @@ import numpy as np
 
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
+from ..loop import ResolvedLoop
 from ..plant.disturbances import Disturbances
 from ..profile import Profile, load_profile
 from ..sim.batch import simulate_batch
@@ -33,7 +34,8 @@ from ..sim.montecarlo import (
     move_time_s,
     sample,
 )
-from .space import BASELINE, Loop
+from ..sim.scenario import Scenario
+from .space import BASELINE
 from .specs import PhysicalSpecs, SpecEvaluation, evaluate_series
 
 #: the thesis's loop with the sweep's own effects (``vsatctl montecarlo``'s default: no
@@ -70,11 +72,12 @@ KEPT = (
 )
 
 
-def _job(loop: Loop, profile: Profile, n: int, seed: int, spread: dict, settle_window_s: float):
+def _job(loop: ResolvedLoop, profile: Profile, n: int, seed: int, spread: dict,
+         settle_window_s: float):  # fmt: skip
     return MonteCarloJob(
         n=n,
         seed=seed,
-        base=loop.scenario(),
+        base=Scenario.from_loop(loop),
         spread=spread,
         specs=FailureSpecs(),
         profile_json=profile.model_dump_json(),
@@ -86,13 +89,14 @@ def _job(loop: Loop, profile: Profile, n: int, seed: int, spread: dict, settle_w
     )
 
 
-def plan_s(loop: Loop, profile: Profile, distance_bits) -> np.ndarray:
+def plan_s(loop: ResolvedLoop, profile: Profile, distance_bits) -> np.ndarray:
     """Planned duration of moves under ``loop`` [s] (the sweep's definition)."""
     job = _job(loop, profile, 1, 0, {}, 1.0)
     return np.asarray(move_time_s(job, np.asarray(distance_bits, float), profile), dtype=float)
 
 
-def _run(loop: Loop, profile: Profile, rows: dict, settle_window_s: float, specs, workers=1):
+def _run(loop: ResolvedLoop, profile: Profile, rows: dict, settle_window_s: float, specs,
+         workers=1):  # fmt: skip
     """Simulate and judge moves given as columns (start_bits, target_bits, and optionally
     the sampled plant parameters and disturbances)."""
     start, target = rows["start_bits"], rows["target_bits"]
@@ -113,7 +117,8 @@ def _run(loop: Loop, profile: Profile, rows: dict, settle_window_s: float, specs
             else Disturbances()
         )
         scs.append(
-            loop.scenario(
+            Scenario.from_loop(
+                loop,
                 start_bits=float(start[i]),
                 target_bits=float(target[i]),
                 duration_s=float(dur[i]),
@@ -191,7 +196,7 @@ class MovesOutcome:
 
 
 def evaluate_moves(
-    loop: Loop,
+    loop: ResolvedLoop,
     profile: Profile,
     specs: PhysicalSpecs,
     *,
@@ -218,7 +223,7 @@ def evaluate_moves(
 class ChunkTask:
     """One Monte-Carlo chunk of one loop (picklable: it travels to Dask workers)."""
 
-    loop: Loop
+    loop: ResolvedLoop
     profile: Profile
     specs: PhysicalSpecs
     spread: dict
@@ -321,7 +326,7 @@ MapFn = Callable[[Callable, list], list]
 
 
 def evaluate_sample(
-    loop: Loop,
+    loop: ResolvedLoop,
     profile: Profile,
     specs: PhysicalSpecs,
     *,
@@ -353,7 +358,7 @@ def evaluate_sample(
 def run_physical_montecarlo(
     n: int,
     *,
-    loop: Loop = SWEEP_BASELINE,
+    loop: ResolvedLoop = SWEEP_BASELINE,
     seed: int = 0,
     specs: PhysicalSpecs | None = None,
     profile: Profile | None = None,

@@ -8,7 +8,7 @@ the low-pass filter's corner ``lpf[0]``, or a fraction of another row, e.g. the 
 speed as a fraction of its up speed), with its range and the structures it applies to.  The
 choices come from the blocks' own registries (controller kinds, trajectory shapes, anti-windup
 modes, shaper kinds) and every field a row sets is one of ``vsatctl simulate``'s loop options
-(:data:`vsatctl.sim.options.LOOP_OPTIONS`), checked at import.  :func:`loop_from_params` passes
+(:data:`vsatctl.loop.LOOP_OPTIONS`), checked at import.  :func:`loop_from_params` passes
 every value to the spec field the row names, and :func:`params_from_loop` is its inverse (how
 a known loop is enqueued as a trial).
 
@@ -34,11 +34,10 @@ from ..control.shaper import KINDS as SHAPER_KINDS
 from ..control.shaper import ShaperSpec
 from ..control.trajectory import SHAPES, TrajectorySpec
 from ..errors import ConfigError
+from ..loop import LOOP_OPTIONS, ResolvedLoop, resolve_loop
 from ..plant.effects import HardwareEffects
 from ..profile import Profile, load_profile
 from ..sim.montecarlo import MC_EFFECTS
-from ..sim.options import LOOP_OPTIONS
-from ..sim.scenario import Scenario, loop_label
 
 PI_KINDS = ("pi", "pid", "pi-notch", "pid-lpf")
 D_KINDS = ("pid", "pid-lpf")
@@ -208,53 +207,21 @@ SEARCH_SPACE: tuple[Dim, ...] = search_space()
 _check_fields(SEARCH_SPACE)
 
 
-@dataclass(frozen=True)
-class Loop:
-    """A closed loop under test: controller, trajectory (None: a step), plant, the hardware
-    effects (the correction gain is hardware: never tuned) and the input shaper on the
-    reference (None: none)."""
-
-    controller: ControllerSpec
-    trajectory: TrajectorySpec | None
-    plant: str = "nonlinear"
-    effects: HardwareEffects = DESIGN_EFFECTS
-    shaper: ShaperSpec | None = None
-
-    def scenario(self, **kw) -> Scenario:
-        return Scenario(
-            controller=self.controller,
-            trajectory=self.trajectory,
-            plant=self.plant,
-            effects=self.effects,
-            shaper=self.shaper,
-            **kw,
-        )
-
-    def label(self) -> str:
-        return loop_label(self.controller, self.trajectory, self.shaper)
-
-    def to_dict(self) -> dict:
-        """Every setting, with the field names of ControllerSpec, TrajectorySpec,
-        HardwareEffects and ShaperSpec (``shaper`` None: no shaper)."""
-        return {
-            "controller": self.controller.to_dict(),
-            "trajectory": None if self.trajectory is None else self.trajectory.to_dict(),
-            "plant": self.plant,
-            "effects": self.effects.to_dict(),
-            "shaper": None if self.shaper is None else self.shaper.to_dict(),
-        }
-
-    def has_beyond_pi(self) -> bool:
-        """Whether the loop uses a block beyond the thesis's (issue 14): trajectory
-        feed-forward, an anti-windup that limits the integral's contribution, the S-curve or
-        an input shaper."""
-        c, tr = self.controller, self.trajectory
-        return bool(
-            c.feedforward
-            or c.anti_windup in ("conditional", "back-calculation")
-            or (tr is not None and tr.shape == "scurve")
-            or self.shaper is not None
-        )
+def design_loop(
+    controller: ControllerSpec,
+    trajectory: TrajectorySpec | None,
+    *,
+    plant: str = "nonlinear",
+    effects: HardwareEffects = DESIGN_EFFECTS,
+    shaper: ShaperSpec | None = None,
+    profile: Profile | None = None,
+) -> ResolvedLoop:
+    """A closed loop under test (a :class:`~vsatctl.loop.ResolvedLoop`): the design's plant
+    and hardware effects (the correction gain is hardware: never tuned) unless given; the
+    period and fixed-point scale of ``profile`` (default: the built-in)."""
+    c = (profile or load_profile()).controller
+    return ResolvedLoop(controller, trajectory, plant=plant, effects=effects, shaper=shaper,
+                        period_s=c.period_s, scale=c.fixed_point_scale, base="design")  # fmt: skip
 
 
 def _selected(params: Mapping[str, object], space: tuple[Dim, ...]) -> dict:
@@ -268,7 +235,7 @@ def loop_from_params(
     plant: str = "nonlinear",
     effects: HardwareEffects = DESIGN_EFFECTS,
     profile: Profile | None = None,
-) -> Loop:
+) -> ResolvedLoop:
     """The loop a point of the search space describes (values of rows that do not apply to
     the chosen structure are ignored; unknown names are errors).  The shaper's mode is the
     feedhorn's of ``profile`` (default: the built-in) unless the point sets it."""
@@ -309,10 +276,11 @@ def loop_from_params(
         if sk == "none"
         else ShaperSpec.from_profile(profile or load_profile(), sk, **out_of["shaper"])
     )
-    return Loop(ControllerSpec(**ctrl), trajectory, plant=plant, effects=effects, shaper=shaper)
+    return design_loop(ControllerSpec(**ctrl), trajectory, plant=plant, effects=effects,
+                       shaper=shaper, profile=profile)  # fmt: skip
 
 
-def params_from_loop(loop: Loop, *, space: tuple[Dim, ...] = SEARCH_SPACE) -> dict:
+def params_from_loop(loop: ResolvedLoop, *, space: tuple[Dim, ...] = SEARCH_SPACE) -> dict:
     """The point of the search space that describes ``loop`` (the inverse of
     :func:`loop_from_params` for a loop the space can describe: how a known loop is enqueued
     as a trial).  Settings the space does not search (the shaper's frequency, the plant, the
@@ -387,23 +355,15 @@ BEYOND_PI_PARAMS = {
 }
 
 
-def profile_loop(profile: Profile, *, plant: str = "nonlinear") -> Loop:
-    """The profile's ``[loop]`` as a design loop on ``plant`` with the design's effects
-    (:data:`DESIGN_EFFECTS`: every candidate is judged on the same hardware); its shaper's
-    unset mode is the profile's feedhorn."""
-    pl = profile.loop
-    return Loop(
-        pl.controller_spec(),
-        pl.trajectory_spec(),
-        plant=plant,
-        effects=DESIGN_EFFECTS,
-        shaper=pl.shaper_spec(profile),
-    )
+def profile_loop(profile: Profile, *, plant: str = "nonlinear") -> ResolvedLoop:
+    """The profile's resolved ``[loop]`` as a design loop on ``plant`` with the design's
+    effects (:data:`DESIGN_EFFECTS`: every candidate is judged on the same hardware)."""
+    return resolve_loop(profile).replace(plant=plant, effects=DESIGN_EFFECTS)
 
 
-def beyond_pi_loop(profile: Profile | None = None, *, plant: str = "nonlinear") -> Loop:
+def beyond_pi_loop(profile: Profile | None = None, *, plant: str = "nonlinear") -> ResolvedLoop:
     """The beyond-PI loop: the profile's ``[loop]`` when it has a beyond-PI block
-    (:meth:`Loop.has_beyond_pi`), else :data:`BEYOND_PI_PARAMS`."""
+    (:meth:`ResolvedLoop.has_beyond_pi`), else :data:`BEYOND_PI_PARAMS`."""
     prof = profile or load_profile()
     own = profile_loop(prof, plant=plant)
     if own.has_beyond_pi():
@@ -419,7 +379,7 @@ __all__ = [
     "MAX_SCURVE_WINDOW",
     "SEARCH_SPACE",
     "Dim",
-    "Loop",
+    "design_loop",
     "beyond_pi_loop",
     "loop_from_params",
     "params_from_loop",

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, is_number
+from ..loop import ResolvedLoop, loop_from_section
 from ..plant import PLANTS
 from ..profile import Profile, load_profile
 from ..sim.montecarlo import SpreadSpec
@@ -50,7 +51,6 @@ from .parallel import chunk_mapper
 from .space import (
     BASELINE_PARAMS,
     Dim,
-    Loop,
     beyond_pi_loop,
     loop_from_params,
     params_from_loop,
@@ -73,7 +73,7 @@ class Trial:
 
     number: int
     params: dict
-    loop: Loop
+    loop: ResolvedLoop
     objective_s: float
     failure_rate: float
     by_spec: dict
@@ -97,7 +97,7 @@ class Trial:
 class Verified:
     """A loop on the representative moves and on the verification sample."""
 
-    loop: Loop
+    loop: ResolvedLoop
     moves: MovesOutcome
     sample: SampleOutcome
 
@@ -283,7 +283,7 @@ def tune(
     records: list[Trial] = []
     with chunk_mapper(workers, scheduler) as mapper:
 
-        def judge(loop: Loop, sample_n: int, sample_seed: int) -> SampleOutcome:
+        def judge(loop: ResolvedLoop, sample_n: int, sample_seed: int) -> SampleOutcome:
             return evaluate_sample(
                 loop,
                 prof,
@@ -295,7 +295,7 @@ def tune(
                 settle_window_s=settle_window_s,
             )
 
-        def moves(loop: Loop) -> MovesOutcome:
+        def moves(loop: ResolvedLoop) -> MovesOutcome:
             return evaluate_moves(
                 loop,
                 prof,
@@ -389,7 +389,7 @@ def tune(
 
 
 # --- the winning loop in a profile copy ------------------------------------------------------
-def loop_table(loop: Loop) -> dict:
+def loop_table(loop: ResolvedLoop) -> dict:
     """The loop as the profile's flat ``[loop]`` table (:class:`vsatctl.profile.Loop`:
     ``controller`` is the kind, then the ControllerSpec, TrajectorySpec and HardwareEffects
     field names; ``trajectory`` the shape or "none"; the S-curve's ``jerk_bits_s3`` and
@@ -402,7 +402,7 @@ def loop_table(loop: Loop) -> dict:
         out["trajectory"] = "none"
     else:
         t = loop.trajectory.to_dict()
-        out["trajectory"] = t.pop("shape", "trapezoid")  # the Loop names the shape here
+        out["trajectory"] = t.pop("shape", "trapezoid")  # the ResolvedLoop names the shape here
         out.update(t)
     if loop.shaper is not None:
         sh = loop.shaper
@@ -412,25 +412,21 @@ def loop_table(loop: Loop) -> dict:
     return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items() if v is not None}
 
 
-def loop_from_table(table: dict) -> Loop:
+def loop_from_table(table: dict, profile: Profile | None = None) -> ResolvedLoop:
     """The inverse of :func:`loop_table`, validated as the profile's ``[loop]`` (unknown
-    fields are errors, named)."""
+    fields are errors, named) and resolved on ``profile`` (default: the built-in)."""
     from pydantic import ValidationError
 
-    from ..profile import Loop as ProfileLoop
+    from ..profile import Loop as LoopSection
 
     try:
-        f = ProfileLoop(**table).scenario_fields()
+        section = LoopSection(**table)
     except ValidationError as err:
         e = err.errors()[0]
         where = ".".join(str(p) for p in e["loc"])
         what = "unknown key" if e["type"] == "extra_forbidden" else e["msg"]
         raise ConfigError(f"[loop].{where}: {what}") from None
-    except TypeError as err:
-        raise ConfigError(f"[loop]: {err}") from None
-    return Loop(
-        f["controller"], f["trajectory"], plant=f["plant"], effects=f["effects"], shaper=f["shaper"]
-    )
+    return loop_from_section(section, profile or load_profile(), base="tune")
 
 
 def profile_has_loop() -> bool:
@@ -456,7 +452,7 @@ def write_profile(result: TuneResult, path: str | Path, source: str | Path | Non
 
 
 def write_loop_profile(
-    loop: Loop, path: str | Path, source: str | Path | None = None, *, comment: str = ""
+    loop: ResolvedLoop, path: str | Path, source: str | Path | None = None, *, comment: str = ""
 ) -> Path:
     """Write a copy of the profile (``source``, default the built-in one) with ``loop`` as its
     ``[loop]`` table (:func:`loop_table`), comments kept (tomlkit).  When the profile model has

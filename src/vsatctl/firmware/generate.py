@@ -15,7 +15,7 @@ from string import Template
 from ..control.fixedpoint import OUTPUT_GUARD
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
-from ..sim.scenario import loop_label
+from ..loop import loop_label
 from . import kintable, wire
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
@@ -205,12 +205,12 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "limit_hi_deg": _fmt(fl.limit_hi_deg),
         "limit_lo_bits": f"{lo_b:.2f}",
         "limit_hi_bits": f"{hi_b:.2f}",
-        "stall_s": _fmt(p.firmware.stall_stop_s),
+        "stall_s": _fmt(fl.loop.effects.stall_stop_s or 0.0),
         "stall_periods": fl.stall_periods,
         "acc_guard_q": ACC_GUARD_Q,
         "output_guard": OUTPUT_GUARD,
         "acc_guard_counts": f"{ACC_GUARD_Q / fl.q:.3g}",
-        # the loop in words (sim.scenario.loop_label), wrapped as the comment's lines
+        # the loop in words (vsatctl.loop.loop_label), wrapped as the comment's lines
         "loop_label": "\n * ".join(
             textwrap.wrap(loop_label(fl.controller, fl.trajectory, fl.shaper), 92)
         ),

@@ -12,135 +12,19 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from ..control import (
-    ControllerSpec,
-    LeadController,
-    TrajectorySpec,
-    lowpass_coefficients,
-    notch_coefficients,
-)
+from ..control import ControllerSpec, TrajectorySpec
 from ..control._jit import round_fw
-from ..control.fixedpoint import (  # the accumulator guard: the blocks' own
-    ACC_GUARD_Q,
-    INT64_HEADROOM,
-    quantize_coefficient,
-    worst_intermediate,
-)
-from ..control.pid import discretize
+from ..control.coefficients import CtrlParams, coefficient_int
+from ..control.fixedpoint import ACC_GUARD_Q, INT64_HEADROOM  # the blocks' own guards
+from ..control.shaper import ShaperSpec
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
+from ..loop import ResolvedLoop, resolve_loop
+from ..plant.effects import HardwareEffects
 from ..profile import Profile
 
-KIND_CODES = {"none": 0, "p": 1, "lead": 2, "pi": 3, "pid": 4}
-#: ControllerSpec kind -> (core kind, low-pass, notch)
-KIND_LAYOUT = {
-    "p": ("p", False, False),
-    "lead": ("lead", False, False),
-    "pi": ("pi", False, False),
-    "pid": ("pid", False, False),
-    "pi-notch": ("pi", False, True),
-    "pid-lpf": ("pid", True, False),
-    "notch": ("none", False, True),
-}
 PRESCALERS = (1, 8, 64, 256, 1024)  # Timer3 clock select 1..5
 SPI_DIVIDERS = {2: (0, 1), 4: (0, 0), 8: (1, 1), 16: (1, 0), 32: (2, 1), 64: (2, 0), 128: (3, 0)}
-
-
-def _coef(value: float, scale: int) -> int:
-    """The firmware integer of a coefficient: the simulator's quantised value times scale."""
-    return int(round(quantize_coefficient(float(value), scale) * scale))
-
-
-@dataclass(frozen=True)
-class CtrlParams:
-    """The C ``vsat_ctrl_params_t`` of one controller."""
-
-    kind: str
-    has_lpf: bool = False
-    has_notch: bool = False
-    kp: int = 0
-    kit: int = 0
-    kd: int = 0
-    lead: tuple[int, int, int] = (0, 0, 0)  # b0, b1, a1
-    acc_limit_q: int = ACC_GUARD_Q
-    lpf: tuple[int, int, int, int, int] = (0, 0, 0, 0, 0)  # b0 b1 b2 a1 a2
-    notch: tuple[int, int, int, int, int] = (0, 0, 0, 0, 0)
-    source: dict = field(default_factory=dict)  # the float values, for the header comments
-
-    def flat(self) -> list[int]:
-        """The struct as a flat list (the order of the SIL shim)."""
-        return [
-            KIND_CODES[self.kind],
-            int(self.has_lpf),
-            int(self.has_notch),
-            self.kp,
-            self.kit,
-            self.kd,
-            *self.lead,
-            self.acc_limit_q,
-            *self.lpf,
-            *self.notch,
-        ]
-
-
-def _biquad(b, a, scale: int) -> tuple[int, int, int, int, int]:
-    return (*(_coef(v, scale) for v in b), *(_coef(v, scale) for v in a[1:]))
-
-
-def ctrl_params(spec: ControllerSpec, dt_s: float, scale: int, q: int) -> CtrlParams:
-    """The integer controller of ``spec`` (a fixed-point :class:`ControllerSpec`)."""
-    core, has_lpf, has_notch = KIND_LAYOUT[spec.kind]
-    kw: dict = {"kind": core, "has_lpf": has_lpf, "has_notch": has_notch, "source": {}}
-    src = kw["source"]
-    if core in ("p", "pi", "pid"):
-        kw["kp"], src["kp"] = _coef(spec.kp, scale), spec.kp
-    if core in ("pi", "pid"):
-        kw["kit"], src["ki T"] = _coef(spec.ki * dt_s, scale), spec.ki * dt_s
-    if core == "pid":
-        kw["kd"], src["kd"] = _coef(spec.kd, scale), spec.kd
-    if core == "lead":
-        k, z, p = spec.lead
-        d = discretize(LeadController(k, z, p, dt_s).continuous_tf(), dt_s, spec.method)
-        num, den = np.atleast_1d(d.num[0][0]), np.atleast_1d(d.den[0][0])
-        num, den = num / den[0], den / den[0]
-        if len(den) != 2 or len(num) > 2:
-            raise ConfigError(f"the firmware's lead is first order; {spec.method} gave {d}")
-        num = np.concatenate([np.zeros(2 - len(num)), num])
-        kw["lead"] = (_coef(num[0], scale), _coef(num[1], scale), _coef(den[1], scale))
-        src["lead b0, b1, a1"] = (float(num[0]), float(num[1]), float(den[1]))
-    if spec.acc_limit is not None:
-        lim_q = spec.acc_limit * q
-        if abs(lim_q - round(lim_q)) > 1e-6:
-            raise ConfigError(
-                f"acc_limit must be a multiple of 1/{q} BITS for the firmware, "
-                f"got {spec.acc_limit:g}"
-            )
-        kw["acc_limit_q"], src["acc_limit"] = int(round(lim_q)), spec.acc_limit
-    if has_lpf:
-        b, a = lowpass_coefficients(spec.lpf[0], spec.lpf[1], dt_s)
-        kw["lpf"], src["lpf b, a"] = _biquad(b, a, scale), (b.tolist(), a.tolist())
-    if has_notch:
-        n1, n2 = spec.notch_poles
-        b, a = notch_coefficients(spec.notch[0], spec.notch[1], n1, n2, dt_s)
-        kw["notch"], src["notch b, a"] = _biquad(b, a, scale), (b.tolist(), a.tolist())
-    cp = CtrlParams(**kw)
-    _check_headroom(cp, dt_s, q)
-    return cp
-
-
-def _check_headroom(cp: CtrlParams, dt_s: float, q: int) -> None:
-    """Every int64 product of the core stays below 2^62 for errors within the sensor range."""
-    worst = worst_intermediate(
-        cp.kp, cp.kit, cp.kd, cp.acc_limit_q, cp.lead[:2], cp.lpf[:3], cp.notch[:3],
-        round(1 / dt_s), q, (cp.lead[2], *cp.lpf[3:], *cp.notch[3:]),
-    )  # fmt: skip
-    if worst >= INT64_HEADROOM:
-        raise ConfigError(
-            "controller gains too large for the firmware's 64-bit fixed point "
-            f"(worst intermediate {worst:.3g} >= 2^62); lower the gains or set acc_limit"
-        )
 
 
 @dataclass(frozen=True)
@@ -265,17 +149,17 @@ class BeyondParams:
                 self.aw_mode, self.aw_limit_q, self.aw_kt_ki]  # fmt: skip
 
 
-def beyond_params(profile: Profile, spec: ControllerSpec, traj: TrajectorySpec | None,
-                  dt_s: float, scale: int, q: int) -> BeyondParams:  # fmt: skip
+def beyond_params(profile: Profile, fx: HardwareEffects, spec: ControllerSpec,
+                  traj: TrajectorySpec | None, dt_s: float, scale: int,
+                  q: int) -> BeyondParams:  # fmt: skip
     """The integer feed-forward and anti-windup of ``spec``: the simulator's own coefficients
     (``FeedForwardSpec.coefficients``, ``AntiWindupSpec.parameters`` in fixed point), with the
-    correction gain and dead-zone compensation of the profile's ``[loop]`` effects."""
+    correction gain and dead-zone compensation of the loop's effects ``fx``."""
     from ..control.antiwindup import AntiWindupSpec
     from ..control.feedforward import FeedForwardSpec
 
     kw: dict = {"source": {}}
     if spec.feedforward:
-        fx = profile.loop.effects()
         ff = FeedForwardSpec.from_profile(
             profile, gain=spec.feedforward, correction=fx.correction,
             deadzone_compensation=fx.deadzone, fixed_point=True,
@@ -284,9 +168,9 @@ def beyond_params(profile: Profile, spec: ControllerSpec, traj: TrajectorySpec |
             ff.check_headroom(traj.vmax_bits_s, max(traj.accel_bits_s2, traj.decel), dt_s, scale)
         inv_c, inv_ca, up, down, g = ff.coefficients(scale)
         kw |= {
-            "ff_gain": _coef(g, scale),
-            "ff_inv_c": _coef(inv_c, scale),
-            "ff_inv_ca": _coef(inv_ca, scale),
+            "ff_gain": coefficient_int(g, scale),
+            "ff_inv_c": coefficient_int(inv_c, scale),
+            "ff_inv_ca": coefficient_int(inv_ca, scale),
             "ff_dz_up": int(up),
             "ff_dz_down": int(down),
         }
@@ -300,7 +184,7 @@ def beyond_params(profile: Profile, spec: ControllerSpec, traj: TrajectorySpec |
             spec.kp, spec.ki, dt_s, profile.limits.u_max_bits, fixed_point=True, scale=scale
         )
         lim_q = ACC_GUARD_Q if (math.isinf(limit) or limit * q >= ACC_GUARD_Q) else int(limit) * q
-        kw |= {"aw_mode": mode, "aw_limit_q": lim_q, "aw_kt_ki": _coef(kt_ki, scale)}
+        kw |= {"aw_mode": mode, "aw_limit_q": lim_q, "aw_kt_ki": coefficient_int(kt_ki, scale)}
         kw["source"]["anti-windup"] = (
             f"{spec.anti_windup}, |x| <= u_max / (Ki T) = {limit:g} counts"
             + (f", Kt/Ki = {kt_ki:g} s" if mode == 3 else "")
@@ -313,6 +197,7 @@ class FirmwareLoop:
     """Everything the generated firmware needs, in integers, with the sources beside."""
 
     profile: Profile
+    loop: ResolvedLoop  # the loop it runs (its coefficients are ``ctrl``)
     controller: ControllerSpec
     trajectory: TrajectorySpec | None
     rate_hz: int
@@ -351,27 +236,19 @@ class FirmwareLoop:
         return self.clock_hz // self.rate_hz
 
 
-def profile_loop(profile: Profile) -> tuple[ControllerSpec, TrajectorySpec | None]:
-    """The loop a profile defines: its ``[loop]``, the one every command runs (the firmware's
-    trajectory stop rule from ``[firmware]`` for a trapezoid)."""
-    lp = profile.loop
-    spec = dataclasses.replace(lp.controller_spec(), fixed_point=True)
-    traj = lp.trajectory_spec()
-    if traj is not None and traj.shape == "trapezoid":
-        traj = dataclasses.replace(traj, stop_rule=profile.firmware.trajectory_stop_rule)
-    return spec, traj
-
-
-def firmware_loop(
-    profile: Profile,
-    controller: ControllerSpec | None = None,
-    trajectory: TrajectorySpec | None | str = "profile",
-) -> FirmwareLoop:
-    """The integer firmware of ``profile``'s loop (or of the given controller/trajectory)."""
-    spec0, traj0 = profile_loop(profile)
-    spec = controller or spec0
-    traj = traj0 if trajectory == "profile" else trajectory
+def firmware_loop(profile: Profile, loop: ResolvedLoop | None = None) -> FirmwareLoop:
+    """The integer firmware of ``loop`` (default: the profile's resolved ``[loop]``,
+    :func:`vsatctl.loop.resolve_loop`) on ``profile``'s board: every key of the loop reaches
+    the C through it (the controller, in fixed point; the trajectory and its stop rule; the
+    shaper; the feed-forward's correction and dead zone; the stall stop)."""
+    loop = resolve_loop(profile) if loop is None else loop
+    spec, traj = loop.controller, loop.trajectory
     c = profile.controller
+    if (loop.period_s, loop.scale) != (c.period_s, c.fixed_point_scale):
+        raise ConfigError(
+            f"the loop's period {loop.period_s:g} s and scale x{loop.scale} are not the "
+            f"profile's ({c.period_s:g} s, x{c.fixed_point_scale}): resolve it from this profile"
+        )
     rate = round(1.0 / c.period_s)
     if abs(rate * c.period_s - 1.0) > 1e-9 or not 1 <= rate <= 500:
         raise ConfigError(
@@ -401,16 +278,17 @@ def firmware_loop(
             f"a {rate} Hz control rate puts the sensor range beyond the firmware's 32-bit "
             "positions (1/rate^2 of a count); use a rate of at most 500 Hz with a 13-bit sensor"
         )
-    stall_s = profile.firmware.stall_stop_s
+    stall_s = loop.effects.stall_stop_s or 0.0
     stall = math.ceil(stall_s * rate - 1e-9) if stall_s > 0 else 0
     if stall > 65535:
         raise ConfigError(f"stall_stop_s must be below {65535 / rate:g} s at {rate} Hz")
     fspec = ControllerSpec(**{**spec.to_dict(), "fixed_point": True})
-    shaper, taps, amps = _shaper(profile, c.period_s, c.fixed_point_scale, q)
+    shaper, taps, amps = _shaper(loop.shaper, c.period_s, c.fixed_point_scale, q)
     if shaper is not None and fspec.feedforward and traj is not None:
         _check_shaped_reference(traj, rate, c.fixed_point_scale, q)
     return FirmwareLoop(
         profile=profile,
+        loop=loop,
         controller=fspec,
         trajectory=traj,
         rate_hz=rate,
@@ -427,11 +305,12 @@ def firmware_loop(
         timer3_prescaler=timer[0][0],
         timer3_top=timer[0][1] - 1,
         spi_divider=spi[0],
-        ctrl=ctrl_params(fspec, c.period_s, c.fixed_point_scale, q),
+        ctrl=loop.coefficients,
         traj=None if traj is None or traj.shape == "scurve" else traj_params(traj, rate),
         scurve=(scurve_params(traj, rate, c.period_s, profile.sensor.adc_resolution_bits)
                 if traj is not None and traj.shape == "scurve" else None),  # fmt: skip
-        beyond=beyond_params(profile, fspec, traj, c.period_s, c.fixed_point_scale, q),
+        beyond=beyond_params(profile, loop.effects, fspec, traj, c.period_s, c.fixed_point_scale,
+                             q),  # fmt: skip
         shaper=shaper,
         shaper_taps=taps,
         shaper_amps=amps,
@@ -455,10 +334,9 @@ def _check_shaped_reference(traj: TrajectorySpec, rate: int, scale: int, q: int)
 SHAPER_MAX_HISTORY = 128
 
 
-def _shaper(profile: Profile, dt_s: float, scale: int, q: int):
-    """The [loop] shaper's integer taps (the simulator's ``ShaperSpec.discrete`` in fixed
+def _shaper(sp: ShaperSpec | None, dt_s: float, scale: int, q: int):
+    """The loop's shaper's integer taps (the simulator's ``ShaperSpec.discrete`` in fixed
     point): (spec, delays, amplitudes x scale), or (None, (), ())."""
-    sp = profile.loop.shaper_spec()
     if sp is None:
         return None, (), ()
     sp = dataclasses.replace(sp, fixed_point=True)

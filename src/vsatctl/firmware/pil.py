@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import csv
 import ctypes
-import dataclasses
 import math
 import subprocess
 import tempfile
@@ -27,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, VsatctlError
+from ..loop import ResolvedLoop, loop_label
 from ..profile import Profile
-from ..sim.scenario import loop_label
 from .build import BuildResult, build
 from .generate import template_text
 from .params import FirmwareLoop, firmware_loop
@@ -370,22 +369,20 @@ def pil_scenario(
     stall: bool = True,
     effects=None,
 ):
-    """The simulated scenario equal to the firmware's loop (fixed point, the profile's plant
-    and correction gain, the firmware's stall stop; or the given hardware ``effects``)."""
+    """The simulated scenario equal to the firmware's loop (its resolved loop in fixed point:
+    plant, effects, correction gain and stall stop; or the given hardware ``effects``)."""
     from ..sim import Scenario
 
-    p = fl.profile
-    stall_s = p.firmware.stall_stop_s if (stall and fl.stall_periods) else None
+    lp = fl.loop
+    stall_s = lp.effects.stall_stop_s if (stall and fl.stall_periods) else None
     return Scenario(
         start_bits=float(start_bits),
         target_bits=float(target_bits),
         controller=fl.controller,
         trajectory=fl.trajectory,
         shaper=fl.shaper,
-        plant=p.loop.plant,
-        effects=effects
-        if effects is not None
-        else dataclasses.replace(p.loop.effects(), stall_stop_s=stall_s),
+        plant=lp.plant,
+        effects=effects if effects is not None else lp.effects.replace(stall_stop_s=stall_s),
         duration_s=duration_s,
         label="firmware loop",
     )
@@ -393,17 +390,13 @@ def pil_scenario(
 
 def _equivalent_command(fl: FirmwareLoop, start, target, duration, profile_source="built-in"):
     """The ``vsatctl simulate`` command of the same move: the profile's ``[loop]`` (simulate's
-    defaults) in fixed point, with the firmware's stop rule and stall stop."""
+    defaults, the firmware's too) in fixed point."""
     cmd = (
         f"vsatctl simulate --from {start:g} --to {target:g} --duration {duration:g} "
         "--fixed-point"
     )
     if profile_source != "built-in":
         cmd += f" --profile {profile_source}"
-    if fl.traj is not None:  # the trapezoid's stop rule (the firmware's)
-        cmd += f" --stop-rule {fl.trajectory.stop_rule}"
-    if fl.stall_periods:
-        cmd += f" --stall-stop {fl.profile.firmware.stall_stop_s:g}"
     return cmd
 
 
@@ -415,9 +408,11 @@ def run_pil(
     duration_s: float = 15.0,
     out_dir: str | Path | None = None,
     profile_source: str = "built-in",
+    loop: ResolvedLoop | None = None,
 ) -> PilResult:
     """Build the profile's firmware, run ``start -> target`` on the emulated MCU against the
-    plant, and simulate the same scenario in fixed point."""
+    plant, and simulate the same scenario in fixed point.  ``loop``: the loop to run (default:
+    the profile's resolved ``[loop]``)."""
     from ..kinematics import ElevationLinkage
     from ..sim import Simulator
 
@@ -426,7 +421,7 @@ def run_pil(
             raise ConfigError(
                 f"{name} must be a whole number of BITS (the firmware's counts), got {v!r}"
             )
-    fl = firmware_loop(profile)
+    fl = firmware_loop(profile, loop)
     scenario = pil_scenario(fl, start_bits, target_bits, duration_s)
     lk = ElevationLinkage(profile)
     scenario.check_range(lk)
@@ -501,7 +496,7 @@ def run_pil(
         wall_s=wall,
         metrics=metrics,
         scenario_label=loop_label(scenario.controller, fl.trajectory, fl.shaper)
-        + f", correction {profile.loop.correction:g}, {profile.loop.plant} plant",
+        + f", correction {fl.loop.effects.correction:g}, {fl.loop.plant} plant",
         equivalent_command=_equivalent_command(
             fl, start_bits, target_bits, duration_s, profile_source
         ),

@@ -24,10 +24,11 @@ from pathlib import Path
 import numpy as np
 
 from ..control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
+from ..control.coefficients import ctrl_params
 from ..control.pid import KINDS
 from ..profile import Profile
 from .generate import CORE_HEADERS, CORE_SOURCES, generate, template_text
-from .params import FirmwareLoop, ctrl_params, firmware_loop, traj_params
+from .params import FirmwareLoop, firmware_loop, traj_params
 from .toolchain import host_cc, run
 
 HOST_CFLAGS = (
@@ -227,7 +228,8 @@ def c_antiwindup(lib, flat: list[int], u_max: int, acc_q, e_q, u_cmd) -> np.ndar
 
 # --- the sequences -------------------------------------------------------------------------
 def recorded_errors(profile: Profile, fl: FirmwareLoop) -> list[np.ndarray]:
-    """Error sequences [BITS] recorded from simulated fixed-point moves of the profile."""
+    """Error sequences [BITS] recorded from simulated fixed-point moves of the firmware's loop
+    (with and without its trajectory)."""
     from ..sim import Scenario, Simulator
 
     sim = Simulator(profile)
@@ -236,7 +238,8 @@ def recorded_errors(profile: Profile, fl: FirmwareLoop) -> list[np.ndarray]:
     moves = [(1000, 4000, traj), (1000, 1100, None), (4000, hi, traj), (3000, lo, None)]
     out = []
     for a, b, tr in moves:
-        r = sim.run(Scenario.tuned(a, b, controller=spec, trajectory=tr))
+        loop = fl.loop.replace(controller=spec, trajectory=tr)
+        r = sim.run(Scenario.from_loop(loop, start_bits=float(a), target_bits=float(b)))
         out.append(np.asarray(r.error_bits))
     return out
 

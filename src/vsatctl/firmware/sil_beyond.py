@@ -82,7 +82,7 @@ def compare_feedforward(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int)
     fx = fixed_format(fl.scale, dt)
     out = []
     for name, spec in feedforward_specs(fl).items():
-        bp = beyond_params(fl.profile, spec, None, dt, fl.scale, q)
+        bp = beyond_params(fl.profile, fl.loop.effects, spec, None, dt, fl.scale, q)
         c = (bp.ff_inv_c, bp.ff_inv_ca, bp.ff_dz_up, bp.ff_dz_down, bp.ff_gain)
         coefs = [float(x) / fl.scale for x in c[:2]] + [float(c[2]), float(c[3])]
         coefs.append(c[4] / fl.scale)
@@ -137,7 +137,7 @@ def compare_antiwindup(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
     fx = fixed_format(fl.scale, dt)
     out = []
     for name, spec in antiwindup_specs(fl).items():
-        bp = beyond_params(fl.profile, spec, None, dt, fl.scale, q)
+        bp = beyond_params(fl.profile, fl.loop.effects, spec, None, dt, fl.scale, q)
         x, e, u = antiwindup_inputs(n, rng, q, 2**fl.adc_bits - 1, bp.aw_limit_q, fl.u_max)
         x_c = c_antiwindup(lib, bp.flat(), fl.u_max, x, e, u)
         lim, kt_ki = bp.aw_limit_q / q, bp.aw_kt_ki / fl.scale
@@ -409,7 +409,7 @@ def compare_scurves(profile, rng: np.random.Generator, n: int):
     from .sil import core_library
 
     loops = []
-    if profile.loop.trajectory == "scurve":
+    if profile.loop.trajectory == "scurve":  # the [loop] data: its own S-curve
         loops.append(profile)
     for lim in SIL_SCURVES:
         loops.append(profile.replace(loop={"trajectory": "scurve", **lim}))

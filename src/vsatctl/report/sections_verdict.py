@@ -19,10 +19,11 @@ from ..design.compare import (
     Comparison,
     compare_candidates,
 )
-from ..design.space import BASELINE, DESIGN_EFFECTS, Loop, beyond_pi_loop
+from ..design.space import BASELINE, DESIGN_EFFECTS, beyond_pi_loop, design_loop
 from ..design.specs import PhysicalSpecs
 from ..design.tune import DEFAULT_MAX_FAILURE_RATE, TuneResult, tune
 from ..figures.tune import plot_tune
+from ..loop import ResolvedLoop, resolve_loop
 from .context import CANDIDATES, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
 from .sections_analysis import stability_margins
@@ -43,28 +44,28 @@ BEYOND = "beyond-PI loop"
 LINEAR_PLANT = "flexible"
 
 
-def _beyond_note(ctx: ReportContext, loop: Loop) -> str:
-    own = ctx.profile.loop
-    if own.controller_spec() == loop.controller and own.trajectory_spec() == loop.trajectory:
+def _beyond_note(ctx: ReportContext, loop: ResolvedLoop) -> str:
+    own = resolve_loop(ctx.profile)
+    if own.controller == loop.controller and own.trajectory == loop.trajectory:
         return "the profile's [loop]"
     return "issue 14's loop (vsatctl.design.space.BEYOND_PI_PARAMS)"
 
 
-def _candidates(ctx: ReportContext, tuned: Loop) -> list[Candidate]:
+def _candidates(ctx: ReportContext, tuned: ResolvedLoop) -> list[Candidate]:
     pi, pn, pl = CANDIDATES["PI"], CANDIDATES["PI-notch"], CANDIDATES["PID-LPF"]
     fx = DESIGN_EFFECTS
     beyond = beyond_pi_loop(ctx.profile)
     return [
-        Candidate("PI, no trajectory", Loop(pi, None, effects=fx), "the thesis's PI, a step"),
+        Candidate("PI, no trajectory", design_loop(pi, None, effects=fx), "the thesis's PI, a step"),
         Candidate("PI + trapezoid (thesis)", BASELINE, "the thesis's loop"),
         Candidate(
             "PI-notch + trapezoid",
-            Loop(pn, TRAJECTORY, effects=fx),
+            design_loop(pn, TRAJECTORY, effects=fx),
             "designed for the feedhorn mode",
         ),
         Candidate(
             "PID-LPF + trapezoid",
-            Loop(pl, TRAJECTORY, effects=fx),
+            design_loop(pl, TRAJECTORY, effects=fx),
             "designed for the feedhorn mode",
         ),
         Candidate(BEYOND, beyond, _beyond_note(ctx, beyond)),
@@ -112,7 +113,7 @@ def _rate_cell(j) -> str:
     return f"{100 * j.rate:.2f} ({100 * lo:.2f}-{100 * hi:.2f})"
 
 
-def _loop_words(loop: Loop) -> str:
+def _loop_words(loop: ResolvedLoop) -> str:
     c = loop.controller
     vals = [v for v in (c.kp, c.ki, c.kd) if v is not None]
     g = f"{c.kind.upper()} " + "/".join(f"{v:.4g}" for v in vals)

@@ -27,10 +27,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, make_dataclass
 
-from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError, OutOfRangeError
-from ..plant.effects import HardwareEffects
+from ..loop import ResolvedLoop, resolve_loop
 from ..profile import Profile, load_profile
 from ..sim.engine import LoopSample, Simulator
 from ..sim.scenario import Scenario
@@ -191,13 +190,12 @@ class Positioner:
         The antenna (default: built-in SF1200).  Its ``[loop]`` sets the elevation loop (as
         for every command), ``[server]`` the network limits, ``[azimuth]`` the assumed azimuth
         servo and ``[park]`` the park/start position.
-    controller, trajectory, effects, plant :
-        Override the elevation loop of the profile's ``[loop]``.
+    loop : ResolvedLoop, optional
+        The elevation loop (default: the profile's resolved ``[loop]``,
+        :func:`vsatctl.loop.resolve_loop`; the daemon's stops need a trajectory: ``[server]``'s
+        when the loop has none).
     start_deg : (azimuth, elevation), optional
         Initial position (default: the park position).
-    shaper : ShaperSpec or None, optional
-        The input shaper on the elevation reference (issue 14); default the ``[loop]``'s,
-        None: off.
 
     Raises
     ------
@@ -209,12 +207,8 @@ class Positioner:
         self,
         profile: Profile | None = None,
         *,
-        controller: ControllerSpec | None = None,
-        trajectory: TrajectorySpec | None = None,
-        effects: HardwareEffects | None = None,
-        plant: str | None = None,
+        loop: ResolvedLoop | None = None,
         start_deg: tuple[float, float] | None = None,
-        shaper="profile",
     ):
         self.profile = profile = profile or load_profile()
         cfg = profile.server
@@ -226,20 +220,20 @@ class Positioner:
         self._check_in_limits("park", *self.park_deg)
         az0, el0 = start_deg if start_deg is not None else self.park_deg
         self._check_in_limits("start", az0, el0)
-        # one set of defaults (issue 13): the loop of every command is the profile's [loop]
-        # (the daemon needs a trajectory for its stops: [server]'s if the loop has none)
-        lp = profile.loop
-        self.controller_spec = controller or lp.controller_spec()
+        # one resolved loop (issue 28): the profile's [loop], as every command's (the daemon
+        # needs a trajectory for its stops: [server]'s if the loop has none)
+        lp = resolve_loop(profile) if loop is None else loop
+        self.resolved_loop = lp
+        self.controller_spec = lp.controller
         self.trajectory_spec = (
-            trajectory
-            or lp.trajectory_spec()
+            lp.trajectory
             or TrajectorySpec(
                 vmax_bits_s=cfg.trajectory_vmax_bits_s,
                 accel_bits_s2=cfg.trajectory_accel_bits_s2,
                 decel_bits_s2=cfg.trajectory_decel_bits_s2,
             )
         )
-        self.effects = effects or lp.effects()
+        self.effects = lp.effects
         # at rest on a whole potentiometer count: the first reading is then the start itself
         # (a move from here is exactly Simulator.run of the same scenario)
         exact = float(lk.bits_from_elevation(el0))
@@ -252,13 +246,11 @@ class Positioner:
             target_bits=bits0,
             controller=self.controller_spec,
             trajectory=self.trajectory_spec,
-            plant=plant or lp.plant,
+            plant=lp.plant,
             effects=self.effects,
             duration_s=3600.0,
             label="vsatctl serve",
-            # issue 14: an input shaper on the reference (a ShaperSpec; None: off; by default
-            # the profile's [loop] shaper)
-            shaper=lp.shaper_spec(profile) if isinstance(shaper, str) else shaper,
+            shaper=lp.shaper,
         )
         self.loop = self.sim.loop(self.scenario)
         self.T = self.loop.T

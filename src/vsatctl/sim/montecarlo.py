@@ -31,6 +31,7 @@ from ..control.pid import ControllerSpec
 from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError
+from ..loop import resolve_loop
 from ..plant import PLANTS
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
@@ -329,7 +330,7 @@ def run_montecarlo(
     if profile is not None and not isinstance(profile, Profile):
         raise ConfigError(f"profile must be a Profile, got {profile!r}")
     prof = profile or load_profile()
-    loop = prof.loop.scenario_fields()  # the arguments left at "profile"
+    loop = resolve_loop(prof).scenario_fields()  # the arguments left at "profile"
     given = {"controller": controller, "trajectory": trajectory, "plant": plant,
              "effects": effects, "shaper": shaper}  # fmt: skip
     controller, trajectory, plant, effects, shaper = (

@@ -10,6 +10,7 @@ from ..control.shaper import ShaperSpec
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError, OutOfRangeError, is_number
 from ..kinematics import ElevationLinkage
+from ..loop import ResolvedLoop, loop_label
 from ..plant import PLANTS
 from ..plant.disturbances import Disturbances
 from ..plant.effects import HardwareEffects
@@ -18,6 +19,11 @@ from ..plant.effects import HardwareEffects
 @dataclass(frozen=True)
 class Scenario:
     """One closed-loop move.  Positions in potentiometer BITS (see :meth:`from_degrees`).
+
+    The loop's fields (controller, trajectory, plant, effects, shaper) default to the "bare"
+    loop of :func:`vsatctl.loop.resolve_loop` (the specs' own defaults: PI with the thesis's
+    gains, no trajectory, no shaper); a command's move is :meth:`from_loop` of its resolved
+    loop (the profile's ``[loop]`` by default).
 
     ``plant_dt_s`` None chooses the exact one-step-per-period integration for the actuator and
     linearised plants and 1 ms for the nonlinear and flexible ones.
@@ -98,20 +104,11 @@ class Scenario:
         return cls(start_bits=float(s0), target_bits=float(s1), **kw)
 
     @classmethod
-    def tuned(cls, start_bits: float, target_bits: float, **kw) -> Scenario:
-        """The thesis's tuned configuration: PI Kp 2.4, Ki 5 with a V = A = 350 trapezoid and
-        the correction gain 1.5 on the default hardware effects (SPEC 10)."""
-        kw.setdefault("controller", ControllerSpec("pi", kp=2.4, ki=5.0))
-        kw.setdefault("trajectory", TrajectorySpec(350.0, 350.0))
-        kw.setdefault("effects", HardwareEffects(correction=1.5))
-        return cls(start_bits=float(start_bits), target_bits=float(target_bits), **kw)
-
-    @classmethod
-    def pointing_move(cls, start_bits: float, target_bits: float, **kw) -> Scenario:
-        """The tuned move to a pointing target, commanded in whole potentiometer counts as the
-        firmware commands it."""
-        kw.setdefault("label", "PI 2.4/5 + trapezoid 350")
-        return cls.tuned(start_bits, float(round(target_bits)), **kw)
+    def from_loop(cls, loop: ResolvedLoop, **kw) -> Scenario:
+        """A move of ``loop`` (a :class:`~vsatctl.loop.ResolvedLoop`): its controller,
+        trajectory, plant, effects and shaper; ``kw`` the move's fields (``start_bits``,
+        ``target_bits``, ``disturbances``, ``duration_s``, ...)."""
+        return cls(**loop.scenario_fields(), **kw)
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -131,12 +128,3 @@ class Scenario:
             if tr["shape"] == "trapezoid":
                 tr.pop("shape")
         return d
-
-
-def loop_label(
-    controller: ControllerSpec, trajectory: TrajectorySpec | None, shaper: ShaperSpec | None
-) -> str:
-    """One line naming a loop (:meth:`Scenario.loop_label`; the design layer's candidates and
-    the firmware's comments use it too)."""
-    traj = "no trajectory" if trajectory is None else trajectory.label()
-    return f"{controller.label()}, {traj}" + ("" if shaper is None else f" + {shaper.label()}")
