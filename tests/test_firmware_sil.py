@@ -8,7 +8,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from vsatctl.control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
@@ -213,12 +213,18 @@ def test_core_equals_python_blocks(kind, kp, ki, errors, fl, lib):
     decel=st.integers(10, 2000),
     rule=st.sampled_from(["exact", "thesis"]),
 )
+# issue 28: a short move the thesis rule brakes at its midpoint (2008.5 BITS to go, at 200.4
+# BITS/s) with D = 13 > A = 10 stops 464 BITS short and creeps in at D T = 0.13 BITS/s: the
+# move takes 3607.5 s.  C and Python agreed bit for bit; the Python side was sampled with its
+# 3600-s default horizon and padded with the target, 0.98 BITS ahead of the C.
+@example(start=159, target=4176, vmax=214, accel=10, decel=13, rule="thesis")
 def test_trapezoid_matches_python(start, target, vmax, accel, decel, rule, fl, trap_lib):
     """C trapezoid == the Python fixed-point trapezoid, period by period, on the 1/rate^2
-    grid, decisions at an exact equality included."""
+    grid, decisions at an exact equality included, over the whole move, however long."""
     spec = TrajectorySpec(vmax, accel, decel, stop_rule=rule)
     gen = TrapezoidTrajectory(spec, fl.period_s, fixed_point=True)
-    py = gen.sample(start, target).position_bits[1:]
+    py = gen.sample(start, target, max_time_s=None).position_bits[1:]
+    assert gen.done and py[-1] == target  # the oracle itself ran to the end
     # as many periods as the move takes (a slow 10-BITS/s move of 1400 BITS takes > 100 000)
     n = max(100_000, len(py) + 10)
     c, _ = sil.c_trajectory(trap_lib, traj_params(spec, fl.rate_hz).flat(), start, target, n)

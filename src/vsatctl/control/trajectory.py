@@ -282,13 +282,19 @@ class TrapezoidTrajectory:
         return self.position
 
     def sample(
-        self, start_bits: float, target_bits: float, *, max_time_s: float = 3600.0
+        self, start_bits: float, target_bits: float, *, max_time_s: float | None = 3600.0
     ) -> TrajectorySamples:
-        """The whole profile from ``start_bits`` to ``target_bits`` (for plots)."""
+        """The profile from ``start_bits`` to ``target_bits`` (for plots), cut at
+        ``max_time_s`` (then ``self.done`` is False and the samples stop short of the target).
+        ``max_time_s=None``: the whole move, however long -- it ends, as each period advances
+        at least min(A, D) T^2 (a move the thesis rule brakes early for, D > A, creeps in at
+        D T: 0.13 BITS/s at D = 13, for up to hours)."""
         self.reset(start_bits, target_bits)
         t, p, v, a = [0.0], [self.position], [0.0], [0.0]
-        n_max = int(max_time_s / self.dt_s)
-        for k in range(1, n_max + 1):
+        n_max = None if max_time_s is None else int(max_time_s / self.dt_s)
+        k = 0
+        while n_max is None or k < n_max:
+            k += 1
             p.append(self.step())
             v.append(self.velocity)
             a.append(self.acceleration)

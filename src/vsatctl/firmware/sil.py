@@ -409,7 +409,8 @@ def compare_trajectories(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int
             tp = traj_params(spec, fl.rate_hz)
             gen = TrapezoidTrajectory(spec, fl.period_s, fixed_point=True)
             for a, b in moves:
-                py = gen.sample(a, b).position_bits[1:]
+                # the whole move (a thesis-rule move with D > A can creep in for hours)
+                py = gen.sample(a, b, max_time_s=None).position_bits[1:]
                 c, ties = c_trajectory(lib, tp.flat(), a, b, max(len(py) + 10, 10))
                 m = max(len(py), len(c), 1)
                 vectors += m
