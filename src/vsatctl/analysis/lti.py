@@ -1068,7 +1068,7 @@ def analyze_loop(
     Examples
     --------
     >>> a = analyze_loop("actuator", ControllerSpec("pi", kp=5, ki=25))
-    >>> [round(p.real, 2) for p in a.poles]
+    >>> a.poles.real.round(2).tolist()
     [-12.87, -3.56, -3.56]
     """
     _check_step_args(settling_band, rise_limits)

@@ -318,8 +318,9 @@ def run_montecarlo(
     Examples
     --------
     >>> r = run_montecarlo(64, seed=1)
-    >>> sorted(r.to_dict())[:4]
-    ['controller', 'duration_s', 'effects', 'failures']
+    >>> d = r.to_dict()
+    >>> d["n"], {"summary", "failures", "worst", "band_pct"} <= set(d)
+    (64, True)
     """
     t0 = time.perf_counter()
     if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
