@@ -310,9 +310,89 @@ class Simulator:
             d = min(2.0 * d, MAX_AUTO_DURATION_S)
 
 
-def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:
-    """Simulate one move (see :class:`Simulator`)."""
-    return Simulator(profile).run(scenario, **kw)
+def simulate(
+    scenario: Scenario,
+    profile: Profile | None = None,
+    *,
+    band_pct: float = 2.0,
+    rise_limits: tuple[float, float] = (0.1, 0.9),
+    residual_window_s: float = 2.0,
+    band_deg: float | None = None,
+) -> SimResult:
+    """Simulate one closed-loop move of the elevation axis and compute its step metrics.
+
+    A shortcut for ``Simulator(profile).run(scenario, ...)``: the scenario runs for its
+    ``duration_s`` (use :meth:`Simulator.run_until_settled` to extend it until it settles).
+    Build a new :class:`Simulator` once and call :meth:`Simulator.run` to simulate many moves
+    on one profile.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The move: start and target [BITS], controller, trajectory, plant model, hardware
+        effects, disturbances and duration [s].  Start and target are not checked against
+        the operating range here (see :meth:`Scenario.check_range`).
+    profile : Profile, optional
+        The antenna profile; default: the built-in profile (:func:`load_profile`).
+    band_pct : float, optional
+        The relative settling band, in % of the move (0 < band_pct <= 50; default 2 %); the
+        band is never narrower than 0.5 BITS.  Sets ``metrics.settling_time_s``,
+        ``metrics.settled`` and ``metrics.steady_state_error_bits``.
+    rise_limits : (float, float), optional
+        The rise time is measured from ``lo`` to ``hi`` of the move (fractions, 0 <= lo < hi
+        <= 1; default 0.1, 0.9).
+    residual_window_s : float, optional
+        The window at the end of the run over which the residual oscillation
+        (peak-to-peak [BITS]) and the feedhorn deflection [mm] are measured (0..3600 s;
+        default 2 s).
+    band_deg : float, optional
+        The absolute settling band in elevation [deg] (0 < band_deg <= 10), converted to
+        BITS at the target; sets ``metrics.settling_abs_s``.  Default (None): the profile's
+        ``[loop].band_deg`` (0.1 deg in the built-in profile).
+
+    Returns
+    -------
+    SimResult
+        The time series (one sample per controller period) and the step metrics
+        (:class:`~vsatctl.sim.result.StepMetrics`, NaN where not reached), with the move's
+        time-optimal bound ``time_optimal_s`` [s].
+
+    Raises
+    ------
+    ConfigError
+        A metric setting is out of its range, or the scenario does not fit the profile.
+
+    See Also
+    --------
+    Simulator.run, Simulator.run_until_settled, simulate_batch
+
+    Examples
+    --------
+    The thesis's tuned loop (PI Kp 2.4, Ki 5, a V = A = 350 trapezoid) from 1000 to 4000
+    BITS:
+
+    >>> from vsatctl import Scenario, simulate
+    >>> res = simulate(Scenario.tuned(1000, 4000))
+    >>> res.metrics.settled
+    True
+    >>> round(res.metrics.settling_time_s, 2)  # into +-2 % of the move [s]
+    8.91
+    >>> round(res.metrics.settling_abs_s, 2)  # into +-0.1 deg [s]
+    10.44
+
+    A tighter absolute band [deg]:
+
+    >>> tight = simulate(Scenario.tuned(1000, 4000), band_deg=0.02)
+    >>> round(tight.metrics.settling_abs_s, 2)
+    10.79
+    """
+    return Simulator(profile).run(
+        scenario,
+        band_pct=band_pct,
+        rise_limits=rise_limits,
+        residual_window_s=residual_window_s,
+        band_deg=band_deg,
+    )
 
 
 __all__ = ["ClosedLoop", "LoopSample", "Simulator", "context_for", "simulate"]
