@@ -330,8 +330,8 @@ def simulate(
     ----------
     scenario : Scenario
         The move: start and target [BITS], controller, trajectory, plant model, hardware
-        effects, disturbances and duration [s].  Start and target are not checked against
-        the operating range here (see :meth:`Scenario.check_range`).
+        effects, disturbances and duration [s].  Start and target must lie in the
+        profile's operating range (:meth:`Scenario.check_range`).
     profile : Profile, optional
         The antenna profile; default: the built-in profile (:func:`load_profile`).
     band_pct : float, optional
@@ -359,8 +359,11 @@ def simulate(
 
     Raises
     ------
+    OutOfRangeError
+        The start or the target lies outside the profile's operating range.
     ConfigError
-        A metric setting is out of its range, or the scenario does not fit the profile.
+        A metric setting is out of its range, or a plant parameter of the scenario is
+        unknown.
 
     See Also
     --------
