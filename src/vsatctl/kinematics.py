@@ -306,6 +306,18 @@ class KinematicsSweep:
         "endpoint_direction_deg",
     )
 
+    def __repr__(self) -> str:
+        el, s = self.elevation_deg, self.stroke_m
+        if not np.size(el):
+            return "<KinematicsSweep 0 rows>"
+        tr = self.transmission_deg
+        return (
+            f"<KinematicsSweep {np.size(el)} rows: elevation "
+            f"{np.min(el):.2f}..{np.max(el):.2f} deg, stroke {np.min(s):.4f}..{np.max(s):.4f} m, "
+            f"transmission {np.min(tr):.1f}..{np.max(tr):.1f} deg "
+            f"at {self.stroke_rate_m_s:g} m/s>"
+        )
+
     def rows(self) -> list[dict]:
         cols = {c: getattr(self, c) for c in self.COLUMNS}
         return [

@@ -968,6 +968,21 @@ class LoopAnalysis:
     discrete: DiscreteLoop | None = None
     notes: tuple[str, ...] = field(default=())
 
+    def __repr__(self) -> str:
+        m, st = self.margins, self.step
+        stable = "stable" if self.stable else "UNSTABLE"
+        if self.stable and not self.internally_stable:
+            stable = "internally unstable"
+        gm = "inf" if not math.isfinite(m.gain_margin_db) else f"{m.gain_margin_db:.1f}"
+        pm = "inf" if not math.isfinite(m.phase_margin_deg) else f"{m.phase_margin_deg:.1f}"
+        os_ = "n/a" if not math.isfinite(st.overshoot_pct) else f"{st.overshoot_pct:.1f}"
+        ts = "n/a" if not math.isfinite(st.settling_time_s) else f"{st.settling_time_s:.3g}"
+        return (
+            f"<LoopAnalysis {self.plant.label} + {self.controller.label}: {stable}, "
+            f"{len(self.eigenvalues)} poles, type {self.system_type}, GM {gm} dB, PM {pm} deg, "
+            f"step OS {os_} %, settling {ts} s (+-{100 * st.settling_band:g} %)>"
+        )
+
     @property
     def poles(self) -> np.ndarray:
         return np.array([e.value for e in self.eigenvalues])

@@ -175,6 +175,12 @@ class ThesisTable:
     cells: tuple[ThesisCell, ...]
     notes: tuple[str, ...] = ()
 
+    def __repr__(self) -> str:
+        return (
+            f"<ThesisTable {self.key}: {self.title} - {self.n_match}/{self.n_cells} cells "
+            f"match ({self.source})>"
+        )
+
     @property
     def n_cells(self) -> int:
         return len(self.cells)

@@ -151,6 +151,20 @@ class BatchResult:
     def __len__(self) -> int:
         return int(self.n_steps.size)
 
+    def __repr__(self) -> str:
+        n = len(self)
+        settled = self.metrics.get("settled")
+        st = self.metrics.get("settling_time_s")
+        text = f"<BatchResult {n} scenario{'' if n == 1 else 's'}, T {self.period_s:g} s"
+        if n:
+            text += f", up to {int(self.n_steps.max()) * self.period_s:g} s"
+        if settled is not None and n:
+            text += f": {int(np.count_nonzero(settled == 1.0))} settled (+-{self.band_pct:g} %)"
+        if st is not None and n and np.any(np.isfinite(st)):
+            text += f", settling time max {np.nanmax(st):.2f} s"
+        series = "with series" if self.series is not None else "metrics only"
+        return text + f", {series}, {self.elapsed_s:.2f} s elapsed>"
+
     def step_metrics(self, i: int) -> StepMetrics:
         """The metrics of scenario ``i`` as ``Simulator.run`` reports them."""
         m = {k: float(v[i]) for k, v in self.metrics.items()}

@@ -132,6 +132,24 @@ class MonteCarloResult:
     job: MonteCarloJob | None = field(default=None, repr=False, compare=False)
     elapsed_s: float = field(default=0.0, compare=False)
 
+    def __repr__(self) -> str:
+        loop = self.job.base.loop_label() if self.job is not None else ""
+        f = self.failures
+        parts = []
+        band = f.specs.get("settling_band_deg")
+        settle = f"settling (+-{band:g} deg)" if band else "settling"
+        for key, text, unit, digits in (("overshoot_deg", "OS", "deg", 3),
+                                        ("final_error_deg", "final error", "deg", 3),
+                                        ("settling_abs_s", settle, "s", 2)):  # fmt: skip
+            q = self.summary.get(key)
+            if q is not None and q.p95 is not None:
+                parts.append(f"{text} {q.p95:.{digits}f} {unit}")
+        loop = f" {loop}" if loop else ""
+        return (
+            f"<MonteCarloResult {self.n} runs (seed {self.seed}){loop}: {f.count} failed "
+            f"({100 * f.rate:.1f} %), {self.windup} wound up; p95 {', '.join(parts)}>"
+        )
+
     def to_dict(self) -> dict:
         return {
             "n": self.n,

@@ -82,6 +82,14 @@ def check_metric_options(
         raise ConfigError(f"band_deg must be within 0..10 deg (exclusive of 0), got {band_deg!r}")
 
 
+def _ok(x) -> bool:
+    return isinstance(x, int | float) and math.isfinite(x)
+
+
+def _g(x: float) -> str:
+    return f"{x:g}"
+
+
 @dataclass(frozen=True)
 class SimResult:
     """Time series (one sample per controller period) and metrics of one simulated move."""
@@ -102,6 +110,28 @@ class SimResult:
     stroke_m: np.ndarray | None = None
     #: issue 14: the time-optimal bound of the move (analysis.time_optimal; NaN: not computed)
     time_optimal_s: float = math.nan
+
+    def __repr__(self) -> str:
+        sc, m = self.scenario, self.metrics
+        label = sc.label or sc.loop_label()
+        band = f"+-{_g(m.settling_band_pct)} %"
+        if m.settled and _ok(m.settling_time_s):
+            settle = f"settled {m.settling_time_s:.2f} s ({band})"
+            if _ok(m.settling_abs_s):
+                settle += f", {m.settling_abs_s:.2f} s (+-{_g(m.settling_band_deg)} deg)"
+        else:
+            settle = f"not settled ({band})"
+        os_ = f"OS {m.overshoot_pct:.2f} %" if _ok(m.overshoot_pct) else "OS n/a"
+        if _ok(m.overshoot_deg):
+            os_ += f" ({m.overshoot_deg:.3f} deg)"
+        err = f"{m.final_error_bits:+.0f} BITS" if _ok(m.final_error_bits) else "n/a"
+        if _ok(m.final_error_deg):
+            err += f" ({m.final_error_deg:+.3f} deg)"
+        return (
+            f"<SimResult {label} | {sc.plant} {_g(sc.start_bits)}->{_g(sc.target_bits)} BITS, "
+            f"{sc.duration_s:g} s: {settle}, {os_}, final error {err}, "
+            f"peak u {m.peak_u_bits:.0f} bits>"
+        )
 
     @classmethod
     def from_signals(
