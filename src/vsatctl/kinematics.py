@@ -28,7 +28,22 @@ N_LINKS, N_JOINTS, JOINT_FREEDOMS = 4, 4, (1, 1, 1, 1)
 
 
 def mobility(n_links: int = N_LINKS, n_joints: int = N_JOINTS, freedoms=JOINT_FREEDOMS) -> int:
-    """Modified Gruebler criterion, planar: DF = 3 (nL - nJ - 1) + sum(f_i)  (eq. 2.1)."""
+    """Modified Gruebler criterion, planar: DF = 3 (nL - nJ - 1) + sum(f_i)  (eq. 2.1).
+
+    Parameters
+    ----------
+    n_links : int, optional
+        Number of links nL, the frame included (default 4, the RPRR linkage).
+    n_joints : int, optional
+        Number of joints nJ (default 4).
+    freedoms : sequence of int, optional
+        Degrees of freedom f_i of each joint (default four 1-DOF joints).
+
+    Returns
+    -------
+    int
+        The mobility DF (1 for the elevation linkage: the actuator drives it alone).
+    """
     return 3 * (n_links - n_joints - 1) + int(sum(freedoms))
 
 
@@ -38,7 +53,27 @@ def _as_dict(obj) -> dict:
 
 @dataclass(frozen=True)
 class LinkagePose:
-    """Position solution.  Arrays (or floats) of the same shape."""
+    """Position solution of the linkage (:meth:`ElevationLinkage.pose`).
+
+    Every field is a float for a scalar stroke, an array of the stroke's shape otherwise.
+
+    Parameters
+    ----------
+    stroke_m : float or ndarray
+        Actuator stroke LS [m].
+    bits : float or ndarray
+        The potentiometer reading at that stroke [BITS] (exact, not rounded).
+    elevation_deg : float or ndarray
+        Elevation angle of the reflector's boresight [deg].
+    crank_deg : float or ndarray
+        Crank angle theta1 [deg].
+    coupler_deg : float or ndarray
+        Actuator (coupler) angle thetaA [deg].
+    transmission_deg : float or ndarray
+        Transmission angle mu = 180 - (theta1 - thetaA) [deg].
+    in_range : bool or ndarray of bool
+        The stroke lies in the operating range.
+    """
 
     stroke_m: np.ndarray
     bits: np.ndarray
@@ -49,12 +84,36 @@ class LinkagePose:
     in_range: np.ndarray
 
     def to_dict(self) -> dict:
+        """JSON-ready: every field, arrays as lists.
+
+        Returns
+        -------
+        dict
+        """
         return _as_dict(self)
 
 
 @dataclass(frozen=True)
 class LinkageRates:
-    """Velocity solution for a stroke rate (SPEC 3, thesis 2.2)."""
+    """Velocity solution for a stroke rate (:meth:`ElevationLinkage.rates`; SPEC 3, thesis 2.2).
+
+    Every field is a float for a scalar stroke, an array of the stroke's shape otherwise.
+
+    Parameters
+    ----------
+    crank_rate_deg_s : float or ndarray
+        Crank rate omega1 [deg/s].
+    coupler_rate_deg_s : float or ndarray
+        Actuator (coupler) rate omegaA [deg/s].
+    elevation_rate_deg_s : float or ndarray
+        Elevation rate [deg/s] (equal to omega1).
+    endpoint_vx_m_s, endpoint_vy_m_s : float or ndarray
+        Velocity components of the end point at ``radius_m`` from the crank joint [m/s].
+    endpoint_speed_m_s : float or ndarray
+        Its speed R |omega1| [m/s].
+    endpoint_direction_deg : float or ndarray
+        Its direction atan2(VY, VX) [deg].
+    """
 
     crank_rate_deg_s: np.ndarray  # omega1 = elevation rate
     coupler_rate_deg_s: np.ndarray  # omegaA
@@ -65,11 +124,44 @@ class LinkageRates:
     endpoint_direction_deg: np.ndarray
 
     def to_dict(self) -> dict:
+        """JSON-ready: every field, arrays as lists.
+
+        Returns
+        -------
+        dict
+        """
         return _as_dict(self)
 
 
 class ElevationLinkage:
-    """Kinematics of one profile's elevation linkage.
+    """Kinematics of one profile's elevation linkage (the RPRR inverted slider-crank).
+
+    Converts between actuator stroke [m], potentiometer reading [BITS] and elevation [deg],
+    and gives the transmission angle, joint rates and end-point velocities.  Every method
+    broadcasts over numpy arrays; a scalar in gives a float out.
+
+    Parameters
+    ----------
+    profile : Profile, optional
+        The antenna profile (default: the built-in SF1200, :func:`load_profile`).
+
+    Attributes
+    ----------
+    profile : Profile
+        The profile.
+    units : UnitChain
+        Its sensor and drive conversions.
+    lock_stroke_m : float
+        Stroke at which crank and fixed link are collinear (the lock), LR + LS = L0 + L1 [m].
+    mechanical_stroke_range_m : (float, float)
+        The usable stroke, max(0, the smallest closing stroke) .. min(stroke_max, lock -
+        lock_margin) [m].
+    mechanical_range_deg : (float, float)
+        The elevations at its ends [deg].
+    operating_range_deg : (float, float)
+        The profile's operating elevation range [deg] (SF1200 11.6..118).
+    operating_stroke_range_m : (float, float)
+        The strokes at its ends [m].
 
     Examples
     --------
@@ -113,12 +205,12 @@ class ElevationLinkage:
     # --- ranges -----------------------------------------------------------------------------
     @property
     def lock_margin_m(self) -> float:
-        """Distance between the full stroke's end and the lock (negative: the stroke passes it)."""
+        """Distance from the full stroke's end to the lock [m] (negative: the stroke passes it)."""
         return self.lock_stroke_m - self.profile.linkage.stroke_max_m
 
     @property
     def lock_clearance_m(self) -> float:
-        """Stroke between the top of the operating range and the lock."""
+        """Stroke between the top of the operating range and the lock [m]."""
         return self.lock_stroke_m - self.operating_stroke_range_m[1]
 
     def _range_text(self, limits: Limits) -> str:
@@ -129,12 +221,56 @@ class ElevationLinkage:
         )
 
     def check_elevation(self, elevation_deg, *, limits: Limits = "operating") -> np.ndarray:
+        """Validate elevations against a range.
+
+        Parameters
+        ----------
+        elevation_deg : float or array_like
+            Elevation [deg].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        ndarray
+            ``elevation_deg`` as a float array.
+
+        Raises
+        ------
+        OutOfRangeError
+            An elevation lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         e = require_finite("elevation_deg", elevation_deg)
         lo, hi = self._deg_range(limits)
         _check("elevation_deg", e, lo, hi, "deg", self._range_text(limits))
         return e
 
     def check_stroke(self, stroke_m, *, limits: Limits = "operating") -> np.ndarray:
+        """Validate strokes against a range (1e-9 m tolerance).
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        ndarray
+            ``stroke_m`` as a float array.
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         s = require_finite("stroke_m", stroke_m)
         lo, hi = self._stroke_range(limits)
         _check("stroke_m", s, lo, hi, "m", self._range_text(limits), digits=4)
@@ -155,6 +291,17 @@ class ElevationLinkage:
         raise ConfigError(f"limits must be 'operating' or 'mechanical', got {limits!r}")
 
     def in_operating_range(self, stroke_m):
+        """Whether strokes lie in the operating range (1e-12 m tolerance; never raises for range).
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+
+        Returns
+        -------
+        bool or ndarray of bool
+        """
         s = require_finite("stroke_m", stroke_m)
         lo, hi = self.operating_stroke_range_m
         tol = 1e-12
@@ -162,29 +309,159 @@ class ElevationLinkage:
 
     # --- position ---------------------------------------------------------------------------
     def crank_deg(self, stroke_m, *, limits: Limits = "operating"):
+        """Crank angle theta1 for an actuator stroke.
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            theta1 [deg].
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.crank_angle_rad(self.geometry, s)))
 
     def elevation_deg(self, stroke_m, *, limits: Limits = "operating"):
-        """Forward kinematics: elevation angle for an actuator stroke."""
+        """Forward kinematics: elevation angle for an actuator stroke.
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            Elevation [deg].
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.elevation_from_stroke_rad(self.geometry, s)))
 
     def stroke_m(self, elevation_deg, *, limits: Limits = "operating"):
-        """Inverse kinematics: actuator stroke for an elevation angle."""
+        """Inverse kinematics: actuator stroke for an elevation angle.
+
+        Parameters
+        ----------
+        elevation_deg : float or array_like
+            Elevation [deg].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            Stroke [m].
+
+        Raises
+        ------
+        OutOfRangeError
+            An elevation lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         e = self.check_elevation(elevation_deg, limits=limits)
         return _out(lm.stroke_from_elevation_m(self.geometry, np.radians(e)))
 
     def elevation_from_bits(self, position_bits, *, limits: Limits = "operating"):
+        """Elevation for a potentiometer reading (stroke = BITS / ``units.bits_per_m``).
+
+        Parameters
+        ----------
+        position_bits : float or array_like
+            Potentiometer reading [BITS].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            Elevation [deg].
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         return self.elevation_deg(self.units.bits_to_stroke_m(position_bits), limits=limits)
 
     def bits_from_elevation(self, elevation_deg, *, limits: Limits = "operating", quantize=False):
+        """Potentiometer reading for an elevation.
+
+        Parameters
+        ----------
+        elevation_deg : float or array_like
+            Elevation [deg].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        quantize : bool, optional
+            Round to the integer ADC count and saturate at 0 .. 2^n - 1 (default False).
+
+        Returns
+        -------
+        float or ndarray
+            Reading [BITS].
+
+        Raises
+        ------
+        OutOfRangeError
+            An elevation lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         return self.units.stroke_to_bits(
             self.stroke_m(elevation_deg, limits=limits), quantize=quantize
         )
 
     def pose(self, stroke_m, *, limits: Limits = "operating") -> LinkagePose:
-        """Full position solution: elevation, crank, coupler and transmission angles."""
+        """Full position solution: elevation, crank, coupler and transmission angles.
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        LinkagePose
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         s = self.check_stroke(stroke_m, limits=limits)
         g = self.geometry
         th1 = lm.crank_angle_rad(g, s)
@@ -202,7 +479,28 @@ class ElevationLinkage:
         )
 
     def transmission_deg(self, stroke_m, *, limits: Limits = "operating"):
-        """Transmission angle mu = 180 deg - (theta1 - thetaA)."""
+        """Transmission angle mu = 180 deg - (theta1 - thetaA).
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            mu [deg].
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         return self.pose(stroke_m, limits=limits).transmission_deg
 
     # --- velocity ---------------------------------------------------------------------------
@@ -219,6 +517,29 @@ class ElevationLinkage:
         omega1 = dLS/dt / (L1 sin(theta1 - thetaA)); omegaA = -dLS/dt / ((LR + LS) tan(theta1 -
         thetaA)); the elevation rate equals omega1.  The end point at ``radius_m`` from the crank
         joint moves with VX = -RY omega1, VY = RX omega1 where RX = R cos(theta1 + theta_beta).
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        stroke_rate_m_s : float or array_like
+            Stroke rate dLS/dt [m/s] (broadcast against ``stroke_m``).
+        radius_m : float, optional
+            Distance of the end point from the crank joint [m] (> 0; default 1 m).
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        LinkageRates
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
         """
         s = self.check_stroke(stroke_m, limits=limits)
         v = require_finite("stroke_rate_m_s", stroke_rate_m_s)
@@ -243,11 +564,48 @@ class ElevationLinkage:
         )
 
     def elevation_rate_deg_s(self, stroke_m, stroke_rate_m_s, *, limits: Limits = "operating"):
+        """Elevation rate for a stroke rate (omega1 of :meth:`rates`).
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        stroke_rate_m_s : float or array_like
+            Stroke rate [m/s].
+        limits : {"operating", "mechanical"}, optional
+            The admitted range: the profile's operating elevation range (default; SF1200
+            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+
+        Returns
+        -------
+        float or ndarray
+            Elevation rate [deg/s].
+
+        Raises
+        ------
+        OutOfRangeError
+            A stroke lies outside ``limits`` (or is NaN or infinite).
+        ConfigError
+            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        """
         return self.rates(stroke_m, stroke_rate_m_s, limits=limits).elevation_rate_deg_s
 
     def best_fit_line(self, *, n: int = 200) -> tuple[float, float]:
         """Least-squares line elevation_deg = slope * stroke_m + intercept over the operating
-        range (thesis Fig. 2.11)."""
+        range (thesis Fig. 2.11).
+
+        Parameters
+        ----------
+        n : int, optional
+            Number of evenly spaced strokes fitted (default 200).
+
+        Returns
+        -------
+        slope : float
+            [deg/m].
+        intercept : float
+            [deg].
+        """
         s = np.linspace(*self.operating_stroke_range_m, n)
         slope, intercept = np.polyfit(s, self.elevation_deg(s), 1)
         return float(slope), float(intercept)
@@ -319,6 +677,12 @@ class KinematicsSweep:
         )
 
     def rows(self) -> list[dict]:
+        """One dict per row, the columns of :attr:`COLUMNS` (floats; ``in_range`` a bool).
+
+        Returns
+        -------
+        list of dict
+        """
         cols = {c: getattr(self, c) for c in self.COLUMNS}
         return [
             {c: (bool(v[i]) if c == "in_range" else float(v[i])) for c, v in cols.items()}
@@ -335,7 +699,38 @@ def sweep(
     limits: Limits = "mechanical",
 ) -> KinematicsSweep:
     """Tabulate the linkage every ``step_deg`` over the mechanical (default) or operating range,
-    with joint and end-point velocities at a constant stroke rate (thesis Figs 2.11-2.16)."""
+    with joint and end-point velocities at a constant stroke rate (thesis Figs 2.11-2.16).
+
+    The rows are the multiples of ``step_deg`` in the range plus its two ends and the two ends
+    of the operating range.
+
+    Parameters
+    ----------
+    linkage : ElevationLinkage
+        The linkage to tabulate.
+    step_deg : float, optional
+        Elevation step [deg] (0.01..45; default 1).
+    stroke_rate_m_s : float, optional
+        The constant stroke rate of the rate columns and of ``time_s`` [m/s] (1e-6..1;
+        default 0.01).
+    radius_m : float, optional
+        Distance of the end point from the crank joint [m] (0..100, exclusive of 0; default 1).
+    limits : {"mechanical", "operating"}, optional
+        The range tabulated (default "mechanical").
+
+    Returns
+    -------
+    KinematicsSweep
+        One row per elevation: pose, rates, the time from the first row at the stroke rate
+        [s], and the best-fit line of the operating range.
+
+    Raises
+    ------
+    OutOfRangeError
+        A setting lies outside its range.
+    ConfigError
+        ``limits`` is neither "operating" nor "mechanical", or a setting is not a number.
+    """
     step = require_positive("step_deg", step_deg, unit="deg")
     if not 0.01 <= step <= 45:
         raise OutOfRangeError(f"step_deg must be within 0.01..45 deg, got {step:g}")

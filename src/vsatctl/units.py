@@ -23,7 +23,26 @@ def _out(x):
 
 @dataclass(frozen=True)
 class UnitChain:
-    """Conversions for one profile's sensor and drive electronics."""
+    """Conversions for one profile's sensor and drive electronics (SPEC 4).
+
+    BITS = ``bits_per_m`` * stroke [m]; V = ``volts_per_bit`` * u [bits];
+    I = V / ``ohm``; F = ``newtons_per_amp`` * I.  Build it with :meth:`from_profile`.  Every
+    conversion broadcasts over numpy arrays (a scalar in gives a float out) and rejects NaN and
+    infinite values.
+
+    Parameters
+    ----------
+    bits_per_m : float
+        Potentiometer counts per metre of stroke [BITS/m], Kin * Kpot (SF1200: 40 315).
+    adc_max_bits : int
+        The largest ADC reading [BITS], 2^n - 1 (SF1200: 8191 for 13 bits).
+    volts_per_bit : float
+        Amplifier gain Kamp [V per PWM bit].
+    ohm : float
+        Armature resistance Rm [ohm].
+    newtons_per_amp : float
+        Thrust constant KM of the actuator [N/A].
+    """
 
     bits_per_m: float
     adc_max_bits: int
@@ -33,6 +52,19 @@ class UnitChain:
 
     @classmethod
     def from_profile(cls, profile: Profile) -> UnitChain:
+        """The unit chain of a profile's ``[sensor]``, ``[amplifier]`` and ``[actuator]``.
+
+        Parameters
+        ----------
+        profile : Profile
+            The antenna profile (``sensor.counts_per_in``, ``sensor.adc_resolution_bits``,
+            ``amplifier.gain_v_per_bit``, ``actuator.armature_resistance_ohm``,
+            ``actuator.thrust_constant_n_per_a``).
+
+        Returns
+        -------
+        UnitChain
+        """
         return cls(
             bits_per_m=IN_PER_M * profile.sensor.counts_per_in,
             adc_max_bits=2**profile.sensor.adc_resolution_bits - 1,
@@ -43,41 +75,133 @@ class UnitChain:
 
     # --- sensor -----------------------------------------------------------------------------
     def stroke_to_bits(self, stroke_m, *, quantize: bool = False):
-        """Potentiometer reading for a stroke.  ``quantize=True`` rounds to the integer ADC
-        count and saturates at 0..2^n - 1, as the hardware reads it."""
+        """Potentiometer reading for an actuator stroke.
+
+        Parameters
+        ----------
+        stroke_m : float or array_like
+            Actuator stroke [m].
+        quantize : bool, optional
+            Round to the integer ADC count and saturate at 0 .. ``adc_max_bits``, as the
+            hardware reads it (default False: the exact, unbounded value).
+
+        Returns
+        -------
+        float or ndarray
+            The reading [BITS].
+
+        Raises
+        ------
+        ConfigError, OutOfRangeError
+            ``stroke_m`` is not a number, or is NaN or infinite.
+        """
         b = require_finite("stroke_m", stroke_m) * self.bits_per_m
         if quantize:
             b = np.clip(np.rint(b), 0, self.adc_max_bits)
         return _out(b)
 
     def bits_to_stroke_m(self, position_bits):
+        """Actuator stroke for a potentiometer reading.
+
+        Parameters
+        ----------
+        position_bits : float or array_like
+            Potentiometer reading [BITS] (not range-checked).
+
+        Returns
+        -------
+        float or ndarray
+            Stroke [m].
+        """
         return _out(require_finite("position_bits", position_bits) / self.bits_per_m)
 
     # --- drive ------------------------------------------------------------------------------
     def pwm_to_volts(self, u_bits, *, quantize: bool = False):
-        """Motor voltage for a PWM command (``quantize`` rounds the command to an integer)."""
+        """Motor voltage for a PWM command.
+
+        Parameters
+        ----------
+        u_bits : float or array_like
+            PWM command [bits]; not saturated here (the drive's range is +-255).
+        quantize : bool, optional
+            Round the command to an integer first (default False).
+
+        Returns
+        -------
+        float or ndarray
+            Voltage [V], Kamp * u.
+        """
         u = require_finite("u_bits", u_bits)
         if quantize:
             u = np.rint(u)
         return _out(u * self.volts_per_bit)
 
     def volts_to_amps(self, volts):
+        """Armature current for a motor voltage (I = V / Rm, no back-EMF).
+
+        Parameters
+        ----------
+        volts : float or array_like
+            Voltage [V].
+
+        Returns
+        -------
+        float or ndarray
+            Current [A].
+        """
         return _out(require_finite("volts", volts) / self.ohm)
 
     def amps_to_newtons(self, amps):
+        """Actuator force for an armature current (F = KM I).
+
+        Parameters
+        ----------
+        amps : float or array_like
+            Current [A].
+
+        Returns
+        -------
+        float or ndarray
+            Force [N].
+        """
         return _out(require_finite("amps", amps) * self.newtons_per_amp)
 
     @property
     def newtons_per_bit(self) -> float:
-        """Actuator force per PWM bit, KM Kamp / Rm."""
+        """Actuator force per PWM bit, KM Kamp / Rm [N/bit] (SF1200: about 8.13)."""
         return self.volts_per_bit / self.ohm * self.newtons_per_amp
 
     def pwm_to_newtons(self, u_bits, *, quantize: bool = False):
-        """Actuator force for a PWM command: KM Kamp u / Rm."""
+        """Actuator force for a PWM command: KM Kamp u / Rm (no back-EMF, no current limit).
+
+        Parameters
+        ----------
+        u_bits : float or array_like
+            PWM command [bits]; not saturated here.
+        quantize : bool, optional
+            Round the command to an integer first (default False).
+
+        Returns
+        -------
+        float or ndarray
+            Force [N].
+        """
         return _out(
             np.asarray(self.pwm_to_volts(u_bits, quantize=quantize))
             * (self.newtons_per_bit / self.volts_per_bit)
         )
 
     def newtons_to_pwm(self, force_n):
+        """PWM command for an actuator force (the inverse of :meth:`pwm_to_newtons`).
+
+        Parameters
+        ----------
+        force_n : float or array_like
+            Force [N].
+
+        Returns
+        -------
+        float or ndarray
+            PWM command [bits], neither rounded nor saturated.
+        """
         return _out(require_finite("force_n", force_n) / self.newtons_per_bit)
