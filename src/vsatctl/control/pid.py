@@ -425,7 +425,61 @@ USES = {
 
 @dataclass(frozen=True)
 class ControllerSpec:
-    """What controller to build.  Unset gains take the thesis's values for that kind."""
+    """What controller to build (:func:`build_controller`).  Unset gains take the thesis's
+    values for that kind.
+
+    Errors are in potentiometer BITS, outputs in PWM bits (the drive saturates at +-255); the
+    discrete laws run at the controller period T.
+
+    Parameters
+    ----------
+    kind : {"pi", "p", "lead", "pid", "pi-notch", "pid-lpf", "notch"}, optional
+        The control law (default "pi").  A notch needs "pi-notch" (or "notch"), a derivative
+        low-pass "pid-lpf": a filter never selects another kind.
+    kp : float, optional
+        Proportional gain [bits/BITS] (0..1e6; default: the thesis's, PI 2.4, PI-notch 2.5,
+        PID 2, P 1).
+    ki : float, optional
+        Integral gain [bits/(BITS s)] (0..1e6; default PI 5, PI-notch 4, PID 3).  Kp and Ki
+        may not both be 0.
+    kd : float, optional
+        Derivative gain [bits s/BITS] (PID kinds; default 0.25).
+    acc_limit : float, optional
+        Clamp of the accumulated error, |x| <= acc_limit [BITS] (> 0; integrating kinds): the
+        clamp-sum anti-windup.  Default None: unclamped.
+    lead : (float, float, float), optional
+        Lead compensator K (s + z)/(s + p): gain K, zero z and pole p [rad/s] (all > 0;
+        default 300, 20, 300).
+    notch : (float, float), optional
+        Notch zeros: natural frequency wn [rad/s] (> 0) and damping zeta (0 <= zeta < 1);
+        default 16 rad/s, 0.05.
+    notch_poles : (float, float), optional
+        The notch's real poles n1, n2 [rad/s] (> 0; default 20, 20).
+    lpf : (float, float), optional
+        Low-pass on the derivative of "pid-lpf": cut-off wc [rad/s] and damping zeta (both
+        > 0; default 82 rad/s, 0.7).
+    method : {"backward_euler", "forward_euler", "tustin", "zoh", "foh"}, optional
+        Discretisation of the lead compensator (default "backward_euler", the firmware's).
+    fixed_point : bool, optional
+        Run the law in the firmware's integer arithmetic: coefficients quantised to 1/scale
+        (0.01 at the default scale 100).  Default False: floating point.
+    feedforward : float, optional
+        Gain K of the trajectory feed-forward through the actuator model (0..10; 0, the
+        default: off; 1: the model inverse).  Needs a trajectory.
+    anti_windup : {"none", "clamp-sum", "conditional", "back-calculation"}, optional
+        The integrator's anti-windup (integrating kinds).  Default None: "clamp-sum" when
+        ``acc_limit`` is set, else "none".  "clamp-sum" needs ``acc_limit``; the other two do
+        not take it.
+    kt : float, optional
+        Tracking gain of the back-calculation anti-windup [1/s] (0..1e4, exclusive of 0;
+        default None: Ki / Kp).  Only with ``anti_windup="back-calculation"``.
+
+    Raises
+    ------
+    ConfigError
+        An unknown kind or method, a setting the kind does not use, or a value out of its
+        range.
+    """
 
     kind: str = "pi"
     kp: float | None = None
@@ -534,6 +588,13 @@ class ControllerSpec:
                 raise ConfigError(f"kt must be within 0..1e4 1/s (exclusive of 0), got {self.kt!r}")
 
     def to_dict(self) -> dict:
+        """JSON-ready: the set fields (the feed-forward and anti-windup only where they differ
+        from their defaults).
+
+        Returns
+        -------
+        dict
+        """
         d = {k: v for k, v in asdict(self).items() if v is not None}
         if not self.feedforward:  # the issue-14 blocks appear only when used
             d.pop("feedforward")
@@ -542,6 +603,13 @@ class ControllerSpec:
         return d
 
     def label(self) -> str:
+        """The controller in one line, e.g. ``"PI Kp=2.4 Ki=5"`` or ``"PI Kp=16 Ki=10 conditional
+        FF=1"``.
+
+        Returns
+        -------
+        str
+        """
         k = self.kind
         if k == "lead":
             return "lead K={:g} z={:g} p={:g}".format(*self.lead)
@@ -562,7 +630,30 @@ class ControllerSpec:
 
 
 def build_controller(spec: ControllerSpec, dt_s: float = 0.01, *, scale: int = 100) -> Controller:
-    """Make the discrete controller a :class:`ControllerSpec` describes at period ``dt_s``."""
+    """Make the discrete controller a :class:`ControllerSpec` describes at period ``dt_s``.
+
+    Parameters
+    ----------
+    spec : ControllerSpec
+        The controller.
+    dt_s : float, optional
+        Controller period T [s] (default 0.01).
+    scale : int, optional
+        Fixed-point scale of the coefficients (1/scale resolution; default 100, the
+        firmware's x100); used only with ``spec.fixed_point``.
+
+    Returns
+    -------
+    Controller
+        A :class:`PController`, :class:`LeadController`, :class:`PIController` or
+        :class:`PIDController`, or a :class:`ControllerChain` with a notch after the law (a
+        "notch" spec: the notch alone).  Its ``step(error_bits)`` gives the output [bits].
+
+    Raises
+    ------
+    ConfigError
+        A notch or low-pass frequency at or above the Nyquist frequency pi/T.
+    """
     fp = {"fixed_point": spec.fixed_point, "scale": scale}
     nyquist = math.pi / dt_s
     for name, w in (

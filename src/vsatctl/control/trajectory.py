@@ -142,8 +142,47 @@ def _thesis_stop_grid(spec, start_bits, target_bits, dt):
 
 @dataclass(frozen=True)
 class TrajectorySpec:
-    """Trapezoid limits in BITS/s and BITS/s^2 (tested in the thesis: V = A = 350;
-    A = 200 or 400 with D = 200; V 500, A 400, D 200).  ``decel`` None = symmetric (= accel)."""
+    """The reference trajectory of a move: a trapezoidal velocity profile (thesis eqs
+    4.14-4.15) or a jerk-limited S-curve.
+
+    Positions are potentiometer BITS; the thesis tested V = A = 350; A = 200 or 400 with
+    D = 200; V 500, A 400, D 200.
+
+    Parameters
+    ----------
+    vmax_bits_s : float, optional
+        Top speed V [BITS/s] (0..1e5, exclusive of 0; default 350).
+    accel_bits_s2 : float, optional
+        Acceleration A [BITS/s^2] (0..1e5, exclusive of 0; default 350); an S-curve brakes
+        with it too.
+    decel_bits_s2 : float, optional
+        Deceleration D [BITS/s^2] of the trapezoid (0..1e5, exclusive of 0).  Default None:
+        symmetric, D = A.  Not with an S-curve.
+    stop_rule : {"exact", "thesis"}, optional
+        When the trapezoid brakes: "exact" (default) when the remaining distance is within
+        V^2 / (2 D); "thesis" at the constant P_stop = Vmax^2 / (2 D) (the midpoint of a move
+        too short to reach Vmax).  An S-curve takes "exact" only.
+    shape : {"trapezoid", "scurve"}, optional
+        The profile (default "trapezoid"); "scurve" is :mod:`vsatctl.control.scurve`.
+    jerk_bits_s3 : float, optional
+        The S-curve's jerk J [BITS/s^3] (0..1e7, exclusive of 0).  Default None: 10 A.
+        S-curve only.
+    vmax_down_bits_s : float, optional
+        The S-curve's top speed moving down [BITS/s] (0..1e5, exclusive of 0).  Default None:
+        ``vmax_bits_s``.  S-curve only.
+    governor_bits : float, optional
+        The S-curve's following-error governor: while the reference leads the reading by more
+        than this [BITS] (0..8191, exclusive of 0) the plan slows.  Default None: off.
+    governor_decel_bits_s2 : float, optional
+        How fast the governor slows the plan [BITS/s^2] (0..1e5, exclusive of 0; needs
+        ``governor_bits``).  Default None: 200 when the governor is on.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or an S-curve setting on a trapezoid (and the trapezoid's
+        ``decel_bits_s2`` / ``stop_rule="thesis"`` on an S-curve).
+    """
 
     vmax_bits_s: float = 350.0
     accel_bits_s2: float = 350.0
@@ -193,7 +232,17 @@ class TrajectorySpec:
             raise ConfigError("--governor-bits and --governor-decel need --trajectory scurve")
 
     def scurve(self, fixed_point: bool = False):
-        """The S-curve generator's spec (control.scurve.SCurveSpec) of an S-curve trajectory."""
+        """The S-curve generator's spec of an S-curve trajectory.
+
+        Parameters
+        ----------
+        fixed_point : bool, optional
+            Run the generator on the firmware's integer grid (default False).
+
+        Returns
+        -------
+        vsatctl.control.scurve.SCurveSpec
+        """
         from .scurve import SCurveSpec
 
         return SCurveSpec(self.vmax_bits_s, self.accel_bits_s2, self.jerk_bits_s3, fixed_point,
@@ -202,16 +251,23 @@ class TrajectorySpec:
 
     @property
     def decel(self) -> float:
+        """The trapezoid's deceleration D [BITS/s^2] (``decel_bits_s2``, else the acceleration)."""
         return self.accel_bits_s2 if self.decel_bits_s2 is None else self.decel_bits_s2
 
     @property
     def stop_distance_bits(self) -> float:
-        """P_stop = Vmax^2 / (2 D)  (eq. 4.15)."""
+        """P_stop = Vmax^2 / (2 D) [BITS] (eq. 4.15)."""
         return self.vmax_bits_s**2 / (2.0 * self.decel)
 
     def label(self) -> str:
-        """'trapezoid V 350 BITS/s, A 350 BITS/s^2[, D 100 BITS/s^2]' or 'S-curve V 500 (540
-        down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3[, governor 40 BITS at 200 BITS/s^2]'."""
+        """The trajectory in one line: 'trapezoid V 350 BITS/s, A 350 BITS/s^2[, D 100 BITS/s^2]'
+        or 'S-curve V 500 (540 down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3[, governor 40 BITS
+        at 200 BITS/s^2]'.
+
+        Returns
+        -------
+        str
+        """
         if self.shape == "scurve":
             text = f"S-curve V {self.vmax_bits_s:g}"
             down = self.vmax_down_bits_s
@@ -226,7 +282,12 @@ class TrajectorySpec:
         return text + (f", D {self.decel:g} BITS/s^2" if self.decel != self.accel_bits_s2 else "")
 
     def to_dict(self) -> dict:
-        """The fields; the S-curve's only on an S-curve (a trapezoid's dict is unchanged)."""
+        """The fields; the S-curve's only on an S-curve (a trapezoid's dict is unchanged).
+
+        Returns
+        -------
+        dict
+        """
         d = asdict(self)
         for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits", "governor_decel_bits_s2"):
             if d[k] is None:
