@@ -24,7 +24,30 @@ PLANTS = {
 
 
 def make_plant(kind: str, profile: Profile, linkage: ElevationLinkage | None = None) -> PlantModel:
-    """Build a plant model of ``kind`` (actuator, linearized, nonlinear, flexible)."""
+    """Build a plant model of the elevation axis (SPEC 5).
+
+    Parameters
+    ----------
+    kind : {"actuator", "linearized", "nonlinear", "flexible"}
+        "actuator": the thesis's actuator-only model BITS(s)/bits(s) = c a / (s (s + a));
+        "linearized": the antenna linearised about its mid position; "nonlinear": the full
+        Newton-Euler model (eq. 3.18); "flexible": the actuator coupled to a flexible feedhorn.
+    profile : Profile
+        The antenna profile (masses, friction, actuator and drive constants).
+    linkage : ElevationLinkage, optional
+        The profile's linkage (default: built from ``profile``; pass one to share it).
+
+    Returns
+    -------
+    PlantModel
+        The model (:class:`ActuatorPlant`, :class:`LinearizedPlant`, :class:`NonlinearPlant`
+        or :class:`FlexiblePlant`).
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``kind``.
+    """
     if kind not in PLANTS:
         raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {kind!r}")
     lk = linkage or ElevationLinkage(profile)

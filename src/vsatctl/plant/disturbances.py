@@ -15,19 +15,40 @@ LoadAt = Literal["reflector", "feedhorn"]
 
 @dataclass(frozen=True)
 class Disturbances:
-    """Disturbances applied in the simulation.
+    """Disturbances applied in the simulation: added load, wind and an external force series.
 
-    Attributes
+    Parameters
     ----------
-    load_kg : added mass (thesis tests: 14 kg behind the reflector, 7 kg on the feedhorn).
-    load_at : "reflector" or "feedhorn"; selects the lever arm of the profile's
-        ``[disturbance]`` section (an assumption, see the profile).
-    wind_m_s : mean wind speed (7 m/s "normal", 15 m/s "strong"), flat-plate force
-        F_w = c_d A_F rho V^2 resolved on the actuator as F_w cos(theta'), theta' = 90 - th1 - thA.
-    gust_m_s, gust_period_s : a sinusoidal gust V(t) = wind + gust sin(2 pi t / period).
-    force_time_s, force_n : an external force time series on the actuator (linear interpolation,
-        zero outside), positive = extending.
-    onset_s : the load and the wind act from this time on (a step disturbance; 0 = throughout).
+    load_kg : float, optional
+        Added mass [kg] (0..200; default 0; thesis tests: 14 kg behind the reflector, 7 kg on
+        the feedhorn).
+    load_at : {"reflector", "feedhorn"}, optional
+        Where the load sits; selects the lever arm of the profile's ``[disturbance]`` section
+        (an assumption, see the profile).  Default "reflector".
+    wind_m_s : float, optional
+        Mean wind speed [m/s] (0..60; default 0; 7 m/s "normal", 15 m/s "strong"), as the
+        flat-plate force F_w = c_d A_F rho V^2 resolved on the actuator as F_w cos(theta'),
+        theta' = 90 - th1 - thA.
+    gust_m_s : float, optional
+        Amplitude of a sinusoidal gust [m/s] (0..60; default 0):
+        V(t) = wind + gust sin(2 pi t / period).
+    gust_period_s : float, optional
+        Its period [s] (0.05..3600; default 4).
+    force_time_s : tuple of float, optional
+        Times of an external force series on the actuator [s] (strictly increasing; default
+        none).
+    force_n : tuple of float, optional
+        The force at those times [N], positive extending; linearly interpolated, zero outside
+        the series.
+    onset_s : float, optional
+        The load and the wind act from this time on [s] (0..3600; default 0: throughout): a
+        step disturbance.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, a force series of unequal lengths, non-finite or not
+        increasing in time.
     """
 
     load_kg: float = 0.0
@@ -57,14 +78,39 @@ class Disturbances:
 
     @property
     def any(self) -> bool:
+        """Whether any disturbance is set (a load, wind, a gust or a force series)."""
         return self.load_kg > 0 or self.wind_m_s > 0 or self.gust_m_s > 0 or len(self.force_n) > 0
 
     def wind_speed_m_s(self, t_s: float) -> float:
+        """The wind speed at a time: the mean plus the gust (``onset_s`` is not applied here).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+
+        Returns
+        -------
+        float
+            Wind speed [m/s].
+        """
         if self.gust_m_s == 0:
             return self.wind_m_s
         return self.wind_m_s + self.gust_m_s * math.sin(2 * math.pi * t_s / self.gust_period_s)
 
     def external_force_n(self, t_s: float) -> float:
+        """The external force series at a time (linear interpolation, 0 outside the series).
+
+        Parameters
+        ----------
+        t_s : float
+            Time [s].
+
+        Returns
+        -------
+        float
+            Force on the actuator [N], positive extending.
+        """
         if not self.force_n:
             return 0.0
         t = self.force_time_s

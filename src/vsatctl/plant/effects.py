@@ -12,37 +12,58 @@ GravityMode = Literal["off", "constant", "linkage"]
 
 @dataclass(frozen=True)
 class HardwareEffects:
-    """Which hardware effects the simulator applies.
+    """Which hardware effects the simulator applies (each switchable).
 
     The defaults reproduce the SF1200 closed loop of SPEC 10: dead zone, coulomb + viscous
     friction, rounding and saturation on; constant gravity off (the dead zone's +30 / -15
     asymmetry *is* the measured gravity effect; both together make the actuator creep).
 
-    Attributes
+    Parameters
     ----------
-    saturation : clip the control input to +/- u_max_bits (255).
-    current_limit : clip the motor current to +/- current_max_a.
-    deadzone : stiction with the asymmetric breakaway of the profile (+30 / -15 bits): a
-        stopped actuator stays stopped until the net drive leaves that band.
-    friction : coulomb + viscous friction while moving, F = sgn(v)(mu |v| + F_offset) (eq. 3.25).
-        With ``deadzone`` off it is also the (symmetric) breakaway force.
-    gravity : "off", "constant" (Jeq g_corr downwards, the actuator-only model's correction)
-        or "linkage" (the lumped mass resolved through the linkage, eq. 3.18).
-    integer_pwm : round the control input to integer PWM counts.
-    integer_bits : round the potentiometer reading to integer counts (and clip to the ADC).
-    delay : apply each control input one controller period late (computational delay).
-    end_stops : the actuator stops at the mechanical end of its stroke (never past the lock).
-        Always on in the simulator; kept here so that it shows in reports.
-    correction : feed-forward correction gain on the applied input (1.5 reproduces the
-        thesis's "corrected simulation").
-    stall_stop_s : the original firmware's stall stop: when the position has not changed for
-        this long while off target, the control task zeroes the output.  None = off.
-    moment_arm : "lagrange" (every force through dtheta1/dx, plant/lagrange.py) or
-        "thesis-eq-3.18" (the thesis's printed arm, singular near 137 deg); None = the
-        profile's ``[dynamics].moment_arm``.
-    back_drivable : False = a self-locking screw jack (holds any static external force up to
-        ``[dynamics].holding_force_n`` with no drive), True = back-drivable; None = the
+    saturation : bool, optional
+        Clip the control input to +/- ``u_max_bits`` (255 PWM bits).  Default True.
+    current_limit : bool, optional
+        Clip the motor current to +/- ``current_max_a`` of the profile [A].  Default True.
+    deadzone : bool, optional
+        Stiction with the asymmetric breakaway of the profile (+30 / -15 bits): a stopped
+        actuator stays stopped until the net drive leaves that band.  Default True.
+    friction : bool, optional
+        Coulomb + viscous friction while moving, F = sgn(v)(mu |v| + F_offset) [N] (eq. 3.25).
+        With ``deadzone`` off it is also the (symmetric) breakaway force.  Default True.
+    gravity : {"off", "constant", "linkage"}, optional
+        "off" (default), "constant" (Jeq g_corr downwards, the actuator-only model's
+        correction) or "linkage" (the lumped mass resolved through the linkage, eq. 3.18).
+    integer_pwm : bool, optional
+        Round the control input to integer PWM counts.  Default True.
+    integer_bits : bool, optional
+        Round the potentiometer reading to integer counts (and clip to the ADC's 0 .. 2^n - 1).
+        Default True.
+    delay : bool, optional
+        Apply each control input one controller period late (computational delay).
+        Default False.
+    end_stops : bool, optional
+        The actuator stops at the mechanical end of its stroke (never past the lock).  Always
+        on in the simulator (False is refused); kept so that it shows in reports.
+    correction : float, optional
+        Feed-forward correction gain on the applied input (0.1..10; default 1; 1.5
+        reproduces the thesis's "corrected simulation").
+    stall_stop_s : float, optional
+        The original firmware's stall stop [s] (0..3600, exclusive of 0): when the position
+        has not changed for this long while off target, the control task zeroes the output.
+        Default None: off.
+    moment_arm : {"lagrange", "thesis-eq-3.18"}, optional
+        "lagrange" (every force through dtheta1/dx, plant/lagrange.py) or "thesis-eq-3.18"
+        (the thesis's printed arm, singular near 137 deg).  Default None: the profile's
+        ``[dynamics].moment_arm``.
+    back_drivable : bool, optional
+        False: a self-locking screw jack (holds any static external force up to
+        ``[dynamics].holding_force_n`` with no drive); True: back-drivable.  Default None: the
         profile's ``[dynamics].back_drivable``.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or ``end_stops=False``.
     """
 
     saturation: bool = True
@@ -79,7 +100,12 @@ class HardwareEffects:
 
     @classmethod
     def ideal(cls) -> HardwareEffects:
-        """Every effect off: the linear loop (end stops stay, far from any linear move)."""
+        """Every effect off: the linear loop (end stops stay, far from any linear move).
+
+        Returns
+        -------
+        HardwareEffects
+        """
         return cls(
             saturation=False,
             current_limit=False,
@@ -92,7 +118,24 @@ class HardwareEffects:
         )
 
     def replace(self, **changes) -> HardwareEffects:
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values (see :class:`HardwareEffects`).
+
+        Returns
+        -------
+        HardwareEffects
+        """
         return replace(self, **changes)
 
     def to_dict(self) -> dict:
+        """JSON-ready: every field.
+
+        Returns
+        -------
+        dict
+        """
         return asdict(self)
