@@ -30,7 +30,7 @@ def make_plant(kind: str, profile: Profile, linkage: ElevationLinkage | None = N
     ----------
     kind : {"actuator", "linearized", "nonlinear", "flexible"}
         "actuator": the thesis's actuator-only model BITS(s)/bits(s) = c a / (s (s + a));
-        "linearized": the antenna linearised about its mid position; "nonlinear": the full
+        "linearized": the antenna linearised about theta_b = 0 (stroke x_m0); "nonlinear": the full
         Newton-Euler model (eq. 3.18); "flexible": the actuator coupled to a flexible feedhorn.
     profile : Profile
         The antenna profile (masses, friction, actuator and drive constants).

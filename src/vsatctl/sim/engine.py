@@ -251,7 +251,19 @@ class ClosedLoop:
 
 
 class Simulator:
-    """Reusable simulator for one profile (caches the linkage and plant models)."""
+    """Reusable simulator for one profile (caches the linkage and plant models).
+
+    Parameters
+    ----------
+    profile : Profile, optional
+        The antenna profile (default: the built-in one, :func:`load_profile`).
+
+    Attributes
+    ----------
+    profile : Profile
+    linkage : ElevationLinkage
+        The profile's linkage.
+    """
 
     def __init__(self, profile: Profile | None = None):
         self.profile = profile or load_profile()
@@ -259,13 +271,42 @@ class Simulator:
         self._plants: dict = {}
 
     def plant(self, kind: str):
+        """The plant model of ``kind`` for this profile (made once, then cached).
+
+        Parameters
+        ----------
+        kind : {"actuator", "linearized", "nonlinear", "flexible"}
+            The plant model.
+
+        Returns
+        -------
+        PlantModel
+
+        Raises
+        ------
+        ConfigError
+            An unknown ``kind``.
+        """
         if kind not in self._plants:
             self._plants[kind] = make_plant(kind, self.profile, self.linkage)
         return self._plants[kind]
 
     def loop(self, scenario: Scenario, *, run: bool = False) -> ClosedLoop:
-        """A :class:`ClosedLoop` to advance by hand (real time, interactive use); ``run``: one
-        run of the scenario's duration, whose :meth:`ClosedLoop.metrics` are the run's."""
+        """A :class:`ClosedLoop` to advance by hand, one controller period per ``step()`` (real
+        time, interactive use).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The configuration; its start is the initial position.
+        run : bool, optional
+            One run of the scenario's duration, whose :meth:`ClosedLoop.metrics` are the run's
+            (default False: unbounded).
+
+        Returns
+        -------
+        ClosedLoop
+        """
         return ClosedLoop(self, scenario, run=run)
 
     def run(
@@ -277,8 +318,34 @@ class Simulator:
         residual_window_s: float = 2.0,
         band_deg: float | None = None,
     ) -> SimResult:
-        """Simulate ``scenario`` for its duration and compute the step metrics; ``band_deg``
-        the absolute settling band (None: the profile's ``[loop].band_deg``)."""
+        """Simulate ``scenario`` for its duration and compute the step metrics.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The move; start and target must lie in the operating range.
+        band_pct : float, optional
+            The relative settling band, % of the move (0..50, exclusive of 0; default 2); never
+            narrower than 0.5 BITS.
+        rise_limits : (float, float), optional
+            The rise time's fractions of the move, 0 <= lo < hi <= 1 (default 0.1, 0.9).
+        residual_window_s : float, optional
+            The final window of the residual oscillation and deflection [s] (0..3600; default 2).
+        band_deg : float, optional
+            The absolute settling band [deg] (0..10, exclusive of 0) of ``settling_abs_s``;
+            default None: the profile's ``[loop].band_deg``.
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        OutOfRangeError
+            The start or the target lies outside the operating range.
+        ConfigError
+            A metric setting out of its range.
+        """
         band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         table = pack_scenarios([scenario], self.profile)
         out, ser = run_table(
@@ -296,9 +363,24 @@ class Simulator:
         return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
 
     def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
-        """Run for the planned move plus the settle window, extended (doubling) until the
-        run ends settled (in its band for the last SETTLED_HOLD_S) or MAX_AUTO_DURATION_S
-        is reached; an unsettled result says so (``settled`` false)."""
+        """Run for the planned move plus the settle window, extended (doubling) until the run ends
+        settled (in its band for the last ``SETTLED_HOLD_S``, 2 s) or ``MAX_AUTO_DURATION_S``
+        (120 s) is reached; an unsettled result says so (``settled`` false).  The scenario's own
+        ``duration_s`` is ignored.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The move.
+        **kw
+            The metric settings of :meth:`run` (band_pct, rise_limits, residual_window_s,
+            band_deg).
+
+        Returns
+        -------
+        SimResult
+            The last run (its ``scenario.duration_s`` is the duration used).
+        """
         from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
 
         d = auto_duration_s(scenario, self.profile.controller.period_s)

@@ -92,7 +92,45 @@ def _g(x: float) -> str:
 
 @dataclass(frozen=True)
 class SimResult:
-    """Time series (one sample per controller period) and metrics of one simulated move."""
+    """Time series (one sample per controller period) and step metrics of one simulated move.
+
+    Made by :meth:`Simulator.run`; every series is an array of the same length.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The move simulated.
+    time_s : ndarray
+        Time of each period [s].
+    desired_bits : ndarray
+        Set point from the trajectory (or the target) [BITS].
+    position_bits : ndarray
+        Potentiometer reading the controller used [BITS].
+    elevation_deg : ndarray
+        Elevation (forward kinematics of the stroke) [deg].
+    error_bits : ndarray
+        desired - position [BITS].
+    accumulated_error_bits : ndarray
+        Integrator state after the period [BITS].
+    u_calculated_bits : ndarray
+        Controller output [bits] (before saturation).
+    u_applied_bits : ndarray
+        PWM input applied to the drive [bits] (+-255 when saturated).
+    velocity_bits_s : ndarray
+        Stroke velocity at the start of the period [BITS/s].
+    feedhorn_deflection_mm : ndarray
+        Feedhorn deflection at the end of the period [mm].
+    metrics : StepMetrics
+        The step metrics (NaN: not reached): overshoot [% and deg], rise and settling times
+        [s], final errors [BITS and deg], peak outputs [bits] and more.
+    profile_name : str, optional
+        The profile's name.
+    stroke_m : ndarray, optional
+        Stroke at the start of the period [m].
+    time_optimal_s : float, optional
+        The time-optimal bound of the move [s] (:mod:`vsatctl.analysis.time_optimal`; NaN:
+        not computed).
+    """
 
     scenario: Scenario
     time_s: np.ndarray
@@ -137,8 +175,24 @@ class SimResult:
     def from_signals(
         cls, scenario: Scenario, sig: np.ndarray, metrics: StepMetrics, linkage
     ) -> SimResult:
-        """A result from the kernel's signals (rows of schema.SIGNALS x samples); the
-        elevation is the forward kinematics of the stroke."""
+        """A result from the kernel's signals; the elevation is the forward kinematics of the
+        stroke (clipped to the mechanical range).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The move.
+        sig : ndarray
+            The signals, rows of ``vsatctl.sim.schema.SIGNALS`` x samples.
+        metrics : StepMetrics
+            The step metrics of the run.
+        linkage : ElevationLinkage
+            The profile's linkage.
+
+        Returns
+        -------
+        SimResult
+        """
         s = {name: sig[j] for j, name in enumerate(SIGNAL_NAMES)}
         lk = linkage
         el = lk.elevation_deg(
@@ -154,9 +208,19 @@ class SimResult:
         )
 
     def recovery_time_s(self, band_bits: float = 1.0) -> float:
-        """Time from which |error| stays within ``band_bits`` to the end of the run (0 if it
-        never leaves the band, NaN if it is still outside at the end): how long a disturbance
-        takes to be rejected."""
+        """How long a disturbance takes to be rejected: the time from which |error| stays within
+        ``band_bits`` to the end of the run.
+
+        Parameters
+        ----------
+        band_bits : float, optional
+            The band [BITS] (default 1).
+
+        Returns
+        -------
+        float
+            [s]; 0 if the error never leaves the band, NaN if it is still outside at the end.
+        """
         outside = np.flatnonzero(np.abs(self.error_bits) > band_bits)
         if not outside.size:
             return 0.0
@@ -164,10 +228,22 @@ class SimResult:
         return float(self.time_s[last + 1]) if last + 1 < self.time_s.size else math.nan
 
     def series(self) -> dict[str, np.ndarray]:
+        """The time series by name (``SERIES`` order; ``stroke_m`` only when present).
+
+        Returns
+        -------
+        dict of str to ndarray
+        """
         return {k: getattr(self, k) for k in SERIES if getattr(self, k) is not None}
 
     def to_dict(self) -> dict:
-        """JSON-ready: the scenario, the metrics (NaN: null) and every series as a list."""
+        """JSON-ready: the scenario, the metrics (NaN: null), the unit of every series and every
+        series as a list.
+
+        Returns
+        -------
+        dict
+        """
         m = {k: (None if isinstance(v, float) and v != v else v)
              for k, v in self.metrics.to_dict().items()}  # fmt: skip
         return {
@@ -179,7 +255,14 @@ class SimResult:
         }
 
     def summary(self) -> dict:
-        """The metrics plus the move, for tables and ``--json``."""
+        """The metrics plus the move, for tables and ``--json``: label, plant, start and target
+        [BITS], every :class:`StepMetrics` field, ``time_optimal_s`` [s] and ``time_ratio``
+        (``settling_abs_s`` over the bound; NaN: not settled, or no bound).
+
+        Returns
+        -------
+        dict
+        """
         s = self.scenario
         return {
             "label": s.label or s.loop_label(),
@@ -199,6 +282,19 @@ class SimResult:
         return {"time_optimal_s": bound, "time_ratio": ratio}
 
     def write_csv(self, path: str | Path) -> Path:
+        """Write the time series as CSV (one column per series, 6 significant digits); the
+        parent directories are created.
+
+        Parameters
+        ----------
+        path : str or Path
+            The file.
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.series()

@@ -17,10 +17,51 @@ from ..plant.effects import HardwareEffects
 
 @dataclass(frozen=True)
 class Scenario:
-    """One closed-loop move.  Positions in potentiometer BITS (see :meth:`from_degrees`).
+    """One closed-loop move of the elevation axis under one configuration.
 
-    ``plant_dt_s`` None chooses the exact one-step-per-period integration for the actuator and
-    linearised plants and 1 ms for the nonlinear and flexible ones.
+    Positions are potentiometer BITS (see :meth:`from_degrees` for elevations).  Run it with
+    :func:`simulate`, :meth:`Simulator.run` or :func:`simulate_batch`.
+
+    Parameters
+    ----------
+    start_bits : float, optional
+        Initial position [BITS] (default 1000); must lie in the operating range when run.
+    target_bits : float, optional
+        Commanded position [BITS] (default 4000); same range.
+    controller : ControllerSpec, optional
+        The control law (default ``ControllerSpec()``: PI Kp 2.4, Ki 5).
+    trajectory : TrajectorySpec, optional
+        The reference trajectory; default None: the target is the set point (a step).
+    plant : {"actuator", "linearized", "nonlinear", "flexible"}, optional
+        The plant model (default "actuator"; see :func:`make_plant`).
+    effects : HardwareEffects, optional
+        The hardware effects (default ``HardwareEffects()``, the SF1200 loop of SPEC 10).
+    disturbances : Disturbances, optional
+        Load, wind and external force (default: none).
+    duration_s : float, optional
+        Simulated time [s] (0..3600, exclusive of 0; default 15).
+    plant_dt_s : float, optional
+        Plant integration step [s] (1e-5..0.01).  Default None: the exact one step per
+        controller period for the actuator and linearised plants, 1 ms for the nonlinear and
+        flexible ones.
+    label : str, optional
+        A name for tables and reports (default "": :meth:`loop_label`).
+    shaper : ShaperSpec, optional
+        An input shaper on the reference (its fixed point follows the controller's); default
+        None: none.
+    plant_params : mapping or tuple of (str, float), optional
+        This antenna's own plant parameters over the profile's (names of
+        ``vsatctl.sim.table.PARAM_FIELDS``: moving_mass_kg, antenna_radius_m, antenna_mass_kg,
+        coulomb_n, viscous_n_s_per_m, deadzone_up_bits, deadzone_down_bits, model_gain_c,
+        model_pole_a_per_s): the true plant of a Monte-Carlo case, while the controller (its
+        feed-forward model, the firmware's constants) keeps the profile's nominal values.
+        Stored as sorted (name, value) pairs.  Default: none.
+
+    Raises
+    ------
+    ConfigError
+        An unknown plant, a duration, plant step, start or target out of range or not a
+        number, or a plant parameter that is not a number.
     """
 
     start_bits: float = 1000.0
@@ -70,14 +111,42 @@ class Scenario:
 
     def loop_label(self) -> str:
         """The loop in one line: 'PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down)
-        BITS/s, ... + MZV shaper (2.55 Hz, zeta 0.05)' (controller, trajectory, shaper)."""
+        BITS/s, ... + MZV shaper (2.55 Hz, zeta 0.05)' (controller, trajectory, shaper).
+
+        Returns
+        -------
+        str
+        """
         return loop_label(self.controller, self.trajectory, self.shaper)
 
     def replace(self, **changes) -> Scenario:
+        """A copy with some fields changed (validated again).
+
+        Parameters
+        ----------
+        **changes
+            Field names and their new values.
+
+        Returns
+        -------
+        Scenario
+        """
         return replace(self, **changes)
 
     def check_range(self, linkage: ElevationLinkage) -> None:
-        """Start and target must lie in the operating range of the profile."""
+        """Check that start and target lie in the operating range of the profile (1e-9 BITS
+        tolerance).
+
+        Parameters
+        ----------
+        linkage : ElevationLinkage
+            The profile's linkage.
+
+        Raises
+        ------
+        OutOfRangeError
+            The start or the target lies outside the operating range.
+        """
         lo, hi = (s * linkage.units.bits_per_m for s in linkage.operating_stroke_range_m)
         elo, ehi = linkage.operating_range_deg
         for name in ("start_bits", "target_bits"):
@@ -92,15 +161,48 @@ class Scenario:
     def from_degrees(
         cls, start_deg: float, target_deg: float, linkage: ElevationLinkage, **kw
     ) -> Scenario:
-        """A move between two elevations (through the inverse kinematics)."""
+        """A move between two elevations (through the inverse kinematics; the positions are not
+        rounded).
+
+        Parameters
+        ----------
+        start_deg, target_deg : float
+            Initial and commanded elevation [deg], within the operating range.
+        linkage : ElevationLinkage
+            The profile's linkage.
+        **kw
+            Further :class:`Scenario` fields (controller, trajectory, plant, effects, ...).
+
+        Returns
+        -------
+        Scenario
+
+        Raises
+        ------
+        OutOfRangeError
+            An elevation outside the operating range.
+        """
         s0 = linkage.bits_from_elevation(start_deg)
         s1 = linkage.bits_from_elevation(target_deg)
         return cls(start_bits=float(s0), target_bits=float(s1), **kw)
 
     @classmethod
     def tuned(cls, start_bits: float, target_bits: float, **kw) -> Scenario:
-        """The thesis's tuned configuration: PI Kp 2.4, Ki 5 with a V = A = 350 trapezoid and
-        the correction gain 1.5 on the default hardware effects (SPEC 10)."""
+        """The thesis's tuned configuration: PI Kp 2.4, Ki 5 with a V = A = 350 trapezoid and the
+        correction gain 1.5 on the default hardware effects (SPEC 10).
+
+        Parameters
+        ----------
+        start_bits, target_bits : float
+            Initial and commanded position [BITS].
+        **kw
+            Further :class:`Scenario` fields (controller, trajectory, plant, effects, ...);
+        those given override the tuned ones.
+
+        Returns
+        -------
+        Scenario
+        """
         kw.setdefault("controller", ControllerSpec("pi", kp=2.4, ki=5.0))
         kw.setdefault("trajectory", TrajectorySpec(350.0, 350.0))
         kw.setdefault("effects", HardwareEffects(correction=1.5))
@@ -108,12 +210,32 @@ class Scenario:
 
     @classmethod
     def pointing_move(cls, start_bits: float, target_bits: float, **kw) -> Scenario:
-        """The tuned move to a pointing target, commanded in whole potentiometer counts as the
-        firmware commands it."""
+        """The tuned move (:meth:`tuned`) to a pointing target, commanded in whole potentiometer
+        counts as the firmware commands it (the target is rounded).
+
+        Parameters
+        ----------
+        start_bits, target_bits : float
+            Initial and commanded position [BITS].
+        **kw
+            Further :class:`Scenario` fields (controller, trajectory, plant, effects, ...);
+        those given override the tuned ones.
+
+        Returns
+        -------
+        Scenario
+        """
         kw.setdefault("label", "PI 2.4/5 + trapezoid 350")
         return cls.tuned(start_bits, float(round(target_bits)), **kw)
 
     def to_dict(self) -> dict:
+        """JSON-ready: the fields (the shaper, plant parameters and S-curve settings only where
+        set).
+
+        Returns
+        -------
+        dict
+        """
         d = asdict(self)
         d["controller"] = self.controller.to_dict()
         if self.shaper is None:
