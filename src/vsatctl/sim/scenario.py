@@ -197,7 +197,7 @@ class Scenario:
             Initial and commanded position [BITS].
         **kw
             Further :class:`Scenario` fields (controller, trajectory, plant, effects, ...);
-        those given override the tuned ones.
+            those given override the tuned ones.
 
         Returns
         -------
@@ -219,7 +219,7 @@ class Scenario:
             Initial and commanded position [BITS].
         **kw
             Further :class:`Scenario` fields (controller, trajectory, plant, effects, ...);
-        those given override the tuned ones.
+            those given override the tuned ones.
 
         Returns
         -------
