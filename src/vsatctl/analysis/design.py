@@ -140,7 +140,32 @@ def design_notch(
     """Notch G(s) = (s^2 + 2 zeta wn s + wn^2)/((s + n1)(s + n2)), backward Euler (eq. 5.3-5.5).
 
     SPEC 6 / thesis eq. 5.9: ``design_notch(16, 0.05, 20, 20, 0.01)`` gives
-    b = [0.7233, -1.4, 0.6944], a = [1, -1.6667, 0.6944]."""
+    b = [0.7233, -1.4, 0.6944], a = [1, -1.6667, 0.6944].
+
+    Parameters
+    ----------
+    wn_rad_s : float
+        Natural frequency of the notch zeros [rad/s] (> 0, below the Nyquist frequency pi/T).
+    zeta : float
+        Damping of the zeros, 0 <= zeta < 1 (0: a perfect notch).
+    n1 : float
+        First real pole [rad/s] (> 0, at most 1e6).
+    n2 : float, optional
+        Second real pole [rad/s] (default: ``n1``).
+    dt_s : float, optional
+        Controller period T [s] (1e-5..1; default 0.01).
+
+    Returns
+    -------
+    FilterDesign
+        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or a frequency too slow to survive in the difference
+        equation (w T < 1e-5).
+    """
     t = _check_period(dt_s)
     wn = require_positive("wn_rad_s", wn_rad_s, unit="rad/s")
     z = require_positive("zeta", zeta, allow_zero=True)
@@ -159,7 +184,28 @@ def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> Fi
     """Low-pass G(s) = wc^2/(s^2 + 2 zeta wc s + wc^2), backward Euler (eq. 5.10-5.13).
 
     SPEC 6 / eq. 5.11-5.12: ``design_lowpass(82, 0.7, 0.01)`` gives 6724/(s^2 + 114.8 s + 6724)
-    and y = 0.2384 r + 1.1162 y1 - 0.3546 y2."""
+    and y = 0.2384 r + 1.1162 y1 - 0.3546 y2.
+
+    Parameters
+    ----------
+    wc_rad_s : float
+        Cut-off (natural) frequency [rad/s] (> 0, below the Nyquist frequency pi/T).
+    zeta : float, optional
+        Damping ratio (0..100, exclusive of 0; default 0.7).
+    dt_s : float, optional
+        Controller period T [s] (1e-5..1; default 0.01).
+
+    Returns
+    -------
+    FilterDesign
+        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or a cut-off too slow to survive in the difference equation
+        (wc T < 1e-5).
+    """
     t = _check_period(dt_s)
     wc = require_positive("wc_rad_s", wc_rad_s, unit="rad/s")
     z = require_positive("zeta", zeta)
@@ -241,7 +287,26 @@ def _zero_mag(name: str, value: float) -> float:
 
 
 def pi_from_zero(a1: float, kp: float) -> PIGains:
-    """PI gains from the zero a1 (at s = -a1) and Kp: Ki = Kp a1 (thesis eq. 4.3)."""
+    """PI gains from the zero a1 (at s = -a1) and Kp: Ki = Kp a1 (thesis eq. 4.3).
+
+    Parameters
+    ----------
+    a1 : float
+        The zero's distance from the origin [rad/s] (>= 0; 5 puts the zero at s = -5).
+    kp : float
+        Proportional gain [bits/BITS] (> 0).
+
+    Returns
+    -------
+    PIGains
+        ``kp``, ``ki`` [bits/(BITS s)] and ``zero_a1``; ``.spec()`` makes the
+        :class:`ControllerSpec`.
+
+    Raises
+    ------
+    ConfigError
+        A negative or non-numeric zero, or ``kp`` not > 0.
+    """
     a1 = _zero_mag("a1", a1)
     kp = require_positive("kp", kp)
     k, i = pi_gains_from_zero(a1, kp)
@@ -272,7 +337,27 @@ class PIDGains:
 
 
 def pid_from_zeros(ac1: float, ac2: float, kd: float = 1.0) -> PIDGains:
-    """Appendix B: zeros at -5 and -25 with Kd 1 -> Kp 30, Ki 125."""
+    """PID Kd (s + ac1)(s + ac2)/s from its two real zeros: Kp = Kd (ac1 + ac2),
+    Ki = Kd ac1 ac2 (Appendix B: zeros at -5 and -25 with Kd 1 -> Kp 30, Ki 125).
+
+    Parameters
+    ----------
+    ac1, ac2 : float
+        The zeros' distances from the origin [rad/s] (>= 0; 5 puts a zero at s = -5).
+    kd : float, optional
+        Derivative gain [bits s/BITS] (> 0; default 1).
+
+    Returns
+    -------
+    PIDGains
+        ``kp``, ``ki``, ``kd`` and the ``zeros`` (s-plane locations); ``.spec()`` makes the
+        :class:`ControllerSpec`.
+
+    Raises
+    ------
+    ConfigError
+        A negative or non-numeric zero, or ``kd`` not > 0.
+    """
     ac1, ac2 = _zero_mag("ac1", ac1), _zero_mag("ac2", ac2)
     kd = require_positive("kd", kd)
     kp, ki, kd = pid_gains_from_zeros(ac1, ac2, kd)

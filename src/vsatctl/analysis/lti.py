@@ -782,9 +782,25 @@ def pade_delay(delay_s: float, order: int):
 
 @dataclass(frozen=True)
 class DiscreteSpec:
-    """How to discretise the loop: sampling period, the method for the plant and for the
-    controller (zoh, foh, tustin, backward_euler -- the firmware's --, forward_euler), and an
-    optional pure delay of whole periods (computation delay, z^-d)."""
+    """How to discretise the loop for :func:`analyze_loop` (``discrete=``).
+
+    Parameters
+    ----------
+    dt_s : float, optional
+        Sampling period T [s] (1e-5..1).  Default None: the controller period of the analysis
+        (the profile's, 0.01 s).
+    plant_method : {"zoh", "foh", "tustin", "backward_euler", "forward_euler"}, optional
+        Discretisation of the plant (default "zoh").
+    controller_method : {"backward_euler", "forward_euler", "tustin", "zoh", "foh"}, optional
+        Discretisation of the controller (default "backward_euler", the firmware's).
+    delay_periods : int, optional
+        A pure delay of whole periods z^-d in the loop (computation delay; 0..10, default 0).
+
+    Raises
+    ------
+    ConfigError
+        An unknown method or a value out of its range.
+    """
 
     dt_s: float | None = None  # None: the profile's controller period
     plant_method: str = "zoh"
@@ -801,6 +817,12 @@ class DiscreteSpec:
             raise ConfigError(f"delay_periods must be an integer 0..10, got {self.delay_periods!r}")
 
     def to_dict(self) -> dict:
+        """JSON-ready: the fields.
+
+        Returns
+        -------
+        dict
+        """
         return dict(self.__dict__)
 
 
@@ -949,7 +971,45 @@ def discrete_loop(
 
 @dataclass(frozen=True)
 class LoopAnalysis:
-    """Everything :func:`analyze_loop` computes for one plant and controller."""
+    """Everything :func:`analyze_loop` computes for one plant and controller (unity feedback,
+    continuous unless noted; transfer functions in BITS/bits).
+
+    Parameters
+    ----------
+    plant : LoopPlant
+        The plant: its label and G(s).
+    controller : LoopController
+        The controller: its label, C(s) and spec.
+    dt_s : float
+        The controller period T [s] (of the delay and discrete analyses).
+    open_loop : control.TransferFunction
+        L(s) = C(s) G(s) (exact pole-zero cancellations removed).
+    closed_loop : control.TransferFunction
+        L / (1 + L).
+    eigenvalues : tuple of Eigenvalue
+        The closed-loop poles with their time constants [s], natural frequencies [rad/s],
+        damping ratios and angles [deg].
+    zeros : tuple of complex
+        The closed-loop zeros [rad/s].
+    cancelled_poles : tuple of complex
+        Open-loop poles cancelled exactly by zeros of C(s) G(s) (still internal modes).
+    stable : bool
+        BIBO stable: every closed-loop pole in the left half-plane.
+    internally_stable : bool
+        Stable, and no cancelled pole is unstable.
+    steady_state : SteadyState
+        System type and the final-value step and ramp errors.
+    step : StepCharacteristics
+        Unit-step overshoot [%], rise and settling times [s], peak and final value.
+    margins : Margins
+        Gain [dB] and phase [deg] margins, crossovers [rad/s], delay margin [s].
+    delay : DelayEffect, optional
+        The loop with a Pade approximation of a one-period delay (``delay_pade_order``).
+    discrete : DiscreteLoop, optional
+        The sampled loop (``discrete``).
+    notes : tuple of str, optional
+        Remarks (e.g. a pole-zero cancellation).
+    """
 
     plant: LoopPlant
     controller: LoopController
@@ -985,14 +1045,17 @@ class LoopAnalysis:
 
     @property
     def poles(self) -> np.ndarray:
+        """The closed-loop poles [rad/s] (complex array, sorted)."""
         return np.array([e.value for e in self.eigenvalues])
 
     @property
     def system_type(self) -> int:
+        """The number of open-loop integrators (poles at s = 0)."""
         return self.steady_state.system_type
 
     @property
     def verdict(self) -> str:
+        """The stability verdict in one sentence (naming any offending pole)."""
         if self.stable:
             text = "BIBO stable: every closed-loop pole is in the left half-plane"
         else:
@@ -1005,6 +1068,14 @@ class LoopAnalysis:
         return text
 
     def to_dict(self) -> dict:
+        """JSON-ready: plant, controller, loops (coefficients and factored text), poles,
+        eigenvalues, zeros, stability, steady state, step, margins and, when computed, the delay
+        and discrete analyses and the notes.
+
+        Returns
+        -------
+        dict
+        """
         d: dict[str, Any] = {
             "plant": self.plant.to_dict(),
             "controller": self.controller.to_dict(),

@@ -915,7 +915,20 @@ def _appendix_b(ctx: _Ctx) -> ThesisTable:
 
 
 def thesis_tables(profile: Profile | None = None) -> list[ThesisTable]:
-    """Every reproduced thesis table, in the thesis's order (SPEC 8 first)."""
+    """Every reproduced thesis table, in the thesis's order (SPEC 8 first): each printed value
+    beside the one computed now, with its tolerance.
+
+    Parameters
+    ----------
+    profile : Profile, optional
+        The antenna profile (default: the built-in SF1200, whose values the thesis printed).
+
+    Returns
+    -------
+    list of ThesisTable
+        One per table (``key``, ``title``, ``source``, ``cells``; ``n_match`` of ``n_cells``
+        cells agree).
+    """
     ctx = _Ctx(profile or load_profile())
     return [
         _spec8(ctx),
