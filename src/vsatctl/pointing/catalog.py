@@ -52,15 +52,23 @@ def slot_text(longitude_deg: float) -> str:
 class Satellite:
     """One geostationary satellite.
 
-    Attributes
+    Parameters
     ----------
     name : str
+        Its name (non-empty); catalogues match it ignoring case, accents, spaces, hyphens
+        and underscores.
     longitude_deg : float
-        Nominal orbital longitude, east positive, wrapped to (-180, 180] [deg].
-    polarisation_offset_deg : float
-        Added to the geometric skew, -90..90 [deg] (0: polarisation referenced to the
+        Nominal orbital longitude [deg], east positive; stored wrapped to (-180, 180].
+    polarisation_offset_deg : float, optional
+        Added to the geometric skew [deg] (-90..90; default 0: polarisation referenced to the
         satellite's north-south axis).
-    note : str
+    note : str, optional
+        Free text.
+
+    Raises
+    ------
+    ConfigError
+        An empty name, or a longitude or offset that is not a number or out of range.
     """
 
     name: str
@@ -92,6 +100,12 @@ class Satellite:
         return slot_text(self.longitude_deg)
 
     def to_dict(self) -> dict:
+        """JSON-ready: the fields.
+
+        Returns
+        -------
+        dict
+        """
         return asdict(self)
 
 
@@ -201,7 +215,20 @@ def builtin_catalog() -> SatelliteCatalog:
 
 
 def load_catalog(*paths: str | Path) -> SatelliteCatalog:
-    """The bundled catalogue with each user catalogue file merged over it, in order.
+    """The bundled satellite catalogue with each user catalogue file merged over it, in order
+    (an entry with the same name replaces the earlier one).
+
+    Parameters
+    ----------
+    *paths : str or Path
+        User catalogue TOML files (``[[satellite]]`` entries with ``name``,
+        ``longitude_deg`` [deg, east positive], optional ``polarisation_offset_deg`` [deg] and
+        ``note``).  None: the bundled catalogue alone.
+
+    Returns
+    -------
+    SatelliteCatalog
+        A read-only mapping name -> :class:`Satellite`, iterated west to east.
 
     Raises
     ------

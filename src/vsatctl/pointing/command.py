@@ -135,17 +135,26 @@ def elevation_axis_command(
 
 @dataclass(frozen=True)
 class PointingSolution:
-    """The answer to "point at this satellite from here".  Floats or arrays of one shape.
+    """The answer to "point at this satellite from here" (:func:`point`, :func:`survey`).
+    Floats or arrays of one shape.
 
-    Attributes
+    Parameters
     ----------
-    satellite : catalogue name(s), or None for a satellite given by its longitude
-    look : LookAngles — true azimuth, elevation, range, skew, visibility
-    axis : AxisCommand — elevation command, stroke, BITS, in_range, reason
-    base : BaseFrameCommands or None — with a base attitude, the commands in its frame
-    declination_deg : the magnetic declination used, or None
-    refraction : whether the elevation includes refraction
-    profile : name of the antenna profile
+    satellite : str, ndarray of str or None
+        Catalogue name(s), or None for a satellite given by its longitude.
+    look : LookAngles
+        True azimuth [deg], elevation [deg], range [km], skew [deg], visibility.
+    axis : AxisCommand
+        Elevation command [deg], stroke [m], potentiometer reading [BITS], ``in_range`` and
+        the ``reason`` when not.
+    base : BaseFrameCommands or None
+        With a base attitude, the commands in its frame [deg].
+    declination_deg : float, ndarray or None
+        The magnetic declination used [deg], or None.
+    refraction : bool
+        Whether the elevation includes refraction.
+    profile : str
+        Name of the antenna profile.
     """
 
     satellite: np.ndarray | str | None
@@ -162,7 +171,13 @@ class PointingSolution:
         elevation_cmd_deg, skew_cmd_deg`` with a base attitude), and ``reason``, ``satellite``,
         ``satellite_longitude_deg``, ``profile`` (+ ``azimuth_magnetic_deg`` with a
         declination, ``refraction_deg`` with refraction).  NaN stays NaN here (the CLI
-        writes null)."""
+        writes null).
+
+        Returns
+        -------
+        dict
+            Floats or lists (a vectorised solution).
+        """
         lk, ax = self.look.to_dict(), self.axis.to_dict()
         sat = self.satellite.tolist() if isinstance(self.satellite, np.ndarray) else self.satellite
         d = {"satellite": sat, "satellite_longitude_deg": lk["satellite_longitude_deg"]}
@@ -192,7 +207,12 @@ class PointingSolution:
         )
 
     def rows(self) -> list[dict]:
-        """One :meth:`to_dict` per satellite/site (a scalar solution gives one row)."""
+        """One :meth:`to_dict` per satellite/site (a scalar solution gives one row).
+
+        Returns
+        -------
+        list of dict
+        """
         d = self.to_dict()
         shape = np.shape(self.look.elevation_deg)
         if shape == ():
@@ -361,9 +381,31 @@ def survey(
 ) -> PointingSolution:
     """:func:`point` at every satellite of a catalogue (west to east) from one site.
 
-    Takes :func:`point`'s keywords (``attitude``, ``declination_deg``, ``refraction``,
-    ``linkage``).  Returns one vectorised :class:`PointingSolution`; ``.rows()`` gives a dict
-    per satellite, ``.axis.in_range`` whether this antenna can reach it.
+    Parameters
+    ----------
+    latitude_deg : float
+        Geodetic site latitude (-90..90) [deg] (a scalar: one site).
+    longitude_deg : float
+        Site longitude [deg], east positive.
+    height_m : float, optional
+        Site height above the WGS-84 ellipsoid [m] (default 0).
+    catalog : SatelliteCatalog, optional
+        The satellites (default: the bundled catalogue, :func:`load_catalog`).
+    **kwargs
+        :func:`point`'s keywords ``attitude``, ``declination_deg``, ``refraction`` and
+        ``linkage`` (each satellite's own ``polarisation_offset_deg`` is used).
+
+    Returns
+    -------
+    PointingSolution
+        One vectorised solution; ``.rows()`` gives a dict per satellite, ``.axis.in_range``
+        whether this antenna can reach it.
+
+    Raises
+    ------
+    ConfigError
+        A site given as arrays, ``polarisation_offset_deg`` among the keywords, or an empty
+        catalogue.
     """
     if np.ndim(latitude_deg) or np.ndim(longitude_deg) or np.ndim(height_m):
         raise ConfigError("survey takes one site: scalar latitude, longitude and height")
