@@ -402,7 +402,60 @@ class Specs(_Section):
 
 
 class Profile(_Section):
-    """A validated antenna profile.  Immutable; build variants with :meth:`replace`."""
+    """A validated antenna profile (a TOML file, one table per section).  Immutable; build
+    variants with :meth:`replace`.  Load one with :func:`load_profile`.
+
+    Every section is validated field by field (ranges in the section classes) and the whole
+    profile for its geometry (the linkage closes over the operating range, short of the lock)
+    and its dead zone.
+
+    Parameters
+    ----------
+    meta : Meta
+        ``name`` and ``description``.
+    linkage : Linkage
+        The elevation linkage's lengths [m] and angles [deg], stroke range and lock margin [m].
+    limits : Limits
+        Operating elevation range [deg], drive saturation ``u_max_bits`` [bits], current limit
+        [A].
+    sensor : Sensor
+        Potentiometer: ADC resolution [bits of the ADC word] and counts per inch of stroke.
+    amplifier : Amplifier
+        Drive gain [V per PWM bit].
+    actuator : Actuator
+        Thrust constant [N/A], armature resistance [ohm], the identified model gain c and pole
+        a [1/s], effective mass [kg] and damping [N s/m], gravity correction [m/s^2].
+    friction : Friction
+        Dead zone up/down [PWM bits], viscous [N s/m] and coulomb [N] friction.
+    antenna : Antenna
+        Masses [kg], radius [m], feedhorn mode (frequency [rad/s], damping).
+    controller : Controller
+        The controller period T [s] (1e-4..1), the MCU and its clock [Hz], the firmware's
+        fixed-point scale.
+    disturbance : Disturbance
+        Load lever arms [m] and the wind's drag coefficient and area.
+    azimuth : Azimuth, optional
+        The azimuth servo of ``vsatctl serve`` (default: the built-in profile's).
+    park : Park, optional
+        The park position of ``vsatctl serve``.
+    server : Server, optional
+        ``vsatctl serve``'s network limits and stop trajectory.
+    dynamics : Dynamics, optional
+        Rigid-body dynamics options (moment arm, back-drivability, holding force [N]).
+    loop : Loop, optional
+        The default closed loop of every command (controller, trajectory, shaper, plant,
+        effects, settling band [deg]).
+    firmware : Firmware, optional
+        ``vsatctl firmware``'s generated ATmega64 controller.
+    specs : Specs, optional
+        Pointing specs [deg] and the beam model.
+
+    Raises
+    ------
+    ProfileError
+        A field is missing or invalid (named by its dotted path), or the geometry does not
+        close.
+    """
 
     meta: Meta
     linkage: Linkage
@@ -430,16 +483,36 @@ class Profile(_Section):
 
     @property
     def name(self) -> str:
+        """The profile's name (``meta.name``), e.g. ``SF1200``."""
         return self.meta.name
 
     def to_dict(self) -> dict[str, dict[str, Any]]:
-        """Sections of fields; unset optional fields (None) are left out, as in TOML."""
+        """Sections of fields; unset optional fields (None) are left out, as in TOML.
+
+        Returns
+        -------
+        dict of str to dict
+        """
         return self.model_dump(exclude_none=True)
 
     def replace(self, **sections: dict[str, Any]) -> Profile:
         """Return a new validated profile with some fields changed.
 
         ``profile.replace(actuator={"model_gain_c": 1.4})`` changes one field of one section.
+
+        Parameters
+        ----------
+        **sections : dict
+            Section name -> the fields to change in it (the other fields keep their values).
+
+        Returns
+        -------
+        Profile
+
+        Raises
+        ------
+        ProfileError
+            An unknown section, or a changed field that is invalid.
         """
         data = self.model_dump(exclude_none=True)
         for section, fields in sections.items():
@@ -555,6 +628,10 @@ def load_profile(path: str | Path | None = None) -> Profile:
     ----------
     path : str or Path, optional
         A TOML profile file.  ``None`` loads the built-in SF1200 profile.
+
+    Returns
+    -------
+    Profile
 
     Raises
     ------
