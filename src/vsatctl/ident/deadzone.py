@@ -209,7 +209,26 @@ def stall_estimate(
 
 
 def identify_deadzone(estimates: Sequence[StallEstimate]) -> DeadzoneResult:
-    """Average the stalls of each direction into the dead zone (up >= 0, down <= 0)."""
+    """Average the stalls of each direction into the dead zone (up >= 0, down <= 0).
+
+    Parameters
+    ----------
+    estimates : sequence of StallEstimate
+        The stall of each closed-loop step (:func:`stall_estimate`), moving "up" or "down":
+        the control input at which the actuator stalled [PWM bits].
+
+    Returns
+    -------
+    DeadzoneResult
+        ``up_bits`` (mean of the up stalls, >= 0) and ``down_bits`` (mean of the down stalls,
+        <= 0) [PWM bits], NaN for a direction without a log, and the ``runs``;
+        ``profile_updates()`` gives the ``[friction]`` fields to write.
+
+    Raises
+    ------
+    ConfigError
+        No estimate.
+    """
     if not estimates:
         raise ConfigError("identify_deadzone needs at least one stall estimate")
     up = [e.u_stall_bits for e in estimates if e.direction == "up"]

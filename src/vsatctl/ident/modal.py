@@ -336,10 +336,31 @@ def identify_mode(
     Parameters
     ----------
     time_s, x : array
-        The accelerometer log (any offset; the impulse anywhere in it).
+        The accelerometer log: time [s] and acceleration (any unit, any offset; the impulse
+        anywhere in it).  The analysis starts at the largest excursion, with at least 20
+        samples after it; a jittery log is resampled at its median interval.
     method : {"fit", "thesis"}
         Which estimate to report as ``wd_rad_s``/``zeta``: the damped-sinusoid fit (default)
         or the thesis's FFT peak and logarithmic decrement.
+    source : str, optional
+        Where the log came from (a file name), for messages and the result.
+    column : str, optional
+        The signal's name (a log column), carried into the result.
+
+    Returns
+    -------
+    ModeResult
+        ``wd_rad_s`` (damped natural frequency [rad/s]), ``wn_rad_s`` [rad/s] and ``zeta``
+        of ``method``, with the other estimates beside them (``fft_wd_rad_s``, ``logdec``,
+        ``fit``); ``profile_updates()`` gives the ``[antenna]`` fields to write.
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``method``.
+    DataError
+        Too few samples after the impulse, no spectral peak, a failed fit, or a damping
+        ratio outside 0..1 (the signal does not decay like a free vibration).
 
     Examples
     --------

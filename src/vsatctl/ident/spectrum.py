@@ -172,6 +172,18 @@ def analyse_spectrum(
         geometric middle of the widest gap, in log frequency, between consecutive peaks.
     min_hz : float, optional
         Ignore peaks below this frequency (default: one resolution bin; the trend is removed).
+    source : str, optional
+        Where the signal came from (a file name), carried into the result for reports.
+    column : str, optional
+        The signal's name (a log column), carried into the result.
+
+    Returns
+    -------
+    SpectrumResult
+        The dominant peaks [Hz] (ascending) and their amplitudes (in the unit of ``x``), the
+        low (signal) and high (noise) groups either side of ``split_hz`` [Hz], and
+        ``suggested_cutoff_hz``, the lowest high peak [Hz] (NaN when every peak is in one
+        group); the sample rate and resolution [Hz] and the spectrum itself.
 
     Raises
     ------

@@ -586,6 +586,21 @@ def identify_openloop(
     linear_from_s : float, optional
         Thesis method only: start of the linear part [s after the step]; default automatic.
 
+    Returns
+    -------
+    OpenLoopResult
+        The model gain ``c`` and pole ``a`` [1/s] of BITS(s)/bits(s) = c a / (s (s + a)),
+        the equivalent mass ``jeq_kg`` [kg] and damping ``beq_ns_per_m`` [N s/m], the mean
+        squared error ``mse_bits2`` [BITS^2], 95 % intervals, and the per-run fits
+        ``runs``; ``profile_updates()`` gives the ``[actuator]`` fields to write.
+
+    Raises
+    ------
+    ConfigError
+        An unknown ``method``, or no step.
+    DataError
+        A step that cannot be fitted.
+
     Examples
     --------
     >>> from vsatctl import load_profile
