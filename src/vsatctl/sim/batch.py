@@ -216,17 +216,49 @@ def simulate_batch(
 
     Parameters
     ----------
-    scenarios : the moves (any mix of plants, controllers, trajectories, effects,
-        disturbances, external force series).
-    profile : the antenna profile (default: built-in SF1200).
-    params : per scenario, plant parameters that differ from the profile (:data:`PARAM_FIELDS`,
-        e.g. ``{"moving_mass_kg": 12, "coulomb_n": 80}``); the single-run equivalent is
+    scenarios : sequence of Scenario
+        The moves (any mix of plants, controllers, trajectories, effects, disturbances,
+        external force series); start and target in the operating range.
+    profile : Profile, optional
+        The antenna profile (default: the built-in SF1200).
+    params : sequence of mapping or None, optional
+        Per scenario, plant parameters that differ from the profile (:data:`PARAM_FIELDS`,
+        e.g. ``{"moving_mass_kg": 12, "coulomb_n": 80}``; None or absent: the scenario's own
+        ``plant_params``); the single-run equivalent is
         ``Simulator(profile_with(profile, params[i])).run(scenarios[i])``.
-    band_pct, rise_limits, residual_window_s : the step-metric settings (as ``Simulator.run``).
-    series : also return the time series (memory: n x steps x 12 doubles).
-    workers : threads (default: the available cores).
-    chunk_size : scenarios per kernel call (bounds the working memory; progress granularity).
-    progress : ``progress(done, total)`` after each chunk.
+    band_pct : float, optional
+        Relative settling band [% of the move] (0..50, exclusive of 0; default 2; never
+        narrower than 0.5 BITS).  The absolute band of ``settling_abs_s`` is 0.1 deg
+        (``DEFAULT_BAND_DEG``; this function takes no ``band_deg``).
+    rise_limits : (float, float), optional
+        The rise time's fractions of the move, 0 <= lo < hi <= 1 (default 0.1, 0.9).
+    residual_window_s : float, optional
+        Final window of the residual oscillation [s] (0..3600; default 2).
+    series : bool, optional
+        Also return the time series (memory: n x steps x 12 doubles).  Default False.
+    workers : int, optional
+        Threads (default: the available cores).
+    chunk_size : int, optional
+        Scenarios per kernel call (bounds the working memory; progress granularity);
+        default 1024.
+    progress : callable, optional
+        ``progress(done, total)`` after each chunk.
+
+    Returns
+    -------
+    BatchResult
+        ``metrics[name]``: an array over the scenarios for every :class:`StepMetrics` field
+        (units as there: BITS, deg, s, %, bits); ``n_steps``, the controller period
+        ``period_s`` [s] and, with ``series``, ``series[name]`` (n x steps, NaN after a
+        run's end).  ``sim_result(i, scenario)`` rebuilds one :class:`SimResult`.
+
+    Raises
+    ------
+    OutOfRangeError
+        A start or target outside the operating range.
+    ConfigError
+        A metric setting out of its range, an unknown plant parameter, or ``params`` of the
+        wrong length.
 
     Examples
     --------

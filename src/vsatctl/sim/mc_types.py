@@ -145,9 +145,11 @@ class MonteCarloResult:
             if q is not None and q.p95 is not None:
                 parts.append(f"{text} {q.p95:.{digits}f} {unit}")
         loop = f" {loop}" if loop else ""
+        u = f.specs.get("windup_u_bits")
+        windup = f"{self.windup} wind-up" + (f" (peak u > {u:g} bits)" if u else "")
         return (
             f"<MonteCarloResult {self.n} runs (seed {self.seed}){loop}: {f.count} failed "
-            f"({100 * f.rate:.1f} %), {self.windup} wound up; p95 {', '.join(parts)}>"
+            f"({100 * f.rate:.1f} %), {windup}; p95 {', '.join(parts)}>"
         )
 
     def to_dict(self) -> dict:

@@ -292,28 +292,77 @@ def run_montecarlo(
 ) -> MonteCarloResult:
     """Simulate ``n`` sampled scenarios of one controller and summarise its robustness.
 
+    Every scenario is a move between sampled start and target positions [BITS] under sampled
+    plant parameters, load and wind (``spread``); the loop under test is the same in all.
+
     Parameters
     ----------
-    n : number of scenarios (1 .. 10 000 000).
-    controller, trajectory, plant, effects, shaper : the loop under test; each one left at
-        ``"profile"`` is the profile's ``[loop]`` (what ``vsatctl montecarlo`` runs with no loop
-        options; built in: the beyond-PI loop).  The thesis's loop: ``MC_CONTROLLER``,
-        ``MC_TRAJECTORY``, ``plant="nonlinear"``, ``MC_EFFECTS``, ``shaper=None``.
-    spread : what varies (:class:`SpreadSpec`, default: issue 8's uncertainty).
-    specs : the stated specs (:class:`FailureSpecs`; default: the physical specs of the
-        profile's ``[specs]``, to which any limit given here is added).
-    seed : the result depends on ``seed`` and ``n`` only (not on workers, chunks or cluster).
-    workers : local threads (default: the available cores).
-    scheduler : a Dask scheduler address (``"tcp://host:8786"``) or a
-        ``distributed.Client``: the chunks run on that cluster (see :mod:`.distributed`).
-    duration_s : fixed simulated time per run; None (default): the planned move time plus
-        ``settle_window_s``.
-    band_pct : settling band [% of the move].
-    n_worst : how many worst cases to report.
-    chunk_size : scenarios per chunk (rounded up to a multiple of 256).
-    retries : Dask only: resubmissions of a chunk whose task failed (a chunk on a worker that
-        was lost is rescheduled by Dask itself).
-    progress : ``progress(done, n)`` as chunks complete.
+    n : int
+        Number of scenarios (1 .. 10 000 000).
+    controller : ControllerSpec or "profile", optional
+        The control law; "profile" (default) is the profile's ``[loop]`` (what ``vsatctl
+        montecarlo`` runs with no loop options; built in: the beyond-PI loop).  The thesis's
+        loop: ``MC_CONTROLLER``, ``MC_TRAJECTORY``, ``plant="nonlinear"``, ``MC_EFFECTS``,
+        ``shaper=None``.
+    trajectory : TrajectorySpec, None or "profile", optional
+        The reference trajectory (None: a step to the target; default "profile").
+    plant : {"actuator", "linearized", "nonlinear", "flexible", "profile"}, optional
+        The plant model (default "profile").
+    effects : HardwareEffects or "profile", optional
+        The hardware effects (default "profile").
+    spread : SpreadSpec, optional
+        What varies and how (default: issue 8's uncertainty, ``SpreadSpec()``).
+    specs : FailureSpecs, optional
+        The stated specs a run fails (default: the physical specs of the profile's
+        ``[specs]``, to which any limit given here is added).
+    seed : int, optional
+        Random seed (>= 0; default 0).  The result depends on ``seed`` and ``n`` only (not on
+        workers, chunks or cluster).
+    workers : int, optional
+        Local threads (1..256; default: the available cores).
+    scheduler : str or distributed.Client, optional
+        A Dask scheduler address (``"tcp://host:8786"``) or a client: the chunks run on that
+        cluster (see :mod:`.distributed`).  Default None: local threads.
+    profile : Profile, optional
+        The antenna profile (default: the built-in one): the nominal plant, the ``[loop]``
+        and ``[specs]``.
+    duration_s : float, optional
+        Fixed simulated time per run [s] (0..3600, exclusive of 0).  Default None: each run's
+        planned move time plus ``settle_window_s``.
+    settle_window_s : float, optional
+        Time simulated after the planned move [s] (0..600, exclusive of 0; default 10).
+    plant_dt_s : float, optional
+        Plant integration step [s] (as :class:`Scenario`; default None: the plant's own).
+    gust_period_s : float, optional
+        Period of the sampled gusts [s] (0.05..3600; default 4).
+    band_pct : float, optional
+        Relative settling band [% of the move] (0..50, exclusive of 0; default 2).
+    n_worst : int, optional
+        How many worst cases to report (0..1000; default 5).
+    chunk_size : int, optional
+        Scenarios per chunk (>= 1, rounded up to a multiple of 256; default 1024).
+    retries : int, optional
+        Dask only: resubmissions of a chunk whose task failed (a chunk on a worker that was
+        lost is rescheduled by Dask itself); default 2.
+    progress : callable, optional
+        ``progress(done, n)`` as chunks complete.
+    shaper : ShaperSpec, None or "profile", optional
+        An input shaper on the reference (None: none; default "profile").
+
+    Returns
+    -------
+    MonteCarloResult
+        Per metric the distribution (min, p50, p95, max; ``summary``), the failures against
+        ``specs`` in all and by spec, the number of runs whose peak calculated output
+        exceeds ``specs.windup_u_bits`` (``windup``; reported, not failed), the worst
+        cases with the parameters that reproduce them
+        (:meth:`~MonteCarloResult.worst_scenario`), the configuration and the
+        per-scenario ``values``.
+
+    Raises
+    ------
+    ConfigError
+        A setting of the wrong type or out of its range.
 
     Examples
     --------
