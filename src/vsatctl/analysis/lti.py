@@ -1154,7 +1154,7 @@ def analyze_loop(
     Examples
     --------
     >>> a = analyze_loop("actuator", ControllerSpec("pi", kp=5, ki=25))
-    >>> [round(p.real, 2) for p in a.poles]
+    >>> [round(float(p.real), 2) for p in a.poles]
     [-12.87, -3.56, -3.56]
     """
     _check_step_args(settling_band, rise_limits)

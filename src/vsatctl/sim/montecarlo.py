@@ -368,7 +368,7 @@ def run_montecarlo(
     --------
     >>> r = run_montecarlo(64, seed=1)
     >>> sorted(r.to_dict())[:4]
-    ['controller', 'duration_s', 'effects', 'failures']
+    ['band_pct', 'controller', 'duration_s', 'effects']
     """
     t0 = time.perf_counter()
     if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
