@@ -248,7 +248,7 @@ def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
     from vsatctl.sim.montecarlo import run_montecarlo
 
     lp = resolve_loop(PROFILE)
-    fx = lp.effects()
+    fx = lp.effects
     r = run_montecarlo(
         3000, seed=1, controller=lp.controller, trajectory=lp.trajectory,
         plant="nonlinear", effects=fx, profile=PROFILE,

@@ -69,16 +69,26 @@ class ResolvedLoop:
 
     Parameters
     ----------
-    controller : the discrete controller (gains, filters, feed-forward, anti-windup).
-    trajectory : the reference generator; None: a step to the target.
-    plant : the plant model: "actuator", "linearized", "nonlinear" or "flexible".
-    effects : the hardware effects (saturation, friction, gravity, correction gain, ...).
-    shaper : the input shaper on the reference (its mode resolved: the profile's feedhorn
-        unless set); None: none.
-    band_deg : the absolute settling band of the metrics [deg], > 0.
-    period_s : the controller period T [s] (the profile's ``[controller] period_s``).
-    scale : the firmware's fixed-point scale (``[controller] fixed_point_scale``, x100).
-    base : where it came from ("profile SF1200", "thesis", "bare", "tune", ...), for labels.
+    controller : ControllerSpec, optional
+        The discrete controller (gains, filters, feed-forward, anti-windup).
+    trajectory : TrajectorySpec, optional
+        The reference generator; None (default): a step to the target.
+    plant : {"actuator", "linearized", "nonlinear", "flexible"}, optional
+        The plant model (default "actuator").
+    effects : HardwareEffects, optional
+        The hardware effects (saturation, friction, gravity, correction gain, ...).
+    shaper : ShaperSpec, optional
+        The input shaper on the reference, its mode resolved (the profile's feedhorn unless
+        set); None (default): none.
+    band_deg : float, optional
+        The absolute settling band of the metrics [deg], within 0..10 (default 0.1).
+    period_s : float, optional
+        The controller period T [s] (the profile's ``[controller] period_s``; default 0.01).
+    scale : int, optional
+        The firmware's fixed-point scale (``[controller] fixed_point_scale``; default 100).
+    base : str, optional
+        Where it came from ("profile SF1200", "thesis", "bare", "design", ...), for labels;
+        not part of its equality.
     """
 
     controller: ControllerSpec = field(default_factory=ControllerSpec)
@@ -99,31 +109,61 @@ class ResolvedLoop:
             raise ConfigError(f"band_deg must be within 0..10 deg (exclusive of 0), got {b!r}")
 
     def label(self) -> str:
-        """The loop in one line (:func:`loop_label`)."""
+        """The loop in one line (:func:`loop_label`).
+
+        Returns
+        -------
+        str
+            e.g. 'PI Kp=2.4 Ki=5, trapezoid V 350 BITS/s, A 350 BITS/s^2'.
+        """
         return loop_label(self.controller, self.trajectory, self.shaper)
 
     @functools.cached_property
     def coefficients(self) -> CtrlParams:
         """The controller's quantised integer coefficients at ``period_s`` and ``scale`` (the
-        firmware's ``vsat_ctrl_params_t``; a pure function of the specs).  Raises ConfigError
-        when the gains do not fit the firmware's fixed point."""
+        firmware's ``vsat_ctrl_params_t``, :func:`vsatctl.control.coefficients.ctrl_params`: a
+        pure function of the specs); a ConfigError when the gains do not fit the firmware's
+        64-bit fixed point."""
         rate = round(1.0 / self.period_s)
         spec = dataclasses.replace(self.controller, fixed_point=True)
         return ctrl_params(spec, self.period_s, self.scale, rate * rate)
 
     def replace(self, **changes) -> ResolvedLoop:
-        """A copy with some fields changed (``loop.replace(plant="flexible")``)."""
+        """A copy with some fields changed (``loop.replace(plant="flexible")``).
+
+        Parameters
+        ----------
+        **changes
+            Fields of :class:`ResolvedLoop` and their new values.
+
+        Returns
+        -------
+        ResolvedLoop
+        """
         return dataclasses.replace(self, **changes)
 
     def scenario_fields(self) -> dict[str, Any]:
-        """``controller``, ``trajectory``, ``plant``, ``effects`` and ``shaper``: the loop's
-        fields of a :class:`~vsatctl.sim.scenario.Scenario` (``Scenario.from_loop``)."""
+        """The loop's fields of a :class:`~vsatctl.sim.scenario.Scenario`
+        (``Scenario.from_loop``).
+
+        Returns
+        -------
+        dict
+            ``controller``, ``trajectory``, ``plant``, ``effects`` and ``shaper``.
+        """
         return {"controller": self.controller, "trajectory": self.trajectory,
                 "plant": self.plant, "effects": self.effects, "shaper": self.shaper}  # fmt: skip
 
     def to_dict(self) -> dict:
-        """Every setting, with the field names of ControllerSpec, TrajectorySpec,
-        HardwareEffects and ShaperSpec (``trajectory``/``shaper`` None: none)."""
+        """Every setting, JSON-ready.
+
+        Returns
+        -------
+        dict
+            ``controller``, ``trajectory``, ``plant``, ``effects``, ``shaper`` with the field
+            names of ControllerSpec, TrajectorySpec, HardwareEffects and ShaperSpec
+            (``trajectory``/``shaper`` None: none).
+        """
         return {
             "controller": self.controller.to_dict(),
             "trajectory": None if self.trajectory is None else self.trajectory.to_dict(),
@@ -133,9 +173,14 @@ class ResolvedLoop:
         }
 
     def has_beyond_pi(self) -> bool:
-        """Whether the loop uses a block beyond the thesis's (issue 14): trajectory
-        feed-forward, an anti-windup that limits the integral's contribution, the S-curve or
-        an input shaper."""
+        """Whether the loop uses a block beyond the thesis's (issue 14).
+
+        Returns
+        -------
+        bool
+            True with trajectory feed-forward, an anti-windup that limits the integral's
+            contribution, the S-curve or an input shaper.
+        """
         c, tr = self.controller, self.trajectory
         return bool(
             c.feedforward
@@ -336,8 +381,22 @@ def base_section(profile: Profile, base: str) -> Loop | None:
 def resolve_loop(
     profile: Profile, base: str = "profile", options: Mapping[str, Any] | None = None
 ) -> ResolvedLoop:
-    """The loop of ``profile`` from ``base`` (:data:`LOOP_BASES`) with ``options`` (flat loop
-    options, :data:`LOOP_KEYS` and ``ideal``) over it.
+    """The one resolved loop of ``profile``: ``base`` with ``options`` over it.
+
+    Parameters
+    ----------
+    profile : Profile
+        The antenna: its ``[loop]``, its feedhorn (the shaper's default mode), its controller
+        period and fixed-point scale.
+    base : {"profile", "thesis", "bare"}, optional
+        What the options override (the module's docstring; default "profile").
+    options : mapping, optional
+        Flat loop options (:data:`LOOP_KEYS`, the ``vsatctl simulate`` option names with
+        dashes as underscores, and ``ideal``); None values are ignored.
+
+    Returns
+    -------
+    ResolvedLoop
 
     Raises
     ------

@@ -251,7 +251,19 @@ class ClosedLoop:
 
 
 class Simulator:
-    """Reusable simulator for one profile (caches the linkage and plant models)."""
+    """Reusable simulator for one profile (caches the linkage and plant models).
+
+    Parameters
+    ----------
+    profile : Profile, optional
+        The antenna profile (default: the built-in one, :func:`load_profile`).
+
+    Attributes
+    ----------
+    profile : Profile
+    linkage : ElevationLinkage
+        The profile's linkage.
+    """
 
     def __init__(self, profile: Profile | None = None):
         self.profile = profile or load_profile()
@@ -259,13 +271,42 @@ class Simulator:
         self._plants: dict = {}
 
     def plant(self, kind: str):
+        """The plant model of ``kind`` for this profile (made once, then cached).
+
+        Parameters
+        ----------
+        kind : {"actuator", "linearized", "nonlinear", "flexible"}
+            The plant model.
+
+        Returns
+        -------
+        PlantModel
+
+        Raises
+        ------
+        ConfigError
+            An unknown ``kind``.
+        """
         if kind not in self._plants:
             self._plants[kind] = make_plant(kind, self.profile, self.linkage)
         return self._plants[kind]
 
     def loop(self, scenario: Scenario, *, run: bool = False) -> ClosedLoop:
-        """A :class:`ClosedLoop` to advance by hand (real time, interactive use); ``run``: one
-        run of the scenario's duration, whose :meth:`ClosedLoop.metrics` are the run's."""
+        """A :class:`ClosedLoop` to advance by hand, one controller period per ``step()`` (real
+        time, interactive use).
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The configuration; its start is the initial position.
+        run : bool, optional
+            One run of the scenario's duration, whose :meth:`ClosedLoop.metrics` are the run's
+            (default False: unbounded).
+
+        Returns
+        -------
+        ClosedLoop
+        """
         return ClosedLoop(self, scenario, run=run)
 
     def run(
@@ -277,8 +318,34 @@ class Simulator:
         residual_window_s: float = 2.0,
         band_deg: float | None = None,
     ) -> SimResult:
-        """Simulate ``scenario`` for its duration and compute the step metrics; ``band_deg``
-        the absolute settling band (None: the profile's ``[loop].band_deg``)."""
+        """Simulate ``scenario`` for its duration and compute the step metrics.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The move; start and target must lie in the operating range.
+        band_pct : float, optional
+            The relative settling band, % of the move (0..50, exclusive of 0; default 2); never
+            narrower than 0.5 BITS.
+        rise_limits : (float, float), optional
+            The rise time's fractions of the move, 0 <= lo < hi <= 1 (default 0.1, 0.9).
+        residual_window_s : float, optional
+            The final window of the residual oscillation and deflection [s] (0..3600; default 2).
+        band_deg : float, optional
+            The absolute settling band [deg] (0..10, exclusive of 0) of ``settling_abs_s``;
+            default None: the profile's ``[loop].band_deg``.
+
+        Returns
+        -------
+        SimResult
+
+        Raises
+        ------
+        OutOfRangeError
+            The start or the target lies outside the operating range.
+        ConfigError
+            A metric setting out of its range.
+        """
         band_deg = self.profile.loop.band_deg if band_deg is None else band_deg
         table = pack_scenarios([scenario], self.profile)
         out, ser = run_table(
@@ -296,9 +363,24 @@ class Simulator:
         return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
 
     def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
-        """Run for the planned move plus the settle window, extended (doubling) until the
-        run ends settled (in its band for the last SETTLED_HOLD_S) or MAX_AUTO_DURATION_S
-        is reached; an unsettled result says so (``settled`` false)."""
+        """Run for the planned move plus the settle window, extended (doubling) until the run ends
+        settled (in its band for the last ``SETTLED_HOLD_S``, 2 s) or ``MAX_AUTO_DURATION_S``
+        (120 s) is reached; an unsettled result says so (``settled`` false).  The scenario's own
+        ``duration_s`` is ignored.
+
+        Parameters
+        ----------
+        scenario : Scenario
+            The move.
+        **kw
+            The metric settings of :meth:`run` (band_pct, rise_limits, residual_window_s,
+            band_deg).
+
+        Returns
+        -------
+        SimResult
+            The last run (its ``scenario.duration_s`` is the duration used).
+        """
         from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
 
         d = auto_duration_s(scenario, self.profile.controller.period_s)
@@ -310,9 +392,93 @@ class Simulator:
             d = min(2.0 * d, MAX_AUTO_DURATION_S)
 
 
-def simulate(scenario: Scenario, profile: Profile | None = None, **kw) -> SimResult:
-    """Simulate one move (see :class:`Simulator`)."""
-    return Simulator(profile).run(scenario, **kw)
+def simulate(
+    scenario: Scenario,
+    profile: Profile | None = None,
+    *,
+    band_pct: float = 2.0,
+    rise_limits: tuple[float, float] = (0.1, 0.9),
+    residual_window_s: float = 2.0,
+    band_deg: float | None = None,
+) -> SimResult:
+    """Simulate one closed-loop move of the elevation axis and compute its step metrics.
+
+    A shortcut for ``Simulator(profile).run(scenario, ...)``: the scenario runs for its
+    ``duration_s`` (use :meth:`Simulator.run_until_settled` to extend it until it settles).
+    Build a new :class:`Simulator` once and call :meth:`Simulator.run` to simulate many moves
+    on one profile.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The move: start and target [BITS], controller, trajectory, plant model, hardware
+        effects, disturbances and duration [s].  Start and target must lie in the
+        profile's operating range (:meth:`Scenario.check_range`).
+    profile : Profile, optional
+        The antenna profile; default: the built-in profile (:func:`load_profile`).
+    band_pct : float, optional
+        The relative settling band, in % of the move (0 < band_pct <= 50; default 2 %); the
+        band is never narrower than 0.5 BITS.  Sets ``metrics.settling_time_s``,
+        ``metrics.settled`` and ``metrics.steady_state_error_bits``.
+    rise_limits : (float, float), optional
+        The rise time is measured from ``lo`` to ``hi`` of the move (fractions, 0 <= lo < hi
+        <= 1; default 0.1, 0.9).
+    residual_window_s : float, optional
+        The window at the end of the run over which the residual oscillation
+        (peak-to-peak [BITS]) and the feedhorn deflection [mm] are measured (0..3600 s;
+        default 2 s).
+    band_deg : float, optional
+        The absolute settling band in elevation [deg] (0 < band_deg <= 10), converted to
+        BITS at the target; sets ``metrics.settling_abs_s``.  Default (None): the profile's
+        ``[loop].band_deg`` (0.1 deg in the built-in profile).
+
+    Returns
+    -------
+    SimResult
+        The time series (one sample per controller period) and the step metrics
+        (:class:`~vsatctl.sim.result.StepMetrics`, NaN where not reached), with the move's
+        time-optimal bound ``time_optimal_s`` [s].
+
+    Raises
+    ------
+    OutOfRangeError
+        The start or the target lies outside the profile's operating range.
+    ConfigError
+        A metric setting is out of its range, or a plant parameter of the scenario is
+        unknown.
+
+    See Also
+    --------
+    Simulator.run, Simulator.run_until_settled, simulate_batch
+
+    Examples
+    --------
+    The thesis's tuned loop (PI Kp 2.4, Ki 5, a V = A = 350 trapezoid) from 1000 to 4000
+    BITS, on the built-in profile's hardware:
+
+    >>> from vsatctl import Scenario, load_profile, resolve_loop, simulate
+    >>> thesis = resolve_loop(load_profile(), "thesis")
+    >>> res = simulate(Scenario.from_loop(thesis, start_bits=1000, target_bits=4000))
+    >>> res.metrics.settled
+    True
+    >>> round(res.metrics.settling_time_s, 2)  # into +-2 % of the move [s]
+    8.91
+    >>> round(res.metrics.settling_abs_s, 2)  # into +-0.1 deg [s]
+    10.44
+
+    A tighter absolute band [deg]:
+
+    >>> tight = simulate(res.scenario, band_deg=0.02)
+    >>> round(tight.metrics.settling_abs_s, 2)
+    10.79
+    """
+    return Simulator(profile).run(
+        scenario,
+        band_pct=band_pct,
+        rise_limits=rise_limits,
+        residual_window_s=residual_window_s,
+        band_deg=band_deg,
+    )
 
 
 __all__ = ["ClosedLoop", "LoopSample", "Simulator", "context_for", "simulate"]
