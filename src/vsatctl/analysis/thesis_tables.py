@@ -32,7 +32,7 @@ from .._lazy import control
 from ..control import ControllerSpec, build_controller
 from ..control.pid import METHODS
 from ..profile import Profile, load_profile
-from .design import design_lowpass, design_notch, pid_from_zeros
+from .filter_design import design_lowpass, design_notch, pid_from_zeros
 from .locus import breakaway_points
 from .lti import (
     LoopAnalysis,
@@ -827,7 +827,7 @@ def _filters(ctx: _Ctx) -> ThesisTable:
         (
             "Eq. 5.9 prints the notch to one decimal (0.7/1.4/0.7/1.7/0.7), eq. 5.12 to two.",
             "python-control cross-check: sample_system(G(s), T, 'backward_diff') gives the same "
-            "coefficients (test_analysis_design).",
+            "coefficients (test_filter_design).",
             dc_note,
         ),
     )

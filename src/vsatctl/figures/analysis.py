@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.design import FilterResponse, design_lowpass, design_notch, filter_response
+from ..analysis.filter_design import FilterResponse, design_lowpass, design_notch, filter_response
 from ..analysis.locus import (
     BodeData,
     PoleZeroMap,

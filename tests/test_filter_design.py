@@ -1,4 +1,4 @@
-"""Filter design and gain helpers (vsatctl.analysis.design) against SPEC 6, thesis 5.1-5.2 and
+"""Filter design and gain helpers (vsatctl.analysis.filter_design) against SPEC 6, thesis 5.1-5.2 and
 Appendix B, cross-checked with python-control."""
 
 import control
