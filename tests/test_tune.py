@@ -283,11 +283,11 @@ def test_physical_montecarlo_reports_per_spec_any_and_db():
 def test_an_s_curve_loop_with_feedforward_round_trips_through_the_profile_loop_table():
     from vsatctl.control.pid import ControllerSpec
     from vsatctl.control.trajectory import TrajectorySpec
-    from vsatctl.design.space import Loop
+    from vsatctl.design.space import design_loop
     from vsatctl.design.tune import loop_from_table, loop_table
     from vsatctl.plant.effects import HardwareEffects
 
-    loop = Loop(
+    loop = design_loop(
         ControllerSpec("pi", kp=8, ki=5, feedforward=1.0, anti_windup="conditional"),
         TrajectorySpec(500, 2000, shape="scurve", jerk_bits_s3=8000),
         plant="nonlinear",
