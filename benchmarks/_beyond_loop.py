@@ -1,6 +1,6 @@
 """One move of an issue-14 loop on the shared closed-loop step, judged as the issue judges it.
 
-The loop is an ordinary :class:`~vsatctl.sim.scenario.Scenario` (the blocks are in the kernel:
+The loop is an ordinary :class:`~vsatctl.sim.run.scenario.Scenario` (the blocks are in the kernel:
 ``ControllerSpec(feedforward=, anti_windup=)``, ``TrajectorySpec(shape="scurve", jerk_bits_s3=)``
 and ``Scenario(shaper=)``), run by :meth:`Simulator.run`, so the figures are those of
 ``vsatctl simulate``.  The move is judged in degrees: ``settling_abs_s`` is the first time
@@ -20,8 +20,8 @@ from vsatctl.analysis.time_optimal import scenario_time_optimal_s
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant.effects import HardwareEffects
-from vsatctl.sim.engine import Simulator
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.engine import Simulator
+from vsatctl.sim.run.scenario import Scenario
 
 
 @dataclass(frozen=True)

@@ -27,7 +27,7 @@ from vsatctl.control.scurve import SCurveSpec, SCurveTrajectory
 from vsatctl.control.shaper import InputShaper, ShaperSpec, compare_shapers
 from vsatctl.control.trajectory import TrajectorySpec, TrapezoidTrajectory
 from vsatctl.plant.effects import HardwareEffects
-from vsatctl.sim.engine import Simulator
+from vsatctl.sim.run.engine import Simulator
 
 sys.path.insert(0, str(Path(__file__).parent))
 from _beyond_loop import Loop, run_move  # noqa: E402

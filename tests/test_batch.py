@@ -11,7 +11,8 @@ from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.errors import ConfigError, OutOfRangeError
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim.batch import (
+from vsatctl.sim.kernel.schema import NM
+from vsatctl.sim.run.batch import (
     PARAM_FIELDS,
     nominal_params,
     pack_columns,
@@ -21,7 +22,6 @@ from vsatctl.sim.batch import (
     simulate_batch,
     warm_up,
 )
-from vsatctl.sim.schema import NM
 
 TOL_BITS = 0.01  # issue 8: <= 0.01 BITS on the same scenario
 PLANTS = ("actuator", "linearized", "nonlinear", "flexible")
@@ -306,7 +306,7 @@ def test_plant_parameters_per_scenario_change_the_result_as_the_profile_would(si
 def test_a_scenarios_own_plant_parameters_leave_the_controller_nominal(sim):
     # the Monte-Carlo's worst case: the true plant's dead zone differs, the controller's
     # feed-forward keeps the profile's (the firmware's) model
-    from vsatctl.sim.defaults import profile_scenario
+    from vsatctl.sim.run.defaults import profile_scenario
 
     sc = profile_scenario(sim.profile, 1000, 1400, duration_s=4.0)
     assert sc.controller.feedforward > 0
@@ -373,7 +373,7 @@ def test_empty_batch():
 
 def test_the_kernel_runs_as_plain_python_too():
     # Without numba the same function runs uncompiled (slowly) with the same results.
-    from vsatctl.sim import kernel as K
+    from vsatctl.sim.kernel import step as K
 
     if not hasattr(K.run_rows, "py_func"):
         pytest.skip("numba missing: the kernel is plain Python already")
@@ -399,8 +399,8 @@ def test_the_kernel_runs_as_plain_python_too():
 
 
 def test_a_run_resumed_period_by_period_equals_the_whole_run():
-    from vsatctl.sim import kernel as K
-    from vsatctl.sim.schema import NM, NSIG
+    from vsatctl.sim.kernel import step as K
+    from vsatctl.sim.kernel.schema import NM, NSIG
 
     sc = Scenario(1000, 1400, PI, TRAP, plant="flexible", effects=CORR, duration_s=2)
     whole = simulate_batch([sc], series=True)

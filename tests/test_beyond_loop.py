@@ -21,8 +21,8 @@ from vsatctl.control.shaper import ShaperSpec, fixed_point_bound
 from vsatctl.loop import resolve_loop
 from vsatctl.plant import HardwareEffects
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim.batch import simulate_batch
-from vsatctl.sim.montecarlo import run_montecarlo
+from vsatctl.sim.montecarlo.sweep import run_montecarlo
+from vsatctl.sim.run.batch import simulate_batch
 
 PROFILE = load_profile()
 SIM = Simulator(PROFILE)

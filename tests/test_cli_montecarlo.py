@@ -267,7 +267,7 @@ def test_the_api_default_is_the_command_default(capsys):
     # one set of defaults: run_montecarlo(n) sweeps the loop `vsatctl montecarlo` sweeps (the
     # profile's [loop], built in the beyond-PI loop), to the same numbers
     from vsatctl.jsonable import to_jsonable
-    from vsatctl.sim.montecarlo import run_montecarlo
+    from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
     code, out, err = run(capsys, "montecarlo", "--n", "256", "--seed", "5", "--json")
     assert code == 0, err

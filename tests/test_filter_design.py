@@ -1,5 +1,5 @@
-"""Filter design and gain helpers (vsatctl.analysis.filter_design) against SPEC 6, thesis 5.1-5.2 and
-Appendix B, cross-checked with python-control."""
+"""Filter design and gain helpers (vsatctl.analysis.filter_design) against SPEC 6, thesis
+5.1-5.2 and Appendix B, cross-checked with python-control."""
 
 import control
 import numpy as np

@@ -232,7 +232,7 @@ def test_pil_s_compared_with_command_is_the_same_scenario(loop_profile):
 
     from vsatctl.firmware.pil import pil_scenario
     from vsatctl.kinematics import ElevationLinkage
-    from vsatctl.sim.options import scenario_from_options
+    from vsatctl.sim.run.options import scenario_from_options
 
     opts = {"from": 1000, "to": 1100, "duration": 15.0, "fixed_point": True}
     cli = scenario_from_options(opts, ElevationLinkage(loop_profile))

@@ -19,7 +19,7 @@ from vsatctl.control.scurve import SCurveSpec, SCurveTrajectory, governed_speeds
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.errors import ConfigError
 from vsatctl.plant.effects import HardwareEffects
-from vsatctl.sim.montecarlo import run_montecarlo
+from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
 T = 0.01
 

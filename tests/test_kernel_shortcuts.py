@@ -19,12 +19,12 @@ from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim import kernel as K
-from vsatctl.sim.batch import set_metric_options
-from vsatctl.sim.montecarlo import MC_EFFECTS, MonteCarloJob, job_profile, move_time_s, sample
-from vsatctl.sim.schema import NM, NSIG, SIGNAL_NAMES
-from vsatctl.sim.spread import FailureSpecs, SpreadSpec
-from vsatctl.sim.table import context_for, pack_columns
+from vsatctl.sim.kernel import step as K
+from vsatctl.sim.kernel.schema import NM, NSIG, SIGNAL_NAMES
+from vsatctl.sim.kernel.table import context_for, pack_columns
+from vsatctl.sim.montecarlo.spread import FailureSpecs, SpreadSpec
+from vsatctl.sim.montecarlo.sweep import MC_EFFECTS, MonteCarloJob, job_profile, move_time_s, sample
+from vsatctl.sim.run.batch import set_metric_options
 
 PROFILE = load_profile()
 
@@ -131,8 +131,8 @@ finite = st.floats(-1e4, 1e4, allow_nan=False)
 def test_metric_fill_is_metric_update_repeated(
     start, move, y_off, k0, n, plan_end, window, u, defl, vel, stroke, acc, lo_hi
 ):
-    from vsatctl.sim.metrics_kernel import metric_fill, metric_reset, metric_update
-    from vsatctl.sim.schema import NP, NS, SIG, P, S
+    from vsatctl.sim.kernel.metrics import metric_fill, metric_reset, metric_update
+    from vsatctl.sim.kernel.schema import NP, NS, SIG, P, S
 
     f = np.zeros(NP)
     f[P.START_BITS], f[P.TARGET_BITS], f[P.PERIOD_S] = start, start + move, 0.01

@@ -1,4 +1,4 @@
-"""Issue 13 through the closed-loop step (sim/kernel.py): the Lagrange plant, the friction
+"""Issue 13 through the closed-loop step (sim/kernel/step.py): the Lagrange plant, the friction
 band referred to the dead zone's position, the self-locking jack.  The standalone module's
 tests (test_lagrange.py, test_friction.py) derive the physics; these check the step runs it."""
 
@@ -11,7 +11,7 @@ from vsatctl.loop import resolve_loop
 from vsatctl.plant import HardwareEffects
 from vsatctl.plant.lagrange import NonlinearDynamics
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim.schema import P, S
+from vsatctl.sim.kernel.schema import P, S
 
 PROFILE = load_profile()
 LK = ElevationLinkage(PROFILE)
@@ -245,7 +245,7 @@ def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
     # with correction 1.5).  The issue's 100 000-scenario run is in the report (measured);
     # 3000 here keep the test short.
     from vsatctl.plant.params import free_speed_bits_s
-    from vsatctl.sim.montecarlo import run_montecarlo
+    from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
     lp = resolve_loop(PROFILE)
     fx = lp.effects

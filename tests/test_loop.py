@@ -23,7 +23,7 @@ from vsatctl.firmware.generate import generate
 from vsatctl.firmware.params import firmware_loop
 from vsatctl.loop import LOOP_BASES, ResolvedLoop, resolve_loop
 from vsatctl.profile import Loop
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.scenario import Scenario
 
 PROFILE = load_profile()
 SRC = Path(__file__).resolve().parents[1] / "src" / "vsatctl"

@@ -14,7 +14,7 @@ from vsatctl.errors import ConfigError
 from vsatctl.jsonable import to_jsonable as _jsonable
 from vsatctl.plant import HardwareEffects
 from vsatctl.sim import Simulator
-from vsatctl.sim.montecarlo import (
+from vsatctl.sim.montecarlo.sweep import (
     BLOCK,
     KEPT,
     MC_CONTROLLER,

@@ -9,7 +9,7 @@ import pytest
 
 from vsatctl.errors import ConfigError
 from vsatctl.jsonable import to_jsonable as _jsonable
-from vsatctl.sim.montecarlo import run_montecarlo
+from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
 distributed = pytest.importorskip("distributed")
 

@@ -12,7 +12,7 @@ from vsatctl.control.trajectory import TrajectorySpec
 from vsatctl.loop import ResolvedLoop, resolve_loop
 from vsatctl.plant.effects import HardwareEffects
 from vsatctl.profile import Loop, builtin_profile_text, profile_from_dict
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.scenario import Scenario
 
 
 def test_builtin_loop_is_the_beyond_pi_loop(profile):

@@ -9,7 +9,7 @@ import re
 import pytest
 
 import vsatctl
-from vsatctl.sim.batch import BatchResult
+from vsatctl.sim.run.batch import BatchResult
 
 MAX_REPR = 330  # a Monte-Carlo sweep names its whole loop (~150 characters)
 

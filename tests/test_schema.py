@@ -8,9 +8,7 @@ import numpy as np
 
 from vsatctl.server.positioner import PositionerState
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim.montecarlo import FailureSummary, MetricSummary, run_montecarlo
-from vsatctl.sim.result import SERIES, StepMetrics
-from vsatctl.sim.schema import (
+from vsatctl.sim.kernel.schema import (
     LOG_NAMES,
     METRIC_NAMES,
     PARAMS,
@@ -20,6 +18,8 @@ from vsatctl.sim.schema import (
     P,
     S,
 )
+from vsatctl.sim.montecarlo.sweep import FailureSummary, MetricSummary, run_montecarlo
+from vsatctl.sim.run.result import SERIES, StepMetrics
 
 
 def test_the_indices_are_generated_from_the_tables():

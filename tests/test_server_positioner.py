@@ -14,7 +14,7 @@ from vsatctl.errors import ConfigError, OutOfRangeError, ProfileError
 from vsatctl.loop import resolve_loop
 from vsatctl.server import AzimuthServo, AzimuthSpec, Positioner, PositionerBackend, RealTimeDriver
 from vsatctl.server import rotctld as r
-from vsatctl.sim.schema import P
+from vsatctl.sim.kernel.schema import P
 
 
 @pytest.fixture

@@ -26,7 +26,7 @@ def test_sweep_cost_reports_a_failed_run_as_none():
 def test_the_python_control_baselines_run_on_the_kernel_state():
     # the 1-ms form appends its own states to the kernel's (schema.STATE): names must not clash
     from vsatctl.sim.benchmark import bench_scenario, run_python_control
-    from vsatctl.sim.schema import STATE
+    from vsatctl.sim.kernel.schema import STATE
 
     names = [c.name for c in STATE]
     assert len(set(names)) == len(names) and not {"force", "decay", "plant_step"} & set(names)
@@ -41,7 +41,7 @@ def test_the_thesis_sweep_is_the_same_loop_from_the_command_line_and_the_api(cap
 
     from vsatctl.cli.main import main
     from vsatctl.jsonable import to_jsonable
-    from vsatctl.sim.montecarlo import run_montecarlo
+    from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
     assert main(["montecarlo", "--n", "128", "--seed", "2", "--json", *SWEEPS["thesis"]]) == 0
     cli = json.loads(capsys.readouterr().out)

@@ -8,9 +8,9 @@ from vsatctl import load_profile
 from vsatctl.control import TrajectorySpec
 from vsatctl.control.scurve import SCurveTrajectory
 from vsatctl.loop import resolve_loop, section_options
-from vsatctl.sim.defaults import auto_duration_s, planned_move_s
-from vsatctl.sim.options import scenario_from_options
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.defaults import auto_duration_s, planned_move_s
+from vsatctl.sim.run.options import scenario_from_options
+from vsatctl.sim.run.scenario import Scenario
 
 PROFILE = load_profile()
 

@@ -315,8 +315,8 @@ def test_disturbance_onset_delays_the_load_and_wind(sim):
 
 
 def test_closed_loop_speed_change_is_validated_and_the_sample_has_every_signal(sim):
-    from vsatctl.sim.engine import LoopSample
-    from vsatctl.sim.schema import SIGNAL_NAMES
+    from vsatctl.sim.kernel.schema import SIGNAL_NAMES
+    from vsatctl.sim.run.engine import LoopSample
 
     assert LoopSample._fields == SIGNAL_NAMES
     loop = sim.loop(Scenario(2000, 2000, PI_24_5, TRAP_350, effects=CORR))

@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from vsatctl.design.specs import CORE_SPECS, PhysicalSpecs, evaluate_metrics, evaluate_series
 from vsatctl.errors import ConfigError
 from vsatctl.kinematics import ElevationLinkage
-from vsatctl.sim.batch import simulate_batch
-from vsatctl.sim.montecarlo import MC_CONTROLLER, MC_EFFECTS, MC_TRAJECTORY
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.montecarlo.sweep import MC_CONTROLLER, MC_EFFECTS, MC_TRAJECTORY
+from vsatctl.sim.run.batch import simulate_batch
+from vsatctl.sim.run.scenario import Scenario
 
 LK = ElevationLinkage()
 SPECS = PhysicalSpecs.from_profile()

@@ -18,7 +18,7 @@ from vsatctl.control.shaper import KINDS as SHAPERS
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
-from vsatctl.sim.schema import SIGNAL_NAMES
+from vsatctl.sim.kernel.schema import SIGNAL_NAMES
 
 PROFILE = load_profile()
 LK = ElevationLinkage(PROFILE)

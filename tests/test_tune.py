@@ -27,7 +27,7 @@ from vsatctl.design.tune import (
 )
 from vsatctl.errors import ConfigError
 from vsatctl.profile import builtin_profile_text, load_profile
-from vsatctl.sim.montecarlo import MC_CONTROLLER, MC_TRAJECTORY, SpreadSpec
+from vsatctl.sim.montecarlo.sweep import MC_CONTROLLER, MC_TRAJECTORY, SpreadSpec
 
 PROF = load_profile()
 SPECS = PhysicalSpecs.from_profile(PROF)

@@ -33,7 +33,7 @@ from vsatctl.design.tune import loop_from_table, loop_table, seeds, tune, write_
 from vsatctl.loop import resolve_loop
 from vsatctl.profile import load_profile
 from vsatctl.sim import Simulator
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.scenario import Scenario
 
 PROF = load_profile()
 SPECS = PhysicalSpecs.from_profile(PROF)

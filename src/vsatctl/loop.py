@@ -4,7 +4,7 @@ A :class:`ResolvedLoop` is frozen: the controller, trajectory, input shaper, pla
 effects as specs, the settling band of the metrics, the controller period and fixed-point
 scale, and (derived, a pure function) the quantised integer coefficients the firmware computes
 with.  ``simulate``, ``montecarlo``, ``point --simulate``, ``serve``, ``tune``, ``report``,
-:class:`~vsatctl.sim.scenario.Scenario` and ``firmware generate/sil/pil`` all take one, so a
+:class:`~vsatctl.sim.run.scenario.Scenario` and ``firmware generate/sil/pil`` all take one, so a
 ``[loop]`` key reaches the kernel, the daemon and the C by this one path.
 
 :func:`resolve_loop` builds it from a **base** and the flat options a user gives on top:
@@ -143,7 +143,7 @@ class ResolvedLoop:
         return dataclasses.replace(self, **changes)
 
     def scenario_fields(self) -> dict[str, Any]:
-        """The loop's fields of a :class:`~vsatctl.sim.scenario.Scenario`
+        """The loop's fields of a :class:`~vsatctl.sim.run.scenario.Scenario`
         (``Scenario.from_loop``).
 
         Returns

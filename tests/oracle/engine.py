@@ -22,8 +22,8 @@ import numpy as np
 from vsatctl.kinematics import ElevationLinkage
 from vsatctl.plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 from vsatctl.profile import Profile, load_profile
-from vsatctl.sim.result import SimResult
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.result import SimResult
+from vsatctl.sim.run.scenario import Scenario
 
 from .base import Stiction
 from .pid import FeedForwardTerm, IntegratorGuard, build_controller
@@ -414,7 +414,7 @@ class Simulator:
         lk = self.linkage
         el = lk.elevation_deg(np.clip(out[9], *lk.mechanical_stroke_range_m), limits="mechanical")
         # the metrics' geometry at the target and the planned move (parameters of the run)
-        from vsatctl.sim.table import context_for, metric_geometry, planned_move_s
+        from vsatctl.sim.kernel.table import context_for, metric_geometry, planned_move_s
 
         geo = {
             k: float(v[0])

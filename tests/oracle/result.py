@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from vsatctl.errors import ConfigError, is_number
-from vsatctl.sim.scenario import Scenario
+from vsatctl.sim.run.scenario import Scenario
 
 SERIES = (
     "time_s",

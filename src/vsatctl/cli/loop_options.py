@@ -1,9 +1,9 @@
 """Options shared by the commands that configure one closed loop (`simulate`, `montecarlo`).
 
-The options are :data:`vsatctl.sim.options.RUN_OPTIONS` (each a field of a dataclass);
+The options are :data:`vsatctl.sim.run.options.RUN_OPTIONS` (each a field of a dataclass);
 :func:`with_loop_options` puts them, once, into a command's signature in place of its
 ``loop`` parameter and hands the given ones to the command as the ``loop`` dict (keys of
-:func:`vsatctl.sim.options.scenario_from_options`).
+:func:`vsatctl.sim.run.options.scenario_from_options`).
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from typing import Annotated, Any
 import typer
 
 from ..loop import LoopOption
-from ..sim.options import RUN_KEYS, RUN_OPTIONS, option_kind
+from ..sim.run.options import RUN_KEYS, RUN_OPTIONS, option_kind
 
 Opt = typer.Option
 BandPct = Annotated[float, Opt("--band-pct", help="Settling band [% of the move].")]

@@ -11,7 +11,7 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError
-from ..sim.options import scenario_from_options
+from ..sim.run.options import scenario_from_options
 from . import loop_options as lo
 from .common import (
     JsonOpt,
@@ -107,8 +107,8 @@ def montecarlo(
     specs join when given.  The loop is the profile's [loop] (built in: the beyond-PI loop,
     PI 16/10 with feed-forward, the governed S-curve and the MZV shaper; the thesis's loop is
     --loop thesis)."""
-    from ..sim.batch import context_for
-    from ..sim.montecarlo import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
+    from ..sim.montecarlo.sweep import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
+    from ..sim.run.batch import context_for
 
     prof = get_profile(profile)
     ctx = context_for(prof)

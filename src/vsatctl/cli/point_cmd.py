@@ -23,7 +23,7 @@ from ..pointing import (
 )
 from ..pointing import point as point_at
 from ..sim import Simulator
-from ..sim.defaults import profile_scenario
+from ..sim.run.defaults import profile_scenario
 from .common import (
     JsonOpt,
     PlotOpt,

@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 
 from ..sim import Simulator
-from ..sim.options import load_scenario_file, scenario_from_options
+from ..sim.run.options import load_scenario_file, scenario_from_options
 from . import loop_options as lo
 from .common import (
     JsonOpt,

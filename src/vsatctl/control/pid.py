@@ -696,7 +696,7 @@ _COEF = ("b0", "b1", "b2", "a1", "a2")
 
 
 def kernel_columns(spec: ControllerSpec, dt_s: float, scale: int = 100) -> dict[str, float]:
-    """The controller as the kernel's per-row columns (names of :mod:`vsatctl.sim.schema`):
+    """The controller as the kernel's per-row columns (names of :mod:`vsatctl.sim.kernel.schema`):
     ``law`` (:data:`LAW_CODES`), gains, limits and difference-equation coefficients exactly as
     the controller object computes with them (quantised in fixed point, where gains that
     could overflow the 64-bit integers are refused)."""

@@ -26,7 +26,7 @@ from ..errors import ConfigError, is_number
 from ..loop import ResolvedLoop
 from ..plant import PLANTS
 from ..profile import Profile, load_profile
-from ..sim.montecarlo import BLOCK, SpreadSpec, sample
+from ..sim.montecarlo.sweep import BLOCK, SpreadSpec, sample
 from .evaluate import (
     MovesOutcome,
     SampleOutcome,

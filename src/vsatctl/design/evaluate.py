@@ -1,11 +1,11 @@
 """Judge one loop: its time to transmit on the representative moves and its Monte-Carlo
 failure rate against the physical specs.
 
-The Monte-Carlo samples come from the sweep's own sampler (:func:`vsatctl.sim.montecarlo.
+The Monte-Carlo samples come from the sweep's own sampler (:func:`vsatctl.sim.montecarlo.sweep.
 sample`: the default spread of issue 8, drawn from the seed and the block position), so
 every candidate of a tuning run sees the same plants, loads, winds and moves (common random
 numbers), and a sample depends on the seed only, never on the workers or where a chunk ran.
-Each chunk is simulated by :func:`vsatctl.sim.batch.simulate_batch` with its time series and
+Each chunk is simulated by :func:`vsatctl.sim.run.batch.simulate_batch` with its time series and
 judged by :func:`vsatctl.design.specs.evaluate_series` on the true position of the dish;
 only the compact per-move metrics come back (they travel from Dask workers too).
 """
@@ -23,8 +23,7 @@ from ..kinematics import ElevationLinkage
 from ..loop import ResolvedLoop
 from ..plant.disturbances import Disturbances
 from ..profile import Profile, load_profile
-from ..sim.batch import simulate_batch
-from ..sim.montecarlo import (
+from ..sim.montecarlo.sweep import (
     BLOCK,
     MC_EFFECTS,
     SAMPLED_PARAMS,
@@ -34,7 +33,8 @@ from ..sim.montecarlo import (
     move_time_s,
     sample,
 )
-from ..sim.scenario import Scenario
+from ..sim.run.batch import simulate_batch
+from ..sim.run.scenario import Scenario
 from .space import BASELINE
 from .specs import PhysicalSpecs, SpecEvaluation, evaluate_series
 
@@ -337,7 +337,7 @@ def evaluate_sample(
     settle_window_s: float = 10.0,
 ) -> SampleOutcome:
     """The loop on ``n`` Monte-Carlo samples of ``seed`` (``spread``: a resolved
-    :class:`~vsatctl.sim.montecarlo.SpreadSpec`); ``mapper(fn, tasks)`` runs the chunks
+    :class:`~vsatctl.sim.montecarlo.sweep.SpreadSpec`); ``mapper(fn, tasks)`` runs the chunks
     (threads or Dask) and returns their outcomes in order."""
     tasks = [
         ChunkTask(loop, profile, specs, spread, seed, n, a, min(a + BLOCK, n), settle_window_s)

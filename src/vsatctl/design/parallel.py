@@ -9,8 +9,8 @@ from concurrent.futures import ThreadPoolExecutor
 from contextlib import contextmanager
 
 from ..errors import ConfigError
-from ..sim.batch import default_workers, warm_up
-from ..sim.distributed import dask_client
+from ..sim.montecarlo.distributed import dask_client
+from ..sim.run.batch import default_workers, warm_up
 
 
 @contextmanager

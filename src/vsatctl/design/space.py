@@ -37,7 +37,7 @@ from ..errors import ConfigError
 from ..loop import LOOP_OPTIONS, ResolvedLoop, resolve_loop
 from ..plant.effects import HardwareEffects
 from ..profile import Profile, load_profile
-from ..sim.montecarlo import MC_EFFECTS
+from ..sim.montecarlo.sweep import MC_EFFECTS
 
 PI_KINDS = ("pi", "pid", "pi-notch", "pid-lpf")
 D_KINDS = ("pid", "pid-lpf")

@@ -38,7 +38,7 @@ from ..errors import ConfigError, is_number
 from ..loop import ResolvedLoop, loop_from_section
 from ..plant import PLANTS
 from ..profile import Profile, load_profile
-from ..sim.montecarlo import SpreadSpec
+from ..sim.montecarlo.sweep import SpreadSpec
 from .evaluate import (
     REPRESENTATIVE_MOVES_DEG,
     MovesOutcome,

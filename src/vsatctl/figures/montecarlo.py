@@ -66,7 +66,7 @@ def plot_montecarlo(result, title: str = "", *, n_responses: int = 3):
     k = min(n_responses, len(result.worst))
     if k:
         from ..kinematics import ElevationLinkage
-        from ..sim.batch import simulate_batch
+        from ..sim.run.batch import simulate_batch
         from .degrees import BitsDegrees, error_axis
 
         pairs = [result.worst_scenario(i) for i in range(k)]

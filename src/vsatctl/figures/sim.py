@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..sim.result import SimResult
+from ..sim.run.result import SimResult
 from . import new_figure, save
 from .degrees import error_axis, mapping_for, position_axis
 from .layout import legend_off_data

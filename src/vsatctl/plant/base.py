@@ -4,7 +4,7 @@ Every model is an actuator body of effective mass M(x) and damping B(x) (actuato
 coordinates, metres) under the applied force, with stiction and coulomb friction; the flexible
 model adds the feedhorn's relative coordinate.  The classes give the LTI views (state space,
 transfer functions, linearisations); the simulator's step is the compiled scalar code of
-:mod:`.body` (used by :mod:`vsatctl.sim.kernel`).
+:mod:`.body` (used by :mod:`vsatctl.sim.kernel.step`).
 """
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ class PlantModel:
     def open_loop_poles(self) -> np.ndarray:
         return np.sort_complex(np.linalg.eigvals(self.state_space().A))
 
-    # --- simulation (the step itself is vsatctl.sim.kernel on plant.body) -------------------
+    # --- simulation (the step itself is vsatctl.sim.kernel.step on plant.body) -------------------
     def mass_damping(self, x: float) -> tuple[float, float]:
         return self.p.mass_kg, self.p.damping_n_s_per_m
 

@@ -1,5 +1,5 @@
 """The plant's scalar blocks of the closed-loop step, compiled once (numba) and used by every
-simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the daemon).
+simulator path (the batch kernel, :class:`~vsatctl.sim.run.engine.ClosedLoop`, the daemon).
 
 * :func:`advance_body` - the actuator body M v' + B v = F with stiction, integrated exactly;
 * :func:`pose` - cos/sin of the crank angle theta1 and the coupler angle thetaA at a stroke (the

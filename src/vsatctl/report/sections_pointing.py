@@ -7,7 +7,7 @@ import math
 from ..figures.sim import plot_results
 from ..pointing import point, survey
 from ..pointing.catalog import slot_text
-from ..sim.defaults import profile_scenario
+from ..sim.run.defaults import profile_scenario
 from .context import ReportContext
 from .model import Figure, Section, Table
 

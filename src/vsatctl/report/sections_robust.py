@@ -7,7 +7,7 @@ import math
 
 from ..design.compare import PLANT_WORDS, sample_rows, worst_runs
 from ..figures.montecarlo import plot_comparison
-from ..sim.montecarlo import SpreadSpec, Uniform
+from ..sim.montecarlo.sweep import SpreadSpec, Uniform
 from .context import ReportContext
 from .model import Figure, Section, Table
 from .sections_verdict import comparison

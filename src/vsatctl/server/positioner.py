@@ -1,7 +1,7 @@
 """The positioner behind ``vsatctl serve``: both axes of the antenna, advanced in real time.
 
-* **Elevation** is the simulator's closed loop (:class:`vsatctl.sim.engine.ClosedLoop`, the
-  compiled step of :mod:`vsatctl.sim.kernel`):
+* **Elevation** is the simulator's closed loop (:class:`vsatctl.sim.run.engine.ClosedLoop`, the
+  compiled step of :mod:`vsatctl.sim.kernel.step`):
   controller, trajectory generator, plant and hardware effects exactly as ``vsatctl simulate``
   computes them, one controller period per :meth:`Positioner.step`.  The elevation it reports
   is the linkage's forward kinematics of the plant's stroke, as the simulator's
@@ -31,9 +31,9 @@ from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError, OutOfRangeError
 from ..loop import ResolvedLoop, resolve_loop
 from ..profile import Profile, load_profile
-from ..sim.engine import LoopSample, Simulator
-from ..sim.scenario import Scenario
-from ..sim.schema import LOG_NAMES, SIGNALS
+from ..sim.kernel.schema import LOG_NAMES, SIGNALS
+from ..sim.run.engine import LoopSample, Simulator
+from ..sim.run.scenario import Scenario
 from . import rotctld as proto
 
 
@@ -177,7 +177,7 @@ PositionerState = make_dataclass(
 PositionerState.__module__ = __name__
 PositionerState.__doc__ = (
     "A snapshot of both axes (what telemetry logs): the axes in degrees and the elevation "
-    "loop's signals (vsatctl.sim.schema.SIGNALS, under their log names)."
+    "loop's signals (vsatctl.sim.kernel.schema.SIGNALS, under their log names)."
 )
 
 

@@ -1,8 +1,8 @@
 """Closed-loop simulation of the elevation axis."""
 
-from .engine import ClosedLoop, Simulator, simulate
-from .result import SERIES, SimResult, StepMetrics
-from .scenario import Scenario
+from .run.engine import ClosedLoop, Simulator, simulate
+from .run.result import SERIES, SimResult, StepMetrics
+from .run.scenario import Scenario
 
 __all__ = [
     "SERIES",

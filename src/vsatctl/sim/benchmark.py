@@ -4,7 +4,7 @@
     with every hardware effect (integer BITS and PWM, saturation, current limit, dead-zone
     stiction, coulomb + viscous friction, the one-period delay, gravity through the linkage,
     correction gain 1.5), simulated by vsatctl and, on the same step
-    (:func:`vsatctl.sim.kernel.step_period` - no third copy of the model), by python-control
+    (:func:`vsatctl.sim.kernel.step.step_period` - no third copy of the model), by python-control
     as a discrete-time ``control.nlsys`` run by ``control.input_output_response`` in two
     forms: stepped at the controller period T with the plant steps inside its update (its
     fastest form for this loop: ``python_control_fastest_s``, the headline), and stepped at
@@ -37,12 +37,12 @@ from ..control.pid import ControllerSpec
 from ..control.trajectory import TrajectorySpec
 from ..plant.effects import HardwareEffects
 from ..profile import Profile
-from . import kernel as K
-from .batch import default_workers, set_metric_options, simulate_batch, warm_up
-from .montecarlo import KEPT, MC_CONTROLLER, MC_EFFECTS, MC_TRAJECTORY, run_montecarlo
-from .scenario import Scenario
-from .schema import NM, NS, NSIG, STATE, M, P, S
-from .table import pack_scenarios
+from .kernel import step as K
+from .kernel.schema import NM, NS, NSIG, STATE, M, P, S
+from .kernel.table import pack_scenarios
+from .montecarlo.sweep import KEPT, MC_CONTROLLER, MC_EFFECTS, MC_TRAJECTORY, run_montecarlo
+from .run.batch import default_workers, set_metric_options, simulate_batch, warm_up
+from .run.scenario import Scenario
 
 TARGETS = {
     "speedup_vs_python_control": 100.0,  # at least, against python-control's fastest form
@@ -78,7 +78,7 @@ def python_control_systems(profile: Profile | None = None, scenario: Scenario | 
     """The benchmark's closed loop as two discrete-time ``control.nlsys`` on the kernel's step.
 
     ``fastest``: dt = T, the state is the kernel's row state (schema.STATE) and the update is
-    one :func:`~vsatctl.sim.kernel.step_period` (the plant steps inside it).  ``one_ms``:
+    one :func:`~vsatctl.sim.kernel.step.step_period` (the plant steps inside it).  ``one_ms``:
     dt = h, the state adds the period's force, its decay and the plant-step counter; the
     controller's half of the period runs every ``n_sub``-th update.  Input: the target
     (held); output: the potentiometer reading.  Returns ``{form: (sys, x0, timepts, stride)}``.
@@ -261,7 +261,7 @@ def measure_jit() -> dict:
     import tempfile
 
     code = (
-        "import json, time; import vsatctl.sim.batch as b; t = time.perf_counter(); "
+        "import json, time; import vsatctl.sim.run.batch as b; t = time.perf_counter(); "
         "b.warm_up(); print(json.dumps({'s': time.perf_counter() - t}))"
     )
     with tempfile.TemporaryDirectory() as cache:
@@ -448,7 +448,7 @@ def run_benchmark(
     out["peak_rss_mb"] = out["max_rss_mb"]
     out["jit_warmup_s"] = jit_s
     out["technique"] = (
-        "one numba step (sim/kernel.py) per row, rows in chunks on threads; pose reuse and "
+        "one numba step (sim/kernel/step.py) per row, rows in chunks on threads; pose reuse and "
         "an exact fixed-point exit"
     )
     out["workers"] = w
@@ -476,7 +476,7 @@ def run_benchmark(
 
 def _sim_seconds(res) -> np.ndarray:
     """Simulated seconds of each run of a sweep (planned move time + settling window)."""
-    from .montecarlo import job_profile, move_time_s
+    from .montecarlo.sweep import job_profile, move_time_s
 
     job = res.job
     return move_time_s(job, res.values["move_bits"], job_profile(job)) + job.settle_window_s

@@ -9,9 +9,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ConfigError, is_number
+from ...errors import ConfigError, is_number
+from ..kernel.schema import RESULT_SERIES, SIGNAL_NAMES, SIGNAL_UNITS
 from .scenario import Scenario
-from .schema import RESULT_SERIES, SIGNAL_NAMES, SIGNAL_UNITS
 
 #: the time series of a SimResult (and its CSV columns), from the signal schema
 SERIES = RESULT_SERIES
@@ -183,7 +183,7 @@ class SimResult:
         scenario : Scenario
             The move.
         sig : ndarray
-            The signals, rows of ``vsatctl.sim.schema.SIGNALS`` x samples.
+            The signals, rows of ``vsatctl.sim.kernel.schema.SIGNALS`` x samples.
         metrics : StepMetrics
             The step metrics of the run.
         linkage : ElevationLinkage

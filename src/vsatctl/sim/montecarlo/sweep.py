@@ -26,31 +26,23 @@ from itertools import islice
 
 import numpy as np
 
-from ..beam import BeamModel
-from ..control.pid import ControllerSpec
-from ..control.shaper import ShaperSpec
-from ..control.trajectory import TrajectorySpec
-from ..errors import ConfigError
-from ..loop import resolve_loop
-from ..plant import PLANTS
-from ..plant.disturbances import Disturbances
-from ..plant.effects import HardwareEffects
-from ..plant.params import free_speed_bits_s
-from ..profile import Profile, load_profile
-from . import kernel as K
-from .batch import default_workers, set_metric_options, warm_up
-from .mc_types import (
-    ChunkResult,
-    FailureSummary,
-    MetricSummary,
-    MonteCarloJob,
-    MonteCarloResult,
-    job_profile,
-    quantile_summary,
-)
-from .result import check_metric_options
-from .scenario import Scenario
-from .schema import METRIC_NAMES, NM, NSIG
+from ...beam import BeamModel
+from ...control.pid import ControllerSpec
+from ...control.shaper import ShaperSpec
+from ...control.trajectory import TrajectorySpec
+from ...errors import ConfigError
+from ...loop import resolve_loop
+from ...plant import PLANTS
+from ...plant.disturbances import Disturbances
+from ...plant.effects import HardwareEffects
+from ...plant.params import free_speed_bits_s
+from ...profile import Profile, load_profile
+from ..kernel import step as K
+from ..kernel.schema import METRIC_NAMES, NM, NSIG
+from ..kernel.table import PARAM_FIELDS, context_for, pack_columns
+from ..run.batch import default_workers, set_metric_options, warm_up
+from ..run.result import check_metric_options
+from ..run.scenario import Scenario
 from .spread import (
     SAMPLED_PARAMS,
     FailureSpecs,
@@ -61,7 +53,15 @@ from .spread import (
     param_json,
 )
 from .spread import finite as _finite
-from .table import PARAM_FIELDS, context_for, pack_columns
+from .types import (
+    ChunkResult,
+    FailureSummary,
+    MetricSummary,
+    MonteCarloJob,
+    MonteCarloResult,
+    job_profile,
+    quantile_summary,
+)
 
 BLOCK = 256  # sampling unit: block b draws from SeedSequence([seed, b])
 DEFAULT_CHUNK = 1024  # scenarios per chunk (a multiple of BLOCK)

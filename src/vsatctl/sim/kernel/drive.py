@@ -5,8 +5,8 @@ PWM, saturation, one period of delay, current limit).  Compiled with numba; the 
 
 from __future__ import annotations
 
-from .._jit import njit
-from ..control.fixedpoint import round_half_even
+from ..._jit import njit
+from ...control.fixedpoint import round_half_even
 
 __all__ = ["drive_chain", "read_sensor", "stall_update"]
 

@@ -3,7 +3,7 @@ metrics, each a table of (name, unit, meaning).
 
 Everything else is generated from these tables: the kernel's column indices (the
 :class:`~enum.IntEnum` classes :data:`P`, :data:`S`, :data:`SIG`, :data:`M`, which numba
-folds to constants), the time series of :class:`~vsatctl.sim.result.SimResult` and their
+folds to constants), the time series of :class:`~vsatctl.sim.run.result.SimResult` and their
 CSV columns, the daemon's state and telemetry fields.  Adding a block to the step means
 adding its parameters to :data:`PARAMS` (and its memory to :data:`STATE`); nothing is
 numbered by hand.

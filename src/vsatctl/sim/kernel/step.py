@@ -7,7 +7,7 @@ drive chain (stall stop, integer PWM, saturation, delay, current limit), the for
 gravity, load, wind, an external force series; the self-locking jack's band under them) and
 the plant steps over T (the Lagrange plant's -1/2 M' v^2 at each plant step).  :func:`run_rows`
 loops over rows and periods with the state held per row, so a run can be resumed one period
-at a time (:class:`~vsatctl.sim.engine.ClosedLoop`, the daemon) or run whole (``Simulator.run``,
+at a time (:class:`~vsatctl.sim.run.engine.ClosedLoop`, the daemon) or run whole (``Simulator.run``,
 ``simulate_batch``, ``run_montecarlo``).  The step metrics are accumulated on line.
 
 Exact shortcuts (bit-identical results):
@@ -35,16 +35,16 @@ import math
 
 import numpy as np
 
-from .._jit import HAVE_NUMBA, njit
-from ..control.antiwindup import integrator_update
-from ..control.feedforward import feedforward_step
-from ..control.filters import biquad_step
-from ..control.fixedpoint import fixed_format
-from ..control.pid import lead_step, p_step, pi_step, pid_step
-from ..control.scurve import STATE_HEAD, governed_speeds, scurve_reset, scurve_step
-from ..control.shaper import shaper_step
-from ..control.trajectory import trapezoid_step
-from ..plant.body import (
+from ..._jit import HAVE_NUMBA, njit
+from ...control.antiwindup import integrator_update
+from ...control.feedforward import feedforward_step
+from ...control.filters import biquad_step
+from ...control.fixedpoint import fixed_format
+from ...control.pid import lead_step, p_step, pi_step, pid_step
+from ...control.scurve import STATE_HEAD, governed_speeds, scurve_reset, scurve_step
+from ...control.shaper import shaper_step
+from ...control.trajectory import trapezoid_step
+from ...plant.body import (
     advance_body,
     end_stops,
     feedhorn_substep,
@@ -61,8 +61,8 @@ from ..plant.body import (
     wind_share,
     wind_speed,
 )
-from .drive_kernel import drive_chain, read_sensor, stall_update
-from .metrics_kernel import metric_fill, metric_finish, metric_reset, metric_update
+from .drive import drive_chain, read_sensor, stall_update
+from .metrics import metric_fill, metric_finish, metric_reset, metric_update
 from .schema import N_DYNAMIC, NS, NSIG, SIG, P, S
 
 __all__ = [
@@ -471,7 +471,7 @@ def step_period(f, s, fext, sig):
 @njit
 def step_external(F, S_, fext, series, u_bits):
     """One period of row 0 with the controller output ``u_bits`` supplied from outside (the
-    external-controller entry point: :meth:`~vsatctl.sim.engine.ClosedLoop.step` with
+    external-controller entry point: :meth:`~vsatctl.sim.run.engine.ClosedLoop.step` with
     ``u_bits``); the signals go to ``series[0, :, 0]``."""
     f, s = F[0], S_[0]
     sig = series[0, :, 0]

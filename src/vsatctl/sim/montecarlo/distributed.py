@@ -16,7 +16,7 @@ from __future__ import annotations
 import uuid
 from collections.abc import Callable, Iterable
 
-from ..errors import ConfigError
+from ...errors import ConfigError
 
 
 def dask_client(scheduler):
@@ -49,10 +49,10 @@ def run_chunks(
     *,
     retries: int = 2,
 ) -> int:
-    """Run :func:`vsatctl.sim.montecarlo.run_chunk` for each chunk on the cluster and call
+    """Run :func:`vsatctl.sim.montecarlo.sweep.run_chunk` for each chunk on the cluster and call
     ``collect(result)`` as each completes (in completion order).  Returns the number of
     resubmissions.  ``scheduler``: an address or a ``distributed.Client``."""
-    from .montecarlo import run_chunk
+    from .sweep import run_chunk
 
     client, own = dask_client(scheduler)  # first: it explains a missing Dask
     from distributed import as_completed

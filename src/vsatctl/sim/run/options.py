@@ -12,10 +12,10 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
-from ..fileio import read_toml
-from ..kinematics import ElevationLinkage
-from ..loop import (
+from ...errors import ConfigError
+from ...fileio import read_toml
+from ...kinematics import ElevationLinkage
+from ...loop import (
     LOOP_BASES,
     LOOP_KEYS,
     LOOP_OPTIONS,
@@ -24,7 +24,7 @@ from ..loop import (
     options_of,
     resolve_loop,
 )
-from ..plant.disturbances import Disturbances
+from ...plant.disturbances import Disturbances
 from .scenario import Scenario
 
 #: The options of a run that `simulate` and `montecarlo` share: the loop's and the plant's

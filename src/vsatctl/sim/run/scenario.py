@@ -5,15 +5,15 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 
-from ..control.pid import ControllerSpec
-from ..control.shaper import ShaperSpec
-from ..control.trajectory import TrajectorySpec
-from ..errors import ConfigError, OutOfRangeError, is_number
-from ..kinematics import ElevationLinkage
-from ..loop import ResolvedLoop, loop_label
-from ..plant import PLANTS
-from ..plant.disturbances import Disturbances
-from ..plant.effects import HardwareEffects
+from ...control.pid import ControllerSpec
+from ...control.shaper import ShaperSpec
+from ...control.trajectory import TrajectorySpec
+from ...errors import ConfigError, OutOfRangeError, is_number
+from ...kinematics import ElevationLinkage
+from ...loop import ResolvedLoop, loop_label
+from ...plant import PLANTS
+from ...plant.disturbances import Disturbances
+from ...plant.effects import HardwareEffects
 
 
 @dataclass(frozen=True)
@@ -55,10 +55,11 @@ class Scenario:
         None: none.
     plant_params : mapping or tuple of (str, float), optional
         This antenna's own plant parameters over the profile's (names of
-        ``vsatctl.sim.table.PARAM_FIELDS``: moving_mass_kg, antenna_radius_m, antenna_mass_kg,
-        coulomb_n, viscous_n_s_per_m, deadzone_up_bits, deadzone_down_bits, model_gain_c,
-        model_pole_a_per_s): the true plant of a Monte-Carlo case, while the controller (its
-        feed-forward model, the firmware's constants) keeps the profile's nominal values.
+        ``vsatctl.sim.kernel.table.PARAM_FIELDS``: moving_mass_kg, antenna_radius_m,
+        antenna_mass_kg, coulomb_n, viscous_n_s_per_m, deadzone_up_bits, deadzone_down_bits,
+        model_gain_c, model_pole_a_per_s): the true plant of a Monte-Carlo case, while the
+        controller (its feed-forward model, the firmware's constants) keeps the profile's
+        nominal values.
         Stored as sorted (name, value) pairs.  Default: none.
 
     Raises
@@ -82,7 +83,7 @@ class Scenario:
     #: follows the controller's)
     shaper: ShaperSpec | None = None
     #: this antenna's own plant parameters over the profile's (names of
-    #: ``vsatctl.sim.table.PARAM_FIELDS``: Mm, Ra, Ma, friction, dead zone, c, a): the true
+    #: ``vsatctl.sim.kernel.table.PARAM_FIELDS``: Mm, Ra, Ma, friction, dead zone, c, a): the true
     #: plant of a Monte-Carlo case, while the controller (its feed-forward model, the firmware's
     #: constants) keeps the profile's nominal values.  A mapping or (name, value) pairs.
     plant_params: tuple[tuple[str, float], ...] = ()

@@ -7,7 +7,7 @@ limit and the feed-forward correction gain, and advance the plant over T under t
 forces: the exact solution for the actuator and linearised plants, 1 ms sub-steps for the
 nonlinear and flexible ones.  Stiction, friction and the end stops act inside the plant step;
 the actuator never passes its mechanical end (the lock is beyond it).  The step itself is
-:func:`vsatctl.sim.kernel.step_period`.
+:func:`vsatctl.sim.kernel.step.step_period`.
 
 :class:`ClosedLoop` is one row of that kernel advanced one period at a time (the positioner
 daemon drives it in real time); :meth:`Simulator.run` runs a whole :class:`Scenario`.
@@ -21,22 +21,22 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ..analysis.time_optimal import scenario_time_optimal_s
-from ..control.scurve import STATE_HEAD, scurve_retarget, scurve_stop_target
-from ..control.trajectory import thesis_stop_bits
-from ..errors import ConfigError, is_number
-from ..kinematics import ElevationLinkage
-from ..plant import make_plant
-from ..profile import Profile, load_profile
-from . import kernel as K
+from ...analysis.time_optimal import scenario_time_optimal_s
+from ...control.scurve import STATE_HEAD, scurve_retarget, scurve_stop_target
+from ...control.trajectory import thesis_stop_bits
+from ...errors import ConfigError, is_number
+from ...kinematics import ElevationLinkage
+from ...plant import make_plant
+from ...profile import Profile, load_profile
+from ..kernel import step as K
+from ..kernel.schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
+from ..kernel.table import context_for, force_samples, pack_scenarios
 from .batch import run_table, warm_up
 from .result import SimResult, StepMetrics
 from .scenario import Scenario
-from .schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
-from .table import context_for, force_samples, pack_scenarios
 
 #: One controller period of the closed loop: a named tuple with one field per signal of
-#: :data:`vsatctl.sim.schema.SIGNALS` (booleans for the flags).
+#: :data:`vsatctl.sim.kernel.schema.SIGNALS` (booleans for the flags).
 LoopSample = NamedTuple(
     "LoopSample", [(c.name, bool if c.unit == "bool" else float) for c in SIGNALS]
 )
@@ -436,7 +436,7 @@ def simulate(
     -------
     SimResult
         The time series (one sample per controller period) and the step metrics
-        (:class:`~vsatctl.sim.result.StepMetrics`, NaN where not reached), with the move's
+        (:class:`~vsatctl.sim.run.result.StepMetrics`, NaN where not reached), with the move's
         time-optimal bound ``time_optimal_s`` [s].
 
     Raises

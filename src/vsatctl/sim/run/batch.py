@@ -1,10 +1,10 @@
 """Batch simulation: many closed-loop moves at once, on the one compiled step.
 
-:func:`simulate_batch` takes a list of :class:`~vsatctl.sim.scenario.Scenario` (and optionally
+:func:`simulate_batch` takes a list of :class:`~vsatctl.sim.run.scenario.Scenario` (and optionally
 per-scenario plant parameters, e.g. the thesis's inconclusive Mm, Ra, friction) and returns the
 step metrics of every one (and, on request, the time series).  The scenarios are packed into
 rows (:mod:`.table`) and :func:`run_table` runs them, chunk by chunk, on ``workers`` threads
-through :func:`vsatctl.sim.kernel.run_rows` - the same step ``Simulator.run`` and the daemon
+through :func:`vsatctl.sim.kernel.step.run_rows` - the same step ``Simulator.run`` and the daemon
 use, so the results are the single-scenario results exactly.  Every feature of a scenario,
 the external force series included, is a column or an input of the row: there is no other
 path.
@@ -21,14 +21,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError, is_number
-from ..kinematics import ElevationLinkage
-from ..profile import Profile
-from . import kernel as K
-from .result import DEFAULT_BAND_DEG, SimResult, StepMetrics, check_metric_options
-from .scenario import Scenario
-from .schema import METRIC_NAMES, NM, NSIG, SIGNAL_NAMES, P
-from .table import (
+from ...errors import ConfigError, is_number
+from ...kinematics import ElevationLinkage
+from ...profile import Profile
+from ..kernel import step as K
+from ..kernel.schema import METRIC_NAMES, NM, NSIG, SIGNAL_NAMES, P
+from ..kernel.table import (
     PARAM_FIELDS,
     BatchTable,
     context_for,
@@ -37,6 +35,8 @@ from .table import (
     pack_scenarios,
     profile_with,
 )
+from .result import DEFAULT_BAND_DEG, SimResult, StepMetrics, check_metric_options
+from .scenario import Scenario
 
 DEFAULT_CHUNK = 1024
 
@@ -138,7 +138,7 @@ class BatchResult:
 
     ``metrics[name]`` is an array over the scenarios for every :class:`StepMetrics` field;
     ``series[name]`` (with ``series=True``) is (n x steps) for every signal of
-    :data:`vsatctl.sim.schema.SIGNALS`, NaN after a run's last sample.
+    :data:`vsatctl.sim.kernel.schema.SIGNALS`, NaN after a run's last sample.
     """
 
     metrics: dict[str, np.ndarray]

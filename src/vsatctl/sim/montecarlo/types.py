@@ -9,10 +9,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..plant.disturbances import Disturbances
-from ..profile import Profile, profile_from_dict
-from .scenario import Scenario
+from ...errors import ConfigError
+from ...plant.disturbances import Disturbances
+from ...profile import Profile, profile_from_dict
+from ..run.scenario import Scenario
 from .spread import SAMPLED_PARAMS, FailureSpecs
 
 __all__ = [

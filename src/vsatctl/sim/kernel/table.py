@@ -1,7 +1,7 @@
 """Scenarios packed for the kernel: one row of parameters (columns of :mod:`.schema`) per
 scenario, plus the buffer of external force series.
 
-:func:`pack_scenarios` packs a list of :class:`~vsatctl.sim.scenario.Scenario` (each may
+:func:`pack_scenarios` packs a list of :class:`~vsatctl.sim.run.scenario.Scenario` (each may
 differ in everything); :func:`pack_columns` packs ``n`` variants of one scenario straight from
 columns (start, target, loads, wind, plant parameters) without a Python object per scenario
 (the Monte-Carlo sweep).  Every column is computed with the operations (and in the order) of
@@ -18,21 +18,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..control.pid import kernel_columns
-from ..control.scurve import scurve_planned_s
-from ..control.shaper import ShaperSpec
-from ..control.trajectory import thesis_stop_bits, trajectory_code
-from ..errors import ConfigError
-from ..kinematics import ElevationLinkage
-from ..plant import lagrange as LG
-from ..plant.body import GRAVITY_CODES, oscillator_transition, pose
-from ..plant.lagrange import NonlinearDynamics
-from ..plant.params import AxisParams
-from ..plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
-from ..profile import Profile, load_profile
-from . import kernel as K
+from ...control.pid import kernel_columns
+from ...control.scurve import scurve_planned_s
+from ...control.shaper import ShaperSpec
+from ...control.trajectory import thesis_stop_bits, trajectory_code
+from ...errors import ConfigError
+from ...kinematics import ElevationLinkage
+from ...plant import lagrange as LG
+from ...plant.body import GRAVITY_CODES, oscillator_transition, pose
+from ...plant.lagrange import NonlinearDynamics
+from ...plant.params import AxisParams
+from ...plant.wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
+from ...profile import Profile, load_profile
+from ..run.scenario import Scenario
+from . import step as K
 from .columns import beyond_columns, moment_arm, param_columns, set_column
-from .scenario import Scenario
 from .schema import NP, NS, PLANT_CODES, P
 
 SUBSTEP_S = 0.001  # default plant step of the nonlinear and flexible models

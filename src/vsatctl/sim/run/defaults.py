@@ -3,8 +3,8 @@ and the profile's move (its one resolved loop, :func:`vsatctl.loop.resolve_loop`
 
 from __future__ import annotations
 
-from ..loop import resolve_loop
-from ..profile import Profile
+from ...loop import resolve_loop
+from ...profile import Profile
 from .scenario import Scenario
 
 #: the settle window after the planned move [s], the longest automatic run [s], and how long a
@@ -18,7 +18,7 @@ def planned_move_s(scenario: Scenario, dt_s: float = 0.01) -> float:
     """Duration of the planned move [s]: the trajectory's and the input shaper's (0 for a
     step with no shaper); ``dt_s`` the controller period (the S-curve's window and the
     shaper's taps are whole periods)."""
-    from .table import planned_move_s as rows
+    from ..kernel.table import planned_move_s as rows
 
     sc = scenario
     return float(rows(sc.trajectory, sc.start_bits, sc.target_bits, dt_s, sc.shaper))

@@ -14,10 +14,10 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
-from ..fileio import read_toml
-from ..profile import Profile
-from .table import PARAM_FIELDS, context_for
+from ...errors import ConfigError
+from ...fileio import read_toml
+from ...profile import Profile
+from ..kernel.table import PARAM_FIELDS, context_for
 
 #: the plant parameters a sweep samples
 SAMPLED_PARAMS = tuple(PARAM_FIELDS)
@@ -130,7 +130,7 @@ class SpreadSpec:
                 if name in data:
                     raise ConfigError(f"{where}: give {key} or {name}, not both")
                 if linkage is None:
-                    from ..kinematics import ElevationLinkage
+                    from ...kinematics import ElevationLinkage
 
                     linkage = ElevationLinkage()
                 p = _parse_param(f"{where}.{key}", value)

@@ -12,12 +12,12 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..control.antiwindup import AntiWindupSpec
-from ..control.feedforward import FeedForwardSpec
-from ..control.scurve import STATE_HEAD
-from ..control.shaper import ShaperSpec
-from ..errors import ConfigError
-from ..plant.body import G_M_S2, lagrange_gravity, linkage_gravity, pose_arms
+from ...control.antiwindup import AntiWindupSpec
+from ...control.feedforward import FeedForwardSpec
+from ...control.scurve import STATE_HEAD
+from ...control.shaper import ShaperSpec
+from ...errors import ConfigError
+from ...plant.body import G_M_S2, lagrange_gravity, linkage_gravity, pose_arms
 from .schema import P
 
 if TYPE_CHECKING:  # pragma: no cover

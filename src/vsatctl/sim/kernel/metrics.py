@@ -1,4 +1,4 @@
-"""The step metrics of the closed loop (:func:`vsatctl.sim.result.step_metrics`), folded in
+"""The step metrics of the closed loop (:func:`vsatctl.sim.run.result.step_metrics`), folded in
 on line one period at a time by the batch kernel (:mod:`.kernel`): the accumulators live in
 the row's state (schema.STATE ``m_*``), :func:`metric_finish` turns them into the columns of
 schema.METRICS when the row's run is complete."""
@@ -7,8 +7,8 @@ from __future__ import annotations
 
 import math
 
-from .._jit import njit
-from ..plant.body import crank_angle, pose
+from ..._jit import njit
+from ...plant.body import crank_angle, pose
 from .schema import SIG, M, P, S
 
 __all__ = ["metric_fill", "metric_finish", "metric_reset", "metric_update"]
