@@ -7,8 +7,7 @@ import sys
 from typing import Annotated
 
 import typer
-from typer._click.utils import make_default_short_help
-from typer.core import TyperGroup
+from typer.core import TyperCommand, TyperGroup
 
 from ..errors import VsatctlError
 
@@ -143,9 +142,17 @@ class LazyGroup(TyperGroup):
     def format_commands(self, ctx: typer.Context, formatter) -> None:
         """List the commands from the table above, without importing their modules."""
         limit = formatter.width - 6 - max(len(n) for n in COMMANDS)
-        rows = [(n, make_default_short_help(COMMANDS[n][3], limit)) for n in COMMANDS]
+        rows = [(n, _short_help(n, limit)) for n in COMMANDS]
         with formatter.section("Commands"):
             formatter.write_dl(rows)
+
+
+def _short_help(name: str, limit: int) -> str:
+    """The table's help line shortened to ``limit`` as the command's own ``--help`` lists it.
+
+    A bare command object does the shortening (its public ``get_short_help_str``), so no
+    private helper of typer or click is imported."""
+    return TyperCommand(name, help=COMMANDS[name][3]).get_short_help_str(limit)
 
 
 app = typer.Typer(
@@ -155,24 +162,36 @@ app = typer.Typer(
     help="Elevation-axis toolkit for VSAT antennas (built-in profile: SF1200).",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
-    add_completion=False,
+    add_completion=True,  # --install-completion / --show-completion [SHELL]
     context_settings={"help_option_names": ["-h", "--help"]},
 )
 
 
 def _version(value: bool) -> None:
+    """``vsatctl --version`` / ``-V``: the installed distribution's version, then exit 0."""
     if value:
+        typer.echo(f"vsatctl {_installed_version()}")
+        raise typer.Exit()
+
+
+def _installed_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("vsatctl")
+    except PackageNotFoundError:  # a source tree on PYTHONPATH, not installed
         from .. import __version__
 
-        typer.echo(f"vsatctl {__version__}")
-        raise typer.Exit()
+        return __version__
 
 
 @app.callback()
 def _root(
     version: Annotated[
         bool,
-        typer.Option("--version", callback=_version, is_eager=True, help="Print the version."),
+        typer.Option(
+            "--version", "-V", callback=_version, is_eager=True, help="Print the version and exit."
+        ),
     ] = False,
 ) -> None:
     """Elevation-axis toolkit for VSAT antennas (built-in profile: SF1200)."""
