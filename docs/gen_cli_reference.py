@@ -27,6 +27,17 @@ hand: `tests/test_docs_cli_reference.py` fails when this page is stale). The nam
 are a contract; the README and the other pages show them at work. Units are in brackets after
 each option's description.
 
+Every command accepts `--profile PATH` (default: the built-in SF1200) and, where it produces
+numbers, `--json` (one JSON object on stdout). Bad input gets one line on stderr naming the
+input, the value and the valid range, and exit status 2 — never a traceback
+(`tests/test_bad_input_cli.py` checks hundreds of bad inputs across the commands). Outputs
+(`--plot`, `--csv`, `--mat`, `--out`,
+`--write-profile`, `--log`, `profile export`) are tried before any work starts; profiles,
+scenario, spread and catalogue files must be regular files of at most 1 MiB. Piped tables never
+cut a number (`vsatctl kinematics table | cat`). `--mat PATH` beside `--csv` on `simulate`,
+`montecarlo` and every `identify` command writes the same data for MATLAB/Octave
+(scipy.io.savemat).
+
 """
 
 

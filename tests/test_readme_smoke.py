@@ -43,6 +43,8 @@ SPECIAL = {
                          "python-control baselines; tests/test_cli_bench.py covers its figures"),
     ("serve",): ("serve", "blocks until SIGINT: started on --port 0, driven over TCP (P, p), "
                           "stopped with SIGINT, which must exit 0"),
+    ("report",): ("own", "the whole design study (1-2.5 min on 2 cores, 5 min beside another "
+                         "test run): run by test_readme_report_runs, on its own"),
     ("firmware", "run"): ("pty", "blocks until SIGINT: started, its pty path read from its first "
                                  "line and put into the block's later commands, then SIGINT"),
 }
@@ -271,7 +273,7 @@ def _stop_pty(cmd: Command, p, problems):
     _check(cmd, r, problems, figures=False)
 
 
-def run_block(block: Block, tmp: pathlib.Path, avr_missing: str | None):
+def run_block(block: Block, tmp: pathlib.Path, avr_missing: str | None, own: bool = False):
     """Run one block in its own folder: (ran, skipped {text: reason}, problems, seconds)."""
     t0 = time.perf_counter()
     cwd = tmp / f"block{block.line}"
@@ -299,6 +301,9 @@ def run_block(block: Block, tmp: pathlib.Path, avr_missing: str | None):
                 skipped[cmd.text] = f"known broken: {broken}"
                 continue
             special = _special(cmd.argv)
+            if special and special[0] == "own" and not own:
+                skipped[cmd.text] = f"in its own test: {special[1]}"
+                continue
             if special and special[0] == "help":
                 _check(cmd, _run([*cmd.argv[:1], "--help"], cwd), problems, figures=False)
                 skipped[cmd.text] = f"--help only: {special[1]}"
@@ -357,8 +362,7 @@ def test_every_readme_command_runs(tmp_path):
     total += sum(1 for b in blocks if b.lang == "python")
     assert total >= 16, "the README shows a worked example per command group"
     avr_missing = _avr_missing()
-    # the longest block first; two at a time (the machine has two cores)
-    order = sorted(blocks, key=lambda b: not any(c.argv[:1] == ["report"] for c in b.commands))
+    order = blocks  # two blocks at a time (the machine has two cores)
     ran, skipped, problems, times = [], {}, [], []
     with concurrent.futures.ThreadPoolExecutor(max_workers=2) as pool:
         for block, (r, s, p, sec) in zip(
@@ -376,3 +380,16 @@ def test_every_readme_command_runs(tmp_path):
     assert problems == [], "\n".join(problems)
     assert len(ran) + len(skipped) == total, "every README command is run or skipped with reason"
     assert all(reason for reason in skipped.values())
+
+
+@pytest.mark.slow
+def test_readme_report_runs(tmp_path):
+    """The README's `vsatctl report` block (SPECIAL "own"), run as written."""
+    blocks, _quick = parse_readme(README.read_text())
+    mine = [b for b in blocks if any(_special(c.argv) == SPECIAL[("report",)]
+                                     for c in b.commands)]
+    assert mine, "the README shows vsatctl report"
+    for block in mine:
+        ran, _skipped, problems, _sec = run_block(block, tmp_path, None, own=True)
+        assert problems == [], "\n".join(problems)
+        assert any(t.startswith("vsatctl report") for t in ran)
