@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vsatctl.analysis.time_optimal import scenario_time_optimal_s
+from vsatctl.plant.time_optimal import scenario_time_optimal_s
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant.effects import HardwareEffects

@@ -19,7 +19,7 @@ import numpy as np
 
 from vsatctl import load_profile
 from vsatctl.analysis.frequency import analyze_frequency
-from vsatctl.analysis.time_optimal import ActuatorLimits, bang_bang
+from vsatctl.plant.time_optimal import ActuatorLimits, bang_bang
 from vsatctl.control import ControllerSpec
 from vsatctl.control.antiwindup import AntiWindupPI, AntiWindupSpec
 from vsatctl.control.feedforward import FeedForward, FeedForwardSpec

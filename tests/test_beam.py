@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from vsatctl.design.beam import (
+from vsatctl.beam import (
     C_M_S,
     BeamModel,
     beamwidth_3db_deg,

@@ -13,13 +13,13 @@ import numpy as np
 import pytest
 
 from vsatctl import load_profile
-from vsatctl.analysis.time_optimal import scenario_time_optimal_s
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.scurve import FIXED_POINT_BOUND_BITS
 from vsatctl.control.shaper import KINDS as SHAPERS
 from vsatctl.control.shaper import ShaperSpec, fixed_point_bound
 from vsatctl.loop import resolve_loop
 from vsatctl.plant import HardwareEffects
+from vsatctl.plant.time_optimal import scenario_time_optimal_s
 from vsatctl.sim import Scenario, Simulator
 from vsatctl.sim.montecarlo.sweep import run_montecarlo
 from vsatctl.sim.run.batch import simulate_batch

@@ -51,14 +51,7 @@ SPECIAL = {
 
 #: commands that fail today for a reason outside the README, each with the reason: run, and
 #: expected to fail (exit non-zero); one that starts passing is reported, to be taken off here
-KNOWN_BROKEN = {
-    ("analyze", "--thesis-tables"): (
-        "TypeError: 'module' object is not callable in cli/analyze_cmd.py _thesis: once the "
-        "submodule vsatctl.analysis.thesis_tables is imported (by the lazy name ThesisTable), "
-        "the package attribute thesis_tables is that module, not the function (PEP 562 lazy "
-        "names, since df81ee1)"
-    ),
-}
+KNOWN_BROKEN: dict[tuple[str, ...], str] = {}  # README commands that fail today (none)
 
 #: commands that need the AVR toolchain / simavr (skipped with this reason when missing)
 NEEDS_AVR = (("firmware", "build"), ("firmware", "pil"), ("firmware", "run"), ("record",),

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from vsatctl import load_profile
-from vsatctl.analysis.time_optimal import ActuatorLimits, bang_bang, time_optimal_s
 from vsatctl.errors import ConfigError
+from vsatctl.plant.time_optimal import ActuatorLimits, bang_bang, time_optimal_s
 
 LIM = ActuatorLimits.from_profile(load_profile(), correction=1.5)
 
@@ -78,7 +78,7 @@ def test_bad_input():
 
 def test_time_ratio_of_the_thesis_loop():
     # issue 14: the thesis's PI settles the benchmark move in 10.8 s against 5.99 s (+80 %)
-    from vsatctl.analysis.time_optimal import time_ratio
+    from vsatctl.plant.time_optimal import time_ratio
 
     assert time_ratio(10.8, 1000, 4000, LIM) == pytest.approx(10.8 / 5.992, rel=1e-3)
     assert np.isnan(time_ratio(1.0, 2000, 2000, LIM))

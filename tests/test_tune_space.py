@@ -11,7 +11,6 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from vsatctl.analysis.time_optimal import ActuatorLimits
 from vsatctl.control.scurve import window_periods
 from vsatctl.control.shaper import KINDS as SHAPER_KINDS
 from vsatctl.design.evaluate import evaluate_moves, plan_s
@@ -31,6 +30,7 @@ from vsatctl.design.space import (
 from vsatctl.design.specs import PhysicalSpecs, evaluate_series
 from vsatctl.design.tune import loop_from_table, loop_table, seeds, tune, write_loop_profile
 from vsatctl.loop import resolve_loop
+from vsatctl.plant.time_optimal import ActuatorLimits
 from vsatctl.profile import load_profile
 from vsatctl.sim import Simulator
 from vsatctl.sim.run.scenario import Scenario

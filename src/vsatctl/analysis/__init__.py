@@ -9,8 +9,8 @@ package's submodules.
 from .._lazy import lazy_names
 
 #: each public name and the submodule that defines it: imported on first use (PEP 562),
-#: so that `vsatctl.analysis.time_optimal` (the simulator's bound) does not pull in the
-#: python-control loops, the locus and the thesis tables (about 0.3 s of start-up)
+#: so that importing one of them does not pull in the others (the
+#: python-control loops, the locus and the thesis tables: about 0.3 s of start-up)
 _WHERE = {
     "FilterDesign": "filter_design",
     "FilterResponse": "filter_design",

@@ -36,8 +36,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from .._jit import njit
 from ..errors import ConfigError, is_number
-from ._jit import njit, round_fw
 from .fixedpoint import (
     acc_limit_q,
     clamp_int,
@@ -47,6 +47,7 @@ from .fixedpoint import (
     quantize_coefficient,
     to_grid,
 )
+from .fixedpoint import round_half_away as round_fw
 from .pid import pi_step as pi_law
 
 MODES = ("none", "clamp-sum", "conditional", "back-calculation")

@@ -31,8 +31,8 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, is_number
-from ._jit import njit
 from .fixedpoint import coef_int, div_round, fixed_format, quantize_coefficient, to_grid
 
 #: |G (C v_q + CA a_q + 100 dz q)| of the fixed point stays below this (the int64 headroom)

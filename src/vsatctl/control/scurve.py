@@ -58,8 +58,9 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, is_number
-from ._jit import njit, round_fw
+from .fixedpoint import round_half_away as round_fw
 from .trajectory import TrajectorySamples
 
 STATE_HEAD = 16

@@ -38,8 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, is_number, one_of
-from ._jit import njit
 from .fixedpoint import coef_int, div_round, fixed_format, to_grid
 
 KINDS = ("zv", "zvd", "mzv", "ei", "2hump-ei")

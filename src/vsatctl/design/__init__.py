@@ -2,7 +2,7 @@
 evaluator of moves against them, and ``vsatctl tune`` (:mod:`.tune`, imported on use: it
 needs optuna)."""
 
-from .beam import BeamModel, beamwidth_3db_deg, pointing_loss_db
+from ..beam import BeamModel, beamwidth_3db_deg, pointing_loss_db
 from .specs import PhysicalSpecs, SpecEvaluation, evaluate_metrics, evaluate_series
 
 __all__ = [

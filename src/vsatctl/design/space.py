@@ -14,7 +14,7 @@ a known loop is enqueued as a trial).
 
 The limits that depend on the antenna come from the profile (:func:`search_space`): the top
 speeds of the S-curve and trapezoid are what the saturated actuator can reach
-(:class:`~vsatctl.analysis.time_optimal.ActuatorLimits`), the S-curve's jerk keeps its averaging
+(:class:`~vsatctl.plant.time_optimal.ActuatorLimits`), the S-curve's jerk keeps its averaging
 window N = ceil(A / (J T)) within :data:`MAX_SCURVE_WINDOW` periods at the highest acceleration,
 and the shaper's frequency is the profile's identified feedhorn mode (the spread does not vary
 the mode, so there is nothing to gain by moving it; its damping ratio is searched, which widens
@@ -27,7 +27,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 
-from ..analysis.time_optimal import ActuatorLimits
 from ..control.antiwindup import MODES as ANTI_WINDUP_MODES
 from ..control.pid import ControllerSpec
 from ..control.shaper import KINDS as SHAPER_KINDS
@@ -36,6 +35,7 @@ from ..control.trajectory import SHAPES, TrajectorySpec
 from ..errors import ConfigError
 from ..loop import LOOP_OPTIONS, ResolvedLoop, resolve_loop
 from ..plant.effects import HardwareEffects
+from ..plant.time_optimal import ActuatorLimits
 from ..profile import Profile, load_profile
 from ..sim.montecarlo.sweep import MC_EFFECTS
 

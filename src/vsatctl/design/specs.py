@@ -34,10 +34,10 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from ..beam import BeamModel
 from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
-from .beam import BeamModel
 
 #: the specs always judged, in the order of the failure columns
 CORE_SPECS = ("final_error", "overshoot", "time_to_transmit", "settling")

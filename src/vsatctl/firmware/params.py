@@ -13,9 +13,9 @@ import math
 from dataclasses import dataclass, field
 
 from ..control import ControllerSpec, TrajectorySpec
-from ..control._jit import round_fw
 from ..control.coefficients import CtrlParams, coefficient_int
 from ..control.fixedpoint import ACC_GUARD_Q, INT64_HEADROOM  # the blocks' own guards
+from ..control.fixedpoint import round_half_away as round_fw
 from ..control.shaper import ShaperSpec
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage

@@ -17,10 +17,10 @@ import math
 import numpy as np
 
 from ..control import ControllerSpec
-from ..control._jit import round_fw
 from ..control.antiwindup import integrator_update
 from ..control.feedforward import feedforward_step
 from ..control.fixedpoint import fixed_format
+from ..control.fixedpoint import round_half_away as round_fw
 from .params import FirmwareLoop, beyond_params
 from .sil import c_antiwindup, c_feedforward, c_scurve
 

@@ -28,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, require_finite
 from ..profile import Profile
-from ._jit import njit
 from .lagrange import NonlinearDynamics
 from .params import AxisParams
 

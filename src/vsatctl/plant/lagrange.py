@@ -48,10 +48,10 @@ import math
 import numpy as np
 
 from .. import linkage_math as lm
+from .._jit import njit
 from ..errors import ConfigError, is_number, require_finite
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
-from ._jit import njit
 from .body import crank_angle, load_cos_elevation, pose_arms
 from .body import pose as body_pose
 from .params import G_M_S2, AxisParams

@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._jit import njit
 from ..errors import ConfigError, require_finite
 from ..profile import Profile
-from ._jit import njit
 
 #: The thesis's quoted wind force at 15 m/s [N] (thesis 4.2.4) and the V^2 law through it.
 THESIS_FORCE_15_N = 600.0

@@ -21,12 +21,12 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ...analysis.time_optimal import scenario_time_optimal_s
 from ...control.scurve import STATE_HEAD, scurve_retarget, scurve_stop_target
 from ...control.trajectory import thesis_stop_bits
 from ...errors import ConfigError, is_number
 from ...kinematics import ElevationLinkage
 from ...plant import make_plant
+from ...plant.time_optimal import scenario_time_optimal_s
 from ...profile import Profile, load_profile
 from ..kernel import step as K
 from ..kernel.schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S

@@ -128,7 +128,7 @@ class SimResult:
     stroke_m : ndarray, optional
         Stroke at the start of the period [m].
     time_optimal_s : float, optional
-        The time-optimal bound of the move [s] (:mod:`vsatctl.analysis.time_optimal`; NaN:
+        The time-optimal bound of the move [s] (:mod:`vsatctl.plant.time_optimal`; NaN:
         not computed).
     """
 
@@ -146,7 +146,7 @@ class SimResult:
     metrics: StepMetrics
     profile_name: str = ""
     stroke_m: np.ndarray | None = None
-    #: issue 14: the time-optimal bound of the move (analysis.time_optimal; NaN: not computed)
+    #: issue 14: the time-optimal bound of the move (plant.time_optimal; NaN: not computed)
     time_optimal_s: float = math.nan
 
     def __repr__(self) -> str:
