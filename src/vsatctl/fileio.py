@@ -87,6 +87,29 @@ def read_toml(
         raise error(f"{what} {path}: invalid TOML ({err})") from None
 
 
+def read_toml_file(path: str | Path, what: str, keys: str) -> dict[str, Any]:
+    """A study file (scenario, spread, ...): :func:`read_toml`, refusing top-level keys other
+    than those ``keys`` names, e.g. ``"title, [defaults], [[run]]"`` (the error message's
+    own words: brackets mark tables, double brackets arrays of tables)."""
+    p = Path(path)
+    data = read_toml(p, what)
+    names = {k.strip("[] ") for k in keys.split(",")}
+    extra = set(data) - names
+    if extra:
+        raise ConfigError(
+            f"{what} {p}: unknown key(s) {', '.join(sorted(extra))}; expected {keys}"
+        )
+    for k in keys.split(","):
+        k = k.strip()
+        if k.startswith("[[") and k[2:-2] in data:
+            v = data[k[2:-2]]
+            if not isinstance(v, list) or not all(isinstance(r, dict) for r in v):
+                raise ConfigError(f"{what} {p}: {k[2:-2]} must be {k} tables, not {v!r:.40}")
+        elif k.startswith("[") and k[1:-1] in data and not isinstance(data[k[1:-1]], dict):
+            raise ConfigError(f"{what} {p}: {k[1:-1]} must be a table, not {data[k[1:-1]]!r:.40}")
+    return data
+
+
 def check_writable_output(path: str | Path, what: str) -> Path:
     """Make sure ``path`` can be written as a file, before the work that produces it.
 

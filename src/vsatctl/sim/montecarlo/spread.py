@@ -6,7 +6,6 @@ values, :class:`Uniform` ranges or :class:`Relative` +/- percentages of the prof
 from __future__ import annotations
 
 import math
-import tomllib
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
@@ -15,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ...errors import ConfigError
-from ...fileio import read_toml
+from ...fileio import read_toml_file
 from ...profile import Profile
 from ..kernel.table import PARAM_FIELDS, context_for
 
@@ -391,23 +390,7 @@ def load_spread_file(path: str | Path, linkage=None) -> dict[str, Any]:
     ``controller``, ``kp``, ``trajectory``, ``plant``, ``gravity``, ``correction``).  Returns
     ``{"spread": SpreadSpec, "specs": dict, "loop": dict}``."""
     p = Path(path)
-    try:
-        data = read_toml(p, "spread file")
-    except FileNotFoundError:
-        raise ConfigError(f"spread file {p}: file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(f"spread file {p}: cannot read ({err})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"spread file {p}: invalid TOML ({err})") from None
-    extra = set(data) - {"title", "spread", "specs", "loop"}
-    if extra:
-        raise ConfigError(
-            f"spread file {p}: unknown key(s) {', '.join(sorted(extra))}; "
-            "expected title, [spread], [specs], [loop]"
-        )
-    for key in ("spread", "specs", "loop"):
-        if key in data and not isinstance(data[key], dict):
-            raise ConfigError(f"spread file {p}: {key} must be a table")
+    data = read_toml_file(p, "spread file", "title, [spread], [specs], [loop]")
     spread = SpreadSpec.from_dict(data.get("spread", {}), linkage=linkage, where=f"{p} [spread]")
     specs = data.get("specs", {})
     FailureSpecs.from_dict(specs, where=f"{p} [specs]")

@@ -8,12 +8,11 @@ the loop's (:data:`vsatctl.loop.LOOP_OPTIONS`, resolved over a base loop by
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from ...errors import ConfigError
-from ...fileio import read_toml
+from ...fileio import read_toml_file
 from ...kinematics import ElevationLinkage
 from ...loop import (
     LOOP_BASES,
@@ -128,25 +127,8 @@ def load_scenario_file(
     simulate options.  ``overrides`` (e.g. from the command line) apply under each run; each
     run's loop is resolved from ``base`` unless the file's ``loop`` key names another."""
     p = Path(path)
-    try:
-        data = read_toml(p, "scenario file")
-    except FileNotFoundError:
-        raise ConfigError(f"scenario file {p}: file not found") from None
-    except (OSError, UnicodeDecodeError) as err:
-        raise ConfigError(f"scenario file {p}: cannot read ({err})") from None
-    except tomllib.TOMLDecodeError as err:
-        raise ConfigError(f"scenario file {p}: invalid TOML ({err})") from None
-    extra = set(data) - {"title", "defaults", "run"}
-    if extra:
-        raise ConfigError(
-            f"scenario file {p}: unknown key(s) {', '.join(sorted(extra))}; "
-            "expected title, [defaults], [[run]]"
-        )
+    data = read_toml_file(p, "scenario file", "title, [defaults], [[run]]")
     runs, defaults = data.get("run", []), data.get("defaults", {})
-    if not isinstance(defaults, dict):
-        raise ConfigError(f"scenario file {p}: defaults must be a table, not {defaults!r:.40}")
-    if not isinstance(runs, list) or not all(isinstance(r, dict) for r in runs):
-        raise ConfigError(f"scenario file {p}: run must be [[run]] tables, not {runs!r:.40}")
     if not runs:
         raise ConfigError(f"scenario file {p}: no [[run]] tables")
     merged = {**(overrides or {}), **defaults}
