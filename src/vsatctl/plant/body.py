@@ -5,15 +5,23 @@ simulator path (the batch kernel, :class:`~vsatctl.sim.engine.ClosedLoop`, the d
 * :func:`pose` - cos/sin of the crank angle theta1 and the coupler angle thetaA at a stroke (the
   linkage, no trigonometry), :func:`pose_arms` the angle differences the forces take,
   :func:`crank_angle` theta1 itself;
-* :func:`lagrange_mass_damping`, :func:`lagrange_gravity` - the Lagrange plant (plant/lagrange.py):
-  M(x), B(x), M'(x) and gravity as -dU/dx, every force through dtheta1/dx (the default);
+* :func:`crank_rates`, :func:`lagrange_mass_damping`, :func:`load_inertia`,
+  :func:`lagrange_gravity`, :func:`load_force`, :func:`wind_pressure` - the Lagrange plant
+  (derived in plant/lagrange.py, which evaluates these same functions): dtheta1/dx and
+  d2theta1/dx2, M(x), B(x), M'(x) with an added load's inertia, gravity as -dU/dx, every
+  force through dtheta1/dx (the default);
 * :func:`nonlinear_mass_damping`, :func:`linkage_gravity` - the thesis's eq. 3.18 as printed
   (``moment_arm = "thesis-eq-3.18"``, singular near 137 deg);
 * :func:`linkage_force` - gravity, added load and wind resolved on the actuator (from the
   geometry of :func:`load_cos_elevation` and :func:`wind_share`);
-* :func:`lock_band` - the self-locking screw jack's stiction band under a frozen load;
+* :func:`deadzone_band` - the jack's friction band from the dead zone measured at a position,
+  :func:`lock_band` - the self-locking screw jack's stiction band under a frozen load;
 * :func:`feedhorn_substep` - one plant step of the flexible feedhorn;
 * :func:`oscillator_transition` - its exact transition matrix (computed once per run).
+
+These are the only copy of the model's terms: the design-time module (plant/lagrange.py,
+plant/friction.py), the kernel (sim/kernel.py) and the column packer (sim/columns.py) call
+them; the derivation's proofs (energy, -dU/dx, linearisation) are tests.
 
 Forces are frozen over a step; the body's motion is the exponential solution, including the
 instant a moving actuator stops.  Every function takes and returns plain floats.
@@ -126,15 +134,30 @@ def nonlinear_mass_damping(c_ab, crank2, jeq, beq, ma_ra2, ba_rest):
 
 
 @njit
-def lagrange_mass_damping(sphi, cphi, x, chassis, crank, jeq, beq, i_sum, mm, ba_rest):
-    """Mass M(x), damping B(x) and dM/dx of the Lagrange plant (plant/lagrange.py) from the
-    pose (``sphi``, ``cphi``: sin and cos of phi = theta1 - thetaA, computed once per pose):
-    theta1' = 1/(L1 sin phi), thetaA' = -cos phi/((LR + x) sin phi),
-    theta1'' = -L1 cos phi (theta1' - thetaA') theta1'^2; M = Jeq + (Ma Ra^2 + Mm L1^2)
-    theta1'^2 - Mm, M' = 2 (Ma Ra^2 + Mm L1^2) theta1' theta1'', B = Beq + Ba theta1'^2."""
+def crank_rates(sphi, cphi, s, crank):
+    """dtheta1/dx [rad/m] and d2theta1/dx2 [rad/m^2] from the pose (``sphi``, ``cphi``: sin and
+    cos of phi = theta1 - thetaA; ``s`` = LR + x, ``crank`` L1), by differentiating the vector
+    loop: theta1' = 1/(L1 sin phi) (the virtual-work arm every torque about the elevation axis
+    reaches the actuator through), thetaA' = -cos phi/((LR + x) sin phi),
+    theta1'' = -L1 cos phi (theta1' - thetaA') theta1'^2."""
     d1 = 1.0 / (crank * sphi)
-    da = -cphi / ((chassis + x) * sphi)
-    d2 = -crank * cphi * (d1 - da) * d1 * d1
+    da = -cphi / (s * sphi)
+    return d1, -crank * cphi * (d1 - da) * d1 * d1
+
+
+@njit
+def load_inertia(load_kg, lever_m):
+    """Moment of inertia [kg m^2] of an added point load at ``lever_m`` from the elevation
+    axis: it swings with the lumped masses, so it joins their Ma Ra^2 + Mm L1^2."""
+    return load_kg * lever_m * lever_m
+
+
+@njit
+def lagrange_mass_damping(d1, d2, jeq, beq, i_sum, mm, ba_rest):
+    """Mass M(x), damping B(x) and dM/dx of the Lagrange plant (plant/lagrange.py) from
+    :func:`crank_rates` (``d1`` = theta1', ``d2`` = theta1''): with ``i_sum`` = Ma Ra^2 +
+    Mm L1^2 (+ :func:`load_inertia`), M = Jeq + i_sum theta1'^2 - Mm,
+    M' = 2 i_sum theta1' theta1'', B = Beq + Ba theta1'^2."""
     return jeq + i_sum * d1 * d1 - mm, beq + ba_rest * d1 * d1, 2.0 * i_sum * d1 * d2
 
 
@@ -148,6 +171,36 @@ def lagrange_gravity(sin_b, cos1, arm, ma_ra, mm_l1):
     return G_M_S2 * (ma_ra * sin_b + mm_l1 * cos1) / arm
 
 
+def lumped_terms(ma, mm, ra, ra2, crank):
+    """The lumped masses' products the terms take, by name (the kernel's columns): Ma Ra^2 +
+    Mm L1^2, Ma Ra, Mm L1, Ma Ra^2 and eq. 3.18's Mm L1 - Ma Ra, from Ma, Mm, Ra, ``ra2`` =
+    Ra**2 and L1 ``crank`` (floats for one profile, arrays for sampled rows: the same
+    operations either way)."""
+    return {
+        "i_sum_kg_m2": ma * ra2 + mm * crank**2,
+        "ma_ra_kg_m": ma * ra,
+        "mm_l1_kg_m": mm * crank,
+        "ma_ra2": ma * ra2,
+        "grav_lever": mm * crank - ma * ra,
+    }
+
+
+@njit
+def load_force(load_kg, lever_m, cos_elev, load_den):
+    """Generalized force [N] of an added point load ``load_kg`` at ``lever_m`` behind the
+    reflector along the boresight (negative: in front, e.g. on the feedhorn): its height is
+    -lever sin(elevation), so -dU/dx = m g lever cos(elevation) dtheta1/dx, with ``cos_elev``
+    from :func:`load_cos_elevation` and ``load_den`` = L1 sin(theta1 - thetaA)."""
+    return load_kg * G_M_S2 * lever_m * cos_elev / load_den
+
+
+@njit
+def wind_pressure(q, speed_m_s):
+    """q V|V| [N]: ``q`` = 1/2 rho c_d A (physical) or the thesis's F / V^2 (plant/wind.py),
+    times :func:`wind_share` the wind's force on the actuator."""
+    return q * speed_m_s * abs(speed_m_s)
+
+
 @njit
 def wind_share(wind_mode, wind_lever, cos_elev, load_den, wind_cos):
     """The factor from q V|V| to the wind's force on the actuator: physical (mode 0) the
@@ -156,6 +209,15 @@ def wind_share(wind_mode, wind_lever, cos_elev, load_den, wind_cos):
     if wind_mode == 0:
         return wind_lever * cos_elev * abs(cos_elev) / load_den
     return wind_cos
+
+
+@njit
+def deadzone_band(up_bits, down_bits, force_per_bit, gravity_dz):
+    """The jack's friction band (up > 0, down < 0) [N] on the net force (drive + gravity +
+    loads) from the dead zone measured at a position: the breakaway drive there (``up_bits`` /
+    ``down_bits`` x ``force_per_bit``) plus the gravity there ``gravity_dz``, so that gravity is
+    not counted twice (plant/friction.py; elementwise on arrays as plain Python)."""
+    return up_bits * force_per_bit + gravity_dz, down_bits * force_per_bit + gravity_dz
 
 
 @njit
@@ -223,7 +285,7 @@ def linkage_force(
     if gravity == 2:
         fe = -k3 * (x - xm0) if linearized else grav_n
     if load_kg:
-        fe += load_kg * G_M_S2 * lever_m * cos_elev / load_den
+        fe += load_force(load_kg, lever_m, cos_elev, load_den)
     if wind_n:
         fe += wind_n * share
     return fe
@@ -275,18 +337,24 @@ __all__ = [
     "advance_body",
     "end_stops",
     "feedhorn_substep",
+    "crank_rates",
+    "deadzone_band",
     "lagrange_gravity",
     "lagrange_mass_damping",
     "linkage_force",
     "linkage_gravity",
+    "load_force",
+    "load_inertia",
     "lock_band",
     "load_cos_elevation",
+    "lumped_terms",
     "nonlinear_mass_damping",
     "oscillator_transition",
     "crank_angle",
     "pose",
     "pose_arms",
     "wind_cosine",
+    "wind_pressure",
     "wind_share",
     "wind_speed",
 ]

@@ -17,7 +17,14 @@ from ..control.feedforward import FeedForwardSpec
 from ..control.scurve import STATE_HEAD
 from ..control.shaper import ShaperSpec
 from ..errors import ConfigError
-from ..plant.body import G_M_S2, lagrange_gravity, linkage_gravity, pose_arms
+from ..plant.body import (
+    G_M_S2,
+    deadzone_band,
+    lagrange_gravity,
+    linkage_gravity,
+    lumped_terms,
+    pose_arms,
+)
 from .schema import P
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -106,8 +113,9 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         # the dead zone was measured at a position: friction = dead zone minus the gravity
         # there (in this gravity mode), so gravity is not counted twice (SPEC 5)
         g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3)
-        up = prm["deadzone_up_bits"] * f_bit + g_dz
-        down = prm["deadzone_down_bits"] * f_bit + g_dz
+        up, down = _py(deadzone_band)(
+            prm["deadzone_up_bits"], prm["deadzone_down_bits"], f_bit, g_dz
+        )
         bad = ~((up > 0) & (down < 0))
         if bad.any():
             raise ConfigError(
@@ -136,14 +144,11 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     ra2 = _py_square(ra)
     wn = p.feedhorn_wn_rad_s
     ba_rest = 2.0 * p.feedhorn_zeta * wn * ma
-    set_column(F, "ma_ra2", ma * ra2)
+    for name, v in lumped_terms(ma, mm, ra, ra2, p.crank_m).items():
+        set_column(F, name, v)  # i_sum, Ma Ra, Mm L1, Ma Ra^2, the eq.-3.18 lever
     set_column(F, "ba_rest", ba_rest)
     set_column(F, "ba_motion", 2.0 * p.feedhorn_zeta_motion * wn * ma)
-    set_column(F, "grav_lever", mm * p.crank_m - ma * ra)
     set_column(F, "k3_n_per_m", k3)
-    set_column(F, "i_sum_kg_m2", ma * ra2 + mm * p.crank_m**2)
-    set_column(F, "ma_ra_kg_m", ma * ra)
-    set_column(F, "mm_l1_kg_m", mm * p.crank_m)
     set_column(F, "mm_kg", mm)
     if plant == "linearized":
         set_column(F, "mass0_kg", jeq + kk * ma * ra2)

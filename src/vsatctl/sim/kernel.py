@@ -46,6 +46,7 @@ from ..control.shaper import shaper_step
 from ..control.trajectory import trapezoid_step
 from ..plant.body import (
     advance_body,
+    crank_rates,
     end_stops,
     feedhorn_substep,
     lagrange_gravity,
@@ -53,11 +54,13 @@ from ..plant.body import (
     linkage_force,
     linkage_gravity,
     load_cos_elevation,
+    load_inertia,
     lock_band,
     nonlinear_mass_damping,
     pose,
     pose_arms,
     wind_cosine,
+    wind_pressure,
     wind_share,
     wind_speed,
 )
@@ -152,10 +155,12 @@ def _external_force(f, s, x, t):
         if _pose_cached(f, s, x) or s[S.MASS_LOAD_KG] != load:
             s[S.MASS_LOAD_KG] = load
             if lagrange:  # the added load's inertia m lever^2 swings with Ma Ra^2 + Mm L1^2
-                i_sum = f[P.I_SUM_KG_M2] + load * f[P.LEVER_M] * f[P.LEVER_M]
+                i_sum = f[P.I_SUM_KG_M2] + load_inertia(load, f[P.LEVER_M])
+                d1, d2 = crank_rates(
+                    s[S.POSE_SPHI], s[S.POSE_CPHI], f[P.CHASSIS_M] + x, f[P.CRANK_M]
+                )
                 s[S.MASS], s[S.DAMPING], s[S.DMASS] = lagrange_mass_damping(
-                    s[S.POSE_SPHI], s[S.POSE_CPHI], x, f[P.CHASSIS_M], f[P.CRANK_M],
-                    f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], i_sum, f[P.MM_KG], f[P.BA_REST],
+                    d1, d2, f[P.JEQ_KG], f[P.BEQ_N_S_PER_M], i_sum, f[P.MM_KG], f[P.BA_REST],
                 )  # fmt: skip
             else:  # the thesis's eq. 3.18 as printed: no added inertia
                 s[S.MASS], s[S.DAMPING] = nonlinear_mass_damping(
@@ -165,7 +170,7 @@ def _external_force(f, s, x, t):
     wind_n = 0.0
     if f[P.WIND_ON] != 0 and acting:
         spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
-        wind_n = f[P.WIND_Q] * spd * abs(spd)
+        wind_n = wind_pressure(f[P.WIND_Q], spd)
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0
     if not have_pose:
