@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 
+from _potential import potential_energy_j
 from vsatctl import linkage_math as lm
 from vsatctl.errors import ConfigError, OutOfRangeError
 from vsatctl.plant import lagrange as L
@@ -91,7 +92,7 @@ def test_gravity_is_minus_the_derivative_of_the_potential_energy_at_50_strokes(d
     # coupler angle) by the forward kinematics; central difference h = 1e-6 m (error ~1e-9 N).
     xs = np.linspace(0.001, 0.2005, 50)
     h = 1e-6
-    numeric = -(dyn.potential_energy_j(xs + h) - dyn.potential_energy_j(xs - h)) / (2 * h)
+    numeric = -(potential_energy_j(dyn, xs + h) - potential_energy_j(dyn, xs - h)) / (2 * h)
     np.testing.assert_allclose(dyn.gravity_force_n(xs), numeric, rtol=1e-6, atol=1e-4)
 
 
@@ -102,7 +103,7 @@ def test_gravity_sign_the_top_heavy_mass_falls_away_from_the_vertical(dyn, profi
     assert dyn.gravity_force_n(x0 - 0.02) < 0 < dyn.gravity_force_n(x0 + 0.02)
     assert abs(dyn.gravity_force_n(x0)) < 0.05  # theta1(x_m0) = 90.0087 deg: Mm off by 0.0087
     # lifting the stroke where gravity retracts raises the potential energy
-    assert dyn.potential_energy_j(x0 - 0.01) > dyn.potential_energy_j(x0 - 0.02)
+    assert potential_energy_j(dyn, x0 - 0.01) > potential_energy_j(dyn, x0 - 0.02)
 
 
 def test_gravity_reference_values(dyn, thesis, linkage):
@@ -141,7 +142,7 @@ def _free_swing(dyn, x0, v0, t_end, with_velocity_term=True):
         max_step=0.05,
     )
     x, v = sol.y
-    energy = 0.5 * dyn.effective_mass_kg(x) * v**2 + dyn.potential_energy_j(x)
+    energy = 0.5 * dyn.effective_mass_kg(x) * v**2 + potential_energy_j(dyn, x)
     return sol, energy
 
 
@@ -161,7 +162,7 @@ def test_free_swing_conserves_energy_only_with_the_velocity_squared_term(profile
     light = NonlinearDynamics(profile.replace(actuator={"effective_mass_kg": 5.0}))
     sol, e = _free_swing(light, 0.12, 0.05, 4.0)
     assert sol.y[0].max() > 0.18
-    scale = np.max(np.abs(e - light.potential_energy_j(sol.y[0])))  # the kinetic energy
+    scale = np.max(np.abs(e - potential_energy_j(light, sol.y[0])))  # the kinetic energy
     assert np.max(np.abs(e - e[0])) < 1e-9 * scale
     sol2, e2 = _free_swing(light, 0.12, 0.05, 4.0, with_velocity_term=False)
     assert np.max(np.abs(e2 - e2[0])) > 1e-5 * scale
@@ -270,14 +271,22 @@ def test_load_sign_behind_the_reflector_pulls_the_actuator_out_at_medium_elevati
 
 
 def test_load_inertia_enters_the_mass_and_its_derivative(dyn):
-    def load(x):
-        cel, _, arm, darm = L.arm_terms(x, dyn.params)
-        return L.load_terms(cel, arm, darm, 14.0, 0.14, dyn.params), arm
+    # the shared primitive (plant.body.load_inertia inside axis_terms) against m lever^2
+    # theta1'^2 with theta1' from central differences of linkage_math's crank angle, and its
+    # M' against a difference of that M (a sign error or a missing square would fail)
+    g = dyn.linkage.geometry
 
-    x, h = 0.15, 1e-6
-    (m, dm, _), arm = load(x)
-    assert m == pytest.approx(14.0 * 0.14**2 * arm**2)
-    assert dm == pytest.approx((load(x + h)[0][0] - load(x - h)[0][0]) / (2 * h), rel=1e-5)
+    def added(x):
+        return (L.axis_terms(x, dyn.params, True, 14.0, 0.14, 0.0)[0]
+                - L.axis_terms(x, dyn.params, True, 0.0, 0.14, 0.0)[0])  # fmt: skip
+
+    h = 1e-7
+    for x in (0.02, 0.08, 0.15, 0.195):
+        d1 = float(lm.crank_angle_rad(g, x + h) - lm.crank_angle_rad(g, x - h)) / (2 * h)
+        assert added(x) == pytest.approx(14.0 * 0.14**2 * d1**2, rel=1e-6)
+        dm = (L.axis_terms(x, dyn.params, True, 14.0, 0.14, 0.0)[1]
+              - L.axis_terms(x, dyn.params, True, 0.0, 0.14, 0.0)[1])  # fmt: skip
+        assert dm == pytest.approx((added(x + 1e-6) - added(x - 1e-6)) / 2e-6, rel=1e-5)
 
 
 # --- the combined step terms ---------------------------------------------------------------------

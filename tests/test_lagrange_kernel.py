@@ -5,6 +5,7 @@ tests (test_lagrange.py, test_friction.py) derive the physics; these check the s
 import numpy as np
 import pytest
 
+from _potential import potential_energy_j
 from vsatctl import ElevationLinkage, load_profile
 from vsatctl.control import ControllerSpec
 from vsatctl.plant import HardwareEffects
@@ -30,17 +31,20 @@ def test_the_step_uses_the_lagrange_mass_and_gravity(bits):
     sc = Scenario(bits, bits, ControllerSpec("p", kp=1e-9), plant="nonlinear", effects=fx)
     loop = _drive_off(Simulator(PROFILE).loop(sc))
     loop.step()
-    x = bits / BPM
     s = loop._s
-    assert s[S.MASS] == pytest.approx(dyn.effective_mass_kg(x), rel=1e-9)
-    assert s[S.DMASS] == pytest.approx(dyn.mass_derivative_kg_per_m(x), rel=1e-9)
-    assert s[S.DAMPING] == pytest.approx(dyn.damping_n_s_per_m(x), rel=1e-9)
-    assert s[S.POSE_GRAV_N] == pytest.approx(dyn.gravity_force_n(x), rel=1e-9)
+    x = s[S.POSE_X]  # the stroke of the period's last plant step (gravity moves it a little)
+    assert x == pytest.approx(bits / BPM, abs=1e-4)
+    # one copy of the model (plant.body): the derivation module's terms are the step's, bit
+    # for bit
+    assert s[S.MASS] == dyn.effective_mass_kg(x)
+    assert s[S.DMASS] == dyn.mass_derivative_kg_per_m(x)
+    assert s[S.DAMPING] == dyn.damping_n_s_per_m(x)
+    assert s[S.POSE_GRAV_N] == dyn.gravity_force_n(x)
 
 
 @pytest.mark.parametrize(("bits", "at"), [(1500.0, "reflector"), (7000.0, "feedhorn")])
 def test_an_added_load_adds_its_inertia_through_the_arm(bits, at):
-    # the derivation module (plant/lagrange.py load_terms: m lever^2 theta1'^2 on M, twice its
+    # the derivation module (plant/lagrange.py axis_terms: m lever^2 theta1'^2 on M, twice its
     # product with theta1'' on M') against the step, with the load's force; none before onset
     from vsatctl.plant import Disturbances
     from vsatctl.plant import lagrange as LG
@@ -51,17 +55,15 @@ def test_an_added_load_adds_its_inertia_through_the_arm(bits, at):
     sc = Scenario(bits, bits, ControllerSpec("p", kp=1e-9), plant="nonlinear", effects=fx,
                   disturbances=load)  # fmt: skip
     loop = _drive_off(Simulator(PROFILE).loop(sc))
-    x = bits / BPM
     loop.step()  # t = 0: the load does not act yet
-    assert loop._s[S.MASS] == pytest.approx(dyn.effective_mass_kg(x), rel=1e-12)
+    assert loop._s[S.MASS] == dyn.effective_mass_kg(loop._s[S.POSE_X])
     loop.step()
     loop.step()  # t = 0.02 s: it does (at the stroke this period began at)
     x = loop._s[S.POSE_X]
     lever = dyn._lever(at)
     mass, dmass, force, _ = LG.axis_terms(x, dyn.params, True, 12.0, lever, 0.0)
     s = loop._s
-    assert s[S.MASS] == pytest.approx(mass, rel=1e-9)
-    assert s[S.DMASS] == pytest.approx(dmass, rel=1e-9)
+    assert s[S.MASS] == mass and s[S.DMASS] == dmass
     assert s[S.MASS] - dyn.effective_mass_kg(x) == pytest.approx(
         12.0 * lever**2 * dyn.crank_rate_per_stroke_rad_per_m(x) ** 2, rel=1e-6
     )
@@ -102,8 +104,7 @@ def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4
     lever = dyn._lever(load_at)
 
     def potential(x):  # the lumped masses', and the load's at height -lever sin(elevation)
-        el = np.radians(LK.pose(x, limits="mechanical").elevation_deg)
-        return dyn.potential_energy_j(x) - load_kg * 9.81 * lever * np.sin(el)
+        return potential_energy_j(dyn, x, load_kg, lever)
 
     def mass(x):  # M(x) with the load's inertia m lever^2 theta1'^2 (plant.lagrange)
         return LG.axis_terms(x, dyn.params, True, load_kg, lever, 0.0)[0]

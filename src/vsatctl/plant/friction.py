@@ -20,6 +20,10 @@ Self-locking (the default, an ACME screw jack): the load cannot drive the screw.
 force up to ``holding_force_n`` widens the band to include it in its own direction
 (:func:`effective_band`): with no drive it holds, moving with it the screw's friction at least
 cancels it, so only the motor moves the antenna.  ``back_drivable = true`` drops that rule.
+
+Both rules are the kernel's own blocks, defined once in :mod:`vsatctl.plant.body`: the band
+from the dead zone is :func:`~vsatctl.plant.body.deadzone_band` (sim/columns.py packs it per
+row), the lock :func:`~vsatctl.plant.body.lock_band` (the step applies it each period).
 """
 
 from __future__ import annotations
@@ -31,21 +35,24 @@ import numpy as np
 from ..errors import ConfigError, require_finite
 from ..profile import Profile
 from ._jit import njit
+from .body import deadzone_band, lock_band
 from .lagrange import NonlinearDynamics
 from .params import AxisParams
 
 
 @njit(cache=True, nogil=True)
 def effective_band(external_n, up_n, down_n, holding_n, self_locking):
-    """The stiction band (up >= 0, down <= 0) [N] on the net force drive + external, and the
-    kinetic friction levels, given the (frozen) external force ``external_n``.
+    """The stiction band (up >= 0, down <= 0) [N] on the net force drive + external, given
+    the (frozen) external force ``external_n``: the kernel's :func:`~.body.lock_band`.
 
     Back-drivable (or an external force beyond the holding force): the friction band itself.
     Self-locking: the band widens to include the external force, so the load alone never moves
     the jack, and a load aiding the motion is cancelled by the screw's friction."""
-    if self_locking and abs(external_n) <= holding_n:
-        return max(up_n, external_n), min(down_n, external_n)
-    return up_n, down_n
+    up, down, _, _ = lock_band(external_n, up_n, down_n, 0.0, 0.0, holding_n, self_locking)
+    return up, down
+
+
+_effective_band = np.vectorize(effective_band, otypes=[float, float])
 
 
 @njit(cache=True, nogil=True)
@@ -103,7 +110,7 @@ class JackFriction:
             dyn,
         )
         g_dz = float(out.gravity_n(x_dz))
-        up, down = fr.deadzone_up_bits * f_bit + g_dz, fr.deadzone_down_bits * f_bit + g_dz
+        up, down = deadzone_band(fr.deadzone_up_bits, fr.deadzone_down_bits, f_bit, g_dz)
         if not (up > 0 > down):
             raise ConfigError(
                 f"the dead zone {fr.deadzone_up_bits:g} / {fr.deadzone_down_bits:g} bits "
@@ -150,13 +157,11 @@ class JackFriction:
         )
 
     def _band(self, external):
-        up = np.full(np.shape(external), self.friction_up_n)
-        down = np.full(np.shape(external), self.friction_down_n)
-        if self.self_locking:
-            held = np.abs(external) <= self.holding_force_n
-            up = np.where(held, np.maximum(up, external), up)
-            down = np.where(held, np.minimum(down, external), down)
-        return up, down
+        """:func:`effective_band` elementwise (arrays of the external force)."""
+        return _effective_band(
+            external, self.friction_up_n, self.friction_down_n, self.holding_force_n,
+            self.self_locking,
+        )  # fmt: skip
 
     def holds(self, static_force_n):
         """Whether the jack holds a static external force [N] with no drive.

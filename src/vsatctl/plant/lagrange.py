@@ -36,9 +36,20 @@ M = -253 kg and the gravity is -72.6 kN (at 8033 BITS, M = -1.3e5 kg).  Near the
 operating range it also overstates gravity: 791 N at 118 deg against the Lagrange 695 N.  It
 exists only to reproduce the thesis's figures.
 
-The scalar functions take the flat float64 parameter array of :func:`axis_params` (layout in
-the index constants below) and are numba-compiled, for the simulator's kernel;
-:class:`NonlinearDynamics` wraps them with unit-named, vectorised, range-checked methods.
+This module derives the model; it does not implement it a second time.  Every term (the pose,
+dtheta1/dx and d2theta1/dx2, M, M', B, gravity as -dU/dx, an added load's inertia and force,
+the wind, the thesis's eq. 3.18) is a scalar primitive of :mod:`vsatctl.plant.body`, the one
+copy the simulator's kernel (sim/kernel.py) steps; the scalar functions here only apply those
+primitives to the flat float64 parameter array of :func:`axis_params` (layout in the index
+constants below, the lumped masses' products as the kernel's columns hold them), so the
+design-time terms equal the step's bit for bit.  :class:`NonlinearDynamics` wraps them with
+unit-named, vectorised, range-checked methods.  The derivation's proofs are tests, independent
+of the primitives (tests/test_lagrange.py: energy conservation of a free swing, gravity and
+load forces against finite differences of the potential from the forward kinematics of
+linkage_math, M' against a difference of M, the linearisation against SPEC 5.2).
+
+In the thesis's mode an added load and the physical wind still reach the actuator through
+dtheta1/dx, and the load adds no inertia (the printed equation has none): as the kernel.
 """
 
 from __future__ import annotations
@@ -52,15 +63,25 @@ from ..errors import ConfigError, is_number, require_finite
 from ..kinematics import ElevationLinkage
 from ..profile import Profile, load_profile
 from ._jit import njit
-from .body import crank_angle, load_cos_elevation, pose_arms
-from .body import pose as body_pose
-from .params import G_M_S2, AxisParams
-from .wind import (
-    THESIS_COEFF_N_S2_M2,
-    half_rho_cd_area,
-    wind_thesis_force_scalar,
-    wind_torque_scalar,
+from .body import (
+    crank_angle,
+    crank_rates,
+    lagrange_gravity,
+    lagrange_mass_damping,
+    linkage_force,
+    linkage_gravity,
+    load_cos_elevation,
+    load_inertia,
+    lumped_terms,
+    nonlinear_mass_damping,
+    pose_arms,
+    wind_cosine,
+    wind_pressure,
+    wind_share,
 )
+from .body import pose as body_pose
+from .params import AxisParams
+from .wind import THESIS_COEFF_N_S2_M2, half_rho_cd_area
 
 MOMENT_ARMS = ("lagrange", "thesis-eq-3.18")
 
@@ -77,23 +98,28 @@ MA = 8  # lumped reflector + feedhorn mass [kg]
 RA = 9  # its radius from the elevation axis [m]
 MM = 10  # actuator moving mass, lumped at the actuator-crank joint [kg]
 BA = 11  # antenna damper on theta_b [N m s] (2 zeta wna Ma, the thesis's K2 convention)
-GRAV = 12  # g [m/s^2]
-ARM_MODE = 13  # 0 = lagrange, 1 = thesis-eq-3.18
-WIND_Q = 14  # 1/2 rho c_d A [N s^2/m^2]
-WIND_LEVER = 15  # centre of pressure from the elevation axis [m]
-WIND_MODE = 16  # 0 = physical, 1 = thesis-4.13
-WIND_THESIS = 17  # the thesis's F / V^2 [N s^2/m^2]
-REFLECTOR_LEVER = 18  # added-load lever arms [m] (profile [disturbance])
-FEEDHORN_LEVER = 19
+ARM_MODE = 12  # 0 = lagrange, 1 = thesis-eq-3.18
+WIND_Q = 13  # the wind model's q [N s^2/m^2]: 1/2 rho c_d A (physical), F / V^2 (thesis)
+WIND_LEVER = 14  # centre of pressure from the elevation axis [m]
+WIND_MODE = 15  # 0 = physical, 1 = thesis-4.13
+REFLECTOR_LEVER = 16  # added-load lever arms [m] (profile [disturbance])
+FEEDHORN_LEVER = 17
 # derived constants (so that a pose needs two square roots and no trigonometry)
-L0 = 20  # sqrt(C1^2 + C2^2) [m]
-COS_T0 = 21  # cos, sin of atan2(C2, C1)
-SIN_T0 = 22
-COS_REF = 23  # cos, sin of TH1_REF
-SIN_REF = 24
-COS_OFF = 25  # cos, sin of EL_OFFSET
-SIN_OFF = 26
-N_PARAMS = 27
+L0 = 18  # sqrt(C1^2 + C2^2) [m]
+COS_T0 = 19  # cos, sin of atan2(C2, C1)
+SIN_T0 = 20
+COS_REF = 21  # cos, sin of TH1_REF
+SIN_REF = 22
+COS_OFF = 23  # cos, sin of EL_OFFSET
+SIN_OFF = 24
+# the lumped masses' products (plant.body.lumped_terms, as the kernel's columns hold them)
+I_SUM = 25  # Ma Ra^2 + Mm L1^2 [kg m^2]
+MA_RA = 26  # Ma Ra [kg m]
+MM_L1 = 27  # Mm L1 [kg m]
+MA_RA2 = 28  # Ma Ra^2 [kg m^2]
+GRAV_LEVER = 29  # Mm L1 - Ma Ra [kg m] (eq. 3.18)
+CRANK2 = 30  # L1^2 [m^2]
+N_PARAMS = 31
 
 
 def axis_params(profile: Profile, *, moment_arm: str | None = None) -> np.ndarray:
@@ -110,77 +136,78 @@ def axis_params(profile: Profile, *, moment_arm: str | None = None) -> np.ndarra
     p[JEQ], p[BEQ] = ax.mass_kg, ax.damping_n_s_per_m
     p[MA], p[RA], p[MM] = ax.antenna_mass_kg, ax.antenna_radius_m, ax.moving_mass_kg
     p[BA] = ax.feedhorn_damping_n_s_per_m()
-    p[GRAV] = G_M_S2
     p[ARM_MODE] = float(MOMENT_ARMS.index(arm))
     d = profile.disturbance
-    p[WIND_Q], p[WIND_LEVER] = half_rho_cd_area(profile), d.wind_lever_m
-    p[WIND_MODE] = 0.0 if d.wind_model == "physical" else 1.0
-    p[WIND_THESIS] = THESIS_COEFF_N_S2_M2
+    physical = d.wind_model == "physical"
+    p[WIND_Q] = half_rho_cd_area(profile) if physical else THESIS_COEFF_N_S2_M2
+    p[WIND_LEVER], p[WIND_MODE] = d.wind_lever_m, 0.0 if physical else 1.0
     p[REFLECTOR_LEVER], p[FEEDHORN_LEVER] = d.reflector_load_lever_m, d.feedhorn_load_lever_m
     p[L0] = math.hypot(g.c1, g.c2)
     p[COS_T0], p[SIN_T0] = g.c1 / p[L0], g.c2 / p[L0]
     p[COS_OFF], p[SIN_OFF] = math.cos(p[EL_OFFSET]), math.sin(p[EL_OFFSET])
     ref = float(lm.crank_angle_rad(g, profile.linkage.lumped_mass_stroke_m))
     p[TH1_REF], p[COS_REF], p[SIN_REF] = ref, math.cos(ref), math.sin(ref)
+    ra = ax.antenna_radius_m
+    lumped = lumped_terms(ax.antenna_mass_kg, ax.moving_mass_kg, ra, ra**2, ax.crank_m)
+    for i, name in ((I_SUM, "i_sum_kg_m2"), (MA_RA, "ma_ra_kg_m"), (MM_L1, "mm_l1_kg_m"),
+                    (MA_RA2, "ma_ra2"), (GRAV_LEVER, "grav_lever")):  # fmt: skip
+        p[i] = lumped[name]
+    p[CRANK2] = g.crank_m**2
     return p
 
 
-# --- scalar primitives (numba) ---------------------------------------------------------------
+# --- the scalar functions (numba): plant.body's primitives on the parameter array ------------
 @njit(cache=True, nogil=True)
 def pose(x, prm):
-    """The pose at stroke ``x`` without trigonometry: (cos theta1, sin theta1, cos thetaA,
-    sin thetaA, dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2]): :func:`vsatctl.plant.body.pose`,
-    the simulator's pose, and the derivatives of theta1 from it."""
-    l1, s = prm[L1], prm[LR] + x
-    ct, st, ca, sa = body_pose(x, prm[LR], l1, prm[L0], prm[COS_T0], prm[SIN_T0], prm[C1], prm[C2])
-    sphi, cphi, _, _ = pose_arms(ct, st, ca, sa, 1.0, 0.0)  # sin phi > 0 up to the lock
-    d1 = 1.0 / (l1 * sphi)
-    da = -cphi / (s * sphi)  # dthetaA/dx
-    d2 = -l1 * cphi * (d1 - da) * d1 * d1
-    return ct, st, ca, sa, d1, d2
+    """The pose at stroke ``x`` as the kernel takes it (:func:`vsatctl.plant.body.pose` and
+    :func:`~vsatctl.plant.body.pose_arms`): (cos theta1, sin theta1, cos thetaA, sin thetaA,
+    sin phi, cos phi, sin theta_b, cos(theta_a + theta_b)), phi = theta1 - thetaA."""
+    ct, st, ca, sa = body_pose(
+        x, prm[LR], prm[L1], prm[L0], prm[COS_T0], prm[SIN_T0], prm[C1], prm[C2]
+    )
+    sphi, cphi, stb, cab = pose_arms(ct, st, ca, sa, prm[COS_REF], prm[SIN_REF])
+    return ct, st, ca, sa, sphi, cphi, stb, cab
 
 
 @njit(cache=True, nogil=True)
 def crank_terms(x, prm):
     """theta1, thetaA [rad], dtheta1/dx [rad/m], d2theta1/dx2 [rad/m^2] at stroke ``x``."""
-    ct, st, ca, sa, d1, d2 = pose(x, prm)
+    ct, st, ca, sa, sphi, cphi, _, _ = pose(x, prm)
+    d1, d2 = crank_rates(sphi, cphi, prm[LR] + x, prm[L1])
     return crank_angle(ct, st), math.atan2(sa, ca), d1, d2
 
 
 @njit(cache=True, nogil=True)
-def pose_terms(ct, st, ca, sa, d1, d2, prm):
-    """The terms of the moment-arm mode from one :func:`pose`:
-    (M [kg], dM/dx [kg/m], gravity [N], arm [rad/m], darm/dx [rad/m^2], B [N s/m])."""
-    ma, ra, mm, l1, g = prm[MA], prm[RA], prm[MM], prm[L1], prm[GRAV]
-    stb = st * prm[COS_REF] - ct * prm[SIN_REF]  # sin(theta_b)
+def _rigid_terms(x, ct, sphi, cphi, stb, cab, prm, load_kg, lever_m):
+    """(M [kg], dM/dx [kg/m], gravity [N], arm [rad/m], B [N s/m]) of the moment-arm mode
+    from one :func:`pose`, the added load's inertia in M and M' (Lagrange; the printed eq.
+    3.18 has none), as the kernel's step evaluates them."""
     if prm[ARM_MODE] == 0.0:
-        i_sum = ma * ra * ra + mm * l1 * l1
-        mass = prm[JEQ] + i_sum * d1 * d1 - mm
-        dmass = 2.0 * i_sum * d1 * d2
-        grav = g * (ma * ra * stb + mm * l1 * ct) * d1
-        damp = prm[BEQ] + prm[BA] * d1 * d1
-        return mass, dmass, grav, d1, d2, damp
-    ctb = ct * prm[COS_REF] + st * prm[SIN_REF]
-    den = ca * ctb - sa * stb  # cos(theta_a + theta_b): thesis eq. 3.18, as printed
-    mass = prm[JEQ] + ma * ra * ra / (l1 * l1 * den)
-    grav = -(mm * l1 - ma * ra) * g * stb / (l1 * den)
-    damp = prm[BEQ] + prm[BA] / (l1 * l1 * den)
-    return mass, 0.0, grav, 1.0 / (l1 * den), 0.0, damp
+        d1, d2 = crank_rates(sphi, cphi, prm[LR] + x, prm[L1])
+        i_sum = prm[I_SUM] + load_inertia(load_kg, lever_m)
+        mass, damp, dmass = lagrange_mass_damping(
+            d1, d2, prm[JEQ], prm[BEQ], i_sum, prm[MM], prm[BA]
+        )
+        grav = lagrange_gravity(stb, ct, prm[L1] * sphi, prm[MA_RA], prm[MM_L1])
+        return mass, dmass, grav, d1, damp
+    mass, damp = nonlinear_mass_damping(cab, prm[CRANK2], prm[JEQ], prm[BEQ], prm[MA_RA2],
+                                        prm[BA])  # fmt: skip
+    grav = linkage_gravity(stb, cab, prm[GRAV_LEVER], prm[L1])
+    return mass, 0.0, grav, 1.0 / (prm[L1] * cab), damp
 
 
 @njit(cache=True, nogil=True)
-def cos_elevation(ct, st, prm):
-    """cos(elevation) = cos(theta1 + EL_OFFSET) from cos/sin theta1."""
-    return load_cos_elevation(ct, st, prm[COS_OFF], prm[SIN_OFF])
-
-
-@njit(cache=True, nogil=True)
-def arm_terms(x, prm):
-    """(cos elevation, sin(theta1 + thetaA), arm [rad/m], darm/dx [rad/m^2]) at ``x``; the
-    arm is that of the moment-arm mode (its derivative 0 for the thesis's form)."""
-    ct, st, ca, sa, d1, d2 = pose(x, prm)
-    _, _, _, arm, darm, _ = pose_terms(ct, st, ca, sa, d1, d2, prm)
-    return cos_elevation(ct, st, prm), st * ca + ct * sa, arm, darm
+def _applied_forces(ct, st, ca, sa, sphi, grav, prm, gravity_on, load_kg, lever_m, wind_m_s):
+    """Gravity ``grav`` (when ``gravity_on``) + an added load + the wind on the actuator [N]
+    (plant.body.linkage_force on the kernel's pose geometry: in either moment-arm mode the
+    load and the physical wind reach the actuator through dtheta1/dx)."""
+    cel = load_cos_elevation(ct, st, prm[COS_OFF], prm[SIN_OFF])
+    den = prm[L1] * sphi
+    share = wind_share(prm[WIND_MODE], prm[WIND_LEVER], cel, den, wind_cosine(ct, st, ca, sa))
+    return linkage_force(
+        2 if gravity_on else 0, False, 0.0, load_kg, lever_m,
+        wind_pressure(prm[WIND_Q], wind_m_s), 0.0, 0.0, 0.0, grav, cel, den, share,
+    )  # fmt: skip
 
 
 @njit(cache=True, nogil=True)
@@ -188,53 +215,24 @@ def lagrange_terms(x, prm):
     """(M [kg], dM/dx [kg/m], gravity force [N], arm dtheta1/dx [rad/m], B [N s/m]) at ``x``.
 
     Gravity is the generalized force of the lumped masses (positive = extending); the arm
-    turns a torque about the elevation axis into a force on the actuator.
+    turns a torque about the elevation axis into a force on the actuator (the thesis's
+    1/(L1 cos(theta_a + theta_b)) in its mode).
     """
-    ct, st, ca, sa, d1, d2 = pose(x, prm)
-    mass, dmass, grav, arm, _, damp = pose_terms(ct, st, ca, sa, d1, d2, prm)
-    return mass, dmass, grav, arm, damp
-
-
-@njit(cache=True, nogil=True)
-def load_terms(cos_el, arm, darm, load_kg, lever_m, prm):
-    """(mass [kg], dmass/dx [kg/m], force [N]) of an added point load ``load_kg`` at
-    ``lever_m`` behind the reflector along the boresight (profile [disturbance] levers;
-    negative = in front, e.g. on the feedhorn): height -lever sin(elevation), so its
-    generalized force is m g lever cos(elevation) arm, and its inertia m lever^2 arm^2."""
-    i_load = load_kg * lever_m * lever_m
-    return (
-        i_load * arm * arm,
-        2.0 * i_load * arm * darm,
-        load_kg * prm[GRAV] * lever_m * cos_el * arm,
-    )
-
-
-@njit(cache=True, nogil=True)
-def wind_force(cos_el, sin_th1_tha, arm, wind_m_s, prm):
-    """Generalized force of the wind on the actuator [N] (plant/wind.py)."""
-    if wind_m_s == 0.0:
-        return 0.0
-    if prm[WIND_MODE] == 0.0:
-        return wind_torque_scalar(cos_el, wind_m_s, prm[WIND_Q], prm[WIND_LEVER]) * arm
-    return wind_thesis_force_scalar(sin_th1_tha, wind_m_s, prm[WIND_THESIS])
+    ct, _, _, _, sphi, cphi, stb, cab = pose(x, prm)
+    return _rigid_terms(x, ct, sphi, cphi, stb, cab, prm, 0.0, 0.0)
 
 
 @njit(cache=True, nogil=True)
 def axis_terms(x, prm, gravity_on, load_kg, load_lever_m, wind_m_s):
     """Everything the body advance needs at stroke ``x``, from one pose solution:
     (M [kg], dM/dx [kg/m], external force [N], B [N s/m]); the external force is gravity
-    (when ``gravity_on``) + the added load + the wind, positive = extending."""
-    ct, st, ca, sa, d1, d2 = pose(x, prm)
-    mass, dmass, grav, arm, darm, damp = pose_terms(ct, st, ca, sa, d1, d2, prm)
-    force = grav if gravity_on else 0.0
-    if load_kg != 0.0 or wind_m_s != 0.0:
-        cel = cos_elevation(ct, st, prm)
-        if load_kg != 0.0:
-            m_l, dm_l, f_l = load_terms(cel, arm, darm, load_kg, load_lever_m, prm)
-            mass += m_l
-            dmass += dm_l
-            force += f_l
-        force += wind_force(cel, st * ca + ct * sa, arm, wind_m_s, prm)
+    (when ``gravity_on``) + the added load (its inertia in M, M') + the wind, positive =
+    extending: the kernel's step at a stroke with the load and the wind acting."""
+    ct, st, ca, sa, sphi, cphi, stb, cab = pose(x, prm)
+    mass, dmass, grav, _, damp = _rigid_terms(x, ct, sphi, cphi, stb, cab, prm, load_kg,
+                                              load_lever_m)  # fmt: skip
+    force = _applied_forces(ct, st, ca, sa, sphi, grav, prm, gravity_on, load_kg,
+                            load_lever_m, wind_m_s)  # fmt: skip
     return mass, dmass, force, damp
 
 
@@ -257,9 +255,9 @@ def _terms_array(xs, prm, out):
 @njit(cache=True, nogil=True)
 def _forces_array(xs, prm, load_kg, lever_m, wind_m_s, out):
     for i in range(xs.size):
-        cel, s_tt, arm, darm = arm_terms(xs[i], prm)
-        out[i, 0] = load_terms(cel, arm, darm, load_kg, lever_m, prm)[2]
-        out[i, 1] = wind_force(cel, s_tt, arm, wind_m_s, prm)
+        ct, st, ca, sa, sphi, _, _, _ = pose(xs[i], prm)
+        out[i] = _applied_forces(ct, st, ca, sa, sphi, 0.0, prm, False, load_kg, lever_m,
+                                 wind_m_s)  # fmt: skip
 
 
 def _out(x):
@@ -333,36 +331,22 @@ class NonlinearDynamics:
         """d2theta1/dx2 [rad/m^2]."""
         return self._terms(stroke_m, 8)
 
-    def potential_energy_j(self, stroke_m):
-        """U(x) [J] of the lumped masses from their positions by the forward kinematics
-        (heights above the elevation axis): Ma at Ra on the crank body, vertical at x_m0;
-        Mm at the actuator-crank joint (LR + x) e^(j thetaA)."""
-        xs, shape = self._strokes(stroke_m)
-        p, g = self.params, self.linkage.geometry
-        th1 = lm.crank_angle_rad(g, xs)
-        tha = lm.coupler_angle_rad(g, th1)
-        ang_a = th1 + 0.5 * np.pi - p[TH1_REF]
-        y_a = g.c2 + p[RA] * np.sin(ang_a)
-        y_m = (g.actuator_chassis_m + xs) * np.sin(tha)
-        u = p[GRAV] * (p[MA] * (y_a - g.c2) + p[MM] * (y_m - g.c2))
-        return _out(u.reshape(shape))
-
     def load_force_n(self, stroke_m, load_kg: float, at: str = "reflector"):
         """Generalized force of an added load [N] (positive = extending)."""
         lever = self._lever(at)
         _scalar_in("load_kg", load_kg, 0.0, 200.0, "kg")
         xs, shape = self._strokes(stroke_m)
-        out = np.empty((xs.size, 2))
+        out = np.empty(xs.size)
         _forces_array(xs, self.params, float(load_kg), lever, 0.0, out)
-        return _out(out[:, 0].reshape(shape))
+        return _out(out.reshape(shape))
 
     def wind_force_n(self, stroke_m, wind_m_s: float):
         """Generalized force of the wind on the actuator [N] (positive = extending)."""
         _scalar_in("wind_m_s", wind_m_s, -60.0, 60.0, "m/s")
         xs, shape = self._strokes(stroke_m)
-        out = np.empty((xs.size, 2))
+        out = np.empty(xs.size)
         _forces_array(xs, self.params, 0.0, 0.0, float(wind_m_s), out)
-        return _out(out[:, 1].reshape(shape))
+        return _out(out.reshape(shape))
 
     def _lever(self, at: str) -> float:
         if at not in ("reflector", "feedhorn"):
@@ -402,9 +386,8 @@ class NonlinearDynamics:
         lo, hi = self.linkage.mechanical_stroke_range_m
         xs = np.linspace(lo, hi, 2001)
 
-        def den(x):
-            th1, tha, _, _ = crank_terms(float(x), self.params)
-            return math.cos(tha + th1 - self.params[TH1_REF])
+        def den(x):  # cos(theta_a + theta_b) of the pose (plant.body.pose_arms)
+            return pose(float(x), self.params)[7]
 
         d = np.array([den(x) for x in xs])
         idx = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
@@ -419,14 +402,9 @@ __all__ = [
     "N_PARAMS",
     "NonlinearDynamics",
     "acceleration",
-    "arm_terms",
     "axis_params",
     "axis_terms",
-    "cos_elevation",
     "crank_terms",
     "lagrange_terms",
-    "load_terms",
     "pose",
-    "pose_terms",
-    "wind_force",
 ]

@@ -14,7 +14,8 @@ elevation axis perpendicular to the boresight, positive above it; its torque abo
 
 (positive raises the elevation: a wind from the front tips the dish towards the sky; beyond the
 zenith the same wind reaches its back and pushes it down).  Like every other generalized force
-it reaches the actuator as tau * dtheta1/dx (plant/lagrange.py).
+it reaches the actuator as tau * dtheta1/dx (plant/lagrange.py; the terms themselves are
+plant.body's wind_pressure and wind_share, the kernel's).
 
 Thesis model (``wind_model = "thesis-4.13"``).  The thesis writes F = c_d A rho V^2 (no 1/2) and
 quotes 130 N at 7 m/s and 600 N at 15 m/s, which neither that formula (115 N, 529 N) nor the
@@ -29,26 +30,12 @@ import numpy as np
 
 from ..errors import ConfigError, require_finite
 from ..profile import Profile
-from ._jit import njit
+from .body import wind_pressure, wind_share
 
 #: The thesis's quoted wind force at 15 m/s [N] (thesis 4.2.4) and the V^2 law through it.
 THESIS_FORCE_15_N = 600.0
 THESIS_COEFF_N_S2_M2 = THESIS_FORCE_15_N / 15.0**2
 WIND_MODELS = ("physical", "thesis-4.13")
-
-
-@njit(cache=True, nogil=True)
-def wind_torque_scalar(cos_elevation, speed_m_s, half_rho_cd_a, lever_m):
-    """Torque [N m] about the elevation axis of the physical model (one scalar)."""
-    c = cos_elevation
-    return lever_m * half_rho_cd_a * speed_m_s * abs(speed_m_s) * c * abs(c)
-
-
-@njit(cache=True, nogil=True)
-def wind_thesis_force_scalar(sin_crank_plus_coupler, speed_m_s, coeff_n_s2_m2):
-    """The thesis's wind force on the actuator [N]: F cos(90 deg - theta1 - thetaA), i.e.
-    F sin(theta1 + thetaA)."""
-    return coeff_n_s2_m2 * speed_m_s * abs(speed_m_s) * sin_crank_plus_coupler
 
 
 def half_rho_cd_area(profile: Profile) -> float:
@@ -90,6 +77,11 @@ def wind_torque_nm(speed_m_s, elevation_deg, profile: Profile):
     """Torque of the physical wind model about the elevation axis [N m] (positive raises)."""
     v = _speed(speed_m_s)
     el = np.radians(require_finite("elevation_deg", elevation_deg))
-    c = np.cos(el)
-    lever = profile.disturbance.wind_lever_m
-    return _out(lever * half_rho_cd_area(profile) * v * np.abs(v) * c * np.abs(c))
+    # the kernel's terms (plant.body) elementwise: q V|V| times the lever's share over a unit arm
+    share = _py(wind_share)(0, profile.disturbance.wind_lever_m, np.cos(el), 1.0, 0.0)
+    return _out(_py(wind_pressure)(half_rho_cd_area(profile), v) * share)
+
+
+def _py(fn):
+    """The plain-Python body of a compiled block (applied to numpy arrays elementwise)."""
+    return getattr(fn, "py_func", fn)
