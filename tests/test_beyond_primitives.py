@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from vsatctl.control import _jit
+from vsatctl import _jit
 from vsatctl.control.antiwindup import integrator_update, pi_step
 from vsatctl.control.feedforward import feedforward_step
 from vsatctl.control.scurve import scurve_reset, scurve_state, scurve_step
