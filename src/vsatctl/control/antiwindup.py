@@ -48,7 +48,7 @@ from .fixedpoint import (
     to_grid,
 )
 from .fixedpoint import round_half_away as round_fw
-from .pid import pi_step as pi_law
+from .laws import pi_step as pi_law
 
 MODES = ("none", "clamp-sum", "conditional", "back-calculation")
 NONE, CLAMP_SUM, CONDITIONAL, BACK_CALCULATION = 0, 1, 2, 3
@@ -115,7 +115,7 @@ def pi_step(
 ) -> float:
     """One PI period with feed-forward and anti-windup; ``state[0]`` = x (accumulated error),
     ``state[1]`` = the last u_cmd (unsaturated, for telemetry).  Returns u_sat [bits].  The
-    PI law is control.pid's (exact on the integer grid in fixed point, ``fx``)."""
+    PI law is control.laws's (exact on the integer grid in fixed point, ``fx``)."""
     acc = state[0]
     u, _ = pi_law(kp, kit, math.inf, fx, error, acc)
     u_cmd = u + u_ff
