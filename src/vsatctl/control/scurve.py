@@ -29,26 +29,9 @@ State (a float array of ``STATE_HEAD + N``, :func:`scurve_state`):
   then the window of N inner positions.  P's units: BITS, or 1e-4 BIT in fixed point
   (V: 0.01 BIT/s).
 
-Fixed point (firmware x100): pure integer arithmetic, the definition the generated firmware
-computes bit for bit (``vsatctl firmware``).  Positions in 1e-4 BIT (an int32 holds 8191
-BITS), speeds in 0.01 BIT/s, A T and Vmax rounded *down* to whole units (so the limits still
-hold); with R = 1/T the control rate, a speed v moves 100 v / R position units a period
-(rounded half away from zero: exact at rates dividing 100 Hz).  Every test "distance >= T x
-speeds" is taken as ``100 x speeds <= R x distance`` on integers.  The largest whole speed v with
-``periods v T + D(v) <= dist`` is found in closed form (no search): D(v) is piecewise linear
-in v between the multiples of A T, its break points k A T satisfy
-``k (k + 2 periods - 1) <= 2 L / (A T)`` (L = floor(R dist / 100)), whose largest k is an
-integer square root corrected by +-1, and the segment past it is one division.  The window sum
-S of the last N inner positions is an exact integer.  A remainder at rest that rule (a) cannot
-start on with whole speeds (under (N + 1) speed units of travel: a retarget by 1e-4 BIT, or
-the rounded steps of a rate that does not divide 100 Hz) is crept in at the least speed
-that moves (0.01 BIT/s at rates up to 200 Hz). the reference is S / (100 N) rounded to
-0.01 BIT (the firmware's x100 value); the velocity and acceleration of the average are the
-exact rationals (S_k - S_k-1) R / N and (S_k - 2 S_k-1 + S_k-2) R^2 / N in position units,
-rounded to the feed-forward's grid 1/R^2 BIT/s (/s^2) -- what ``feedforward_step`` takes,
-so the firmware hands it the same integers.  The output stays within
-:data:`FIXED_POINT_BOUND_BITS` of the float form (tests/test_scurve.py draws moves) and arrives
-on the target exactly.
+Fixed point (firmware x100): the integer arithmetic of :mod:`.scurve_fixed`, the definition
+the generated firmware computes bit for bit (``vsatctl firmware``); its output stays within
+:data:`FIXED_POINT_BOUND_BITS` of the float form and arrives on the target exactly.
 """
 
 from __future__ import annotations
@@ -61,21 +44,44 @@ import numpy as np
 from .._jit import njit
 from ..errors import ConfigError, is_number
 from .fixedpoint import round_half_away as round_fw
-from .trajectory import TrajectorySamples
+from .scurve_fixed import (
+    FIXED_POINT_BOUND_BITS,
+    MAX_WINDOW,
+    P_UNITS,
+    STATE_HEAD,
+    V_UNITS,
+    allowed,
+    fixed_limits,
+    isqrt,
+    largest_speed,
+    step_fixed,
+    stop_units,
+)
+from .trajectory import TrajectorySamples, sample_until_done
 
-STATE_HEAD = 16
-P_UNITS = 10000.0  # fixed point: positions in 1e-4 BIT (an int32 holds 8191 BITS)
-V_UNITS = 100.0  # fixed point: speeds in 0.01 BIT/s (the firmware's x100)
-MAX_WINDOW = 2000  # periods (20 s at T = 0.01 s): bounds the state, so J >= A / (2000 T)
-#: bound on |P_fixed - P_float| over a move with V and A whole in 0.01 units: the output's
-#: rounding to 0.01 BIT plus whole-speed steps in short moves (measured worst 0.0064 BIT over
-#: every move of 1..200 BITS and up to 3000 BITS both ways at 350/350/3500; tests draw more)
-FIXED_POINT_BOUND_BITS = 0.01
-
-
-@njit(cache=True)
-def _allowed(sign: float, last_sign: float, zero_count: float, n: float) -> bool:
-    return sign == last_sign or last_sign == 0.0 or zero_count >= n
+__all__ = [
+    "FIXED_POINT_BOUND_BITS",
+    "GOVERNOR_DECEL_DEFAULT",
+    "MAX_WINDOW",
+    "P_UNITS",
+    "STATE_HEAD",
+    "V_UNITS",
+    "SCurveSpec",
+    "SCurveTrajectory",
+    "check_governor",
+    "fixed_limits",
+    "governed_speeds",
+    "isqrt",
+    "largest_speed",
+    "scurve_planned_s",
+    "scurve_reset",
+    "scurve_retarget",
+    "scurve_state",
+    "scurve_step",
+    "scurve_stop_target",
+    "stop_units",
+    "window_periods",
+]
 
 
 @njit(cache=True)
@@ -145,170 +151,6 @@ def _largest(lo: float, hi: float, periods: float, dist: float, at: float, dt_s:
     return v
 
 
-# --- fixed point: integers only (the firmware's arithmetic, vsatctl firmware) ---------------
-@njit(cache=True)
-def fixed_limits(vmax: float, vmax_down: float, amax: float, dt_s: float):
-    """(Vmax up, Vmax down, A T) in whole 0.01 BIT/s (rounded down, so the limits hold) and the
-    control rate R [Hz] of the fixed-point generator."""
-    at = max(1, int(math.floor(amax * dt_s * V_UNITS + 1e-9)))
-    vu = int(math.floor(vmax * V_UNITS + 1e-9))
-    vd = int(math.floor(vmax_down * V_UNITS + 1e-9))
-    rate = int(math.floor(1.0 / dt_s + 0.5))
-    return vu, vd, at, rate
-
-
-@njit(cache=True)
-def _div_round(num, den):
-    """num / den (den > 0) rounded half away from zero, exactly (integers)."""
-    mag = -num if num < 0 else num
-    q = (2 * mag + den) // (2 * den)
-    return -q if num < 0 else q
-
-
-@njit(cache=True)
-def _muldiv_round(x, num, den):
-    """x num / den rounded half away from zero, exactly, without forming x num (num, den > 0)."""
-    mag = -x if x < 0 else x
-    qq = mag // den
-    rr = mag - qq * den
-    res = qq * num + (2 * rr * num + den) // (2 * den)
-    return -res if x < 0 else res
-
-
-@njit(cache=True)
-def stop_units(v, at):
-    """E(v) = m v - A T m (m + 1)/2, m = ceil(v / A T) - 1: the speeds summed over the
-    shortest stop from whole speed v (D(v) = T E(v))."""
-    if v <= at:
-        return 0
-    m = (v - 1) // at
-    return m * v - at * (m * (m + 1) // 2)
-
-
-@njit(cache=True)
-def isqrt(x):
-    """floor(sqrt(x)) of an integer x >= 0, exactly."""
-    r = int(math.sqrt(float(x)))
-    while r * r > x:
-        r -= 1
-    while (r + 1) * (r + 1) <= x:
-        r += 1
-    return r
-
-
-@njit(cache=True)
-def largest_speed(lo, hi, periods, lim, at):
-    """The largest whole v in [lo, hi] with periods v + E(v) <= lim (lo if none), in closed
-    form: the largest break point k A T with A T k (2 periods + k - 1) / 2 <= lim (an integer
-    square root, then a +-1 correction), then the linear segment above it."""
-    if periods * hi + stop_units(hi, at) <= lim:
-        return hi
-    w = (2 * lim) // at  # k (k + 2 periods - 1) <= w
-    b = 2 * periods - 1
-    k = (isqrt(b * b + 4 * w) - b) // 2
-    while (k + 1) * (k + 1 + b) <= w:
-        k += 1
-    while k > 0 and k * (k + b) > w:
-        k -= 1
-    v = (lim + at * (k * (k + 1) // 2)) // (periods + k)
-    return v if v > lo else lo
-
-
-@njit(cache=True)
-def _step_fixed(state, vmax: float, vmax_down: float, amax: float, dt_s: float) -> float:
-    """:func:`scurve_step` in fixed point: every quantity a whole number (kept in the float
-    state exactly, |x| < 2^53), the firmware's arithmetic."""
-    vu, vd, at, rate = fixed_limits(vmax, vmax_down, amax, dt_s)
-    n = int(state[11])
-    p = int(state[0])
-    v = int(state[1])
-    tgt = int(state[6])
-    rem = tgt - p
-    acc_sign = 0
-    if rem == 0 and v == 0:
-        new_v = 0
-        state[10] += 1.0
-    else:
-        if rem > 0:
-            d = 1
-        elif rem < 0:
-            d = -1
-        else:
-            d = -1 if v > 0 else 1
-        s = v * d
-        dist = rem * d
-        lim = (rate * dist) // 100  # 100 x speeds <= R dist  <=>  speeds <= lim
-        vm = vu if d > 0 else vd
-        last, since = state[2], state[3]
-        if s < 0:  # moving away from the target: brake (acceleration toward it)
-            if _allowed(float(d), last, since, float(n)):
-                hi = min(s + at, vm)
-                new_s = largest_speed(0, hi, n + 1, lim, at) if hi > 0 else hi
-            else:
-                new_s = s
-        elif s + stop_units(s, at) > lim:  # coasting on would overrun: brake
-            if _allowed(float(-d), last, since, float(n)):
-                new_s = largest_speed(max(s - at, 0), s, 1, lim, at)
-            else:
-                new_s = s
-        else:
-            hi = min(s + at, vm)
-            new_s = s
-            if s > vm and _allowed(float(-d), last, since, float(n)):
-                new_s = max(vm, s - at)  # the speed cap came down (the governor): brake to it
-            elif hi > s and _allowed(float(d), last, since, float(n)):
-                new_s = max(s, largest_speed(s, hi, n + 1, lim, at))
-                if new_s == 0:  # at rest, closer than rule (a) resolves in whole speeds:
-                    new_s = max(1, (rate + 199) // 200)  # creep (the least speed that moves)
-        step = _div_round(100 * new_s, rate)
-        if new_s >= 0 and step >= dist:
-            dv = d * dist * rate - 100 * v  # the sign of (dist / T) d - v
-            p = tgt
-            new_v = 0
-        else:
-            dv = d * new_s - v
-            p = p + d * step
-            new_v = d * new_s
-        acc_sign = 1 if dv > 0 else (-1 if dv < 0 else 0)
-    if new_v == 0 and v != 0:
-        acc_sign = -1 if v > 0 else 1
-    if acc_sign != 0:
-        state[2] = float(acc_sign)
-        state[3] = 0.0
-    else:
-        state[3] += 1.0
-    if p != int(state[0]) or new_v != 0:
-        state[10] = 0.0
-    state[0] = float(p)
-    state[1] = float(new_v)
-    # the window sum of the last N inner positions (exact)
-    head = int(state[5])
-    old = int(state[STATE_HEAD + head])
-    state[STATE_HEAD + head] = float(p)
-    total = int(state[4]) + p - old
-    head += 1
-    state[5] = 0.0 if head >= n else float(head)
-    state[4] = float(total)
-    if state[10] >= n:
-        out_x100 = _div_round(tgt, 100)  # on the target: the target itself
-    else:
-        out_x100 = _div_round(total, 100 * n)  # the x100 reference (0.01 BIT)
-    # velocity and acceleration of the exact average on the feed-forward's grid 1/R^2:
-    # dS R / N units/s = dS R^3 / (1e4 N) grid steps; ddS R^4 / (1e4 N)
-    ds = total - int(state[13])
-    dds = ds - int(state[12])
-    r2 = rate * rate
-    v_g = _muldiv_round(ds, rate * r2, int(P_UNITS) * n)
-    a_g = _muldiv_round(dds, r2 * r2, int(P_UNITS) * n)
-    state[13] = float(total)
-    state[12] = float(ds)
-    state[8] = v_g / r2
-    state[9] = a_g / r2
-    out = out_x100 / 100.0
-    state[7] = out
-    return out
-
-
 @njit(cache=True)
 def scurve_step(
     state, vmax: float, vmax_down: float, amax: float, dt_s: float, fixed_point: bool
@@ -318,7 +160,7 @@ def scurve_step(
     (moving down: the actuator is faster down, SPEC 5 dead zone -15 vs +30), ``amax`` in
     BITS/s(^2), quantised to 0.01 by the caller in fixed point."""
     if fixed_point:
-        return _step_fixed(state, vmax, vmax_down, amax, dt_s)
+        return step_fixed(state, vmax, vmax_down, amax, dt_s)
     n = state[11]
     ts = dt_s
     at = amax * dt_s
@@ -341,7 +183,7 @@ def scurve_step(
         dist = abs(rem)
         vm = vmax if d > 0.0 else vmax_down
         if s < 0.0:  # moving away from the target: brake (acceleration toward it)
-            if _allowed(d, state[2], state[3], n):
+            if allowed(d, state[2], state[3], n):
                 hi = min(s + at, vm)
                 if hi > 0.0:
                     new_s = _largest(0.0, hi, n + 1.0, dist, at, ts)
@@ -350,16 +192,16 @@ def scurve_step(
             else:
                 new_s = s
         elif s * ts + _dmin(s, at, ts) > dist:  # coasting on would overrun: brake
-            if _allowed(-d, state[2], state[3], n):
+            if allowed(-d, state[2], state[3], n):
                 new_s = _largest(max(s - at, 0.0), s, 1.0, dist, at, ts)
             else:
                 new_s = s
         else:
             hi = min(s + at, vm)
             new_s = s
-            if s > vm and _allowed(-d, state[2], state[3], n):
+            if s > vm and allowed(-d, state[2], state[3], n):
                 new_s = max(vm, s - at)  # the speed cap came down (the governor): brake to it
-            elif hi > s and _allowed(d, state[2], state[3], n):
+            elif hi > s and allowed(d, state[2], state[3], n):
                 # never faster than a speed it can coast N periods at and still stop from
                 new_s = max(s, _largest(s, hi, n + 1.0, dist, at, ts))
         step = new_s * ts
@@ -465,7 +307,7 @@ def scurve_stop_target(state, amax: float, dt_s: float, fixed_point: bool) -> fl
         ts = dt_s
         at = amax * dt_s
     coast = 0.0
-    if not _allowed(-d, state[2], state[3], state[11]):
+    if not allowed(-d, state[2], state[3], state[11]):
         coast = state[11] - state[3]
     dist = coast * sp * ts + _dmin(sp, at, ts)
     if fixed_point:
@@ -629,15 +471,7 @@ class SCurveTrajectory:
     ) -> TrajectorySamples:
         """The whole profile (for plots and tests); ends when the output sits on target."""
         self.reset(start_bits, target_bits)
-        t, p, v, a = [0.0], [self.position], [0.0], [0.0]
-        for k in range(1, int(max_time_s / self.dt_s) + 1):
-            p.append(self.step())
-            v.append(self.velocity)
-            a.append(self.acceleration)
-            t.append(k * self.dt_s)
-            if self.done:
-                break
-        return TrajectorySamples(np.array(t), np.array(p), np.array(v), np.array(a))
+        return sample_until_done(self, int(max_time_s / self.dt_s))
 
     def duration_s(self, start_bits: float, target_bits: float) -> float:
         """Time until the output reaches the target (the last period that moves it)."""

@@ -308,6 +308,23 @@ class TrajectorySamples:
         return {k: v.tolist() for k, v in asdict(self).items()}
 
 
+def sample_until_done(gen, n_max: int | None) -> TrajectorySamples:
+    """Step a generator just reset (``step()``, then its ``position``, ``velocity``,
+    ``acceleration`` and ``done``) until it is done or ``n_max`` periods (None: no limit)
+    have passed, from the sample at rest at time 0."""
+    t, p, v, a = [0.0], [gen.position], [0.0], [0.0]
+    k = 0
+    while n_max is None or k < n_max:
+        k += 1
+        p.append(gen.step())
+        v.append(gen.velocity)
+        a.append(gen.acceleration)
+        t.append(k * gen.dt_s)
+        if gen.done:
+            break
+    return TrajectorySamples(np.array(t), np.array(p), np.array(v), np.array(a))
+
+
 class TrapezoidTrajectory:
     """Stateful trajectory generator: ``reset(start, target)``, then ``step() -> P_desired``
     once per controller period."""
@@ -351,18 +368,7 @@ class TrapezoidTrajectory:
         at least min(A, D) T^2 (a move the thesis rule brakes early for, D > A, creeps in at
         D T: 0.13 BITS/s at D = 13, for up to hours)."""
         self.reset(start_bits, target_bits)
-        t, p, v, a = [0.0], [self.position], [0.0], [0.0]
-        n_max = None if max_time_s is None else int(max_time_s / self.dt_s)
-        k = 0
-        while n_max is None or k < n_max:
-            k += 1
-            p.append(self.step())
-            v.append(self.velocity)
-            a.append(self.acceleration)
-            t.append(k * self.dt_s)
-            if self.done:
-                break
-        return TrajectorySamples(np.array(t), np.array(p), np.array(v), np.array(a))
+        return sample_until_done(self, None if max_time_s is None else int(max_time_s / self.dt_s))
 
     def duration_s(self, start_bits: float, target_bits: float) -> float:
         return float(self.sample(start_bits, target_bits).time_s[-1])
