@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 from vsatctl import load_profile
 from vsatctl.errors import DataError
 from vsatctl.ident import io as lio
-from vsatctl.ident import modal, plausibility, spectrum, step, synthetic
+from vsatctl.ident import modal, plausibility, spectrum, step, step_lsq, synthetic
 from vsatctl.ident.io import read_log, write_log
 
 
@@ -89,7 +89,7 @@ def test_binned_fit_equals_the_full_fit(monkeypatch):
     s = step.step_from_log(log)
     prof = load_profile()
     binned = step.fit_lsq([s], prof)  # 60 000 samples -> 20 000 bin means
-    monkeypatch.setattr(step, "FIT_MAX_SAMPLES", 10**7)
+    monkeypatch.setattr(step_lsq, "FIT_MAX_SAMPLES", 10**7)
     full = step.fit_lsq([s], prof)
     assert binned.c == pytest.approx(full.c, rel=2e-4)
     assert binned.a == pytest.approx(full.a, rel=2e-3)
@@ -104,7 +104,7 @@ def test_binned_fit_equals_the_full_fit(monkeypatch):
 def test_bin_means_keep_pre_step_and_response_apart():
     log = synthetic.openloop_step_log(dt_s=1e-3, noise_bits=0.0, quantize=False)
     s = step.step_from_log(log)
-    tau, y, n = step._bin_step(s, 100)
+    tau, y, n = step_lsq._bin_step(s, 100)
     assert tau.size <= 2 * 100 + 2 and n.sum() == s.tau_s.size
     assert np.all(np.diff(tau) > 0)
     assert not np.any((tau < 0) & (y != s.y0_bits))  # pre-step bins hold y(0) only

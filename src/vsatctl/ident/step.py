@@ -29,88 +29,45 @@ Jeq and Beq follow from c a = KM Kamp Kin Kpot / (Rm Jeq) and a = Beq / Jeq (SPE
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
-from typing import Literal
 
 import numpy as np
-from scipy import optimize, stats
 
 from ..errors import ConfigError, DataError
 from ..profile import Profile
-from ..units import UnitChain
 from .io import LogData
+from .step_lsq import FIT_MAX_SAMPLES, fit_lsq
+from .step_model import (
+    LINEAR_AFTER_TAU,
+    Method,
+    OpenLoopResult,
+    StepFit,
+    StepLog,
+    _ci,
+    _mass_damping_ci,
+    _mse,
+    _pre_var,
+    _t95,
+    drive_gain,
+    mass_damping,
+    openloop_step_bits,
+)
 
-Method = Literal["lsq", "thesis"]
-
-#: Start of the linear part, in time constants 1/a after the step (thesis: "approximately
-#: five time constants later, the rest of the response is linear").
-LINEAR_AFTER_TAU = 5.0
-_NAN2 = (float("nan"), float("nan"))
-
-
-def openloop_step_bits(time_s, *, c: float, a_per_s: float, amp_bits: float, y0_bits=0.0, t0_s=0.0):
-    """Eq. 3.8: actuator position [BITS] for a PWM step of ``amp_bits`` applied at ``t0_s``.
-
-    Before the step the position is ``y0_bits``.  Vectorised over ``time_s``.
-    """
-    t = np.asarray(time_s, dtype=float)
-    tau = np.maximum(t - t0_s, 0.0)
-    x = a_per_s * tau
-    y = y0_bits + c * amp_bits / a_per_s * (x + np.expm1(-x))  # -1 + x + e^-x without loss
-    return float(y) if np.ndim(y) == 0 else y
-
-
-def drive_gain(profile: Profile) -> float:
-    """KM Kamp Kin Kpot / Rm [BITS kg / (bit s^2)]: c a Jeq for the profile's electronics."""
-    u = UnitChain.from_profile(profile)
-    return u.newtons_per_bit * u.bits_per_m
-
-
-def mass_damping(c: float, a_per_s: float, profile: Profile) -> tuple[float, float]:
-    """Jeq [kg] and Beq [N s/m] from c and a: Jeq = K / (c a), Beq = a Jeq = K / c (SPEC 5.1)."""
-    k = drive_gain(profile)
-    return k / (c * a_per_s), k / c
-
-
-def _mass_damping_ci(c, a, cov_ca, dof, profile):
-    """95 % intervals of Jeq and Beq by the delta method on (c, a)."""
-    if cov_ca is None or not np.all(np.isfinite(cov_ca)):
-        return _NAN2, _NAN2
-    jeq, beq = mass_damping(c, a, profile)
-    gj = np.array([-jeq / c, -jeq / a])
-    gb = np.array([-beq / c, 0.0])
-    q = _t95(dof)
-    sj = float(np.sqrt(max(gj @ cov_ca @ gj, 0.0)))
-    sb = float(np.sqrt(max(gb @ cov_ca @ gb, 0.0)))
-    return (jeq - q * sj, jeq + q * sj), (beq - q * sb, beq + q * sb)
-
-
-def _t95(dof) -> float:
-    return float(stats.t.ppf(0.975, dof)) if dof and dof > 0 else float("nan")
-
-
-def _ci(value, sd, dof):
-    q = _t95(dof)
-    return (float(value - q * sd), float(value + q * sd))
-
-
-@dataclass(frozen=True)
-class StepLog:
-    """One open-loop step: samples relative to the step (``tau_s`` < 0 before it)."""
-
-    source: str
-    tau_s: np.ndarray
-    position_bits: np.ndarray
-    amp_bits: float
-    t0_s: float
-    y0_bits: float  # mean of the pre-step samples (the first sample when there are none)
-    n_pre: int
-
-    @property
-    def response(self) -> tuple[np.ndarray, np.ndarray]:
-        """The samples from the step on (views: tau increases, so they are a tail)."""
-        k = int(np.searchsorted(self.tau_s, 0.0, side="left"))
-        return self.tau_s[k:], self.position_bits[k:]
+__all__ = [
+    "FIT_MAX_SAMPLES",
+    "LINEAR_AFTER_TAU",
+    "MIN_TRAVEL_BITS",
+    "Method",
+    "OpenLoopResult",
+    "StepFit",
+    "StepLog",
+    "drive_gain",
+    "fit_lsq",
+    "fit_thesis",
+    "identify_openloop",
+    "mass_damping",
+    "openloop_step_bits",
+    "step_from_log",
+]
 
 
 #: the least travel an open-loop step must show to identify c and a from it [BITS]
@@ -188,110 +145,6 @@ def step_from_log(
         y0_bits=y0,
         n_pre=n_pre,
     )
-
-
-@dataclass(frozen=True)
-class StepFit:
-    """Identified actuator model from one run (or the joint result of several).
-
-    ``slope_bits_s`` and ``intercept_bits`` are the thesis's O.Lm and O.Lc (for ``lsq`` they
-    are computed from the fitted c, a, y(0)).  ``mse_bits2`` is the mean squared difference
-    between the logged response (tau >= 0) and eq. 3.8 with the identified values.
-    """
-
-    source: str
-    method: str
-    amp_bits: float
-    c: float
-    a: float
-    y0_bits: float
-    jeq_kg: float
-    beq_ns_per_m: float
-    mse_bits2: float
-    slope_bits_s: float
-    intercept_bits: float
-    linear_from_s: float
-    linear_to_s: float
-    c_ci95: tuple[float, float]
-    a_ci95: tuple[float, float]
-    jeq_ci95: tuple[float, float]
-    beq_ci95: tuple[float, float]
-    n_samples: int
-
-    @property
-    def time_constant_s(self) -> float:
-        return 1.0 / self.a
-
-    def to_dict(self) -> dict:
-        d = asdict(self)
-        d["time_constant_s"] = self.time_constant_s
-        return d
-
-
-@dataclass(frozen=True)
-class OpenLoopResult:
-    """Combined identification of one or several open-loop steps.
-
-    ``thesis``: c and a are the averages of the runs (as Table 3-3), Jeq and Beq follow from
-    them, and ``mse_bits2`` is the average over the runs of the mean squared error of eq. 3.8
-    with the averaged values.  ``lsq``: the joint fit (shared c and a).  The 95 % intervals of
-    the averaged thesis values reflect the noise within each run only, not the spread
-    between runs (``runs`` shows that).
-    """
-
-    method: str
-    c: float
-    a: float
-    jeq_kg: float
-    beq_ns_per_m: float
-    mse_bits2: float
-    c_ci95: tuple[float, float]
-    a_ci95: tuple[float, float]
-    jeq_ci95: tuple[float, float]
-    beq_ci95: tuple[float, float]
-    runs: tuple[StepFit, ...]
-
-    def to_dict(self) -> dict:
-        return {
-            "method": self.method,
-            "c": self.c,
-            "a": self.a,
-            "jeq_kg": self.jeq_kg,
-            "beq_ns_per_m": self.beq_ns_per_m,
-            "mse_bits2": self.mse_bits2,
-            "time_constant_s": 1.0 / self.a,
-            "ci95": {
-                "c": list(self.c_ci95),
-                "a": list(self.a_ci95),
-                "jeq_kg": list(self.jeq_ci95),
-                "beq_ns_per_m": list(self.beq_ci95),
-            },
-            "runs": [r.to_dict() for r in self.runs],
-        }
-
-    def profile_updates(self) -> dict[str, dict[str, float]]:
-        """The profile fields this identification sets."""
-        return {
-            "actuator": {
-                "model_gain_c": self.c,
-                "model_pole_a_per_s": self.a,
-                "effective_mass_kg": self.jeq_kg,
-                "effective_damping_n_s_per_m": self.beq_ns_per_m,
-            }
-        }
-
-    def __repr__(self) -> str:
-        return (
-            f"<OpenLoopResult {self.method} c={self.c:.4g} a={self.a:.4g} 1/s "
-            f"Jeq={self.jeq_kg:.5g} kg Beq={self.beq_ns_per_m:.5g} N s/m "
-            f"mse={self.mse_bits2:.3g} BITS^2 runs={len(self.runs)}>"
-        )
-
-
-def _mse(step: StepLog, c: float, a: float, y0: float) -> float:
-    tau, y = step.response
-    model = openloop_step_bits(tau, c=c, a_per_s=a, amp_bits=step.amp_bits, y0_bits=y0)
-    return float(np.mean((y - model) ** 2))
 
 
 def fit_thesis(
@@ -405,163 +258,6 @@ def fit_thesis(
         jeq_ci95=jci,
         beq_ci95=bci,
         n_samples=int(tau.size),
-    )
-
-
-def _pre_var(step: StepLog) -> float:
-    """Variance of the y(0) estimate: the pre-step samples' variance over their count
-    (at least the 1/12 BITS^2 of the ADC's rounding)."""
-    pre = step.position_bits[step.tau_s < 0][-20:]
-    n = pre.size
-    v = float(np.var(pre, ddof=1)) if n > 1 else 0.0
-    return max(v, 1.0 / 12.0) / max(n, 1)
-
-
-def _initial_guess(step: StepLog, profile: Profile) -> tuple[float, float]:
-    tau_b, y_b, _ = _bin_step(step, FIT_MAX_SAMPLES)
-    if tau_b.size < step.tau_s.size:  # a long step: the thesis start from its bin means
-        step = StepLog(
-            step.source,
-            tau_b,
-            y_b,
-            step.amp_bits,
-            step.t0_s,
-            step.y0_bits,
-            int(np.count_nonzero(tau_b < 0)),
-        )
-    try:
-        f = fit_thesis(step, profile)
-        if np.isfinite(f.c) and np.isfinite(f.a) and f.a > 0 and f.c > 0:
-            return f.c, f.a
-    except DataError:
-        pass
-    tau, y = step.response
-    slope = np.polyfit(tau[tau >= 0.5 * tau[-1]], y[tau >= 0.5 * tau[-1]], 1)[0]
-    return max(abs(slope / step.amp_bits), 1e-6), 10.0 / max(tau[-1], 1e-3)
-
-
-#: Most samples the least-squares fit uses for one step (several steps share 4x this).  A
-#: longer log (100 kHz) is averaged over bins of consecutive samples, pre-step and response
-#: apart, each bin weighted by its count: the fit keeps the information of every sample, and
-#: the bias of averaging a curve, y'' w^2 / 24 for bins of width w, is below 2e-4 BITS for
-#: the SF1200 (y'' <= c Amp a = 4500 BITS/s^2, w = 1 ms for a 20 s step), far below the
-#: potentiometer's 1 BIT.
-FIT_MAX_SAMPLES = 20000
-
-
-def _bin_means(x: np.ndarray, k: int) -> np.ndarray:
-    n = x.size // k * k
-    head = x[:n].reshape(-1, k).mean(axis=1)
-    return np.r_[head, x[n:].mean()] if x.size > n else head
-
-
-def _bin_step(step: StepLog, max_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(tau, y, counts) of a step, averaged in bins so that at most ``max_samples`` remain."""
-    tau, y = step.tau_s, step.position_bits
-    k = int(np.ceil(tau.size / max_samples))
-    if k <= 1:
-        return tau, y, np.ones(tau.size)
-    out_t, out_y, out_n = [], [], []
-    for m in (tau < 0, tau >= 0):
-        tt, yy = tau[m], y[m]
-        if tt.size == 0:
-            continue
-        counts = np.full(tt.size // k, float(k))
-        if tt.size % k:
-            counts = np.r_[counts, float(tt.size % k)]
-        out_t.append(_bin_means(tt, k))
-        out_y.append(_bin_means(yy, k))
-        out_n.append(counts)
-    return np.concatenate(out_t), np.concatenate(out_y), np.concatenate(out_n)
-
-
-def fit_lsq(steps: Sequence[StepLog], profile: Profile) -> StepFit:
-    """Joint non-linear least squares of eq. 3.8 over one or several steps.
-
-    c and a are shared, y(0) is free per run; pre-step samples (tau < 0) enter the fit as the
-    constant y(0).  Returns a :class:`StepFit` (for several runs its ``source`` lists them,
-    ``amp_bits``/``slope``/``intercept`` are those of the first run, and ``mse_bits2`` is
-    pooled over every response sample).
-
-    Raises
-    ------
-    DataError
-        The fit does not converge or gives a non-positive c or a.
-    """
-    if not steps:
-        raise ConfigError("fit_lsq needs at least one step")
-    guesses = [_initial_guess(s, profile) for s in steps]
-    c0 = float(np.median([g[0] for g in guesses]))
-    a0 = float(np.median([g[1] for g in guesses]))
-    per_step = max(FIT_MAX_SAMPLES // len(steps), 1000)
-    binned = [_bin_step(s, per_step) for s in steps]
-    taus = [b[0] for b in binned]
-    ys = [b[1] for b in binned]
-    sigma_all = np.concatenate([1.0 / np.sqrt(b[2]) for b in binned])
-    sizes = [t.size for t in taus]
-    idx = np.repeat(np.arange(len(steps)), sizes)
-    tau_all = np.concatenate(taus)
-    amp_all = np.repeat([s.amp_bits for s in steps], sizes)
-    y_all = np.concatenate(ys)
-    n_raw = sum(s.tau_s.size for s in steps)
-
-    def model(_x, c, a, *y0s):
-        return openloop_step_bits(
-            tau_all, c=c, a_per_s=a, amp_bits=amp_all, y0_bits=np.asarray(y0s)[idx]
-        )
-
-    p0 = [c0, a0, *(s.y0_bits for s in steps)]
-    lo = [1e-9, 1e-6, *([-np.inf] * len(steps))]
-    hi = [np.inf, 1e6, *([np.inf] * len(steps))]
-    names = ", ".join(s.source for s in steps)
-    try:
-        popt, pcov = optimize.curve_fit(
-            model,
-            tau_all,
-            y_all,
-            p0=p0,
-            sigma=sigma_all,
-            bounds=(lo, hi),
-            x_scale="jac",
-            max_nfev=20000,
-        )
-    except (RuntimeError, ValueError) as err:
-        raise DataError(f"{names}: least-squares fit of eq. 3.8 failed ({err})") from None
-    c, a = float(popt[0]), float(popt[1])
-    dof = n_raw - popt.size
-    sd = np.sqrt(np.clip(np.diag(pcov), 0, None)) if np.all(np.isfinite(pcov)) else None
-    c_ci = _ci(c, sd[0], dof) if sd is not None else _NAN2
-    a_ci = _ci(a, sd[1], dof) if sd is not None else _NAN2
-    jeq, beq = mass_damping(c, a, profile)
-    jci, bci = _mass_damping_ci(c, a, pcov[:2, :2] if sd is not None else None, dof, profile)
-    # the error of the fit over every logged response sample (not the bin means)
-    sq = [
-        _mse(st, c, a, float(y0)) * np.count_nonzero(st.tau_s >= 0)
-        for st, y0 in zip(steps, popt[2:], strict=True)
-    ]
-    n_resp = sum(int(np.count_nonzero(st.tau_s >= 0)) for st in steps)
-    mse = float(sum(sq) / n_resp)
-    first = steps[0]
-    y0_first = float(popt[2])
-    return StepFit(
-        source=names,
-        method="lsq",
-        amp_bits=first.amp_bits,
-        c=c,
-        a=a,
-        y0_bits=y0_first,
-        jeq_kg=jeq,
-        beq_ns_per_m=beq,
-        mse_bits2=mse,
-        slope_bits_s=c * first.amp_bits,
-        intercept_bits=y0_first - c * first.amp_bits / a,
-        linear_from_s=LINEAR_AFTER_TAU / a,
-        linear_to_s=float(first.tau_s[-1]),
-        c_ci95=c_ci,
-        a_ci95=a_ci,
-        jeq_ci95=jci,
-        beq_ci95=bci,
-        n_samples=n_resp,
     )
 
 
