@@ -113,6 +113,24 @@ def _names(files) -> str:
     return ", ".join(Path(f).name for f in files)
 
 
+def _emit(res, mat, plot, draw, json, **extra):
+    """The --mat file, the --plot figure and, with --json, the result on stdout (``extra``
+    before the figure's path); returns the figure's path (None without --plot)."""
+    write_mat_option(mat, res)
+    figure = _plot(plot, draw)
+    if json:
+        emit_json({**res.to_dict(), **extra, "figure": figure})
+    return figure
+
+
+def _table(title, columns, **kw) -> Table:
+    """A table of right-aligned ``columns``."""
+    t = Table(title=title, **kw)
+    for col in columns:
+        t.add_column(col, justify="right")
+    return t
+
+
 def _wrote(written, plot):
     for what, p in (("profile", written), ("figure", plot)):
         if p:
@@ -170,36 +188,11 @@ def openloop(
             raise ConfigError("--linear-from applies to --method thesis only")
         require_positive("--linear-from", linear_from, unit="s", allow_zero=True)
     prof = get_profile(profile)
-    if pwm is not None:
-        amps = parse_floats("--pwm", pwm, tuple(range(1, 1001)))  # the count is checked below
-        if len(amps) not in (1, len(files)):
-            raise ConfigError(
-                f"--pwm needs one amplitude for every file or one per file ({len(files)} "
-                f"file(s)), got {len(amps)}: {pwm!r}"
-            )
-        if len(amps) == 1:
-            amps = amps * len(files)
-        if any(a == 0 for a in amps):
-            raise ConfigError(f"--pwm must not be 0, got {pwm!r}")
-        top = prof.limits.u_max_bits
-        if any(abs(a) > top for a in amps):
-            raise ConfigError(
-                f"--pwm must be within -{top}..{top} bits (u_max_bits of profile {prof.name}), "
-                f"got {pwm!r}"
-            )
-    else:
-        amps = [None] * len(files)
+    amps = _amplitudes(pwm, len(files), prof)
     steps = []
     for f, amp in zip(files, amps, strict=True):
-        log = _read(
-            f,
-            [position_col],
-            json=json,
-            optional=[u_col],
-            time_col=time_col,
-            time_scale=time_scale,
-            purpose="open-loop identification",
-        )
+        log = _read(f, [position_col], json=json, optional=[u_col], time_col=time_col,
+                    time_scale=time_scale, purpose="open-loop identification")  # fmt: skip
         steps.append(step_from_log(log, pwm_bits=amp, position_col=position_col, u_col=u_col))
     res = identify_openloop(steps, prof, method=method, linear_from_s=linear_from)
     if not allow_implausible:
@@ -218,11 +211,37 @@ def openloop(
 
         return plot_openloop(res, steps, p)
 
-    write_mat_option(mat, res)
-    figure = _plot(plot, draw)
+    figure = _emit(res, mat, plot, draw, json, profile_written=written)
     if json:
-        emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
         return
+    _print_openloop(res, files, method, len(steps))
+    _wrote(written, figure)
+
+
+def _amplitudes(pwm, n_files, prof) -> list:
+    """--pwm as one amplitude per file [bits] (None each: read from the u column)."""
+    if pwm is None:
+        return [None] * n_files
+    amps = parse_floats("--pwm", pwm, tuple(range(1, 1001)))  # the count is checked below
+    if len(amps) not in (1, n_files):
+        raise ConfigError(
+            f"--pwm needs one amplitude for every file or one per file ({n_files} "
+            f"file(s)), got {len(amps)}: {pwm!r}"
+        )
+    if len(amps) == 1:
+        amps = amps * n_files
+    if any(a == 0 for a in amps):
+        raise ConfigError(f"--pwm must not be 0, got {pwm!r}")
+    top = prof.limits.u_max_bits
+    if any(abs(a) > top for a in amps):
+        raise ConfigError(
+            f"--pwm must be within -{top}..{top} bits (u_max_bits of profile {prof.name}), "
+            f"got {pwm!r}"
+        )
+    return amps
+
+
+def _print_openloop(res, files, method, n_steps) -> None:
     rows = [
         ("c", res.c, "BITS/(bit s)"),
         ("a", res.a, "1/s"),
@@ -231,16 +250,15 @@ def openloop(
         ("Beq", res.beq_ns_per_m, "N s/m"),
         ("mean squared error", res.mse_bits2, "BITS^2"),
     ]
-    t = kv_table(f"open-loop identification ({method}, {len(steps)} run(s))", rows)
+    t = kv_table(f"open-loop identification ({method}, {n_steps} run(s))", rows)
     stdout.print(t)
     stdout.print(
         f"95 % confidence: c {_ci(res.c_ci95)}, a {_ci(res.a_ci95)} 1/s, "
         f"Jeq {_ci(res.jeq_ci95)} kg, Beq {_ci(res.beq_ci95)} N s/m"
     )
     if len(res.runs) > 1 or method == "thesis":
-        tr = Table(title="per run", header_style="bold")
-        for col in ("log", "PWM", "O.Lm BITS/s", "O.Lc BITS", "c", "a 1/s", "MSE BITS^2"):
-            tr.add_column(col, justify="right")
+        cols = ("log", "PWM", "O.Lm BITS/s", "O.Lc BITS", "c", "a 1/s", "MSE BITS^2")
+        tr = _table("per run", cols, header_style="bold")
         for f, r in zip(files, res.runs, strict=True):
             tr.add_row(
                 Path(f).name,
@@ -252,7 +270,6 @@ def openloop(
                 fmt(r.mse_bits2, 4),
             )
         stdout.print(tr)
-    _wrote(written, figure)
 
 
 @app.command("mode")
@@ -299,10 +316,8 @@ def mode(
 
         return plot_mode(log.time_s, log[column], res, p)
 
-    write_mat_option(mat, res)
-    figure = _plot(plot, draw)
+    figure = _emit(res, mat, plot, draw, json, profile_written=written)
     if json:
-        emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
         return
     e = res.to_dict()["estimates"]
     rows = [
@@ -370,30 +385,12 @@ def deadzone(
 ) -> None:
     """Static-friction dead zone (up, down) from where P-control steps stall (thesis 3.2.3)."""
     prof = get_profile(profile)
-    require_positive("--hold", hold, unit="s")
-    if kp is not None:
-        require_in_range("--kp", kp, 1e-6, 1e6)
-    if target is not None:
-        from ..kinematics import ElevationLinkage
-
-        lk = ElevationLinkage(prof)
-        lo, hi = (v * lk.units.bits_per_m for v in lk.operating_stroke_range_m)
-        require_in_range(
-            "--target", target, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
-        )
-    if tol_bits is not None:
-        require_positive("--tol-bits", tol_bits, unit="BITS")
+    _check_deadzone_options(prof, hold, kp, target, tol_bits)
     logs, runs = [], []
     for f in files:
-        log = _read(
-            f,
-            [position_col],
-            json=json,
-            optional=[u_col, target_col, error_col],
-            time_col=time_col,
-            time_scale=time_scale,
-            purpose="dead-zone identification",
-        )
+        log = _read(f, [position_col], json=json, optional=[u_col, target_col, error_col],
+                    time_col=time_col, time_scale=time_scale,
+                    purpose="dead-zone identification")  # fmt: skip
         logs.append(log)
         runs.append(
             stall_estimate(
@@ -426,14 +423,32 @@ def deadzone(
 
         return plot_deadzone(logs, res, p, position_col=position_col, u_col=u_col)
 
-    write_mat_option(mat, res)
-    figure = _plot(plot, draw)
+    figure = _emit(res, mat, plot, draw, json, profile_written=written)
     if json:
-        emit_json({**res.to_dict(), "profile_written": written, "figure": figure})
         return
-    t = Table(title="dead zone from closed-loop stalls", header_style="bold")
-    for col in ("log", "direction", "u at stall, bits", "final error, BITS", "stalled from, s"):
-        t.add_column(col, justify="right")
+    _print_deadzone(res, files)
+    _wrote(written, figure)
+
+
+def _check_deadzone_options(prof, hold, kp, target, tol_bits) -> None:
+    require_positive("--hold", hold, unit="s")
+    if kp is not None:
+        require_in_range("--kp", kp, 1e-6, 1e6)
+    if target is not None:
+        from ..kinematics import ElevationLinkage
+
+        lk = ElevationLinkage(prof)
+        lo, hi = (v * lk.units.bits_per_m for v in lk.operating_stroke_range_m)
+        require_in_range(
+            "--target", target, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
+        )
+    if tol_bits is not None:
+        require_positive("--tol-bits", tol_bits, unit="BITS")
+
+
+def _print_deadzone(res, files) -> None:
+    cols = ("log", "direction", "u at stall, bits", "final error, BITS", "stalled from, s")
+    t = _table("dead zone from closed-loop stalls", cols, header_style="bold")
     for f, r in zip(files, res.runs, strict=True):
         t.add_row(
             Path(f).name,
@@ -447,7 +462,6 @@ def deadzone(
         f"dead zone: up {fmt(res.up_bits)} bits, down {fmt(res.down_bits)} bits "
         f"(resolution about {fmt(max(r.resolution_bits for r in res.runs))} bits)"
     )
-    _wrote(written, figure)
 
 
 @app.command("spectrum")
@@ -496,14 +510,11 @@ def spectrum(
 
         return plot_spectrum(res, p)
 
-    write_mat_option(mat, res)
-    figure = _plot(plot, draw)
+    figure = _emit(res, mat, plot, draw, json)
     if json:
-        emit_json({**res.to_dict(), "figure": figure})
         return
-    t = Table(title=f"spectrum of {'d/dt ' if differentiate else ''}{file.name}:{column}")
-    for col in ("peak, Hz", "rad/s", "amplitude", "group"):
-        t.add_column(col, justify="right")
+    title = f"spectrum of {'d/dt ' if differentiate else ''}{file.name}:{column}"
+    t = _table(title, ("peak, Hz", "rad/s", "amplitude", "group"))
     for f0, a0 in zip(res.peaks_hz, res.peak_amplitudes, strict=True):
         group = "high" if f0 in res.high_peaks_hz else "low"
         t.add_row(fmt(f0), fmt(math.tau * f0), fmt(a0), group)

@@ -157,7 +157,36 @@ def stall_estimate(
             f"{src}: the loop reached its target (final error {e_final:g} BITS), so the log "
             "shows no dead zone (use an uncompensated P-control step)"
         )
-    # control input during the stall
+    u_stall, how, direction, res = _stall_input(
+        log, y, k, final > start, u_col=u_col, target_col=target_col, error_col=error_col,
+        kp=kp, target_bits=target_bits,
+    )  # fmt: skip
+    if u_stall == 0:
+        raise DataError(
+            f"{src}: the control input at the stall is 0: the loop reached its target, so the "
+            "log shows no dead zone (use an uncompensated P-control step)"
+        )
+    if (direction == "up") != (u_stall > 0):
+        raise DataError(
+            f"{src}: the stalled control input {u_stall:g} bits has the opposite sign of the "
+            f"step ({direction}): overshoot past the dead zone; use a smaller Kp"
+        )
+    return StallEstimate(
+        source=src,
+        direction=direction,
+        u_stall_bits=u_stall,
+        error_final_bits=e_final,
+        stall_from_s=float(t[k]),
+        stall_hold_s=held,
+        resolution_bits=res,
+        from_column=how,
+    )
+
+
+def _stall_input(log, y, k, moved_up, *, u_col, target_col, error_col, kp, target_bits):
+    """The control input during the stall from sample ``k`` on: (u_stall [bits], how it was
+    found, the step's direction, the resolution of u [bits]); the logged u, else Kp e."""
+    src = log.source
     if log.has(u_col):
         u = log[u_col]
         us = u[k:]
@@ -184,28 +213,9 @@ def stall_estimate(
                 f"{src}: no {u_col!r}, {target_col!r} or {error_col!r} column; give --target"
             )
         u_stall, how = float(kp * np.median(e[k:])), "kp*error"
-        direction = "up" if final > start else "down"
+        direction = "up" if moved_up else "down"
         res = max(1.0, abs(kp))
-    if u_stall == 0:
-        raise DataError(
-            f"{src}: the control input at the stall is 0: the loop reached its target, so the "
-            "log shows no dead zone (use an uncompensated P-control step)"
-        )
-    if (direction == "up") != (u_stall > 0):
-        raise DataError(
-            f"{src}: the stalled control input {u_stall:g} bits has the opposite sign of the "
-            f"step ({direction}): overshoot past the dead zone; use a smaller Kp"
-        )
-    return StallEstimate(
-        source=src,
-        direction=direction,
-        u_stall_bits=u_stall,
-        error_final_bits=e_final,
-        stall_from_s=float(t[k]),
-        stall_hold_s=held,
-        resolution_bits=res,
-        from_column=how,
-    )
+    return u_stall, how, direction, res
 
 
 def identify_deadzone(estimates: Sequence[StallEstimate]) -> DeadzoneResult:

@@ -399,22 +399,8 @@ def read_log(
         raise DataError(f"{src}: cannot read ({err.strerror})") from None
     with fh:
         header_line, header, offset = _header(fh, src)
-        wanted = [time_col, *columns]
-        for name in wanted:
-            if name not in header:
-                hint = " (choose it with --time-col)" if name == time_col else ""
-                raise DataError(
-                    f"{src}: no column {name!r} in the header on line {header_line} "
-                    f"(columns: {', '.join(header)}){hint}"
-                )
-        present_optional = [c for c in optional if c in header and c not in wanted]
-        use = list(dict.fromkeys(wanted + present_optional))
-        dup = [n for n in use if header.count(n) > 1]
-        if dup:
-            raise DataError(f"{src}: column {dup[0]!r} appears twice in the header")
-        names = [h if h else f"_unnamed_{i}" for i, h in enumerate(header)]
-        names = [n if names.count(n) == 1 else f"{n}_{i}" for i, n in enumerate(names)]
-        names = [h if h in use else n for h, n in zip(header, names, strict=True)]
+        use, names = _select_columns(src, header_line, header, [time_col, *columns], optional,
+                                     time_col)  # fmt: skip
 
         def on_bad_row(row) -> str:
             return "error"  # comments and blank lines are filtered before: a ragged row
@@ -469,32 +455,64 @@ def read_log(
         return int(lines[i]) if lines is not None else first_line + int(i)
 
     for name in use:
-        arr = parsed[name]
-        bad = ~np.isfinite(arr)
-        if np.any(bad):
-            i = int(np.argmax(bad))
-            _diagnose(p, src, header_line, header, use, line_of(i))
-            raise DataError(
-                f"{src}: line {line_of(i)}, column {name!r}: {arr[i]} is not a finite number"
-            )
-        big = np.abs(arr) > (MAX_TIME_S / time_scale if name == time_col else MAX_ABS_VALUE)
-        if np.any(big):
-            i = int(np.argmax(big))
-            if name == time_col:
-                raise DataError(
-                    f"{src}: line {line_of(i)}, column {name!r}: time {arr[i] * time_scale:g} s "
-                    f"is beyond {MAX_TIME_S:g} s; is the column in seconds? (set the unit with "
-                    "--time-scale, e.g. 0.001 for milliseconds)"
-                )
-            raise DataError(
-                f"{src}: line {line_of(i)}, column {name!r}: {arr[i]:g} is beyond "
-                f"+-{MAX_ABS_VALUE:g} (a logger's overflow value?); drop or repair the row"
-            )
+        _check_cells(parsed[name], name, name == time_col, time_scale, src, line_of,
+                     lambda line: _diagnose(p, src, header_line, header, use, line))  # fmt: skip
     t = parsed.pop(time_col)
     if time_scale != 1.0:
         t = t * float(time_scale)
-    dt = np.diff(t)
-    nonpos = dt <= 0
+    _check_increasing(t, src, time_col, line_of)
+    return LogData(src, t, parsed, lines, first_line=first_line)
+
+
+def _select_columns(src, header_line, header, wanted, optional, time_col):
+    """The columns to read (the wanted ones, then the optional ones present) and the names to
+    give every header column (unique; the used ones as they are)."""
+    for name in wanted:
+        if name not in header:
+            hint = " (choose it with --time-col)" if name == time_col else ""
+            raise DataError(
+                f"{src}: no column {name!r} in the header on line {header_line} "
+                f"(columns: {', '.join(header)}){hint}"
+            )
+    present_optional = [c for c in optional if c in header and c not in wanted]
+    use = list(dict.fromkeys(wanted + present_optional))
+    dup = [n for n in use if header.count(n) > 1]
+    if dup:
+        raise DataError(f"{src}: column {dup[0]!r} appears twice in the header")
+    names = [h if h else f"_unnamed_{i}" for i, h in enumerate(header)]
+    names = [n if names.count(n) == 1 else f"{n}_{i}" for i, n in enumerate(names)]
+    names = [h if h in use else n for h, n in zip(header, names, strict=True)]
+    return use, names
+
+
+def _check_cells(arr, name, is_time, time_scale, src, line_of, diagnose) -> None:
+    """Every cell of a column finite and within range (the time column: within MAX_TIME_S);
+    ``diagnose(line)`` first looks for a malformed row there for the message."""
+    bad = ~np.isfinite(arr)
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        diagnose(line_of(i))
+        raise DataError(
+            f"{src}: line {line_of(i)}, column {name!r}: {arr[i]} is not a finite number"
+        )
+    big = np.abs(arr) > (MAX_TIME_S / time_scale if is_time else MAX_ABS_VALUE)
+    if np.any(big):
+        i = int(np.argmax(big))
+        if is_time:
+            raise DataError(
+                f"{src}: line {line_of(i)}, column {name!r}: time {arr[i] * time_scale:g} s "
+                f"is beyond {MAX_TIME_S:g} s; is the column in seconds? (set the unit with "
+                "--time-scale, e.g. 0.001 for milliseconds)"
+            )
+        raise DataError(
+            f"{src}: line {line_of(i)}, column {name!r}: {arr[i]:g} is beyond "
+            f"+-{MAX_ABS_VALUE:g} (a logger's overflow value?); drop or repair the row"
+        )
+
+
+def _check_increasing(t, src, time_col, line_of) -> None:
+    """The time axis [s] increases strictly."""
+    nonpos = np.diff(t) <= 0
     if np.any(nonpos):
         i = int(np.argmax(nonpos))
         raise DataError(
@@ -502,8 +520,6 @@ def read_log(
             f"increase after {t[i]:g} s on line {line_of(i)} (the time column must increase "
             "strictly; sort the log or remove duplicate rows)"
         )
-    del dt, nonpos
-    return LogData(src, t, parsed, lines, first_line=first_line)
 
 
 def write_log(path: str | Path, log: LogData, *, time_col: str = TIME_COL) -> Path:

@@ -23,14 +23,13 @@ NOISE_BITS = 0.5  # potentiometer noise of the synthetic logs [BITS rms]
 PWMS = (150, 200)  # open-loop step amplitudes of the synthetic logs [bits]
 
 
-def identification_section(ctx: ReportContext) -> Section:
-    prof = ctx.profile
+def _openloop(prof, fig_dir):
+    """The open-loop steps, identified both ways: (logs, least squares, thesis method)."""
     act = prof.actuator
-    c0, a0 = act.model_gain_c, act.model_pole_a_per_s
     logs = [
         synthetic.openloop_step_log(
-            c=c0,
-            a_per_s=a0,
+            c=act.model_gain_c,
+            a_per_s=act.model_pole_a_per_s,
             pwm_bits=pwm,
             noise_bits=NOISE_BITS,
             seed=pwm,
@@ -41,16 +40,21 @@ def identification_section(ctx: ReportContext) -> Section:
     steps = [step_from_log(g) for g in logs]
     lsq = identify_openloop(steps, prof, method="lsq")
     thesis = identify_openloop(steps, prof, method="thesis")
-    fig_dir = ctx.fig_dir
     plot_openloop(lsq, steps, fig_dir / "ident_openloop.png")
+    return logs, lsq, thesis
 
+
+def _mode(prof, fig_dir):
     vib = synthetic.free_vibration_log(
         wd_rad_s=prof.antenna.feedhorn_wd_rad_s, zeta=prof.antenna.feedhorn_zeta, noise=0.05, seed=3
     )
     t, x = vib.time_s, vib["accel"]
     mode = identify_mode(t, x, source="synthetic accelerometer", column="accel")
     plot_mode(t, x, mode, fig_dir / "ident_mode.png")
+    return mode
 
+
+def _deadzone(prof, fig_dir):
     fr = prof.friction
     dz_logs = [
         synthetic.p_control_step_log(
@@ -70,7 +74,10 @@ def identification_section(ctx: ReportContext) -> Section:
         title=f"Synthetic P-control steps (Kp 1) stall at the dead zone:\nidentified up "
         f"{dz.up_bits:.3g} bits, down {dz.down_bits:.3g} bits",
     )
+    return dz
 
+
+def _spectrum(fig_dir):
     tone = synthetic.multitone_log(noise=1.0, seed=5)
     spec = analyse_spectrum(tone.time_s, tone["signal"], source="synthetic", column="signal")
     plot_spectrum(
@@ -79,6 +86,29 @@ def identification_section(ctx: ReportContext) -> Section:
         title="Amplitude spectrum of a synthetic multi-tone log:\npeaks and the suggested "
         "low-pass cutoff",
     )
+    return spec
+
+
+#: the section's figures: (name, caption)
+FIGURES = (
+    ("ident_openloop",
+     "Open-loop steps: data, fitted response and the linear part (thesis Figs 3.4-3.5)."),
+    ("ident_mode", "Feedhorn free vibration: fitted decay and spectrum."),
+    ("ident_deadzone", "Uncompensated P-control steps stall at the dead zone."),
+    ("ident_spectrum", "Spectrum peaks and the suggested low-pass cutoff."),
+)  # fmt: skip
+
+
+def identification_section(ctx: ReportContext) -> Section:
+    prof = ctx.profile
+    act = prof.actuator
+    c0, a0 = act.model_gain_c, act.model_pole_a_per_s
+    fig_dir = ctx.fig_dir
+    logs, lsq, thesis = _openloop(prof, fig_dir)
+    mode = _mode(prof, fig_dir)
+    fr = prof.friction
+    dz = _deadzone(prof, fig_dir)
+    spec = _spectrum(fig_dir)
 
     def ci(lo_hi):
         return f"{lo_hi[0]:.4g} .. {lo_hi[1]:.4g}"
@@ -131,28 +161,7 @@ def identification_section(ctx: ReportContext) -> Section:
                 "Mode, dead zone and cutoff", ["quantity", "profile / thesis", "identified"], rows2
             ),
         ],
-        figures=[
-            Figure(
-                "ident_openloop",
-                "Open-loop steps: data, fitted response and the linear part (thesis Figs 3.4-3.5).",
-                path="fig/ident_openloop.png",
-            ),
-            Figure(
-                "ident_mode",
-                "Feedhorn free vibration: fitted decay and spectrum.",
-                path="fig/ident_mode.png",
-            ),
-            Figure(
-                "ident_deadzone",
-                "Uncompensated P-control steps stall at the dead zone.",
-                path="fig/ident_deadzone.png",
-            ),
-            Figure(
-                "ident_spectrum",
-                "Spectrum peaks and the suggested low-pass cutoff.",
-                path="fig/ident_spectrum.png",
-            ),
-        ],
+        figures=[Figure(name, caption, path=f"fig/{name}.png") for name, caption in FIGURES],
         data={
             "openloop_lsq": lsq.to_dict(),
             "openloop_thesis": thesis.to_dict(),
