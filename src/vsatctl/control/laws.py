@@ -82,8 +82,9 @@ def pid_step(kp, kit, kd, acc_limit, fx, dt, e, acc, xd, has_lpf, lpf, lr1, lr2,
 def lead_step(b0, b1, b2, a1, a2, fx, e, e1, e2, w1, w2):
     """Second-order difference equation u = b0 e + b1 e1 + b2 e2 - (a1 u1 + a2 u2) (the lead
     and any first- or second-order compensator); returns (u, e1, e2, u1, u2) after it.
-    Floating point sums the feedback terms before subtracting them (the firmware's order,
-    which :func:`.filters.biquad_step` does not share); fixed point is the biquad's."""
+    Floating point sums the feedback terms before subtracting them (an order of its own,
+    kept bit for bit: :func:`.filters.biquad_step` subtracts them one by one); fixed point
+    is the biquad's."""
     if fx[0] == 0.0:
         u = b0 * e + b1 * e1 + b2 * e2
         u = u - (a1 * w1 + a2 * w2)
