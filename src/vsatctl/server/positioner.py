@@ -18,6 +18,10 @@
 :class:`RealTimeDriver` advances a positioner from an asyncio task: every controller period
 T of wall time it runs ``speed`` periods of simulated time (catching up if the task was late,
 never busy-waiting).
+
+The azimuth servo lives in :mod:`.azimuth` and the positioner's rotctld backend in
+:mod:`.backend`; :class:`AzimuthSpec`, :class:`AzimuthServo` and :class:`PositionerBackend`
+stay importable from here.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ from __future__ import annotations
 import asyncio
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, make_dataclass
+from dataclasses import make_dataclass
 
 from ..control.trajectory import TrajectorySpec
 from ..errors import ConfigError, OutOfRangeError
@@ -35,120 +39,11 @@ from ..sim.kernel.schema import LOG_NAMES, SIGNALS
 from ..sim.run.engine import LoopSample, Simulator
 from ..sim.run.scenario import Scenario
 from . import rotctld as proto
-
-
-@dataclass(frozen=True)
-class AzimuthSpec:
-    """Limits of the assumed azimuth servo [deg, deg/s, deg/s^2]."""
-
-    min_deg: float = 0.0
-    max_deg: float = 360.0
-    max_rate_deg_s: float = 3.0
-    accel_deg_s2: float = 2.0
-    decel_deg_s2: float = 2.0
-
-    @classmethod
-    def from_profile(cls, profile: Profile) -> AzimuthSpec:
-        a = profile.azimuth
-        return cls(a.min_deg, a.max_deg, a.max_rate_deg_s, a.accel_deg_s2, a.decel_deg_s2)
-
-
-class AzimuthServo:
-    """ASSUMED azimuth axis: the position follows a time-optimal trapezoidal profile.
-
-    Each period T the velocity moves towards the fastest speed from which braking at the
-    deceleration D still stops on target (about ``sqrt(2 D |remaining|)``, capped at vmax),
-    changing by at most A T while speeding up and D T while slowing down; the position
-    advances by velocity x T and lands on target in the period that reaches it.  A new target
-    mid-move keeps the current velocity (no jump); a reversal first decelerates.  The
-    position never leaves ``min_deg..max_deg``.
-    """
-
-    def __init__(self, spec: AzimuthSpec, position_deg: float, dt_s: float):
-        self.spec, self.dt_s = spec, float(dt_s)
-        self.position_deg = self._clamp(float(position_deg))
-        self.target_deg = self.position_deg
-        self.velocity_deg_s = 0.0
-        self.rate_scale = 1.0
-
-    def __repr__(self) -> str:
-        s = self.spec
-        return (
-            f"<AzimuthServo {s.min_deg:g}..{s.max_deg:g} deg vmax={s.max_rate_deg_s:g} deg/s "
-            f"A={s.accel_deg_s2:g} D={s.decel_deg_s2:g} deg/s^2 at {self.position_deg:.3f}>"
-        )
-
-    def _clamp(self, v: float) -> float:
-        return min(max(v, self.spec.min_deg), self.spec.max_deg)
-
-    @property
-    def moving(self) -> bool:
-        return self.velocity_deg_s != 0.0 or self.position_deg != self.target_deg
-
-    def command(self, target_deg: float, rate_scale: float = 1.0) -> None:
-        s = self.spec
-        if not (math.isfinite(target_deg) and s.min_deg <= target_deg <= s.max_deg):
-            raise OutOfRangeError(
-                f"azimuth_deg must be within {s.min_deg:g}..{s.max_deg:g} deg, got {target_deg!r}"
-            )
-        if not 0.0 < rate_scale <= 1.0:
-            raise ConfigError(f"rate_scale must be within 0..1, got {rate_scale!r}")
-        self.target_deg = float(target_deg)
-        self.rate_scale = float(rate_scale)
-
-    def stop(self) -> float:
-        """Decelerate to rest at D; returns where it stops."""
-        v, d = self.velocity_deg_s, self.spec.decel_deg_s2
-        self.target_deg = self._clamp(self.position_deg + math.copysign(v * v / (2 * d), v))
-        return self.target_deg
-
-    def _stop_speed(self, distance: float) -> float:
-        """The fastest velocity w for this period from which braking by D T per period
-        (w, w - DT, w - 2DT, ... while positive) covers at most ``distance``."""
-        t = self.dt_s
-        dt = self.spec.decel_deg_s2 * t
-        if distance <= 0.0:
-            return 0.0
-        # covering d = T ((k + 1) w - DT k (k + 1) / 2) with k = floor(w / DT)
-        m = math.sqrt(0.25 + 2.0 * distance / (dt * t)) - 0.5  # continuous estimate of w/DT
-        n = int(m)
-        for k in (n, n - 1, n + 1):
-            if k < 0:
-                continue
-            w = (distance / t + dt * k * (k + 1) / 2.0) / (k + 1)
-            if k * dt <= w <= (k + 1) * dt:
-                return w
-        return m * dt
-
-    def step(self) -> None:
-        p, v, tgt, t = self.position_deg, self.velocity_deg_s, self.target_deg, self.dt_s
-        rem = tgt - p
-        if rem == 0.0 and v == 0.0:
-            return
-        s = self.spec
-        vmax = s.max_rate_deg_s * self.rate_scale
-        want = math.copysign(min(vmax, self._stop_speed(abs(rem))), rem) if rem else 0.0
-        speeding_up = (v == 0.0 or (v > 0) == (want > 0)) and abs(want) > abs(v)
-        lim = (s.accel_deg_s2 if speeding_up else s.decel_deg_s2) * t
-        w = v + min(max(want - v, -lim), lim)  # the velocity of this period
-        # the ends of the axis are targets too: never faster than what D stops before them
-        if w > 0.0:
-            room = max(s.max_deg - p, 0.0)
-            w = min(w, self._stop_speed(room), room / t)
-        elif w < 0.0:
-            room = max(p - s.min_deg, 0.0)
-            w = max(w, -self._stop_speed(room), -room / t)
-        if rem and (w * t - rem) * rem >= 0.0 and abs(w) <= s.decel_deg_s2 * t * (1 + 1e-9):
-            # reaches the target in this period slowly enough to stop in the next one
-            self.position_deg, self.velocity_deg_s = tgt, w
-            return
-        p_new = self._clamp(p + w * t)
-        if abs(p_new - (p + w * t)) > 1e-9:  # never past an end (the cap above prevents it)
-            w = 0.0
-        self.position_deg, self.velocity_deg_s = p_new, w
-
+from .azimuth import AzimuthServo, AzimuthSpec
+from .backend import PositionerBackend  # noqa: F401 (its import path was this module)
 
 #: the elevation loop's signals in the state (log names of the schema; time is the axes')
+
 _LOOP_SIGNALS = tuple(c for c in SIGNALS if c.name != "time_s")
 
 
@@ -456,128 +351,6 @@ class Positioner:
         if not 1 <= pct <= 100:
             raise ConfigError(f"speed must be within 1..100 %, got {pct}")
         self.speed_pct = int(pct)
-
-
-class PositionerBackend:
-    """The :class:`~vsatctl.server.rotctld.RotatorBackend` of a :class:`Positioner`.
-
-    Maps refusals to Hamlib codes (-RIG_EINVAL).
-    """
-
-    rotator_model = 1  # clients ignore it (netrotctl reads and drops line 2 of dump_state)
-
-    def __init__(self, positioner: Positioner):
-        self.pos = positioner
-        self.min_az, self.max_az, self.min_el, self.max_el = positioner.limits_deg
-        p = positioner.profile
-        # one line under 64 characters: netrotctl reads get_info into a 64-byte buffer
-        self.info = f"vsatctl {p.name} digital twin (simulated el, assumed az)"[:63]
-
-    def get_position(self) -> tuple[float, float]:
-        return self.pos.azimuth_deg, self.pos.elevation_deg
-
-    def set_position(self, az: float, el: float) -> int:
-        try:
-            self.pos.set_position(az, el)
-        except (OutOfRangeError, ConfigError):
-            return -proto.RIG_EINVAL
-        return proto.RIG_OK
-
-    def stop(self) -> int:
-        self.pos.stop()
-        return proto.RIG_OK
-
-    def park(self) -> int:
-        self.pos.park()
-        return proto.RIG_OK
-
-    def reset(self, reset: int) -> int:
-        # A simulated positioner has nothing to re-initialise: reset stops both axes.
-        self.pos.stop()
-        return proto.RIG_OK
-
-    def move(self, direction: int, speed: int) -> int:
-        try:
-            self.pos.move(direction, speed)
-        except (OutOfRangeError, ConfigError):
-            return -proto.RIG_EINVAL
-        return proto.RIG_OK
-
-    def get_status(self) -> int:
-        return self.pos.status_flags()
-
-    def get_speed(self) -> int:
-        return self.pos.speed_pct
-
-    def set_speed(self, speed: int) -> int:
-        try:
-            self.pos.set_speed(speed)
-        except ConfigError:
-            return -proto.RIG_EINVAL
-        return proto.RIG_OK
-
-    def caps_text(self) -> str:
-        """dump_caps in rotctld's layout, with this positioner's values."""
-        from .. import __version__
-
-        p = self.pos.profile
-        flags = (
-            "MOVING MOVING_AZ MOVING_LEFT MOVING_RIGHT MOVING_EL MOVING_UP MOVING_DOWN "
-            "LIMIT_UP LIMIT_DOWN LIMIT_LEFT LIMIT_RIGHT"
-        )
-        yn = {
-            "Has priv data:\t\t": "N",
-            "Has Init:\t\t": "Y",
-            "Has Cleanup:\t\t": "Y",
-            "Has Open:\t\t": "Y",
-            "Has Close:\t\t": "Y",
-            "Can set Conf:\t\t": "N",
-            "Can get Conf:\t\t": "N",
-            "Can set Position:\t": "Y",
-            "Can get Position:\t": "Y",
-            "Can Stop:\t\t": "Y",
-            "Can Park:\t\t": "Y",
-            "Can Reset:\t\t": "Y",
-            "Can Move:\t\t": "Y",
-            "Can get Info:\t\t": "Y",
-            "Can get Status:\t\t": "Y",
-            "Can set Func:\t": "N",
-            "Can get Func:\t": "N",
-            "Can set Level:\t": "Y",
-            "Can get Level:\t": "Y",
-            "Can set Param:\t": "N",
-            "Can get Param:\t": "N",
-        }
-        lines = [
-            f"Caps dump for model:\t{self.rotator_model}",
-            f"Model name:\t\t{p.name} (simulated)",
-            "Mfg name:\t\tvsatctl",
-            f"Backend version:\t{__version__}",
-            "Backend copyright:\tMIT",
-            "Backend status:\t\tAlpha",
-            "Rot type:\t\tAz-El",
-            "Port type:\t\tNetwork link",
-            "Write delay:\t\t0mS, timeout 0mS, 0 retries",
-            "Post Write delay:\t0mS",
-            f"Status flags: {flags} ",
-            "Get functions: ",
-            "Set functions: ",
-            "Extra functions:",
-            "Get level: SPEED(1..100/1) ",
-            "Set level: SPEED(1..100/1) ",
-            "Extra levels:",
-            "Get parameters: ",
-            "Set parameters: ",
-            "Extra parameters:",
-            f"Min Azimuth:\t\t{self.min_az:.2f}",
-            f"Max Azimuth:\t\t{self.max_az:.2f}",
-            f"Min Elevation:\t\t{self.min_el:.2f}",
-            f"Max Elevation:\t\t{self.max_el:.2f}",
-            *(k + v for k, v in yn.items()),
-            "",
-            "Overall backend warnings: 0",
-        ]
-        return "\n".join(lines) + "\n"
 
 
 class RealTimeDriver:

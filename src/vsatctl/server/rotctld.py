@@ -1,4 +1,4 @@
-"""The rotctld wire protocol of Hamlib 4.5, without I/O: parser, command table, replies.
+"""The rotctld wire protocol of Hamlib 4.5, without I/O: running commands, formatting replies.
 
 This is the protocol that ``rotctl -m 2`` (the NET rotctl backend) and Gpredict speak to a
 rotator daemon, reproduced from Hamlib 4.5.4's ``rotctld`` as observed on the wire
@@ -32,472 +32,82 @@ undefined or dangerous behaviour): NaN and infinite numbers are refused with ``R
 (Hamlib overflows or wraps them); any argument longer than rotctld's 127-character buffer is
 refused (rotctld overflows its stack buffer); ``set_conf`` is refused (rotctld would let a
 client change the limits); ``\\pause`` is capped and only delays its own connection.
+
+The protocol is three modules: :mod:`.rotctld_table` (constants, error codes, the command
+table), :mod:`.rotctld_parser` (the byte-stream parser and the sscanf-style number scanning)
+and this one (:func:`execute`, the command routines, ``dump_state``).  Every name of the first
+two stays importable from here, as before.
 """
 
 from __future__ import annotations
 
-import math
-import re
-import struct
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
 from . import locator as loc
 
-# --- Hamlib constants -------------------------------------------------------------------------
-PROTOCOL_VERSION = 1  # ROTCTLD_PROT_VER of Hamlib 4.5
-DEFAULT_PORT = 4533
-MAXARGSZ = 127  # rotctld's argument buffers hold 127 characters
-MAXNAMSIZ = 32  # long command names: at most 32 characters are kept
-SEND_CMD_LINE = MAXARGSZ - 1  # fgets(arg1, MAXARGSZ, ...) reads at most 126 characters
-MAX_NUMBER_CHARS = 32  # vsatctl: longer numeric arguments are refused (RPRT -1)
-
-RIG_OK = 0
-RIG_EINVAL = 1  # Invalid parameter
-RIG_ECONF = 2
-RIG_ENIMPL = 4
-RIG_EIO = 6  # IO error
-RIG_EPROTO = 8
-RIG_ENAVAIL = 11  # Feature not available
-
-ROT_MOVE_UP, ROT_MOVE_DOWN, ROT_MOVE_LEFT, ROT_MOVE_RIGHT = 2, 4, 8, 16
-ROT_MOVE_CCW, ROT_MOVE_CW = ROT_MOVE_LEFT, ROT_MOVE_RIGHT
-ROT_SPEED_NOCHANGE = -1
-MOVE_NAMES = {
-    "LEFT": ROT_MOVE_LEFT,
-    "CCW": ROT_MOVE_CCW,
-    "RIGHT": ROT_MOVE_RIGHT,
-    "CW": ROT_MOVE_CW,
-    "UP": ROT_MOVE_UP,
-    "DOWN": ROT_MOVE_DOWN,
-}
-
-# rot_status_t bits, in the order rotctld prints them
-STATUS_FLAGS = (
-    (1 << 0, "BUSY"),
-    (1 << 1, "MOVING"),
-    (1 << 2, "MOVING_AZ"),
-    (1 << 3, "MOVING_LEFT"),
-    (1 << 4, "MOVING_RIGHT"),
-    (1 << 5, "MOVING_EL"),
-    (1 << 6, "MOVING_UP"),
-    (1 << 7, "MOVING_DOWN"),
-    (1 << 8, "LIMIT_UP"),
-    (1 << 9, "LIMIT_DOWN"),
-    (1 << 10, "LIMIT_LEFT"),
-    (1 << 11, "LIMIT_RIGHT"),
-    (1 << 12, "OVERLAP_UP"),
-    (1 << 13, "OVERLAP_DOWN"),
-    (1 << 14, "OVERLAP_LEFT"),
-    (1 << 16, "OVERLAP_RIGHT"),
+# Used here, and re-exported: rotctld.NAME keeps working for every table and parser name.
+from .rotctld_parser import (  # noqa: F401
+    INT_MAX,
+    INT_MIN,
+    ArgumentError,
+    Blank,
+    Command,
+    End,
+    Event,
+    Quit,
+    RotctldParser,
+    Unknown,
+    Usage,
+    scan_double,
+    scan_float,
+    scan_int,
+    to_float32,
 )
-STATUS = {name: bit for bit, name in STATUS_FLAGS}
-
-
-def format_status(flags: int) -> str:
-    """rot_sprintf_status(): each set flag's name followed by a space."""
-    return "".join(f"{name} " for bit, name in STATUS_FLAGS if flags & bit)
-
-
-# --- the command table (Hamlib's test_list[], in its order) -----------------------------------
-ARG_IN1, ARG_OUT1, ARG_IN2, ARG_OUT2 = 0x01, 0x02, 0x04, 0x08
-ARG_IN3, ARG_OUT3, ARG_IN4, ARG_OUT4 = 0x10, 0x20, 0x40, 0x80
-ARG_IN_LINE = 0x4000
-ARG_NONE = 0
-ARG_IN = ARG_IN1 | ARG_IN2 | ARG_IN3 | ARG_IN4
-ARG_OUT = ARG_OUT1 | ARG_OUT2 | ARG_OUT3 | ARG_OUT4
-_IN_BITS = (ARG_IN1, ARG_IN2, ARG_IN3, ARG_IN4)
-
-
-@dataclass(frozen=True)
-class CommandEntry:
-    """One rotctld command: its character code, long name, argument flags and labels."""
-
-    code: int
-    name: str
-    flags: int
-    labels: tuple[str, ...] = ()
-
-    @property
-    def n_args(self) -> int:
-        """How many input arguments rotctld reads for it."""
-        return sum(1 for i, bit in enumerate(_IN_BITS) if self.flags & bit and i < len(self.labels))
-
-    @property
-    def reads_line(self) -> bool:
-        return bool(self.flags & ARG_IN_LINE)
-
-    def label(self, i: int) -> str:
-        return self.labels[i]
-
-
-COMMANDS: tuple[CommandEntry, ...] = (
-    CommandEntry(ord("P"), "set_pos", ARG_IN, ("Azimuth", "Elevation")),
-    CommandEntry(ord("p"), "get_pos", ARG_OUT, ("Azimuth", "Elevation")),
-    CommandEntry(ord("K"), "park", ARG_NONE),
-    CommandEntry(ord("S"), "stop", ARG_NONE),
-    CommandEntry(ord("R"), "reset", ARG_IN, ("Reset",)),
-    CommandEntry(ord("M"), "move", ARG_IN, ("Direction", "Speed")),
-    CommandEntry(ord("V"), "set_level", ARG_IN, ("Level", "Level Value")),
-    CommandEntry(ord("v"), "get_level", ARG_IN1 | ARG_OUT2, ("Level", "Level Value")),
-    CommandEntry(ord("U"), "set_func", ARG_IN, ("Func", "Func Status")),
-    CommandEntry(ord("u"), "get_func", ARG_IN1 | ARG_OUT2, ("Func", "Func Status")),
-    CommandEntry(ord("X"), "set_parm", ARG_IN, ("Parm", "Parm Value")),
-    CommandEntry(ord("x"), "get_parm", ARG_IN1 | ARG_OUT2, ("Parm", "Parm Value")),
-    CommandEntry(ord("C"), "set_conf", ARG_IN, ("Token", "Value")),
-    CommandEntry(ord("_"), "get_info", ARG_OUT, ("Info",)),
-    CommandEntry(ord("s"), "get_status", ARG_OUT, ("Status flags",)),
-    CommandEntry(ord("w"), "send_cmd", ARG_IN1 | ARG_IN_LINE | ARG_OUT2, ("Cmd", "Reply")),
-    CommandEntry(ord("1"), "dump_caps", ARG_NONE),
-    CommandEntry(0x8F, "dump_state", ARG_OUT),
-    CommandEntry(
-        ord("L"),
-        "lonlat2loc",
-        ARG_IN1 | ARG_IN2 | ARG_IN3 | ARG_OUT1,
-        ("Longitude", "Latitude", "Loc Len [2-12]", "Locator"),
-    ),
-    CommandEntry(
-        ord("l"), "loc2lonlat", ARG_IN1 | ARG_OUT1 | ARG_OUT2, ("Locator", "Longitude", "Latitude")
-    ),
-    CommandEntry(
-        ord("D"),
-        "dms2dec",
-        ARG_IN1 | ARG_IN2 | ARG_IN3 | ARG_IN4 | ARG_OUT1,
-        ("Degrees", "Minutes", "Seconds", "S/W", "Dec Degrees"),
-    ),
-    CommandEntry(
-        ord("d"),
-        "dec2dms",
-        ARG_IN1 | ARG_OUT1 | ARG_OUT2 | ARG_OUT3 | ARG_OUT4,
-        ("Dec Degrees", "Degrees", "Minutes", "Seconds", "S/W"),
-    ),
-    CommandEntry(
-        ord("E"),
-        "dmmm2dec",
-        ARG_IN1 | ARG_IN2 | ARG_IN3 | ARG_OUT1,
-        ("Degrees", "Dec Minutes", "S/W", "Dec Deg"),
-    ),
-    CommandEntry(
-        ord("e"),
-        "dec2dmmm",
-        ARG_IN1 | ARG_OUT1 | ARG_OUT2 | ARG_OUT3,
-        ("Dec Deg", "Degrees", "Dec Minutes", "S/W"),
-    ),
-    CommandEntry(
-        ord("B"),
-        "qrb",
-        ARG_IN1 | ARG_IN2 | ARG_IN3 | ARG_IN4 | ARG_OUT1 | ARG_OUT2,
-        ("Lon 1", "Lat 1", "Lon 2", "Lat 2", "QRB Distance", "QRB Azimuth"),
-    ),
-    CommandEntry(ord("A"), "a_sp2a_lp", ARG_IN1 | ARG_OUT1, ("Short Path Deg", "Long Path Deg")),
-    CommandEntry(ord("a"), "d_sp2d_lp", ARG_IN1 | ARG_OUT1, ("Short Path km", "Long Path km")),
-    CommandEntry(0x8C, "pause", ARG_IN, ("Seconds",)),
+from .rotctld_table import (  # noqa: F401
+    ARG_IN,
+    ARG_IN1,
+    ARG_IN2,
+    ARG_IN3,
+    ARG_IN4,
+    ARG_IN_LINE,
+    ARG_NONE,
+    ARG_OUT,
+    ARG_OUT1,
+    ARG_OUT2,
+    ARG_OUT3,
+    ARG_OUT4,
+    BY_CODE,
+    BY_NAME,
+    COMMANDS,
+    DEFAULT_PORT,
+    MAX_NUMBER_CHARS,
+    MAXARGSZ,
+    MAXNAMSIZ,
+    MOVE_NAMES,
+    PROTOCOL_VERSION,
+    RIG_ECONF,
+    RIG_EINVAL,
+    RIG_EIO,
+    RIG_ENAVAIL,
+    RIG_ENIMPL,
+    RIG_EPROTO,
+    RIG_OK,
+    ROT_MOVE_CCW,
+    ROT_MOVE_CW,
+    ROT_MOVE_DOWN,
+    ROT_MOVE_LEFT,
+    ROT_MOVE_RIGHT,
+    ROT_MOVE_UP,
+    ROT_SPEED_NOCHANGE,
+    SEND_CMD_LINE,
+    STATUS,
+    STATUS_FLAGS,
+    CommandEntry,
+    format_status,
+    usage_text,
 )
-BY_CODE = {c.code: c for c in COMMANDS}
-BY_NAME = {c.name: c for c in COMMANDS}
-
-
-def usage_text() -> str:
-    """What rotctld prints for the ``?`` command (reached as ``??`` since ``?`` is a prefix)."""
-    lines = ["Commands (some may not be available for this rotator):\n"]
-    for c in COMMANDS:
-        ch = chr(c.code) if 0x20 <= c.code < 0x7F else "?"
-        args = [c.labels[i] for i in range(min(4, len(c.labels))) if c.flags & _IN_BITS[i]]
-        lines.append(f"{ch}: {c.name:<12s}({', '.join(args)})\n")
-    lines.append(
-        "\n\nIn interactive mode prefix long command names with '\\', e.g. '\\dump_state'\n\n"
-        "The special command '-' is used to read further commands from standard input\n"
-        "Commands and arguments read from standard input must be white space separated,\n"
-        "comments are allowed, comments start with the # character and continue to the\n"
-        "end of the line.\n"
-    )
-    return "".join(lines)
-
-
-# --- parsed input ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Command:
-    """A complete command: its entry, the arguments as typed (None = not read), the mode."""
-
-    entry: CommandEntry
-    args: tuple[str | None, ...] = ()
-    extended: bool = False
-    separator: str = "\n"
-
-    def arg(self, i: int) -> str:
-        """Argument i as rotctld passes it (a missing one is the empty string)."""
-        a = self.args[i] if i < len(self.args) else None
-        return "" if a is None else a
-
-
-@dataclass(frozen=True)
-class Unknown:
-    """An unknown command (no reply; rotctld logs ``Command 'Z' not found!``)."""
-
-    code: int
-    name: str | None = None
-
-
-@dataclass(frozen=True)
-class Blank:
-    """A skipped newline / carriage return, or a comment: no reply."""
-
-
-@dataclass(frozen=True)
-class Usage:
-    """The ``?`` command: the list of commands (no RPRT line)."""
-
-
-@dataclass(frozen=True)
-class Quit:
-    """``q`` or ``Q``: close the connection without a reply."""
-
-
-@dataclass(frozen=True)
-class End:
-    """The input ended (EOF) inside or before a command: close without a reply."""
-
-
-Event = Command | Unknown | Blank | Usage | Quit | End
-
-_SPACE = frozenset(b" \t\n\v\f\r")  # C isspace()
-_PUNCT = frozenset(b"!\"#$%&'()*+,-./:;<=>?@[\\]^_`{|}~")  # C ispunct() in the C locale
-_NAME = frozenset(b"abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_")
-_LF, _CR = 0x0A, 0x0D
-
-
-class _NeedMore(Exception):
-    pass
-
-
-class _Eof(Exception):
-    pass
-
-
-class _Cursor:
-    __slots__ = ("buf", "pos", "eof")
-
-    def __init__(self, buf: bytearray, eof: bool):
-        self.buf, self.pos, self.eof = buf, 0, eof
-
-    def getc(self) -> int:
-        if self.pos >= len(self.buf):
-            raise _Eof if self.eof else _NeedMore
-        ch = self.buf[self.pos]
-        self.pos += 1
-        return ch
-
-    def token(self) -> str:
-        """scanf("%s"): skip whitespace (newlines too), read up to the next whitespace."""
-        buf, n = self.buf, len(self.buf)
-        pos = self.pos
-        while pos < n and buf[pos] in _SPACE:
-            pos += 1
-        if pos >= n:
-            raise _Eof if self.eof else _NeedMore
-        start = pos
-        while pos < n and buf[pos] not in _SPACE:
-            pos += 1
-        if pos >= n and not self.eof:
-            raise _NeedMore  # the token may go on
-        self.pos = pos
-        return buf[start:pos].decode("latin-1")
-
-    def line(self, limit: int) -> str | None:
-        """fgets(buf, limit + 1): up to ``limit`` characters, or through the newline."""
-        buf, n = self.buf, len(self.buf)
-        pos = self.pos
-        end = min(n, pos + limit)
-        nl = buf.find(b"\n", pos, end)
-        if nl >= 0:
-            stop = nl + 1
-        elif end - pos >= limit:
-            stop = end
-        elif self.eof:
-            if end == pos:
-                raise _Eof
-            stop = end
-        else:
-            raise _NeedMore
-        self.pos = stop
-        return buf[pos:stop].decode("latin-1")
-
-
-class RotctldParser:
-    """Incremental parser of one connection's input, exactly as rotctld reads it.
-
-    ``feed()`` bytes as they arrive (``feed_eof()`` at the end), then call :meth:`next` until
-    it returns None (more input is needed).  A command is only returned once complete, so a
-    command split over several TCP segments waits; :attr:`pending` is the number of bytes
-    held back (the server drops a client whose pending input grows past its limit).
-    """
-
-    def __init__(self) -> None:
-        self._buf = bytearray()
-        self._eof = False
-        self._last_was_ret = True  # rotctld's `last_was_ret` (per connection here)
-
-    def feed(self, data: bytes) -> None:
-        self._buf += data
-
-    def feed_eof(self) -> None:
-        self._eof = True
-
-    @property
-    def pending(self) -> int:
-        return len(self._buf)
-
-    @property
-    def partial_command(self) -> bool:
-        """True while the held-back bytes hold more than whitespace: a command has begun."""
-        return bool(self._buf) and bool(bytes(self._buf).strip())
-
-    def next(self) -> Event | None:
-        """The next event from the buffered input, or None if more input is needed."""
-        if not self._buf:
-            return End() if self._eof else None
-        cur = _Cursor(self._buf, self._eof)
-        try:
-            event, last = self._parse(cur)
-        except _NeedMore:
-            return None
-        except _Eof:
-            self._buf.clear()
-            return End()
-        del self._buf[: cur.pos]
-        self._last_was_ret = last
-        return event
-
-    def _parse(self, c: _Cursor) -> tuple[Event, bool]:
-        last = self._last_was_ret
-        extended, sep = False, "\n"
-        name = None
-        while True:
-            ch = c.getc()
-            if ch == ord("+"):
-                extended = True
-                ch = c.getc()
-            if ch not in (ord("\\"), ord("_"), ord("#")) and ch in _PUNCT:
-                extended, sep = True, chr(ch)
-                ch = c.getc()
-            if ch == ord("\\"):
-                name = self._name(c)
-                entry = BY_NAME.get(name)
-                code = entry.code if entry is not None else 0
-                break
-            if ch in (_LF, _CR):
-                if last:
-                    return Blank(), last
-                last = True
-                continue
-            code = ch
-            break
-        last = False
-        if code == ord("#"):
-            while ch not in (_LF, _CR):
-                ch = c.getc()
-            return Blank(), last
-        if code in (ord("q"), ord("Q")):
-            return Quit(), last
-        if code == ord("?"):
-            return Usage(), last
-        entry = BY_CODE.get(code)
-        if entry is None:
-            return Unknown(code, name), last
-        args: list[str | None] = [None, None, None, None]
-        n = entry.n_args
-        if entry.reads_line:
-            text = c.line(SEND_CMD_LINE)
-            if text == "\n":
-                text = c.line(SEND_CMD_LINE)
-            text = text.split("\n", 1)[0]  # chomp
-            args[0] = text[1:] if text.startswith(" ") else text
-        elif n >= 1:
-            args[0] = c.token()
-        if args[0] is not None and not args[0].startswith("?"):
-            for i in range(1, n):
-                args[i] = c.token()
-        return Command(entry, tuple(args[: max(n, 1)]), extended, sep), last
-
-    @staticmethod
-    def _name(c: _Cursor) -> str:
-        """A long command name: [A-Za-z0-9_]*, at most 32 kept; the terminator is consumed."""
-        chars = []
-        ch = c.getc()
-        budget = MAXNAMSIZ
-        while budget > 0 and ch in _NAME:
-            budget -= 1
-            chars.append(ch)
-            ch = c.getc()
-        return bytes(chars).decode("ascii")
-
-
-# --- numbers as sscanf() reads them ---------------------------------------------------------
-_FLOAT_RE = re.compile(
-    r"[ \t\n\v\f\r]*([+-]?(?:0[xX](?:[0-9a-fA-F]+\.?[0-9a-fA-F]*|\.[0-9a-fA-F]+)"
-    r"(?:[pP][+-]?[0-9]+)?"
-    r"|(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?"
-    r"|[iI][nN][fF](?:[iI][nN][iI][tT][yY])?|[nN][aA][nN](?:\([0-9A-Za-z_]*\))?))"
-)
-_INT_RE = re.compile(r"[ \t\n\v\f\r]*([+-]?[0-9]+)")
-INT_MIN, INT_MAX = -(2**31), 2**31 - 1
-
-
-class ArgumentError(ValueError):
-    """An argument rotctld would refuse, or vsatctl refuses for safety: RPRT -1."""
-
-
-def _check_length(text: str) -> str:
-    if len(text) > MAX_NUMBER_CHARS:
-        raise ArgumentError(f"numeric argument longer than {MAX_NUMBER_CHARS} characters")
-    return text
-
-
-def scan_double(text: str) -> float:
-    """sscanf("%lf"): the longest number at the start of ``text`` (trailing junk ignored).
-
-    Refuses (ArgumentError) what does not start with a number, NaN and infinities, and
-    arguments longer than :data:`MAX_NUMBER_CHARS`.
-    """
-    m = _FLOAT_RE.match(_check_length(text))
-    if m is None:
-        raise ArgumentError(f"not a number: {text!r}")
-    s = m.group(1)
-    body = s.lstrip("+-").lower()
-    if body.startswith(("nan", "inf")):
-        raise ArgumentError(f"not a finite number: {text!r}")
-    value = float.fromhex(s) if body.startswith("0x") else float(s)
-    if not math.isfinite(value):
-        raise ArgumentError(f"not a finite number: {text!r}")
-    return value
-
-
-def to_float32(value: float) -> float:
-    """C ``float`` rounding (rotctld reads set_pos with "%f"); overflow gives infinity."""
-    try:
-        return struct.unpack("f", struct.pack("f", value))[0]
-    except OverflowError:
-        return math.copysign(math.inf, value)
-
-
-def scan_float(text: str) -> float:
-    """sscanf("%f"): like :func:`scan_double`, rounded to a C float (finite only)."""
-    value = to_float32(scan_double(text))
-    if not math.isfinite(value):
-        raise ArgumentError(f"number out of the float range: {text!r}")
-    return value
-
-
-def scan_int(text: str) -> int:
-    """sscanf("%d"): an optionally signed decimal integer at the start (C int range only)."""
-    m = _INT_RE.match(_check_length(text))
-    if m is None:
-        raise ArgumentError(f"not an integer: {text!r}")
-    value = int(m.group(1))
-    if not INT_MIN <= value <= INT_MAX:
-        raise ArgumentError(f"integer out of range: {text!r}")
-    return value
 
 
 # --- the backend the protocol drives --------------------------------------------------------
