@@ -7,21 +7,22 @@ broadcasts over numpy arrays; a scalar in gives a float out.
 Two ranges exist.  ``limits="operating"`` (the default) admits the profile's operating
 elevation range (SF1200: 11.6..118 deg).  ``limits="mechanical"`` admits the whole usable
 stroke, 0 .. min(stroke_max, lock - lock_margin), for analysis.  Nothing ever admits the lock.
+
+The result types live in :mod:`vsatctl.kinematics_results` (:class:`LinkagePose`,
+:class:`LinkageRates`) and the tabulation in :mod:`vsatctl.kinematics_sweep` (:func:`sweep`,
+:class:`KinematicsSweep`); all of them stay importable from here.
 """
 
 from __future__ import annotations
-
-from dataclasses import asdict, dataclass
-from typing import Literal
 
 import numpy as np
 
 from . import linkage_math as lm
 from .errors import ConfigError, OutOfRangeError, require_finite, require_positive
+from .kinematics_results import Limits, LinkagePose, LinkageRates
+from .kinematics_sweep import KinematicsSweep, sweep  # noqa: F401 (importable from here)
 from .profile import Profile, linkage_geometry, load_profile
 from .units import UnitChain, _out
-
-Limits = Literal["operating", "mechanical"]
 
 #: Gruebler mobility inputs of the RPRR linkage: links, joints, freedoms per joint.
 N_LINKS, N_JOINTS, JOINT_FREEDOMS = 4, 4, (1, 1, 1, 1)
@@ -45,92 +46,6 @@ def mobility(n_links: int = N_LINKS, n_joints: int = N_JOINTS, freedoms=JOINT_FR
         The mobility DF (1 for the elevation linkage: the actuator drives it alone).
     """
     return 3 * (n_links - n_joints - 1) + int(sum(freedoms))
-
-
-def _as_dict(obj) -> dict:
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(obj).items()}
-
-
-@dataclass(frozen=True)
-class LinkagePose:
-    """Position solution of the linkage (:meth:`ElevationLinkage.pose`).
-
-    Every field is a float for a scalar stroke, an array of the stroke's shape otherwise.
-
-    Parameters
-    ----------
-    stroke_m : float or ndarray
-        Actuator stroke LS [m].
-    bits : float or ndarray
-        The potentiometer reading at that stroke [BITS] (exact, not rounded).
-    elevation_deg : float or ndarray
-        Elevation angle of the reflector's boresight [deg].
-    crank_deg : float or ndarray
-        Crank angle theta1 [deg].
-    coupler_deg : float or ndarray
-        Actuator (coupler) angle thetaA [deg].
-    transmission_deg : float or ndarray
-        Transmission angle mu = 180 - (theta1 - thetaA) [deg].
-    in_range : bool or ndarray of bool
-        The stroke lies in the operating range.
-    """
-
-    stroke_m: np.ndarray
-    bits: np.ndarray
-    elevation_deg: np.ndarray
-    crank_deg: np.ndarray
-    coupler_deg: np.ndarray
-    transmission_deg: np.ndarray
-    in_range: np.ndarray
-
-    def to_dict(self) -> dict:
-        """JSON-ready: every field, arrays as lists.
-
-        Returns
-        -------
-        dict
-        """
-        return _as_dict(self)
-
-
-@dataclass(frozen=True)
-class LinkageRates:
-    """Velocity solution for a stroke rate (:meth:`ElevationLinkage.rates`; SPEC 3, thesis 2.2).
-
-    Every field is a float for a scalar stroke, an array of the stroke's shape otherwise.
-
-    Parameters
-    ----------
-    crank_rate_deg_s : float or ndarray
-        Crank rate omega1 [deg/s].
-    coupler_rate_deg_s : float or ndarray
-        Actuator (coupler) rate omegaA [deg/s].
-    elevation_rate_deg_s : float or ndarray
-        Elevation rate [deg/s] (equal to omega1).
-    endpoint_vx_m_s, endpoint_vy_m_s : float or ndarray
-        Velocity components of the end point at ``radius_m`` from the crank joint [m/s].
-    endpoint_speed_m_s : float or ndarray
-        Its speed R |omega1| [m/s].
-    endpoint_direction_deg : float or ndarray
-        Its direction atan2(VY, VX) [deg].
-    """
-
-    crank_rate_deg_s: np.ndarray  # omega1 = elevation rate
-    coupler_rate_deg_s: np.ndarray  # omegaA
-    elevation_rate_deg_s: np.ndarray
-    endpoint_vx_m_s: np.ndarray
-    endpoint_vy_m_s: np.ndarray
-    endpoint_speed_m_s: np.ndarray
-    endpoint_direction_deg: np.ndarray
-
-    def to_dict(self) -> dict:
-        """JSON-ready: every field, arrays as lists.
-
-        Returns
-        -------
-        dict
-        """
-        return _as_dict(self)
 
 
 class ElevationLinkage:
@@ -440,6 +355,12 @@ class ElevationLinkage:
             self.stroke_m(elevation_deg, limits=limits), quantize=quantize
         )
 
+    def _joint_angles(self, stroke_m, limits: Limits) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The checked stroke and its crank and coupler angles theta1, thetaA [rad]."""
+        s = self.check_stroke(stroke_m, limits=limits)
+        th1 = lm.crank_angle_rad(self.geometry, s)
+        return s, th1, lm.coupler_angle_rad(self.geometry, th1)
+
     def pose(self, stroke_m, *, limits: Limits = "operating") -> LinkagePose:
         """Full position solution: elevation, crank, coupler and transmission angles.
 
@@ -462,14 +383,11 @@ class ElevationLinkage:
         ConfigError
             ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
         """
-        s = self.check_stroke(stroke_m, limits=limits)
-        g = self.geometry
-        th1 = lm.crank_angle_rad(g, s)
-        tha = lm.coupler_angle_rad(g, th1)
+        s, th1, tha = self._joint_angles(stroke_m, limits)
         return LinkagePose(
             stroke_m=_out(s),
             bits=_out(s * self.units.bits_per_m),
-            elevation_deg=_out(np.degrees(lm.elevation_from_crank_rad(g, th1))),
+            elevation_deg=_out(np.degrees(lm.elevation_from_crank_rad(self.geometry, th1))),
             crank_deg=_out(np.degrees(th1)),
             coupler_deg=_out(np.degrees(tha)),
             transmission_deg=_out(180.0 - np.degrees(th1 - tha)),
@@ -541,12 +459,10 @@ class ElevationLinkage:
         ConfigError
             ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
         """
-        s = self.check_stroke(stroke_m, limits=limits)
+        s, th1, tha = self._joint_angles(stroke_m, limits)
         v = require_finite("stroke_rate_m_s", stroke_rate_m_s)
         r = require_positive("radius_m", radius_m, unit="m")
         g = self.geometry
-        th1 = lm.crank_angle_rad(g, s)
-        tha = lm.coupler_angle_rad(g, th1)
         d = th1 - tha
         w1 = v / (g.crank_m * np.sin(d))
         wa = -v / ((g.actuator_chassis_m + s) * np.tan(d))
@@ -622,149 +538,3 @@ def _check(name, arr, lo, hi, unit, context, digits=None, tol=1e-9):
             rng = f"{lo:g}..{hi:g}"
             got = f"{v:g}"
         raise OutOfRangeError(f"{name} must be within {rng} {unit} ({context}), got {got}")
-
-
-@dataclass(frozen=True)
-class KinematicsSweep:
-    """The linkage tabulated over a range: one row per elevation step (see :func:`sweep`)."""
-
-    elevation_deg: np.ndarray
-    stroke_m: np.ndarray
-    bits: np.ndarray
-    crank_deg: np.ndarray
-    coupler_deg: np.ndarray
-    transmission_deg: np.ndarray
-    in_range: np.ndarray
-    time_s: np.ndarray  # time at constant stroke rate from the first row
-    crank_rate_deg_s: np.ndarray
-    coupler_rate_deg_s: np.ndarray
-    endpoint_vx_m_s: np.ndarray
-    endpoint_vy_m_s: np.ndarray
-    endpoint_speed_m_s: np.ndarray
-    endpoint_direction_deg: np.ndarray
-    stroke_rate_m_s: float
-    radius_m: float
-    fit_slope_deg_per_m: float
-    fit_intercept_deg: float
-
-    COLUMNS = (
-        "elevation_deg",
-        "stroke_m",
-        "bits",
-        "crank_deg",
-        "coupler_deg",
-        "transmission_deg",
-        "in_range",
-        "time_s",
-        "crank_rate_deg_s",
-        "coupler_rate_deg_s",
-        "endpoint_vx_m_s",
-        "endpoint_vy_m_s",
-        "endpoint_speed_m_s",
-        "endpoint_direction_deg",
-    )
-
-    def __repr__(self) -> str:
-        el, s = self.elevation_deg, self.stroke_m
-        if not np.size(el):
-            return "<KinematicsSweep 0 rows>"
-        tr = self.transmission_deg
-        return (
-            f"<KinematicsSweep {np.size(el)} rows: elevation "
-            f"{np.min(el):.2f}..{np.max(el):.2f} deg, stroke {np.min(s):.4f}..{np.max(s):.4f} m, "
-            f"transmission {np.min(tr):.1f}..{np.max(tr):.1f} deg "
-            f"at {self.stroke_rate_m_s:g} m/s>"
-        )
-
-    def rows(self) -> list[dict]:
-        """One dict per row, the columns of :attr:`COLUMNS` (floats; ``in_range`` a bool).
-
-        Returns
-        -------
-        list of dict
-        """
-        cols = {c: getattr(self, c) for c in self.COLUMNS}
-        return [
-            {c: (bool(v[i]) if c == "in_range" else float(v[i])) for c, v in cols.items()}
-            for i in range(len(self.elevation_deg))
-        ]
-
-
-def sweep(
-    linkage: ElevationLinkage,
-    *,
-    step_deg: float = 1.0,
-    stroke_rate_m_s: float = 0.01,
-    radius_m: float = 1.0,
-    limits: Limits = "mechanical",
-) -> KinematicsSweep:
-    """Tabulate the linkage every ``step_deg`` over the mechanical (default) or operating range,
-    with joint and end-point velocities at a constant stroke rate (thesis Figs 2.11-2.16).
-
-    The rows are the multiples of ``step_deg`` in the range plus its two ends and the two ends
-    of the operating range.
-
-    Parameters
-    ----------
-    linkage : ElevationLinkage
-        The linkage to tabulate.
-    step_deg : float, optional
-        Elevation step [deg] (0.01..45; default 1).
-    stroke_rate_m_s : float, optional
-        The constant stroke rate of the rate columns and of ``time_s`` [m/s] (1e-6..1;
-        default 0.01).
-    radius_m : float, optional
-        Distance of the end point from the crank joint [m] (0..100, exclusive of 0; default 1).
-    limits : {"mechanical", "operating"}, optional
-        The range tabulated (default "mechanical").
-
-    Returns
-    -------
-    KinematicsSweep
-        One row per elevation: pose, rates, the time from the first row at the stroke rate
-        [s], and the best-fit line of the operating range.
-
-    Raises
-    ------
-    OutOfRangeError
-        A setting lies outside its range.
-    ConfigError
-        ``limits`` is neither "operating" nor "mechanical", or a setting is not a number.
-    """
-    step = require_positive("step_deg", step_deg, unit="deg")
-    if not 0.01 <= step <= 45:
-        raise OutOfRangeError(f"step_deg must be within 0.01..45 deg, got {step:g}")
-    rate = require_positive("stroke_rate_m_s", stroke_rate_m_s, unit="m/s")
-    if not 1e-6 <= rate <= 1.0:
-        raise OutOfRangeError(f"stroke_rate_m_s must be within 1e-06..1 m/s, got {rate:g}")
-    radius = require_positive("radius_m", radius_m, unit="m")
-    if not 0 < radius <= 100:
-        raise OutOfRangeError(f"radius_m must be within 0..100 m (exclusive of 0), got {radius:g}")
-    lo, hi = linkage._deg_range(limits)
-    el = np.arange(np.ceil(lo / step) * step, hi + 1e-9, step)
-    el = np.unique(np.concatenate([[lo], el, [hi], list(linkage.operating_range_deg)]))
-    el = el[(el >= lo) & (el <= hi)]
-    s = linkage.stroke_m(el, limits=limits)
-    pose = linkage.pose(s, limits=limits)
-    rt = linkage.rates(s, rate, radius_m=radius, limits=limits)
-    slope, intercept = linkage.best_fit_line()
-    return KinematicsSweep(
-        elevation_deg=pose.elevation_deg,
-        stroke_m=s,
-        bits=pose.bits,
-        crank_deg=pose.crank_deg,
-        coupler_deg=pose.coupler_deg,
-        transmission_deg=pose.transmission_deg,
-        in_range=pose.in_range,
-        time_s=(s - s[0]) / rate,
-        crank_rate_deg_s=rt.crank_rate_deg_s,
-        coupler_rate_deg_s=rt.coupler_rate_deg_s,
-        endpoint_vx_m_s=rt.endpoint_vx_m_s,
-        endpoint_vy_m_s=rt.endpoint_vy_m_s,
-        endpoint_speed_m_s=rt.endpoint_speed_m_s,
-        endpoint_direction_deg=rt.endpoint_direction_deg,
-        stroke_rate_m_s=rate,
-        radius_m=radius,
-        fit_slope_deg_per_m=slope,
-        fit_intercept_deg=intercept,
-    )
