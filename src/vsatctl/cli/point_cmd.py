@@ -100,24 +100,9 @@ def point(
     json: JsonOpt = False,
 ) -> None:
     """Point at a geostationary satellite: azimuth, elevation, skew, stroke and BITS."""
-    if (from_bits is not None or plot is not None) and not simulate:
-        raise ConfigError("--from-bits and --plot go with --simulate")
-    if simulate and from_bits is None:
-        raise ConfigError("--simulate needs --from-bits N (the elevation axis's start position)")
-    given = [n for n, v in (("--sat", sat), ("--sat-name", sat_name)) if v is not None]
-    if all_:
-        given.append("--all")
-    if len(given) != 1:
-        raise ConfigError("give exactly one of --sat LON, --sat-name NAME or --all")
+    _check_choices(sat, sat_name, all_, simulate, from_bits, plot)
     lat, lon, height = parse_site(site)
-    attitude = None
-    if heading is not None or pitch is not None or roll is not None or roll_euler:
-        attitude = BaseAttitude(
-            heading_deg=heading or 0.0,
-            pitch_deg=pitch or 0.0,
-            roll_deg=roll or 0.0,
-            roll_source="euler" if roll_euler else "inclinometer",
-        )
+    attitude = _base_attitude(heading, pitch, roll, roll_euler)
     cat = load_catalog(*(catalog or []))
     linkage = ElevationLinkage(get_profile(profile))
     kw = dict(
@@ -137,22 +122,52 @@ def point(
         return
     _one_table(sol, (lat, lon, height), attitude)
     if move is not None:
-        band = f"{move['settling_band_pct']:g} % band"
-        rows = [
-            (label, move[k], u)
-            for label, k, u in (
-                ("start", "start_bits", "BITS"),
-                ("target", "target_bits", "BITS"),
-                ("overshoot", "overshoot_pct", "%"),
-                (f"settling time ({band})", "settling_time_s", "s"),
-                ("steady-state error", "steady_state_error_bits", "BITS"),
-                ("final position", "final_bits", "BITS"),
-                ("peak calculated input", "peak_u_bits", "bits"),
-            )
-        ]
-        stdout.print(kv_table(f"elevation move ({move['label']})", rows))
-        if plot is not None:
-            stdout.print(f"wrote {plot}")
+        _move_table(move, plot)
+
+
+def _check_choices(sat, sat_name, all_: bool, simulate: bool, from_bits, plot) -> None:
+    """The options that go together: one target, and --from-bits/--plot only with --simulate."""
+    if (from_bits is not None or plot is not None) and not simulate:
+        raise ConfigError("--from-bits and --plot go with --simulate")
+    if simulate and from_bits is None:
+        raise ConfigError("--simulate needs --from-bits N (the elevation axis's start position)")
+    given = [n for n, v in (("--sat", sat), ("--sat-name", sat_name)) if v is not None]
+    if all_:
+        given.append("--all")
+    if len(given) != 1:
+        raise ConfigError("give exactly one of --sat LON, --sat-name NAME or --all")
+
+
+def _base_attitude(heading, pitch, roll, roll_euler: bool) -> BaseAttitude | None:
+    """The base's attitude when any of --heading/--pitch/--roll/--roll-euler is given."""
+    if heading is None and pitch is None and roll is None and not roll_euler:
+        return None
+    return BaseAttitude(
+        heading_deg=heading or 0.0,
+        pitch_deg=pitch or 0.0,
+        roll_deg=roll or 0.0,
+        roll_source="euler" if roll_euler else "inclinometer",
+    )
+
+
+def _move_table(move: dict, plot) -> None:
+    """The simulated move's summary table (and the figure written, if any)."""
+    band = f"{move['settling_band_pct']:g} % band"
+    rows = [
+        (label, move[k], u)
+        for label, k, u in (
+            ("start", "start_bits", "BITS"),
+            ("target", "target_bits", "BITS"),
+            ("overshoot", "overshoot_pct", "%"),
+            (f"settling time ({band})", "settling_time_s", "s"),
+            ("steady-state error", "steady_state_error_bits", "BITS"),
+            ("final position", "final_bits", "BITS"),
+            ("peak calculated input", "peak_u_bits", "bits"),
+        )
+    ]
+    stdout.print(kv_table(f"elevation move ({move['label']})", rows))
+    if plot is not None:
+        stdout.print(f"wrote {plot}")
 
 
 def _coordinate(text: str, hemispheres: str, flag: str) -> float:
