@@ -483,12 +483,6 @@ class ServerThread:
     def __exit__(self, *exc) -> None:
         self.stop()
 
-    def _driver_done(self, task: asyncio.Task) -> None:
-        if not task.cancelled() and task.exception() is not None:
-            err = task.exception()
-            self.stats["driver_error"] = f"{type(err).__name__}: {err}"
-            self._note(f"the real-time loop stopped: {type(err).__name__}: {err}")
-
     @property
     def port(self) -> int:
         return self.server.port
