@@ -166,17 +166,8 @@ def table(
         return
     if out is None:
         t = Table(title=f"kinematics table ({prof.name})", header_style="bold")
-        cols = (
-            "elevation_deg",
-            "stroke_m",
-            "bits",
-            "crank_deg",
-            "coupler_deg",
-            "transmission_deg",
-            "crank_rate_deg_s",
-            "endpoint_speed_m_s",
-            "in_range",
-        )
+        # the pose columns (elevation .. transmission), two rates, then in_range
+        cols = (*sw.COLUMNS[:6], "crank_rate_deg_s", "endpoint_speed_m_s", "in_range")
         for c in cols:
             t.add_column(c, justify="right", overflow="fold")  # never "0.001…"
         for r in rows:

@@ -246,22 +246,26 @@ def _move(cmd, rot, out, opt):
 _LEVELS = ("SPEED",)
 
 
+def _listed(cmd, out, names: tuple[str, ...]) -> bool:
+    """``?`` as the first argument lists ``names`` (each followed by a space) on one line."""
+    if cmd.arg(0) != "?":
+        return False
+    out.parts.append("".join(f"{n} " for n in names) + "\n")
+    return True
+
+
 def _set_level(cmd, rot, out, opt):
-    name = cmd.arg(0)
-    if name == "?":
-        out.parts.append("".join(f"{n} " for n in _LEVELS) + "\n")
+    if _listed(cmd, out, _LEVELS):
         return RIG_OK
-    if name != "SPEED":
+    if cmd.arg(0) != "SPEED":
         return -RIG_ENAVAIL
     return rot.set_speed(scan_int(cmd.arg(1)))
 
 
 def _get_level(cmd, rot, out, opt):
-    name = cmd.arg(0)
-    if name == "?":
-        out.parts.append("".join(f"{n} " for n in _LEVELS) + "\n")
+    if _listed(cmd, out, _LEVELS):
         return RIG_OK
-    if name != "SPEED":
+    if cmd.arg(0) != "SPEED":
         return -RIG_EINVAL
     out.parts.append(f"{rot.get_speed()}\n")  # levels always end in \n, without a label
     return RIG_OK
@@ -270,19 +274,13 @@ def _get_level(cmd, rot, out, opt):
 def _no_settings(set_code: int, get_code: int):
     """set/get_func and set/get_parm: this rotator has none (``?`` lists nothing)."""
 
-    def setter(cmd, rot, out, opt):
-        if cmd.arg(0) == "?":
-            out.parts.append("\n")
-            return RIG_OK
-        return -set_code
+    def refusing(code: int):
+        def routine(cmd, rot, out, opt):
+            return RIG_OK if _listed(cmd, out, ()) else -code
 
-    def getter(cmd, rot, out, opt):
-        if cmd.arg(0) == "?":
-            out.parts.append("\n")
-            return RIG_OK
-        return -get_code
+        return routine
 
-    return setter, getter
+    return refusing(set_code), refusing(get_code)
 
 
 _set_func, _get_func = _no_settings(RIG_ENAVAIL, RIG_EINVAL)
