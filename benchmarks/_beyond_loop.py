@@ -16,10 +16,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vsatctl.plant.time_optimal import scenario_time_optimal_s
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant.effects import HardwareEffects
+from vsatctl.plant.time_optimal import scenario_time_optimal_s
 from vsatctl.sim.run.engine import Simulator
 from vsatctl.sim.run.scenario import Scenario
 

@@ -19,7 +19,6 @@ import numpy as np
 
 from vsatctl import load_profile
 from vsatctl.analysis.frequency import analyze_frequency
-from vsatctl.plant.time_optimal import ActuatorLimits, bang_bang
 from vsatctl.control import ControllerSpec
 from vsatctl.control.antiwindup import AntiWindupPI, AntiWindupSpec
 from vsatctl.control.feedforward import FeedForward, FeedForwardSpec
@@ -27,6 +26,7 @@ from vsatctl.control.scurve import SCurveSpec, SCurveTrajectory
 from vsatctl.control.shaper import InputShaper, ShaperSpec, compare_shapers
 from vsatctl.control.trajectory import TrajectorySpec, TrapezoidTrajectory
 from vsatctl.plant.effects import HardwareEffects
+from vsatctl.plant.time_optimal import ActuatorLimits, bang_bang
 from vsatctl.sim.run.engine import Simulator
 
 sys.path.insert(0, str(Path(__file__).parent))
