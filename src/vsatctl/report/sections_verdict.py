@@ -157,34 +157,35 @@ def _q(j, metric: str, q: str = "p95", beam=None):
     return v if beam is None else loss_cell(v, beam)
 
 
-def verdict_section(ctx: ReportContext) -> Section:
-    cmp_ = comparison(ctx)
-    t = run_tune(ctx)
-    specs, limit = cmp_.specs, cmp_.max_failure_rate
-    b = specs.beam
+def _fail_words(cmp_: Comparison, label: str) -> str:
+    """A failing candidate with its failure rate on each plant."""
+    v = cmp_[label]
+    return f"{label} ({', '.join(f'{p} {_pct(v.on[p].rate)}' for p in cmp_.plants)})"
+
+
+def _head_words(cmp_: Comparison) -> str:
+    """The verdict's first sentence: the recommended loop, or that none passes."""
     passing, failing, rec = cmp_.passing(), cmp_.failing(), cmp_.recommended
-    tuned = cmp_[TUNED]
-    plants = cmp_.plants
-
-    def fail_words(label):
-        v = cmp_[label]
-        return f"{label} ({', '.join(f'{p} {_pct(v.on[p].rate)}' for p in plants)})"
-
     if rec is None:
-        head = (
+        return (
             f"<b>No candidate passes.</b> None meets the specs in at least "
-            f"{_pct(1 - limit)} of the runs on every plant judged, so none is recommended: "
-            + "; ".join(fail_words(x) for x in failing)
+            f"{_pct(1 - cmp_.max_failure_rate)} of the runs on every plant judged, so none is "
+            "recommended: "
+            + "; ".join(_fail_words(cmp_, x) for x in failing)
             + "."
         )
-    else:
-        head = f"<b>Recommended: {rec}.</b> Passing: {', '.join(passing)}. " + (
-            "Not passing: " + "; ".join(fail_words(x) for x in failing) + "."
-            if failing
-            else "Every candidate passes."
-        )
-    tw = t.config
-    tuned_words = (
+    return f"<b>Recommended: {rec}.</b> Passing: {', '.join(passing)}. " + (
+        "Not passing: " + "; ".join(_fail_words(cmp_, x) for x in failing) + "."
+        if failing
+        else "Every candidate passes."
+    )
+
+
+def _tuned_words(cmp_: Comparison, t: TuneResult) -> str:
+    """How the tuned loop was found, verified, and judged here."""
+    tw, limit, rec = t.config, cmp_.max_failure_rate, cmp_.recommended
+    tuned = cmp_[TUNED]
+    return (
         f"The tuned loop is {_loop_words(tuned.candidate.loop)}: vsatctl tune with a budget of "
         f"{tw['budget']} candidate evaluations, {tw['n']} samples each (seed {tw['seed']}, "
         f"{tw['plant']} plant; its first trials are the thesis's loop and the beyond-PI loop), "
@@ -199,22 +200,38 @@ def verdict_section(ctx: ReportContext) -> Section:
         + f". It {'passes' if tuned.passes(limit) else 'does not pass'} here, on another "
         f"fresh sample, and is {'recommended' if rec == TUNED else 'not recommended'}."
     )
-    fig = Figure(
+
+
+def _tune_figure(t: TuneResult) -> Figure:
+    """The report's tuning run as a figure."""
+    tw = t.config
+    return Figure(
         "verdict_tune",
         f"The report's tuning run: every candidate's mean time to transmit against its failure "
         f"rate on the tuning sample ({tw['n']} runs), the Pareto front, the limit, and the "
         f"thesis loop and the winner on the verification sample ({tw['verify_n']} runs).",
         plot_tune(t),
     )
-    short = (
+
+
+def _short_words(cmp_: Comparison, t: TuneResult) -> str:
+    """The verdict's second paragraph: the sample, the pass rule, the tuning budget."""
+    tw, plants = t.config, cmp_.plants
+    return (
         f"Every candidate on the same {cmp_.n} Monte-Carlo samples on the "
         + " and the ".join(f"<b>{p}</b>" for p in plants)
         + f" plant{'s' if len(plants) > 1 else ''}; a candidate passes when at most "
-        f"{_pct(limit)} of its runs break a pointing spec on every plant. The tuned loop is "
-        f"what vsatctl tune found here with a budget of {tw['budget']} candidate evaluations "
-        f"(seed {tw['seed']}). How the candidates are judged follows the tables."
+        f"{_pct(cmp_.max_failure_rate)} of its runs break a pointing spec on every plant. The "
+        f"tuned loop is what vsatctl tune found here with a budget of {tw['budget']} candidate "
+        f"evaluations (seed {tw['seed']}). How the candidates are judged follows the tables."
     )
-    method = [
+
+
+def _method_words(cmp_: Comparison, tuned_words: str) -> list[str]:
+    """How the verdict judges (the method section's paragraphs)."""
+    specs, plants, limit = cmp_.specs, cmp_.plants, cmp_.max_failure_rate
+    b = specs.beam
+    return [
         f"Every candidate runs on the same {cmp_.n} Monte-Carlo samples (seed {cmp_.seed}: the "
         "same antennas, loads, winds and moves for all) on each plant: "
         + "; ".join(f"<b>{p}</b> = {PLANT_WORDS.get(p, p)}" for p in plants)
@@ -240,10 +257,11 @@ def verdict_section(ctx: ReportContext) -> Section:
         "move at the actuator's top speed). The mean time to transmit is over "
         "the representative moves on the nominal plant (the slower of the plants).",
     ]
-    text = [head, short]
-    if ctx.fast:
-        text.append("(Test build: reduced samples and tuning budget.)")
-    ctx.cache["verdict_method"] = (method, fig)
+
+
+def _summary_and_counts(ctx: ReportContext, cmp_: Comparison) -> tuple[list, list]:
+    """The rows of the verdict table and of the failures-per-spec table."""
+    limit, rec, plants = cmp_.max_failure_rate, cmp_.recommended, cmp_.plants
     summary, counts = [], []
     for v in cmp_.verdicts:
         ok = v.passes(limit)
@@ -266,84 +284,97 @@ def verdict_section(ctx: ReportContext) -> Section:
                 + [bs[s] for s in j.sample.names]
                 + [bs["any"], j.sample.n, int(j.sample.windup.sum())]
             )
+    return summary, counts
+
+
+#: the pointing-and-timing table's columns after candidate and plant: (metric, header, in dB)
+_POINTING_COLUMNS = (
+    ("overshoot_deg", "overshoot p95 [deg]", False),
+    ("overshoot_db", "overshoot p95 [dB]", True),
+    ("final_error_deg", "|final error| p95 [deg]", False),
+    ("final_error_db", "|final error| p95 [dB]", True),
+    ("time_to_transmit_s", "time to transmit p95 [s]", False),
+    ("inhibit_s", "transmit inhibited p95 [s]", False),
+    ("settling_abs_s", "settling from start p95 [s]", False),
+    ("settling_after_plan_s", "settling after plan end p95 [s]", False),
+    ("peak_u_bits", "peak calculated input p95 [bits]", False),
+)
+
+
+def _verdict_tables(ctx: ReportContext, cmp_: Comparison) -> list[Table]:
+    """The verdict's three tables: the verdict, failures per spec, pointing and timing."""
+    specs, limit, plants = cmp_.specs, cmp_.max_failure_rate, cmp_.plants
+    b = specs.beam
+    summary, counts = _summary_and_counts(ctx, cmp_)
     names = cmp_.verdicts[0].on[plants[0]].sample.names
     desc = specs.describe()
+    return [
+        Table(
+            "Verdict: every candidate on the same plants and samples",
+            ["candidate", "loop", "verdict"]
+            + [f"{p} plant: failure rate [%] (95 % CI)" for p in plants]
+            + [
+                "mean time to transmit [s]",
+                f"{LINEAR_PLANT} linear loop: phase margin [deg]",
+                "linear loop stable (continuous and sampled)",
+            ],
+            summary,
+            note=f"Pass: failure rate <= {_pct(limit)} on every plant. The margins are "
+            f"of the nominal linear {LINEAR_PLANT} model without the hardware effects "
+            "(informative; the pass/fail is the Monte-Carlo's).",
+        ),
+        Table(
+            "Failures per spec (runs; never summed: 'any spec' counts each failing run once)",
+            ["candidate", "plant"]
+            + [f"{s}: {desc[s]}" for s in names]
+            + ["any spec", "runs", "windup (reported, not a failure)"],
+            counts,
+        ),
+        Table(
+            "Pointing and timing (p95 over the runs; deg and dB of pointing loss)",
+            ["candidate", "plant"] + [h for _, h, _ in _POINTING_COLUMNS],
+            [
+                [v.label, p]
+                + [_q(v.on[p], m, beam=b if db else None) for m, _, db in _POINTING_COLUMNS]
+                for v in cmp_.verdicts
+                for p in plants
+            ],
+        ),
+    ]
+
+
+def _verdict_data(cmp_: Comparison, t: TuneResult) -> dict:
+    """The verdict section's data (its JSON)."""
+    tw = t.config
+    return {
+        "recommended": cmp_.recommended,
+        "passing": cmp_.passing(),
+        "failing": cmp_.failing(),
+        "comparison": cmp_.to_dict(),
+        "tune": {k: tw[k] for k in ("budget", "seed", "n", "verify_n", "plant", "max_failure_rate")}
+        | {
+            "verified": t.verified,
+            "failure_rate": t.winner.sample.rate,
+            "failure_rate_ci95": list(t.winner.ci95),
+            "objective_s": t.winner.moves.objective_s,
+            "loop": t.winner.loop.to_dict(),
+        },
+    }
+
+
+def verdict_section(ctx: ReportContext) -> Section:
+    cmp_ = comparison(ctx)
+    t = run_tune(ctx)
+    text = [_head_words(cmp_), _short_words(cmp_, t)]
+    if ctx.fast:
+        text.append("(Test build: reduced samples and tuning budget.)")
+    ctx.cache["verdict_method"] = (_method_words(cmp_, _tuned_words(cmp_, t)), _tune_figure(t))
     return Section(
         "verdict",
         "Verdict: which loops meet the pointing specs",
         text,
-        tables=[
-            Table(
-                "Verdict: every candidate on the same plants and samples",
-                ["candidate", "loop", "verdict"]
-                + [f"{p} plant: failure rate [%] (95 % CI)" for p in plants]
-                + [
-                    "mean time to transmit [s]",
-                    f"{LINEAR_PLANT} linear loop: phase margin [deg]",
-                    "linear loop stable (continuous and sampled)",
-                ],
-                summary,
-                note=f"Pass: failure rate <= {_pct(limit)} on every plant. The margins are "
-                f"of the nominal linear {LINEAR_PLANT} model without the hardware effects "
-                "(informative; the pass/fail is the Monte-Carlo's).",
-            ),
-            Table(
-                "Failures per spec (runs; never summed: 'any spec' counts each failing run once)",
-                ["candidate", "plant"]
-                + [f"{s}: {desc[s]}" for s in names]
-                + ["any spec", "runs", "windup (reported, not a failure)"],
-                counts,
-            ),
-            Table(
-                "Pointing and timing (p95 over the runs; deg and dB of pointing loss)",
-                [
-                    "candidate",
-                    "plant",
-                    "overshoot p95 [deg]",
-                    "overshoot p95 [dB]",
-                    "|final error| p95 [deg]",
-                    "|final error| p95 [dB]",
-                    "time to transmit p95 [s]",
-                    "transmit inhibited p95 [s]",
-                    "settling from start p95 [s]",
-                    "settling after plan end p95 [s]",
-                    "peak calculated input p95 [bits]",
-                ],
-                [
-                    [
-                        v.label,
-                        p,
-                        _q(v.on[p], "overshoot_deg"),
-                        _q(v.on[p], "overshoot_db", beam=b),
-                        _q(v.on[p], "final_error_deg"),
-                        _q(v.on[p], "final_error_db", beam=b),
-                        _q(v.on[p], "time_to_transmit_s"),
-                        _q(v.on[p], "inhibit_s"),
-                        _q(v.on[p], "settling_abs_s"),
-                        _q(v.on[p], "settling_after_plan_s"),
-                        _q(v.on[p], "peak_u_bits"),
-                    ]
-                    for v in cmp_.verdicts
-                    for p in plants
-                ],
-            ),
-        ],
-        data={
-            "recommended": rec,
-            "passing": passing,
-            "failing": failing,
-            "comparison": cmp_.to_dict(),
-            "tune": {
-                k: tw[k] for k in ("budget", "seed", "n", "verify_n", "plant", "max_failure_rate")
-            }
-            | {
-                "verified": t.verified,
-                "failure_rate": t.winner.sample.rate,
-                "failure_rate_ci95": list(t.winner.ci95),
-                "objective_s": t.winner.moves.objective_s,
-                "loop": t.winner.loop.to_dict(),
-            },
-        },
+        tables=_verdict_tables(ctx, cmp_),
+        data=_verdict_data(cmp_, t),
     )
 
 
