@@ -267,6 +267,169 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
     return ChunkResult(c, a, kept, fails, worst)
 
 
+def _check_run(n, seed, profile) -> None:
+    """The run's size, seed and profile (ConfigError when off)."""
+    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
+        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    if profile is not None and not isinstance(profile, Profile):
+        raise ConfigError(f"profile must be a Profile, got {profile!r}")
+
+
+def _check_ranges(plant, settle_window_s, band_pct, workers, n_worst) -> None:
+    """The plant's name and the numeric settings' ranges (ConfigError when off)."""
+    if plant not in PLANTS:
+        raise ConfigError(
+            f"plant must be one of {', '.join(PLANTS)} or \"{PROFILE_LOOP}\"; got {plant!r}"
+        )
+    if not (_finite(settle_window_s) and 0 < settle_window_s <= 600):
+        raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
+    if not (_finite(band_pct) and 0 < band_pct <= 50):
+        raise ConfigError(f"band_pct must be within 0..50 %, got {band_pct!r}")
+    if workers is not None and not (
+        isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
+    ):
+        raise ConfigError(f"workers must be an integer within 1..{MAX_WORKERS}, got {workers!r}")
+    if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
+        raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
+
+
+def _check_types(controller, effects, spread, specs, shaper, trajectory) -> None:
+    """The loop's parts, the spread and the specs are of their types (ConfigError when not)."""
+    own = f'"{PROFILE_LOOP}" (the profile\'s [loop])'
+    for name, value, cls in (
+        ("controller", controller, ControllerSpec),
+        ("effects", effects, HardwareEffects),
+        ("spread", spread, SpreadSpec),
+        ("specs", specs, FailureSpecs),
+    ):
+        if not (value is None and name in ("spread", "specs")) and not isinstance(value, cls):
+            alt = f" or {own}" if name in _LOOP_ARGS else ""
+            raise ConfigError(f"{name} must be a {cls.__name__}{alt}, got {value!r}")
+    if shaper is not None and not isinstance(shaper, ShaperSpec):
+        raise ConfigError(f"shaper must be a ShaperSpec, None or {own}, got {shaper!r}")
+    if trajectory is not None and not isinstance(trajectory, TrajectorySpec):
+        raise ConfigError(
+            f"trajectory must be a TrajectorySpec, None (no trajectory) or {own}, got "
+            f"{trajectory!r}"
+        )
+
+
+def _check_chunking(chunk_size, duration_s) -> None:
+    """The chunk size and the fixed duration (ConfigError when off)."""
+    if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool) and chunk_size >= 1):
+        raise ConfigError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
+    if duration_s is not None and not (_finite(duration_s) and 0 < duration_s <= 3600):
+        raise ConfigError(
+            f"duration_s must be within 0..3600 s (exclusive of 0), got {duration_s!r}"
+        )
+
+
+#: the loop's arguments that may be left at "profile" (taken from the profile's ``[loop]``)
+_LOOP_ARGS = ("controller", "trajectory", "plant", "effects", "shaper")
+
+
+def _loop_defaults(prof: Profile, given: dict) -> tuple:
+    """The loop's arguments, those left at "profile" from the profile's ``[loop]`` (in
+    :data:`_LOOP_ARGS` order)."""
+    loop = resolve_loop(prof).scenario_fields()
+    return tuple(
+        loop[k] if isinstance(v, str) and v == PROFILE_LOOP else v
+        for k, v in ((k, given[k]) for k in _LOOP_ARGS)
+    )
+
+
+def _run_chunks_local(job: MonteCarloJob, chunks: list[int], workers, collect) -> None:
+    """Run the chunks on local threads, collecting each result as it completes."""
+    warm_up()
+    workers = default_workers() if workers is None else int(workers)
+    if workers < 1:
+        raise ConfigError(f"workers must be >= 1, got {workers}")
+    if workers == 1 or len(chunks) == 1:
+        for c in chunks:
+            collect(run_chunk(job, c))
+        return
+    w = min(workers, len(chunks))
+    # at most two chunks per thread in flight: a finished chunk's result is collected
+    # and dropped before the next is submitted (memory does not grow with n)
+    todo = iter(chunks)
+    with ThreadPoolExecutor(max_workers=w) as pool:
+        pending = {pool.submit(run_chunk, job, c) for c in islice(todo, 2 * w)}
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                collect(f.result())
+            pending |= {pool.submit(run_chunk, job, c) for c in islice(todo, len(finished))}
+            del finished, f
+
+
+def _collect_chunks(
+    job: MonteCarloJob, *, workers, scheduler, retries: int, progress
+) -> tuple[np.ndarray, np.ndarray, list[dict]]:
+    """Run every chunk of ``job`` (locally or on ``scheduler``) and gather the kept metrics,
+    the failures and the ``n_worst`` worst cases."""
+    n = job.n
+    kept = np.empty((n, len(KEPT)))
+    fails = np.zeros((n, len(job.specs.names)), dtype=bool)
+    worst: list[dict] = []
+    done = 0
+
+    def collect(res: ChunkResult) -> None:
+        nonlocal done, worst
+        a = res.start
+        kept[a : a + res.kept.shape[0]] = res.kept
+        fails[a : a + res.fails.shape[0]] = res.fails
+        worst = sorted(worst + res.worst, key=lambda w: (-w["score"], w["index"]))[: job.n_worst]
+        done += res.kept.shape[0]
+        if progress is not None:
+            progress(done, n)
+
+    chunks = list(range(job.n_chunks))
+    if scheduler is not None:
+        from .distributed import run_chunks
+
+        run_chunks(scheduler, job, chunks, collect, retries=retries)
+    else:
+        _run_chunks_local(job, chunks, workers, collect)
+    return kept, fails, worst
+
+
+def _failure_summary(fails: np.ndarray, specs: FailureSpecs, n: int) -> FailureSummary:
+    """The failures in all and by spec."""
+    failed = fails.any(axis=1)
+    return FailureSummary(
+        count=int(np.count_nonzero(failed)),
+        rate=float(np.count_nonzero(failed) / n),
+        by_spec={
+            **{name: int(np.count_nonzero(fails[:, j])) for j, name in enumerate(specs.names)},
+            "any": int(np.count_nonzero(failed)),
+        },
+        specs=specs.to_dict(),
+    )
+
+
+def _config(job: MonteCarloJob, prof: Profile, settle_window_s, band_pct) -> dict:
+    """The result's configuration (its JSON's ``config``)."""
+    base = job.base
+    return {
+        "controller": base.controller.to_dict(),
+        "trajectory": None if base.trajectory is None else base.trajectory.to_dict(),
+        "shaper": None if base.shaper is None else base.shaper.to_dict(),
+        "plant": base.plant,
+        "effects": base.effects.to_dict(),
+        "duration_s": job.duration_s,
+        "settle_window_s": settle_window_s,
+        "band_pct": band_pct,
+        # the threshold of the summary's inhibit_s (the profile's [specs])
+        "transmit_inhibit_deg": prof.specs.transmit_inhibit_deg,
+        # the actuator's physical maximum speed, beside the summary's peak_speed_bits_s
+        "free_speed_bits_s": free_speed_bits_s(prof, base.effects.correction),
+        "spread": {k: param_json(v) for k, v in job.spread.items()},
+        "profile": prof.name,
+    }
+
+
 def run_montecarlo(
     n: int,
     *,
@@ -373,56 +536,14 @@ def run_montecarlo(
     (64, True)
     """
     t0 = time.perf_counter()
-    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
-        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
-    if profile is not None and not isinstance(profile, Profile):
-        raise ConfigError(f"profile must be a Profile, got {profile!r}")
+    _check_run(n, seed, profile)
     prof = profile or load_profile()
-    loop = resolve_loop(prof).scenario_fields()  # the arguments left at "profile"
     given = {"controller": controller, "trajectory": trajectory, "plant": plant,
              "effects": effects, "shaper": shaper}  # fmt: skip
-    controller, trajectory, plant, effects, shaper = (
-        loop[k] if isinstance(v, str) and v == PROFILE_LOOP else v for k, v in given.items()
-    )
-    if plant not in PLANTS:
-        raise ConfigError(
-            f"plant must be one of {', '.join(PLANTS)} or \"{PROFILE_LOOP}\"; got {plant!r}"
-        )
-    if not (_finite(settle_window_s) and 0 < settle_window_s <= 600):
-        raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
-    if not (_finite(band_pct) and 0 < band_pct <= 50):
-        raise ConfigError(f"band_pct must be within 0..50 %, got {band_pct!r}")
-    if workers is not None and not (
-        isinstance(workers, int) and not isinstance(workers, bool) and 1 <= workers <= MAX_WORKERS
-    ):
-        raise ConfigError(f"workers must be an integer within 1..{MAX_WORKERS}, got {workers!r}")
-    if not (isinstance(n_worst, int) and 0 <= n_worst <= 1000):
-        raise ConfigError(f"n_worst must be within 0..1000, got {n_worst!r}")
-    own = f'"{PROFILE_LOOP}" (the profile\'s [loop])'
-    for name, value, cls in (
-        ("controller", controller, ControllerSpec),
-        ("effects", effects, HardwareEffects),
-        ("spread", spread, SpreadSpec),
-        ("specs", specs, FailureSpecs),
-    ):
-        if not (value is None and name in ("spread", "specs")) and not isinstance(value, cls):
-            alt = f" or {own}" if name in given else ""
-            raise ConfigError(f"{name} must be a {cls.__name__}{alt}, got {value!r}")
-    if shaper is not None and not isinstance(shaper, ShaperSpec):
-        raise ConfigError(f"shaper must be a ShaperSpec, None or {own}, got {shaper!r}")
-    if trajectory is not None and not isinstance(trajectory, TrajectorySpec):
-        raise ConfigError(
-            f"trajectory must be a TrajectorySpec, None (no trajectory) or {own}, got "
-            f"{trajectory!r}"
-        )
-    if not (isinstance(chunk_size, int) and not isinstance(chunk_size, bool) and chunk_size >= 1):
-        raise ConfigError(f"chunk_size must be an integer >= 1, got {chunk_size!r}")
-    if duration_s is not None and not (_finite(duration_s) and 0 < duration_s <= 3600):
-        raise ConfigError(
-            f"duration_s must be within 0..3600 s (exclusive of 0), got {duration_s!r}"
-        )
+    controller, trajectory, plant, effects, shaper = _loop_defaults(prof, given)
+    _check_ranges(plant, settle_window_s, band_pct, workers, n_worst)
+    _check_types(controller, effects, spread, specs, shaper, trajectory)
+    _check_chunking(chunk_size, duration_s)
     spread = spread or SpreadSpec()
     specs = (specs or FailureSpecs()).resolve(prof)
     check_metric_options(band_pct, band_deg=specs.settling_band_deg)  # before any chunk runs
@@ -436,98 +557,31 @@ def run_montecarlo(
         disturbances=Disturbances(gust_period_s=gust_period_s),
         shaper=shaper,
     )
-    chunk = max(BLOCK, -(-int(chunk_size) // BLOCK) * BLOCK)
-    resolved = spread.resolve(prof)
     job = MonteCarloJob(
         n=n,
         seed=seed,
         base=base,
-        spread=resolved,
+        spread=spread.resolve(prof),
         specs=specs,
         profile_json=prof.model_dump_json(),
         duration_s=duration_s,
         settle_window_s=float(settle_window_s),
         band_pct=float(band_pct),
         n_worst=n_worst,
-        chunk_size=chunk,
+        chunk_size=max(BLOCK, -(-int(chunk_size) // BLOCK) * BLOCK),
     )
-    kept = np.empty((n, len(KEPT)))
-    fails = np.zeros((n, len(specs.names)), dtype=bool)
-    worst: list[dict] = []
-    done = 0
-
-    def collect(res: ChunkResult) -> None:
-        nonlocal done, worst
-        a = res.start
-        kept[a : a + res.kept.shape[0]] = res.kept
-        fails[a : a + res.fails.shape[0]] = res.fails
-        worst = sorted(worst + res.worst, key=lambda w: (-w["score"], w["index"]))[:n_worst]
-        done += res.kept.shape[0]
-        if progress is not None:
-            progress(done, n)
-
-    chunks = list(range(job.n_chunks))
-    if scheduler is not None:
-        from .distributed import run_chunks
-
-        run_chunks(scheduler, job, chunks, collect, retries=retries)
-    else:
-        warm_up()
-        workers = default_workers() if workers is None else int(workers)
-        if workers < 1:
-            raise ConfigError(f"workers must be >= 1, got {workers}")
-        if workers == 1 or len(chunks) == 1:
-            for c in chunks:
-                collect(run_chunk(job, c))
-        else:
-            w = min(workers, len(chunks))
-            # at most two chunks per thread in flight: a finished chunk's result is collected
-            # and dropped before the next is submitted (memory does not grow with n)
-            todo = iter(chunks)
-            with ThreadPoolExecutor(max_workers=w) as pool:
-                pending = {pool.submit(run_chunk, job, c) for c in islice(todo, 2 * w)}
-                while pending:
-                    finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                    for f in finished:
-                        collect(f.result())
-                    pending |= {pool.submit(run_chunk, job, c) for c in islice(todo, len(finished))}
-                    del finished, f
+    kept, fails, worst = _collect_chunks(
+        job, workers=workers, scheduler=scheduler, retries=retries, progress=progress
+    )
     values = {name: kept[:, j] for j, name in enumerate(KEPT)}
-    summary = {name: quantile_summary(values[name]) for name in SUMMARY_METRICS}
-    failed = fails.any(axis=1)
-    failures = FailureSummary(
-        count=int(np.count_nonzero(failed)),
-        rate=float(np.count_nonzero(failed) / n),
-        by_spec={
-            **{name: int(np.count_nonzero(fails[:, j])) for j, name in enumerate(specs.names)},
-            "any": int(np.count_nonzero(failed)),
-        },
-        specs=specs.to_dict(),
-    )
-    config = {
-        "controller": controller.to_dict(),
-        "trajectory": None if trajectory is None else trajectory.to_dict(),
-        "shaper": None if shaper is None else shaper.to_dict(),
-        "plant": plant,
-        "effects": effects.to_dict(),
-        "duration_s": duration_s,
-        "settle_window_s": settle_window_s,
-        "band_pct": band_pct,
-        # the threshold of the summary's inhibit_s (the profile's [specs])
-        "transmit_inhibit_deg": prof.specs.transmit_inhibit_deg,
-        # the actuator's physical maximum speed, beside the summary's peak_speed_bits_s
-        "free_speed_bits_s": free_speed_bits_s(prof, effects.correction),
-        "spread": {k: param_json(v) for k, v in resolved.items()},
-        "profile": prof.name,
-    }
     return MonteCarloResult(
         n=n,
         seed=seed,
-        summary=summary,
-        failures=failures,
+        summary={name: quantile_summary(values[name]) for name in SUMMARY_METRICS},
+        failures=_failure_summary(fails, specs, n),
         windup=int(np.count_nonzero(values["windup"])),
         worst=tuple(worst),
-        config=config,
+        config=_config(job, prof, settle_window_s, band_pct),
         values=values,
         job=job,
         elapsed_s=time.perf_counter() - t0,
