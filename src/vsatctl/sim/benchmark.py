@@ -297,6 +297,167 @@ def chunk_memory(n: int, **kw) -> tuple[float, float]:
     return peak / 1e6, (peak - kept) / 1e6
 
 
+def _bench_python_control(out: dict, sc: Scenario, y, single: float, repeats: int,
+                          subprocesses: bool, say) -> None:
+    """(a) python-control on the same move: its fastest form, the 1-ms plant step and driving
+    the compiled step; the speedups and the largest difference of the positions."""
+    reps = max(3, repeats // 4)
+    # python-control with the model as plain Python (the same step, numba disabled)
+    pc = None
+    if subprocesses:
+        code = (
+            "import json; from vsatctl.sim.benchmark import python_control_measure; "
+            f"print(json.dumps(python_control_measure({reps})))"
+        )
+        pc = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
+    y_c, comp_s = run_python_control("fastest", scenario=sc, repeats=reps)
+    out["python_control_compiled_step_s"] = comp_s
+    if pc is None:  # no subprocess: python-control driving the compiled step
+        y_1, ms_s = run_python_control("one_ms", scenario=sc, repeats=3)
+        pc = {"fastest_s": comp_s, "one_ms_s": ms_s, "fastest": y_c, "one_ms": y_1}
+    y_f, y_1 = np.asarray(pc["fastest"]), np.asarray(pc["one_ms"])
+    diff = max(float(np.max(np.abs(y - a))) for a in (y_f, y_1, y_c))
+    fast_s, ms_s = pc["fastest_s"], pc["one_ms_s"]
+    out |= {
+        "python_control_fastest_s": fast_s,
+        "python_control_s": ms_s,
+        "speedup_vs_python_control": fast_s / single,
+        "speedup_vs_python_control_1ms": ms_s / single,
+        "max_abs_diff_bits": diff,
+        "python_control_final_bits": float(y_f[-1]),
+    }
+    say(
+        f"(a) python-control nlsys at T (its fastest form): {fast_s:.4f} s "
+        f"({fast_s / single:.0f}x); at the 1-ms plant step: {ms_s:.3f} s "
+        f"({ms_s / single:.0f}x); driving the compiled step: {comp_s:.4f} s; "
+        f"max |diff| {diff:g} BITS"
+    )
+
+
+def _bench_plain_python(out: dict, single: float, say) -> None:
+    """(a) the same step as plain Python, and numba's compile and cache-load times (each in a
+    fresh interpreter)."""
+    code = (
+        "import json; from vsatctl.sim.benchmark import plain_python_run; "
+        "print(json.dumps(plain_python_run()))"
+    )
+    plain = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
+    if plain is not None:
+        out["plain_python_s"] = plain["seconds"]
+        out["speedup_vs_plain_python"] = plain["seconds"] / single
+        out["plain_python_final_bits"] = plain["final_bits"]
+        say(f"(a) the same step as plain Python: {plain['seconds']:.3f} s")
+    out |= measure_jit()
+    say(f"numba compile {out['jit_compile_s']} s, cache load {out['jit_cache_load_s']} s")
+
+
+def _bench_batch(out: dict, sizes, repeats: int, seed: int, w: int, say) -> int:
+    """(b) Monte-Carlo sweeps of each size; returns the largest size."""
+    batch: dict[str, float] = {}
+    for n in sizes:
+        reps = 1 if n >= 5000 else (3 if n >= 100 else max(5, repeats))
+        t_n = _median_time(lambda n=n: run_montecarlo(n, seed=seed, workers=w), reps)
+        batch[str(n)] = t_n
+        say(f"(b) {n} Monte-Carlo scenarios: {t_n:.3f} s ({n / t_n:.0f} scenarios/s)")
+    big = max(sizes)
+    res = run_montecarlo(min(big, 2048), seed=seed, workers=w)
+    out["batch_s"] = batch
+    out["batch_10000_s"] = batch.get("10000")
+    out["scenarios_per_s"] = big / batch[str(big)]
+    out["scenarios_per_s_at_n"] = big
+    out["mean_simulated_s_per_scenario"] = float(np.mean(_sim_seconds(res)))
+    return big
+
+
+def _bench_large_sweep(out: dict, montecarlo_n: int, seed: int, w: int, subprocesses: bool,
+                       say) -> None:
+    """(b) the large sweep with the default and the thesis's loop, and (with subprocesses)
+    each sweep as a whole ``vsatctl montecarlo`` process."""
+    cpu0, t_mc = time.process_time(), time.perf_counter()
+    run_montecarlo(montecarlo_n, seed=seed, workers=w)
+    wall = time.perf_counter() - t_mc
+    out["montecarlo_1e5_s" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}_s"] = (
+        wall
+    )
+    out["montecarlo_cpu_s"] = time.process_time() - cpu0
+    say(f"(b) {montecarlo_n} Monte-Carlo scenarios: {wall:.2f} s wall, "
+        f"{out['montecarlo_cpu_s']:.1f} CPU-s")  # fmt: skip
+    cpu0, t_mc = time.process_time(), time.perf_counter()
+    run_montecarlo(montecarlo_n, seed=seed, workers=w, **THESIS_SWEEP)
+    wall = time.perf_counter() - t_mc
+    name = "montecarlo_1e5" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}"
+    out[f"{name}_thesis_loop_s"] = wall
+    out["montecarlo_thesis_loop_cpu_s"] = time.process_time() - cpu0
+    say(f"(b) the same with the thesis's loop (nonlinear plant): {wall:.2f} s wall, "
+        f"{out['montecarlo_thesis_loop_cpu_s']:.1f} CPU-s")  # fmt: skip
+    if subprocesses:  # each sweep as a user runs it: a whole `vsatctl montecarlo` process
+        out["montecarlo_sweeps"] = {}
+        for name, args in SWEEPS.items():
+            c = sweep_cost(args, montecarlo_n, seed=1)
+            out["montecarlo_sweeps"][name] = c
+            if c is not None:
+                say(
+                    f"(b) `vsatctl montecarlo --n {montecarlo_n}` {name} loop: "
+                    f"{c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, peak RSS "
+                    f"{c['peak_rss_mb'] or 0:.0f} MB (load {c['load_1min_before']:.1f})"
+                )
+
+
+def _bench_memory(out: dict, big: int, seed: int, w: int, say) -> None:
+    """(c) peak memory and the chunk's working memory at two sizes."""
+    n_small, n_big = 2048, max(10_000, big)
+    peak_small, work_small = chunk_memory(n_small, seed=seed, workers=w)
+    peak_big, work_big = chunk_memory(n_big, seed=seed, workers=w)
+    out["peak_mem_mb"] = peak_big
+    out["peak_mem_n"] = n_big
+    out["peak_mem_per_scenario_kb"] = peak_big * 1e3 / n_big
+    out["kept_bytes_per_scenario"] = len(KEPT) * 8 + 4
+    out["chunk_working_mem_mb"] = {str(n_small): work_small, str(n_big): work_big}
+    out["memory_bounded"] = bool(work_big <= 1.5 * work_small + 1.0)
+    say(
+        f"(c) peak memory {peak_big:.1f} MB for {n_big} scenarios; chunk working memory "
+        f"{work_small:.1f} MB (N={n_small}) vs {work_big:.1f} MB (N={n_big})"
+    )
+
+
+def _bench_environment(out: dict, jit_s: float, w: int) -> None:
+    """The process's peak memory, the technique and the versions."""
+    try:
+        import resource
+
+        out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    except ImportError:  # pragma: no cover - not on POSIX
+        out["max_rss_mb"] = None
+    out["peak_rss_mb"] = out["max_rss_mb"]
+    out["jit_warmup_s"] = jit_s
+    out["technique"] = (
+        "one numba step (sim/kernel/step.py) per row, rows in chunks on threads; pose reuse and "
+        "an exact fixed-point exit"
+    )
+    out["workers"] = w
+    out["cpu_count"] = os.cpu_count()
+    out["python"] = platform.python_version()
+    out["numba"] = _version("numba")
+    out["numpy"] = np.__version__
+    out["control"] = _version("control")
+
+
+def _targets(out: dict, memory: bool) -> dict:
+    """Each target met (True/False) or not measured (None)."""
+    targets = {}
+    for key, limit in TARGETS.items():
+        v = out.get(key)
+        if v is None:
+            targets[key] = None
+        elif key == "speedup_vs_python_control":
+            targets[key] = bool(v >= limit)
+        else:
+            targets[key] = bool(v <= limit)
+    if memory:
+        targets["memory_bounded"] = out["memory_bounded"]
+    return targets
+
+
 def run_benchmark(
     *,
     sizes: tuple[int, ...] = (1, 100, 10_000),
@@ -333,143 +494,23 @@ def run_benchmark(
     }
     y = r.series["position_bits"][0]
     if python_control:
-        reps = max(3, repeats // 4)
-        # python-control with the model as plain Python (the same step, numba disabled)
-        pc = None
-        if subprocesses:
-            code = (
-                "import json; from vsatctl.sim.benchmark import python_control_measure; "
-                f"print(json.dumps(python_control_measure({reps})))"
-            )
-            pc = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
-        y_c, comp_s = run_python_control("fastest", scenario=sc, repeats=reps)
-        out["python_control_compiled_step_s"] = comp_s
-        if pc is None:  # no subprocess: python-control driving the compiled step
-            y_1, ms_s = run_python_control("one_ms", scenario=sc, repeats=3)
-            pc = {"fastest_s": comp_s, "one_ms_s": ms_s, "fastest": y_c, "one_ms": y_1}
-        y_f, y_1 = np.asarray(pc["fastest"]), np.asarray(pc["one_ms"])
-        diff = max(float(np.max(np.abs(y - a))) for a in (y_f, y_1, y_c))
-        fast_s, ms_s = pc["fastest_s"], pc["one_ms_s"]
-        out |= {
-            "python_control_fastest_s": fast_s,
-            "python_control_s": ms_s,
-            "speedup_vs_python_control": fast_s / single,
-            "speedup_vs_python_control_1ms": ms_s / single,
-            "max_abs_diff_bits": diff,
-            "python_control_final_bits": float(y_f[-1]),
-        }
-        say(
-            f"(a) python-control nlsys at T (its fastest form): {fast_s:.4f} s "
-            f"({fast_s / single:.0f}x); at the 1-ms plant step: {ms_s:.3f} s "
-            f"({ms_s / single:.0f}x); driving the compiled step: {comp_s:.4f} s; "
-            f"max |diff| {diff:g} BITS"
-        )
+        _bench_python_control(out, sc, y, single, repeats, subprocesses, say)
     if subprocesses:
-        code = (
-            "import json; from vsatctl.sim.benchmark import plain_python_run; "
-            "print(json.dumps(plain_python_run()))"
-        )
-        plain = _subprocess_json(code, {"NUMBA_DISABLE_JIT": "1"})
-        if plain is not None:
-            out["plain_python_s"] = plain["seconds"]
-            out["speedup_vs_plain_python"] = plain["seconds"] / single
-            out["plain_python_final_bits"] = plain["final_bits"]
-            say(f"(a) the same step as plain Python: {plain['seconds']:.3f} s")
-        out |= measure_jit()
-        say(f"numba compile {out['jit_compile_s']} s, cache load {out['jit_cache_load_s']} s")
+        _bench_plain_python(out, single, say)
     out["vsatctl_final_bits"] = float(r.metrics["final_bits"][0])
     out["move_overshoot_pct"] = float(r.metrics["overshoot_pct"][0])
     w = default_workers() if workers is None else workers
-    batch: dict[str, float] = {}
-    for n in sizes:
-        reps = 1 if n >= 5000 else (3 if n >= 100 else max(5, repeats))
-        t_n = _median_time(lambda n=n: run_montecarlo(n, seed=seed, workers=w), reps)
-        batch[str(n)] = t_n
-        say(f"(b) {n} Monte-Carlo scenarios: {t_n:.3f} s ({n / t_n:.0f} scenarios/s)")
-    big = max(sizes)
-    res = run_montecarlo(min(big, 2048), seed=seed, workers=w)
-    out["batch_s"] = batch
-    out["batch_10000_s"] = batch.get("10000")
-    out["scenarios_per_s"] = big / batch[str(big)]
-    out["scenarios_per_s_at_n"] = big
-    out["mean_simulated_s_per_scenario"] = float(np.mean(_sim_seconds(res)))
+    big = _bench_batch(out, sizes, repeats, seed, w, say)
     out["montecarlo_1e5_s"] = out["montecarlo_1e5_thesis_loop_s"] = None
     if montecarlo_n:
-        cpu0, t_mc = time.process_time(), time.perf_counter()
-        run_montecarlo(montecarlo_n, seed=seed, workers=w)
-        wall = time.perf_counter() - t_mc
-        out["montecarlo_1e5_s" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}_s"] = (
-            wall
-        )
-        out["montecarlo_cpu_s"] = time.process_time() - cpu0
-        say(f"(b) {montecarlo_n} Monte-Carlo scenarios: {wall:.2f} s wall, "
-            f"{out['montecarlo_cpu_s']:.1f} CPU-s")  # fmt: skip
-        cpu0, t_mc = time.process_time(), time.perf_counter()
-        run_montecarlo(montecarlo_n, seed=seed, workers=w, **THESIS_SWEEP)
-        wall = time.perf_counter() - t_mc
-        name = "montecarlo_1e5" if montecarlo_n == 100_000 else f"montecarlo_{montecarlo_n}"
-        out[f"{name}_thesis_loop_s"] = wall
-        out["montecarlo_thesis_loop_cpu_s"] = time.process_time() - cpu0
-        say(f"(b) the same with the thesis's loop (nonlinear plant): {wall:.2f} s wall, "
-            f"{out['montecarlo_thesis_loop_cpu_s']:.1f} CPU-s")  # fmt: skip
-        if subprocesses:  # each sweep as a user runs it: a whole `vsatctl montecarlo` process
-            out["montecarlo_sweeps"] = {}
-            for name, args in SWEEPS.items():
-                c = sweep_cost(args, montecarlo_n, seed=1)
-                out["montecarlo_sweeps"][name] = c
-                if c is not None:
-                    say(
-                        f"(b) `vsatctl montecarlo --n {montecarlo_n}` {name} loop: "
-                        f"{c['wall_s']:.2f} s wall, {c['cpu_s']:.1f} CPU-s, peak RSS "
-                        f"{c['peak_rss_mb'] or 0:.0f} MB (load {c['load_1min_before']:.1f})"
-                    )
+        _bench_large_sweep(out, montecarlo_n, seed, w, subprocesses, say)
     if memory:
-        n_small, n_big = 2048, max(10_000, big)
-        peak_small, work_small = chunk_memory(n_small, seed=seed, workers=w)
-        peak_big, work_big = chunk_memory(n_big, seed=seed, workers=w)
-        out["peak_mem_mb"] = peak_big
-        out["peak_mem_n"] = n_big
-        out["peak_mem_per_scenario_kb"] = peak_big * 1e3 / n_big
-        out["kept_bytes_per_scenario"] = len(KEPT) * 8 + 4
-        out["chunk_working_mem_mb"] = {str(n_small): work_small, str(n_big): work_big}
-        out["memory_bounded"] = bool(work_big <= 1.5 * work_small + 1.0)
-        say(
-            f"(c) peak memory {peak_big:.1f} MB for {n_big} scenarios; chunk working memory "
-            f"{work_small:.1f} MB (N={n_small}) vs {work_big:.1f} MB (N={n_big})"
-        )
+        _bench_memory(out, big, seed, w, say)
     else:
         out["peak_mem_mb"] = None
-    try:
-        import resource
-
-        out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-    except ImportError:  # pragma: no cover - not on POSIX
-        out["max_rss_mb"] = None
-    out["peak_rss_mb"] = out["max_rss_mb"]
-    out["jit_warmup_s"] = jit_s
-    out["technique"] = (
-        "one numba step (sim/kernel/step.py) per row, rows in chunks on threads; pose reuse and "
-        "an exact fixed-point exit"
-    )
-    out["workers"] = w
-    out["cpu_count"] = os.cpu_count()
-    out["python"] = platform.python_version()
-    out["numba"] = _version("numba")
-    out["numpy"] = np.__version__
-    out["control"] = _version("control")
-    targets = {}
-    for key, limit in TARGETS.items():
-        v = out.get(key)
-        if v is None:
-            targets[key] = None
-        elif key == "speedup_vs_python_control":
-            targets[key] = bool(v >= limit)
-        else:
-            targets[key] = bool(v <= limit)
-    if memory:
-        targets["memory_bounded"] = out["memory_bounded"]
-    out["targets"] = targets
-    out["targets_met"] = all(v for v in targets.values() if v is not None)
+    _bench_environment(out, jit_s, w)
+    out["targets"] = _targets(out, memory)
+    out["targets_met"] = all(v for v in out["targets"].values() if v is not None)
     out["total_s"] = time.perf_counter() - t0
     return out
 
