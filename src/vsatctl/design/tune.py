@@ -217,6 +217,105 @@ def _check_int(name: str, v, lo: int, hi: int) -> int:
     return v
 
 
+def _check_tune_args(budget, seed, n, verify_n, max_verifications, max_failure_rate,
+                     settle_window_s, plant) -> None:
+    """:func:`tune`'s settings within their ranges (ConfigError when not)."""
+    _check_int("budget", budget, 1, 10_000)
+    _check_int("seed", seed, 0, 2**31 - 1)
+    _check_int("n", n, 1, 1_000_000)
+    _check_int("verify_n", verify_n, 1, 10_000_000)
+    _check_int("max_verifications", max_verifications, 1, 100)
+    if not (is_number(max_failure_rate) and 0 < max_failure_rate < 1):
+        raise ConfigError(
+            f"max_failure_rate must be a fraction within 0..1 (exclusive), got {max_failure_rate!r}"
+        )
+    if not (is_number(settle_window_s) and 0 < settle_window_s <= 600):
+        raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
+    if plant not in PLANTS:
+        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {plant!r}")
+
+
+def _optuna():
+    """Optuna, quiet (ConfigError when it is missing)."""
+    try:
+        import optuna
+    except ImportError:  # pragma: no cover - a dependency of vsatctl
+        raise ConfigError("vsatctl tune needs optuna: pip install optuna") from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    return optuna
+
+
+def _search(optuna, objective, *, seed: int, budget: int, prof: Profile, space) -> None:
+    """Run the TPE study on ``objective``: the seeds first, then ``budget`` trials in all."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # Optuna's ExperimentalWarning (constraints, group)
+        sampler = optuna.samplers.TPESampler(
+            seed=seed,
+            multivariate=True,
+            group=True,
+            n_startup_trials=max(5, min(20, budget // 5)),
+            constraints_func=lambda t: (t.user_attrs["constraint"],),
+        )
+        study = optuna.create_study(direction="minimize", sampler=sampler)
+        for point in seeds(prof, space):
+            study.enqueue_trial(point)
+        study.optimize(objective, n_trials=budget, n_jobs=1, catch=())
+
+
+def _verify(records: list[Trial], verify, *, max_failure_rate: float, max_verifications: int,
+            progress: Progress | None):
+    """Re-verify the best trials on the fresh sample (``verify(loop)``): the first feasible
+    one that stays within the limit wins, else the lowest verified failure rate.  Returns
+    (feasible trials, winner, its trial number, verified, the verifications, steps)."""
+    feasible = sorted(
+        (t for t in records if t.feasible(max_failure_rate)),
+        key=lambda t: (t.objective_s, t.number),
+    )
+    # no feasible trial: the lowest failure rate is the best there is (reported as such)
+    ranked = feasible or sorted(records, key=lambda t: (t.failure_rate, t.objective_s))
+    tries = ranked[:max_verifications] if feasible else ranked[:1]
+    steps = len(tries) + 1
+    verifications: list[dict] = []
+    winner = winner_trial = None
+    verified = False
+    for done, t in enumerate(tries, start=1):
+        v = verify(t.loop)
+        if progress is not None:
+            progress("verify", done, steps)
+        verifications.append(
+            {
+                "trial": t.number,
+                "failure_rate": v.sample.rate,
+                "failure_rate_ci95": list(v.ci95),
+            }
+        )
+        if winner is None or v.sample.rate < winner.sample.rate:
+            winner, winner_trial = v, t.number
+        if feasible and v.sample.rate <= max_failure_rate:
+            winner, winner_trial, verified = v, t.number, True
+            break
+    return feasible, winner, winner_trial, verified, verifications, steps
+
+
+def _tune_config(optuna, *, budget, seed, n, verify_n, max_failure_rate, settle_window_s,
+                 plant, specs, space, moves_deg, prof) -> dict:
+    """The tuning's configuration (its JSON's settings)."""
+    return {
+        "budget": budget,
+        "seed": seed,
+        "n": n,
+        "verify_n": verify_n,
+        "max_failure_rate": max_failure_rate,
+        "settle_window_s": settle_window_s,
+        "plant": plant,
+        "optimizer": f"optuna {optuna.__version__} TPESampler(multivariate, constraints)",
+        "specs": specs.to_dict(),
+        "search_space": [d.to_dict() for d in space],
+        "representative_moves_deg": [list(m) for m in moves_deg],
+        "profile": prof.name,
+    }
+
+
 def tune(
     *,
     budget: int = DEFAULT_BUDGET,
@@ -257,29 +356,14 @@ def tune(
     workers, scheduler : local threads, or a Dask scheduler address / ``distributed.Client``.
     progress : ``progress(stage, done, total)`` with stage "tune" or "verify".
     """
-    _check_int("budget", budget, 1, 10_000)
-    _check_int("seed", seed, 0, 2**31 - 1)
-    _check_int("n", n, 1, 1_000_000)
-    _check_int("verify_n", verify_n, 1, 10_000_000)
-    _check_int("max_verifications", max_verifications, 1, 100)
-    if not (is_number(max_failure_rate) and 0 < max_failure_rate < 1):
-        raise ConfigError(
-            f"max_failure_rate must be a fraction within 0..1 (exclusive), got {max_failure_rate!r}"
-        )
-    if not (is_number(settle_window_s) and 0 < settle_window_s <= 600):
-        raise ConfigError(f"settle_window_s must be within 0..600 s, got {settle_window_s!r}")
-    if plant not in PLANTS:
-        raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {plant!r}")
+    _check_tune_args(budget, seed, n, verify_n, max_verifications, max_failure_rate,
+                     settle_window_s, plant)  # fmt: skip
     prof = profile or load_profile()
     specs = specs or PhysicalSpecs.from_profile(prof)
     resolved = (spread or SpreadSpec()).resolve(prof)
     space = search_space(prof) if space is None else space
     tune_seed, verify_seed = 2 * seed, 2 * seed + 1  # two disjoint sample streams
-    try:
-        import optuna
-    except ImportError:  # pragma: no cover - a dependency of vsatctl
-        raise ConfigError("vsatctl tune needs optuna: pip install optuna") from None
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna = _optuna()
     records: list[Trial] = []
     with chunk_mapper(workers, scheduler) as mapper:
 
@@ -316,66 +400,25 @@ def tune(
                 progress("tune", len(records), budget)
             return obj
 
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # Optuna's ExperimentalWarning (constraints, group)
-            sampler = optuna.samplers.TPESampler(
-                seed=seed,
-                multivariate=True,
-                group=True,
-                n_startup_trials=max(5, min(20, budget // 5)),
-                constraints_func=lambda t: (t.user_attrs["constraint"],),
-            )
-            study = optuna.create_study(direction="minimize", sampler=sampler)
-            for point in seeds(prof, space):
-                study.enqueue_trial(point)
-            study.optimize(objective, n_trials=budget, n_jobs=1, catch=())
-        feasible = sorted(
-            (t for t in records if t.feasible(max_failure_rate)),
-            key=lambda t: (t.objective_s, t.number),
+        def verify(loop: ResolvedLoop) -> Verified:
+            return Verified(loop, moves(loop), judge(loop, verify_n, verify_seed))
+
+        _search(optuna, objective, seed=seed, budget=budget, prof=prof, space=space)
+        feasible, winner, winner_trial, verified, verifications, steps = _verify(
+            records,
+            verify,
+            max_failure_rate=max_failure_rate,
+            max_verifications=max_verifications,
+            progress=progress,
         )
-        # no feasible trial: the lowest failure rate is the best there is (reported as such)
-        ranked = feasible or sorted(records, key=lambda t: (t.failure_rate, t.objective_s))
-        tries = ranked[:max_verifications] if feasible else ranked[:1]
-        steps = len(tries) + 1
-        done = 0
-        verifications: list[dict] = []
-        winner = winner_trial = None
-        verified = False
-        for t in tries:
-            v = Verified(t.loop, moves(t.loop), judge(t.loop, verify_n, verify_seed))
-            done += 1
-            if progress is not None:
-                progress("verify", done, steps)
-            verifications.append(
-                {
-                    "trial": t.number,
-                    "failure_rate": v.sample.rate,
-                    "failure_rate_ci95": list(v.ci95),
-                }
-            )
-            if winner is None or v.sample.rate < winner.sample.rate:
-                winner, winner_trial = v, t.number
-            if feasible and v.sample.rate <= max_failure_rate:
-                winner, winner_trial, verified = v, t.number, True
-                break
-        base = loop_from_params(BASELINE_PARAMS, plant=plant, profile=prof)
-        baseline = Verified(base, moves(base), judge(base, verify_n, verify_seed))
+        baseline = verify(loop_from_params(BASELINE_PARAMS, plant=plant, profile=prof))
         if progress is not None:
             progress("verify", steps, steps)
-    config = {
-        "budget": budget,
-        "seed": seed,
-        "n": n,
-        "verify_n": verify_n,
-        "max_failure_rate": max_failure_rate,
-        "settle_window_s": settle_window_s,
-        "plant": plant,
-        "optimizer": f"optuna {optuna.__version__} TPESampler(multivariate, constraints)",
-        "specs": specs.to_dict(),
-        "search_space": [d.to_dict() for d in space],
-        "representative_moves_deg": [list(m) for m in moves_deg],
-        "profile": prof.name,
-    }
+    config = _tune_config(
+        optuna, budget=budget, seed=seed, n=n, verify_n=verify_n,
+        max_failure_rate=max_failure_rate, settle_window_s=settle_window_s, plant=plant,
+        specs=specs, space=space, moves_deg=moves_deg, prof=prof,
+    )  # fmt: skip
     return TuneResult(
         winner=winner,
         winner_trial=winner_trial,
