@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 import math
 import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -43,6 +45,18 @@ def _check_plot(path: Path | None) -> Path | None:
 PlotOpt = Annotated[
     Path | None,
     typer.Option("--plot", help="Write a figure (PNG or SVG by extension).", callback=_check_plot),
+]
+
+
+Opt = typer.Option
+#: an optional float option's type
+F = float | None
+SeedOpt = Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")]
+WorkersOpt = Annotated[
+    int | None, Opt("--workers", help="Local threads (default: the available cores).")
+]
+SchedulerOpt = Annotated[
+    str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
 ]
 
 
@@ -138,3 +152,37 @@ def out_dir_callback(what: str):
         return None if path is None else check_writable_dir(path, what)
 
     return check
+
+
+@contextmanager
+def progress_bar(json: bool) -> Iterator[Callable[[str, int, int], None] | None]:
+    """A progress bar on stderr while a long run goes (transient with ``--json``), or None when
+    no one sees it (``--json`` into a pipe).  Yields ``update(stage, done, total)``: the bar
+    starts with the first update, after every input was validated, so a bad option stays a
+    one-line error; each stage is a row."""
+    if json and not sys.stderr.isatty():
+        yield None
+        return
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+
+    bar = Progress(
+        "[progress.description]{task.description}",
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=stderr,
+        transient=json,
+    )
+    tasks: dict[str, Any] = {}
+
+    def update(stage: str, done: int, total: int) -> None:
+        if not tasks:
+            bar.start()
+        if stage not in tasks:
+            tasks[stage] = bar.add_task(stage, total=total)
+        bar.update(tasks[stage], completed=done, total=total)
+
+    try:
+        yield update
+    finally:
+        bar.stop()

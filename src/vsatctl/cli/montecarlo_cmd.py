@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Annotated
@@ -14,20 +13,22 @@ from ..errors import ConfigError
 from ..sim.run.options import scenario_from_options
 from . import loop_options as lo
 from .common import (
+    F,
     JsonOpt,
+    Opt,
     PlotOpt,
     ProfileOpt,
+    SchedulerOpt,
+    SeedOpt,
+    WorkersOpt,
     check_out_path,
     emit_json,
     fmt,
     get_profile,
-    stderr,
+    progress_bar,
     stdout,
 )
 from .mat_option import MatOpt, write_mat_option
-
-Opt = typer.Option
-F = float | None
 
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
@@ -55,47 +56,49 @@ SPEC_OPTIONS = {
 }
 
 
+NOpt = Annotated[int, Opt("--n", help="Number of sampled scenarios.")]
+SpreadOpt = Annotated[
+    Path | None,
+    Opt("--spread", help="Study TOML: [spread] ranges, [specs], [loop] options."),
+]
+DurationOpt = Annotated[
+    F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
+]
+SettleWindowOpt = Annotated[float, Opt("--settle-window", help="Time after the planned move [s].")]
+MaxOvershootOpt = Annotated[
+    F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
+]
+MaxSettlingOpt = Annotated[
+    F,
+    Opt("--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."),
+]
+MaxSseOpt = Annotated[F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")]
+MaxUOpt = Annotated[
+    F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
+]
+WorstOpt = Annotated[int, Opt("--worst", help="Worst cases to report.")]
+ChunkSizeOpt = Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")]
+
+
 @lo.with_loop_options
 def montecarlo(
     typer_ctx: typer.Context,
-    n: Annotated[int, Opt("--n", help="Number of sampled scenarios.")] = 1000,
+    n: NOpt = 1000,
     base_loop: lo.LoopBase = "profile",
-    spread: Annotated[
-        Path | None,
-        Opt("--spread", help="Study TOML: [spread] ranges, [specs], [loop] options."),
-    ] = None,
-    seed: Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")] = 0,
-    workers: Annotated[
-        int | None, Opt("--workers", help="Local threads (default: the available cores).")
-    ] = None,
-    scheduler: Annotated[
-        str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
-    ] = None,
+    spread: SpreadOpt = None,
+    seed: SeedOpt = 0,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
     loop: lo.LoopOptions = None,
-    duration: Annotated[
-        F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
-    ] = None,
-    settle_window: Annotated[
-        float, Opt("--settle-window", help="Time after the planned move [s].")
-    ] = 10.0,
+    duration: DurationOpt = None,
+    settle_window: SettleWindowOpt = 10.0,
     band_pct: lo.BandPct = 2.0,
-    max_overshoot: Annotated[
-        F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
-    ] = None,
-    max_settling: Annotated[
-        F,
-        Opt(
-            "--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."
-        ),
-    ] = None,
-    max_sse: Annotated[
-        F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")
-    ] = None,
-    max_u: Annotated[
-        F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
-    ] = None,
-    worst: Annotated[int, Opt("--worst", help="Worst cases to report.")] = 5,
-    chunk_size: Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")] = 1024,
+    max_overshoot: MaxOvershootOpt = None,
+    max_settling: MaxSettlingOpt = None,
+    max_sse: MaxSseOpt = None,
+    max_u: MaxUOpt = None,
+    worst: WorstOpt = 5,
+    chunk_size: ChunkSizeOpt = 1024,
     plot: PlotOpt = None,
     mat: MatOpt = None,
     profile: ProfileOpt = None,
@@ -107,41 +110,24 @@ def montecarlo(
     specs join when given.  The loop is the profile's [loop] (built in: the beyond-PI loop,
     PI 16/10 with feed-forward, the governed S-curve and the MZV shaper; the thesis's loop is
     --loop thesis)."""
-    from ..sim.montecarlo.sweep import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
+    from ..sim.montecarlo.sweep import run_montecarlo
     from ..sim.run.batch import context_for
 
     prof = get_profile(profile)
     ctx = context_for(prof)
-    study = {"title": "", "spread": SpreadSpec(), "specs": {}, "loop": {}}
-    if spread is not None:
-        study = load_spread_file(spread, linkage=ctx.linkage)
-    loop_file = dict(study["loop"])
-    bad = sorted(set(loop_file) & SAMPLED_OPTIONS)
-    if bad:
-        raise ConfigError(
-            f"spread file {spread} [loop]: {', '.join(bad)} are sampled; set their ranges "
-            "in [spread] (start_bits/target_bits or start_deg/target_deg, load_kg, load_at, "
-            "wind_m_s, gust_m_s)"
-        )
+    study = _load_study(spread, ctx.linkage)
     cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
     # one resolved loop (issue 28): --loop's base under the study's [loop] and the options
-    opts = {**loop_file, **cli}
+    opts = {**study["loop"], **cli}
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")
     base = scenario_from_options(opts, ctx.linkage, base=base_loop)
-    spec_kw = dict(study["specs"])
     given = {
         "max_overshoot": max_overshoot,
         "max_settling": max_settling,
         "max_sse": max_sse,
         "max_u": max_u,
     }
-    for opt, name in SPEC_OPTIONS.items():
-        if given[opt] is not None:
-            spec_kw[name] = given[opt]
-    specs = FailureSpecs.from_dict(spec_kw)
-
-    show = not json or sys.stderr.isatty()
     t0 = time.perf_counter()
     kw = dict(
         controller=base.controller,
@@ -149,7 +135,7 @@ def montecarlo(
         plant=base.plant,
         effects=base.effects,
         spread=study["spread"],
-        specs=specs,
+        specs=_specs(study["specs"], given),
         seed=seed,
         workers=workers,
         scheduler=scheduler,
@@ -163,34 +149,13 @@ def montecarlo(
         n_worst=worst,
         chunk_size=chunk_size,
     )
-    if show:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-        bar = Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=stderr,
-            transient=json,
-        )
-        task = None
-
-        def progress(done: int, total: int) -> None:
-            # the bar starts with the first finished chunk, after every input was validated,
-            # so a bad option stays a one-line error
-            nonlocal task
-            if task is None:
-                bar.start()
-                task = bar.add_task("montecarlo", total=total)
-            bar.update(task, completed=done)
-
-        try:
-            result = run_montecarlo(n, **kw, progress=progress)
-        finally:
-            bar.stop()
-    else:
-        result = run_montecarlo(n, **kw)
+    with progress_bar(json) as update:
+        if update is None:
+            result = run_montecarlo(n, **kw)
+        else:
+            result = run_montecarlo(
+                n, **kw, progress=lambda done, total: update("montecarlo", done, total)
+            )
     elapsed = time.perf_counter() - t0
     write_mat_option(mat, result)
     if plot is not None:
@@ -207,6 +172,35 @@ def montecarlo(
     stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")
     if plot is not None:
         stdout.print(f"wrote {plot}")
+
+
+def _load_study(spread: Path | None, linkage) -> dict:
+    """The study file's title, spread, specs and [loop] (the defaults without one); its
+    [loop] may not set what the sweep samples."""
+    from ..sim.montecarlo.sweep import SpreadSpec, load_spread_file
+
+    study = {"title": "", "spread": SpreadSpec(), "specs": {}, "loop": {}}
+    if spread is not None:
+        study = load_spread_file(spread, linkage=linkage)
+    bad = sorted(set(study["loop"]) & SAMPLED_OPTIONS)
+    if bad:
+        raise ConfigError(
+            f"spread file {spread} [loop]: {', '.join(bad)} are sampled; set their ranges "
+            "in [spread] (start_bits/target_bits or start_deg/target_deg, load_kg, load_at, "
+            "wind_m_s, gust_m_s)"
+        )
+    return study
+
+
+def _specs(study_specs: dict, given: dict):
+    """The failure specs: the study's, with the spec options given on the command line."""
+    from ..sim.montecarlo.sweep import FailureSpecs
+
+    spec_kw = dict(study_specs)
+    for opt, name in SPEC_OPTIONS.items():
+        if given[opt] is not None:
+            spec_kw[name] = given[opt]
+    return FailureSpecs.from_dict(spec_kw)
 
 
 def _print_tables(result, profile_name: str, title: str) -> None:
