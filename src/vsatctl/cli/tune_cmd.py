@@ -2,29 +2,29 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Annotated
 
-import typer
 from rich.table import Table
 
 from ..errors import ConfigError
 from .common import (
+    F,
     JsonOpt,
+    Opt,
     PlotOpt,
     ProfileOpt,
+    SchedulerOpt,
+    SeedOpt,
+    WorkersOpt,
     check_out_path,
     emit_json,
     fmt,
     get_profile,
-    stderr,
+    progress_bar,
     stdout,
 )
-
-Opt = typer.Option
-F = float | None
 
 #: spec options -> PhysicalSpecs fields
 SPEC_OPTIONS = {
@@ -38,53 +38,59 @@ SPEC_OPTIONS = {
 }
 
 
+BudgetOpt = Annotated[int, Opt("--budget", help="Candidate evaluations.")]
+NOpt = Annotated[int, Opt("--n", help="Monte-Carlo samples per candidate.")]
+VerifyNOpt = Annotated[
+    int, Opt("--verify-n", help="Fresh Monte-Carlo samples to verify the winner.")
+]
+MaxFailurePctOpt = Annotated[
+    float, Opt("--max-failure-pct", help="Constraint: Monte-Carlo failure rate [%].")
+]
+PlantOpt = Annotated[str, Opt("--plant", help="Plant of every candidate: nonlinear or flexible.")]
+SettleWindowOpt = Annotated[
+    float, Opt("--settle-window", help="Simulated time after the planned move [s].")
+]
+FinalErrorDegOpt = Annotated[
+    F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
+]
+OvershootDegOpt = Annotated[
+    F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
+]
+TransmitDegOpt = Annotated[
+    F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
+]
+InhibitDegOpt = Annotated[
+    F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
+]
+BandDegOpt = Annotated[F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")]
+MaxOvershootPctOpt = Annotated[
+    F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
+]
+MaxTransmitSOpt = Annotated[F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")]
+WriteProfileOpt = Annotated[
+    Path | None,
+    Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
+]
+
+
 def tune(
-    budget: Annotated[int, Opt("--budget", help="Candidate evaluations.")] = 200,
-    seed: Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")] = 0,
-    n: Annotated[int, Opt("--n", help="Monte-Carlo samples per candidate.")] = 1000,
-    verify_n: Annotated[
-        int, Opt("--verify-n", help="Fresh Monte-Carlo samples to verify the winner.")
-    ] = 20000,
-    max_failure_pct: Annotated[
-        float, Opt("--max-failure-pct", help="Constraint: Monte-Carlo failure rate [%].")
-    ] = 1.0,
-    workers: Annotated[
-        int | None, Opt("--workers", help="Local threads (default: the available cores).")
-    ] = None,
-    scheduler: Annotated[
-        str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
-    ] = None,
-    plant: Annotated[
-        str, Opt("--plant", help="Plant of every candidate: nonlinear or flexible.")
-    ] = "nonlinear",
-    settle_window: Annotated[
-        float, Opt("--settle-window", help="Simulated time after the planned move [s].")
-    ] = 10.0,
-    final_error_deg: Annotated[
-        F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
-    ] = None,
-    overshoot_deg: Annotated[
-        F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
-    ] = None,
-    transmit_deg: Annotated[
-        F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
-    ] = None,
-    inhibit_deg: Annotated[
-        F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
-    ] = None,
-    band_deg: Annotated[
-        F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")
-    ] = None,
-    max_overshoot_pct: Annotated[
-        F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
-    ] = None,
-    max_transmit_s: Annotated[
-        F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")
-    ] = None,
-    write_profile: Annotated[
-        Path | None,
-        Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
-    ] = None,
+    budget: BudgetOpt = 200,
+    seed: SeedOpt = 0,
+    n: NOpt = 1000,
+    verify_n: VerifyNOpt = 20000,
+    max_failure_pct: MaxFailurePctOpt = 1.0,
+    workers: WorkersOpt = None,
+    scheduler: SchedulerOpt = None,
+    plant: PlantOpt = "nonlinear",
+    settle_window: SettleWindowOpt = 10.0,
+    final_error_deg: FinalErrorDegOpt = None,
+    overshoot_deg: OvershootDegOpt = None,
+    transmit_deg: TransmitDegOpt = None,
+    inhibit_deg: InhibitDegOpt = None,
+    band_deg: BandDegOpt = None,
+    max_overshoot_pct: MaxOvershootPctOpt = None,
+    max_transmit_s: MaxTransmitSOpt = None,
+    write_profile: WriteProfileOpt = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
@@ -99,7 +105,6 @@ def tune(
     spread), then verifies the winner on a fresh larger sample with a 95 % confidence interval.
     """
     from ..design.specs import PhysicalSpecs
-    from ..design.tune import profile_has_loop
     from ..design.tune import tune as run_tune
     from ..design.tune import write_profile as write_loop
 
@@ -134,35 +139,9 @@ def tune(
         workers=workers,
         scheduler=scheduler,
     )
-    show = not json or sys.stderr.isatty()
     t0 = time.perf_counter()
-    if show:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-        bar = Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=stderr,
-            transient=json,
-        )
-        tasks: dict[str, int] = {}
-
-        def progress(stage: str, done: int, total: int) -> None:
-            # starts with the first finished trial, after every input was validated
-            if not tasks:
-                bar.start()
-            if stage not in tasks:
-                tasks[stage] = bar.add_task(stage, total=total)
-            bar.update(tasks[stage], completed=done, total=total)
-
-        try:
-            result = run_tune(**kw, progress=progress)
-        finally:
-            bar.stop()
-    else:
-        result = run_tune(**kw)
+    with progress_bar(json) as update:
+        result = run_tune(**kw) if update is None else run_tune(**kw, progress=update)
     elapsed = time.perf_counter() - t0
     if write_profile is not None:
         write_loop(result, write_profile, profile)
@@ -173,7 +152,15 @@ def tune(
     if json:
         emit_json(result.to_dict())
         return
-    _print(result.to_dict(), prof.name)
+    _print_run(result, prof.name, budget, seed, elapsed, write_profile, plot)
+
+
+def _print_run(result, profile_name: str, budget: int, seed: int, elapsed: float,
+               write_profile: Path | None, plot: Path | None) -> None:
+    """The result's tables, the time taken and the files written."""
+    from ..design.tune import profile_has_loop
+
+    _print(result.to_dict(), profile_name)
     stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
     for path in (write_profile, plot):
         if path is not None:
