@@ -12,7 +12,9 @@ from ..sim import Simulator
 from ..sim.run.options import load_scenario_file, scenario_from_options
 from . import loop_options as lo
 from .common import (
+    F,
     JsonOpt,
+    Opt,
     PlotOpt,
     ProfileOpt,
     check_out_path,
@@ -24,9 +26,6 @@ from .common import (
     stdout,
 )
 from .mat_option import MatOpt, write_mat_option
-
-Opt = typer.Option
-F = float | None
 
 METRIC_ROWS = (
     ("overshoot_pct", "overshoot", "%"),
@@ -54,46 +53,58 @@ METRIC_ROWS = (
 )
 
 
+FromBitsOpt = Annotated[F, Opt("--from", "--from-bits", help="Start position [BITS].")]
+ToBitsOpt = Annotated[F, Opt("--to", "--to-bits", help="Target position [BITS].")]
+FromDegOpt = Annotated[F, Opt("--from-deg", help="Start elevation [deg].")]
+ToDegOpt = Annotated[F, Opt("--to-deg", help="Target elevation [deg].")]
+IdealOpt = Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")]
+UntunedOpt = Annotated[
+    bool, Opt("--untuned", help="The same as --loop bare (kept for earlier scripts).")
+]
+LoadKgOpt = Annotated[F, Opt("--load-kg", help="Added load mass [kg].")]
+LoadAtOpt = Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")]
+WindOpt = Annotated[F, Opt("--wind", help="Wind speed [m/s].")]
+GustOpt = Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")]
+DurationOpt = Annotated[
+    F,
+    Opt(
+        "--duration",
+        help="Simulated time [s] (default: the planned move + a settle "
+        "window, extended until settled, at most 120 s).",
+    ),
+]
+BandDegOpt = Annotated[
+    F, Opt("--band-deg", help="Absolute settling band [+/- deg] (default: the profile's).")
+]
+ScenarioOpt = Annotated[
+    Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
+]
+CsvOpt = Annotated[
+    Path | None,
+    Opt("--csv", help="Write the time series as CSV.", callback=out_file_callback("--csv")),
+]
+
+
 @lo.with_loop_options
 def simulate(
     ctx: typer.Context,
-    from_bits: Annotated[F, Opt("--from", "--from-bits", help="Start position [BITS].")] = None,
-    to_bits: Annotated[F, Opt("--to", "--to-bits", help="Target position [BITS].")] = None,
-    from_deg: Annotated[F, Opt("--from-deg", help="Start elevation [deg].")] = None,
-    to_deg: Annotated[F, Opt("--to-deg", help="Target elevation [deg].")] = None,
+    from_bits: FromBitsOpt = None,
+    to_bits: ToBitsOpt = None,
+    from_deg: FromDegOpt = None,
+    to_deg: ToDegOpt = None,
     loop: lo.LoopOptions = None,
     base: lo.LoopBase = "profile",
-    ideal: Annotated[bool, Opt("--ideal", help="All hardware effects off (linear loop).")] = False,
-    untuned: Annotated[
-        bool,
-        Opt(
-            "--untuned",
-            help="The same as --loop bare (kept for earlier scripts).",
-        ),
-    ] = False,
-    load_kg: Annotated[F, Opt("--load-kg", help="Added load mass [kg].")] = None,
-    load_at: Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")] = None,
-    wind: Annotated[F, Opt("--wind", help="Wind speed [m/s].")] = None,
-    gust: Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")] = None,
-    duration: Annotated[
-        F,
-        Opt(
-            "--duration",
-            help="Simulated time [s] (default: the planned move + a settle "
-            "window, extended until settled, at most 120 s).",
-        ),
-    ] = None,
+    ideal: IdealOpt = False,
+    untuned: UntunedOpt = False,
+    load_kg: LoadKgOpt = None,
+    load_at: LoadAtOpt = None,
+    wind: WindOpt = None,
+    gust: GustOpt = None,
+    duration: DurationOpt = None,
     band_pct: lo.BandPct = 2.0,
-    band_deg: Annotated[
-        F, Opt("--band-deg", help="Absolute settling band [+/- deg] (default: the profile's).")
-    ] = None,
-    scenario: Annotated[
-        Path | None, Opt("--scenario", help="TOML file of several runs drawn onto one figure.")
-    ] = None,
-    csv: Annotated[
-        Path | None,
-        Opt("--csv", help="Write the time series as CSV.", callback=out_file_callback("--csv")),
-    ] = None,
+    band_deg: BandDegOpt = None,
+    scenario: ScenarioOpt = None,
+    csv: CsvOpt = None,
     mat: MatOpt = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
@@ -127,20 +138,8 @@ def simulate(
         title, scenarios = "", [sc]
         run = sim.run_until_settled if auto else sim.run
         results = [run(sc, band_pct=band_pct, band_deg=band_deg)]
-    for r in results:
-        m = r.metrics
-        if m.end_stop_s > 0:
-            stderr.print(
-                f"warning: {r.scenario.label or 'the run'} was at a mechanical end stop for "
-                f"{m.end_stop_s:g} s (its overshoot is capped there)"
-            )
-    if csv is not None:
-        check_out_path(csv, "--csv")
-        if len(results) == 1:
-            results[0].write_csv(csv)
-        else:
-            for i, r in enumerate(results, 1):
-                r.write_csv(csv.with_name(f"{csv.stem}_{i}{csv.suffix}"))
+    _warn_end_stops(results)
+    _write_csv(csv, results)
     write_mat_option(mat, results)
     if plot is not None:
         from ..figures.sim import write_results_figure
@@ -151,11 +150,42 @@ def simulate(
     if json:
         emit_json(summaries[0] if scenario is None else {"title": title, "runs": summaries})
         return
+    _print_table(summaries, results, scenarios, title, prof.name, band_pct)
+    for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
+        stdout.print(f"wrote {path}")
+
+
+def _warn_end_stops(results) -> None:
+    """A warning on stderr for each run that was at a mechanical end stop."""
+    for r in results:
+        m = r.metrics
+        if m.end_stop_s > 0:
+            stderr.print(
+                f"warning: {r.scenario.label or 'the run'} was at a mechanical end stop for "
+                f"{m.end_stop_s:g} s (its overshoot is capped there)"
+            )
+
+
+def _write_csv(csv: Path | None, results) -> None:
+    """The time series as CSV (one file a run: name_1.csv, ... for several)."""
+    if csv is None:
+        return
+    check_out_path(csv, "--csv")
+    if len(results) == 1:
+        results[0].write_csv(csv)
+    else:
+        for i, r in enumerate(results, 1):
+            r.write_csv(csv.with_name(f"{csv.stem}_{i}{csv.suffix}"))
+
+
+def _print_table(summaries, results, scenarios, title: str, profile_name: str,
+                 band_pct: float) -> None:
+    """The loop (one run) and the metrics table."""
     one = len(summaries) == 1
     if one:  # the first line: the loop, in one line
         stdout.print(f"loop: {scenarios[0].loop_label()}", highlight=False, soft_wrap=True)
     t = Table(
-        title=title or f"simulate ({prof.name}, {scenarios[0].plant} plant)",
+        title=title or f"simulate ({profile_name}, {scenarios[0].plant} plant)",
         header_style="bold",
     )
     t.add_column("metric")
@@ -171,5 +201,3 @@ def simulate(
                  for s in summaries)  # fmt: skip
         t.add_row(name.format(band=band_pct, band_deg=bdeg), *cells, unit)
     stdout.print(t)
-    for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
-        stdout.print(f"wrote {path}")
