@@ -43,9 +43,9 @@ def _clean(z: complex, scale: float, rel: float = 1e-9) -> complex:
     return complex(0.0 if abs(re_) < rel * scale else re_, 0.0 if abs(im) < rel * scale else im)
 
 
-def models_section(ctx: ReportContext) -> Section:
-    pi = CANDIDATES["PI"]
-    s0, s1 = ctx.thesis_bits(SMALL[0]), ctx.thesis_bits(SMALL[1])
+def _plant_runs(ctx: ReportContext, pi, s0: float, s1: float):
+    """The same move on every plant model: the results, their metric rows, the open-loop pole
+    rows and the poles per plant."""
     results, rows, poles, all_poles = [], [], [], {}
     for kind in PLANTS:
         r = ctx.run(
@@ -68,32 +68,12 @@ def models_section(ctx: ReportContext) -> Section:
         poles.append(
             [kind, ", ".join(format_complex(z, 4) for z in p), "yes" if unstable else "no"]
         )
-    ideal = [
-        ctx.run(
-            start_bits=s0,
-            target_bits=s1,
-            controller=pi,
-            plant=k,
-            effects=HardwareEffects.ideal(),
-            duration_s=4,
-            label=f"{k} (linear loop)",
-        )
-        for k in ("actuator", "flexible")
-    ]
-    move = f"{s1 - s0:g}-BITS move"
-    f1, _ = plot_positions(
-        results,
-        f"{short_gains(pi)} + trapezoid, {move}: the other plant models minus the "
-        f"{results[0].scenario.label} model",
-        linkage=ctx.linkage,
-        delta=True,
-    )
-    f2, _ = plot_positions(
-        ideal,
-        f"Linear loop (all effects off), {move}: flexible minus actuator model",
-        linkage=ctx.linkage,
-        delta=True,
-    )
+    return results, rows, poles, all_poles
+
+
+def _models_words(ctx: ReportContext, all_poles: dict, results: list, ideal: list):
+    """The plant-models section's text, with the largest position differences (closed-loop
+    move, linear loop)."""
     prof = ctx.profile
     a = prof.actuator.model_pole_a_per_s
     fast = {k: min(z.real for z in v) for k, v in all_poles.items()}
@@ -125,6 +105,40 @@ def models_section(ctx: ReportContext) -> Section:
         "feedhorn pair, which shows in the feedhorn deflection rather than in the potentiometer "
         "reading."
     )
+    return text, pos_diff, lin_diff
+
+
+def models_section(ctx: ReportContext) -> Section:
+    pi = CANDIDATES["PI"]
+    s0, s1 = ctx.thesis_bits(SMALL[0]), ctx.thesis_bits(SMALL[1])
+    results, rows, poles, all_poles = _plant_runs(ctx, pi, s0, s1)
+    ideal = [
+        ctx.run(
+            start_bits=s0,
+            target_bits=s1,
+            controller=pi,
+            plant=k,
+            effects=HardwareEffects.ideal(),
+            duration_s=4,
+            label=f"{k} (linear loop)",
+        )
+        for k in ("actuator", "flexible")
+    ]
+    move = f"{s1 - s0:g}-BITS move"
+    f1, _ = plot_positions(
+        results,
+        f"{short_gains(pi)} + trapezoid, {move}: the other plant models minus the "
+        f"{results[0].scenario.label} model",
+        linkage=ctx.linkage,
+        delta=True,
+    )
+    f2, _ = plot_positions(
+        ideal,
+        f"Linear loop (all effects off), {move}: flexible minus actuator model",
+        linkage=ctx.linkage,
+        delta=True,
+    )
+    text, pos_diff, lin_diff = _models_words(ctx, all_poles, results, ideal)
     return Section(
         "models",
         "Plant models compared",
@@ -295,13 +309,9 @@ def trajectory_section(ctx: ReportContext) -> Section:
     )
 
 
-def disturbance_section(ctx: ReportContext) -> Section:
-    pi = CANDIDATES["PI"]
-    hold_deg, from_deg = 50.0, 40.0
-    hold = ctx.bits(hold_deg)
-    on = 1.0
-    normal, strong, gust, reflector_kg, feedhorn_kg = 7.0, 15.0, 5.0, 14.0, 7.0
-    cases = [
+def _disturbance_cases(on, normal, strong, gust, reflector_kg, feedhorn_kg) -> list:
+    """The disturbances applied while holding: (name, effects, disturbances)."""
+    return [
         (
             "gravity (constant g_corr, dead zone off)",
             HardwareEffects(correction=1.5, gravity="constant", deadzone=False),
@@ -326,6 +336,44 @@ def disturbance_section(ctx: ReportContext) -> Section:
             Disturbances(wind_m_s=strong, gust_m_s=gust, onset_s=on),
         ),
     ]
+
+
+def _hold_row(r: SimResult) -> list:
+    """A hold's row: case, max |error|, final error, recovery within 1 BIT, peak |u|."""
+    e = r.error_bits
+    return [
+        r.scenario.label,
+        float(np.max(np.abs(e))),
+        float(e[-1]),
+        r.recovery_time_s(1.0),
+        r.metrics.peak_u_applied_bits,
+    ]
+
+
+def _disturbance_words(ctx: ReportContext, hold_deg, on, normal, strong) -> list[str]:
+    """The disturbance section's text."""
+    d = ctx.profile.disturbance
+    return [
+        f"The PI loop holds {hold_deg:g} deg while a load or the wind is applied at t = "
+        f"{on:g} s (flat plate, c_d {d.wind_drag_coefficient:g}, A_F {d.wind_area_m2:g} m^2: "
+        f"{wind_force_n(normal, ctx.profile):.0f} N at {normal:g} m/s, "
+        f"{wind_force_n(strong, ctx.profile):.0f} N at {strong:g} m/s, resolved along the "
+        "actuator); the gravity case runs the actuator-only model's g_corr without the dead "
+        "zone (thesis Fig. 4.29).",
+        "Whatever stays inside the stiction band (normal wind, the reflector load) is simply "
+        "held; strong wind and gusts push the antenna by a few BITS and the integral action "
+        "brings it back. The load lever arms are an assumption of the profile (the source "
+        "gives none).",
+    ]
+
+
+def disturbance_section(ctx: ReportContext) -> Section:
+    pi = CANDIDATES["PI"]
+    hold_deg, from_deg = 50.0, 40.0
+    hold = ctx.bits(hold_deg)
+    on = 1.0
+    normal, strong, gust, reflector_kg, feedhorn_kg = 7.0, 15.0, 5.0, 14.0, 7.0
+    cases = _disturbance_cases(on, normal, strong, gust, reflector_kg, feedhorn_kg)
     runs = [
         ctx.run(
             start_bits=hold,
@@ -338,19 +386,7 @@ def disturbance_section(ctx: ReportContext) -> Section:
         )
         for name, fx, d in cases
     ]
-    rows = []
-    for r in runs:
-        e = r.error_bits
-        recovered = r.recovery_time_s(1.0)
-        rows.append(
-            [
-                r.scenario.label,
-                float(np.max(np.abs(e))),
-                float(e[-1]),
-                recovered,
-                r.metrics.peak_u_applied_bits,
-            ]
-        )
+    rows = [_hold_row(r) for r in runs]
     move = [
         ctx.run(
             start_bits=ctx.bits(from_deg),
@@ -376,21 +412,11 @@ def disturbance_section(ctx: ReportContext) -> Section:
         what="error",
         linkage=ctx.linkage,
     )
-    d = ctx.profile.disturbance
     return Section(
         "disturbances",
         "Disturbance rejection",
         [
-            f"The PI loop holds {hold_deg:g} deg while a load or the wind is applied at t = "
-            f"{on:g} s (flat plate, c_d {d.wind_drag_coefficient:g}, A_F {d.wind_area_m2:g} m^2: "
-            f"{wind_force_n(normal, ctx.profile):.0f} N at {normal:g} m/s, "
-            f"{wind_force_n(strong, ctx.profile):.0f} N at {strong:g} m/s, resolved along the "
-            "actuator); the gravity case runs the actuator-only model's g_corr without the dead "
-            "zone (thesis Fig. 4.29).",
-            "Whatever stays inside the stiction band (normal wind, the reflector load) is simply "
-            "held; strong wind and gusts push the antenna by a few BITS and the integral action "
-            "brings it back. The load lever arms are an assumption of the profile (the source "
-            "gives none).",
+            *_disturbance_words(ctx, hold_deg, on, normal, strong),
         ],
         tables=[
             Table(
