@@ -400,6 +400,35 @@ def _equivalent_command(fl: FirmwareLoop, start, target, duration, profile_sourc
     return cmd
 
 
+def _check_whole_bits(start_bits, target_bits) -> None:
+    """Start and target are whole numbers of BITS (ConfigError when not)."""
+    for name, v in (("--from", start_bits), ("--to", target_bits)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v == int(v)):
+            raise ConfigError(
+                f"{name} must be a whole number of BITS (the firmware's counts), got {v!r}"
+            )
+
+
+def _first_divergence(fl, ref, pos: np.ndarray, u: np.ndarray, ties) -> dict | None:
+    """Where the firmware's run first differs from the simulation's, and why (None: never)."""
+    sim_u = np.asarray(ref.u_applied_bits, dtype=float)
+    bad = np.flatnonzero((u != sim_u) | (pos != np.asarray(ref.position_bits)))
+    if not len(bad):
+        return None
+    k = int(bad[0])
+    past = pos[k] > fl.limit_hi or pos[k] < fl.limit_lo
+    cause = "operating limit" if past else "unexplained"
+    return {
+        "period": k,
+        "time_s": float(ref.time_s[k]),
+        "u_firmware": float(u[k]),
+        "u_simulation": float(sim_u[k]),
+        "exact_half": bool(ties[k]),
+        "cause": cause,
+        "explanation": CAUSES[cause],
+    }
+
+
 def run_pil(
     profile: Profile,
     start_bits: float,
@@ -416,11 +445,7 @@ def run_pil(
     from ..kinematics import ElevationLinkage
     from ..sim import Simulator
 
-    for name, v in (("--from", start_bits), ("--to", target_bits)):
-        if not (isinstance(v, int | float) and math.isfinite(v) and v == int(v)):
-            raise ConfigError(
-                f"{name} must be a whole number of BITS (the firmware's counts), got {v!r}"
-            )
+    _check_whole_bits(start_bits, target_bits)
     fl = firmware_loop(profile, loop)
     scenario = pil_scenario(fl, start_bits, target_bits, duration_s)
     lk = ElevationLinkage(profile)
@@ -459,22 +484,7 @@ def run_pil(
     from .sil import c_loop, core_library
 
     host_u, ties = c_loop(core_library(fl), fl, int(target_bits), pos.astype(np.uint16))
-    first = None
-    sim_u = np.asarray(ref.u_applied_bits, dtype=float)
-    bad = np.flatnonzero((u != sim_u) | (pos != np.asarray(ref.position_bits)))
-    if len(bad):
-        k = int(bad[0])
-        past = pos[k] > fl.limit_hi or pos[k] < fl.limit_lo
-        cause = "operating limit" if past else "unexplained"
-        first = {
-            "period": k,
-            "time_s": float(ref.time_s[k]),
-            "u_firmware": float(u[k]),
-            "u_simulation": float(sim_u[k]),
-            "exact_half": bool(ties[k]),
-            "cause": cause,
-            "explanation": CAUSES[cause],
-        }
+    first = _first_divergence(fl, ref, pos, u, ties)
     to_deg = _elevation(lk)
     # the move's metrics: the simulator's own, over the firmware-driven periods
     metrics = move_metrics.to_dict()
