@@ -165,14 +165,69 @@ def _fmt(v) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
+def controller_substitutions(fl: FirmwareLoop) -> dict:
+    """The controller, the trajectory, the feed-forward and the anti-windup fields, each with
+    the source of its value."""
+    c, t = fl.ctrl, fl.traj
+    src = c.source
+    sec = "(none)"
+    return {
+    "kind_enum": KIND_ENUM[c.kind],
+    "has_lpf": int(c.has_lpf),
+    "has_notch": int(c.has_notch),
+    "has_lead": int(c.kind == "lead"),
+    "has_pid": int(c.kind == "pid"),
+    "ctrl_kind": fl.controller.kind,
+    "kp": c.kp,
+    "kp_src": _fmt(src.get("kp", sec)),
+    "kit": c.kit,
+    "kit_src": _fmt(src.get("ki T", sec)),
+    "kd": c.kd,
+    "kd_src": _fmt(src.get("kd", sec)),
+    "lead_b0": c.lead[0],
+    "lead_b1": c.lead[1],
+    "lead_a1": c.lead[2],
+    "lead_src": _fmt(src.get("lead b0, b1, a1", sec)),
+    "acc_limit_q": f"{c.acc_limit_q}LL" if "acc_limit" in src else "VSAT_ACC_GUARD_Q",
+    "acc_src": (
+        f"acc_limit = {src['acc_limit']:g} counts"
+        if "acc_limit" in src
+        else "no acc_limit: the overflow guard"
+    ),
+    "lpf": ", ".join(str(v) for v in c.lpf),
+    "lpf_src": _fmt(src.get("lpf b, a", sec)),
+    "notch": ", ".join(str(v) for v in c.notch),
+    "notch_src": _fmt(src.get("notch b, a", sec)),
+    "traj_enum": TRAJ_ENUM[fl.traj_kind],
+    "vmax": 0 if t is None else t.vmax,
+    "vmax_src": "-" if t is None else _fmt(fl.trajectory.vmax_bits_s),
+    "accel": 0 if t is None else t.accel,
+    "decel": 0 if t is None else t.decel,
+    "thesis_rule": 0 if t is None else int(t.thesis_rule),
+    "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
+    "ff_src": fl.beyond.source.get("feed-forward", "no feed-forward"),
+    "ff_gain": fl.beyond.ff_gain,
+    "ff_inv_c": fl.beyond.ff_inv_c,
+    "ff_inv_ca": fl.beyond.ff_inv_ca,
+    "ff_dz_up": fl.beyond.ff_dz_up,
+    "ff_dz_down": fl.beyond.ff_dz_down,
+    "aw_enum": AW_ENUM[fl.beyond.aw_mode],
+    "aw_src": fl.beyond.source.get("anti-windup", "none beyond the acc_limit"),
+    "aw_limit_q": f"{fl.beyond.aw_limit_q}LL",
+    "aw_kt_ki": fl.beyond.aw_kt_ki,
+    "ff_k": _fmt(fl.controller.feedforward),
+    "aw_name": fl.controller.anti_windup or "none",
+    "has_ff": int(fl.beyond.ff_gain != 0),
+    "has_aw": int(fl.beyond.aw_mode != 0),
+    }
+
+
 def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
     """The template fields: every constant with the profile value it comes from."""
-    p, c, t = fl.profile, fl.ctrl, fl.traj
+    p = fl.profile
     spr, spi2x = SPI_DIVIDERS[fl.spi_divider]
     lk = ElevationLinkage(p)
     lo_b, hi_b = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
-    src = c.source
-    sec = "(none)"
     d = {
         "profile_name": p.name,
         "profile_source": profile_source,
@@ -214,53 +269,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "loop_label": "\n * ".join(
             textwrap.wrap(loop_label(fl.controller, fl.trajectory, fl.shaper), 92)
         ),
-        "kind_enum": KIND_ENUM[c.kind],
-        "has_lpf": int(c.has_lpf),
-        "has_notch": int(c.has_notch),
-        "has_lead": int(c.kind == "lead"),
-        "has_pid": int(c.kind == "pid"),
-        "ctrl_kind": fl.controller.kind,
-        "kp": c.kp,
-        "kp_src": _fmt(src.get("kp", sec)),
-        "kit": c.kit,
-        "kit_src": _fmt(src.get("ki T", sec)),
-        "kd": c.kd,
-        "kd_src": _fmt(src.get("kd", sec)),
-        "lead_b0": c.lead[0],
-        "lead_b1": c.lead[1],
-        "lead_a1": c.lead[2],
-        "lead_src": _fmt(src.get("lead b0, b1, a1", sec)),
-        "acc_limit_q": f"{c.acc_limit_q}LL" if "acc_limit" in src else "VSAT_ACC_GUARD_Q",
-        "acc_src": (
-            f"acc_limit = {src['acc_limit']:g} counts"
-            if "acc_limit" in src
-            else "no acc_limit: the overflow guard"
-        ),
-        "lpf": ", ".join(str(v) for v in c.lpf),
-        "lpf_src": _fmt(src.get("lpf b, a", sec)),
-        "notch": ", ".join(str(v) for v in c.notch),
-        "notch_src": _fmt(src.get("notch b, a", sec)),
-        "traj_enum": TRAJ_ENUM[fl.traj_kind],
-        "vmax": 0 if t is None else t.vmax,
-        "vmax_src": "-" if t is None else _fmt(fl.trajectory.vmax_bits_s),
-        "accel": 0 if t is None else t.accel,
-        "decel": 0 if t is None else t.decel,
-        "thesis_rule": 0 if t is None else int(t.thesis_rule),
-        "stop_rule": "-" if t is None else fl.trajectory.stop_rule,
-        "ff_src": fl.beyond.source.get("feed-forward", "no feed-forward"),
-        "ff_gain": fl.beyond.ff_gain,
-        "ff_inv_c": fl.beyond.ff_inv_c,
-        "ff_inv_ca": fl.beyond.ff_inv_ca,
-        "ff_dz_up": fl.beyond.ff_dz_up,
-        "ff_dz_down": fl.beyond.ff_dz_down,
-        "aw_enum": AW_ENUM[fl.beyond.aw_mode],
-        "aw_src": fl.beyond.source.get("anti-windup", "none beyond the acc_limit"),
-        "aw_limit_q": f"{fl.beyond.aw_limit_q}LL",
-        "aw_kt_ki": fl.beyond.aw_kt_ki,
-        "ff_k": _fmt(fl.controller.feedforward),
-        "aw_name": fl.controller.anti_windup or "none",
-        "has_ff": int(fl.beyond.ff_gain != 0),
-        "has_aw": int(fl.beyond.aw_mode != 0),
+        **controller_substitutions(fl),
         **shaper_substitutions(fl),
         **scurve_substitutions(fl),
         **divisor_substitutions(fl),
