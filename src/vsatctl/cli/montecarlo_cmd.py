@@ -11,23 +11,9 @@ from rich.table import Table
 
 from ..errors import ConfigError
 from ..sim.run.options import scenario_from_options
+from . import common as cm
 from . import loop_options as lo
-from .common import (
-    F,
-    JsonOpt,
-    Opt,
-    PlotOpt,
-    ProfileOpt,
-    SchedulerOpt,
-    SeedOpt,
-    WorkersOpt,
-    check_out_path,
-    emit_json,
-    fmt,
-    get_profile,
-    progress_bar,
-    stdout,
-)
+from .common import F, Opt
 from .mat_option import MatOpt, write_mat_option
 
 #: simulate options that a sweep samples instead of taking them from the loop
@@ -86,9 +72,9 @@ def montecarlo(
     n: NOpt = 1000,
     base_loop: lo.LoopBase = "profile",
     spread: SpreadOpt = None,
-    seed: SeedOpt = 0,
-    workers: WorkersOpt = None,
-    scheduler: SchedulerOpt = None,
+    seed: cm.SeedOpt = 0,
+    workers: cm.WorkersOpt = None,
+    scheduler: cm.SchedulerOpt = None,
     loop: lo.LoopOptions = None,
     duration: DurationOpt = None,
     settle_window: SettleWindowOpt = 10.0,
@@ -99,10 +85,10 @@ def montecarlo(
     max_u: MaxUOpt = None,
     worst: WorstOpt = 5,
     chunk_size: ChunkSizeOpt = 1024,
-    plot: PlotOpt = None,
+    plot: cm.PlotOpt = None,
     mat: MatOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    profile: cm.ProfileOpt = None,
+    json: cm.JsonOpt = False,
 ) -> None:
     """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
     against the specs and the worst cases.  The specs are the profile's physical [specs]
@@ -113,7 +99,7 @@ def montecarlo(
     from ..sim.montecarlo.sweep import run_montecarlo
     from ..sim.run.batch import context_for
 
-    prof = get_profile(profile)
+    prof = cm.get_profile(profile)
     ctx = context_for(prof)
     study = _load_study(spread, ctx.linkage)
     cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
@@ -149,7 +135,7 @@ def montecarlo(
         n_worst=worst,
         chunk_size=chunk_size,
     )
-    with progress_bar(json) as update:
+    with cm.progress_bar(json) as update:
         if update is None:
             result = run_montecarlo(n, **kw)
         else:
@@ -161,17 +147,17 @@ def montecarlo(
     if plot is not None:
         from ..figures.montecarlo import write_montecarlo_figure
 
-        check_out_path(plot, "--plot")
+        cm.check_out_path(plot, "--plot")
         write_montecarlo_figure(result, plot, study["title"])
     if json:
-        emit_json(result.to_dict())
+        cm.emit_json(result.to_dict())
         return
-    stdout.print(f"loop: {base.loop_label()}", highlight=False, soft_wrap=True)
+    cm.stdout.print(f"loop: {base.loop_label()}", highlight=False, soft_wrap=True)
     _print_tables(result, prof.name, study["title"])
     where = f"on {scheduler}" if scheduler else "locally"
-    stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")
+    cm.stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")
     if plot is not None:
-        stdout.print(f"wrote {plot}")
+        cm.stdout.print(f"wrote {plot}")
 
 
 def _load_study(spread: Path | None, linkage) -> dict:
@@ -230,23 +216,23 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             str(s["not_reached"]),
             unit,
         )
-    stdout.print(t)
+    cm.stdout.print(t)
     f = d["failures"]
     sp = f["specs"]
     limits = {
-        "final_error_deg": f"|final error| > {fmt(sp['final_error_max_deg'])} deg",
-        "overshoot_deg": f"> {fmt(sp['overshoot_max_deg'])} deg",
-        "settling_deg": f"not within +/-{fmt(sp['settling_band_deg'])} deg in the run"
-        + (f" or after {fmt(sp['max_settling_s'])} s" if sp["max_settling_s"] else ""),
-        "overshoot_pct": f"> {fmt(sp['max_overshoot_pct'])} %",
-        "settling_pct": f"not within {fmt(d['band_pct'])} % of the move in the run",
-        "steady_state_error_bits": f"> {fmt(sp['max_abs_sse_bits'])} BITS",
-        "peak_u_bits": f"> {fmt(sp['max_peak_u_bits'])} bits",
+        "final_error_deg": f"|final error| > {cm.fmt(sp['final_error_max_deg'])} deg",
+        "overshoot_deg": f"> {cm.fmt(sp['overshoot_max_deg'])} deg",
+        "settling_deg": f"not within +/-{cm.fmt(sp['settling_band_deg'])} deg in the run"
+        + (f" or after {cm.fmt(sp['max_settling_s'])} s" if sp["max_settling_s"] else ""),
+        "overshoot_pct": f"> {cm.fmt(sp['max_overshoot_pct'])} %",
+        "settling_pct": f"not within {cm.fmt(d['band_pct'])} % of the move in the run",
+        "steady_state_error_bits": f"> {cm.fmt(sp['max_abs_sse_bits'])} BITS",
+        "peak_u_bits": f"> {cm.fmt(sp['max_peak_u_bits'])} bits",
         "any": "any of the above (each run once)",
     }
     ft = Table(
         title=f"failures: {f['count']} of {d['n']} ({100 * f['rate']:.2f} %); windup (peak "
-        f"calculated input > {fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
+        f"calculated input > {cm.fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
         header_style="bold",
     )
     ft.add_column("spec")
@@ -254,7 +240,7 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     ft.add_column("runs", justify="right")
     for name, count in f["by_spec"].items():
         ft.add_row(name.replace("_", " "), limits[name], str(count))
-    stdout.print(ft)
+    cm.stdout.print(ft)
     if not d["worst"]:
         return
     wt = Table(title="worst cases (score: largest metric / limit)", header_style="bold")
@@ -272,11 +258,11 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             f"{w['score']:.3g}",
             ", ".join(w["failed"]) or "-",
             f"{p['start_bits']:g} -> {p['target_bits']:g}",
-            fmt(m["overshoot_deg"], 3),
-            fmt(m["overshoot_db"], 3),
-            fmt(m["final_error_deg"], 3),
-            fmt(m["settling_abs_s"], 3),
-            fmt(m["peak_u_bits"], 4),
+            cm.fmt(m["overshoot_deg"], 3),
+            cm.fmt(m["overshoot_db"], 3),
+            cm.fmt(m["final_error_deg"], 3),
+            cm.fmt(m["settling_abs_s"], 3),
+            cm.fmt(m["peak_u_bits"], 4),
         )
         pt.add_row(
             str(w["index"]),
@@ -289,9 +275,9 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             p["load_at"],
             f"{p['wind_m_s']:.3g}",
         )
-    stdout.print(wt)
-    stdout.print(pt)
+    cm.stdout.print(wt)
+    cm.stdout.print(pt)
 
 
 def _num(v) -> str:
-    return "not reached" if v is None or v == float("inf") else fmt(float(v), 4)
+    return "not reached" if v is None or v == float("inf") else cm.fmt(float(v), 4)

@@ -10,21 +10,9 @@ from rich.table import Table
 
 from ..sim import Simulator
 from ..sim.run.options import load_scenario_file, scenario_from_options
+from . import common as cm
 from . import loop_options as lo
-from .common import (
-    F,
-    JsonOpt,
-    Opt,
-    PlotOpt,
-    ProfileOpt,
-    check_out_path,
-    emit_json,
-    fmt,
-    get_profile,
-    out_file_callback,
-    stderr,
-    stdout,
-)
+from .common import F, Opt
 from .mat_option import MatOpt, write_mat_option
 
 METRIC_ROWS = (
@@ -81,7 +69,7 @@ ScenarioOpt = Annotated[
 ]
 CsvOpt = Annotated[
     Path | None,
-    Opt("--csv", help="Write the time series as CSV.", callback=out_file_callback("--csv")),
+    Opt("--csv", help="Write the time series as CSV.", callback=cm.out_file_callback("--csv")),
 ]
 
 
@@ -106,14 +94,14 @@ def simulate(
     scenario: ScenarioOpt = None,
     csv: CsvOpt = None,
     mat: MatOpt = None,
-    plot: PlotOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    plot: cm.PlotOpt = None,
+    profile: cm.ProfileOpt = None,
+    json: cm.JsonOpt = False,
 ) -> None:
     """Simulate a closed-loop elevation move with the real hardware effects.  The loop is
     --loop's (the profile's [loop] by default) with the loop options over it; the output's
     first line names it."""
-    prof = get_profile(profile)
+    prof = cm.get_profile(profile)
     if untuned:
         base = "bare"
     sim = Simulator(prof)
@@ -144,15 +132,15 @@ def simulate(
     if plot is not None:
         from ..figures.sim import write_results_figure
 
-        check_out_path(plot, "--plot")
+        cm.check_out_path(plot, "--plot")
         write_results_figure(results, plot, title)
     summaries = [r.summary() for r in results]
     if json:
-        emit_json(summaries[0] if scenario is None else {"title": title, "runs": summaries})
+        cm.emit_json(summaries[0] if scenario is None else {"title": title, "runs": summaries})
         return
     _print_table(summaries, results, scenarios, title, prof.name, band_pct)
     for path in ([csv] if csv else []) + ([mat] if mat else []) + ([plot] if plot else []):
-        stdout.print(f"wrote {path}")
+        cm.stdout.print(f"wrote {path}")
 
 
 def _warn_end_stops(results) -> None:
@@ -160,7 +148,7 @@ def _warn_end_stops(results) -> None:
     for r in results:
         m = r.metrics
         if m.end_stop_s > 0:
-            stderr.print(
+            cm.stderr.print(
                 f"warning: {r.scenario.label or 'the run'} was at a mechanical end stop for "
                 f"{m.end_stop_s:g} s (its overshoot is capped there)"
             )
@@ -170,7 +158,7 @@ def _write_csv(csv: Path | None, results) -> None:
     """The time series as CSV (one file a run: name_1.csv, ... for several)."""
     if csv is None:
         return
-    check_out_path(csv, "--csv")
+    cm.check_out_path(csv, "--csv")
     if len(results) == 1:
         results[0].write_csv(csv)
     else:
@@ -183,7 +171,7 @@ def _print_table(summaries, results, scenarios, title: str, profile_name: str,
     """The loop (one run) and the metrics table."""
     one = len(summaries) == 1
     if one:  # the first line: the loop, in one line
-        stdout.print(f"loop: {scenarios[0].loop_label()}", highlight=False, soft_wrap=True)
+        cm.stdout.print(f"loop: {scenarios[0].loop_label()}", highlight=False, soft_wrap=True)
     t = Table(
         title=title or f"simulate ({profile_name}, {scenarios[0].plant} plant)",
         header_style="bold",
@@ -197,7 +185,7 @@ def _print_table(summaries, results, scenarios, title: str, profile_name: str,
     for key, name, unit in METRIC_ROWS:
         if key == "steady_state_error_bits" and not all(s["settled"] for s in summaries):
             continue  # an unsettled run has a final error, not a steady-state one
-        cells = (("yes" if s[key] else "no") if key == "settled" else fmt(s[key], 4)
+        cells = (("yes" if s[key] else "no") if key == "settled" else cm.fmt(s[key], 4)
                  for s in summaries)  # fmt: skip
         t.add_row(name.format(band=band_pct, band_deg=bdeg), *cells, unit)
-    stdout.print(t)
+    cm.stdout.print(t)

@@ -9,22 +9,8 @@ from typing import Annotated
 from rich.table import Table
 
 from ..errors import ConfigError
-from .common import (
-    F,
-    JsonOpt,
-    Opt,
-    PlotOpt,
-    ProfileOpt,
-    SchedulerOpt,
-    SeedOpt,
-    WorkersOpt,
-    check_out_path,
-    emit_json,
-    fmt,
-    get_profile,
-    progress_bar,
-    stdout,
-)
+from . import common as cm
+from .common import F, Opt
 
 #: spec options -> PhysicalSpecs fields
 SPEC_OPTIONS = {
@@ -75,12 +61,12 @@ WriteProfileOpt = Annotated[
 
 def tune(
     budget: BudgetOpt = 200,
-    seed: SeedOpt = 0,
+    seed: cm.SeedOpt = 0,
     n: NOpt = 1000,
     verify_n: VerifyNOpt = 20000,
     max_failure_pct: MaxFailurePctOpt = 1.0,
-    workers: WorkersOpt = None,
-    scheduler: SchedulerOpt = None,
+    workers: cm.WorkersOpt = None,
+    scheduler: cm.SchedulerOpt = None,
     plant: PlantOpt = "nonlinear",
     settle_window: SettleWindowOpt = 10.0,
     final_error_deg: FinalErrorDegOpt = None,
@@ -91,9 +77,9 @@ def tune(
     max_overshoot_pct: MaxOvershootPctOpt = None,
     max_transmit_s: MaxTransmitSOpt = None,
     write_profile: WriteProfileOpt = None,
-    plot: PlotOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    plot: cm.PlotOpt = None,
+    profile: cm.ProfileOpt = None,
+    json: cm.JsonOpt = False,
 ) -> None:
     """Tune the loop against the physical pointing specs and verify the winner.
 
@@ -108,7 +94,7 @@ def tune(
     from ..design.tune import tune as run_tune
     from ..design.tune import write_profile as write_loop
 
-    prof = get_profile(profile)
+    prof = cm.get_profile(profile)
     given = {
         "final_error_deg": final_error_deg,
         "overshoot_deg": overshoot_deg,
@@ -125,7 +111,7 @@ def tune(
             f"--max-failure-pct must be within 0..100 (exclusive), got {max_failure_pct:g}"
         )
     if write_profile is not None:
-        check_out_path(write_profile, "--write-profile")
+        cm.check_out_path(write_profile, "--write-profile")
     kw = dict(
         budget=budget,
         seed=seed,
@@ -140,7 +126,7 @@ def tune(
         scheduler=scheduler,
     )
     t0 = time.perf_counter()
-    with progress_bar(json) as update:
+    with cm.progress_bar(json) as update:
         result = run_tune(**kw) if update is None else run_tune(**kw, progress=update)
     elapsed = time.perf_counter() - t0
     if write_profile is not None:
@@ -150,7 +136,7 @@ def tune(
 
         write_tune_figure(result, plot)
     if json:
-        emit_json(result.to_dict())
+        cm.emit_json(result.to_dict())
         return
     _print_run(result, prof.name, budget, seed, elapsed, write_profile, plot)
 
@@ -161,12 +147,12 @@ def _print_run(result, profile_name: str, budget: int, seed: int, elapsed: float
     from ..design.tune import profile_has_loop
 
     _print(result.to_dict(), profile_name)
-    stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
+    cm.stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
     for path in (write_profile, plot):
         if path is not None:
-            stdout.print(f"wrote {path}")
+            cm.stdout.print(f"wrote {path}")
     if write_profile is not None and not profile_has_loop():
-        stdout.print(
+        cm.stdout.print(
             "note: this vsatctl's profile model has no [loop] section yet, so the copy is not "
             "loadable with --profile; its [loop] uses the field names of ControllerSpec, "
             "TrajectorySpec and HardwareEffects"
@@ -194,7 +180,7 @@ def _print(d: dict, profile_name: str) -> None:
     t.add_column("thesis (baseline)")
     base = d["baseline"]
     t.add_row("loop", d["label"], base["label"])
-    t.add_row("mean time to transmit [s]", fmt(d["objective_s"]), fmt(base["objective_s"]))
+    t.add_row("mean time to transmit [s]", cm.fmt(d["objective_s"]), cm.fmt(base["objective_s"]))
     t.add_row(
         f"failure rate, {d['verify_n']} runs [95 % CI]",
         _rate(d["failure_rate"], d["failure_rate_ci95"]),
@@ -204,11 +190,11 @@ def _print(d: dict, profile_name: str) -> None:
         label = "failed any spec" if name == "any" else f"failed {name.replace('_', ' ')}"
         t.add_row(label, str(d["by_spec"][name]), str(base["by_spec"][name]))
     t.add_row("calculated input above 255 (windup)", str(d["windup"]), str(base["windup"]))
-    stdout.print(t)
+    cm.stdout.print(t)
     gain = d["improvement_pct"]
     if gain is not None:
         side = "below" if gain >= 0 else "above"
-        stdout.print(f"mean time to transmit {abs(gain):.1f} % {side} the thesis's loop's")
+        cm.stdout.print(f"mean time to transmit {abs(gain):.1f} % {side} the thesis's loop's")
     m = Table(title="tuned loop on the representative moves (nominal plant)", header_style="bold")
     for col in ("move [deg]", "transmit [s]", "settle [s]", "overshoot [deg]", "final [deg]"):
         m.add_column(col, justify="right")
@@ -216,7 +202,7 @@ def _print(d: dict, profile_name: str) -> None:
         m.add_row(
             f"{row['start_deg']:g} -> {row['target_deg']:g}",
             *(
-                fmt(row[k]) if row[k] is not None else "not reached"
+                cm.fmt(row[k]) if row[k] is not None else "not reached"
                 for k in (
                     "time_to_transmit_s",
                     "settling_abs_s",
@@ -225,12 +211,12 @@ def _print(d: dict, profile_name: str) -> None:
                 )
             ),
         )
-    stdout.print(m)
+    cm.stdout.print(m)
     p = Table(title="Pareto front (tuning sample)", header_style="bold")
     for col in ("trial", "time to transmit [s]", "failure rate", "loop"):
         p.add_column(col)
     for row in d["pareto"]:
         p.add_row(
-            str(row["number"]), fmt(row["objective_s"]), _rate(row["failure_rate"]), row["label"]
+            str(row["number"]), cm.fmt(row["objective_s"]), _rate(row["failure_rate"]), row["label"]
         )
-    stdout.print(p)
+    cm.stdout.print(p)
