@@ -11,7 +11,7 @@ import math
 import tomllib
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, ClassVar, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -273,7 +273,20 @@ def _refuse_moved(data: Any, moved: dict[str, str], why: str) -> Any:
     return data
 
 
-class Server(_Section):
+class _MovedToLoop(_Section):
+    """A section some of whose keys moved to ``[loop]`` (issue 28): ``_moved`` (key -> the
+    [loop] key to set instead) are refused, saying what ``_runs``."""
+
+    _moved: ClassVar[dict[str, str]] = {}
+    _runs: ClassVar[str] = ""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_to_loop(cls, data: Any) -> Any:
+        return _refuse_moved(data, cls._moved, cls._runs)
+
+
+class Server(_MovedToLoop):
     """``vsatctl serve``: its network limits, and the trajectory its stops use when the
     profile's ``[loop]`` has none (the loop it runs is ``[loop]``, as every command's)."""
 
@@ -287,13 +300,11 @@ class Server(_Section):
     max_pending_bytes: int = Field(default=1024, ge=64, le=65536)
     command_timeout_s: float = Field(default=10.0, gt=0, le=3600, allow_inf_nan=False)
 
-    @model_validator(mode="before")
-    @classmethod
-    def _moved_to_loop(cls, data: Any) -> Any:
-        return _refuse_moved(data, _SERVER_MOVED, "`vsatctl serve` runs the profile's [loop]")
+    _moved: ClassVar[dict[str, str]] = _SERVER_MOVED
+    _runs: ClassVar[str] = "`vsatctl serve` runs the profile's [loop]"
 
 
-class Firmware(_Section):
+class Firmware(_MovedToLoop):
     """``vsatctl firmware``: the generated ATmega64 controller.  ASSUMPTION (the source does
     not say how the 13-bit potentiometer reaches the MCU): an external 13-bit SPI ADC read by
     the ATmega64's SPI master, one 16-bit frame per period, MSB first, the count in the low 13
@@ -305,10 +316,8 @@ class Firmware(_Section):
     ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
     cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
 
-    @model_validator(mode="before")
-    @classmethod
-    def _moved_to_loop(cls, data: Any) -> Any:
-        return _refuse_moved(data, _FIRMWARE_MOVED, "the firmware runs the profile's [loop]")
+    _moved: ClassVar[dict[str, str]] = _FIRMWARE_MOVED
+    _runs: ClassVar[str] = "the firmware runs the profile's [loop]"
 
 
 class Specs(_Section):
