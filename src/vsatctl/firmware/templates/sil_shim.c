@@ -42,6 +42,25 @@ static void beyond_params_from(const int64_t *f, vsat_loop_params_t *p)
     p->aw.kt_ki = (int32_t)f[7];
 }
 
+/* traj_flat: vmax, accel, decel, thesis_rule */
+static void traj_params_from(const int64_t *f, vsat_traj_params_t *p)
+{
+    p->vmax = (int32_t)f[0];
+    p->accel = (int32_t)f[1];
+    p->decel = (int32_t)f[2];
+    p->thesis_rule = (uint8_t)f[3];
+}
+
+/* scurve_flat: vmax_up, vmax_down, at, gov_lead_x100, gov_step */
+static void scurve_params_from(const int64_t *f, vsat_scurve_params_t *p)
+{
+    p->vmax_up = (int32_t)f[0];
+    p->vmax_down = (int32_t)f[1];
+    p->at = (int32_t)f[2];
+    p->gov_lead_x100 = (int32_t)f[3];
+    p->gov_step = (int32_t)f[4];
+}
+
 /* shaper_flat: n_taps, then n_taps delays, then n_taps amplitudes (at most
  * VSAT_SHAPER_MAX_TAPS: the generated configuration's) */
 static void shaper_params_from(const int64_t *f, vsat_shaper_params_t *p)
@@ -55,10 +74,11 @@ static void shaper_params_from(const int64_t *f, vsat_shaper_params_t *p)
     }
 }
 
-/* n shaper steps over references r_q (q) from rest at r_q[0]; reset[k] != 0 restarts at
- * rest at r_q[k]. */
-void vsat_sil_shaper(const int64_t *shaper_flat, const int32_t *r_q, const uint8_t *reset,
-                     int32_t *y_q, size_t n)
+/* n shaper steps over x_q (q); reset[k] != 0 restarts at rest.  signal == 0: references, from
+ * rest at x_q[k] (vsat_shaper_step); else a signed velocity or acceleration, from rest at 0
+ * (vsat_shaper_step_signal). */
+static void sil_shaper(const int64_t *shaper_flat, const int32_t *x_q, const uint8_t *reset,
+                       int32_t *y_q, size_t n, int signal)
 {
     vsat_shaper_params_t p;
     vsat_shaper_t s;
@@ -67,27 +87,26 @@ void vsat_sil_shaper(const int64_t *shaper_flat, const int32_t *r_q, const uint8
     shaper_params_from(shaper_flat, &p);
     for (k = 0; k < n; k++) {
         if (k == 0 || reset[k]) {
-            vsat_shaper_reset(&s, r_q[k]);
+            vsat_shaper_reset(&s, signal ? 0 : x_q[k]);
         }
-        y_q[k] = vsat_shaper_step(&p, &s, r_q[k]);
+        y_q[k] = signal ? vsat_shaper_step_signal(&p, &s, x_q[k])
+                        : vsat_shaper_step(&p, &s, x_q[k]);
     }
+}
+
+/* n shaper steps over references r_q (q) from rest at r_q[0]; reset[k] != 0 restarts at
+ * rest at r_q[k]. */
+void vsat_sil_shaper(const int64_t *shaper_flat, const int32_t *r_q, const uint8_t *reset,
+                     int32_t *y_q, size_t n)
+{
+    sil_shaper(shaper_flat, r_q, reset, y_q, n, 0);
 }
 
 /* The same for a signed velocity or acceleration (vsat_shaper_step_signal), from rest at 0. */
 void vsat_sil_shaper_signal(const int64_t *shaper_flat, const int32_t *x_q, const uint8_t *reset,
                             int32_t *y_q, size_t n)
 {
-    vsat_shaper_params_t p;
-    vsat_shaper_t s;
-    size_t k;
-
-    shaper_params_from(shaper_flat, &p);
-    for (k = 0; k < n; k++) {
-        if (k == 0 || reset[k]) {
-            vsat_shaper_reset(&s, 0);
-        }
-        y_q[k] = vsat_shaper_step_signal(&p, &s, x_q[k]);
-    }
+    sil_shaper(shaper_flat, x_q, reset, y_q, n, 1);
 }
 
 /* n feed-forward steps over reference velocities and accelerations (both in q). */
@@ -149,10 +168,7 @@ size_t vsat_sil_traj(const int64_t *flat, int32_t start, int32_t target, int32_t
     vsat_traj_t t;
     size_t k = 0;
 
-    p.vmax = (int32_t)flat[0];
-    p.accel = (int32_t)flat[1];
-    p.decel = (int32_t)flat[2];
-    p.thesis_rule = (uint8_t)flat[3];
+    traj_params_from(flat, &p);
     uint32_t before = vsat_rounding_ties;
 
     vsat_traj_reset(&p, &t, start, target);
@@ -175,11 +191,7 @@ void vsat_sil_scurve(const int64_t *flat, const uint8_t *op, const int32_t *star
     static vsat_scurve_t s;
     size_t k;
 
-    p.vmax_up = (int32_t)flat[0];
-    p.vmax_down = (int32_t)flat[1];
-    p.at = (int32_t)flat[2];
-    p.gov_lead_x100 = (int32_t)flat[3];
-    p.gov_step = (int32_t)flat[4];
+    scurve_params_from(flat, &p);
     for (k = 0; k < n; k++) {
         if (op[k] == 1) {
             vsat_scurve_reset(&s, start[k], target[k]);
@@ -209,20 +221,13 @@ void vsat_sil_loop(const int64_t *ctrl_flat, const int64_t *traj_flat, const int
     size_t k;
 
     ctrl_params_from(ctrl_flat, &p.ctrl);
-    p.traj.vmax = (int32_t)traj_flat[0];
-    p.traj.accel = (int32_t)traj_flat[1];
-    p.traj.decel = (int32_t)traj_flat[2];
-    p.traj.thesis_rule = (uint8_t)traj_flat[3];
+    traj_params_from(traj_flat, &p.traj);
     p.has_traj = (uint8_t)loop_flat[0];
     p.u_max = (int16_t)loop_flat[1];
     p.limit_lo = (int16_t)loop_flat[2];
     p.limit_hi = (int16_t)loop_flat[3];
     p.stall_periods = (uint16_t)loop_flat[4];
-    p.scurve.vmax_up = (int32_t)loop_flat[5];
-    p.scurve.vmax_down = (int32_t)loop_flat[6];
-    p.scurve.at = (int32_t)loop_flat[7];
-    p.scurve.gov_lead_x100 = (int32_t)loop_flat[8];
-    p.scurve.gov_step = (int32_t)loop_flat[9];
+    scurve_params_from(loop_flat + 5, &p.scurve);
     beyond_params_from(beyond_flat, &p);
     shaper_params_from(shaper_flat, &p.shaper);
     for (k = 0; k < n; k++) {
