@@ -31,8 +31,10 @@ from .evaluate import (
     MovesOutcome,
     SampleOutcome,
     _job,
+    check_sample_size,
     evaluate_moves,
     evaluate_sample,
+    judging_setup,
     wilson_ci95,
 )
 from .parallel import chunk_mapper
@@ -205,17 +207,12 @@ def compare_candidates(
     for p in plants:
         if p not in PLANTS:
             raise ConfigError(f"plant must be one of {', '.join(PLANTS)}; got {p!r}")
-    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
-        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+    check_sample_size(n, seed)
     if not (is_number(max_failure_rate) and 0 < max_failure_rate < 1):
         raise ConfigError(
             f"max_failure_rate must be a fraction within 0..1 (exclusive), got {max_failure_rate!r}"
         )
-    prof = profile or load_profile()
-    specs = specs or PhysicalSpecs.from_profile(prof)
-    resolved = (spread or SpreadSpec()).resolve(prof)
+    prof, specs, resolved = judging_setup(profile, specs, spread)
     out = []
     with chunk_mapper(workers, scheduler) as mapper:
         for c in candidates:

@@ -355,6 +355,46 @@ def evaluate_sample(
     )
 
 
+def check_sample_size(n, seed) -> None:
+    """A Monte-Carlo sample's size and seed (ConfigError when off).
+
+    Parameters
+    ----------
+    n : int
+        Samples, 1 .. 10 000 000.
+    seed : int
+        Random seed, >= 0.
+    """
+    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
+        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
+    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
+        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+
+
+def judging_setup(
+    profile: Profile | None, specs: PhysicalSpecs | None, spread: SpreadSpec | None
+) -> tuple[Profile, PhysicalSpecs, dict]:
+    """The profile, the specs and the resolved spread a judgement runs with (the defaults for
+    those not given).
+
+    Parameters
+    ----------
+    profile : Profile or None
+        The antenna profile (None: the built-in one).
+    specs : PhysicalSpecs or None
+        The physical specs (None: the profile's ``[specs]``).
+    spread : SpreadSpec or None
+        What varies (None: the Monte-Carlo's default spread).
+
+    Returns
+    -------
+    tuple
+        (profile, specs, the spread resolved against the profile).
+    """
+    prof = profile or load_profile()
+    return prof, specs or PhysicalSpecs.from_profile(prof), (spread or SpreadSpec()).resolve(prof)
+
+
 def run_physical_montecarlo(
     n: int,
     *,
@@ -380,13 +420,8 @@ def run_physical_montecarlo(
     """
     from .parallel import chunk_mapper
 
-    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
-        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
-    prof = profile or load_profile()
-    specs = specs or PhysicalSpecs.from_profile(prof)
-    resolved = (spread or SpreadSpec()).resolve(prof)
+    check_sample_size(n, seed)
+    prof, specs, resolved = judging_setup(profile, specs, spread)
     with chunk_mapper(workers, scheduler) as mapper:
         return evaluate_sample(
             loop,

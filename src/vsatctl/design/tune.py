@@ -45,6 +45,7 @@ from .evaluate import (
     SampleOutcome,
     evaluate_moves,
     evaluate_sample,
+    judging_setup,
     wilson_ci95,
 )
 from .parallel import chunk_mapper
@@ -358,9 +359,7 @@ def tune(
     """
     _check_tune_args(budget, seed, n, verify_n, max_verifications, max_failure_rate,
                      settle_window_s, plant)  # fmt: skip
-    prof = profile or load_profile()
-    specs = specs or PhysicalSpecs.from_profile(prof)
-    resolved = (spread or SpreadSpec()).resolve(prof)
+    prof, specs, resolved = judging_setup(profile, specs, spread)
     space = search_space(prof) if space is None else space
     tune_seed, verify_seed = 2 * seed, 2 * seed + 1  # two disjoint sample streams
     optuna = _optuna()
