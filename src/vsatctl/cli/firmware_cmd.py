@@ -8,16 +8,7 @@ from typing import Annotated
 
 import typer
 
-from .common import (
-    JsonOpt,
-    PlotOpt,
-    ProfileOpt,
-    check_out_path,
-    emit_json,
-    get_profile,
-    stderr,
-    stdout,
-)
+from . import common as cm
 
 app = typer.Typer(
     help="The ATmega64 controller in C: generate, build, prove it bit-exact (SIL, PIL).",
@@ -35,40 +26,42 @@ DEFAULT_OUT = Path("vsat-firmware")
 def _loop(profile_path: Path | None):
     from ..firmware.params import firmware_loop
 
-    return firmware_loop(get_profile(profile_path)), str(profile_path or "built-in")
+    return firmware_loop(cm.get_profile(profile_path)), str(profile_path or "built-in")
 
 
 @app.command("generate")
-def generate_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonOpt = False):
+def generate_cmd(
+    profile: cm.ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: cm.JsonOpt = False
+):
     """Write the C99 sources, the constants header and the Makefile of the profile's loop."""
     from ..firmware.generate import generate
 
     fl, src = _loop(profile)
     tree = generate(fl, out, profile_source=src)
     if json:
-        emit_json(tree.to_dict())
+        cm.emit_json(tree.to_dict())
         return
-    stdout.print(f"{fl.controller.label()} for the ATmega64, {len(tree.files)} files in {out}:")
-    stdout.print("  " + " ".join(tree.files))
-    stdout.print(f"build: make -C {out}   (or: vsatctl firmware build --out {out})")
+    cm.stdout.print(f"{fl.controller.label()} for the ATmega64, {len(tree.files)} files in {out}:")
+    cm.stdout.print("  " + " ".join(tree.files))
+    cm.stdout.print(f"build: make -C {out}   (or: vsatctl firmware build --out {out})")
 
 
 @app.command("build")
-def build_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonOpt = False):
+def build_cmd(profile: cm.ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: cm.JsonOpt = False):
     """Build with avr-gcc -mmcu=atmega64 -Os; flash and RAM against the profile's budgets."""
     from ..firmware.build import build, check_budgets
 
     fl, src = _loop(profile)
     res = build(fl, out, profile_source=src, check_budget=False)
     if json:
-        emit_json(res.to_dict())
+        cm.emit_json(res.to_dict())
     else:
-        stdout.print(f"{res.elf} (avr-gcc -mmcu=atmega64 -Os, {res.warnings} warnings)")
-        stdout.print(
+        cm.stdout.print(f"{res.elf} (avr-gcc -mmcu=atmega64 -Os, {res.warnings} warnings)")
+        cm.stdout.print(
             f"flash {res.flash_bytes} B = {res.flash_pct:.1f} % of 64 KiB "
             f"(budget {res.flash_budget_bytes} B)"
         )
-        stdout.print(
+        cm.stdout.print(
             f"RAM   {res.ram_bytes} B = {res.ram_pct:.1f} % of 4 KiB "
             f"(budget {res.ram_budget_bytes} B, static data without the stack)"
         )
@@ -77,24 +70,24 @@ def build_cmd(profile: ProfileOpt = None, out: OutOpt = DEFAULT_OUT, json: JsonO
 
 @app.command("sil")
 def sil_cmd(
-    profile: ProfileOpt = None,
+    profile: cm.ProfileOpt = None,
     n: Annotated[
         int, typer.Option("--n", help="Vectors per controller kind.", min=1, max=2_000_000)
     ] = 100_000,
     seed: Annotated[int, typer.Option("--seed", help="Random seed.")] = 1,
-    json: JsonOpt = False,
+    json: cm.JsonOpt = False,
 ):
     """Control core on the host C compiler against the Python fixed-point blocks (exit 1 on
     any mismatch, naming the first)."""
     from ..firmware.sil import run_sil
 
-    res = run_sil(get_profile(profile), n=n, seed=seed)
+    res = run_sil(cm.get_profile(profile), n=n, seed=seed)
     if json:
-        emit_json(res.to_dict())
+        cm.emit_json(res.to_dict())
     else:
-        stdout.print(res.summary())
+        cm.stdout.print(res.summary())
     if res.mismatches:
-        stderr.print(
+        cm.stderr.print(
             f"SIL failed: {res.mismatches} of {res.vectors} vectors differ; first: "
             f"{res.first_mismatch}"
         )
@@ -112,18 +105,18 @@ def pil_cmd(
     duration: Annotated[
         float, typer.Option("--duration", help="Simulated time [s].", min=0.01, max=600)
     ] = 15.0,
-    profile: ProfileOpt = None,
+    profile: cm.ProfileOpt = None,
     out: OutOpt = DEFAULT_OUT,
-    json: JsonOpt = False,
-    plot: PlotOpt = None,
+    json: cm.JsonOpt = False,
+    plot: cm.PlotOpt = None,
     csv: Annotated[Path | None, typer.Option("--csv", help="Write the time series.")] = None,
 ):
     """The AVR build on simavr in closed loop with the plant, against simulate --fixed-point."""
     from ..firmware.pil import run_pil
 
     if csv is not None:
-        check_out_path(csv, "--csv")
-    prof = get_profile(profile)
+        cm.check_out_path(csv, "--csv")
+    prof = cm.get_profile(profile)
     res = run_pil(
         prof,
         start,
@@ -139,9 +132,9 @@ def pil_cmd(
 
         plot_pil(res, plot)
     if json:
-        emit_json(res.to_dict())
+        cm.emit_json(res.to_dict())
     else:
-        stdout.print(res.summary())
+        cm.stdout.print(res.summary())
     res.check_budget()
 
 
@@ -165,7 +158,7 @@ def run_cmd(
             "identified actuator model; 1.5: the thesis's corrected plant, as firmware pil).",
         ),
     ] = 1.0,
-    profile: ProfileOpt = None,
+    profile: cm.ProfileOpt = None,
     out: OutOpt = DEFAULT_OUT,
 ):
     """The firmware on simavr with the plant; EasyComm II (Hamlib model 202) on a pty."""
@@ -187,7 +180,7 @@ def run_cmd(
     from ..plant.effects import HardwareEffects
 
     emu = Emulator(
-        get_profile(profile),
+        cm.get_profile(profile),
         out_dir=out,
         profile_source=str(profile or "built-in"),
         effects=HardwareEffects(correction=correction),
