@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Annotated
@@ -12,22 +11,10 @@ from rich.table import Table
 
 from ..errors import ConfigError
 from ..sim.run.options import scenario_from_options
+from . import common as cm
 from . import loop_options as lo
-from .common import (
-    JsonOpt,
-    PlotOpt,
-    ProfileOpt,
-    check_out_path,
-    emit_json,
-    fmt,
-    get_profile,
-    stderr,
-    stdout,
-)
+from .common import F, Opt
 from .mat_option import MatOpt, write_mat_option
-
-Opt = typer.Option
-F = float | None
 
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
@@ -55,51 +42,53 @@ SPEC_OPTIONS = {
 }
 
 
+NOpt = Annotated[int, Opt("--n", help="Number of sampled scenarios.")]
+SpreadOpt = Annotated[
+    Path | None,
+    Opt("--spread", help="Study TOML: [spread] ranges, [specs], [loop] options."),
+]
+DurationOpt = Annotated[
+    F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
+]
+SettleWindowOpt = Annotated[float, Opt("--settle-window", help="Time after the planned move [s].")]
+MaxOvershootOpt = Annotated[
+    F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
+]
+MaxSettlingOpt = Annotated[
+    F,
+    Opt("--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."),
+]
+MaxSseOpt = Annotated[F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")]
+MaxUOpt = Annotated[
+    F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
+]
+WorstOpt = Annotated[int, Opt("--worst", help="Worst cases to report.")]
+ChunkSizeOpt = Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")]
+
+
 @lo.with_loop_options
 def montecarlo(
     typer_ctx: typer.Context,
-    n: Annotated[int, Opt("--n", help="Number of sampled scenarios.")] = 1000,
+    n: NOpt = 1000,
     base_loop: lo.LoopBase = "profile",
-    spread: Annotated[
-        Path | None,
-        Opt("--spread", help="Study TOML: [spread] ranges, [specs], [loop] options."),
-    ] = None,
-    seed: Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")] = 0,
-    workers: Annotated[
-        int | None, Opt("--workers", help="Local threads (default: the available cores).")
-    ] = None,
-    scheduler: Annotated[
-        str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
-    ] = None,
+    spread: SpreadOpt = None,
+    seed: cm.SeedOpt = 0,
+    workers: cm.WorkersOpt = None,
+    scheduler: cm.SchedulerOpt = None,
     loop: lo.LoopOptions = None,
-    duration: Annotated[
-        F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
-    ] = None,
-    settle_window: Annotated[
-        float, Opt("--settle-window", help="Time after the planned move [s].")
-    ] = 10.0,
+    duration: DurationOpt = None,
+    settle_window: SettleWindowOpt = 10.0,
     band_pct: lo.BandPct = 2.0,
-    max_overshoot: Annotated[
-        F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
-    ] = None,
-    max_settling: Annotated[
-        F,
-        Opt(
-            "--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."
-        ),
-    ] = None,
-    max_sse: Annotated[
-        F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")
-    ] = None,
-    max_u: Annotated[
-        F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
-    ] = None,
-    worst: Annotated[int, Opt("--worst", help="Worst cases to report.")] = 5,
-    chunk_size: Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")] = 1024,
-    plot: PlotOpt = None,
+    max_overshoot: MaxOvershootOpt = None,
+    max_settling: MaxSettlingOpt = None,
+    max_sse: MaxSseOpt = None,
+    max_u: MaxUOpt = None,
+    worst: WorstOpt = 5,
+    chunk_size: ChunkSizeOpt = 1024,
+    plot: cm.PlotOpt = None,
     mat: MatOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    profile: cm.ProfileOpt = None,
+    json: cm.JsonOpt = False,
 ) -> None:
     """Monte-Carlo robustness: simulate N sampled scenarios, report distributions, failures
     against the specs and the worst cases.  The specs are the profile's physical [specs]
@@ -107,41 +96,24 @@ def montecarlo(
     specs join when given.  The loop is the profile's [loop] (built in: the beyond-PI loop,
     PI 16/10 with feed-forward, the governed S-curve and the MZV shaper; the thesis's loop is
     --loop thesis)."""
-    from ..sim.montecarlo.sweep import FailureSpecs, SpreadSpec, load_spread_file, run_montecarlo
+    from ..sim.montecarlo.sweep import run_montecarlo
     from ..sim.run.batch import context_for
 
-    prof = get_profile(profile)
+    prof = cm.get_profile(profile)
     ctx = context_for(prof)
-    study = {"title": "", "spread": SpreadSpec(), "specs": {}, "loop": {}}
-    if spread is not None:
-        study = load_spread_file(spread, linkage=ctx.linkage)
-    loop_file = dict(study["loop"])
-    bad = sorted(set(loop_file) & SAMPLED_OPTIONS)
-    if bad:
-        raise ConfigError(
-            f"spread file {spread} [loop]: {', '.join(bad)} are sampled; set their ranges "
-            "in [spread] (start_bits/target_bits or start_deg/target_deg, load_kg, load_at, "
-            "wind_m_s, gust_m_s)"
-        )
+    study = _load_study(spread, ctx.linkage)
     cli = {**(loop or {}), **lo.given_options(typer_ctx.params, ("duration",))}
     # one resolved loop (issue 28): --loop's base under the study's [loop] and the options
-    opts = {**loop_file, **cli}
+    opts = {**study["loop"], **cli}
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")
     base = scenario_from_options(opts, ctx.linkage, base=base_loop)
-    spec_kw = dict(study["specs"])
     given = {
         "max_overshoot": max_overshoot,
         "max_settling": max_settling,
         "max_sse": max_sse,
         "max_u": max_u,
     }
-    for opt, name in SPEC_OPTIONS.items():
-        if given[opt] is not None:
-            spec_kw[name] = given[opt]
-    specs = FailureSpecs.from_dict(spec_kw)
-
-    show = not json or sys.stderr.isatty()
     t0 = time.perf_counter()
     kw = dict(
         controller=base.controller,
@@ -149,7 +121,7 @@ def montecarlo(
         plant=base.plant,
         effects=base.effects,
         spread=study["spread"],
-        specs=specs,
+        specs=_specs(study["specs"], given),
         seed=seed,
         workers=workers,
         scheduler=scheduler,
@@ -163,50 +135,58 @@ def montecarlo(
         n_worst=worst,
         chunk_size=chunk_size,
     )
-    if show:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-        bar = Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=stderr,
-            transient=json,
-        )
-        task = None
-
-        def progress(done: int, total: int) -> None:
-            # the bar starts with the first finished chunk, after every input was validated,
-            # so a bad option stays a one-line error
-            nonlocal task
-            if task is None:
-                bar.start()
-                task = bar.add_task("montecarlo", total=total)
-            bar.update(task, completed=done)
-
-        try:
-            result = run_montecarlo(n, **kw, progress=progress)
-        finally:
-            bar.stop()
-    else:
-        result = run_montecarlo(n, **kw)
+    with cm.progress_bar(json) as update:
+        if update is None:
+            result = run_montecarlo(n, **kw)
+        else:
+            result = run_montecarlo(
+                n, **kw, progress=lambda done, total: update("montecarlo", done, total)
+            )
     elapsed = time.perf_counter() - t0
     write_mat_option(mat, result)
     if plot is not None:
         from ..figures.montecarlo import write_montecarlo_figure
 
-        check_out_path(plot, "--plot")
+        cm.check_out_path(plot, "--plot")
         write_montecarlo_figure(result, plot, study["title"])
     if json:
-        emit_json(result.to_dict())
+        cm.emit_json(result.to_dict())
         return
-    stdout.print(f"loop: {base.loop_label()}", highlight=False, soft_wrap=True)
+    cm.stdout.print(f"loop: {base.loop_label()}", highlight=False, soft_wrap=True)
     _print_tables(result, prof.name, study["title"])
     where = f"on {scheduler}" if scheduler else "locally"
-    stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")
+    cm.stdout.print(f"{n} runs in {elapsed:.2f} s {where} (seed {seed})")
     if plot is not None:
-        stdout.print(f"wrote {plot}")
+        cm.stdout.print(f"wrote {plot}")
+
+
+def _load_study(spread: Path | None, linkage) -> dict:
+    """The study file's title, spread, specs and [loop] (the defaults without one); its
+    [loop] may not set what the sweep samples."""
+    from ..sim.montecarlo.sweep import SpreadSpec, load_spread_file
+
+    study = {"title": "", "spread": SpreadSpec(), "specs": {}, "loop": {}}
+    if spread is not None:
+        study = load_spread_file(spread, linkage=linkage)
+    bad = sorted(set(study["loop"]) & SAMPLED_OPTIONS)
+    if bad:
+        raise ConfigError(
+            f"spread file {spread} [loop]: {', '.join(bad)} are sampled; set their ranges "
+            "in [spread] (start_bits/target_bits or start_deg/target_deg, load_kg, load_at, "
+            "wind_m_s, gust_m_s)"
+        )
+    return study
+
+
+def _specs(study_specs: dict, given: dict):
+    """The failure specs: the study's, with the spec options given on the command line."""
+    from ..sim.montecarlo.sweep import FailureSpecs
+
+    spec_kw = dict(study_specs)
+    for opt, name in SPEC_OPTIONS.items():
+        if given[opt] is not None:
+            spec_kw[name] = given[opt]
+    return FailureSpecs.from_dict(spec_kw)
 
 
 def _print_tables(result, profile_name: str, title: str) -> None:
@@ -236,23 +216,23 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             str(s["not_reached"]),
             unit,
         )
-    stdout.print(t)
+    cm.stdout.print(t)
     f = d["failures"]
     sp = f["specs"]
     limits = {
-        "final_error_deg": f"|final error| > {fmt(sp['final_error_max_deg'])} deg",
-        "overshoot_deg": f"> {fmt(sp['overshoot_max_deg'])} deg",
-        "settling_deg": f"not within +/-{fmt(sp['settling_band_deg'])} deg in the run"
-        + (f" or after {fmt(sp['max_settling_s'])} s" if sp["max_settling_s"] else ""),
-        "overshoot_pct": f"> {fmt(sp['max_overshoot_pct'])} %",
-        "settling_pct": f"not within {fmt(d['band_pct'])} % of the move in the run",
-        "steady_state_error_bits": f"> {fmt(sp['max_abs_sse_bits'])} BITS",
-        "peak_u_bits": f"> {fmt(sp['max_peak_u_bits'])} bits",
+        "final_error_deg": f"|final error| > {cm.fmt(sp['final_error_max_deg'])} deg",
+        "overshoot_deg": f"> {cm.fmt(sp['overshoot_max_deg'])} deg",
+        "settling_deg": f"not within +/-{cm.fmt(sp['settling_band_deg'])} deg in the run"
+        + (f" or after {cm.fmt(sp['max_settling_s'])} s" if sp["max_settling_s"] else ""),
+        "overshoot_pct": f"> {cm.fmt(sp['max_overshoot_pct'])} %",
+        "settling_pct": f"not within {cm.fmt(d['band_pct'])} % of the move in the run",
+        "steady_state_error_bits": f"> {cm.fmt(sp['max_abs_sse_bits'])} BITS",
+        "peak_u_bits": f"> {cm.fmt(sp['max_peak_u_bits'])} bits",
         "any": "any of the above (each run once)",
     }
     ft = Table(
         title=f"failures: {f['count']} of {d['n']} ({100 * f['rate']:.2f} %); windup (peak "
-        f"calculated input > {fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
+        f"calculated input > {cm.fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
         header_style="bold",
     )
     ft.add_column("spec")
@@ -260,7 +240,7 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     ft.add_column("runs", justify="right")
     for name, count in f["by_spec"].items():
         ft.add_row(name.replace("_", " "), limits[name], str(count))
-    stdout.print(ft)
+    cm.stdout.print(ft)
     if not d["worst"]:
         return
     wt = Table(title="worst cases (score: largest metric / limit)", header_style="bold")
@@ -278,11 +258,11 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             f"{w['score']:.3g}",
             ", ".join(w["failed"]) or "-",
             f"{p['start_bits']:g} -> {p['target_bits']:g}",
-            fmt(m["overshoot_deg"], 3),
-            fmt(m["overshoot_db"], 3),
-            fmt(m["final_error_deg"], 3),
-            fmt(m["settling_abs_s"], 3),
-            fmt(m["peak_u_bits"], 4),
+            cm.fmt(m["overshoot_deg"], 3),
+            cm.fmt(m["overshoot_db"], 3),
+            cm.fmt(m["final_error_deg"], 3),
+            cm.fmt(m["settling_abs_s"], 3),
+            cm.fmt(m["peak_u_bits"], 4),
         )
         pt.add_row(
             str(w["index"]),
@@ -295,9 +275,9 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             p["load_at"],
             f"{p['wind_m_s']:.3g}",
         )
-    stdout.print(wt)
-    stdout.print(pt)
+    cm.stdout.print(wt)
+    cm.stdout.print(pt)
 
 
 def _num(v) -> str:
-    return "not reached" if v is None or v == float("inf") else fmt(float(v), 4)
+    return "not reached" if v is None or v == float("inf") else cm.fmt(float(v), 4)

@@ -2,29 +2,15 @@
 
 from __future__ import annotations
 
-import sys
 import time
 from pathlib import Path
 from typing import Annotated
 
-import typer
 from rich.table import Table
 
 from ..errors import ConfigError
-from .common import (
-    JsonOpt,
-    PlotOpt,
-    ProfileOpt,
-    check_out_path,
-    emit_json,
-    fmt,
-    get_profile,
-    stderr,
-    stdout,
-)
-
-Opt = typer.Option
-F = float | None
+from . import common as cm
+from .common import F, Opt
 
 #: spec options -> PhysicalSpecs fields
 SPEC_OPTIONS = {
@@ -38,56 +24,62 @@ SPEC_OPTIONS = {
 }
 
 
+BudgetOpt = Annotated[int, Opt("--budget", help="Candidate evaluations.")]
+NOpt = Annotated[int, Opt("--n", help="Monte-Carlo samples per candidate.")]
+VerifyNOpt = Annotated[
+    int, Opt("--verify-n", help="Fresh Monte-Carlo samples to verify the winner.")
+]
+MaxFailurePctOpt = Annotated[
+    float, Opt("--max-failure-pct", help="Constraint: Monte-Carlo failure rate [%].")
+]
+PlantOpt = Annotated[str, Opt("--plant", help="Plant of every candidate: nonlinear or flexible.")]
+SettleWindowOpt = Annotated[
+    float, Opt("--settle-window", help="Simulated time after the planned move [s].")
+]
+FinalErrorDegOpt = Annotated[
+    F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
+]
+OvershootDegOpt = Annotated[
+    F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
+]
+TransmitDegOpt = Annotated[
+    F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
+]
+InhibitDegOpt = Annotated[
+    F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
+]
+BandDegOpt = Annotated[F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")]
+MaxOvershootPctOpt = Annotated[
+    F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
+]
+MaxTransmitSOpt = Annotated[F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")]
+WriteProfileOpt = Annotated[
+    Path | None,
+    Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
+]
+
+
 def tune(
-    budget: Annotated[int, Opt("--budget", help="Candidate evaluations.")] = 200,
-    seed: Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")] = 0,
-    n: Annotated[int, Opt("--n", help="Monte-Carlo samples per candidate.")] = 1000,
-    verify_n: Annotated[
-        int, Opt("--verify-n", help="Fresh Monte-Carlo samples to verify the winner.")
-    ] = 20000,
-    max_failure_pct: Annotated[
-        float, Opt("--max-failure-pct", help="Constraint: Monte-Carlo failure rate [%].")
-    ] = 1.0,
-    workers: Annotated[
-        int | None, Opt("--workers", help="Local threads (default: the available cores).")
-    ] = None,
-    scheduler: Annotated[
-        str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
-    ] = None,
-    plant: Annotated[
-        str, Opt("--plant", help="Plant of every candidate: nonlinear or flexible.")
-    ] = "nonlinear",
-    settle_window: Annotated[
-        float, Opt("--settle-window", help="Simulated time after the planned move [s].")
-    ] = 10.0,
-    final_error_deg: Annotated[
-        F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
-    ] = None,
-    overshoot_deg: Annotated[
-        F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
-    ] = None,
-    transmit_deg: Annotated[
-        F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
-    ] = None,
-    inhibit_deg: Annotated[
-        F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
-    ] = None,
-    band_deg: Annotated[
-        F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")
-    ] = None,
-    max_overshoot_pct: Annotated[
-        F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
-    ] = None,
-    max_transmit_s: Annotated[
-        F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")
-    ] = None,
-    write_profile: Annotated[
-        Path | None,
-        Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
-    ] = None,
-    plot: PlotOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    budget: BudgetOpt = 200,
+    seed: cm.SeedOpt = 0,
+    n: NOpt = 1000,
+    verify_n: VerifyNOpt = 20000,
+    max_failure_pct: MaxFailurePctOpt = 1.0,
+    workers: cm.WorkersOpt = None,
+    scheduler: cm.SchedulerOpt = None,
+    plant: PlantOpt = "nonlinear",
+    settle_window: SettleWindowOpt = 10.0,
+    final_error_deg: FinalErrorDegOpt = None,
+    overshoot_deg: OvershootDegOpt = None,
+    transmit_deg: TransmitDegOpt = None,
+    inhibit_deg: InhibitDegOpt = None,
+    band_deg: BandDegOpt = None,
+    max_overshoot_pct: MaxOvershootPctOpt = None,
+    max_transmit_s: MaxTransmitSOpt = None,
+    write_profile: WriteProfileOpt = None,
+    plot: cm.PlotOpt = None,
+    profile: cm.ProfileOpt = None,
+    json: cm.JsonOpt = False,
 ) -> None:
     """Tune the loop against the physical pointing specs and verify the winner.
 
@@ -99,11 +91,10 @@ def tune(
     spread), then verifies the winner on a fresh larger sample with a 95 % confidence interval.
     """
     from ..design.specs import PhysicalSpecs
-    from ..design.tune import profile_has_loop
     from ..design.tune import tune as run_tune
     from ..design.tune import write_profile as write_loop
 
-    prof = get_profile(profile)
+    prof = cm.get_profile(profile)
     given = {
         "final_error_deg": final_error_deg,
         "overshoot_deg": overshoot_deg,
@@ -120,7 +111,7 @@ def tune(
             f"--max-failure-pct must be within 0..100 (exclusive), got {max_failure_pct:g}"
         )
     if write_profile is not None:
-        check_out_path(write_profile, "--write-profile")
+        cm.check_out_path(write_profile, "--write-profile")
     kw = dict(
         budget=budget,
         seed=seed,
@@ -134,35 +125,9 @@ def tune(
         workers=workers,
         scheduler=scheduler,
     )
-    show = not json or sys.stderr.isatty()
     t0 = time.perf_counter()
-    if show:
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
-
-        bar = Progress(
-            "[progress.description]{task.description}",
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeElapsedColumn(),
-            console=stderr,
-            transient=json,
-        )
-        tasks: dict[str, int] = {}
-
-        def progress(stage: str, done: int, total: int) -> None:
-            # starts with the first finished trial, after every input was validated
-            if not tasks:
-                bar.start()
-            if stage not in tasks:
-                tasks[stage] = bar.add_task(stage, total=total)
-            bar.update(tasks[stage], completed=done, total=total)
-
-        try:
-            result = run_tune(**kw, progress=progress)
-        finally:
-            bar.stop()
-    else:
-        result = run_tune(**kw)
+    with cm.progress_bar(json) as update:
+        result = run_tune(**kw) if update is None else run_tune(**kw, progress=update)
     elapsed = time.perf_counter() - t0
     if write_profile is not None:
         write_loop(result, write_profile, profile)
@@ -171,15 +136,23 @@ def tune(
 
         write_tune_figure(result, plot)
     if json:
-        emit_json(result.to_dict())
+        cm.emit_json(result.to_dict())
         return
-    _print(result.to_dict(), prof.name)
-    stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
+    _print_run(result, prof.name, budget, seed, elapsed, write_profile, plot)
+
+
+def _print_run(result, profile_name: str, budget: int, seed: int, elapsed: float,
+               write_profile: Path | None, plot: Path | None) -> None:
+    """The result's tables, the time taken and the files written."""
+    from ..design.tune import profile_has_loop
+
+    _print(result.to_dict(), profile_name)
+    cm.stdout.print(f"{budget} candidates and the verification in {elapsed:.1f} s (seed {seed})")
     for path in (write_profile, plot):
         if path is not None:
-            stdout.print(f"wrote {path}")
+            cm.stdout.print(f"wrote {path}")
     if write_profile is not None and not profile_has_loop():
-        stdout.print(
+        cm.stdout.print(
             "note: this vsatctl's profile model has no [loop] section yet, so the copy is not "
             "loadable with --profile; its [loop] uses the field names of ControllerSpec, "
             "TrajectorySpec and HardwareEffects"
@@ -207,7 +180,7 @@ def _print(d: dict, profile_name: str) -> None:
     t.add_column("thesis (baseline)")
     base = d["baseline"]
     t.add_row("loop", d["label"], base["label"])
-    t.add_row("mean time to transmit [s]", fmt(d["objective_s"]), fmt(base["objective_s"]))
+    t.add_row("mean time to transmit [s]", cm.fmt(d["objective_s"]), cm.fmt(base["objective_s"]))
     t.add_row(
         f"failure rate, {d['verify_n']} runs [95 % CI]",
         _rate(d["failure_rate"], d["failure_rate_ci95"]),
@@ -217,11 +190,11 @@ def _print(d: dict, profile_name: str) -> None:
         label = "failed any spec" if name == "any" else f"failed {name.replace('_', ' ')}"
         t.add_row(label, str(d["by_spec"][name]), str(base["by_spec"][name]))
     t.add_row("calculated input above 255 (windup)", str(d["windup"]), str(base["windup"]))
-    stdout.print(t)
+    cm.stdout.print(t)
     gain = d["improvement_pct"]
     if gain is not None:
         side = "below" if gain >= 0 else "above"
-        stdout.print(f"mean time to transmit {abs(gain):.1f} % {side} the thesis's loop's")
+        cm.stdout.print(f"mean time to transmit {abs(gain):.1f} % {side} the thesis's loop's")
     m = Table(title="tuned loop on the representative moves (nominal plant)", header_style="bold")
     for col in ("move [deg]", "transmit [s]", "settle [s]", "overshoot [deg]", "final [deg]"):
         m.add_column(col, justify="right")
@@ -229,7 +202,7 @@ def _print(d: dict, profile_name: str) -> None:
         m.add_row(
             f"{row['start_deg']:g} -> {row['target_deg']:g}",
             *(
-                fmt(row[k]) if row[k] is not None else "not reached"
+                cm.fmt(row[k]) if row[k] is not None else "not reached"
                 for k in (
                     "time_to_transmit_s",
                     "settling_abs_s",
@@ -238,12 +211,12 @@ def _print(d: dict, profile_name: str) -> None:
                 )
             ),
         )
-    stdout.print(m)
+    cm.stdout.print(m)
     p = Table(title="Pareto front (tuning sample)", header_style="bold")
     for col in ("trial", "time to transmit [s]", "failure rate", "loop"):
         p.add_column(col)
     for row in d["pareto"]:
         p.add_row(
-            str(row["number"]), fmt(row["objective_s"]), _rate(row["failure_rate"]), row["label"]
+            str(row["number"]), cm.fmt(row["objective_s"]), _rate(row["failure_rate"]), row["label"]
         )
-    stdout.print(p)
+    cm.stdout.print(p)
