@@ -31,7 +31,7 @@ from ..profile import Profile
 from .build import BuildResult, build
 from .generate import template_text
 from .params import FirmwareLoop, firmware_loop
-from .toolchain import BudgetError, avr_tools, host_cc, run, simavr_flags
+from .toolchain import HOST_SHARED_CFLAGS, BudgetError, avr_tools, host_cc, run, simavr_flags
 
 EMULATED_MCU = "atmega128 (simavr): the ATmega64's AVR core and I/O map, twice the flash"
 RAMEND = 0x10FF  # ATmega64 and ATmega128
@@ -72,14 +72,8 @@ def _harness() -> ctypes.CDLL:
     run(
         [
             host_cc(),
-            "-std=c99",
+            *HOST_SHARED_CFLAGS,
             "-D_GNU_SOURCE",
-            "-O2",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-shared",
-            "-fPIC",
             *cflags,
             "-o",
             str(lib),

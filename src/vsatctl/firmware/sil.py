@@ -29,18 +29,9 @@ from ..control.pid import KINDS
 from ..profile import Profile
 from .generate import CORE_HEADERS, CORE_SOURCES, generate, template_text
 from .params import FirmwareLoop, firmware_loop, traj_params
-from .toolchain import host_cc, run
+from .toolchain import HOST_SHARED_CFLAGS, host_cc, run
 
-HOST_CFLAGS = (
-    "-std=c99",
-    "-O2",
-    "-Wall",
-    "-Wextra",
-    "-Werror",
-    "-shared",
-    "-fPIC",
-    "-DVSAT_SIL_TRACE",
-)
+HOST_CFLAGS = (*HOST_SHARED_CFLAGS, "-DVSAT_SIL_TRACE")
 INT32_MAX = 2**31 - 1
 
 

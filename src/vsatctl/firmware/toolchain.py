@@ -50,6 +50,11 @@ def avr_tools() -> dict[str, str]:
     return tools
 
 
+#: the host compiler's flags for a shared library of the firmware's C (SIL core, PIL harness):
+#: C99, every warning an error
+HOST_SHARED_CFLAGS = ("-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-shared", "-fPIC")
+
+
 def host_cc() -> str:
     for cc in ("cc", "gcc", "clang"):
         if shutil.which(cc):
