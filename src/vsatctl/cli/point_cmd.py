@@ -12,6 +12,7 @@ from rich.table import Table
 
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
+from ..loop import resolve_loop
 from ..pointing import (
     BaseAttitude,
     PointingSolution,
@@ -23,7 +24,8 @@ from ..pointing import (
 )
 from ..pointing import point as point_at
 from ..sim import Simulator
-from ..sim.run.defaults import profile_scenario
+from ..sim.run.scenario import Scenario
+from . import loop_options as lo
 from .common import (
     JsonOpt,
     PlotOpt,
@@ -96,6 +98,7 @@ def point(
         float | None, typer.Option("--from-bits", help="Start of the simulated move [BITS].")
     ] = None,
     plot: PlotOpt = None,
+    base: lo.LoopBase = "profile",
     profile: ProfileOpt = None,
     json: JsonOpt = False,
 ) -> None:
@@ -116,7 +119,7 @@ def point(
         return
     target = parse_longitude_deg(sat) if sat is not None else sat_name
     sol = point_at(lat, lon, target, height, catalog=cat, **kw)
-    move = _simulate_move(sol, linkage, from_bits, plot) if simulate else None
+    move = _simulate_move(sol, linkage, from_bits, plot, base) if simulate else None
     if json:
         emit_json(sol.to_dict() if move is None else {**sol.to_dict(), "simulation": move})
         return
@@ -204,17 +207,18 @@ def parse_site(text: str) -> tuple[float, float, float]:
     return lat, lon, height
 
 
-def _simulate_move(sol, linkage: ElevationLinkage, from_bits: float, plot) -> dict:
-    """Run the elevation move to the pointing target with the profile's loop (its [loop], as
-    every command), commanded in whole potentiometer counts as the firmware commands it, until
-    settled (the planned move + the settle window, extended)."""
+def _simulate_move(sol, linkage: ElevationLinkage, from_bits: float, plot, base: str) -> dict:
+    """Run the elevation move to the pointing target with ``--loop``'s loop (the profile's
+    [loop] by default, as every command), commanded in whole potentiometer counts as the
+    firmware commands it, until settled (the planned move + the settle window, extended)."""
     d = sol.to_dict()
     if not d["in_range"]:
         raise ConfigError(f"cannot simulate the move: {d['reason']}")
     sim = Simulator(linkage.profile)
-    sc = profile_scenario(
-        linkage.profile, from_bits, float(round(d["bits"])), label="the profile's loop"
-    )
+    loop = resolve_loop(linkage.profile, base)
+    label = "the profile's loop" if base == "profile" else f"the {base} loop"
+    sc = Scenario.from_loop(loop, start_bits=float(from_bits),
+                            target_bits=float(round(d["bits"])), label=label)  # fmt: skip
     res = sim.run_until_settled(sc)
     if plot is not None:
         from ..figures.sim import write_results_figure

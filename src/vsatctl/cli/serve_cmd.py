@@ -13,6 +13,7 @@ from typing import Annotated
 import typer
 
 from ..errors import ConfigError
+from . import loop_options as lo
 from .common import ProfileOpt, check_out_path, get_profile
 
 Opt = typer.Option
@@ -43,11 +44,13 @@ async def run_server(
     max_clients: int | None,
     idle_timeout: float | None,
     command_timeout: float | None = None,
+    base: str = "profile",
 ) -> int:
+    from ..loop import resolve_loop
     from ..server import Positioner, PositionerServer, ServerConfig, Telemetry
 
     prof = get_profile(profile_path)
-    positioner = Positioner(prof)
+    positioner = Positioner(prof, loop=resolve_loop(prof, base))
     config = ServerConfig.from_profile(
         prof,
         host=host,
@@ -76,7 +79,7 @@ async def run_server(
     _say(
         f"listening on {server.listen_text} (rotctld protocol: rotctl -m 2 -r HOST:PORT, "
         f"Gpredict), speed x{speed:g}, profile {prof.name}, az {a.min_deg:g}..{a.max_deg:g} "
-        f"el {lo:g}..{hi:g} deg"
+        f"el {lo:g}..{hi:g} deg; loop: {positioner.resolved_loop.label()}"
     )
     try:
         await stop.wait()
@@ -103,6 +106,7 @@ def serve(
         float, Opt("--speed", help="Run K times faster than real time (tests, demos).")
     ] = 1.0,
     profile: ProfileOpt = None,
+    base: lo.LoopBase = "profile",
     log: Annotated[
         Path | None, Opt("--log", help="Write JSON-lines telemetry to FILE.", metavar="FILE")
     ] = None,
@@ -170,6 +174,7 @@ def serve(
             max_clients=max_clients,
             idle_timeout=idle_timeout,
             command_timeout=command_timeout,
+            base=base,
         )
     )
     raise typer.Exit(code)
