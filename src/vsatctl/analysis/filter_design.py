@@ -24,7 +24,7 @@ from ..control.pid import (
     pid_zeros_from_gains,
 )
 from ..errors import ConfigError, require_positive
-from .lti import _pairs, _quiet, format_number, format_poly, tf_coefficients
+from .transfer import _pairs, _quiet, format_number, format_poly, tf_coefficients
 
 #: Shortest period a discrete design admits [s] (as the analysis's discrete loops).
 MIN_PERIOD_S = 1e-5

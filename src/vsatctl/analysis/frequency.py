@@ -37,7 +37,10 @@ from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
 from ..plant.params import G_M_S2, AxisParams
 from ..profile import Profile, load_profile
-from .lti import _quiet, _sorted_roots, margins, pade_delay, resolve_controller
+from .characteristics import margins
+from .discrete import pade_delay
+from .resolve import resolve_controller
+from .transfer import _quiet, _sorted_roots
 
 DEFAULT_ELEVATIONS_DEG = (15.0, 45.0, 90.0, 115.0)
 PLANTS = ("linkage", "actuator")

@@ -15,20 +15,15 @@ from typing import Any
 import numpy as np
 
 from .._lazy import control
-from .lti import (
-    LoopAnalysis,
+from .characteristics import (
     Margins,
     StepCharacteristics,
-    _pairs,
-    _quiet,
-    _sorted_roots,
-    analyze_loop,
-    format_complex,
     margins,
     step_characteristics,
     step_time_grid,
-    tf_coefficients,
 )
+from .lti import LoopAnalysis, analyze_loop
+from .transfer import _pairs, _quiet, _sorted_roots, format_complex, tf_coefficients
 
 
 @dataclass(frozen=True)

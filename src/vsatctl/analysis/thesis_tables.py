@@ -32,17 +32,12 @@ from .._lazy import control
 from ..control import ControllerSpec, build_controller
 from ..control.pid import METHODS
 from ..profile import Profile, load_profile
+from .discrete import discretize_tf
 from .filter_design import design_lowpass, design_notch, pid_from_zeros
 from .locus import breakaway_points
-from .lti import (
-    LoopAnalysis,
-    _quiet,
-    _sorted_roots,
-    analyze_loop,
-    discretize_tf,
-    resolve_plant,
-    tf_coefficients,
-)
+from .lti import LoopAnalysis, analyze_loop
+from .resolve import resolve_plant
+from .transfer import _quiet, _sorted_roots, tf_coefficients
 
 _PM = "±"
 
