@@ -135,86 +135,107 @@ def build_spec(kind: str, given: dict[str, Any]) -> ControllerSpec:
     return ControllerSpec(kind, **kw)
 
 
+# the command's options (module level, so that the command's signature stays readable)
+ControllerArg = Annotated[
+    S,
+    typer.Argument(
+        help="p | lead | pi | pid | pid-lpf | pi-notch | notch (optional with --thesis-tables).",
+        show_default=False,
+    ),
+]
+KpOpt = Annotated[F, Opt("--kp", help="Proportional gain (default: the thesis's).")]
+KiOpt = Annotated[F, Opt("--ki", help="Integral gain [1/s].")]
+KdOpt = Annotated[F, Opt("--kd", help="Derivative gain [s].")]
+LpfOpt = Annotated[S, Opt("--lpf", help="Derivative low-pass WC,ZETA (rad/s, -).")]
+NotchOpt = Annotated[S, Opt("--notch", help="Notch WN,ZETA (rad/s, -).")]
+NotchPolesOpt = Annotated[S, Opt("--notch-poles", help="Notch real poles N1[,N2] (rad/s).")]
+LeadOpt = Annotated[S, Opt("--lead", help="Lead K,Z,P: K (s + Z)/(s + P).")]
+ZerosOpt = Annotated[
+    S,
+    Opt(
+        "--zeros",
+        help="Controller zeros instead of gains: A1 (PI, with --kp) or A1,A2 "
+        "(PID, with --kd); zero at s = -A.",
+    ),
+]
+PlantOpt = Annotated[
+    str,
+    Opt(
+        "--plant",
+        help="actuator | flexible | linearized | flexible-thesis | 'NUM/DEN' "
+        "(coefficients, highest power first: '30/1,20,0' or '[30]/[1,20,0]').",
+    ),
+]
+FeedhornZetaOpt = Annotated[
+    S, Opt("--feedhorn-zeta", help="Feedhorn damping of the flexible plants (default 0.05).")
+]
+DelayOpt = Annotated[
+    S, Opt("--delay", help="Also analyse a Pade delay of one period: pade1 | pade2 | pade3.")
+]
+DiscreteOpt = Annotated[
+    bool, Opt("--discrete", help="Also analyse the sampled loop (z-plane poles).")
+]
+PeriodOpt = Annotated[S, Opt("--T", "--dt", help="Sampling period (s) (default: profile).")]
+PlantMethodOpt = Annotated[
+    S, Opt("--plant-method", help="zoh | foh | tustin | backward_euler | forward_euler.")
+]
+ControllerMethodOpt = Annotated[
+    S, Opt("--controller-method", help="Controller discretisation (default backward_euler).")
+]
+BandPctOpt = Annotated[
+    F, Opt("--band-pct", help="Settling band [% of the final value] (default 2).")
+]
+SettlingBandOpt = Annotated[S, Opt("--settling-band", hidden=True)]
+RiseLimitsOpt = Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")]
+PlotDirOpt = Annotated[
+    Path | None,
+    Opt(
+        "--plot-dir",
+        help="Write the figures (PNG) into this directory.",
+        callback=out_dir_callback("--plot-dir"),
+    ),
+]
+ExportOpt = Annotated[
+    S,
+    Opt("--export", help="Print the loop's transfer functions as code: python-control | matlab."),
+]
+TablesOpt = Annotated[
+    bool,
+    Opt("--thesis-tables", help="Recompute the thesis's tables: computed beside printed."),
+]
+FrequencyOpt = Annotated[
+    bool, Opt("--frequency", help="Closed-loop frequency analysis per elevation.")
+]
+ElevationsOpt = Annotated[
+    S, Opt("--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
+]
+
+
 def analyze(
-    controller: Annotated[
-        S,
-        typer.Argument(
-            help="p | lead | pi | pid | pid-lpf | pi-notch | notch (optional with "
-            "--thesis-tables).",
-            show_default=False,
-        ),
-    ] = None,
-    kp: Annotated[F, Opt("--kp", help="Proportional gain (default: the thesis's).")] = None,
-    ki: Annotated[F, Opt("--ki", help="Integral gain [1/s].")] = None,
-    kd: Annotated[F, Opt("--kd", help="Derivative gain [s].")] = None,
-    lpf: Annotated[S, Opt("--lpf", help="Derivative low-pass WC,ZETA (rad/s, -).")] = None,
-    notch: Annotated[S, Opt("--notch", help="Notch WN,ZETA (rad/s, -).")] = None,
-    notch_poles: Annotated[
-        S, Opt("--notch-poles", help="Notch real poles N1[,N2] (rad/s).")
-    ] = None,
-    lead: Annotated[S, Opt("--lead", help="Lead K,Z,P: K (s + Z)/(s + P).")] = None,
-    zeros: Annotated[
-        S,
-        Opt(
-            "--zeros",
-            help="Controller zeros instead of gains: A1 (PI, with --kp) or A1,A2 "
-            "(PID, with --kd); zero at s = -A.",
-        ),
-    ] = None,
-    plant: Annotated[
-        str,
-        Opt(
-            "--plant",
-            help="actuator | flexible | linearized | flexible-thesis | 'NUM/DEN' "
-            "(coefficients, highest power first: '30/1,20,0' or '[30]/[1,20,0]').",
-        ),
-    ] = "actuator",
-    feedhorn_zeta: Annotated[
-        S, Opt("--feedhorn-zeta", help="Feedhorn damping of the flexible plants (default 0.05).")
-    ] = None,
-    delay: Annotated[
-        S, Opt("--delay", help="Also analyse a Pade delay of one period: pade1 | pade2 | pade3.")
-    ] = None,
-    discrete: Annotated[
-        bool, Opt("--discrete", help="Also analyse the sampled loop (z-plane poles).")
-    ] = False,
-    period: Annotated[S, Opt("--T", "--dt", help="Sampling period (s) (default: profile).")] = None,
-    plant_method: Annotated[
-        S, Opt("--plant-method", help="zoh | foh | tustin | backward_euler | forward_euler.")
-    ] = None,
-    controller_method: Annotated[
-        S, Opt("--controller-method", help="Controller discretisation (default backward_euler).")
-    ] = None,
-    band_pct: Annotated[
-        F, Opt("--band-pct", help="Settling band [% of the final value] (default 2).")
-    ] = None,
-    settling_band: Annotated[S, Opt("--settling-band", hidden=True)] = None,
-    rise_limits: Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")] = None,
-    plot_dir: Annotated[
-        Path | None,
-        Opt(
-            "--plot-dir",
-            help="Write the figures (PNG) into this directory.",
-            callback=out_dir_callback("--plot-dir"),
-        ),
-    ] = None,
-    export: Annotated[
-        S,
-        Opt(
-            "--export",
-            help="Print the loop's transfer functions as code: python-control | matlab.",
-        ),
-    ] = None,
-    tables: Annotated[
-        bool,
-        Opt("--thesis-tables", help="Recompute the thesis's tables: computed beside printed."),
-    ] = False,
-    frequency: Annotated[
-        bool, Opt("--frequency", help="Closed-loop frequency analysis per elevation.")
-    ] = False,
-    elevations: Annotated[
-        S, Opt("--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
-    ] = None,
+    controller: ControllerArg = None,
+    kp: KpOpt = None,
+    ki: KiOpt = None,
+    kd: KdOpt = None,
+    lpf: LpfOpt = None,
+    notch: NotchOpt = None,
+    notch_poles: NotchPolesOpt = None,
+    lead: LeadOpt = None,
+    zeros: ZerosOpt = None,
+    plant: PlantOpt = "actuator",
+    feedhorn_zeta: FeedhornZetaOpt = None,
+    delay: DelayOpt = None,
+    discrete: DiscreteOpt = False,
+    period: PeriodOpt = None,
+    plant_method: PlantMethodOpt = None,
+    controller_method: ControllerMethodOpt = None,
+    band_pct: BandPctOpt = None,
+    settling_band: SettlingBandOpt = None,
+    rise_limits: RiseLimitsOpt = None,
+    plot_dir: PlotDirOpt = None,
+    export: ExportOpt = None,
+    tables: TablesOpt = False,
+    frequency: FrequencyOpt = False,
+    elevations: ElevationsOpt = None,
     plot: _common.PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
@@ -230,51 +251,17 @@ def analyze(
     }  # fmt: skip
     prof = get_profile(profile)
     if tables:
-        used = [k for k, v in loop_opts.items() if v is not None]
-        if controller is not None or used or discrete or plant != "actuator":
-            what = controller if controller is not None else (used[0] if used else "--plant")
-            raise ConfigError(f"--thesis-tables takes no CONTROLLER or loop options (got {what})")
+        _check_thesis_only(controller, loop_opts, discrete, plant)
         _thesis(prof, plot_dir, json)
         return
-    if controller is None:
-        raise ConfigError(
-            "give a CONTROLLER (" + ", ".join(CONTROLLER_KINDS) + ") or --thesis-tables"
-        )
-    kind = _kind(controller)
-    given: dict[str, Any] = {}
-    for name, text in (("kp", kp), ("ki", ki), ("kd", kd)):
-        v = _number(f"--{name}", text)
-        if v is not None:
-            given[name] = v
-    for name, text, n in (
-        ("lpf", lpf, (2,)),
-        ("notch", notch, (2,)),
-        ("notch_poles", notch_poles, (1, 2)),
-        ("lead", lead, (3,)),
-        ("zeros", zeros, (1, 2)),
-    ):
-        if text is not None:
-            vals = tuple(parse_floats(_FLAG[name], text, n))
-            if name == "notch_poles" and len(vals) == 1:
-                vals = (vals[0], vals[0])
-            given[name] = vals
-    spec = build_spec(kind, given)
-    dt = _number("--T", period, minimum=None)
-    if dt is not None and not 0 < dt <= 1:
-        raise ConfigError(f"--T must be within 0..1 s (exclusive of 0), got {dt:g}")
-    dt = dt if dt is not None else prof.controller.period_s
+    gains = {"kp": kp, "ki": ki, "kd": kd}
+    filters = {"lpf": lpf, "notch": notch, "notch_poles": notch_poles, "lead": lead, "zeros": zeros}
+    spec = _loop_spec(controller, gains, filters)
+    dt = _period(period, prof)
     disc = None
     if discrete or plant_method is not None or controller_method is not None:
         disc = DiscreteSpec(dt, plant_method or "zoh", controller_method or "backward_euler")
-    if settling_band is not None:
-        raise ConfigError(
-            "--settling-band (a fraction) is now --band-pct (percent, as in simulate): "
-            f"--band-pct {_number('--settling-band', settling_band) * 100:g}"
-        )
-    band = _number("--band-pct", band_pct)
-    if band is not None and not 0 < band < 100:
-        raise ConfigError(f"--band-pct must be within 0..100 % (exclusive), got {band:g}")
-    limits = tuple(parse_floats("--rise-limits", rise_limits, (2,))) if rise_limits else None
+    band, limits = _step_definitions(settling_band, band_pct, rise_limits)
     if frequency or elevations is not None or plot is not None:
         from .analyze_frequency import run_frequency
 
@@ -299,6 +286,64 @@ def analyze(
         rise_limits=limits or (0.1, 0.9),
         feedhorn_zeta=_number("--feedhorn-zeta", feedhorn_zeta),
     )
+    _emit_loop(a, plot_dir, export, json)
+
+
+def _check_thesis_only(controller: str | None, loop_opts: dict, discrete: bool, plant: str):
+    """--thesis-tables takes no controller and no loop option."""
+    used = [k for k, v in loop_opts.items() if v is not None]
+    if controller is not None or used or discrete or plant != "actuator":
+        what = controller if controller is not None else (used[0] if used else "--plant")
+        raise ConfigError(f"--thesis-tables takes no CONTROLLER or loop options (got {what})")
+
+
+def _loop_spec(controller: str | None, gains: dict, filters: dict) -> ControllerSpec:
+    """The ControllerSpec of CONTROLLER and its gain (``gains``: kp, ki, kd) and filter options
+    (``filters``: lpf, notch, notch_poles, lead, zeros), each checked."""
+    if controller is None:
+        raise ConfigError(
+            "give a CONTROLLER (" + ", ".join(CONTROLLER_KINDS) + ") or --thesis-tables"
+        )
+    kind = _kind(controller)
+    given: dict[str, Any] = {}
+    for name, text in gains.items():
+        v = _number(f"--{name}", text)
+        if v is not None:
+            given[name] = v
+    counts = {"lpf": (2,), "notch": (2,), "notch_poles": (1, 2), "lead": (3,), "zeros": (1, 2)}
+    for name, text in filters.items():
+        if text is not None:
+            vals = tuple(parse_floats(_FLAG[name], text, counts[name]))
+            if name == "notch_poles" and len(vals) == 1:
+                vals = (vals[0], vals[0])
+            given[name] = vals
+    return build_spec(kind, given)
+
+
+def _period(period: str | None, prof) -> float:
+    """--T checked (0..1 s), or the profile's controller period."""
+    dt = _number("--T", period, minimum=None)
+    if dt is not None and not 0 < dt <= 1:
+        raise ConfigError(f"--T must be within 0..1 s (exclusive of 0), got {dt:g}")
+    return dt if dt is not None else prof.controller.period_s
+
+
+def _step_definitions(settling_band: str | None, band_pct: float | None, rise_limits: str | None):
+    """(settling band [%] or None, rise limits or None) from the options, checked."""
+    if settling_band is not None:
+        raise ConfigError(
+            "--settling-band (a fraction) is now --band-pct (percent, as in simulate): "
+            f"--band-pct {_number('--settling-band', settling_band) * 100:g}"
+        )
+    band = _number("--band-pct", band_pct)
+    if band is not None and not 0 < band < 100:
+        raise ConfigError(f"--band-pct must be within 0..100 % (exclusive), got {band:g}")
+    limits = tuple(parse_floats("--rise-limits", rise_limits, (2,))) if rise_limits else None
+    return band, limits
+
+
+def _emit_loop(a: LoopAnalysis, plot_dir: Path | None, export: str | None, json: bool) -> None:
+    """Write the loop's figures, then its code (--export), its JSON or its tables."""
     figures: list[Path] = []
     if plot_dir is not None:
         from ..figures.analysis import write_analysis_figures
