@@ -320,11 +320,17 @@ def _loop_spec(controller: str | None, gains: dict, filters: dict) -> Controller
     return build_spec(kind, given)
 
 
-def _period(period: str | None, prof) -> float:
-    """--T checked (0..1 s), or the profile's controller period."""
-    dt = _number("--T", period, minimum=None)
+def checked_period(text: str | None) -> float | None:
+    """--T parsed and checked (0..1 s, exclusive of 0); None when not given."""
+    dt = _number("--T", text, minimum=None)
     if dt is not None and not 0 < dt <= 1:
         raise ConfigError(f"--T must be within 0..1 s (exclusive of 0), got {dt:g}")
+    return dt
+
+
+def _period(period: str | None, prof) -> float:
+    """--T checked, or the profile's controller period."""
+    dt = checked_period(period)
     return dt if dt is not None else prof.controller.period_s
 
 

@@ -9,18 +9,9 @@ import typer
 
 from ..analysis import FilterDesign, design_lowpass, design_notch
 from ..errors import ConfigError
-from .analyze_cmd import _number
-from .common import (
-    JsonOpt,
-    PlotOpt,
-    ProfileOpt,
-    check_out_path,
-    emit_json,
-    get_profile,
-    kv_table,
-    parse_floats,
-    stdout,
-)
+from . import common
+from .analyze_cmd import PeriodOpt, _number, checked_period
+from .common import JsonOpt, PlotOpt, ProfileOpt, get_profile, parse_floats
 
 app = typer.Typer(
     rich_markup_mode=None,  # help texts hold units in brackets, not markup
@@ -40,12 +31,10 @@ def _required(flag: str, text: str | None) -> float:
 
 
 def _period(text: str | None, profile) -> float:
+    """--T checked, or (only then loading the profile) the profile's controller period."""
     if text is None:
         return get_profile(profile).controller.period_s
-    t = _number("--T", text, minimum=None)
-    if not 0 < t <= 1:
-        raise ConfigError(f"--T must be within 0..1 s (exclusive of 0), got {t:g}")
-    return t
+    return checked_period(text)
 
 
 def _emit(d: FilterDesign, plot: Path | None, json: bool) -> None:
@@ -53,9 +42,9 @@ def _emit(d: FilterDesign, plot: Path | None, json: bool) -> None:
     if plot is not None:
         from ..figures.analysis import write_filter_figure
 
-        path = write_filter_figure(d, check_out_path(plot, "--plot"))
+        path = write_filter_figure(d, common.check_out_path(plot, "--plot"))
     if json:
-        emit_json({**d.to_dict(), "figure": str(path) if path else None})
+        common.emit_json({**d.to_dict(), "figure": str(path) if path else None})
         return
     rows = [(k, v, PARAM_UNITS.get(k, "")) for k, v in d.params.items()]
     rows += [
@@ -66,9 +55,10 @@ def _emit(d: FilterDesign, plot: Path | None, json: bool) -> None:
         ("difference equation", d.difference_equation(), ""),
         ("DC gain", d.dc_gain, ""),
     ]
-    stdout.print(kv_table(f"{d.kind} filter (backward Euler s = (z - 1)/(T z))", rows, 6))
+    title = f"{d.kind} filter (backward Euler s = (z - 1)/(T z))"
+    common.stdout.print(common.kv_table(title, rows, 6))
     if path:
-        stdout.print(f"wrote {path}")
+        common.stdout.print(f"wrote {path}")
 
 
 PARAM_UNITS = {"wn_rad_s": "rad/s", "wc_rad_s": "rad/s", "n1": "rad/s", "n2": "rad/s", "zeta": "-"}
@@ -79,7 +69,7 @@ def notch(
     wn: Annotated[S, Opt("--wn", help="Notch frequency wn (rad/s) (SF1200: 16).")] = None,
     zeta: Annotated[S, Opt("--zeta", help="Damping of the notch zeros (SF1200: 0.05).")] = None,
     poles: Annotated[S, Opt("--poles", help="Real poles N1[,N2] (rad/s) (SF1200: 20).")] = None,
-    period: Annotated[S, Opt("--T", "--dt", help="Sampling period (s) (default: profile).")] = None,
+    period: PeriodOpt = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,
@@ -98,7 +88,7 @@ def notch(
 def lowpass(
     wc: Annotated[S, Opt("--wc", help="Cut-off frequency wc (rad/s) (SF1200: 82).")] = None,
     zeta: Annotated[S, Opt("--zeta", help="Damping ratio (0.7).")] = None,
-    period: Annotated[S, Opt("--T", "--dt", help="Sampling period (s) (default: profile).")] = None,
+    period: PeriodOpt = None,
     plot: PlotOpt = None,
     profile: ProfileOpt = None,
     json: JsonOpt = False,

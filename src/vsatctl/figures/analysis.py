@@ -257,11 +257,16 @@ def plot_z_plane_zoom(pz: PoleZeroMap, ax, extra=None):
     return ax
 
 
+def _bode_axes(axes):
+    """(new figure or None, axes): ``axes``, or a new figure's two rows (magnitude, phase)."""
+    if axes is not None:
+        return None, axes
+    return new_figure(2, 1, figsize=(7.5, 6), sharex=True)
+
+
 def plot_bode(bd: BodeData, axes=None, *, title=None):
     """Magnitude [dB] and phase [deg] of the open loop; gain and phase margins marked."""
-    fig = None
-    if axes is None:
-        fig, axes = new_figure(2, 1, figsize=(7.5, 6), sharex=True)
+    fig, axes = _bode_axes(axes)
     am, ap = axes
     w = bd.omega_rad_s
     am.semilogx(w, bd.magnitude_db, lw=1.6)
@@ -350,9 +355,7 @@ def plot_step_comparison(sc: StepComparison, ax=None, *, target: float = 1.0, ti
 
 def plot_filter_response(fr: FilterResponse, axes=None, *, title=None):
     """|G| [dB] and phase of a filter: continuous G(jw) and the firmware's G(e^{jwT})."""
-    fig = None
-    if axes is None:
-        fig, axes = new_figure(2, 1, figsize=(7.5, 6), sharex=True)
+    fig, axes = _bode_axes(axes)
     am, ap = axes
     w = fr.omega_rad_s
     am.semilogx(
@@ -460,6 +463,18 @@ def write_filter_figure(design, path) -> Path:
 TABLE_4_3_GAINS = ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.45, 5.0))
 
 
+def _locus_figure(analysis: LoopAnalysis, title: str, path: Path) -> Path:
+    """The loop's root locus, titled, saved to ``path``."""
+    fig, _ = plot_root_locus(loop_root_locus(analysis), title=title)
+    return save(fig, path)
+
+
+def _steps_figure(analyses: list[LoopAnalysis], path: Path, **kw) -> Path:
+    """The loops' step responses in one plot (``kw``: of :func:`step_comparison`), saved."""
+    fig, _ = plot_step_comparison(step_comparison(analyses, **kw))
+    return save(fig, path)
+
+
 def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[Path]:
     """The thesis's design figures recomputed: Figs 4.1, 4.4 (P and lead loci), 4.14 (PI steps),
     4.15-4.18 (PI loci), Table 4-3 z-plane, 5.10-5.12 (PI-notch), 5.23 (PID +- LPF), filters."""
@@ -471,27 +486,27 @@ def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[P
     def loop(plant, spec):
         return analyze_loop(plant, spec, profile=profile)
 
-    fig, _ = plot_root_locus(
-        loop_root_locus(loop("actuator", ControllerSpec("p", kp=1.0))),
-        title="Fig. 4.1: root locus of the uncompensated (P) system",
+    paths.append(
+        _locus_figure(
+            loop("actuator", ControllerSpec("p", kp=1.0)),
+            "Fig. 4.1: root locus of the uncompensated (P) system",
+            d / f"fig_4_1_root_locus_p.{ext}",
+        )
     )
-    paths.append(save(fig, d / f"fig_4_1_root_locus_p.{ext}"))
-    fig, _ = plot_root_locus(
-        loop_root_locus(loop("actuator", ControllerSpec("lead"))),
-        title="Fig. 4.4: lead 300 (s+20)/(s+300) (cancels the plant pole at -20)",
+    paths.append(
+        _locus_figure(
+            loop("actuator", ControllerSpec("lead")),
+            "Fig. 4.4: lead 300 (s+20)/(s+300) (cancels the plant pole at -20)",
+            d / f"fig_4_4_root_locus_lead.{ext}",
+        )
     )
-    paths.append(save(fig, d / f"fig_4_4_root_locus_lead.{ext}"))
     gains = ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.4, 5.0))
     pis = [loop("actuator", ControllerSpec("pi", kp=kp, ki=ki)) for kp, ki in gains]
-    sc = step_comparison(pis, title="Fig. 4.14: PI step responses (actuator model)", t_final_s=5.0)
-    fig, _ = plot_step_comparison(sc)
-    paths.append(save(fig, d / f"fig_4_14_pi_steps.{ext}"))
+    title = "Fig. 4.14: PI step responses (actuator model)"
+    paths.append(_steps_figure(pis, d / f"fig_4_14_pi_steps.{ext}", title=title, t_final_s=5.0))
     for a, fig_no in zip(pis, ("4_15", "4_16", "4_17", "4_18"), strict=True):
-        fig, _ = plot_root_locus(
-            loop_root_locus(a),
-            title=f"Fig. {fig_no.replace('_', '.')}: root locus, {a.controller.label}",
-        )
-        paths.append(save(fig, d / f"fig_{fig_no}_root_locus_pi.{ext}"))
+        title = f"Fig. {fig_no.replace('_', '.')}: root locus, {a.controller.label}"
+        paths.append(_locus_figure(a, title, d / f"fig_{fig_no}_root_locus_pi.{ext}"))
     # Table 4-3: the z-plane poles of its four gain sets, closed loop sampled vs firmware
     fig, axes = new_figure(2, 2, figsize=(12, 8.5))
     for ax, (kp, ki) in zip(axes.ravel(), TABLE_4_3_GAINS, strict=True):
@@ -512,35 +527,33 @@ def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[P
         for n in (20.0, 30.0)
     ]
     for a, n in zip(notch, (20, 30), strict=True):
-        fig, _ = plot_root_locus(
-            loop_root_locus(a),
-            title=f"Fig. 5.{10 if n == 20 else 11}: PI-notch, filter poles -{n} (eq. 5.2 plant)",
+        title = f"Fig. 5.{10 if n == 20 else 11}: PI-notch, filter poles -{n} (eq. 5.2 plant)"
+        path = d / f"fig_5_{10 if n == 20 else 11}_root_locus_pi_notch.{ext}"
+        paths.append(_locus_figure(a, title, path))
+    paths.append(
+        _steps_figure(
+            notch,
+            d / f"fig_5_12_pi_notch_steps.{ext}",
+            labels=["filter poles at -20", "filter poles at -30"],
+            title="Fig. 5.12: PI-notch step responses",
+            t_final_s=12.0,
         )
-        paths.append(save(fig, d / f"fig_5_{10 if n == 20 else 11}_root_locus_pi_notch.{ext}"))
-    sc = step_comparison(
-        notch,
-        labels=["filter poles at -20", "filter poles at -30"],
-        title="Fig. 5.12: PI-notch step responses",
-        t_final_s=12.0,
     )
-    fig, _ = plot_step_comparison(sc)
-    paths.append(save(fig, d / f"fig_5_12_pi_notch_steps.{ext}"))
     pid = [
         loop("actuator", ControllerSpec("pid", kp=2.0, ki=3.0, kd=0.25)),
         loop("actuator", ControllerSpec("pid-lpf", kp=2.0, ki=3.0, kd=0.25)),
     ]
-    sc = step_comparison(
-        pid,
-        labels=["PID without low-pass", "PID with low-pass"],
-        title="Fig. 5.23: PID with and without the low-pass",
-        t_final_s=5.0,
+    paths.append(
+        _steps_figure(
+            pid,
+            d / f"fig_5_23_pid_lpf_steps.{ext}",
+            labels=["PID without low-pass", "PID with low-pass"],
+            title="Fig. 5.23: PID with and without the low-pass",
+            t_final_s=5.0,
+        )
     )
-    fig, _ = plot_step_comparison(sc)
-    paths.append(save(fig, d / f"fig_5_23_pid_lpf_steps.{ext}"))
-    fig, _ = plot_root_locus(
-        loop_root_locus(pid[1]), title="Fig. 5.21: root locus, PID with the low-pass"
-    )
-    paths.append(save(fig, d / f"fig_5_21_root_locus_pid_lpf.{ext}"))
+    title = "Fig. 5.21: root locus, PID with the low-pass"
+    paths.append(_locus_figure(pid[1], title, d / f"fig_5_21_root_locus_pid_lpf.{ext}"))
     paths.append(
         write_filter_figure(design_notch(16.0, 0.05, 20.0, 20.0), d / f"eq_5_9_notch.{ext}")
     )
