@@ -135,6 +135,11 @@ def build_spec(kind: str, given: dict[str, Any]) -> ControllerSpec:
     return ControllerSpec(kind, **kw)
 
 
+def _opt(kind, *flags: str, **kw):
+    """``Annotated[kind, typer.Option(*flags, **kw)]``: an option's type and declaration."""
+    return Annotated[kind, Opt(*flags, **kw)]
+
+
 # the command's options (module level, so that the command's signature stays readable)
 ControllerArg = Annotated[
     S,
@@ -143,72 +148,56 @@ ControllerArg = Annotated[
         show_default=False,
     ),
 ]
-KpOpt = Annotated[F, Opt("--kp", help="Proportional gain (default: the thesis's).")]
-KiOpt = Annotated[F, Opt("--ki", help="Integral gain [1/s].")]
-KdOpt = Annotated[F, Opt("--kd", help="Derivative gain [s].")]
-LpfOpt = Annotated[S, Opt("--lpf", help="Derivative low-pass WC,ZETA (rad/s, -).")]
-NotchOpt = Annotated[S, Opt("--notch", help="Notch WN,ZETA (rad/s, -).")]
-NotchPolesOpt = Annotated[S, Opt("--notch-poles", help="Notch real poles N1[,N2] (rad/s).")]
-LeadOpt = Annotated[S, Opt("--lead", help="Lead K,Z,P: K (s + Z)/(s + P).")]
-ZerosOpt = Annotated[
+KpOpt = _opt(F, "--kp", help="Proportional gain (default: the thesis's).")
+KiOpt = _opt(F, "--ki", help="Integral gain [1/s].")
+KdOpt = _opt(F, "--kd", help="Derivative gain [s].")
+LpfOpt = _opt(S, "--lpf", help="Derivative low-pass WC,ZETA (rad/s, -).")
+NotchOpt = _opt(S, "--notch", help="Notch WN,ZETA (rad/s, -).")
+NotchPolesOpt = _opt(S, "--notch-poles", help="Notch real poles N1[,N2] (rad/s).")
+LeadOpt = _opt(S, "--lead", help="Lead K,Z,P: K (s + Z)/(s + P).")
+ZerosOpt = _opt(
     S,
-    Opt(
-        "--zeros",
-        help="Controller zeros instead of gains: A1 (PI, with --kp) or A1,A2 "
-        "(PID, with --kd); zero at s = -A.",
-    ),
-]
-PlantOpt = Annotated[
+    "--zeros",
+    help="Controller zeros instead of gains: A1 (PI, with --kp) or A1,A2 "
+    "(PID, with --kd); zero at s = -A.",
+)
+PlantOpt = _opt(
     str,
-    Opt(
-        "--plant",
-        help="actuator | flexible | linearized | flexible-thesis | 'NUM/DEN' "
-        "(coefficients, highest power first: '30/1,20,0' or '[30]/[1,20,0]').",
-    ),
-]
-FeedhornZetaOpt = Annotated[
-    S, Opt("--feedhorn-zeta", help="Feedhorn damping of the flexible plants (default 0.05).")
-]
-DelayOpt = Annotated[
-    S, Opt("--delay", help="Also analyse a Pade delay of one period: pade1 | pade2 | pade3.")
-]
-DiscreteOpt = Annotated[
-    bool, Opt("--discrete", help="Also analyse the sampled loop (z-plane poles).")
-]
-PeriodOpt = Annotated[S, Opt("--T", "--dt", help="Sampling period (s) (default: profile).")]
-PlantMethodOpt = Annotated[
-    S, Opt("--plant-method", help="zoh | foh | tustin | backward_euler | forward_euler.")
-]
-ControllerMethodOpt = Annotated[
-    S, Opt("--controller-method", help="Controller discretisation (default backward_euler).")
-]
-BandPctOpt = Annotated[
-    F, Opt("--band-pct", help="Settling band [% of the final value] (default 2).")
-]
-SettlingBandOpt = Annotated[S, Opt("--settling-band", hidden=True)]
-RiseLimitsOpt = Annotated[S, Opt("--rise-limits", help="Rise limits LO,HI (0.1,0.9).")]
-PlotDirOpt = Annotated[
+    "--plant",
+    help="actuator | flexible | linearized | flexible-thesis | 'NUM/DEN' "
+    "(coefficients, highest power first: '30/1,20,0' or '[30]/[1,20,0]').",
+)
+FeedhornZetaOpt = _opt(
+    S, "--feedhorn-zeta", help="Feedhorn damping of the flexible plants (default 0.05)."
+)
+DelayOpt = _opt(
+    S, "--delay", help="Also analyse a Pade delay of one period: pade1 | pade2 | pade3."
+)
+DiscreteOpt = _opt(bool, "--discrete", help="Also analyse the sampled loop (z-plane poles).")
+PeriodOpt = _opt(S, "--T", "--dt", help="Sampling period (s) (default: profile).")
+PlantMethodOpt = _opt(
+    S, "--plant-method", help="zoh | foh | tustin | backward_euler | forward_euler."
+)
+ControllerMethodOpt = _opt(
+    S, "--controller-method", help="Controller discretisation (default backward_euler)."
+)
+BandPctOpt = _opt(F, "--band-pct", help="Settling band [% of the final value] (default 2).")
+SettlingBandOpt = _opt(S, "--settling-band", hidden=True)
+RiseLimitsOpt = _opt(S, "--rise-limits", help="Rise limits LO,HI (0.1,0.9).")
+PlotDirOpt = _opt(
     Path | None,
-    Opt(
-        "--plot-dir",
-        help="Write the figures (PNG) into this directory.",
-        callback=out_dir_callback("--plot-dir"),
-    ),
-]
-ExportOpt = Annotated[
-    S,
-    Opt("--export", help="Print the loop's transfer functions as code: python-control | matlab."),
-]
-TablesOpt = Annotated[
-    bool,
-    Opt("--thesis-tables", help="Recompute the thesis's tables: computed beside printed."),
-]
-FrequencyOpt = Annotated[
-    bool, Opt("--frequency", help="Closed-loop frequency analysis per elevation.")
-]
-ElevationsOpt = Annotated[
-    S, Opt("--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
-]
+    "--plot-dir",
+    help="Write the figures (PNG) into this directory.",
+    callback=out_dir_callback("--plot-dir"),
+)
+ExportOpt = _opt(
+    S, "--export", help="Print the loop's transfer functions as code: python-control | matlab."
+)
+TablesOpt = _opt(
+    bool, "--thesis-tables", help="Recompute the thesis's tables: computed beside printed."
+)
+FrequencyOpt = _opt(bool, "--frequency", help="Closed-loop frequency analysis per elevation.")
+ElevationsOpt = _opt(S, "--elevations", help="Elevations for --frequency [deg] (15,45,90,115).")
 
 
 def analyze(
