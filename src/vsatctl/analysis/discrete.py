@@ -1,7 +1,7 @@
-"""The controller period T in the loop (SPEC 8, thesis 4.1.3, 4.2): a pure delay of one period
-by its Pade approximation (:class:`DelayEffect`), and the sampled loop -- plant and controller
-each discretised by its own method, the closed-loop poles in the z-plane and the unit-circle
-verdict (:class:`DiscreteLoop`).
+"""The controller period T in the loop (SPEC 8; thesis eq. 4.4, Table 4-3): a pure delay of one
+period by its Pade approximation (:class:`DelayEffect`), and the sampled loop -- plant and
+controller each discretised by its own method, the closed-loop poles in the z-plane and the
+unit-circle verdict (:class:`DiscreteLoop`).
 """
 
 from __future__ import annotations

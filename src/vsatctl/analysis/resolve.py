@@ -1,4 +1,4 @@
-"""The loop's plant and controller (SPEC 8, thesis ch. 4, 5.1.2): a kind, a spec, a model
+"""The loop's plant and controller (SPEC 5, 8; thesis ch. 4, 5): a kind, a spec, a model
 or a transfer function resolved into a labelled :class:`LoopPlant` G(s) and
 :class:`LoopController` C(s), including the thesis's factorised feedhorn model (eq. 5.2).
 """
