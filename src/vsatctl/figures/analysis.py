@@ -469,9 +469,10 @@ def _locus_figure(analysis: LoopAnalysis, title: str, path: Path) -> Path:
     return save(fig, path)
 
 
-def _steps_figure(analyses: list[LoopAnalysis], path: Path, **kw) -> Path:
-    """The loops' step responses in one plot (``kw``: of :func:`step_comparison`), saved."""
-    fig, _ = plot_step_comparison(step_comparison(analyses, **kw))
+def _steps_figure(analyses: list[LoopAnalysis], labels, title: str, t_final_s: float, path: Path):
+    """The loops' step responses in one plot (see :func:`step_comparison`), saved to ``path``."""
+    sc = step_comparison(analyses, labels=labels, title=title, t_final_s=t_final_s)
+    fig, _ = plot_step_comparison(sc)
     return save(fig, path)
 
 
@@ -503,7 +504,7 @@ def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[P
     gains = ((5.0, 25.0), (1.45, 5.0), (1.45, 2.0), (2.4, 5.0))
     pis = [loop("actuator", ControllerSpec("pi", kp=kp, ki=ki)) for kp, ki in gains]
     title = "Fig. 4.14: PI step responses (actuator model)"
-    paths.append(_steps_figure(pis, d / f"fig_4_14_pi_steps.{ext}", title=title, t_final_s=5.0))
+    paths.append(_steps_figure(pis, None, title, 5.0, d / f"fig_4_14_pi_steps.{ext}"))
     for a, fig_no in zip(pis, ("4_15", "4_16", "4_17", "4_18"), strict=True):
         title = f"Fig. {fig_no.replace('_', '.')}: root locus, {a.controller.label}"
         paths.append(_locus_figure(a, title, d / f"fig_{fig_no}_root_locus_pi.{ext}"))
@@ -530,28 +531,16 @@ def write_thesis_figures(directory, profile=None, *, ext: str = "png") -> list[P
         title = f"Fig. 5.{10 if n == 20 else 11}: PI-notch, filter poles -{n} (eq. 5.2 plant)"
         path = d / f"fig_5_{10 if n == 20 else 11}_root_locus_pi_notch.{ext}"
         paths.append(_locus_figure(a, title, path))
-    paths.append(
-        _steps_figure(
-            notch,
-            d / f"fig_5_12_pi_notch_steps.{ext}",
-            labels=["filter poles at -20", "filter poles at -30"],
-            title="Fig. 5.12: PI-notch step responses",
-            t_final_s=12.0,
-        )
-    )
+    labels = ["filter poles at -20", "filter poles at -30"]
+    title = "Fig. 5.12: PI-notch step responses"
+    paths.append(_steps_figure(notch, labels, title, 12.0, d / f"fig_5_12_pi_notch_steps.{ext}"))
     pid = [
         loop("actuator", ControllerSpec("pid", kp=2.0, ki=3.0, kd=0.25)),
         loop("actuator", ControllerSpec("pid-lpf", kp=2.0, ki=3.0, kd=0.25)),
     ]
-    paths.append(
-        _steps_figure(
-            pid,
-            d / f"fig_5_23_pid_lpf_steps.{ext}",
-            labels=["PID without low-pass", "PID with low-pass"],
-            title="Fig. 5.23: PID with and without the low-pass",
-            t_final_s=5.0,
-        )
-    )
+    labels = ["PID without low-pass", "PID with low-pass"]
+    title = "Fig. 5.23: PID with and without the low-pass"
+    paths.append(_steps_figure(pid, labels, title, 5.0, d / f"fig_5_23_pid_lpf_steps.{ext}"))
     title = "Fig. 5.21: root locus, PID with the low-pass"
     paths.append(_locus_figure(pid[1], title, d / f"fig_5_21_root_locus_pid_lpf.{ext}"))
     paths.append(
