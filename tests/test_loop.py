@@ -119,8 +119,10 @@ def test_a_kp_change_reaches_the_kernel_the_daemon_and_the_c(tmp_path):
     assert Positioner(prof).scenario.controller.kp == 16.5
     # the C: the quantised integer (Kp x100)
     assert loop.coefficients.kp == 1650
-    generate(firmware_loop(prof), tmp_path)
-    assert re.search(r"\b1650\b", (tmp_path / "vsat_params.c").read_text())
+    generate(firmware_loop(prof), tmp_path / "b")
+    generate(firmware_loop(PROFILE), tmp_path / "a")
+    assert ".kp = 1650," in (tmp_path / "b" / "vsat_params.c").read_text()
+    assert ".kp = 1600," in (tmp_path / "a" / "vsat_params.c").read_text()  # the built-in 16
 
 
 def test_the_bases():
