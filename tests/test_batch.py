@@ -6,6 +6,7 @@ import math
 import numpy as np
 import pytest
 
+from _oracle_compare import FEEDHORN_KEYS, oracle_mismatches
 from oracle.engine import Simulator as Oracle
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.errors import ConfigError, OutOfRangeError
@@ -194,6 +195,10 @@ def _metrics_equal(a, b) -> bool:
     )
 
 
+def _matches_oracle(got, ref, plant) -> bool:
+    return not oracle_mismatches(got, ref, plant)
+
+
 @pytest.mark.parametrize("plant", PLANTS)
 def test_batch_equals_engine_on_every_configuration(sim, plant):
     scenarios = [make(plant) for _, make, _ in CONFIGS]
@@ -209,17 +214,20 @@ def test_batch_equals_engine_on_every_configuration(sim, plant):
                 getattr(got, key), getattr(ref, key), rtol=1e-9, atol=1e-9, err_msg=name
             )
         for key, value in ref.metrics.to_dict().items():
-            assert _same(getattr(got.metrics, key), value), (name, key)
+            if plant != "flexible" and key in FEEDHORN_KEYS:
+                assert math.isnan(getattr(got.metrics, key)), (name, key)  # no feedhorn
+            else:
+                assert _same(getattr(got.metrics, key), value), (name, key)
 
 
 def test_batch_is_bit_identical_to_the_engine_on_the_thesis_move(sim):
     sc = Scenario(1000, 4000, PI, TRAP, plant="nonlinear", effects=CORR)
     ref = Oracle().run(sc)
-    assert _metrics_equal(sim.run(sc).metrics, ref.metrics)
+    assert _matches_oracle(sim.run(sc).metrics, ref.metrics, sc.plant)
     got = simulate_batch([sc], series=True).sim_result(0, sc)
     assert np.array_equal(got.position_bits, ref.position_bits)
     assert np.array_equal(got.u_calculated_bits, ref.u_calculated_bits)
-    assert _metrics_equal(got.metrics, ref.metrics)
+    assert _matches_oracle(got.metrics, ref.metrics, sc.plant)
 
 
 def test_results_do_not_depend_on_workers_chunks_or_order(sim):
@@ -282,7 +290,7 @@ def test_external_force_series_is_a_row_input_equal_to_the_oracle(sim):
         got = b.sim_result(i, sc)
         assert np.array_equal(got.position_bits, ref.position_bits)
         assert np.array_equal(got.u_applied_bits, ref.u_applied_bits)
-        assert _metrics_equal(got.metrics, ref.metrics)
+        assert _matches_oracle(got.metrics, ref.metrics, sc.plant)
     assert b.metrics["final_bits"][0] != b.metrics["final_bits"][1]  # the push mattered
 
 
@@ -300,7 +308,7 @@ def test_plant_parameters_per_scenario_change_the_result_as_the_profile_would(si
     b = simulate_batch([sc, sc], params=prms)
     assert b.metrics["peak_u_bits"][0] != b.metrics["peak_u_bits"][1]
     ref = Oracle(profile_with(sim.profile, prms[1])).run(sc)
-    assert _metrics_equal(b.step_metrics(1), ref.metrics)
+    assert _matches_oracle(b.step_metrics(1), ref.metrics, sc.plant)
 
 
 def test_a_scenarios_own_plant_parameters_leave_the_controller_nominal(sim):

@@ -13,6 +13,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from _oracle_compare import oracle_mismatches
 from oracle.engine import Simulator as Oracle
 from vsatctl import load_profile
 from vsatctl.control import ControllerSpec, TrajectorySpec
@@ -113,8 +114,7 @@ def test_the_pose_terms_shared_per_pose_equal_the_oracle(arm, wind_model, plant)
     got, ref = Simulator(prof).run(sc), Oracle(prof).run(sc)
     for name in SIGNAL_NAMES[1:10]:
         assert np.array_equal(_bits(getattr(got, name)), _bits(getattr(ref, name))), name
-    da, db = got.metrics.to_dict(), ref.metrics.to_dict()
-    assert all(np.array_equal(_bits(da[k]), _bits(db[k])) for k in da)
+    assert not oracle_mismatches(got.metrics, ref.metrics, plant)
 
 
 finite = st.floats(-1e4, 1e4, allow_nan=False)

@@ -11,6 +11,7 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from _oracle_compare import oracle_mismatches
 from oracle.engine import Simulator as Oracle
 from vsatctl import ElevationLinkage, load_profile
 from vsatctl.control import ControllerSpec, TrajectorySpec
@@ -171,11 +172,6 @@ def scenarios(draw):
     )
 
 
-def _metrics_same(a, b) -> bool:
-    da, db = a.to_dict(), b.to_dict()
-    return da.keys() == db.keys() and all(_same(da[k], db[k]) for k in da)
-
-
 @settings(max_examples=500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(sc=scenarios(), band=st.sampled_from((2.0, 5.0)), script=st.data())
 def test_the_kernel_equals_the_oracle_bit_for_bit(sc, band, script):
@@ -184,7 +180,7 @@ def test_the_kernel_equals_the_oracle_bit_for_bit(sc, band, script):
     for name in SERIES:
         assert _same(getattr(got, name), getattr(ref, name)), name
     assert _same(got.stroke_m, ref.stroke_m)
-    assert _metrics_same(got.metrics, ref.metrics)
+    assert not oracle_mismatches(got.metrics, ref.metrics, sc.plant)
     # ... and the loop driven period by period, retargeted and stopped mid-move
     a, b = SIM.loop(sc), ORACLE.loop(sc)
     n = got.time_s.size
@@ -221,7 +217,8 @@ def test_the_fixed_point_exit_fills_the_rest_of_a_long_hold_exactly():
     # at rest on target in stiction for a minute: the run ends early and is still exact
     hold = Scenario(3000, 3000, ControllerSpec("pi"), plant="nonlinear", duration_s=60)
     got, ref = SIM.run(hold), ORACLE.run(hold)
-    assert _same(got.position_bits, ref.position_bits) and _metrics_same(got.metrics, ref.metrics)
+    assert _same(got.position_bits, ref.position_bits)
+    assert not oracle_mismatches(got.metrics, ref.metrics, hold.plant)
     assert math.isfinite(got.metrics.settling_time_s)
 
 
@@ -308,7 +305,7 @@ def test_the_issue_14_blocks_equal_the_oracle_bit_for_bit(sc, script):
     got, ref = SIM.run(sc), ORACLE.run(sc)
     for name in SERIES:
         assert _same(getattr(got, name), getattr(ref, name)), name
-    assert _metrics_same(got.metrics, ref.metrics)
+    assert not oracle_mismatches(got.metrics, ref.metrics, sc.plant)
     a, b = SIM.loop(sc), ORACLE.loop(sc)
     n = got.time_s.size
     k_cmd = script.draw(st.integers(0, n), label="retarget at")

@@ -322,6 +322,18 @@ def feedhorn_substep(
     return x, v, q_new, qd
 
 
+@njit
+def beam_bits(x, q, bits_per_m):
+    """Where the beam points, as the reading [BITS] of a rigid dish that points there: the
+    stroke ``x`` [m] plus the feedhorn deflection ``q`` [m, stroke coordinate; the antenna
+    mass stands at x + q] (0 on a rigid plant).  The beam's elevation is theta1 there, to
+    first order theta1(x) + q dtheta1/dx; the **boresight error** is the target's elevation
+    minus the beam's (positive: the beam short of the target on the upward side, i.e. below
+    it).  The one conversion of the deflection into pointing: the kernel's boresight metrics
+    and :meth:`vsatctl.sim.SimResult.boresight_error_deg` both go through it."""
+    return (x + q) * bits_per_m
+
+
 def oscillator_transition(wn: float, zeta: float, dt: float) -> tuple[float, float, float, float]:
     """Exact transition matrix (row-major) of q'' + 2 zeta wn q' + wn^2 q = 0 over ``dt``
     (underdamped)."""
@@ -335,6 +347,7 @@ def oscillator_transition(wn: float, zeta: float, dt: float) -> tuple[float, flo
 __all__ = [
     "GRAVITY_CODES",
     "advance_body",
+    "beam_bits",
     "end_stops",
     "feedhorn_substep",
     "crank_rates",

@@ -109,7 +109,7 @@ def python_control_systems(profile: Profile | None = None, scenario: Scenario | 
         K.plant_substeps(f, st, force, decay, 1)
         j += 1
         if j == n_sub:
-            K.end_period(st, sig)
+            K.end_period(f, st, sig)
             j = 0
         return np.concatenate([st, [force, decay, float(j)]])
 

@@ -25,6 +25,10 @@ def metric_reset(s):
     s[S.M_LAST_OUT_ABS] = -1.0
     s[S.M_OUT_LAST_ABS] = s[S.M_PEAK_V] = s[S.M_N_STOP] = s[S.M_FH_MAX] = 0.0
     s[S.M_N_INHIBIT] = 0.0
+    s[S.M_B_MAX] = s[S.M_B_OUT_LAST] = 0.0
+    s[S.M_B_LAST_OUT] = -1.0
+    s[S.M_B_HI] = -math.inf
+    s[S.M_B_LO] = math.inf
 
 
 @njit(inline="always")
@@ -125,6 +129,27 @@ def metric_fill(f, s, k0, k1, sig):
         s[S.M_N_SAT] += n
     s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
     s[S.M_Y] = y
+    _boresight(f, s, k1, sig[SIG.BEAM_BITS] - target, move, out_abs)
+
+
+@njit(inline="always")
+def _boresight(f, s, k1, off, move, reading_out):
+    """Fold the beam's offset from the target ``off`` [BITS] (beam_bits - target) of the
+    periods up to ``k1 - 1``: how far beyond the target it went, its last period out of the
+    absolute band, and its extremes since the reading was last out of that band
+    (``reading_out``: this period's reading is)."""
+    if move != 0:
+        beyond = off if move > 0 else -off
+        s[S.M_B_MAX] = max(s[S.M_B_MAX], beyond)
+    out_b = abs(off) > f[P.BAND_ABS_BITS]
+    if out_b:
+        s[S.M_B_LAST_OUT] = k1 - 1
+    s[S.M_B_OUT_LAST] = 1.0 if out_b else 0.0
+    if reading_out:
+        s[S.M_B_HI], s[S.M_B_LO] = -math.inf, math.inf
+    else:
+        s[S.M_B_HI] = max(s[S.M_B_HI], off)
+        s[S.M_B_LO] = min(s[S.M_B_LO], off)
 
 
 @njit(inline="always")
@@ -167,12 +192,39 @@ def metric_finish(f, s, o):
     o[M.PEAK_SPEED_BITS_S] = s[S.M_PEAK_V]
     o[M.END_STOP_S] = s[S.M_N_STOP] * tc
     o[M.INHIBIT_S] = s[S.M_N_INHIBIT] * tc
-    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM]
-    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM]
+    flexible = f[P.PLANT] == 3  # the feedhorn figures of a rigid plant: NaN (null, n/a)
+    o[M.FEEDHORN_RESIDUAL_MM] = s[S.M_FH_MAX] * f[P.FH_MM_PER_MM] if flexible else math.nan
+    o[M.FEEDHORN_RESIDUAL_DEG] = s[S.M_FH_MAX] * f[P.FH_DEG_PER_MM] if flexible else math.nan
     o[M.FINAL_BITS] = y
     o[M.PEAK_U_BITS] = s[S.M_PEAK_U]
     o[M.PEAK_U_APPLIED_BITS] = s[S.M_PEAK_UA]
     o[M.SATURATED_S] = s[S.M_N_SAT] * tc
     o[M.RESIDUAL_OSCILLATION_BITS] = s[S.M_Y_MAX] - s[S.M_Y_MIN]
-    o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX]
+    o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX] if flexible else math.nan
     o[M.STALLED_AT_S] = s[S.STALLED_AT_S]
+    _boresight_finish(f, s, o, move, tc)
+
+
+@njit(inline="always")
+def _deg_off(f, target, off):
+    """|elevation(target + off) - elevation(target)| [deg] (exact kinematics)."""
+    return abs(_crank_deg(f, target + off) - _crank_deg(f, target))
+
+
+@njit(inline="always")
+def _boresight_finish(f, s, o, move, tc):
+    """The boresight metrics: overshoot (NaN for no move), the residual (NaN unless the
+    reading ended settled in +-band_deg) and the settling time, in degrees of elevation."""
+    target = f[P.TARGET_BITS]
+    if move != 0:
+        beyond = s[S.M_B_MAX] if move > 0 else -s[S.M_B_MAX]
+        o[M.BORESIGHT_OVERSHOOT_DEG] = _deg_off(f, target, beyond)
+    else:
+        o[M.BORESIGHT_OVERSHOOT_DEG] = math.nan
+    if s[S.M_OUT_LAST_ABS] == 0 and s[S.M_B_HI] >= s[S.M_B_LO]:
+        hi = _deg_off(f, target, s[S.M_B_HI])
+        lo = _deg_off(f, target, s[S.M_B_LO])
+        o[M.BORESIGHT_RESIDUAL_DEG] = max(hi, lo)
+    else:
+        o[M.BORESIGHT_RESIDUAL_DEG] = math.nan
+    o[M.BORESIGHT_SETTLING_S] = _settling_s(s[S.M_B_OUT_LAST], s[S.M_B_LAST_OUT], tc)

@@ -225,6 +225,10 @@ STATE = _cols(
     ("m_peak_ua", "bits", ""), ("m_n_sat", "1", ""), ("m_y", "BITS", ""),
     ("m_last_out_abs", "1", ""), ("m_out_last_abs", "1", ""), ("m_peak_v", "BITS/s", ""),
     ("m_n_stop", "1", ""), ("m_fh_max", "mm", ""), ("m_n_inhibit", "1", ""),
+    # the boresight's: the beam beyond the target, its last period out of the band, and the
+    # extremes of (beam - target) since the reading last left the band
+    ("m_b_max", "BITS", ""), ("m_b_last_out", "1", ""), ("m_b_out_last", "1", ""),
+    ("m_b_hi", "BITS", ""), ("m_b_lo", "BITS", ""),
 )  # fmt: skip
 #: the state columns that decide the future (a fixed point: these repeat exactly)
 _LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
@@ -244,6 +248,7 @@ SIGNALS = _cols(
     ("stroke_m", "m", "stroke at the start of the period"),
     ("saturated", "bool", "|u_calculated| > u_max"),
     ("stalled", "bool", "the stall stop zeroes the output"),
+    ("beam_bits", "BITS", "where the beam points at the end of the period (plant.body)"),
 )
 #: SimResult's series: the signals plus the elevation (forward kinematics of the stroke)
 RESULT_SERIES = (
@@ -258,8 +263,13 @@ RESULT_SERIES = (
     "velocity_bits_s",
     "feedhorn_deflection_mm",
     "stroke_m",
+    "beam_bits",
+    "boresight_error_deg",
 )
-SIGNAL_UNITS = {c.name: c.unit for c in SIGNALS} | {"elevation_deg": "deg"}
+SIGNAL_UNITS = {c.name: c.unit for c in SIGNALS} | {
+    "elevation_deg": "deg",
+    "boresight_error_deg": "deg",
+}
 #: names of signals in logs (the daemon's state and telemetry, the logs ``vsatctl identify``
 #: reads): the applied input is ``u_bits`` there (SPEC 1)
 LOG_NAMES = {c.name: c.name for c in SIGNALS} | {"u_applied_bits": "u_bits"}
@@ -287,6 +297,9 @@ METRICS = _cols(
     ("feedhorn_residual_mm", "mm", "peak feedhorn tip deflection after the planned move"),
     ("feedhorn_residual_deg", "deg", "the boresight error it makes"),
     ("inhibit_s", "s", "time beyond the transmit-inhibit threshold (transmit_inhibit_deg)"),
+    ("boresight_overshoot_deg", "deg", "the beam beyond the target (rigid + feedhorn)"),
+    ("boresight_residual_deg", "deg", "peak boresight error after the reading settled"),
+    ("boresight_settling_s", "s", "settling time of the boresight into +-band_deg"),
 )
 
 #: Plant models as the kernel's codes.

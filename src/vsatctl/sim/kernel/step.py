@@ -46,6 +46,7 @@ from ...control.shaper import shaper_step
 from ...control.trajectory import trapezoid_step
 from ...plant.body import (
     advance_body,
+    beam_bits,
     crank_rates,
     end_stops,
     feedhorn_substep,
@@ -459,9 +460,11 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
 
 
 @njit(inline="always")
-def end_period(s, sig):
-    """Close period k: the deflection it ended with; the next period is k + 1."""
+def end_period(f, s, sig):
+    """Close period k: the deflection it ended with and where the beam then points; the next
+    period is k + 1."""
     sig[SIG.FEEDHORN_DEFLECTION_MM] = s[S.Q] * 1000.0
+    sig[SIG.BEAM_BITS] = beam_bits(s[S.X], s[S.Q], f[P.BITS_PER_M])
     s[S.K] += 1.0
 
 
@@ -470,7 +473,7 @@ def step_period(f, s, fext, sig):
     """Advance one row by one controller period; this period's signals go to ``sig``."""
     force = begin_period(f, s, fext, sig)
     plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
-    end_period(s, sig)
+    end_period(f, s, sig)
 
 
 @njit
@@ -483,7 +486,7 @@ def step_external(F, S_, fext, series, u_bits):
     k = int(s[S.K])
     force = begin_period(f, s, fext, sig, u_bits)
     plant_substeps(f, s, force, plant_decay(f, s), int(f[P.N_SUB]))
-    end_period(s, sig)
+    end_period(f, s, sig)
     metric_update(f, s, k, sig)
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...beam import BeamModel
 from ...errors import ConfigError, is_number
 from ..kernel.schema import RESULT_SERIES, SIGNAL_NAMES, SIGNAL_UNITS
 from .scenario import Scenario
@@ -46,6 +47,10 @@ class StepMetrics:
     # issue 15: time with transmission inhibited (|error| > the profile's transmit_inhibit_deg)
     inhibit_s: float = math.nan
     settling_band_deg: float = math.nan
+    # issue 24: where the beam points (rigid + feedhorn, plant.body.beam_bits)
+    boresight_overshoot_deg: float = math.nan
+    boresight_residual_deg: float = math.nan
+    boresight_settling_s: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -80,6 +85,19 @@ def check_metric_options(
         raise ConfigError(f"residual_window_s must be within 0..3600 s, got {w!r}")
     if not (is_number(band_deg) and 0 < band_deg <= 10):
         raise ConfigError(f"band_deg must be within 0..10 deg (exclusive of 0), got {band_deg!r}")
+
+
+def boresight_error_deg(linkage, target_bits: float, beam_bits) -> np.ndarray:
+    """The boresight error [deg] of the beam at ``beam_bits`` (:func:`plant.body.beam_bits`)
+    for the target ``target_bits`` [BITS]: elevation(target) - elevation(beam), both by the
+    forward kinematics (strokes clipped to the mechanical range); positive: the beam below
+    the target."""
+    lk = linkage
+    lo, hi = lk.mechanical_stroke_range_m
+    bpm = lk.units.bits_per_m
+    strokes = np.clip(np.append(np.asarray(beam_bits, float), target_bits) / bpm, lo, hi)
+    el = np.asarray(lk.elevation_deg(strokes, limits="mechanical"), float)
+    return el[-1] - el[:-1]
 
 
 def _ok(x) -> bool:
@@ -130,6 +148,15 @@ class SimResult:
     time_optimal_s : float, optional
         The time-optimal bound of the move [s] (:mod:`vsatctl.plant.time_optimal`; NaN:
         not computed).
+    beam_bits : ndarray, optional
+        Where the beam points at the end of the period [BITS]: stroke + feedhorn deflection,
+        as the reading of a rigid dish pointing there (:func:`vsatctl.plant.body.beam_bits`).
+    boresight_error_deg : ndarray, optional
+        The boresight error [deg]: the target's elevation minus the beam's (rigid error +
+        feedhorn deflection; positive: the beam below the target).
+    beam : BeamModel, optional
+        The dish's beam (the profile's ``[specs]``): the pointing losses in dB of
+        :meth:`summary`.
     """
 
     scenario: Scenario
@@ -148,6 +175,9 @@ class SimResult:
     stroke_m: np.ndarray | None = None
     #: issue 14: the time-optimal bound of the move (plant.time_optimal; NaN: not computed)
     time_optimal_s: float = math.nan
+    beam_bits: np.ndarray | None = None
+    boresight_error_deg: np.ndarray | None = None
+    beam: BeamModel | None = None
 
     def __repr__(self) -> str:
         sc, m = self.scenario, self.metrics
@@ -198,10 +228,13 @@ class SimResult:
         el = lk.elevation_deg(
             np.clip(s["stroke_m"], *lk.mechanical_stroke_range_m), limits="mechanical"
         )
-        cols = {k: np.array(s[k]) for k in RESULT_SERIES if k != "elevation_deg"}
+        derived = ("elevation_deg", "boresight_error_deg")
+        cols = {k: np.array(s[k]) for k in RESULT_SERIES if k not in derived}
         return cls(
             scenario=scenario,
             elevation_deg=np.asarray(el, float),
+            boresight_error_deg=boresight_error_deg(lk, scenario.target_bits, s["beam_bits"]),
+            beam=BeamModel.from_profile(lk.profile),
             metrics=metrics,
             profile_name=lk.profile.name,
             **cols,
@@ -256,8 +289,9 @@ class SimResult:
 
     def summary(self) -> dict:
         """The metrics plus the move, for tables and ``--json``: label, plant, start and target
-        [BITS], every :class:`StepMetrics` field, ``time_optimal_s`` [s] and ``time_ratio``
-        (``settling_abs_s`` over the bound; NaN: not settled, or no bound).
+        [BITS], every :class:`StepMetrics` field, the boresight figures' losses
+        ``boresight_overshoot_db`` and ``boresight_residual_db`` [dB], ``time_optimal_s`` [s]
+        and ``time_ratio`` (``settling_abs_s`` over the bound; NaN: not settled, or no bound).
 
         Returns
         -------
@@ -270,8 +304,21 @@ class SimResult:
             "start_bits": s.start_bits,
             "target_bits": s.target_bits,
             **self.metrics.to_dict(),
+            **self._losses(),
             **self._time_optimal(),
         }
+
+    def _losses(self) -> dict:
+        """The boresight figures' pointing losses [dB] (Tx, the narrowest beam; NaN: no beam
+        model, or the figure not reached)."""
+        m = self.metrics
+        figures = {
+            "boresight_overshoot_db": m.boresight_overshoot_deg,
+            "boresight_residual_db": m.boresight_residual_deg,
+        }
+        if self.beam is None:
+            return dict.fromkeys(figures, math.nan)
+        return {k: float(self.beam.loss_db(v)) for k, v in figures.items()}
 
     def _time_optimal(self) -> dict:
         """``time_optimal_s`` and ``time_ratio``: the settling time to the absolute band
