@@ -19,7 +19,7 @@ import numpy as np
 from vsatctl.control import ControllerSpec, TrajectorySpec
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant.effects import HardwareEffects
-from vsatctl.plant.time_optimal import scenario_time_optimal_s
+from vsatctl.sim.run.bound import move_bound
 from vsatctl.sim.run.engine import Simulator
 from vsatctl.sim.run.scenario import Scenario
 
@@ -101,4 +101,4 @@ def run_move(
     win = (t >= plan_end) & (t <= plan_end + 3.0)
     resid = float(np.abs(res.feedhorn_deflection_mm[win]).max()) if win.any() else math.nan
     return Move(float(settle), over, float(target - pos[-1]), resid, plan_end,
-                scenario_time_optimal_s(sc, sim.profile))  # fmt: skip
+                move_bound(sc, sim.profile, band_deg=band_deg).band_s)  # fmt: skip

@@ -19,10 +19,10 @@ from vsatctl.control.shaper import KINDS as SHAPERS
 from vsatctl.control.shaper import ShaperSpec, fixed_point_bound
 from vsatctl.loop import resolve_loop
 from vsatctl.plant import HardwareEffects
-from vsatctl.plant.time_optimal import scenario_time_optimal_s
 from vsatctl.sim import Scenario, Simulator
 from vsatctl.sim.montecarlo.sweep import run_montecarlo
 from vsatctl.sim.run.batch import simulate_batch
+from vsatctl.sim.run.bound import move_bound
 
 PROFILE = load_profile()
 SIM = Simulator(PROFILE)
@@ -158,15 +158,17 @@ def test_a_shaper_cuts_the_feedhorn_residual_after_the_move():
 
 def test_time_optimal_bound_and_ratio_in_the_result():
     r = SIM.run(_fast())
-    bound = scenario_time_optimal_s(r.scenario, PROFILE)
-    assert r.time_optimal_s == bound and 5.9 < bound < 6.1  # issue 14: 5.99 s
+    bound = move_bound(r.scenario, PROFILE, band_deg=PROFILE.loop.band_deg)
+    assert r.time_optimal_s == bound.rest_s and 5.8 < bound.rest_s < 6.1  # issue 14: 5.99 s
     s = r.summary()
-    assert s["time_optimal_s"] == bound
-    # the ratio is the settling time to the absolute band (--band-deg) over the bound
-    assert s["time_ratio"] == pytest.approx(r.metrics.settling_abs_s / bound)
+    assert s["time_optimal_s"] == bound.rest_s
+    assert s["time_optimal_band_s"] == bound.band_s < bound.rest_s
+    # the ratio is the settling time to the absolute band (--band-deg) over the bound to it
+    assert s["time_ratio"] == pytest.approx(r.metrics.settling_abs_s / bound.band_s)
+    assert s["time_ratio"] >= 1.0
     # without the dead zone the bound is shorter (no friction to beat)
     no_dz = r.scenario.replace(effects=EVERY.replace(deadzone=False))
-    assert scenario_time_optimal_s(no_dz, PROFILE) < bound
+    assert move_bound(no_dz, PROFILE).rest_s < bound.rest_s
 
 
 # --- every path runs the blocks ----------------------------------------------------------------

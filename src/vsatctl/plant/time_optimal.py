@@ -1,4 +1,9 @@
-"""Time-optimal bound of a move for the identified actuator (issue 14, item 5).
+"""Time-optimal move of the identified first-order actuator, in closed form (issue 14, item 5).
+
+This is the linear model's bound (no gravity through the linkage, constant friction): the
+planning figure of the tuner's search space (:class:`ActuatorLimits`).  The bound every
+simulated move reports (``time_optimal_s``, ``time_ratio``) is computed on the simulator's own
+plant, gravity and friction included: :mod:`vsatctl.sim.run.bound`.
 
 Model (SPEC 5.1 with the hardware limits): the position y [BITS] obeys
 y'' = -a y' + c a (u - f), |u| <= u_max, where c is the identified gain times the simulation's
@@ -25,7 +30,7 @@ BITS/s, t1 = 5.963 s, t2 = 0.029 s, minimum 5.992 s (issue 14 quotes 5.99 s).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
@@ -175,20 +180,3 @@ def time_ratio(settling_abs_s, start_bits, target_bits, limits: ActuatorLimits |
     with np.errstate(divide="ignore", invalid="ignore"):
         out = np.where(bound > 0, s / np.where(bound > 0, bound, 1.0), np.nan)
     return float(out) if out.ndim == 0 else out
-
-
-def scenario_time_optimal_s(scenario, profile=None) -> float:
-    """The time-optimal bound [s] of a simulated move: the profile's actuator with the
-    scenario's correction gain, its dead zone as friction when the dead-zone effect is on,
-    the saturation u_max (``simulate --json``'s ``time_optimal_s``)."""
-    from ..profile import load_profile
-
-    prof = profile or load_profile()
-    fx = scenario.effects
-    try:
-        limits = ActuatorLimits.from_profile(prof, correction=fx.correction)
-    except ConfigError:  # a loop beyond the bound's model (e.g. a correction out of 0.1..10)
-        return math.nan
-    if not fx.deadzone:
-        limits = replace(limits, friction_up_bits=0.0, friction_down_bits=0.0)
-    return bang_bang(float(scenario.target_bits) - float(scenario.start_bits), limits).time_s

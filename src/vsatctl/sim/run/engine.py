@@ -26,12 +26,12 @@ from ...control.trajectory import thesis_stop_bits
 from ...errors import ConfigError, is_number
 from ...kinematics import ElevationLinkage
 from ...plant import make_plant
-from ...plant.time_optimal import scenario_time_optimal_s
 from ...profile import Profile, load_profile
 from ..kernel import step as K
 from ..kernel.schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
 from ..kernel.table import context_for, force_samples, pack_scenarios
 from .batch import run_table, warm_up
+from .bound import move_bound
 from .result import SimResult, StepMetrics
 from .scenario import Scenario
 
@@ -360,7 +360,8 @@ class Simulator:
         m = {name: float(out[0, j]) for j, name in enumerate(METRIC_NAMES)}
         metrics = StepMetrics.from_kernel(m, band_pct, band_deg)
         res = SimResult.from_signals(scenario, ser[0], metrics, self.linkage)
-        return replace(res, time_optimal_s=scenario_time_optimal_s(scenario, self.profile))
+        bound = move_bound(scenario, self.profile, band_deg=band_deg)
+        return replace(res, time_optimal_s=bound.rest_s, time_optimal_band_s=bound.band_s)
 
     def run_until_settled(self, scenario: Scenario, **kw) -> SimResult:
         """Run for the planned move plus the settle window, extended (doubling) until the run ends

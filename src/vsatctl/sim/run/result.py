@@ -146,8 +146,11 @@ class SimResult:
     stroke_m : ndarray, optional
         Stroke at the start of the period [m].
     time_optimal_s : float, optional
-        The time-optimal bound of the move [s] (:mod:`vsatctl.plant.time_optimal`; NaN:
-        not computed).
+        The time-optimal bound of the move, rest to rest [s] (:mod:`vsatctl.sim.run.bound`,
+        on the scenario's own plant; NaN: not computed).
+    time_optimal_band_s : float, optional
+        The bound into the absolute band and staying there [s] (``time_ratio``'s
+        denominator).
     beam_bits : ndarray, optional
         Where the beam points at the end of the period [BITS]: stroke + feedhorn deflection,
         as the reading of a rigid dish pointing there (:func:`vsatctl.plant.body.beam_bits`).
@@ -173,8 +176,9 @@ class SimResult:
     metrics: StepMetrics
     profile_name: str = ""
     stroke_m: np.ndarray | None = None
-    #: issue 14: the time-optimal bound of the move (plant.time_optimal; NaN: not computed)
+    #: the time-optimal bounds of the move (sim.run.bound; NaN: not computed)
     time_optimal_s: float = math.nan
+    time_optimal_band_s: float = math.nan
     beam_bits: np.ndarray | None = None
     boresight_error_deg: np.ndarray | None = None
     beam: BeamModel | None = None
@@ -290,8 +294,9 @@ class SimResult:
     def summary(self) -> dict:
         """The metrics plus the move, for tables and ``--json``: label, plant, start and target
         [BITS], every :class:`StepMetrics` field, the boresight figures' losses
-        ``boresight_overshoot_db`` and ``boresight_residual_db`` [dB], ``time_optimal_s`` [s]
-        and ``time_ratio`` (``settling_abs_s`` over the bound; NaN: not settled, or no bound).
+        ``boresight_overshoot_db`` and ``boresight_residual_db`` [dB], ``time_optimal_s`` [s],
+        ``time_optimal_band_s`` [s] and ``time_ratio`` (``settling_abs_s`` over the bound to the
+        band; NaN: not settled, or no bound).
 
         Returns
         -------
@@ -321,12 +326,18 @@ class SimResult:
         return {k: float(self.beam.loss_db(v)) for k, v in figures.items()}
 
     def _time_optimal(self) -> dict:
-        """``time_optimal_s`` and ``time_ratio``: the settling time to the absolute band
-        (``settling_abs_s``, ``--band-deg``) over the bound (NaN: not settled, or no bound)."""
-        bound = self.time_optimal_s
+        """``time_optimal_s`` (rest to rest), ``time_optimal_band_s`` (into the absolute band,
+        ``--band-deg``) and ``time_ratio``: the settling time to that band
+        (``settling_abs_s``) over the bound to it (NaN: not settled, or no bound; a move
+        that starts in the band has a bound of 0 and no ratio)."""
+        bound = self.time_optimal_band_s
         settle = self.metrics.settling_abs_s
         ratio = settle / bound if bound > 0 and settle == settle else math.nan
-        return {"time_optimal_s": bound, "time_ratio": ratio}
+        return {
+            "time_optimal_s": self.time_optimal_s,
+            "time_optimal_band_s": bound,
+            "time_ratio": ratio,
+        }
 
     def write_csv(self, path: str | Path) -> Path:
         """Write the time series as CSV (one column per series, 6 significant digits); the
