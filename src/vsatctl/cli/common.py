@@ -1,11 +1,13 @@
-"""Shared CLI plumbing: the --profile option, JSON output, one-line errors."""
+"""Shared CLI plumbing: the --profile option, option groups, JSON output, one-line errors."""
 
 from __future__ import annotations
 
+import functools
+import inspect
 import json
 import math
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -27,6 +29,7 @@ ProfileOpt = Annotated[
     ),
 ]
 JsonOpt = Annotated[bool, typer.Option("--json", help="Print one JSON object on stdout.")]
+ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite the --write-profile file.")]
 FIGURE_SUFFIXES = (".png", ".svg")
 
 
@@ -51,6 +54,14 @@ PlotOpt = Annotated[
 Opt = typer.Option
 #: an optional float option's type
 F = float | None
+#: an optional str option's type
+S = str | None
+
+
+def option(kind, *flags: str, **kw):
+    """``Annotated[kind, typer.Option(*flags, **kw)]``: an option's type and declaration."""
+    return Annotated[kind, Opt(*flags, **kw)]
+
 SeedOpt = Annotated[int, Opt("--seed", help="Random seed (same seed, same result).")]
 WorkersOpt = Annotated[
     int | None, Opt("--workers", help="Local threads (default: the available cores).")
@@ -58,6 +69,40 @@ WorkersOpt = Annotated[
 SchedulerOpt = Annotated[
     str | None, Opt("--scheduler", help="Dask scheduler address, e.g. tcp://host:8786.")
 ]
+
+
+#: a run's metric -> (its row's label, unit) in the tables of simulate and montecarlo, in
+#: simulate's order; the table fills in ``{band}`` (the % band) and ``{band_deg}``
+METRIC_LABELS = {
+    "overshoot_pct": ("overshoot", "%"),
+    "overshoot_deg": ("overshoot", "deg"),
+    "rise_time_s": ("rise time 10-90 %", "s"),
+    "settling_time_s": ("settling time ({band:g} %)", "s"),
+    "settling_abs_s": ("settling time (+/-{band_deg:g} deg)", "s"),
+    "settled": ("settled", ""),
+    "steady_state_error_bits": ("steady-state error", "BITS"),
+    "final_error_bits": ("final error", "BITS"),
+    "final_error_deg": ("final error", "deg"),
+    "final_bits": ("final position", "BITS"),
+    "peak_speed_bits_s": ("peak speed", "BITS/s"),
+    "end_stop_s": ("time at an end stop", "s"),
+    "feedhorn_residual_mm": ("feedhorn residual (tip)", "mm"),
+    "feedhorn_residual_deg": ("feedhorn residual (boresight)", "deg"),
+    "peak_u_bits": ("peak calculated input", "bits"),
+    "peak_u_applied_bits": ("peak applied input", "bits"),
+    "saturated_s": ("time in saturation", "s"),
+    "residual_oscillation_bits": ("residual oscillation (p-p)", "BITS"),
+    "residual_deflection_mm": ("residual feedhorn deflection", "mm"),
+    "stalled_at_s": ("stall stop at", "s"),
+    "time_optimal_s": ("time-optimal bound", "s"),
+    "time_ratio": ("settling time / bound", "-"),
+}
+
+
+def metric_rows(*rows: str | tuple[str, str, str]) -> tuple[tuple[str, str, str], ...]:
+    """A table's (metric, label, unit) rows: a metric's name takes its :data:`METRIC_LABELS`,
+    a (metric, label, unit) stands as given."""
+    return tuple((r, *METRIC_LABELS[r]) if isinstance(r, str) else r for r in rows)
 
 
 def _console(err: bool = False) -> Console:
@@ -73,6 +118,20 @@ stderr = _console(err=True)
 
 def get_profile(path: Path | None) -> Profile:
     return load_profile(path)
+
+
+def write_profile_option(opts: Any, updates: dict, note: str) -> str | None:
+    """--write-profile: a copy of the profile (``opts.profile``, None for the built-in) with
+    the identified ``updates`` and ``note``, at ``opts.write_profile`` (``opts.force``:
+    overwrite it); its path, or None without the option."""
+    if opts.write_profile is None:
+        return None
+    from ..ident.profile_write import write_identified_profile
+
+    write_identified_profile(
+        opts.write_profile, updates, base=opts.profile, note=note, force=opts.force
+    )
+    return str(opts.write_profile)
 
 
 def emit_json(obj: Any) -> None:
@@ -105,20 +164,77 @@ def kv_table(title: str, rows: list[tuple[str, Any, str]], digits: int = 5) -> T
 
 def parse_floats(name: str, text: str, count: tuple[int, ...]) -> list[float]:
     """Parse 'A,B,C' into floats, checking the count and finiteness."""
-    parts = [p.strip() for p in text.split(",")]
     try:
-        vals = [float(p) for p in parts]
+        vals = [float(p.strip()) for p in text.split(",")]
     except ValueError:
-        raise ConfigError(
-            f"{name} must be {_count_text(count)} comma-separated numbers, got {text!r}"
-        ) from None
-    if len(vals) not in count:
+        vals = None
+    if vals is None or len(vals) not in count:
         raise ConfigError(
             f"{name} must be {_count_text(count)} comma-separated numbers, got {text!r}"
         )
     if not all(math.isfinite(v) for v in vals):
         raise ConfigError(f"{name} must be finite numbers, got {text!r}")
     return vals
+
+
+#: one option of a group: (parameter name, ``Annotated`` type, default)
+OptionSpec = tuple[str, Any, Any]
+
+
+def option_group(name: str, options: Sequence[OptionSpec], pack: Callable[..., Any] = dict):
+    """A decorator putting ``options``, in order, into a command's signature in place of its
+    parameter ``name`` (typer reads the new signature, so ``--help`` lists them there); the
+    command receives ``pack(**values)`` (a dict by default; ``types.SimpleNamespace`` gives
+    attribute access) as ``name``.
+
+    Every parameter becomes keyword-only (typer passes them so), which lets a group of
+    defaulted options stand before a required one.  Groups stack (one decorator each).
+    """
+    keys = [key for key, _, _ in options]
+
+    def decorate(func):
+        sig = inspect.signature(func, eval_str=True)
+        if name not in sig.parameters:
+            raise TypeError(f"{func.__name__} has no parameter {name!r} for its option group")
+        params = []
+        for p in sig.parameters.values():
+            if p.name != name:
+                params.append(p)
+                continue
+            params += [
+                inspect.Parameter(key, inspect.Parameter.KEYWORD_ONLY, default=default,
+                                  annotation=annotation)
+                for key, annotation, default in options
+            ]  # fmt: skip
+        params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in params]
+
+        @functools.wraps(func)
+        def command(*args, **kwargs):
+            group = {key: kwargs.pop(key) for key in keys if key in kwargs}
+            return func(*args, **{name: pack(**group)}, **kwargs)
+
+        command.__signature__ = sig.replace(parameters=params)
+        command.__annotations__ = {p.name: p.annotation for p in params} | {
+            "return": sig.return_annotation
+        }
+        return command
+
+    return decorate
+
+
+def spec_options(table: dict[str, tuple[str, str]]):
+    """An :func:`option_group` ``specs`` of optional float options, one per ``table`` entry
+    (option name -> (spec field, help); the flag is the name with dashes, ``--max-u``); the
+    command receives ``{spec field: value}`` of the ones given."""
+
+    def given(**values):
+        return {table[k][0]: v for k, v in values.items() if v is not None}
+
+    options = [
+        (key, Annotated[F, Opt("--" + key.replace("_", "-"), help=help_)], None)
+        for key, (_, help_) in table.items()
+    ]
+    return option_group("specs", options, pack=given)
 
 
 def _count_text(count: tuple[int, ...]) -> str:

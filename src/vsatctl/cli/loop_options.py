@@ -8,14 +8,13 @@ The options are :data:`vsatctl.sim.run.options.RUN_OPTIONS` (each a field of a d
 
 from __future__ import annotations
 
-import functools
-import inspect
 from typing import Annotated, Any
 
 import typer
 
 from ..loop import LoopOption
-from ..sim.run.options import RUN_KEYS, RUN_OPTIONS, option_kind
+from ..sim.run.options import RUN_OPTIONS, option_kind
+from .common import option_group
 
 Opt = typer.Option
 BandPct = Annotated[float, Opt("--band-pct", help="Settling band [% of the move].")]
@@ -43,32 +42,13 @@ def _annotation(o: LoopOption):
     return Annotated[_TYPES[kind], Opt(decl, help=o.help)]
 
 
-def with_loop_options(func):
-    """Replace ``func``'s ``loop`` parameter by the loop options (typer reads the new
-    signature); ``func`` receives the given ones (not None) as ``loop``."""
-    sig = inspect.signature(func, eval_str=True)
-    params = []
-    for p in sig.parameters.values():
-        if p.name != "loop":
-            params.append(p)
-            continue
-        params += [
-            inspect.Parameter(o.key, inspect.Parameter.KEYWORD_ONLY, default=None,
-                              annotation=_annotation(o))
-            for o in RUN_OPTIONS
-        ]  # fmt: skip
-    params = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in params]
-
-    @functools.wraps(func)
-    def command(*args, **kwargs):
-        loop = {k: kwargs.pop(k) for k in RUN_KEYS if k in kwargs}
-        return func(*args, loop={k: v for k, v in loop.items() if v is not None}, **kwargs)
-
-    command.__signature__ = sig.replace(parameters=params)
-    command.__annotations__ = {p.name: p.annotation for p in params} | {
-        "return": sig.return_annotation
-    }
-    return command
+#: Replace a command's ``loop`` parameter by the loop options (typer reads the new signature);
+#: the command receives the given ones (not None) as ``loop``.
+with_loop_options = option_group(
+    "loop",
+    [(o.key, _annotation(o), None) for o in RUN_OPTIONS],
+    pack=lambda **given: {k: v for k, v in given.items() if v is not None},
+)
 
 
 def given_options(
