@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 from pathlib import Path
 from typing import Annotated
@@ -18,28 +19,31 @@ from .mat_option import MatOpt, write_mat_option
 
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
-SUMMARY_ROWS = (
-    ("overshoot_deg", "overshoot", "deg"),
+SUMMARY_ROWS = cm.metric_rows(
+    "overshoot_deg",
     ("overshoot_db", "  its pointing loss (Tx)", "dB"),
     ("final_error_deg", "|final pointing error|", "deg"),
     ("final_error_db", "  its pointing loss (Tx)", "dB"),
-    ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
+    "settling_abs_s",
     ("inhibit_s", "time beyond {inhibit_deg:g} deg (Tx inhibited)", "s"),
-    ("overshoot_pct", "overshoot", "%"),
-    ("settling_time_s", "settling time ({band:g} %)", "s"),
+    "overshoot_pct",
+    "settling_time_s",
     ("steady_state_error_bits", "|steady-state error|", "BITS"),
-    ("peak_u_bits", "peak calculated input", "bits"),
-    ("rise_time_s", "rise time 10-90 %", "s"),
-    ("saturated_s", "time in saturation", "s"),
-    ("residual_oscillation_bits", "residual oscillation (p-p)", "BITS"),
-    ("peak_speed_bits_s", "peak speed", "BITS/s"),
+    "peak_u_bits",
+    "rise_time_s",
+    "saturated_s",
+    "residual_oscillation_bits",
+    "peak_speed_bits_s",
 )
+#: spec options -> (FailureSpecs field, help)
 SPEC_OPTIONS = {
-    "max_overshoot": "max_overshoot_pct",
-    "max_settling": "max_settling_s",
-    "max_sse": "max_abs_sse_bits",
-    "max_u": "max_peak_u_bits",
-}
+    "max_overshoot": ("max_overshoot_pct", "Add the spec: overshoot [% of the move] (off)."),
+    "max_settling": (
+        "max_settling_s", "Spec: settling time to the deg band [s] (default: in the run)."
+    ),
+    "max_sse": ("max_abs_sse_bits", "Add the spec: |steady-state error| [BITS] (off)."),
+    "max_u": ("max_peak_u_bits", "Add the spec: peak calculated input [bits] (off: windup)."),
+}  # fmt: skip
 
 
 NOpt = Annotated[int, Opt("--n", help="Number of sampled scenarios.")]
@@ -51,22 +55,12 @@ DurationOpt = Annotated[
     F, Opt("--duration", help="Fixed simulated time [s] (default: move + settle window).")
 ]
 SettleWindowOpt = Annotated[float, Opt("--settle-window", help="Time after the planned move [s].")]
-MaxOvershootOpt = Annotated[
-    F, Opt("--max-overshoot", help="Add the spec: overshoot [% of the move] (off).")
-]
-MaxSettlingOpt = Annotated[
-    F,
-    Opt("--max-settling", help="Spec: settling time to the deg band [s] (default: in the run)."),
-]
-MaxSseOpt = Annotated[F, Opt("--max-sse", help="Add the spec: |steady-state error| [BITS] (off).")]
-MaxUOpt = Annotated[
-    F, Opt("--max-u", help="Add the spec: peak calculated input [bits] (off: windup).")
-]
 WorstOpt = Annotated[int, Opt("--worst", help="Worst cases to report.")]
 ChunkSizeOpt = Annotated[int, Opt("--chunk-size", help="Scenarios per chunk.")]
 
 
 @lo.with_loop_options
+@cm.spec_options(SPEC_OPTIONS)
 def montecarlo(
     typer_ctx: typer.Context,
     n: NOpt = 1000,
@@ -79,10 +73,7 @@ def montecarlo(
     duration: DurationOpt = None,
     settle_window: SettleWindowOpt = 10.0,
     band_pct: lo.BandPct = 2.0,
-    max_overshoot: MaxOvershootOpt = None,
-    max_settling: MaxSettlingOpt = None,
-    max_sse: MaxSseOpt = None,
-    max_u: MaxUOpt = None,
+    specs: dict | None = None,
     worst: WorstOpt = 5,
     chunk_size: ChunkSizeOpt = 1024,
     plot: cm.PlotOpt = None,
@@ -108,40 +99,30 @@ def montecarlo(
     gust_period = opts.pop("gust_period", 4.0)
     dur = opts.get("duration")
     base = scenario_from_options(opts, ctx.linkage, base=base_loop)
-    given = {
-        "max_overshoot": max_overshoot,
-        "max_settling": max_settling,
-        "max_sse": max_sse,
-        "max_u": max_u,
-    }
     t0 = time.perf_counter()
-    kw = dict(
-        controller=base.controller,
-        trajectory=base.trajectory,
-        plant=base.plant,
-        effects=base.effects,
-        spread=study["spread"],
-        specs=_specs(study["specs"], given),
-        seed=seed,
-        workers=workers,
-        scheduler=scheduler,
-        profile=prof,
-        duration_s=dur,
-        settle_window_s=settle_window,
-        plant_dt_s=base.plant_dt_s,
-        shaper=base.shaper,
-        gust_period_s=gust_period,
-        band_pct=band_pct,
-        n_worst=worst,
-        chunk_size=chunk_size,
-    )
     with cm.progress_bar(json) as update:
-        if update is None:
-            result = run_montecarlo(n, **kw)
-        else:
-            result = run_montecarlo(
-                n, **kw, progress=lambda done, total: update("montecarlo", done, total)
-            )
+        result = run_montecarlo(
+            n,
+            controller=base.controller,
+            trajectory=base.trajectory,
+            plant=base.plant,
+            effects=base.effects,
+            spread=study["spread"],
+            specs=_specs(study["specs"], specs),
+            seed=seed,
+            workers=workers,
+            scheduler=scheduler,
+            profile=prof,
+            duration_s=dur,
+            settle_window_s=settle_window,
+            plant_dt_s=base.plant_dt_s,
+            shaper=base.shaper,
+            gust_period_s=gust_period,
+            band_pct=band_pct,
+            n_worst=worst,
+            chunk_size=chunk_size,
+            progress=None if update is None else functools.partial(update, "montecarlo"),
+        )
     elapsed = time.perf_counter() - t0
     write_mat_option(mat, result)
     if plot is not None:
@@ -182,11 +163,7 @@ def _specs(study_specs: dict, given: dict):
     """The failure specs: the study's, with the spec options given on the command line."""
     from ..sim.montecarlo.sweep import FailureSpecs
 
-    spec_kw = dict(study_specs)
-    for opt, name in SPEC_OPTIONS.items():
-        if given[opt] is not None:
-            spec_kw[name] = given[opt]
-    return FailureSpecs.from_dict(spec_kw)
+    return FailureSpecs.from_dict({**study_specs, **given})
 
 
 def _print_tables(result, profile_name: str, title: str) -> None:

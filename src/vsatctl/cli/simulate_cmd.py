@@ -15,30 +15,7 @@ from . import loop_options as lo
 from .common import F, Opt
 from .mat_option import MatOpt, write_mat_option
 
-METRIC_ROWS = (
-    ("overshoot_pct", "overshoot", "%"),
-    ("overshoot_deg", "overshoot", "deg"),
-    ("rise_time_s", "rise time 10-90 %", "s"),
-    ("settling_time_s", "settling time ({band:g} %)", "s"),
-    ("settling_abs_s", "settling time (+/-{band_deg:g} deg)", "s"),
-    ("settled", "settled", ""),
-    ("steady_state_error_bits", "steady-state error", "BITS"),
-    ("final_error_bits", "final error", "BITS"),
-    ("final_error_deg", "final error", "deg"),
-    ("final_bits", "final position", "BITS"),
-    ("peak_speed_bits_s", "peak speed", "BITS/s"),
-    ("end_stop_s", "time at an end stop", "s"),
-    ("feedhorn_residual_mm", "feedhorn residual (tip)", "mm"),
-    ("feedhorn_residual_deg", "feedhorn residual (boresight)", "deg"),
-    ("peak_u_bits", "peak calculated input", "bits"),
-    ("peak_u_applied_bits", "peak applied input", "bits"),
-    ("saturated_s", "time in saturation", "s"),
-    ("residual_oscillation_bits", "residual oscillation (p-p)", "BITS"),
-    ("residual_deflection_mm", "residual feedhorn deflection", "mm"),
-    ("stalled_at_s", "stall stop at", "s"),
-    ("time_optimal_s", "time-optimal bound", "s"),
-    ("time_ratio", "settling time / bound", "-"),
-)
+METRIC_ROWS = cm.metric_rows(*cm.METRIC_LABELS)
 
 
 FromBitsOpt = Annotated[F, Opt("--from", "--from-bits", help="Start position [BITS].")]

@@ -10,18 +10,22 @@ from rich.table import Table
 
 from ..errors import ConfigError
 from . import common as cm
-from .common import F, Opt
+from .common import Opt
 
-#: spec options -> PhysicalSpecs fields
+#: spec options -> (PhysicalSpecs field, help)
 SPEC_OPTIONS = {
-    "final_error_deg": "final_error_max_deg",
-    "overshoot_deg": "overshoot_max_deg",
-    "transmit_deg": "transmit_error_deg",
-    "inhibit_deg": "transmit_inhibit_deg",
-    "band_deg": "settling_band_deg",
-    "max_overshoot_pct": "max_overshoot_pct",
-    "max_transmit_s": "max_time_to_transmit_s",
-}
+    "final_error_deg": (
+        "final_error_max_deg", "Spec: |final pointing error| [deg] (profile: 0.1)."
+    ),
+    "overshoot_deg": ("overshoot_max_deg", "Spec: transient overshoot [deg] (profile: 0.2)."),
+    "transmit_deg": ("transmit_error_deg", "Time to transmit: error below [deg] (profile: 0.2)."),
+    "inhibit_deg": ("transmit_inhibit_deg", "Transmit-inhibit threshold [deg] (profile: 0.5)."),
+    "band_deg": ("settling_band_deg", "Spec: settling band +/- [deg] (profile: 0.05)."),
+    "max_overshoot_pct": (
+        "max_overshoot_pct", "Optional percent spec: overshoot [% of the move]."
+    ),
+    "max_transmit_s": ("max_time_to_transmit_s", "Optional spec: time to transmit [s]."),
+}  # fmt: skip
 
 
 BudgetOpt = Annotated[int, Opt("--budget", help="Candidate evaluations.")]
@@ -36,29 +40,13 @@ PlantOpt = Annotated[str, Opt("--plant", help="Plant of every candidate: nonline
 SettleWindowOpt = Annotated[
     float, Opt("--settle-window", help="Simulated time after the planned move [s].")
 ]
-FinalErrorDegOpt = Annotated[
-    F, Opt("--final-error-deg", help="Spec: |final pointing error| [deg] (profile: 0.1).")
-]
-OvershootDegOpt = Annotated[
-    F, Opt("--overshoot-deg", help="Spec: transient overshoot [deg] (profile: 0.2).")
-]
-TransmitDegOpt = Annotated[
-    F, Opt("--transmit-deg", help="Time to transmit: error below [deg] (profile: 0.2).")
-]
-InhibitDegOpt = Annotated[
-    F, Opt("--inhibit-deg", help="Transmit-inhibit threshold [deg] (profile: 0.5).")
-]
-BandDegOpt = Annotated[F, Opt("--band-deg", help="Spec: settling band +/- [deg] (profile: 0.05).")]
-MaxOvershootPctOpt = Annotated[
-    F, Opt("--max-overshoot-pct", help="Optional percent spec: overshoot [% of the move].")
-]
-MaxTransmitSOpt = Annotated[F, Opt("--max-transmit-s", help="Optional spec: time to transmit [s].")]
 WriteProfileOpt = Annotated[
     Path | None,
     Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
 ]
 
 
+@cm.spec_options(SPEC_OPTIONS)
 def tune(
     budget: BudgetOpt = 200,
     seed: cm.SeedOpt = 0,
@@ -69,13 +57,7 @@ def tune(
     scheduler: cm.SchedulerOpt = None,
     plant: PlantOpt = "nonlinear",
     settle_window: SettleWindowOpt = 10.0,
-    final_error_deg: FinalErrorDegOpt = None,
-    overshoot_deg: OvershootDegOpt = None,
-    transmit_deg: TransmitDegOpt = None,
-    inhibit_deg: InhibitDegOpt = None,
-    band_deg: BandDegOpt = None,
-    max_overshoot_pct: MaxOvershootPctOpt = None,
-    max_transmit_s: MaxTransmitSOpt = None,
+    specs: dict | None = None,
     write_profile: WriteProfileOpt = None,
     plot: cm.PlotOpt = None,
     profile: cm.ProfileOpt = None,
@@ -95,39 +77,29 @@ def tune(
     from ..design.tune import write_profile as write_loop
 
     prof = cm.get_profile(profile)
-    given = {
-        "final_error_deg": final_error_deg,
-        "overshoot_deg": overshoot_deg,
-        "transmit_deg": transmit_deg,
-        "inhibit_deg": inhibit_deg,
-        "band_deg": band_deg,
-        "max_overshoot_pct": max_overshoot_pct,
-        "max_transmit_s": max_transmit_s,
-    }
-    overrides = {SPEC_OPTIONS[k]: v for k, v in given.items() if v is not None}
-    specs = PhysicalSpecs.from_profile(prof, **overrides)
+    physical = PhysicalSpecs.from_profile(prof, **specs)
     if not (0 < max_failure_pct < 100):
         raise ConfigError(
             f"--max-failure-pct must be within 0..100 (exclusive), got {max_failure_pct:g}"
         )
     if write_profile is not None:
         cm.check_out_path(write_profile, "--write-profile")
-    kw = dict(
-        budget=budget,
-        seed=seed,
-        n=n,
-        verify_n=verify_n,
-        max_failure_rate=max_failure_pct / 100.0,
-        specs=specs,
-        profile=prof,
-        settle_window_s=settle_window,
-        plant=plant,
-        workers=workers,
-        scheduler=scheduler,
-    )
     t0 = time.perf_counter()
     with cm.progress_bar(json) as update:
-        result = run_tune(**kw) if update is None else run_tune(**kw, progress=update)
+        result = run_tune(
+            budget=budget,
+            seed=seed,
+            n=n,
+            verify_n=verify_n,
+            max_failure_rate=max_failure_pct / 100.0,
+            specs=physical,
+            profile=prof,
+            settle_window_s=settle_window,
+            plant=plant,
+            workers=workers,
+            scheduler=scheduler,
+            progress=update,
+        )
     elapsed = time.perf_counter() - t0
     if write_profile is not None:
         write_loop(result, write_profile, profile)
