@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated
 
 import typer
@@ -16,10 +18,11 @@ from ..ident.deadzone import identify_deadzone, stall_estimate
 from ..ident.io import TIME_COL, read_log
 from ..ident.modal import identify_mode
 from ..ident.plausibility import check_plausible
-from ..ident.profile_write import write_identified_profile
 from ..ident.spectrum import analyse_spectrum
 from ..ident.step import identify_openloop, step_from_log
 from .common import (
+    F,
+    ForceOpt,
     JsonOpt,
     PlotOpt,
     ProfileOpt,
@@ -28,10 +31,13 @@ from .common import (
     fmt,
     get_profile,
     kv_table,
+    option,
+    option_group,
     out_file_callback,
     parse_floats,
     stderr,
     stdout,
+    write_profile_option,
 )
 from .mat_option import MatOpt, write_mat_option
 
@@ -52,13 +58,64 @@ TimeScaleOpt = Annotated[
         help="Seconds per unit of the time column (0.001 for milliseconds, 1e-6 for us).",
     ),
 ]
+PositionColOpt = Annotated[str, typer.Option("--position-col", help="Position column [BITS].")]
+#: --time-col and --time-scale, handed to a command as ``times`` and on to :func:`_read`
+with_time_options = option_group(
+    "times", [("time_col", TimeColOpt, TIME_COL), ("time_scale", TimeScaleOpt, 1.0)],
+    pack=SimpleNamespace,
+)  # fmt: skip
+# the commands' own options (module level, so that the signatures stay readable)
+PwmOpt = option(
+    str | None,
+    "--pwm",
+    help="Step amplitude(s) [bits]: one for all files or one per file, comma-separated "
+    "(default: read from the u column).",
+)
+FitMethodOpt = option(str, "--method", help="lsq (whole-response fit) or thesis (slope/intercept).")
+LinearFromOpt = option(
+    F, "--linear-from", help="thesis: start of the linear part [s after the step] (auto)."
+)
+OptionalUColOpt = option(str, "--u-col", help="Control-input column [bits], optional in the log.")
+AllowImplausibleOpt = option(
+    bool,
+    "--allow-implausible",
+    help="Accept c, a, Jeq more than 10x away from the profile's (refused otherwise).",
+)
+#: deadzone's stall options, handed to it as ``stall``: the keywords of stall_estimate
+with_stall_options = option_group(
+    "stall",
+    [
+        ("kp", option(F, "--kp", help="Proportional gain, when the log has no u column: u = Kp e."),
+         None),
+        ("target_bits",
+         option(F, "--target", help="Step target [BITS], when the log has no target column."),
+         None),
+        ("hold_s", option(float, "--hold", help="Shortest stall [s] counted as stopped."), 1.0),
+        ("tol_bits",
+         option(F, "--tol-bits", help="Position band of a stall [BITS] (auto: 1 + 3 noise)."),
+         None),
+    ],
+)  # fmt: skip
+#: deadzone's log columns, handed to it as ``columns``: the keywords of stall_estimate
+with_stall_columns = option_group(
+    "columns",
+    [
+        ("position_col", PositionColOpt, "position_bits"),
+        ("u_col", option(str, "--u-col", help="Control-input column [bits]."), "u_bits"),
+        ("target_col", option(str, "--target-col", help="Target column [BITS]."), "target_bits"),
+        ("error_col", option(str, "--error-col", help="Error column [BITS]."), "error_bits"),
+    ],
+)
+DifferentiateOpt = option(bool, "--differentiate", help="Differentiate first: (x(k) - x(k-1)) / T.")
+SplitHzOpt = option(F, "--split-hz", help="Low/high boundary [Hz] (auto: widest gap).")
 #: files larger than this show a progress bar while they are read [bytes]
 PROGRESS_BYTES = 8 << 20
 
 
-def _read(file, columns, *, json: bool, **kw):
-    """read_log with a progress bar on stderr for a large file, when stderr is a terminal
-    (with or without --json)."""
+def _read(file, columns, times: SimpleNamespace, **kw):
+    """read_log (the time column and scale from ``times``) with a progress bar on stderr for a
+    large file, when stderr is a terminal (with or without --json)."""
+    kw.update(time_col=times.time_col, time_scale=times.time_scale)
     try:
         size = Path(file).stat().st_size
     except OSError:
@@ -87,14 +144,14 @@ WriteProfileOpt = Annotated[
         callback=out_file_callback("--write-profile"),
     ),
 ]
-ForceOpt = Annotated[bool, typer.Option("--force", help="Overwrite the --write-profile file.")]
-
-
-def _write_profile(out, updates, profile, note, force):
-    if out is None:
-        return None
-    write_identified_profile(out, updates, base=profile, note=note, force=force)
-    return str(out)
+_EXPORTS = [("plot", PlotOpt, None), ("mat", MatOpt, None)]
+_WRITE = [("write_profile", WriteProfileOpt, None), ("force", ForceOpt, False)]
+_COMMON = [("profile", ProfileOpt, None), ("json", JsonOpt, False)]
+#: the output options ending every identify command, handed to it as ``out`` (a namespace)
+Outputs = SimpleNamespace
+with_outputs = option_group("out", [*_EXPORTS, *_WRITE, *_COMMON], pack=SimpleNamespace)
+#: the same without --write-profile and --force (spectrum identifies no profile value)
+with_figure_outputs = option_group("out", [*_EXPORTS, *_COMMON], pack=SimpleNamespace)
 
 
 def _plot(path, draw):
@@ -113,14 +170,16 @@ def _names(files) -> str:
     return ", ".join(Path(f).name for f in files)
 
 
-def _emit(res, mat, plot, draw, json, **extra):
-    """The --mat file, the --plot figure and, with --json, the result on stdout (``extra``
-    before the figure's path); returns the figure's path (None without --plot)."""
-    write_mat_option(mat, res)
-    figure = _plot(plot, draw)
-    if json:
+def _emit(res, out: Outputs, draw, show, **extra):
+    """The --mat file, the --plot figure, then with --json the result on stdout (``extra``
+    before the figure's path), else ``show()`` and the files written."""
+    write_mat_option(out.mat, res)
+    figure = _plot(out.plot, draw)
+    if out.json:
         emit_json({**res.to_dict(), **extra, "figure": figure})
-    return figure
+        return
+    show()
+    _wrote(extra.get("profile_written"), figure)
 
 
 def _table(title, columns, **kw) -> Table:
@@ -138,48 +197,20 @@ def _wrote(written, plot):
 
 
 @app.command("openloop")
+@with_time_options
+@with_outputs
 def openloop(
     files: Annotated[
         list[Path], typer.Argument(help="CSV logs of open-loop PWM steps, one run each.")
     ],
-    pwm: Annotated[
-        str | None,
-        typer.Option(
-            "--pwm",
-            help="Step amplitude(s) [bits]: one for all files or one per file, comma-separated "
-            "(default: read from the u column).",
-        ),
-    ] = None,
-    method: Annotated[
-        str, typer.Option("--method", help="lsq (whole-response fit) or thesis (slope/intercept).")
-    ] = "lsq",
-    linear_from: Annotated[
-        float | None,
-        typer.Option(
-            "--linear-from", help="thesis: start of the linear part [s after the step] (auto)."
-        ),
-    ] = None,
-    time_col: TimeColOpt = TIME_COL,
-    time_scale: TimeScaleOpt = 1.0,
-    position_col: Annotated[
-        str, typer.Option("--position-col", help="Position column [BITS].")
-    ] = "position_bits",
-    u_col: Annotated[
-        str, typer.Option("--u-col", help="Control-input column [bits], optional in the log.")
-    ] = "u_bits",
-    allow_implausible: Annotated[
-        bool,
-        typer.Option(
-            "--allow-implausible",
-            help="Accept c, a, Jeq more than 10x away from the profile's (refused otherwise).",
-        ),
-    ] = False,
-    plot: PlotOpt = None,
-    mat: MatOpt = None,
-    write_profile: WriteProfileOpt = None,
-    force: ForceOpt = False,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    pwm: PwmOpt = None,
+    method: FitMethodOpt = "lsq",
+    linear_from: LinearFromOpt = None,
+    times: SimpleNamespace = None,
+    position_col: PositionColOpt = "position_bits",
+    u_col: OptionalUColOpt = "u_bits",
+    allow_implausible: AllowImplausibleOpt = False,
+    out: Outputs = None,
 ) -> None:
     """Actuator model c a / (s (s + a)), Jeq and Beq from open-loop step logs (SPEC 9)."""
     one_of("--method", method, ("lsq", "thesis"))
@@ -187,23 +218,21 @@ def openloop(
         if method != "thesis":
             raise ConfigError("--linear-from applies to --method thesis only")
         require_positive("--linear-from", linear_from, unit="s", allow_zero=True)
-    prof = get_profile(profile)
+    prof = get_profile(out.profile)
     amps = _amplitudes(pwm, len(files), prof)
     steps = []
     for f, amp in zip(files, amps, strict=True):
-        log = _read(f, [position_col], json=json, optional=[u_col], time_col=time_col,
-                    time_scale=time_scale, purpose="open-loop identification")  # fmt: skip
+        log = _read(f, [position_col], times, optional=[u_col],
+                    purpose="open-loop identification")  # fmt: skip
         steps.append(step_from_log(log, pwm_bits=amp, position_col=position_col, u_col=u_col))
     res = identify_openloop(steps, prof, method=method, linear_from_s=linear_from)
     if not allow_implausible:
         check_plausible(res, prof, _names(files))
-    written = _write_profile(
-        write_profile,
+    written = write_profile_option(
+        out,
         res.profile_updates(),
-        profile,
         f"actuator identified by `vsatctl identify openloop --method {method}` from "
         f"{_names(files)}: c {res.c:.5g}, a {res.a:.5g} 1/s",
-        force,
     )
 
     def draw(p):
@@ -211,11 +240,8 @@ def openloop(
 
         return plot_openloop(res, steps, p)
 
-    figure = _emit(res, mat, plot, draw, json, profile_written=written)
-    if json:
-        return
-    _print_openloop(res, files, method, len(steps))
-    _wrote(written, figure)
+    show = functools.partial(_print_openloop, res, files, method, len(steps))
+    _emit(res, out, draw, show, profile_written=written)
 
 
 def _amplitudes(pwm, n_files, prof) -> list:
@@ -273,6 +299,8 @@ def _print_openloop(res, files, method, n_steps) -> None:
 
 
 @app.command("mode")
+@with_time_options
+@with_outputs
 def mode(
     file: Annotated[Path, typer.Argument(help="CSV log of the free vibration (accelerometer).")],
     column: Annotated[str, typer.Option("--column", help="Signal column.")] = "accel",
@@ -280,35 +308,25 @@ def mode(
         str,
         typer.Option("--method", help="fit (damped sinusoid) or thesis (FFT + log decrement)."),
     ] = "fit",
-    time_col: TimeColOpt = TIME_COL,
-    time_scale: TimeScaleOpt = 1.0,
-    plot: PlotOpt = None,
-    mat: MatOpt = None,
-    write_profile: WriteProfileOpt = None,
-    force: ForceOpt = False,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    times: SimpleNamespace = None,
+    out: Outputs = None,
 ) -> None:
     """Feedhorn mode from an impulse response: wd, wn, zeta (thesis 5.1.1)."""
     one_of("--method", method, ("fit", "thesis"))
-    get_profile(profile)
+    get_profile(out.profile)
     log = _read(
         file,
         [column],
-        json=json,
-        time_col=time_col,
-        time_scale=time_scale,
+        times,
         min_samples=20,
         purpose="the mode",
     )
     res = identify_mode(log.time_s, log[column], method=method, source=str(file), column=column)
-    written = _write_profile(
-        write_profile,
+    written = write_profile_option(
+        out,
         res.profile_updates(),
-        profile,
         f"feedhorn mode identified by `vsatctl identify mode --method {method}` from "
         f"{file.name}: wd {res.wd_rad_s:.5g} rad/s, zeta {res.zeta:.4g}",
-        force,
     )
 
     def draw(p):
@@ -316,9 +334,11 @@ def mode(
 
         return plot_mode(log.time_s, log[column], res, p)
 
-    figure = _emit(res, mat, plot, draw, json, profile_written=written)
-    if json:
-        return
+    _emit(res, out, draw, functools.partial(_print_mode, res, file, column, method),
+          profile_written=written)  # fmt: skip
+
+
+def _print_mode(res, file, column, method) -> None:
     e = res.to_dict()["estimates"]
     rows = [
         ("damped natural frequency wd", res.wd_rad_s, "rad/s"),
@@ -338,10 +358,13 @@ def mode(
     stdout.print(
         f"95 % confidence (fit): wd {_ci(res.fit.wd_ci95)} rad/s, zeta {_ci(res.fit.zeta_ci95)}"
     )
-    _wrote(written, figure)
 
 
 @app.command("deadzone")
+@with_stall_options
+@with_time_options
+@with_stall_columns
+@with_outputs
 def deadzone(
     files: Annotated[
         list[Path],
@@ -349,98 +372,52 @@ def deadzone(
             help="CSV logs of uncompensated (P-control) closed-loop steps, up and down."
         ),
     ],
-    kp: Annotated[
-        float | None,
-        typer.Option("--kp", help="Proportional gain, when the log has no u column: u = Kp e."),
-    ] = None,
-    target: Annotated[
-        float | None,
-        typer.Option("--target", help="Step target [BITS], when the log has no target column."),
-    ] = None,
-    hold: Annotated[
-        float, typer.Option("--hold", help="Shortest stall [s] counted as stopped.")
-    ] = 1.0,
-    tol_bits: Annotated[
-        float | None,
-        typer.Option("--tol-bits", help="Position band of a stall [BITS] (auto: 1 + 3 noise)."),
-    ] = None,
-    time_col: TimeColOpt = TIME_COL,
-    time_scale: TimeScaleOpt = 1.0,
-    position_col: Annotated[
-        str, typer.Option("--position-col", help="Position column [BITS].")
-    ] = "position_bits",
-    u_col: Annotated[str, typer.Option("--u-col", help="Control-input column [bits].")] = "u_bits",
-    target_col: Annotated[
-        str, typer.Option("--target-col", help="Target column [BITS].")
-    ] = "target_bits",
-    error_col: Annotated[
-        str, typer.Option("--error-col", help="Error column [BITS].")
-    ] = "error_bits",
-    plot: PlotOpt = None,
-    mat: MatOpt = None,
-    write_profile: WriteProfileOpt = None,
-    force: ForceOpt = False,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    stall: dict | None = None,
+    times: SimpleNamespace = None,
+    columns: dict | None = None,
+    out: Outputs = None,
 ) -> None:
     """Static-friction dead zone (up, down) from where P-control steps stall (thesis 3.2.3)."""
-    prof = get_profile(profile)
-    _check_deadzone_options(prof, hold, kp, target, tol_bits)
+    prof = get_profile(out.profile)
+    _check_deadzone_options(prof, **stall)
+    position_col = columns["position_col"]
+    optional = [columns[k] for k in ("u_col", "target_col", "error_col")]
     logs, runs = [], []
     for f in files:
-        log = _read(f, [position_col], json=json, optional=[u_col, target_col, error_col],
-                    time_col=time_col, time_scale=time_scale,
+        log = _read(f, [position_col], times, optional=optional,
                     purpose="dead-zone identification")  # fmt: skip
         logs.append(log)
-        runs.append(
-            stall_estimate(
-                log,
-                position_col=position_col,
-                u_col=u_col,
-                target_col=target_col,
-                error_col=error_col,
-                kp=kp,
-                target_bits=target,
-                hold_s=hold,
-                tol_bits=tol_bits,
-            )
-        )
+        runs.append(stall_estimate(log, **columns, **stall))
     res = identify_deadzone(runs)
     updates = res.profile_updates()
-    if write_profile is not None and not updates["friction"]:
+    if out.write_profile is not None and not updates["friction"]:
         raise ConfigError("--write-profile: no dead zone was identified")
-    written = _write_profile(
-        write_profile,
+    written = write_profile_option(
+        out,
         updates,
-        profile,
         f"dead zone identified by `vsatctl identify deadzone` from {_names(files)}: "
         f"up {res.up_bits:g}, down {res.down_bits:g} bits",
-        force,
     )
 
     def draw(p):
         from ..figures.ident import plot_deadzone
 
-        return plot_deadzone(logs, res, p, position_col=position_col, u_col=u_col)
+        return plot_deadzone(logs, res, p, position_col=position_col, u_col=columns["u_col"])
 
-    figure = _emit(res, mat, plot, draw, json, profile_written=written)
-    if json:
-        return
-    _print_deadzone(res, files)
-    _wrote(written, figure)
+    _emit(res, out, draw, functools.partial(_print_deadzone, res, files), profile_written=written)
 
 
-def _check_deadzone_options(prof, hold, kp, target, tol_bits) -> None:
-    require_positive("--hold", hold, unit="s")
+def _check_deadzone_options(prof, kp, target_bits, hold_s, tol_bits) -> None:
+    require_positive("--hold", hold_s, unit="s")
     if kp is not None:
         require_in_range("--kp", kp, 1e-6, 1e6)
-    if target is not None:
+    if target_bits is not None:
         from ..kinematics import ElevationLinkage
 
         lk = ElevationLinkage(prof)
         lo, hi = (v * lk.units.bits_per_m for v in lk.operating_stroke_range_m)
         require_in_range(
-            "--target", target, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
+            "--target", target_bits, lo, hi, unit="BITS", context=f"operating range of {prof.name}"
         )
     if tol_bits is not None:
         require_positive("--tol-bits", tol_bits, unit="BITS")
@@ -465,33 +442,23 @@ def _print_deadzone(res, files) -> None:
 
 
 @app.command("spectrum")
+@with_time_options
+@with_figure_outputs
 def spectrum(
     file: Annotated[Path, typer.Argument(help="CSV log.")],
     column: Annotated[str, typer.Option("--column", help="Signal column.")],
-    differentiate: Annotated[
-        bool,
-        typer.Option("--differentiate", help="Differentiate first: (x(k) - x(k-1)) / T."),
-    ] = False,
+    differentiate: DifferentiateOpt = False,
     n_peaks: Annotated[int, typer.Option("--n-peaks", help="Most peaks reported.")] = 6,
-    split_hz: Annotated[
-        float | None,
-        typer.Option("--split-hz", help="Low/high boundary [Hz] (auto: widest gap)."),
-    ] = None,
-    time_col: TimeColOpt = TIME_COL,
-    time_scale: TimeScaleOpt = 1.0,
-    plot: PlotOpt = None,
-    mat: MatOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    split_hz: SplitHzOpt = None,
+    times: SimpleNamespace = None,
+    out: Outputs = None,
 ) -> None:
     """Dominant low- and high-frequency components of a signal, for a low-pass cutoff."""
-    get_profile(profile)
+    get_profile(out.profile)
     log = _read(
         file,
         [column],
-        json=json,
-        time_col=time_col,
-        time_scale=time_scale,
+        times,
         min_samples=16,
         purpose="a spectrum",
     )
@@ -510,9 +477,10 @@ def spectrum(
 
         return plot_spectrum(res, p)
 
-    figure = _emit(res, mat, plot, draw, json)
-    if json:
-        return
+    _emit(res, out, draw, functools.partial(_print_spectrum, res, file, column, differentiate))
+
+
+def _print_spectrum(res, file, column, differentiate) -> None:
     title = f"spectrum of {'d/dt ' if differentiate else ''}{file.name}:{column}"
     t = _table(title, ("peak, Hz", "rad/s", "amplitude", "group"))
     for f0, a0 in zip(res.peaks_hz, res.peak_amplitudes, strict=True):
@@ -524,4 +492,3 @@ def spectrum(
         f"low-pass cutoff {fmt(res.suggested_cutoff_hz)} Hz "
         f"({fmt(res.suggested_cutoff_rad_s)} rad/s)"
     )
-    _wrote(None, figure)
