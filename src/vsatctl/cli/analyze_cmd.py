@@ -37,6 +37,7 @@ from .common import (
     parse_floats,
     stdout,
 )
+from .common import option as _opt
 
 Opt = typer.Option
 S = str | None
@@ -133,11 +134,6 @@ def build_spec(kind: str, given: dict[str, Any]) -> ControllerSpec:
             g = pid_from_zeros(z[0], z[1], given.get("kd", 1.0))
             kw.update(kp=g.kp, ki=g.ki, kd=g.kd)
     return ControllerSpec(kind, **kw)
-
-
-def _opt(kind, *flags: str, **kw):
-    """``Annotated[kind, typer.Option(*flags, **kw)]``: an option's type and declaration."""
-    return Annotated[kind, Opt(*flags, **kw)]
 
 
 # the command's options (module level, so that the command's signature stays readable)

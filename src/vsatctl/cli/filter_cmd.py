@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
+from types import SimpleNamespace
 from typing import Annotated
 
 import typer
@@ -11,7 +11,7 @@ from ..analysis import FilterDesign, design_lowpass, design_notch
 from ..errors import ConfigError
 from . import common
 from .analyze_cmd import PeriodOpt, _number, checked_period
-from .common import JsonOpt, PlotOpt, ProfileOpt, get_profile, parse_floats
+from .common import JsonOpt, PlotOpt, ProfileOpt, get_profile, option_group, parse_floats
 
 app = typer.Typer(
     rich_markup_mode=None,  # help texts hold units in brackets, not markup
@@ -22,6 +22,14 @@ app = typer.Typer(
 
 Opt = typer.Option
 S = str | None
+#: the options ending both filters (--T, --plot, --profile, --json), handed to them as ``out``
+Outputs = SimpleNamespace
+with_outputs = option_group(
+    "out",
+    [("period", PeriodOpt, None), ("plot", PlotOpt, None), ("profile", ProfileOpt, None),
+     ("json", JsonOpt, False)],
+    pack=SimpleNamespace,
+)  # fmt: skip
 
 
 def _required(flag: str, text: str | None) -> float:
@@ -30,20 +38,20 @@ def _required(flag: str, text: str | None) -> float:
     return _number(flag, text, minimum=None)
 
 
-def _period(text: str | None, profile) -> float:
+def _period(out: Outputs) -> float:
     """--T checked, or (only then loading the profile) the profile's controller period."""
-    if text is None:
-        return get_profile(profile).controller.period_s
-    return checked_period(text)
+    if out.period is None:
+        return get_profile(out.profile).controller.period_s
+    return checked_period(out.period)
 
 
-def _emit(d: FilterDesign, plot: Path | None, json: bool) -> None:
+def _emit(d: FilterDesign, out: Outputs) -> None:
     path = None
-    if plot is not None:
+    if out.plot is not None:
         from ..figures.analysis import write_filter_figure
 
-        path = write_filter_figure(d, common.check_out_path(plot, "--plot"))
-    if json:
+        path = write_filter_figure(d, common.check_out_path(out.plot, "--plot"))
+    if out.json:
         common.emit_json({**d.to_dict(), "figure": str(path) if path else None})
         return
     rows = [(k, v, PARAM_UNITS.get(k, "")) for k, v in d.params.items()]
@@ -65,14 +73,12 @@ PARAM_UNITS = {"wn_rad_s": "rad/s", "wc_rad_s": "rad/s", "n1": "rad/s", "n2": "r
 
 
 @app.command("notch")
+@with_outputs
 def notch(
     wn: Annotated[S, Opt("--wn", help="Notch frequency wn (rad/s) (SF1200: 16).")] = None,
     zeta: Annotated[S, Opt("--zeta", help="Damping of the notch zeros (SF1200: 0.05).")] = None,
     poles: Annotated[S, Opt("--poles", help="Real poles N1[,N2] (rad/s) (SF1200: 20).")] = None,
-    period: PeriodOpt = None,
-    plot: PlotOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    out: Outputs = None,
 ) -> None:
     """G(s) = (s^2 + 2 zeta wn s + wn^2)/((s + n1)(s + n2)) and its difference equation."""
     w = _required("--wn", wn)
@@ -80,21 +86,17 @@ def notch(
     if poles is None:
         raise ConfigError("--poles N1[,N2] is required")
     p = parse_floats("--poles", poles, (1, 2))
-    d = design_notch(w, z, p[0], p[-1], _period(period, profile))
-    _emit(d, plot, json)
+    _emit(design_notch(w, z, p[0], p[-1], _period(out)), out)
 
 
 @app.command("lowpass")
+@with_outputs
 def lowpass(
     wc: Annotated[S, Opt("--wc", help="Cut-off frequency wc (rad/s) (SF1200: 82).")] = None,
     zeta: Annotated[S, Opt("--zeta", help="Damping ratio (0.7).")] = None,
-    period: PeriodOpt = None,
-    plot: PlotOpt = None,
-    profile: ProfileOpt = None,
-    json: JsonOpt = False,
+    out: Outputs = None,
 ) -> None:
     """G(s) = wc^2/(s^2 + 2 zeta wc s + wc^2) and its difference equation."""
     w = _required("--wc", wc)
     z = _required("--zeta", zeta) if zeta is not None else 0.7
-    d = design_lowpass(w, z, _period(period, profile))
-    _emit(d, plot, json)
+    _emit(design_lowpass(w, z, _period(out)), out)

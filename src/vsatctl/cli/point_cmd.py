@@ -27,6 +27,7 @@ from ..sim import Simulator
 from ..sim.run.scenario import Scenario
 from . import loop_options as lo
 from .common import (
+    F,
     JsonOpt,
     PlotOpt,
     ProfileOpt,
@@ -34,6 +35,8 @@ from .common import (
     emit_json,
     get_profile,
     kv_table,
+    option,
+    option_group,
     parse_floats,
     stdout,
 )
@@ -45,6 +48,23 @@ def _num(value: Any, decimals: int, undefined: str = "undefined") -> str:
     return f"{value:.{decimals}f}"
 
 
+#: the base's attitude options, handed to point as ``attitude`` (for :func:`_base_attitude`)
+with_attitude_options = option_group(
+    "attitude",
+    [
+        ("heading", option(F, "--heading", help="Base heading, true [deg]."), None),
+        ("pitch", option(F, "--pitch", help="Base pitch, forward end up [deg]."), None),
+        ("roll",
+         option(F, "--roll", help="Base roll, right side down [deg] (inclinometer reading)."),
+         None),
+        ("roll_euler",
+         option(bool, "--roll-euler", help="--roll is an Euler roll (AHRS), not an inclinometer."),
+         False),
+    ],
+)  # fmt: skip
+
+
+@with_attitude_options
 def point(
     site: Annotated[
         str,
@@ -65,20 +85,7 @@ def point(
     all_: Annotated[
         bool, typer.Option("--all", help="Every catalogue satellite, and whether it is reachable.")
     ] = False,
-    heading: Annotated[
-        float | None, typer.Option("--heading", help="Base heading, true [deg].")
-    ] = None,
-    pitch: Annotated[
-        float | None, typer.Option("--pitch", help="Base pitch, forward end up [deg].")
-    ] = None,
-    roll: Annotated[
-        float | None,
-        typer.Option("--roll", help="Base roll, right side down [deg] (inclinometer reading)."),
-    ] = None,
-    roll_euler: Annotated[
-        bool,
-        typer.Option("--roll-euler", help="--roll is an Euler roll (AHRS), not an inclinometer."),
-    ] = False,
+    attitude: dict | None = None,
     declination: Annotated[
         float | None,
         typer.Option("--declination", help="Magnetic declination, east positive [deg]."),
@@ -105,7 +112,7 @@ def point(
     """Point at a geostationary satellite: azimuth, elevation, skew, stroke and BITS."""
     _check_choices(sat, sat_name, all_, simulate, from_bits, plot)
     lat, lon, height = parse_site(site)
-    attitude = _base_attitude(heading, pitch, roll, roll_euler)
+    attitude = _base_attitude(**attitude)
     cat = load_catalog(*(catalog or []))
     linkage = ElevationLinkage(get_profile(profile))
     kw = dict(
