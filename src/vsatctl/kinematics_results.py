@@ -8,10 +8,12 @@ JSON-ready :meth:`to_dict`.  :data:`Limits` names the two admitted ranges.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+
+from .jsonable import fields_dict
 
 Limits = Literal["operating", "mechanical"]
 
@@ -26,9 +28,7 @@ class _JsonFields:
         -------
         dict
         """
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
+        return fields_dict(self)
 
 
 @dataclass(frozen=True)

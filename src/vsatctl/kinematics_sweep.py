@@ -143,21 +143,10 @@ def sweep(
     pose = linkage.pose(s, limits=limits)
     rt = linkage.rates(s, rate, radius_m=radius, limits=limits)
     slope, intercept = linkage.best_fit_line()
+    solved = {**vars(pose), **vars(rt)}  # every column but time_s, as the pose and rates hold it
     return KinematicsSweep(
-        elevation_deg=pose.elevation_deg,
-        stroke_m=s,
-        bits=pose.bits,
-        crank_deg=pose.crank_deg,
-        coupler_deg=pose.coupler_deg,
-        transmission_deg=pose.transmission_deg,
-        in_range=pose.in_range,
+        **{c: solved[c] for c in KinematicsSweep.COLUMNS if c in solved},
         time_s=(s - s[0]) / rate,
-        crank_rate_deg_s=rt.crank_rate_deg_s,
-        coupler_rate_deg_s=rt.coupler_rate_deg_s,
-        endpoint_vx_m_s=rt.endpoint_vx_m_s,
-        endpoint_vy_m_s=rt.endpoint_vy_m_s,
-        endpoint_speed_m_s=rt.endpoint_speed_m_s,
-        endpoint_direction_deg=rt.endpoint_direction_deg,
         stroke_rate_m_s=rate,
         radius_m=radius,
         fit_slope_deg_per_m=slope,

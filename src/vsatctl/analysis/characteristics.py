@@ -12,6 +12,7 @@ import numpy as np
 
 from .._lazy import control
 from ..errors import ConfigError
+from ..jsonable import fields_dict
 from .transfer import _quiet, _sorted_roots, format_complex, tf_coefficients
 
 
@@ -49,14 +50,7 @@ class Eigenvalue:
         return format_complex(self.value, digits)
 
     def to_dict(self) -> dict:
-        return {
-            "re": self.re,
-            "im": self.im,
-            "time_constant_s": self.time_constant_s,
-            "wn_rad_s": self.wn_rad_s,
-            "zeta": self.zeta,
-            "beta_deg": self.beta_deg,
-        }
+        return fields_dict(self)
 
 
 def eigenvalues(poles) -> tuple[Eigenvalue, ...]:
@@ -94,18 +88,7 @@ class StepCharacteristics:
     t_final_s: float
 
     def to_dict(self) -> dict:
-        return {
-            "overshoot_pct": self.overshoot_pct,
-            "rise_time_s": self.rise_time_s,
-            "settling_time_s": self.settling_time_s,
-            "peak": self.peak,
-            "peak_time_s": self.peak_time_s,
-            "final_value": self.final_value,
-            "undershoot_pct": self.undershoot_pct,
-            "settling_band": self.settling_band,
-            "rise_limits": list(self.rise_limits),
-            "t_final_s": self.t_final_s,
-        }
+        return fields_dict(self)
 
 
 def _check_step_args(settling_band, rise_limits) -> tuple[float, tuple[float, float]]:

@@ -24,6 +24,7 @@ from ..control.pid import (
     pid_zeros_from_gains,
 )
 from ..errors import ConfigError, require_positive
+from ..jsonable import fields_dict
 from .transfer import _pairs, _quiet, format_number, format_poly, tf_coefficients
 
 #: Shortest period a discrete design admits [s] (as the analysis's discrete loops).
@@ -229,14 +230,7 @@ class FilterResponse:
     discrete_phase_deg: np.ndarray
 
     def to_dict(self) -> dict:
-        return {
-            "design": self.design.to_dict(),
-            "omega_rad_s": self.omega_rad_s.tolist(),
-            "continuous_magnitude": self.continuous_magnitude.tolist(),
-            "continuous_phase_deg": self.continuous_phase_deg.tolist(),
-            "discrete_magnitude": self.discrete_magnitude.tolist(),
-            "discrete_phase_deg": self.discrete_phase_deg.tolist(),
-        }
+        return fields_dict(self)
 
 
 def filter_response(design: FilterDesign, omega=None, n: int = 1500) -> FilterResponse:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..control import ControllerSpec
+from ..jsonable import fields_dict
 from ..profile import Profile
 from .lti import LoopAnalysis, analyze_loop
 
@@ -167,16 +168,7 @@ class ThesisTable:
         return tuple(c for c in self.cells if not c.match)
 
     def to_dict(self) -> dict:
-        return {
-            "key": self.key,
-            "title": self.title,
-            "source": self.source,
-            "setup": self.setup,
-            "cells": [c.to_dict() for c in self.cells],
-            "notes": list(self.notes),
-            "n_cells": self.n_cells,
-            "n_match": self.n_match,
-        }
+        return fields_dict(self, n_cells=self.n_cells, n_match=self.n_match)
 
 
 # --- computations ------------------------------------------------------------------------------
