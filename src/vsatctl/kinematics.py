@@ -18,11 +18,38 @@ from __future__ import annotations
 import numpy as np
 
 from . import linkage_math as lm
+from ._docfill import DocFragments
 from .errors import ConfigError, OutOfRangeError, require_finite, require_positive
 from .kinematics_results import Limits, LinkagePose, LinkageRates
 from .kinematics_sweep import KinematicsSweep, sweep  # noqa: F401 (importable from here)
 from .profile import Profile, linkage_geometry, load_profile
 from .units import UnitChain, _out
+
+
+def _raises(what: str) -> str:
+    """The Raises entries of a method that checks ``what`` (strokes or elevations)."""
+    return f"""
+    OutOfRangeError
+        {what} lies outside ``limits`` (or is NaN or infinite).
+    ConfigError
+        ``limits`` is neither "operating" nor "mechanical", or a value is not a number."""
+
+
+#: The arguments and errors documented alike by the methods of :class:`ElevationLinkage`.
+_DOC = DocFragments(
+    stroke_m="""
+    stroke_m : float or array_like
+        Actuator stroke [m].""",
+    elevation_deg="""
+    elevation_deg : float or array_like
+        Elevation [deg].""",
+    limits="""
+    limits : {"operating", "mechanical"}, optional
+        The admitted range: the profile's operating elevation range (default; SF1200
+        11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).""",
+    raises_stroke=_raises("A stroke"),
+    raises_elevation=_raises("An elevation"),
+)
 
 #: Gruebler mobility inputs of the RPRR linkage: links, joints, freedoms per joint.
 N_LINKS, N_JOINTS, JOINT_FREEDOMS = 4, 4, (1, 1, 1, 1)
@@ -48,6 +75,7 @@ def mobility(n_links: int = N_LINKS, n_joints: int = N_JOINTS, freedoms=JOINT_FR
     return 3 * (n_links - n_joints - 1) + int(sum(freedoms))
 
 
+@_DOC
 class ElevationLinkage:
     """Kinematics of one profile's elevation linkage (the RPRR inverted slider-crank).
 
@@ -140,11 +168,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {elevation_deg}
+        {limits}
 
         Returns
         -------
@@ -153,10 +178,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         e = require_finite("elevation_deg", elevation_deg)
         lo, hi = self._deg_range(limits)
@@ -168,11 +190,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {stroke_m}
+        {limits}
 
         Returns
         -------
@@ -181,10 +200,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = require_finite("stroke_m", stroke_m)
         lo, hi = self._stroke_range(limits)
@@ -210,8 +226,7 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
 
         Returns
         -------
@@ -228,11 +243,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {stroke_m}
+        {limits}
 
         Returns
         -------
@@ -241,10 +253,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.crank_angle_rad(self.geometry, s)))
@@ -254,11 +263,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {stroke_m}
+        {limits}
 
         Returns
         -------
@@ -267,10 +273,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.elevation_from_stroke_rad(self.geometry, s)))
@@ -280,11 +283,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {elevation_deg}
+        {limits}
 
         Returns
         -------
@@ -293,10 +293,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         e = self.check_elevation(elevation_deg, limits=limits)
         return _out(lm.stroke_from_elevation_m(self.geometry, np.radians(e)))
@@ -308,9 +305,7 @@ class ElevationLinkage:
         ----------
         position_bits : float or array_like
             Potentiometer reading [BITS].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
@@ -319,10 +314,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.elevation_deg(self.units.bits_to_stroke_m(position_bits), limits=limits)
 
@@ -331,11 +323,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {elevation_deg}
+        {limits}
         quantize : bool, optional
             Round to the integer ADC count and saturate at 0 .. 2^n - 1 (default False).
 
@@ -346,10 +335,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         return self.units.stroke_to_bits(
             self.stroke_m(elevation_deg, limits=limits), quantize=quantize
@@ -366,11 +352,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {stroke_m}
+        {limits}
 
         Returns
         -------
@@ -378,10 +361,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
         return LinkagePose(
@@ -401,11 +381,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {stroke_m}
+        {limits}
 
         Returns
         -------
@@ -414,10 +391,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.pose(stroke_m, limits=limits).transmission_deg
 
@@ -438,15 +412,12 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
         stroke_rate_m_s : float or array_like
             Stroke rate dLS/dt [m/s] (broadcast against ``stroke_m``).
         radius_m : float, optional
             Distance of the end point from the crank joint [m] (> 0; default 1 m).
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
@@ -454,10 +425,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
         v = require_finite("stroke_rate_m_s", stroke_rate_m_s)
@@ -484,13 +452,10 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
         stroke_rate_m_s : float or array_like
             Stroke rate [m/s].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
@@ -499,10 +464,7 @@ class ElevationLinkage:
 
         Raises
         ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.rates(stroke_m, stroke_rate_m_s, limits=limits).elevation_rate_deg_s
 

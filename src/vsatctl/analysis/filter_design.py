@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .._docfill import DocFragments
 from .._lazy import control
 from ..control import ControllerSpec
 from ..control.filters import LowPassFilter, NotchFilter
@@ -135,6 +136,18 @@ def _design(kind: str, params: dict, flt, dt_s: float) -> FilterDesign:
     )
 
 
+#: The argument and the result documented alike by :func:`design_notch` and :func:`design_lowpass`.
+_DOC = DocFragments(
+    dt_s="""
+    dt_s : float, optional
+        Controller period T [s] (1e-5..1; default 0.01).""",
+    returns_design="""
+    FilterDesign
+        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.""",
+)
+
+
+@_DOC
 def design_notch(
     wn_rad_s: float, zeta: float, n1: float, n2: float | None = None, dt_s: float = 0.01
 ) -> FilterDesign:
@@ -153,13 +166,11 @@ def design_notch(
         First real pole [rad/s] (> 0, at most 1e6).
     n2 : float, optional
         Second real pole [rad/s] (default: ``n1``).
-    dt_s : float, optional
-        Controller period T [s] (1e-5..1; default 0.01).
+    {dt_s}
 
     Returns
     -------
-    FilterDesign
-        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+    {returns_design}
 
     Raises
     ------
@@ -181,6 +192,7 @@ def design_notch(
     return _design("notch", {"wn_rad_s": wn, "zeta": z, "n1": p1, "n2": p2}, flt, t)
 
 
+@_DOC
 def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> FilterDesign:
     """Low-pass G(s) = wc^2/(s^2 + 2 zeta wc s + wc^2), backward Euler (eq. 5.10-5.13).
 
@@ -193,13 +205,11 @@ def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> Fi
         Cut-off (natural) frequency [rad/s] (> 0, below the Nyquist frequency pi/T).
     zeta : float, optional
         Damping ratio (0..100, exclusive of 0; default 0.7).
-    dt_s : float, optional
-        Controller period T [s] (1e-5..1; default 0.01).
+    {dt_s}
 
     Returns
     -------
-    FilterDesign
-        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+    {returns_design}
 
     Raises
     ------
