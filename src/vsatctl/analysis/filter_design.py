@@ -136,14 +136,29 @@ def _design(kind: str, params: dict, flt, dt_s: float) -> FilterDesign:
     )
 
 
-#: The argument and the result documented alike by :func:`design_notch` and :func:`design_lowpass`.
-_DOC = DocFragments(
-    dt_s="""
+def _tail(what: str, w: str) -> str:
+    """What both designers document alike: ``dt_s``, the result and the errors (``what``, the
+    frequency ``w`` that the difference equation must resolve)."""
+    return f"""
     dt_s : float, optional
-        Controller period T [s] (1e-5..1; default 0.01).""",
-    returns_design="""
+        Controller period T [s] (1e-5..1; default 0.01).
+
+    Returns
+    -------
     FilterDesign
-        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.""",
+        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or {what} too slow to survive in the difference
+        equation ({w} T < 1e-5)."""
+
+
+#: The end of :func:`design_notch`'s and :func:`design_lowpass`'s docstrings.
+_DOC = DocFragments(
+    notch_tail=_tail("a frequency", "w"),
+    lowpass_tail=_tail("a cut-off", "wc"),
 )
 
 
@@ -166,17 +181,7 @@ def design_notch(
         First real pole [rad/s] (> 0, at most 1e6).
     n2 : float, optional
         Second real pole [rad/s] (default: ``n1``).
-    {dt_s}
-
-    Returns
-    -------
-    {returns_design}
-
-    Raises
-    ------
-    ConfigError
-        A value out of its range, or a frequency too slow to survive in the difference
-        equation (w T < 1e-5).
+    {notch_tail}
     """
     t = _check_period(dt_s)
     wn = require_positive("wn_rad_s", wn_rad_s, unit="rad/s")
@@ -205,17 +210,7 @@ def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> Fi
         Cut-off (natural) frequency [rad/s] (> 0, below the Nyquist frequency pi/T).
     zeta : float, optional
         Damping ratio (0..100, exclusive of 0; default 0.7).
-    {dt_s}
-
-    Returns
-    -------
-    {returns_design}
-
-    Raises
-    ------
-    ConfigError
-        A value out of its range, or a cut-off too slow to survive in the difference equation
-        (wc T < 1e-5).
+    {lowpass_tail}
     """
     t = _check_period(dt_s)
     wc = require_positive("wc_rad_s", wc_rad_s, unit="rad/s")
