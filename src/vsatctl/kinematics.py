@@ -25,28 +25,44 @@ from .kinematics_sweep import KinematicsSweep, sweep  # noqa: F401 (importable f
 from .profile import Profile, linkage_geometry, load_profile
 from .units import UnitChain, _out
 
+# the numpydoc entries that many methods share (put in by _DOC below)
+_STROKE = """
+    stroke_m : float or array_like
+        Actuator stroke [m]."""
+_ELEVATION = """
+    elevation_deg : float or array_like
+        Elevation [deg]."""
+_LIMITS = """
+    limits : {"operating", "mechanical"}, optional
+        The admitted range: the profile's operating elevation range (default; SF1200
+        11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin)."""
+
+
+def _params(*entries: str) -> str:
+    """A Parameters section of ``entries``."""
+    return "\n    Parameters\n    ----------" + "".join(entries)
+
 
 def _raises(what: str) -> str:
-    """The Raises entries of a method that checks ``what`` (strokes or elevations)."""
+    """The Raises section of a method that checks ``what`` (strokes or elevations)."""
     return f"""
+    Raises
+    ------
     OutOfRangeError
         {what} lies outside ``limits`` (or is NaN or infinite).
     ConfigError
         ``limits`` is neither "operating" nor "mechanical", or a value is not a number."""
 
 
-#: The arguments and errors documented alike by the methods of :class:`ElevationLinkage`.
+#: The arguments, sections and errors documented alike by the methods of
+#: :class:`ElevationLinkage`: ``{params_stroke}`` (a method of ``stroke_m`` and ``limits``),
+#: ``{params_elevation}``, ``{raises_stroke}``, ``{raises_elevation}`` and the single entries.
 _DOC = DocFragments(
-    stroke_m="""
-    stroke_m : float or array_like
-        Actuator stroke [m].""",
-    elevation_deg="""
-    elevation_deg : float or array_like
-        Elevation [deg].""",
-    limits="""
-    limits : {"operating", "mechanical"}, optional
-        The admitted range: the profile's operating elevation range (default; SF1200
-        11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).""",
+    stroke_m=_STROKE,
+    elevation_deg=_ELEVATION,
+    limits=_LIMITS,
+    params_stroke=_params(_STROKE, _LIMITS),
+    params_elevation=_params(_ELEVATION, _LIMITS),
     raises_stroke=_raises("A stroke"),
     raises_elevation=_raises("An elevation"),
 )
@@ -166,18 +182,13 @@ class ElevationLinkage:
     def check_elevation(self, elevation_deg, *, limits: Limits = "operating") -> np.ndarray:
         """Validate elevations against a range.
 
-        Parameters
-        ----------
-        {elevation_deg}
-        {limits}
+        {params_elevation}
 
         Returns
         -------
         ndarray
             ``elevation_deg`` as a float array.
 
-        Raises
-        ------
         {raises_elevation}
         """
         e = require_finite("elevation_deg", elevation_deg)
@@ -188,18 +199,13 @@ class ElevationLinkage:
     def check_stroke(self, stroke_m, *, limits: Limits = "operating") -> np.ndarray:
         """Validate strokes against a range (1e-9 m tolerance).
 
-        Parameters
-        ----------
-        {stroke_m}
-        {limits}
+        {params_stroke}
 
         Returns
         -------
         ndarray
             ``stroke_m`` as a float array.
 
-        Raises
-        ------
         {raises_stroke}
         """
         s = require_finite("stroke_m", stroke_m)
@@ -241,18 +247,13 @@ class ElevationLinkage:
     def crank_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Crank angle theta1 for an actuator stroke.
 
-        Parameters
-        ----------
-        {stroke_m}
-        {limits}
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             theta1 [deg].
 
-        Raises
-        ------
         {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
@@ -261,18 +262,13 @@ class ElevationLinkage:
     def elevation_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Forward kinematics: elevation angle for an actuator stroke.
 
-        Parameters
-        ----------
-        {stroke_m}
-        {limits}
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             Elevation [deg].
 
-        Raises
-        ------
         {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
@@ -281,18 +277,13 @@ class ElevationLinkage:
     def stroke_m(self, elevation_deg, *, limits: Limits = "operating"):
         """Inverse kinematics: actuator stroke for an elevation angle.
 
-        Parameters
-        ----------
-        {elevation_deg}
-        {limits}
+        {params_elevation}
 
         Returns
         -------
         float or ndarray
             Stroke [m].
 
-        Raises
-        ------
         {raises_elevation}
         """
         e = self.check_elevation(elevation_deg, limits=limits)
@@ -312,8 +303,6 @@ class ElevationLinkage:
         float or ndarray
             Elevation [deg].
 
-        Raises
-        ------
         {raises_stroke}
         """
         return self.elevation_deg(self.units.bits_to_stroke_m(position_bits), limits=limits)
@@ -333,8 +322,6 @@ class ElevationLinkage:
         float or ndarray
             Reading [BITS].
 
-        Raises
-        ------
         {raises_elevation}
         """
         return self.units.stroke_to_bits(
@@ -350,17 +337,12 @@ class ElevationLinkage:
     def pose(self, stroke_m, *, limits: Limits = "operating") -> LinkagePose:
         """Full position solution: elevation, crank, coupler and transmission angles.
 
-        Parameters
-        ----------
-        {stroke_m}
-        {limits}
+        {params_stroke}
 
         Returns
         -------
         LinkagePose
 
-        Raises
-        ------
         {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
@@ -379,18 +361,13 @@ class ElevationLinkage:
     def transmission_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Transmission angle mu = 180 deg - (theta1 - thetaA).
 
-        Parameters
-        ----------
-        {stroke_m}
-        {limits}
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             mu [deg].
 
-        Raises
-        ------
         {raises_stroke}
         """
         return self.pose(stroke_m, limits=limits).transmission_deg
@@ -423,8 +400,6 @@ class ElevationLinkage:
         -------
         LinkageRates
 
-        Raises
-        ------
         {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
@@ -462,8 +437,6 @@ class ElevationLinkage:
         float or ndarray
             Elevation rate [deg/s].
 
-        Raises
-        ------
         {raises_stroke}
         """
         return self.rates(stroke_m, stroke_rate_m_s, limits=limits).elevation_rate_deg_s
