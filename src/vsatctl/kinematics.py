@@ -18,11 +18,54 @@ from __future__ import annotations
 import numpy as np
 
 from . import linkage_math as lm
+from ._docfill import DocFragments
 from .errors import ConfigError, OutOfRangeError, require_finite, require_positive
 from .kinematics_results import Limits, LinkagePose, LinkageRates
 from .kinematics_sweep import KinematicsSweep, sweep  # noqa: F401 (importable from here)
 from .profile import Profile, linkage_geometry, load_profile
 from .units import UnitChain, _out
+
+# the numpydoc entries that many methods share (put in by _DOC below)
+_STROKE = """
+    stroke_m : float or array_like
+        Actuator stroke [m]."""
+_ELEVATION = """
+    elevation_deg : float or array_like
+        Elevation [deg]."""
+_LIMITS = """
+    limits : {"operating", "mechanical"}, optional
+        The admitted range: the profile's operating elevation range (default; SF1200
+        11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin)."""
+
+
+def _params(*entries: str) -> str:
+    """A Parameters section of ``entries``."""
+    return "\n    Parameters\n    ----------" + "".join(entries)
+
+
+def _raises(what: str) -> str:
+    """The Raises section of a method that checks ``what`` (strokes or elevations)."""
+    return f"""
+    Raises
+    ------
+    OutOfRangeError
+        {what} lies outside ``limits`` (or is NaN or infinite).
+    ConfigError
+        ``limits`` is neither "operating" nor "mechanical", or a value is not a number."""
+
+
+#: The arguments, sections and errors documented alike by the methods of
+#: :class:`ElevationLinkage`: ``{params_stroke}`` (a method of ``stroke_m`` and ``limits``),
+#: ``{params_elevation}``, ``{raises_stroke}``, ``{raises_elevation}`` and the single entries.
+_DOC = DocFragments(
+    stroke_m=_STROKE,
+    elevation_deg=_ELEVATION,
+    limits=_LIMITS,
+    params_stroke=_params(_STROKE, _LIMITS),
+    params_elevation=_params(_ELEVATION, _LIMITS),
+    raises_stroke=_raises("A stroke"),
+    raises_elevation=_raises("An elevation"),
+)
 
 #: Gruebler mobility inputs of the RPRR linkage: links, joints, freedoms per joint.
 N_LINKS, N_JOINTS, JOINT_FREEDOMS = 4, 4, (1, 1, 1, 1)
@@ -48,6 +91,7 @@ def mobility(n_links: int = N_LINKS, n_joints: int = N_JOINTS, freedoms=JOINT_FR
     return 3 * (n_links - n_joints - 1) + int(sum(freedoms))
 
 
+@_DOC
 class ElevationLinkage:
     """Kinematics of one profile's elevation linkage (the RPRR inverted slider-crank).
 
@@ -138,25 +182,14 @@ class ElevationLinkage:
     def check_elevation(self, elevation_deg, *, limits: Limits = "operating") -> np.ndarray:
         """Validate elevations against a range.
 
-        Parameters
-        ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_elevation}
 
         Returns
         -------
         ndarray
             ``elevation_deg`` as a float array.
 
-        Raises
-        ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         e = require_finite("elevation_deg", elevation_deg)
         lo, hi = self._deg_range(limits)
@@ -166,25 +199,14 @@ class ElevationLinkage:
     def check_stroke(self, stroke_m, *, limits: Limits = "operating") -> np.ndarray:
         """Validate strokes against a range (1e-9 m tolerance).
 
-        Parameters
-        ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_stroke}
 
         Returns
         -------
         ndarray
             ``stroke_m`` as a float array.
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = require_finite("stroke_m", stroke_m)
         lo, hi = self._stroke_range(limits)
@@ -210,8 +232,7 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
 
         Returns
         -------
@@ -226,25 +247,14 @@ class ElevationLinkage:
     def crank_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Crank angle theta1 for an actuator stroke.
 
-        Parameters
-        ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             theta1 [deg].
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.crank_angle_rad(self.geometry, s)))
@@ -252,25 +262,14 @@ class ElevationLinkage:
     def elevation_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Forward kinematics: elevation angle for an actuator stroke.
 
-        Parameters
-        ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             Elevation [deg].
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s = self.check_stroke(stroke_m, limits=limits)
         return _out(np.degrees(lm.elevation_from_stroke_rad(self.geometry, s)))
@@ -278,25 +277,14 @@ class ElevationLinkage:
     def stroke_m(self, elevation_deg, *, limits: Limits = "operating"):
         """Inverse kinematics: actuator stroke for an elevation angle.
 
-        Parameters
-        ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_elevation}
 
         Returns
         -------
         float or ndarray
             Stroke [m].
 
-        Raises
-        ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         e = self.check_elevation(elevation_deg, limits=limits)
         return _out(lm.stroke_from_elevation_m(self.geometry, np.radians(e)))
@@ -308,21 +296,14 @@ class ElevationLinkage:
         ----------
         position_bits : float or array_like
             Potentiometer reading [BITS].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
         float or ndarray
             Elevation [deg].
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.elevation_deg(self.units.bits_to_stroke_m(position_bits), limits=limits)
 
@@ -331,11 +312,8 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        elevation_deg : float or array_like
-            Elevation [deg].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {elevation_deg}
+        {limits}
         quantize : bool, optional
             Round to the integer ADC count and saturate at 0 .. 2^n - 1 (default False).
 
@@ -344,12 +322,7 @@ class ElevationLinkage:
         float or ndarray
             Reading [BITS].
 
-        Raises
-        ------
-        OutOfRangeError
-            An elevation lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_elevation}
         """
         return self.units.stroke_to_bits(
             self.stroke_m(elevation_deg, limits=limits), quantize=quantize
@@ -364,24 +337,13 @@ class ElevationLinkage:
     def pose(self, stroke_m, *, limits: Limits = "operating") -> LinkagePose:
         """Full position solution: elevation, crank, coupler and transmission angles.
 
-        Parameters
-        ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_stroke}
 
         Returns
         -------
         LinkagePose
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
         return LinkagePose(
@@ -399,25 +361,14 @@ class ElevationLinkage:
     def transmission_deg(self, stroke_m, *, limits: Limits = "operating"):
         """Transmission angle mu = 180 deg - (theta1 - thetaA).
 
-        Parameters
-        ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {params_stroke}
 
         Returns
         -------
         float or ndarray
             mu [deg].
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.pose(stroke_m, limits=limits).transmission_deg
 
@@ -438,26 +389,18 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
         stroke_rate_m_s : float or array_like
             Stroke rate dLS/dt [m/s] (broadcast against ``stroke_m``).
         radius_m : float, optional
             Distance of the end point from the crank joint [m] (> 0; default 1 m).
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
         LinkageRates
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         s, th1, tha = self._joint_angles(stroke_m, limits)
         v = require_finite("stroke_rate_m_s", stroke_rate_m_s)
@@ -484,25 +427,17 @@ class ElevationLinkage:
 
         Parameters
         ----------
-        stroke_m : float or array_like
-            Actuator stroke [m].
+        {stroke_m}
         stroke_rate_m_s : float or array_like
             Stroke rate [m/s].
-        limits : {"operating", "mechanical"}, optional
-            The admitted range: the profile's operating elevation range (default; SF1200
-            11.6..118 deg) or the whole usable stroke, 0 .. min(stroke_max, lock - lock_margin).
+        {limits}
 
         Returns
         -------
         float or ndarray
             Elevation rate [deg/s].
 
-        Raises
-        ------
-        OutOfRangeError
-            A stroke lies outside ``limits`` (or is NaN or infinite).
-        ConfigError
-            ``limits`` is neither "operating" nor "mechanical", or a value is not a number.
+        {raises_stroke}
         """
         return self.rates(stroke_m, stroke_rate_m_s, limits=limits).elevation_rate_deg_s
 

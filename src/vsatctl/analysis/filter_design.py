@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from .._docfill import DocFragments
 from .._lazy import control
 from ..control import ControllerSpec
 from ..control.filters import LowPassFilter, NotchFilter
@@ -24,6 +25,7 @@ from ..control.pid import (
     pid_zeros_from_gains,
 )
 from ..errors import ConfigError, require_positive
+from ..jsonable import fields_dict
 from .transfer import _pairs, _quiet, format_number, format_poly, tf_coefficients
 
 #: Shortest period a discrete design admits [s] (as the analysis's discrete loops).
@@ -134,6 +136,33 @@ def _design(kind: str, params: dict, flt, dt_s: float) -> FilterDesign:
     )
 
 
+def _tail(what: str, w: str) -> str:
+    """What both designers document alike: ``dt_s``, the result and the errors (``what``, the
+    frequency ``w`` that the difference equation must resolve)."""
+    return f"""
+    dt_s : float, optional
+        Controller period T [s] (1e-5..1; default 0.01).
+
+    Returns
+    -------
+    FilterDesign
+        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
+
+    Raises
+    ------
+    ConfigError
+        A value out of its range, or {what} too slow to survive in the difference
+        equation ({w} T < 1e-5)."""
+
+
+#: The end of :func:`design_notch`'s and :func:`design_lowpass`'s docstrings.
+_DOC = DocFragments(
+    notch_tail=_tail("a frequency", "w"),
+    lowpass_tail=_tail("a cut-off", "wc"),
+)
+
+
+@_DOC
 def design_notch(
     wn_rad_s: float, zeta: float, n1: float, n2: float | None = None, dt_s: float = 0.01
 ) -> FilterDesign:
@@ -152,19 +181,7 @@ def design_notch(
         First real pole [rad/s] (> 0, at most 1e6).
     n2 : float, optional
         Second real pole [rad/s] (default: ``n1``).
-    dt_s : float, optional
-        Controller period T [s] (1e-5..1; default 0.01).
-
-    Returns
-    -------
-    FilterDesign
-        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
-
-    Raises
-    ------
-    ConfigError
-        A value out of its range, or a frequency too slow to survive in the difference
-        equation (w T < 1e-5).
+    {notch_tail}
     """
     t = _check_period(dt_s)
     wn = require_positive("wn_rad_s", wn_rad_s, unit="rad/s")
@@ -180,6 +197,7 @@ def design_notch(
     return _design("notch", {"wn_rad_s": wn, "zeta": z, "n1": p1, "n2": p2}, flt, t)
 
 
+@_DOC
 def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> FilterDesign:
     """Low-pass G(s) = wc^2/(s^2 + 2 zeta wc s + wc^2), backward Euler (eq. 5.10-5.13).
 
@@ -192,19 +210,7 @@ def design_lowpass(wc_rad_s: float, zeta: float = 0.7, dt_s: float = 0.01) -> Fi
         Cut-off (natural) frequency [rad/s] (> 0, below the Nyquist frequency pi/T).
     zeta : float, optional
         Damping ratio (0..100, exclusive of 0; default 0.7).
-    dt_s : float, optional
-        Controller period T [s] (1e-5..1; default 0.01).
-
-    Returns
-    -------
-    FilterDesign
-        The continuous G(s) and the firmware's difference equation coefficients ``b``, ``a``.
-
-    Raises
-    ------
-    ConfigError
-        A value out of its range, or a cut-off too slow to survive in the difference equation
-        (wc T < 1e-5).
+    {lowpass_tail}
     """
     t = _check_period(dt_s)
     wc = require_positive("wc_rad_s", wc_rad_s, unit="rad/s")
@@ -229,14 +235,7 @@ class FilterResponse:
     discrete_phase_deg: np.ndarray
 
     def to_dict(self) -> dict:
-        return {
-            "design": self.design.to_dict(),
-            "omega_rad_s": self.omega_rad_s.tolist(),
-            "continuous_magnitude": self.continuous_magnitude.tolist(),
-            "continuous_phase_deg": self.continuous_phase_deg.tolist(),
-            "discrete_magnitude": self.discrete_magnitude.tolist(),
-            "discrete_phase_deg": self.discrete_phase_deg.tolist(),
-        }
+        return fields_dict(self)
 
 
 def filter_response(design: FilterDesign, omega=None, n: int = 1500) -> FilterResponse:
