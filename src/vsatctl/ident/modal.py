@@ -294,16 +294,9 @@ class ModeResult:
         return self.wd_rad_s / (2 * np.pi)
 
     def to_dict(self) -> dict:
+        keys = "source column method wd_rad_s wn_rad_s zeta wd_hz t_start_s sample_rate_hz"
         return {
-            "source": self.source,
-            "column": self.column,
-            "method": self.method,
-            "wd_rad_s": self.wd_rad_s,
-            "wn_rad_s": self.wn_rad_s,
-            "zeta": self.zeta,
-            "wd_hz": self.wd_hz,
-            "t_start_s": self.t_start_s,
-            "sample_rate_hz": self.sample_rate_hz,
+            **{k: getattr(self, k) for k in keys.split()},
             "estimates": {
                 "fft_wd_rad_s": self.fft_wd_rad_s,
                 "logdec_zeta": self.logdec.zeta,

@@ -13,7 +13,7 @@ widest gap in log frequency, and suggests the lowest high-frequency peak as the 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from scipy import fft, signal
@@ -121,20 +121,14 @@ class SpectrumResult:
         return 2 * np.pi * self.suggested_cutoff_hz
 
     def to_dict(self) -> dict:
-        return {
-            "source": self.source,
-            "column": self.column,
-            "differentiated": self.differentiated,
-            "sample_rate_hz": self.sample_rate_hz,
-            "resolution_hz": self.resolution_hz,
-            "peaks_hz": list(self.peaks_hz),
-            "peak_amplitudes": list(self.peak_amplitudes),
-            "low_peaks_hz": list(self.low_peaks_hz),
-            "high_peaks_hz": list(self.high_peaks_hz),
-            "split_hz": self.split_hz,
-            "suggested_cutoff_hz": self.suggested_cutoff_hz,
-            "suggested_cutoff_rad_s": self.suggested_cutoff_rad_s,
+        """The fields but the spectrum itself (tuples as lists), then the cutoff in rad/s."""
+        d = {
+            f.name: list(v) if isinstance(v := getattr(self, f.name), tuple) else v
+            for f in fields(self)
+            if f.name not in ("freqs_hz", "amplitude")
         }
+        d["suggested_cutoff_rad_s"] = self.suggested_cutoff_rad_s
+        return d
 
     def __repr__(self) -> str:
         pk = ", ".join(f"{p:.3g}" for p in self.peaks_hz)

@@ -163,12 +163,7 @@ class OpenLoopResult:
 
     def to_dict(self) -> dict:
         return {
-            "method": self.method,
-            "c": self.c,
-            "a": self.a,
-            "jeq_kg": self.jeq_kg,
-            "beq_ns_per_m": self.beq_ns_per_m,
-            "mse_bits2": self.mse_bits2,
+            **{k: getattr(self, k) for k in "method c a jeq_kg beq_ns_per_m mse_bits2".split()},
             "time_constant_s": 1.0 / self.a,
             "ci95": {
                 "c": list(self.c_ci95),
