@@ -97,6 +97,25 @@ def _tables(ctx: ReportContext) -> dict[str, ThesisTable]:
     return ctx.cache["thesis_tables"]
 
 
+def _thesis_section(
+    ctx: ReportContext, section: Section, keys, figures: dict[str, str], reproduced: str
+) -> Section:
+    """``section`` with its ``figures`` and, on the thesis's antenna, the thesis's tables
+    ``keys`` beside their recomputation (also as data) after its own tables and the sentence
+    ``reproduced`` (which formats ``{matched}`` and ``{total}``, the cells reproduced and
+    printed) after its text; on another antenna :data:`NOT_THESIS` in place of both."""
+    if ctx.thesis_antenna:
+        tabs = [_tables(ctx)[k] for k in keys]
+        matched, total = sum(t.n_match for t in tabs), sum(t.n_cells for t in tabs)
+        section.text.append(reproduced.format(matched=matched, total=total))
+        section.tables += [thesis_table(t) for t in tabs]
+        section.data = {k: [c.to_dict() for c in t.cells] for k, t in zip(keys, tabs, strict=True)}
+    else:
+        section.text.append(NOT_THESIS)
+    section.figures = _figure_list(ctx, figures)
+    return section
+
+
 def _figures(ctx: ReportContext) -> set[str]:
     if "thesis_figures" not in ctx.cache:
         paths = write_thesis_figures(ctx.fig_dir, ctx.profile)
@@ -160,27 +179,14 @@ def pi_design_section(ctx: ReportContext) -> Section:
             rows,
         )
     ]
-    data = {}
-    if ctx.thesis_antenna:
-        tabs = _tables(ctx)
-        matched = sum(tabs[k].n_match for k in PI_TABLES)
-        total = sum(tabs[k].n_cells for k in PI_TABLES)
-        text.append(
-            f"{matched} of the {total} printed cells of the thesis's PI tables are reproduced to "
-            "the rounding it printed; each differing cell says why (the rows printed as Kp 2.4 "
-            "were computed with 2.45; Table 4-3 is the whole closed loop sampled with zoh)."
-        )
-        tables += [thesis_table(tabs[k]) for k in PI_TABLES]
-        data = {k: [c.to_dict() for c in tabs[k].cells] for k in PI_TABLES}
-    else:
-        text.append(NOT_THESIS)
-    return Section(
-        "pi_design",
-        "PI design: root loci, eigenvalues and the z-plane",
-        text,
-        tables=tables,
-        figures=_figure_list(ctx, PI_FIGURES),
-        data=data,
+    return _thesis_section(
+        ctx,
+        Section("pi_design", "PI design: root loci, eigenvalues and the z-plane", text, tables),
+        PI_TABLES,
+        PI_FIGURES,
+        "{matched} of the {total} printed cells of the thesis's PI tables are reproduced to "
+        "the rounding it printed; each differing cell says why (the rows printed as Kp 2.4 "
+        "were computed with 2.45; Table 4-3 is the whole closed loop sampled with zoh).",
     )
 
 
@@ -192,33 +198,25 @@ NOT_THESIS = (
 
 
 def filter_tables_section(ctx: ReportContext) -> Section:
-    text = [
+    intro = (
         "The flexible-feedhorn loop with the notch on the control input, the PID with and "
         "without the low-pass on the differentiated error, and the Appendix-B gains from two "
-        "controller zeros, recomputed beside the thesis's printed values.",
-    ]
-    tables, data = [], {}
+        "controller zeros"
+    )
     if ctx.thesis_antenna:
-        tabs = _tables(ctx)
-        matched = sum(tabs[k].n_match for k in FILTER_TABLES)
-        total = sum(tabs[k].n_cells for k in FILTER_TABLES)
-        text.append(
-            f"{matched} of the {total} printed cells are reproduced; the thesis's flexible "
-            "denominator (s^3 + 20 s^2 + 264.3 s + 5011) is not what its physical parameters "
-            "give (20.43, 265.4, 5120), which moves a few eigenvalues by about 1 %."
-        )
-        tables = [thesis_table(tabs[k]) for k in FILTER_TABLES]
-        data = {k: [c.to_dict() for c in tabs[k].cells] for k in FILTER_TABLES}
-    else:
-        text[0] = text[0].replace(", recomputed beside the thesis's printed values", "")
-        text.append(NOT_THESIS)
-    return Section(
-        "filter_design",
-        "Flexible-plant design: PI-notch, PID with low-pass, Appendix B",
-        text,
-        tables=tables,
-        figures=_figure_list(ctx, FILTER_FIGURES),
-        data=data,
+        intro += ", recomputed beside the thesis's printed values"
+    return _thesis_section(
+        ctx,
+        Section(
+            "filter_design",
+            "Flexible-plant design: PI-notch, PID with low-pass, Appendix B",
+            [intro + "."],
+        ),
+        FILTER_TABLES,
+        FILTER_FIGURES,
+        "{matched} of the {total} printed cells are reproduced; the thesis's flexible "
+        "denominator (s^3 + 20 s^2 + 264.3 s + 5011) is not what its physical parameters "
+        "give (20.43, 265.4, 5120), which moves a few eigenvalues by about 1 %.",
     )
 
 
