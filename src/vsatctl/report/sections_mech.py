@@ -29,6 +29,12 @@ def profile_section(ctx: ReportContext) -> Section:
     )
 
 
+def _span(lo_hi, spec: str) -> str:
+    """A range of the linkage summary, ``lo .. hi``, both ends formatted by ``spec``."""
+    lo, hi = lo_hi
+    return f"{lo:{spec}} .. {hi:{spec}}"
+
+
 def kinematics_section(ctx: ReportContext) -> Section:
     lk = ctx.linkage
     mech = sweep(lk, step_deg=0.25, limits="mechanical")
@@ -66,19 +72,12 @@ def kinematics_section(ctx: ReportContext) -> Section:
         ),
     ]
     rate = oper.crank_rate_deg_s
+    bits = lk.units.stroke_to_bits
     rows = [
-        ["operating range", f"{lo:g} .. {hi:g}", "deg"],
-        ["operating stroke", f"{s_lo:.4f} .. {s_hi:.4f}", "m"],
-        [
-            "operating BITS",
-            f"{lk.units.stroke_to_bits(s_lo):.0f} .. {lk.units.stroke_to_bits(s_hi):.0f}",
-            "BITS",
-        ],
-        [
-            "mechanical range (to lock less margin)",
-            f"{lk.mechanical_range_deg[0]:.2f} .. {lk.mechanical_range_deg[1]:.2f}",
-            "deg",
-        ],
+        ["operating range", _span((lo, hi), "g"), "deg"],
+        ["operating stroke", _span((s_lo, s_hi), ".4f"), "m"],
+        ["operating BITS", _span((bits(s_lo), bits(s_hi)), ".0f"), "BITS"],
+        ["mechanical range (to lock less margin)", _span(lk.mechanical_range_deg, ".2f"), "deg"],
         ["lock stroke (LR + LS = L0 + L1)", f"{lk.lock_stroke_m:.4f}", "m"],
         ["full stroke passes the lock by", f"{-lk.lock_margin_m * 1000:.1f}", "mm"],
         [
@@ -91,8 +90,8 @@ def kinematics_section(ctx: ReportContext) -> Section:
             f"{mech.fit_slope_deg_per_m:.1f} x LS + {mech.fit_intercept_deg:.2f}",
             "deg",
         ],
-        ["transmission angle over the operating range", f"{mu.min():.1f} .. {mu.max():.1f}", "deg"],
-        ["elevation rate at 0.01 m/s", f"{rate.min():.2f} .. {rate.max():.2f}", "deg/s"],
+        ["transmission angle over the operating range", _span((mu.min(), mu.max()), ".1f"), "deg"],
+        ["elevation rate at 0.01 m/s", _span((rate.min(), rate.max()), ".2f"), "deg/s"],
         ["mobility (Gruebler)", str(mobility()), ""],
     ]
     return Section(
