@@ -15,10 +15,23 @@ def _mark_operating(ax, linkage: ElevationLinkage, axis: str = "y"):
         (ax.axhline if axis == "y" else ax.axvline)(v, color="0.4", ls="--", lw=0.8)
 
 
+def _axes(ax):
+    """(figure, axes) of a new figure when ``ax`` is None, else (None, ``ax``)."""
+    return new_figure() if ax is None else (None, ax)
+
+
+def _finish(ax, title: str, xlabel: str, ylabel: str, **legend):
+    """Title, axis labels and grid of one plot; a legend when ``legend`` has its options."""
+    ax.set_title(title)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(**legend)
+
+
 def plot_elevation_vs_stroke(sw: KinematicsSweep, linkage: ElevationLinkage, ax=None):
-    fig = None
-    if ax is None:
-        fig, ax = new_figure()
+    fig, ax = _axes(ax)
     ax.plot(sw.stroke_m, sw.elevation_deg, lw=2, label="elevation (exact)")
     s = np.asarray(linkage.operating_stroke_range_m)
     ax.plot(
@@ -30,72 +43,53 @@ def plot_elevation_vs_stroke(sw: KinematicsSweep, linkage: ElevationLinkage, ax=
     _mark_operating(ax, linkage)
     ax.axvline(linkage.lock_stroke_m, color="r", lw=1, label=f"lock {linkage.lock_stroke_m:.4f} m")
     lo, hi = linkage.operating_range_deg
-    ax.set_title(
-        f"Elevation vs actuator stroke ({linkage.profile.name}); operating {lo:g}..{hi:g} deg"
+    _finish(
+        ax,
+        f"Elevation vs actuator stroke ({linkage.profile.name}); operating {lo:g}..{hi:g} deg",
+        "actuator stroke LS [m]",
+        "elevation [deg]",
+        loc="upper left",
+        fontsize=8,
     )
-    ax.set_xlabel("actuator stroke LS [m]")
-    ax.set_ylabel("elevation [deg]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(loc="upper left", fontsize=8)
     return fig, ax
 
 
 def plot_transmission(sw: KinematicsSweep, linkage: ElevationLinkage, ax=None):
-    fig = None
-    if ax is None:
-        fig, ax = new_figure()
+    fig, ax = _axes(ax)
     ax.plot(sw.elevation_deg, sw.transmission_deg, lw=2)
     ax.axhline(90, color="0.6", lw=0.8)
     _mark_operating(ax, linkage, axis="x")
-    ax.set_title("Transmission angle vs elevation")
-    ax.set_xlabel("elevation [deg]")
-    ax.set_ylabel("transmission angle mu [deg]")
-    ax.grid(True, alpha=0.3)
+    _finish(ax, "Transmission angle vs elevation", "elevation [deg]", "transmission angle mu [deg]")
     return fig, ax
 
 
 def plot_joint_rates(sw: KinematicsSweep, ax=None):
-    fig = None
-    if ax is None:
-        fig, ax = new_figure()
+    fig, ax = _axes(ax)
     ax.plot(sw.time_s, sw.crank_rate_deg_s, label="crank = elevation rate omega1")
     ax.plot(sw.time_s, sw.coupler_rate_deg_s, label="coupler (actuator) rate omegaA")
-    ax.set_title(f"Joint rates at constant stroke rate {sw.stroke_rate_m_s:g} m/s")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("angular rate [deg/s]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    title = f"Joint rates at constant stroke rate {sw.stroke_rate_m_s:g} m/s"
+    _finish(ax, title, "time [s]", "angular rate [deg/s]", fontsize=8)
     return fig, ax
 
 
 def plot_endpoint_speed(sw: KinematicsSweep, ax=None):
-    fig = None
-    if ax is None:
-        fig, ax = new_figure()
+    fig, ax = _axes(ax)
     ax.plot(sw.time_s, sw.endpoint_vx_m_s, label="VX")
     ax.plot(sw.time_s, sw.endpoint_vy_m_s, label="VY")
     ax.plot(sw.time_s, sw.endpoint_speed_m_s, "k", lw=2, label="VR")
-    ax.set_title(
-        f"End-point velocity, R = {sw.radius_m:g} m, stroke rate {sw.stroke_rate_m_s:g} m/s"
-    )
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("velocity [m/s]")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    title = f"End-point velocity, R = {sw.radius_m:g} m, stroke rate {sw.stroke_rate_m_s:g} m/s"
+    _finish(ax, title, "time [s]", "velocity [m/s]", fontsize=8)
     return fig, ax
 
 
 def plot_endpoint_direction(sw: KinematicsSweep, ax=None):
-    fig = None
-    if ax is None:
-        fig, ax = new_figure()
+    fig, ax = _axes(ax)
     # unwrapped: the direction turns continuously through 180 deg, not by a jump of 360
     theta = np.rad2deg(np.unwrap(np.deg2rad(sw.endpoint_direction_deg)))
     ax.plot(sw.time_s, theta, lw=2)
-    ax.set_title("Direction of the end-point velocity thetaR (unwrapped)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("thetaR [deg]")
-    ax.grid(True, alpha=0.3)
+    _finish(
+        ax, "Direction of the end-point velocity thetaR (unwrapped)", "time [s]", "thetaR [deg]"
+    )
     return fig, ax
 
 
