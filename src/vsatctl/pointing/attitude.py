@@ -32,14 +32,14 @@ roll of an attitude and heading reference system (AHRS) or a GNSS compass.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from ..errors import ConfigError, OutOfRangeError, one_of, require_finite, require_in_range
 from ..units import _out
-from .geometry import signed_angle_about, wrap_skew_deg
+from .geometry import _result_dict, signed_angle_about, wrap_skew_deg
 
 RollSource = Literal["inclinometer", "euler"]
 TILT_LIMIT_DEG = 85.0  #: largest base pitch or roll admitted [deg]
@@ -173,9 +173,7 @@ class BaseFrameCommands:
     skew_correction_deg: np.ndarray
 
     def to_dict(self) -> dict:
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
+        return _result_dict(self)
 
 
 def _unit_los_enu(azimuth_deg, elevation_deg) -> np.ndarray:

@@ -12,7 +12,7 @@ normal (not flipped-over) solution, elevation <= 90 deg.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,7 +22,7 @@ from ..profile import Profile
 from ..units import _out
 from .attitude import BaseAttitude, BaseFrameCommands, base_frame_commands
 from .catalog import Satellite, SatelliteCatalog, builtin_catalog, slot_text
-from .geometry import LookAngles, look_angles
+from .geometry import LookAngles, _result_dict, look_angles
 
 
 def _deg_text(value: float, limit: float) -> str:
@@ -58,9 +58,7 @@ class AxisCommand:
     status: np.ndarray | str
 
     def to_dict(self) -> dict:
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
+        return _result_dict(self)
 
 
 def _as_linkage(linkage: ElevationLinkage | Profile | None) -> ElevationLinkage:

@@ -57,6 +57,11 @@ HEIGHT_RANGE_M = (-1000.0, 100_000.0)  #: admitted site heights above the ellips
 _ZENITH_TOL = 1e-10
 
 
+def _result_dict(result) -> dict:
+    """The fields of a pointing result dataclass by name, arrays as lists (its ``to_dict``)."""
+    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(result).items()}
+
+
 def wrap_longitude_deg(longitude_deg, *, name: str = "longitude_deg"):
     """Wrap a longitude to (-180, 180] deg (east positive); 180 stays 180, -180 becomes 180.
     ``name`` names the input in the error for NaN or infinity."""
@@ -258,9 +263,7 @@ class LookAngles:
     azimuth_magnetic_deg: np.ndarray
 
     def to_dict(self) -> dict:
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
+        return _result_dict(self)
 
 
 def _bool_out(x):
