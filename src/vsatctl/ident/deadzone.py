@@ -58,11 +58,7 @@ class DeadzoneResult:
     runs: tuple[StallEstimate, ...]
 
     def to_dict(self) -> dict:
-        return {
-            "up_bits": self.up_bits,
-            "down_bits": self.down_bits,
-            "runs": [r.to_dict() for r in self.runs],
-        }
+        return {**asdict(self), "runs": [r.to_dict() for r in self.runs]}
 
     def profile_updates(self) -> dict[str, dict[str, float]]:
         out = {}
