@@ -39,7 +39,7 @@ import numpy as np
 
 from ..errors import ConfigError, OutOfRangeError, one_of, require_finite, require_in_range
 from ..units import _out
-from .geometry import _result_dict, signed_angle_about, wrap_skew_deg
+from .geometry import _ArrayFields, signed_angle_about, wrap_skew_deg
 
 RollSource = Literal["inclinometer", "euler"]
 TILT_LIMIT_DEG = 85.0  #: largest base pitch or roll admitted [deg]
@@ -153,7 +153,7 @@ class BaseAttitude:
 
 
 @dataclass(frozen=True)
-class BaseFrameCommands:
+class BaseFrameCommands(_ArrayFields):
     """Commands in the base's own frame.  Floats or arrays of one shape.
 
     Attributes
@@ -171,9 +171,6 @@ class BaseFrameCommands:
     elevation_cmd_deg: np.ndarray
     skew_cmd_deg: np.ndarray
     skew_correction_deg: np.ndarray
-
-    def to_dict(self) -> dict:
-        return _result_dict(self)
 
 
 def _unit_los_enu(azimuth_deg, elevation_deg) -> np.ndarray:

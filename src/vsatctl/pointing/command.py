@@ -22,7 +22,7 @@ from ..profile import Profile
 from ..units import _out
 from .attitude import BaseAttitude, BaseFrameCommands, base_frame_commands
 from .catalog import Satellite, SatelliteCatalog, builtin_catalog, slot_text
-from .geometry import LookAngles, _result_dict, look_angles
+from .geometry import LookAngles, _ArrayFields, look_angles
 
 
 def _deg_text(value: float, limit: float) -> str:
@@ -35,7 +35,7 @@ def _deg_text(value: float, limit: float) -> str:
 
 
 @dataclass(frozen=True)
-class AxisCommand:
+class AxisCommand(_ArrayFields):
     """An elevation command carried through the inverse kinematics.  Floats or arrays.
 
     Attributes
@@ -56,9 +56,6 @@ class AxisCommand:
     in_range: np.ndarray
     reason: np.ndarray | str | None
     status: np.ndarray | str
-
-    def to_dict(self) -> dict:
-        return _result_dict(self)
 
 
 def _as_linkage(linkage: ElevationLinkage | Profile | None) -> ElevationLinkage:

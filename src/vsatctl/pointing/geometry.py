@@ -57,9 +57,14 @@ HEIGHT_RANGE_M = (-1000.0, 100_000.0)  #: admitted site heights above the ellips
 _ZENITH_TOL = 1e-10
 
 
-def _result_dict(result) -> dict:
-    """The fields of a pointing result dataclass by name, arrays as lists (its ``to_dict``)."""
-    return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(result).items()}
+class _ArrayFields:
+    """Base of the pointing result dataclasses: ``to_dict`` is the fields by name, arrays as
+    lists."""
+
+    def to_dict(self) -> dict:
+        return {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
+        }
 
 
 def wrap_longitude_deg(longitude_deg, *, name: str = "longitude_deg"):
@@ -235,7 +240,7 @@ def radio_refraction_deg(elevation_deg, height_m=0.0):
 
 
 @dataclass(frozen=True)
-class LookAngles:
+class LookAngles(_ArrayFields):
     """Where a geostationary satellite is, seen from a site.  Floats or arrays of one shape.
 
     Attributes
@@ -261,9 +266,6 @@ class LookAngles:
     visible: np.ndarray
     refraction_deg: np.ndarray
     azimuth_magnetic_deg: np.ndarray
-
-    def to_dict(self) -> dict:
-        return _result_dict(self)
 
 
 def _bool_out(x):
