@@ -32,14 +32,14 @@ roll of an attitude and heading reference system (AHRS) or a GNSS compass.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
 
 from ..errors import ConfigError, OutOfRangeError, one_of, require_finite, require_in_range
 from ..units import _out
-from .geometry import signed_angle_about, wrap_skew_deg
+from .geometry import _ArrayFields, signed_angle_about, wrap_skew_deg
 
 RollSource = Literal["inclinometer", "euler"]
 TILT_LIMIT_DEG = 85.0  #: largest base pitch or roll admitted [deg]
@@ -153,7 +153,7 @@ class BaseAttitude:
 
 
 @dataclass(frozen=True)
-class BaseFrameCommands:
+class BaseFrameCommands(_ArrayFields):
     """Commands in the base's own frame.  Floats or arrays of one shape.
 
     Attributes
@@ -171,11 +171,6 @@ class BaseFrameCommands:
     elevation_cmd_deg: np.ndarray
     skew_cmd_deg: np.ndarray
     skew_correction_deg: np.ndarray
-
-    def to_dict(self) -> dict:
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
 
 
 def _unit_los_enu(azimuth_deg, elevation_deg) -> np.ndarray:

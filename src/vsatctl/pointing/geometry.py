@@ -57,6 +57,16 @@ HEIGHT_RANGE_M = (-1000.0, 100_000.0)  #: admitted site heights above the ellips
 _ZENITH_TOL = 1e-10
 
 
+class _ArrayFields:
+    """Base of the pointing result dataclasses: ``to_dict`` is the fields by name, arrays as
+    lists."""
+
+    def to_dict(self) -> dict:
+        return {
+            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
+        }
+
+
 def wrap_longitude_deg(longitude_deg, *, name: str = "longitude_deg"):
     """Wrap a longitude to (-180, 180] deg (east positive); 180 stays 180, -180 becomes 180.
     ``name`` names the input in the error for NaN or infinity."""
@@ -230,7 +240,7 @@ def radio_refraction_deg(elevation_deg, height_m=0.0):
 
 
 @dataclass(frozen=True)
-class LookAngles:
+class LookAngles(_ArrayFields):
     """Where a geostationary satellite is, seen from a site.  Floats or arrays of one shape.
 
     Attributes
@@ -256,11 +266,6 @@ class LookAngles:
     visible: np.ndarray
     refraction_deg: np.ndarray
     azimuth_magnetic_deg: np.ndarray
-
-    def to_dict(self) -> dict:
-        return {
-            k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in asdict(self).items()
-        }
 
 
 def _bool_out(x):
