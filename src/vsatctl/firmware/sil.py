@@ -17,7 +17,7 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import tempfile
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from functools import cache
 from pathlib import Path
 
@@ -83,75 +83,54 @@ def core_library(fl: FirmwareLoop) -> ctypes.CDLL:
     return _compile(hashlib.sha256(config_h.encode()).hexdigest(), config_h)
 
 
-def _ptr(a: np.ndarray, ctype):
-    return a.ctypes.data_as(ctypes.POINTER(ctype))
+def _arr(values, dtype) -> np.ndarray:
+    return np.ascontiguousarray(values, dtype=dtype)
+
+
+def _call(fn, *args):
+    """``fn`` of ``args``, each array passed as a pointer to its elements (of its own dtype)."""
+    return fn(*(
+        a.ctypes.data_as(ctypes.POINTER(np.ctypeslib.as_ctypes_type(a.dtype)))
+        if isinstance(a, np.ndarray) else a
+        for a in args
+    ))  # fmt: skip
 
 
 def c_controller(lib, flat: list[int], error_q: np.ndarray, reset: np.ndarray):
     """Run the C controller over a sequence: (u, inner, ties) arrays (inner: the filtered
     derivative of a PID with low-pass, or the output before a notch)."""
-    f = np.ascontiguousarray(flat, dtype=np.int64)
-    e = np.ascontiguousarray(error_q, dtype=np.int32)
-    r = np.ascontiguousarray(reset, dtype=np.uint8)
-    u = np.empty(len(e), dtype=np.int64)
-    inner = np.empty(len(e), dtype=np.int64)
+    e = _arr(error_q, np.int32)
+    u, inner = np.empty(len(e), dtype=np.int64), np.empty(len(e), dtype=np.int64)
     ties = np.empty(len(e), dtype=np.uint8)
-    lib.vsat_sil_ctrl(
-        _ptr(f, ctypes.c_int64),
-        _ptr(e, ctypes.c_int32),
-        _ptr(r, ctypes.c_uint8),
-        _ptr(u, ctypes.c_int64),
-        _ptr(inner, ctypes.c_int64),
-        _ptr(ties, ctypes.c_uint8),
-        len(e),
-    )
+    _call(lib.vsat_sil_ctrl, _arr(flat, np.int64), e, _arr(reset, np.uint8), u, inner, ties, len(e))
     return u, inner, ties
 
 
 def c_trajectory(lib, flat: list[int], start: int, target: int, max_steps: int):
     """The C trapezoid's desired positions [q] per period, and whether a decision up to that
     period was taken at an exact equality."""
-    f = np.ascontiguousarray(flat, dtype=np.int64)
     out = np.empty(max_steps, dtype=np.int32)
     ties = np.empty(max_steps, dtype=np.uint8)
-    n = lib.vsat_sil_traj(
-        _ptr(f, ctypes.c_int64),
-        int(start),
-        int(target),
-        _ptr(out, ctypes.c_int32),
-        _ptr(ties, ctypes.c_uint8),
-        max_steps,
-    )
+    n = _call(lib.vsat_sil_traj, _arr(flat, np.int64), int(start), int(target), out, ties,
+              max_steps)  # fmt: skip
     return out[:n], ties[:n]
 
 
 def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
     """The host build of the whole loop over recorded sensor readings: (u, ties) per period
     (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
-    cf = np.ascontiguousarray(fl.ctrl.flat(), dtype=np.int64)
-    tf = np.ascontiguousarray(fl.traj.flat() if fl.traj else [0, 0, 0, 0], dtype=np.int64)
     sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0, 0, 0]
-    lf = np.ascontiguousarray(
+    flats = (
+        fl.ctrl.flat(),
+        fl.traj.flat() if fl.traj else [0, 0, 0, 0],
         [fl.traj_kind, fl.u_max, fl.limit_lo, fl.limit_hi, fl.stall_periods, *sc],
-        dtype=np.int64,
+        fl.beyond.flat(),
+        shaper_flat(fl),
     )
-    bf = np.ascontiguousarray(fl.beyond.flat(), dtype=np.int64)
-    sf = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
-    c = np.ascontiguousarray(counts, dtype=np.uint16)
+    c = _arr(counts, np.uint16)
     u = np.empty(len(c), dtype=np.int16)
     ties = np.empty(len(c), dtype=np.uint8)
-    lib.vsat_sil_loop(
-        _ptr(cf, ctypes.c_int64),
-        _ptr(tf, ctypes.c_int64),
-        _ptr(lf, ctypes.c_int64),
-        _ptr(bf, ctypes.c_int64),
-        _ptr(sf, ctypes.c_int64),
-        int(target),
-        _ptr(c, ctypes.c_uint16),
-        _ptr(u, ctypes.c_int16),
-        _ptr(ties, ctypes.c_uint8),
-        len(c),
-    )
+    _call(lib.vsat_sil_loop, *(_arr(f, np.int64) for f in flats), int(target), c, u, ties, len(c))
     return u, ties
 
 
@@ -163,13 +142,10 @@ def shaper_flat(fl: FirmwareLoop) -> list[int]:
 def c_shaper(lib, fl: FirmwareLoop, r_q: np.ndarray, reset: np.ndarray, *, signal=False):
     """The C shaper's output [q] over references [q] (restarting at rest where ``reset``: at
     the first reference, or at 0 for a ``signal``, the velocity/acceleration shaper)."""
-    f = np.ascontiguousarray(shaper_flat(fl), dtype=np.int64)
-    r = np.ascontiguousarray(r_q, dtype=np.int32)
-    rs = np.ascontiguousarray(reset, dtype=np.uint8)
+    r = _arr(r_q, np.int32)
     y = np.empty(len(r), dtype=np.int32)
     fn = lib.vsat_sil_shaper_signal if signal else lib.vsat_sil_shaper
-    fn(_ptr(f, ctypes.c_int64), _ptr(r, ctypes.c_int32), _ptr(rs, ctypes.c_uint8),
-       _ptr(y, ctypes.c_int32), len(r))  # fmt: skip
+    _call(fn, _arr(shaper_flat(fl), np.int64), r, _arr(reset, np.uint8), y, len(r))
     return y
 
 
@@ -179,41 +155,29 @@ def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np
     the step) and the governor's lead of each period [0.01 count] (default 0): (desired [q],
     velocity [q], acceleration [q], done) per period.  ``flat``: vmax up, down, A T, the
     governor's lead limit and step (:meth:`SCurveParams.flat`)."""
-    f = np.ascontiguousarray([*flat, 0, 0][:5], dtype=np.int64)
-    o = np.ascontiguousarray(op, dtype=np.uint8)
-    st, tg = (np.ascontiguousarray(x, dtype=np.int32) for x in (start, target))
-    ld = np.ascontiguousarray(np.zeros(len(o)) if lead_x100 is None else lead_x100,
-                              dtype=np.int32)  # fmt: skip
+    o = _arr(op, np.uint8)
     n = len(o)
+    ld = _arr(np.zeros(n) if lead_x100 is None else lead_x100, np.int32)
     out, v, a = (np.empty(n, dtype=np.int32) for _ in range(3))
     done = np.empty(n, dtype=np.uint8)
-    lib.vsat_sil_scurve(_ptr(f, ctypes.c_int64), _ptr(o, ctypes.c_uint8),
-                        _ptr(st, ctypes.c_int32), _ptr(tg, ctypes.c_int32),
-                        _ptr(ld, ctypes.c_int32), _ptr(out, ctypes.c_int32),
-                        _ptr(v, ctypes.c_int32), _ptr(a, ctypes.c_int32),
-                        _ptr(done, ctypes.c_uint8), n)  # fmt: skip
+    _call(lib.vsat_sil_scurve, _arr([*flat, 0, 0][:5], np.int64), o, _arr(start, np.int32),
+          _arr(target, np.int32), ld, out, v, a, done, n)  # fmt: skip
     return out, v, a, done
 
 
 def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
     """The C feed-forward [counts] over reference velocities and accelerations in q."""
-    f = np.ascontiguousarray(flat, dtype=np.int64)
-    v = np.ascontiguousarray(v_q, dtype=np.int64)
-    a = np.ascontiguousarray(a_q, dtype=np.int64)
+    v = _arr(v_q, np.int64)
     u = np.empty(len(v), dtype=np.int64)
-    lib.vsat_sil_ff(_ptr(f, ctypes.c_int64), _ptr(v, ctypes.c_int64), _ptr(a, ctypes.c_int64),
-                    _ptr(u, ctypes.c_int64), len(v))  # fmt: skip
+    _call(lib.vsat_sil_ff, _arr(flat, np.int64), v, _arr(a_q, np.int64), u, len(v))
     return u
 
 
 def c_antiwindup(lib, flat: list[int], u_max: int, acc_q, e_q, u_cmd) -> np.ndarray:
     """The C anti-windup update x(k+1) [q] of each (x, e, u_cmd), u_sat = sat(u_cmd)."""
-    f = np.ascontiguousarray(flat, dtype=np.int64)
-    x, e, u = (np.ascontiguousarray(v, dtype=np.int64) for v in (acc_q, e_q, u_cmd))
+    x, e, u = (_arr(v, np.int64) for v in (acc_q, e_q, u_cmd))
     out = np.empty(len(x), dtype=np.int64)
-    lib.vsat_sil_aw(_ptr(f, ctypes.c_int64), int(u_max), _ptr(x, ctypes.c_int64),
-                    _ptr(e, ctypes.c_int64), _ptr(u, ctypes.c_int64), _ptr(out, ctypes.c_int64),
-                    len(x))  # fmt: skip
+    _call(lib.vsat_sil_aw, _arr(flat, np.int64), int(u_max), x, e, u, out, len(x))
     return out
 
 
@@ -295,15 +259,7 @@ class SilResult:
     compiler: str = ""
 
     def to_dict(self) -> dict:
-        return {
-            "vectors": self.vectors,
-            "mismatches": self.mismatches,
-            "first_mismatch": self.first_mismatch,
-            "exact_halves": self.exact_halves,
-            "per_kind": self.per_kind,
-            "compiler": self.compiler,
-            "binding": "ctypes",
-        }
+        return {**asdict(self), "binding": "ctypes"}
 
     def summary(self) -> str:
         lines = [
