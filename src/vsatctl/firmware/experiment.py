@@ -142,6 +142,21 @@ def _check_pwm(fl: FirmwareLoop, amps) -> list[int]:
     return out
 
 
+def _record_runs(link: SerialLink, fl: FirmwareLoop, out_dir: Path, prefix: str, runs):
+    """One session for the ``(name, frames)`` that ``runs(session)`` yields: each run's frames
+    written to ``out_dir/{prefix}_{name}.csv`` as it ends; the session closed at the end."""
+    s = Session(link, fl)
+    paths = []
+    try:
+        for name, fr in runs(s):
+            p = out_dir / f"{prefix}_{name}.csv"
+            s.recording(fr).write_csv(p)
+            paths.append(p)
+    finally:
+        s.close()
+    return paths
+
+
 def run_openloop(
     link: SerialLink, fl: FirmwareLoop, amps, out_dir: Path, *, pre_s=0.5, step_s=3.0
 ) -> list[Path]:
@@ -149,9 +164,8 @@ def run_openloop(
     amps = _check_pwm(fl, amps)
     if not (0 < step_s <= 60):
         raise ConfigError(f"--step-duration must be within 0..60 s, got {step_s:g}")
-    s = Session(link, fl)
-    paths = []
-    try:
+
+    def steps(s):
         for a in amps:
             s.move_to(_start_for(fl, a))
             link.send("XP0")  # motor off: the step starts from rest with u = 0
@@ -162,12 +176,9 @@ def run_openloop(
             link.send("XP0")
             fr += s.wait(0.2)
             link.send("SE")
-            p = out_dir / f"openloop_{a}.csv"
-            s.recording(fr).write_csv(p)
-            paths.append(p)
-    finally:
-        s.close()
-    return paths
+            yield a, fr
+
+    return _record_runs(link, fl, out_dir, "openloop", steps)
 
 
 def run_impulse(
@@ -177,8 +188,8 @@ def run_impulse(
     (amp,) = _check_pwm(fl, [amp])
     if not (0 < width_s <= 10):
         raise ConfigError(f"--width must be within 0..10 s, got {width_s:g}")
-    s = Session(link, fl)
-    try:
+
+    def pulse(s):
         s.move_to(_start_for(fl, amp, 0.3))
         link.send("XP0")
         s.wait(0.1)
@@ -188,11 +199,9 @@ def run_impulse(
         link.send("XP0")
         fr += s.wait(after_s)
         link.send("SE")
-        p = out_dir / f"impulse_{amp}.csv"
-        s.recording(fr).write_csv(p)
-    finally:
-        s.close()
-    return [p]
+        yield amp, fr
+
+    return _record_runs(link, fl, out_dir, "impulse", pulse)
 
 
 def run_deadzone(
@@ -214,9 +223,8 @@ def run_deadzone(
         raise ConfigError(
             f"--step must be within 1..{(fl.limit_hi - fl.limit_lo) // 3} BITS, got {step_bits}"
         )
-    s = Session(link, fl)
-    paths = []
-    try:
+
+    def steps(s):
         for name, start, target in (
             ("up", mid - step_bits // 2, mid + step_bits // 2),
             ("down", mid + step_bits // 2, mid - step_bits // 2),
@@ -227,12 +235,9 @@ def run_deadzone(
             link.send(f"XG{target}")
             fr += s.frames(s.stalled(hold_s), max_s)
             link.send("XK0")
-            p = out_dir / f"deadzone_{name}.csv"
-            s.recording(fr).write_csv(p)
-            paths.append(p)
-    finally:
-        s.close()
-    return paths
+            yield name, fr
+
+    return _record_runs(link, fl, out_dir, "deadzone", steps)
 
 
 # --- identification of the logs (vsatctl.ident's public functions) -------------------------
