@@ -12,6 +12,7 @@ from importlib import resources
 from pathlib import Path
 from string import Template
 
+from ..control.coefficients import KIND_CODES
 from ..control.fixedpoint import OUTPUT_GUARD
 from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
@@ -56,13 +57,8 @@ AVR_CFLAGS = (
     "-mrelax",  # the linker shortens calls and jumps in reach (RCALL/RJMP): ~200 B of flash
 )
 AVR_LDFLAGS = ("-mrelax", "-Wl,--gc-sections")
-KIND_ENUM = {
-    "none": "VSAT_KIND_NONE",
-    "p": "VSAT_KIND_P",
-    "lead": "VSAT_KIND_LEAD",
-    "pi": "VSAT_KIND_PI",
-    "pid": "VSAT_KIND_PID",
-}
+#: core kind -> the C enum vsat_kind_t's name (its value is KIND_CODES[kind])
+KIND_ENUM = {k: f"VSAT_KIND_{k.upper()}" for k in KIND_CODES}
 
 
 def shaper_substitutions(fl: FirmwareLoop) -> dict:
