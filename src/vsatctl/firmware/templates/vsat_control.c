@@ -203,6 +203,22 @@ void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q)
  * below 2^31 (else the 64-bit sum is taken) */
 #define SHAPER_D_MAX ((INT32_MAX - 2 * VSAT_Q) / VSAT_SCALE)
 
+/* the history sample delay periods before slot head (the ring wraps at VSAT_SHAPER_LEN) */
+static inline int32_t shaper_hist(const vsat_shaper_t *s, uint16_t head, uint16_t delay)
+{
+    int32_t j = (int32_t)head - (int32_t)delay;
+    if (j < 0) {
+        j += VSAT_SHAPER_LEN;
+    }
+    return s->hist_q[j];
+}
+
+/* the newest sample stays in the history: head moves on to the oldest */
+static inline void shaper_advance(vsat_shaper_t *s)
+{
+    s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
+}
+
 int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_t r_q)
 {
     int32_t x = 0;
@@ -212,18 +228,13 @@ int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_
     /* sum A_i r_i = VSAT_SCALE r_0 + sum A_i (r_i - r_0) (the A_i sum to VSAT_SCALE): the
      * differences from the newest sample r_0 are small along a trajectory */
     for (i = 0; i < p->n_taps; i++) {
-        int32_t j = (int32_t)s->head - (int32_t)p->delay[i];
-        int32_t dlt;
-        if (j < 0) {
-            j += VSAT_SHAPER_LEN;
-        }
-        dlt = s->hist_q[j] - r_q;
+        int32_t dlt = shaper_hist(s, s->head, p->delay[i]) - r_q;
         if (dlt > SHAPER_D_MAX || dlt < -SHAPER_D_MAX) {
             break;
         }
         x += (int32_t)p->amp[i] * dlt;
     }
-    s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
+    shaper_advance(s);
     if (i == p->n_taps) {
         /* positions (r >= 0, the sum too): round(sum / VSAT_Q) = c + floor((VSAT_SCALE rem +
          * x + VSAT_Q/2) / VSAT_Q) with r_0 = c SHAPER_K + rem */
@@ -237,11 +248,7 @@ int32_t vsat_shaper_step(const vsat_shaper_params_t *p, vsat_shaper_t *s, int32_
         int64_t num = 0;
         uint16_t h = (s->head == 0u) ? VSAT_SHAPER_LEN - 1u : s->head - 1u;
         for (i = 0; i < p->n_taps; i++) {
-            int32_t j = (int32_t)h - (int32_t)p->delay[i];
-            if (j < 0) {
-                j += VSAT_SHAPER_LEN;
-            }
-            num += (int64_t)p->amp[i] * s->hist_q[j];
+            num += (int64_t)p->amp[i] * shaper_hist(s, h, p->delay[i]);
         }
         /* sum A_i r_i in 1/VSAT_SCALE counts, rounded; back in q */
         return (int32_t)(div_round(num, VSAT_Q) * SHAPER_K);
@@ -258,13 +265,9 @@ int32_t vsat_shaper_step_signal(const vsat_shaper_params_t *p, vsat_shaper_t *s,
 
     s->hist_q[s->head] = x_q;
     for (i = 0; i < p->n_taps; i++) {
-        int32_t j = (int32_t)s->head - (int32_t)p->delay[i];
-        if (j < 0) {
-            j += VSAT_SHAPER_LEN;
-        }
-        num += (int32_t)p->amp[i] * s->hist_q[j];
+        num += (int32_t)p->amp[i] * shaper_hist(s, s->head, p->delay[i]);
     }
-    s->head = (s->head + 1u >= VSAT_SHAPER_LEN) ? 0u : (uint16_t)(s->head + 1u);
+    shaper_advance(s);
     return div_round_q(num) * SHAPER_K;
 }
 #endif

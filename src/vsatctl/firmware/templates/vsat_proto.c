@@ -118,6 +118,18 @@ static uint8_t action(vsat_request_t *r, char what)
     return 1;
 }
 
+/* AZ / EL (t[0..1]): a get alone, a set with the angle that follows */
+static uint8_t axis(const char *t, uint8_t n, vsat_request_t *r, uint16_t get, uint16_t set,
+                    int32_t *mdeg)
+{
+    if (n == 2) {
+        r->what |= get;
+        return 1;
+    }
+    r->what |= set;
+    return parse_mdeg(t + 2, n - 2, mdeg);
+}
+
 static uint8_t token(const char *t, uint8_t n, vsat_request_t *r)
 {
     char a = (n > 0) ? t[0] : '\0';
@@ -134,20 +146,10 @@ static uint8_t token(const char *t, uint8_t n, vsat_request_t *r)
     }
 
     if (a == 'A' && b == 'Z') {
-        if (n == 2) {
-            r->what |= VSAT_REQ_AZ_GET;
-            return 1;
-        }
-        r->what |= VSAT_REQ_AZ_SET;
-        return parse_mdeg(t + 2, n - 2, &r->az_mdeg);
+        return axis(t, n, r, VSAT_REQ_AZ_GET, VSAT_REQ_AZ_SET, &r->az_mdeg);
     }
     if (a == 'E' && b == 'L') {
-        if (n == 2) {
-            r->what |= VSAT_REQ_EL_GET;
-            return 1;
-        }
-        r->what |= VSAT_REQ_EL_SET;
-        return parse_mdeg(t + 2, n - 2, &r->el_mdeg);
+        return axis(t, n, r, VSAT_REQ_EL_GET, VSAT_REQ_EL_SET, &r->el_mdeg);
     }
     if (a == 'S' && n == 2 && (b == 'A' || b == 'E')) {
         r->what |= (b == 'A') ? VSAT_REQ_AZ_STOP : VSAT_REQ_EL_STOP;
