@@ -21,6 +21,25 @@ def _out(x):
     return float(x) if np.ndim(x) == 0 else x
 
 
+def _conversion(param: str, param_doc: str, returns: str, *, quantize: bool = False):
+    """Decorator: completes the one-line docstring of a conversion that broadcasts with its
+    numpydoc sections (``param`` a float or array_like, optionally a ``quantize`` flag; a
+    float or ndarray returned)."""
+    rounding = (
+        "\nquantize : bool, optional\n    Round the command to an integer first (default False)."
+    )
+
+    def document(f):
+        f.__doc__ = (
+            f"{f.__doc__}\n\nParameters\n----------\n{param} : float or array_like\n"
+            f"    {param_doc}{rounding if quantize else ''}\n\n"
+            f"Returns\n-------\nfloat or ndarray\n    {returns}\n"
+        )
+        return f
+
+    return document
+
+
 @dataclass(frozen=True)
 class UnitChain:
     """Conversions for one profile's sensor and drive electronics (SPEC 4).
@@ -100,70 +119,35 @@ class UnitChain:
             b = np.clip(np.rint(b), 0, self.adc_max_bits)
         return _out(b)
 
+    @_conversion(
+        "position_bits", "Potentiometer reading [BITS] (not range-checked).", "Stroke [m]."
+    )
     def bits_to_stroke_m(self, position_bits):
-        """Actuator stroke for a potentiometer reading.
-
-        Parameters
-        ----------
-        position_bits : float or array_like
-            Potentiometer reading [BITS] (not range-checked).
-
-        Returns
-        -------
-        float or ndarray
-            Stroke [m].
-        """
+        """Actuator stroke for a potentiometer reading."""
         return _out(require_finite("position_bits", position_bits) / self.bits_per_m)
 
     # --- drive ------------------------------------------------------------------------------
+    @_conversion(
+        "u_bits",
+        "PWM command [bits]; not saturated here (the drive's range is +-255).",
+        "Voltage [V], Kamp * u.",
+        quantize=True,
+    )
     def pwm_to_volts(self, u_bits, *, quantize: bool = False):
-        """Motor voltage for a PWM command.
-
-        Parameters
-        ----------
-        u_bits : float or array_like
-            PWM command [bits]; not saturated here (the drive's range is +-255).
-        quantize : bool, optional
-            Round the command to an integer first (default False).
-
-        Returns
-        -------
-        float or ndarray
-            Voltage [V], Kamp * u.
-        """
+        """Motor voltage for a PWM command."""
         u = require_finite("u_bits", u_bits)
         if quantize:
             u = np.rint(u)
         return _out(u * self.volts_per_bit)
 
+    @_conversion("volts", "Voltage [V].", "Current [A].")
     def volts_to_amps(self, volts):
-        """Armature current for a motor voltage (I = V / Rm, no back-EMF).
-
-        Parameters
-        ----------
-        volts : float or array_like
-            Voltage [V].
-
-        Returns
-        -------
-        float or ndarray
-            Current [A].
-        """
+        """Armature current for a motor voltage (I = V / Rm, no back-EMF)."""
         return _out(require_finite("volts", volts) / self.ohm)
 
+    @_conversion("amps", "Current [A].", "Force [N].")
     def amps_to_newtons(self, amps):
-        """Actuator force for an armature current (F = KM I).
-
-        Parameters
-        ----------
-        amps : float or array_like
-            Current [A].
-
-        Returns
-        -------
-        float or ndarray
-            Force [N].
-        """
+        """Actuator force for an armature current (F = KM I)."""
         return _out(require_finite("amps", amps) * self.newtons_per_amp)
 
     @property
@@ -171,37 +155,15 @@ class UnitChain:
         """Actuator force per PWM bit, KM Kamp / Rm [N/bit] (SF1200: about 8.13)."""
         return self.volts_per_bit / self.ohm * self.newtons_per_amp
 
+    @_conversion("u_bits", "PWM command [bits]; not saturated here.", "Force [N].", quantize=True)
     def pwm_to_newtons(self, u_bits, *, quantize: bool = False):
-        """Actuator force for a PWM command: KM Kamp u / Rm (no back-EMF, no current limit).
-
-        Parameters
-        ----------
-        u_bits : float or array_like
-            PWM command [bits]; not saturated here.
-        quantize : bool, optional
-            Round the command to an integer first (default False).
-
-        Returns
-        -------
-        float or ndarray
-            Force [N].
-        """
+        """Actuator force for a PWM command: KM Kamp u / Rm (no back-EMF, no current limit)."""
         return _out(
             np.asarray(self.pwm_to_volts(u_bits, quantize=quantize))
             * (self.newtons_per_bit / self.volts_per_bit)
         )
 
+    @_conversion("force_n", "Force [N].", "PWM command [bits], neither rounded nor saturated.")
     def newtons_to_pwm(self, force_n):
-        """PWM command for an actuator force (the inverse of :meth:`pwm_to_newtons`).
-
-        Parameters
-        ----------
-        force_n : float or array_like
-            Force [N].
-
-        Returns
-        -------
-        float or ndarray
-            PWM command [bits], neither rounded nor saturated.
-        """
+        """PWM command for an actuator force (the inverse of :meth:`pwm_to_newtons`)."""
         return _out(require_finite("force_n", force_n) / self.newtons_per_bit)

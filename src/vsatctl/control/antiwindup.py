@@ -38,6 +38,7 @@ from dataclasses import asdict, dataclass
 
 from .._jit import njit
 from ..errors import ConfigError, is_number
+from ._state import state_view
 from .fixedpoint import (
     acc_limit_q,
     clamp_int,
@@ -232,13 +233,8 @@ class AntiWindupPI:
     def reset(self) -> None:
         self._state[:] = 0.0
 
-    @property
-    def acc(self) -> float:
-        return float(self._state[0])
-
-    @property
-    def u_cmd(self) -> float:
-        return float(self._state[1])
+    acc = state_view(0, "The accumulated error x [BITS] after the last step.", "_state")
+    u_cmd = state_view(1, "The command before saturation [bits] of the last step.", "_state")
 
     def step(self, error: float, u_ff: float = 0.0) -> float:
         return float(

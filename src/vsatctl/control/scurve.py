@@ -43,6 +43,7 @@ import numpy as np
 
 from .._jit import njit
 from ..errors import ConfigError, is_number
+from ._state import state_view
 from .fixedpoint import round_half_away as round_fw
 from .scurve_fixed import (
     FIXED_POINT_BOUND_BITS,
@@ -450,17 +451,9 @@ class SCurveTrajectory:
         s = self.spec
         return float(scurve_stop_target(self._s, s.accel_bits_s2, self.dt_s, s.fixed_point))
 
-    @property
-    def position(self) -> float:
-        return float(self._s[7])
-
-    @property
-    def velocity(self) -> float:
-        return float(self._s[8])
-
-    @property
-    def acceleration(self) -> float:
-        return float(self._s[9])
+    position = state_view(7, "The desired position [BITS] of the last step.")
+    velocity = state_view(8, "The reference velocity [BITS/s] of the last step.")
+    acceleration = state_view(9, "The reference acceleration [BITS/s^2] of the last step.")
 
     @property
     def done(self) -> bool:
