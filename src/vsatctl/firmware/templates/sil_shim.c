@@ -6,6 +6,16 @@
 
 #include "vsat_control.h"
 
+/* b0, b1, b2, a1, a2 */
+static void biquad_from(const int64_t *f, vsat_biquad_coef_t *c)
+{
+    c->b0 = (int32_t)f[0];
+    c->b1 = (int32_t)f[1];
+    c->b2 = (int32_t)f[2];
+    c->a1 = (int32_t)f[3];
+    c->a2 = (int32_t)f[4];
+}
+
 static void ctrl_params_from(const int64_t *f, vsat_ctrl_params_t *p)
 {
     p->kind = (uint8_t)f[0];
@@ -18,16 +28,8 @@ static void ctrl_params_from(const int64_t *f, vsat_ctrl_params_t *p)
     p->lead_b1 = (int32_t)f[7];
     p->lead_a1 = (int32_t)f[8];
     p->acc_limit_q = f[9];
-    p->lpf.b0 = (int32_t)f[10];
-    p->lpf.b1 = (int32_t)f[11];
-    p->lpf.b2 = (int32_t)f[12];
-    p->lpf.a1 = (int32_t)f[13];
-    p->lpf.a2 = (int32_t)f[14];
-    p->notch.b0 = (int32_t)f[15];
-    p->notch.b1 = (int32_t)f[16];
-    p->notch.b2 = (int32_t)f[17];
-    p->notch.a1 = (int32_t)f[18];
-    p->notch.a2 = (int32_t)f[19];
+    biquad_from(f + 10, &p->lpf);
+    biquad_from(f + 15, &p->notch);
 }
 
 static void beyond_params_from(const int64_t *f, vsat_loop_params_t *p)

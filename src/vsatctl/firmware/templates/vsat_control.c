@@ -206,11 +206,7 @@ void vsat_shaper_reset(vsat_shaper_t *s, int32_t r_q)
 /* the history sample delay periods before slot head (the ring wraps at VSAT_SHAPER_LEN) */
 static inline int32_t shaper_hist(const vsat_shaper_t *s, uint16_t head, uint16_t delay)
 {
-    int32_t j = (int32_t)head - (int32_t)delay;
-    if (j < 0) {
-        j += VSAT_SHAPER_LEN;
-    }
-    return s->hist_q[j];
+    return s->hist_q[(head >= delay) ? head - delay : head + VSAT_SHAPER_LEN - delay];
 }
 
 /* the newest sample stays in the history: head moves on to the oldest */
