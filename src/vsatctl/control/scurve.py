@@ -58,7 +58,7 @@ from .scurve_fixed import (
     step_fixed,
     stop_units,
 )
-from .trajectory import TrajectorySamples, sample_until_done
+from .trajectory import TrajectorySamples, check_limits, sample_until_done
 
 __all__ = [
     "FIXED_POINT_BOUND_BITS",
@@ -386,12 +386,9 @@ class SCurveSpec:
         return self.vmax_bits_s if self.vmax_down_bits_s is None else self.vmax_down_bits_s
 
     def __post_init__(self):
-        for name in ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3", "vmax_down_bits_s"):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            if not (is_number(v) and 0 < v <= 1e7):
-                raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
+        check_limits(
+            self, ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3", "vmax_down_bits_s"), "1e7"
+        )
         check_governor(self.governor_bits, self.governor_decel_bits_s2)
 
     def window(self, dt_s: float) -> int:

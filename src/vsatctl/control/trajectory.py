@@ -140,6 +140,16 @@ def _thesis_stop_grid(spec, start_bits, target_bits, dt):
     return float(arr) if arr.ndim == 0 else arr
 
 
+def check_limits(spec, names, upper: str) -> None:
+    """Each of ``spec``'s fields ``names`` that is set (not None) must be a number within
+    0..``upper`` (exclusive of 0); ``upper`` as the message writes it, e.g. ``"1e5"``."""
+    bound = float(upper)
+    for name in names:
+        v = getattr(spec, name)
+        if v is not None and not (is_number(v) and 0 < v <= bound):
+            raise ConfigError(f"{name} must be within 0..{upper} (exclusive of 0), got {v!r}")
+
+
 @dataclass(frozen=True)
 class TrajectorySpec:
     """The reference trajectory of a move: a trapezoidal velocity profile (thesis eqs
@@ -198,12 +208,9 @@ class TrajectorySpec:
     governor_decel_bits_s2: float | None = None
 
     def __post_init__(self):
-        for name in ("vmax_bits_s", "accel_bits_s2", "decel_bits_s2", "vmax_down_bits_s"):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            if not (is_number(v) and 0 < v <= 1e5):
-                raise ConfigError(f"{name} must be within 0..1e5 (exclusive of 0), got {v!r}")
+        check_limits(
+            self, ("vmax_bits_s", "accel_bits_s2", "decel_bits_s2", "vmax_down_bits_s"), "1e5"
+        )
         if self.stop_rule not in ("thesis", "exact"):
             raise ConfigError(f"stop_rule must be thesis or exact, got {self.stop_rule!r}")
         if self.shape not in SHAPES:
