@@ -43,6 +43,7 @@ import numpy as np
 
 from .._jit import njit
 from ..errors import ConfigError, is_number
+from ._state import state_view
 from .fixedpoint import round_half_away as round_fw
 from .scurve_fixed import (
     FIXED_POINT_BOUND_BITS,
@@ -57,7 +58,7 @@ from .scurve_fixed import (
     step_fixed,
     stop_units,
 )
-from .trajectory import TrajectorySamples, sample_until_done
+from .trajectory import TrajectorySamples, check_limits, sample_until_done
 
 __all__ = [
     "FIXED_POINT_BOUND_BITS",
@@ -385,12 +386,9 @@ class SCurveSpec:
         return self.vmax_bits_s if self.vmax_down_bits_s is None else self.vmax_down_bits_s
 
     def __post_init__(self):
-        for name in ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3", "vmax_down_bits_s"):
-            v = getattr(self, name)
-            if v is None:
-                continue
-            if not (is_number(v) and 0 < v <= 1e7):
-                raise ConfigError(f"{name} must be within 0..1e7 (exclusive of 0), got {v!r}")
+        check_limits(
+            self, ("vmax_bits_s", "accel_bits_s2", "jerk_bits_s3", "vmax_down_bits_s"), "1e7"
+        )
         check_governor(self.governor_bits, self.governor_decel_bits_s2)
 
     def window(self, dt_s: float) -> int:
@@ -450,17 +448,9 @@ class SCurveTrajectory:
         s = self.spec
         return float(scurve_stop_target(self._s, s.accel_bits_s2, self.dt_s, s.fixed_point))
 
-    @property
-    def position(self) -> float:
-        return float(self._s[7])
-
-    @property
-    def velocity(self) -> float:
-        return float(self._s[8])
-
-    @property
-    def acceleration(self) -> float:
-        return float(self._s[9])
+    position = state_view(7, "The desired position [BITS] of the last step.")
+    velocity = state_view(8, "The reference velocity [BITS/s] of the last step.")
+    acceleration = state_view(9, "The reference acceleration [BITS/s^2] of the last step.")
 
     @property
     def done(self) -> bool:
