@@ -27,8 +27,7 @@ class AzimuthSpec:
 
     @classmethod
     def from_profile(cls, profile: Profile) -> AzimuthSpec:
-        a = profile.azimuth
-        return cls(a.min_deg, a.max_deg, a.max_rate_deg_s, a.accel_deg_s2, a.decel_deg_s2)
+        return cls(**profile.azimuth.model_dump())
 
 
 class AzimuthServo:

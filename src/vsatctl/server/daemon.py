@@ -36,7 +36,7 @@ import contextlib
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 
 from ..profile import Profile
 from . import rotctld as proto
@@ -65,15 +65,9 @@ class ServerConfig:
 
     @classmethod
     def from_profile(cls, profile: Profile, **overrides) -> ServerConfig:
-        s = profile.server
-        base = cls(
-            max_clients=s.max_clients,
-            idle_timeout_s=s.idle_timeout_s,
-            rate_limit_per_s=s.rate_limit_per_s,
-            rate_burst=s.rate_burst,
-            max_pending_bytes=s.max_pending_bytes,
-            command_timeout_s=s.command_timeout_s,
-        )
+        # the limits the profile's [server] sets (its trajectory_* keys are the stops')
+        s, mine = profile.server, (f.name for f in fields(cls))
+        base = cls(**{k: getattr(s, k) for k in mine if k in type(s).model_fields})
         return replace(base, **{k: v for k, v in overrides.items() if v is not None})
 
 
