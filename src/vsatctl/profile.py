@@ -29,6 +29,8 @@ NonNeg = Field(ge=0, allow_inf_nan=False)
 
 class _Section(BaseModel):
     model_config = _FROZEN
+    #: (low field, high field, strict) triples: low must be below high (strict) or not above it
+    _order: ClassVar[tuple[tuple[str, str, bool], ...]] = ()
 
     @model_validator(mode="before")
     @classmethod
@@ -46,6 +48,15 @@ class _Section(BaseModel):
                     # "@field: ..." is turned into a dotted name by _format_validation_error
                     raise ValueError(f"@{key}: must be {kind}, got {shown}")
         return data
+
+    @model_validator(mode="after")
+    def _ordered(self) -> _Section:
+        for lo_key, hi_key, strict in self._order:
+            lo, hi = getattr(self, lo_key), getattr(self, hi_key)
+            if lo >= hi if strict else lo > hi:
+                rel = "must be below" if strict else "must not exceed"
+                raise ValueError(f"{lo_key} ({lo:g}) {rel} {hi_key} ({hi:g})")
+        return self
 
 
 class Meta(_Section):
@@ -71,14 +82,7 @@ class Limits(_Section):
     u_max_bits: int = Field(gt=0, le=32767)
     current_max_a: float = Pos
 
-    @model_validator(mode="after")
-    def _ordered(self) -> Limits:
-        if self.elevation_min_deg >= self.elevation_max_deg:
-            raise ValueError(
-                f"elevation_min_deg ({self.elevation_min_deg:g}) must be below "
-                f"elevation_max_deg ({self.elevation_max_deg:g})"
-            )
-        return self
+    _order = (("elevation_min_deg", "elevation_max_deg", True),)
 
 
 class Sensor(_Section):
@@ -232,11 +236,7 @@ class Azimuth(_Section):
     accel_deg_s2: float = Field(default=2.0, gt=0, le=3600, allow_inf_nan=False)
     decel_deg_s2: float = Field(default=2.0, gt=0, le=3600, allow_inf_nan=False)
 
-    @model_validator(mode="after")
-    def _ordered(self) -> Azimuth:
-        if self.min_deg >= self.max_deg:
-            raise ValueError(f"min_deg ({self.min_deg:g}) must be below max_deg ({self.max_deg:g})")
-        return self
+    _order = (("min_deg", "max_deg", True),)
 
 
 class Park(_Section):
@@ -340,20 +340,11 @@ class Specs(_Section):
     settling_band_deg: float = Field(default=0.05, gt=0, le=90, allow_inf_nan=False)
     windup_u_bits: float = Field(default=255.0, gt=0, le=1e6, allow_inf_nan=False)
 
-    @model_validator(mode="after")
-    def _ordered(self) -> Specs:
-        for band in ("tx", "rx"):
-            lo, hi = getattr(self, f"{band}_freq_low_ghz"), getattr(self, f"{band}_freq_high_ghz")
-            if lo > hi:
-                raise ValueError(
-                    f"{band}_freq_low_ghz ({lo:g}) must not exceed {band}_freq_high_ghz ({hi:g})"
-                )
-        if self.transmit_error_deg > self.transmit_inhibit_deg:
-            raise ValueError(
-                f"transmit_error_deg ({self.transmit_error_deg:g}) must not exceed "
-                f"transmit_inhibit_deg ({self.transmit_inhibit_deg:g})"
-            )
-        return self
+    _order = (
+        ("tx_freq_low_ghz", "tx_freq_high_ghz", False),
+        ("rx_freq_low_ghz", "rx_freq_high_ghz", False),
+        ("transmit_error_deg", "transmit_inhibit_deg", False),
+    )
 
 
 class Profile(_Section):
