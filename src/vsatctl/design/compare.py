@@ -26,14 +26,13 @@ from ..errors import ConfigError, is_number
 from ..loop import ResolvedLoop
 from ..plant import PLANTS
 from ..profile import Profile, load_profile
+from ..sim.montecarlo.checks import check_sample_size
 from ..sim.montecarlo.sweep import BLOCK, SpreadSpec, sample
 from .evaluate import (
+    Judge,
     MovesOutcome,
     SampleOutcome,
     _job,
-    check_sample_size,
-    evaluate_moves,
-    evaluate_sample,
     judging_setup,
     wilson_ci95,
 )
@@ -215,28 +214,12 @@ def compare_candidates(
     prof, specs, resolved = judging_setup(profile, specs, spread)
     out = []
     with chunk_mapper(workers, scheduler) as mapper:
+        judge = Judge(prof, specs, resolved, mapper, settle_window_s, workers)
         for c in candidates:
             on = {}
             for p in plants:
                 loop = replace(c.loop, plant=p)
-                s = evaluate_sample(
-                    loop,
-                    prof,
-                    specs,
-                    n=n,
-                    seed=seed,
-                    spread=resolved,
-                    mapper=mapper,
-                    settle_window_s=settle_window_s,
-                )
-                m = evaluate_moves(
-                    loop,
-                    prof,
-                    specs,
-                    settle_window_s=settle_window_s,
-                    workers=1 if workers is None else workers,
-                )
-                on[p] = Judgement(p, s, m)
+                on[p] = Judgement(p, judge.sample(loop, n, seed), judge.moves(loop))
             out.append(CandidateVerdict(c, on))
     return Comparison(tuple(out), tuple(plants), n, seed, float(max_failure_rate), specs)
 

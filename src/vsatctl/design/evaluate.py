@@ -18,11 +18,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..loop import ResolvedLoop
 from ..plant.disturbances import Disturbances
 from ..profile import Profile, load_profile
+from ..sim.montecarlo.checks import check_sample_size
 from ..sim.montecarlo.sweep import (
     BLOCK,
     MC_EFFECTS,
@@ -355,22 +355,6 @@ def evaluate_sample(
     )
 
 
-def check_sample_size(n, seed) -> None:
-    """A Monte-Carlo sample's size and seed (ConfigError when off).
-
-    Parameters
-    ----------
-    n : int
-        Samples, 1 .. 10 000 000.
-    seed : int
-        Random seed, >= 0.
-    """
-    if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
-        raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
-    if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
-        raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
-
-
 def judging_setup(
     profile: Profile | None, specs: PhysicalSpecs | None, spread: SpreadSpec | None
 ) -> tuple[Profile, PhysicalSpecs, dict]:
@@ -393,6 +377,89 @@ def judging_setup(
     """
     prof = profile or load_profile()
     return prof, specs or PhysicalSpecs.from_profile(prof), (spread or SpreadSpec()).resolve(prof)
+
+
+@dataclass(frozen=True)
+class Judge:
+    """Judges loops with one profile, specs, resolved spread, chunk mapper and settle window:
+    :meth:`sample` is :func:`evaluate_sample`, :meth:`moves` :func:`evaluate_moves`.
+
+    Parameters
+    ----------
+    profile : Profile
+        The antenna profile.
+    specs : PhysicalSpecs
+        The physical specs.
+    spread : dict
+        The resolved spread (:func:`judging_setup`).
+    mapper : callable
+        ``mapper(fn, tasks)`` (:func:`~vsatctl.design.parallel.chunk_mapper`).
+    settle_window_s : float
+        Time simulated after the planned move [s].
+    workers : int or None
+        Local threads of the moves (None: 1).
+    """
+
+    profile: Profile
+    specs: PhysicalSpecs
+    spread: dict
+    mapper: MapFn
+    settle_window_s: float
+    workers: int | None
+
+    def sample(self, loop: ResolvedLoop, n: int, seed: int) -> SampleOutcome:
+        """The Monte-Carlo sample of ``n`` scenarios of ``seed`` (:func:`evaluate_sample`).
+
+        Parameters
+        ----------
+        loop : ResolvedLoop
+            The loop judged.
+        n : int
+            Samples.
+        seed : int
+            Random seed.
+
+        Returns
+        -------
+        SampleOutcome
+        """
+        return evaluate_sample(
+            loop,
+            self.profile,
+            self.specs,
+            n=n,
+            seed=seed,
+            spread=self.spread,
+            mapper=self.mapper,
+            settle_window_s=self.settle_window_s,
+        )
+
+    def moves(
+        self,
+        loop: ResolvedLoop,
+        moves_deg: Sequence[tuple[float, float]] = REPRESENTATIVE_MOVES_DEG,
+    ) -> MovesOutcome:
+        """The representative moves (:func:`evaluate_moves`).
+
+        Parameters
+        ----------
+        loop : ResolvedLoop
+            The loop judged.
+        moves_deg : sequence of (float, float), optional
+            (start, target) elevations [deg] (default :data:`REPRESENTATIVE_MOVES_DEG`).
+
+        Returns
+        -------
+        MovesOutcome
+        """
+        return evaluate_moves(
+            loop,
+            self.profile,
+            self.specs,
+            moves_deg=moves_deg,
+            settle_window_s=self.settle_window_s,
+            workers=1 if self.workers is None else self.workers,
+        )
 
 
 def run_physical_montecarlo(
@@ -423,22 +490,14 @@ def run_physical_montecarlo(
     check_sample_size(n, seed)
     prof, specs, resolved = judging_setup(profile, specs, spread)
     with chunk_mapper(workers, scheduler) as mapper:
-        return evaluate_sample(
-            loop,
-            prof,
-            specs,
-            n=n,
-            seed=seed,
-            spread=resolved,
-            mapper=mapper,
-            settle_window_s=settle_window_s,
-        )
+        return Judge(prof, specs, resolved, mapper, settle_window_s, workers).sample(loop, n, seed)
 
 
 __all__ = [
     "REPRESENTATIVE_MOVES_DEG",
     "SWEEP_BASELINE",
     "ChunkTask",
+    "Judge",
     "MovesOutcome",
     "SampleOutcome",
     "evaluate_moves",

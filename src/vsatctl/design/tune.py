@@ -41,10 +41,9 @@ from ..profile import Profile, load_profile
 from ..sim.montecarlo.sweep import SpreadSpec
 from .evaluate import (
     REPRESENTATIVE_MOVES_DEG,
+    Judge,
     MovesOutcome,
     SampleOutcome,
-    evaluate_moves,
-    evaluate_sample,
     judging_setup,
     wilson_ci95,
 )
@@ -365,34 +364,13 @@ def tune(
     optuna = _optuna()
     records: list[Trial] = []
     with chunk_mapper(workers, scheduler) as mapper:
-
-        def judge(loop: ResolvedLoop, sample_n: int, sample_seed: int) -> SampleOutcome:
-            return evaluate_sample(
-                loop,
-                prof,
-                specs,
-                n=sample_n,
-                seed=sample_seed,
-                spread=resolved,
-                mapper=mapper,
-                settle_window_s=settle_window_s,
-            )
-
-        def moves(loop: ResolvedLoop) -> MovesOutcome:
-            return evaluate_moves(
-                loop,
-                prof,
-                specs,
-                moves_deg=moves_deg,
-                settle_window_s=settle_window_s,
-                workers=1 if workers is None else workers,
-            )
+        judge = Judge(prof, specs, resolved, mapper, settle_window_s, workers)
 
         def objective(trial) -> float:
             params = _suggest(trial, space)
             loop = loop_from_params(params, space=space, plant=plant, profile=prof)
-            obj = moves(loop).objective_s
-            s = judge(loop, n, tune_seed)
+            obj = judge.moves(loop, moves_deg).objective_s
+            s = judge.sample(loop, n, tune_seed)
             trial.set_user_attr("constraint", s.rate - max_failure_rate)
             records.append(Trial(trial.number, params, loop, obj, s.rate, s.by_spec()))
             if progress is not None:
@@ -400,7 +378,8 @@ def tune(
             return obj
 
         def verify(loop: ResolvedLoop) -> Verified:
-            return Verified(loop, moves(loop), judge(loop, verify_n, verify_seed))
+            m = judge.moves(loop, moves_deg)
+            return Verified(loop, m, judge.sample(loop, verify_n, verify_seed))
 
         _search(optuna, objective, seed=seed, budget=budget, prof=prof, space=space)
         feasible, winner, winner_trial, verified, verifications, steps = _verify(

@@ -25,12 +25,25 @@ MAX_WORKERS = 256
 LOOP_ARGS = ("controller", "trajectory", "plant", "effects", "shaper")
 
 
-def check_run(n, seed, profile) -> None:
-    """The run's size, seed and profile (ConfigError when off)."""
+def check_sample_size(n, seed) -> None:
+    """A Monte-Carlo sample's size and seed (ConfigError when off).
+
+    Parameters
+    ----------
+    n : int
+        Samples, 1 .. 10 000 000.
+    seed : int
+        Random seed, >= 0.
+    """
     if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000_000):
         raise ConfigError(f"n must be an integer within 1..10000000, got {n!r}")
     if not (isinstance(seed, int) and not isinstance(seed, bool) and seed >= 0):
         raise ConfigError(f"seed must be an integer >= 0, got {seed!r}")
+
+
+def check_run(n, seed, profile) -> None:
+    """The run's size, seed and profile (ConfigError when off)."""
+    check_sample_size(n, seed)
     if profile is not None and not isinstance(profile, Profile):
         raise ConfigError(f"profile must be a Profile, got {profile!r}")
 
