@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
+from operator import attrgetter
 from typing import NamedTuple
 
 import numpy as np
@@ -47,31 +48,24 @@ _CONTROLLER_STATE = slice(S.ACC, S.LEAD_U2 + 1)
 _UNBOUNDED = float(2**53)  # a loop stepped by hand has no end
 
 
+def _reading(row: str, index: int, kind: type = float, doc: str | None = None) -> property:
+    """A read-only property: ``kind`` of slot ``index`` of ``row`` (the attribute path of a
+    loop's kernel state ``_s`` or parameters ``_f``)."""
+    get_row = attrgetter(row)
+    return property(lambda self: kind(get_row(self)[index]), doc=doc)
+
+
 class TrajectoryState:
     """The trajectory generator of a :class:`ClosedLoop` (read only)."""
 
     def __init__(self, loop: ClosedLoop):
         self._loop = loop
 
-    @property
-    def position(self) -> float:
-        return float(self._loop._s[S.TRAJ_POS])
-
-    @property
-    def velocity(self) -> float:
-        return float(self._loop._s[S.TRAJ_VEL])
-
-    @property
-    def acceleration(self) -> float:
-        return float(self._loop._s[S.TRAJ_ACC])
-
-    @property
-    def done(self) -> bool:
-        return bool(self._loop._s[S.TRAJ_DONE])
-
-    @property
-    def target(self) -> float:
-        return float(self._loop._f[P.TARGET_BITS])
+    position = _reading("_loop._s", S.TRAJ_POS, doc="The reference position [BITS].")
+    velocity = _reading("_loop._s", S.TRAJ_VEL, doc="The reference velocity [BITS/s].")
+    acceleration = _reading("_loop._s", S.TRAJ_ACC, doc="The reference acceleration [BITS/s^2].")
+    done = _reading("_loop._s", S.TRAJ_DONE, bool, "The plan has ended.")
+    target = _reading("_loop._f", P.TARGET_BITS, doc="The move's target [BITS].")
 
     @property
     def spec(self):
@@ -107,26 +101,14 @@ class ClosedLoop:
         self.trajectory = TrajectoryState(self) if sc.trajectory is not None else None
 
     # --- state -------------------------------------------------------------------------------
-    @property
-    def k(self) -> int:
-        """Periods run so far."""
-        return int(self._s[S.K])
+    k = _reading("_s", S.K, int, "Periods run so far.")
+    stroke_m = _reading("_s", S.X, doc="The actuator's stroke [m].")
+    target_bits = _reading("_f", P.TARGET_BITS, doc="The move's target [BITS].")
+    stalled_at_s = _reading("_s", S.STALLED_AT_S, doc="When the stall stop fired [s] (NaN: not).")
 
     @property
     def time_s(self) -> float:
         return self.k * self.T
-
-    @property
-    def stroke_m(self) -> float:
-        return float(self._s[S.X])
-
-    @property
-    def target_bits(self) -> float:
-        return float(self._f[P.TARGET_BITS])
-
-    @property
-    def stalled_at_s(self) -> float:
-        return float(self._s[S.STALLED_AT_S])
 
     @property
     def position_bits(self) -> float:
