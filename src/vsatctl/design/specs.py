@@ -37,7 +37,7 @@ import numpy as np
 from ..beam import BeamModel
 from ..errors import ConfigError, is_number
 from ..kinematics import ElevationLinkage
-from ..profile import Profile, load_profile
+from ..profile import Profile, Specs, load_profile
 
 #: the specs always judged, in the order of the failure columns
 CORE_SPECS = ("final_error", "overshoot", "time_to_transmit", "settling")
@@ -60,18 +60,22 @@ METRIC_UNITS = {
 }
 
 
+#: the ``[specs]`` defaults (those of the built-in profile), the one place they are written
+_SPECS = Specs()
+
+
 @dataclass(frozen=True)
 class PhysicalSpecs:
     """The specs a move must meet (defaults: the profile's ``[specs]``, typical of VSAT
     practice).  Limits are in degrees of elevation pointing error; ``max_*`` limits are
     optional (None = off)."""
 
-    final_error_max_deg: float = 0.1
-    overshoot_max_deg: float = 0.2
-    transmit_error_deg: float = 0.2
-    transmit_inhibit_deg: float = 0.5
-    settling_band_deg: float = 0.05
-    windup_u_bits: float = 255.0
+    final_error_max_deg: float = _SPECS.final_error_max_deg
+    overshoot_max_deg: float = _SPECS.overshoot_max_deg
+    transmit_error_deg: float = _SPECS.transmit_error_deg
+    transmit_inhibit_deg: float = _SPECS.transmit_inhibit_deg
+    settling_band_deg: float = _SPECS.settling_band_deg
+    windup_u_bits: float = _SPECS.windup_u_bits
     max_time_to_transmit_s: float | None = None
     max_settling_s: float | None = None
     max_overshoot_pct: float | None = None
@@ -101,15 +105,9 @@ class PhysicalSpecs:
                 f"specs: unknown field(s) {', '.join(sorted(unknown))}; valid: "
                 f"{', '.join(sorted(valid))}"
             )
-        kw = {
-            "final_error_max_deg": s.final_error_max_deg,
-            "overshoot_max_deg": s.overshoot_max_deg,
-            "transmit_error_deg": s.transmit_error_deg,
-            "transmit_inhibit_deg": s.transmit_inhibit_deg,
-            "settling_band_deg": s.settling_band_deg,
-            "windup_u_bits": s.windup_u_bits,
-            "beam": BeamModel.from_profile(p),
-        }
+        # the limits the profile's [specs] sets (its other keys are the beam model's)
+        kw = {f.name: getattr(s, f.name) for f in fields(cls) if f.name in type(s).model_fields}
+        kw["beam"] = BeamModel.from_profile(p)
         kw.update(overrides)
         return cls(**kw)
 

@@ -12,18 +12,22 @@ import math
 from dataclasses import dataclass
 
 from ..errors import ConfigError, OutOfRangeError
-from ..profile import Profile
+from ..profile import Azimuth, Profile
+
+#: the ``[azimuth]`` defaults (those of the built-in profile), the one place they are written
+_AZIMUTH = Azimuth()
 
 
 @dataclass(frozen=True)
 class AzimuthSpec:
-    """Limits of the assumed azimuth servo [deg, deg/s, deg/s^2]."""
+    """Limits of the assumed azimuth servo [deg, deg/s, deg/s^2] (defaults: the profile's
+    ``[azimuth]``)."""
 
-    min_deg: float = 0.0
-    max_deg: float = 360.0
-    max_rate_deg_s: float = 3.0
-    accel_deg_s2: float = 2.0
-    decel_deg_s2: float = 2.0
+    min_deg: float = _AZIMUTH.min_deg
+    max_deg: float = _AZIMUTH.max_deg
+    max_rate_deg_s: float = _AZIMUTH.max_rate_deg_s
+    accel_deg_s2: float = _AZIMUTH.accel_deg_s2
+    decel_deg_s2: float = _AZIMUTH.decel_deg_s2
 
     @classmethod
     def from_profile(cls, profile: Profile) -> AzimuthSpec:

@@ -38,10 +38,13 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, fields, replace
 
-from ..profile import Profile
+from ..profile import Profile, Server
 from . import rotctld as proto
 from .positioner import Positioner, PositionerBackend, RealTimeDriver
 from .telemetry import Telemetry
+
+#: the ``[server]`` defaults (those of the built-in profile), the one place they are written
+_SERVER = Server()
 
 
 @dataclass(frozen=True)
@@ -50,14 +53,14 @@ class ServerConfig:
 
     host: str = "127.0.0.1"
     port: int = proto.DEFAULT_PORT
-    max_clients: int = 32
-    idle_timeout_s: float = 300.0
-    rate_limit_per_s: float = 50.0
-    rate_burst: int = 100
-    max_pending_bytes: int = 1024
+    max_clients: int = _SERVER.max_clients
+    idle_timeout_s: float = _SERVER.idle_timeout_s
+    rate_limit_per_s: float = _SERVER.rate_limit_per_s
+    rate_burst: int = _SERVER.rate_burst
+    max_pending_bytes: int = _SERVER.max_pending_bytes
     read_chunk_bytes: int = 1024
     max_pause_s: float = 10.0
-    command_timeout_s: float = 10.0
+    command_timeout_s: float = _SERVER.command_timeout_s
     evict_after_s: float = 2.0
     first_command_grace_s: float = 1.0
     probation_protect_s: float = 0.5
