@@ -138,7 +138,8 @@ CONFIGS = [
     (
         "lead",
         lambda pl: Scenario(1000, 1500, ControllerSpec("lead"), plant=pl, duration_s=3),
-        {"model_gain_c": 1.4, "model_pole_a_per_s": 18.0},
+        {"effective_mass_kg": 12000.0, "effective_damping_n_s_per_m": 200000.0,
+         "thrust_constant_n_per_a": 600.0},
     ),
     (
         "lead-tustin-fixed-point",

@@ -21,7 +21,7 @@ from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
 from vsatctl.sim.kernel import step as K
-from vsatctl.sim.kernel.schema import NM, NSIG, SIGNAL_NAMES
+from vsatctl.sim.kernel.schema import NM, NSIG, SIGNAL_NAMES, M
 from vsatctl.sim.kernel.table import context_for, pack_columns
 from vsatctl.sim.montecarlo.spread import FailureSpecs, SpreadSpec
 from vsatctl.sim.montecarlo.sweep import MC_EFFECTS, MonteCarloJob, job_profile, move_time_s, sample
@@ -86,9 +86,14 @@ LOOPS = {
 def test_the_fixed_point_fill_equals_stepping_every_period(loop):
     table = _chunk(LOOPS[loop])
     ref = _run(table, shortcut=False)
+    # the current's rms and the winding's rise are folded over a fixed point in closed form
+    # (n i^2, the first-order decay to the n-th power): equal to stepping to rounding
+    closed = [M.RMS_CURRENT_A, M.WINDING_TEMP_RISE_C]
+    exact = [j for j in range(NM) if j not in closed]
     for kw in ({}, {"series": True}, {"pieces": 7}, {"pieces": 3, "series": True}):
         got = _run(table, **kw)
-        assert np.array_equal(_bits(got), _bits(ref)), kw
+        assert np.array_equal(_bits(got[:, exact]), _bits(ref[:, exact])), kw
+        np.testing.assert_allclose(got[:, closed], ref[:, closed], rtol=1e-12, atol=1e-15)
     # the fill is exercised: many rows end at rest with every signal but the time repeating
     n = int(table.n_steps.min())
     buf = np.zeros((len(table), NSIG, n))

@@ -84,7 +84,7 @@ def test_random_inputs_do_no_better():
         for _ in range(40):
             k1 = int(rng.integers(1, int(2 * bound.rest_s / T)))
             a, b = rng.uniform(0.5, 1.0, 2)
-            t, y = _open_loop(sc, lambda k, k1=k1, a=a, b=b: sgn * U * (a if k < k1 else -b))
+            t, y = _open_loop(sc, lambda k, k1=k1, a=a, b=b, s=sgn: s * U * (a if k < k1 else -b))
             if _reaches(sc, y):
                 assert t >= bound.rest_s, (start, target, k1, a, b, t, bound)
 

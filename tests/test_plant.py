@@ -14,9 +14,10 @@ def advance_body(x, v, mass, damping, force, dt, st):
 
 
 def test_actuator_plant_is_30_over_s_s_plus_20(profile):
-    # SPEC 5.1: c a / (s (s + a)) with c = 1.5, a = 20.
+    # SPEC 5.1: c a / (s (s + a)) with c = 1.5, a = 20 identified; the plant is the physical
+    # one, c a = KM Kamp Kin Kpot / (Rm Jeq) = 29.95 (within 0.2 % of the identified 30)
     tf = make_plant("actuator", profile).transfer_function()
-    assert tf.num[0][0] == pytest.approx([30.0])
+    assert tf.num[0][0] == pytest.approx([30.0], rel=0.002)
     assert tf.den[0][0] == pytest.approx([1.0, 20.0, 0.0])
 
 
@@ -24,7 +25,10 @@ def test_physical_constants_give_the_same_actuator_within_0_2_percent(profile):
     # SPEC 5.1: c a = KM Kamp Kin Kpot / (Rm Jeq) ~ 30; the model's N/bit vs the electrical 8.13.
     p = AxisParams.from_profile(profile)
     assert p.newtons_per_bit == pytest.approx(8.13, rel=0.002)
-    assert p.model_gain_ca == pytest.approx(30.0, rel=1e-12)
+    assert p.model_gain_ca == pytest.approx(30.0, rel=0.002)
+    assert p.model_gain_ca == pytest.approx(
+        556.0 * 0.0468 * 40315.0 / (3.2 * 10945.0), rel=1e-4
+    )  # the electrics and the mass, not the identified c
 
 
 def test_actuator_state_space_matches_its_transfer_function(profile):

@@ -130,6 +130,12 @@ effects = st.builds(
     # issue 13: the Lagrange arm or the thesis's printed one; the self-locking jack or not
     moment_arm=st.sampled_from((None, "lagrange", "thesis-eq-3.18")),
     back_drivable=st.sampled_from((None, True, False)),
+).filter(
+    # the oracle (frozen) limits the current at its stall value; the kernel's armature
+    # circuit (issue 24) shifts the limit with the back-EMF: where the limit can bind (no
+    # saturation at +-255 in front of it) the two differ by design, and the circuit is tested
+    # by its own properties (tests/test_armature.py)
+    lambda fx: fx.saturation or not fx.current_limit
 )
 
 

@@ -81,6 +81,7 @@ class Limits(_Section):
     elevation_max_deg: float = Field(ge=-90, le=180, allow_inf_nan=False)
     u_max_bits: int = Field(gt=0, le=32767)
     current_max_a: float = Pos
+    winding_temp_rise_max_c: float = Field(default=60.0, gt=0, le=500, allow_inf_nan=False)
 
     _order = (("elevation_min_deg", "elevation_max_deg", True),)
 
@@ -102,6 +103,9 @@ class Actuator(_Section):
     effective_mass_kg: float = Pos
     effective_damping_n_s_per_m: float = Pos
     gravity_corr_m_s2: float = NonNeg
+    # the winding's first-order I^2 R heating (assumptions: the profile's comments)
+    winding_thermal_resistance_c_per_w: float = Field(2.0, gt=0, le=1e3, allow_inf_nan=False)
+    winding_thermal_time_constant_s: float = Field(600.0, gt=0, le=1e6, allow_inf_nan=False)
 
 
 class Friction(_Section):
@@ -187,9 +191,7 @@ class Loop(_Section):
     notch: tuple[float, float] | None = None  # wn [rad/s], zeta
     notch_poles: tuple[float, float] | None = None  # n1, n2 [rad/s]
     lpf: tuple[float, float] | None = None  # wc [rad/s], zeta
-    method: Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"] = (
-        "backward_euler"  # discretisation of the lead
-    )
+    method: Literal["backward_euler", "forward_euler", "tustin", "zoh", "foh"] = "backward_euler"
     fixed_point: bool = False
     # issue 14: feed-forward gain (0: off), anti-windup (None: clamp-sum with acc_limit, else
     # none), back-calculation Kt [1/s]; S-curve jerk and down speed; input shaper (None: off;

@@ -25,8 +25,8 @@ class AxisParams:
     stroke_min_m: float  # mechanical end stops (never the lock)
     stroke_max_m: float
     mass_kg: float  # Jeq
-    damping_n_s_per_m: float  # a Jeq
-    newtons_per_bit: float
+    damping_n_s_per_m: float  # Beq: the total damping (mechanical + electrical KM^2 / Rm)
+    newtons_per_bit: float  # KM Kamp / Rm: the stalled armature's thrust per PWM bit
     volts_per_bit: float
     ohm: float
     current_max_a: float
@@ -36,6 +36,10 @@ class AxisParams:
     viscous_n_s_per_m: float
     coulomb_n: float
     gravity_corr_m_s2: float
+    # the armature circuit and the winding's heating
+    emf_v_s_per_m: float  # Ke = KM (SI)
+    thermal_resistance_c_per_w: float
+    thermal_time_constant_s: float
     # antenna / feedhorn
     antenna_mass_kg: float  # Ma
     moving_mass_kg: float  # Mm
@@ -59,22 +63,30 @@ class AxisParams:
 
     @property
     def amps_per_bit(self) -> float:
+        """The stalled armature's current per PWM bit, Kamp / Rm [A/bit]."""
         return self.volts_per_bit / self.ohm
+
+    @property
+    def electrical_damping_n_s_per_m(self) -> float:
+        """The back-EMF's share of the damping, KM Ke / Rm [N s/m] (part of Beq)."""
+        return self.newtons_per_bit / self.volts_per_bit * self.emf_v_s_per_m
 
     @classmethod
     def from_profile(cls, profile: Profile, linkage: ElevationLinkage | None = None) -> AxisParams:
         lk = linkage or ElevationLinkage(profile)
         act, fr, an = profile.actuator, profile.friction, profile.antenna
         bpm = lk.units.bits_per_m
-        ca = act.model_gain_c * act.model_pole_a_per_s
         return cls(
             bits_per_m=bpm,
             adc_max_bits=float(lk.units.adc_max_bits),
             stroke_min_m=lk.mechanical_stroke_range_m[0],
             stroke_max_m=lk.mechanical_stroke_range_m[1],
             mass_kg=act.effective_mass_kg,
-            damping_n_s_per_m=act.model_pole_a_per_s * act.effective_mass_kg,
-            newtons_per_bit=ca * act.effective_mass_kg / bpm,
+            damping_n_s_per_m=act.effective_damping_n_s_per_m,
+            newtons_per_bit=(
+                act.thrust_constant_n_per_a * profile.amplifier.gain_v_per_bit
+                / act.armature_resistance_ohm
+            ),  # fmt: skip
             volts_per_bit=profile.amplifier.gain_v_per_bit,
             ohm=act.armature_resistance_ohm,
             current_max_a=profile.limits.current_max_a,
@@ -84,6 +96,9 @@ class AxisParams:
             viscous_n_s_per_m=fr.viscous_n_s_per_m,
             coulomb_n=fr.coulomb_n,
             gravity_corr_m_s2=act.gravity_corr_m_s2,
+            emf_v_s_per_m=act.thrust_constant_n_per_a,
+            thermal_resistance_c_per_w=act.winding_thermal_resistance_c_per_w,
+            thermal_time_constant_s=act.winding_thermal_time_constant_s,
             antenna_mass_kg=an.mass_kg,
             moving_mass_kg=an.moving_mass_kg,
             antenna_radius_m=an.radius_m,

@@ -35,12 +35,16 @@ __all__ = ["bang_bang_row"]
 
 
 @njit
-def _drive_limit(f):
-    """The largest drive the chain can apply [bits]: u_max with saturation, lowered by the
-    current limit."""
-    u = f[P.U_MAX_BITS] if f[P.SATURATION] != 0 else 1e9
+def _drive(f, u, v):
+    """The drive [bits] the chain applies for the command ``u`` at stroke speed ``v`` [m/s]:
+    saturated, then within the current limit (the back-EMF shifts it by KM v / Kamp)."""
+    if f[P.SATURATION] != 0:
+        u_max = f[P.U_MAX_BITS]
+        u = u_max if u > u_max else (-u_max if u < -u_max else u)
     if f[P.CURRENT_LIMIT] != 0:
-        u = min(u, f[P.I_LIM_BITS])
+        emf = f[P.EMF_BITS_S_PER_M] * v
+        hi, lo = emf + f[P.I_LIM_BITS], emf - f[P.I_LIM_BITS]
+        u = hi if u > hi else (lo if u < lo else u)
     return u
 
 
@@ -52,7 +56,7 @@ def _run(f, s0, fext, n_switch, near_bits, max_periods):
     s = s0.copy()
     target, start = f[P.TARGET_BITS], f[P.START_BITS]
     sgn = 1.0 if target >= start else -1.0
-    u_lim = _drive_limit(f)
+    u_lim = f[P.U_MAX_BITS] if f[P.SATURATION] != 0 else 1e9
     n_sub = int(f[P.N_SUB])
     tc, h, bpm = f[P.PERIOD_S], f[P.PLANT_DT_S], f[P.BITS_PER_M]
     entered = math.nan
@@ -68,10 +72,11 @@ def _run(f, s0, fext, n_switch, near_bits, max_periods):
             external += fext[int(f[P.FEXT_OFF]) + k]
         _lock(f, s, external)
         decay = plant_decay(f, s)
+        v0 = s[S.V]  # the drive chain's limits are the period's (as in the kernel)
         for _ in range(n_sub):
             if not braking and n >= n_switch:
                 braking = True
-            u = -sgn * u_lim if braking else sgn * u_lim
+            u = _drive(f, -sgn * u_lim if braking else sgn * u_lim, v0)
             plant_substeps(f, s, f[P.F_BIT_N] * u + external, decay, 1)
             n += 1
             y = s[S.X] * bpm

@@ -91,15 +91,23 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     with the operations of AxisParams, the effects' stiction and the plant models."""
     p = ctx.p
     n = F.shape[0]
-    # actuator (AxisParams.from_profile)
-    jeq = p.mass_kg
+    # actuator (AxisParams.from_profile): the armature's thrust per bit and the total damping;
+    # a row whose identified c, a differ from the profile's is a plant whose c a and a differ
+    # by those factors (its mass Jeq the same): thrust x (c a) / (c0 a0), damping x a / a0
+    act = ctx.profile.actuator
+    jeq = prm["effective_mass_kg"]
+    km = prm["thrust_constant_n_per_a"]
     ca = prm["model_gain_c"] * prm["model_pole_a_per_s"]
-    npb = ca * jeq / p.bits_per_m
-    beq = prm["model_pole_a_per_s"] * jeq
+    npb = km * p.volts_per_bit / p.ohm * (ca / (act.model_gain_c * act.model_pole_a_per_s))
+    beq = prm["effective_damping_n_s_per_m"] * (
+        prm["model_pole_a_per_s"] / act.model_pole_a_per_s
+    )
     f_bit = npb * fx.correction
     set_column(F, "f_bit_n", f_bit)
     set_column(F, "jeq_kg", jeq)
     set_column(F, "beq_n_s_per_m", beq)
+    set_column(F, "emf_bits_s_per_m", km / p.volts_per_bit)  # Ke = KM (SI)
+    set_column(F, "g_const_n", -jeq * p.gravity_corr_m_s2)
     # friction of the actuator body for the effects switched on: the dead zone is the
     # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
     coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)
@@ -112,7 +120,7 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     if fx.deadzone:
         # the dead zone was measured at a position: friction = dead zone minus the gravity
         # there (in this gravity mode), so gravity is not counted twice (SPEC 5)
-        g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3)
+        g_dz = _gravity_at_deadzone(ctx, fx, plant, ma, mm, ra, k3, jeq)
         up, down = _py(deadzone_band)(
             prm["deadzone_up_bits"], prm["deadzone_down_bits"], f_bit, g_dz
         )
@@ -167,14 +175,14 @@ def _back_drivable(ctx: Context, fx) -> bool:
     return ctx.profile.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
 
 
-def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3):
+def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3, jeq):
     """Gravity on the actuator at the dead zone's position in the gravity mode of ``fx`` (the
     kernel's expressions: plant.body.lagrange_gravity / linkage_gravity, or -K3 (x - x_m0))."""
     p = ctx.p
     if fx.gravity == "off":
         return 0.0
     if fx.gravity == "constant":
-        return -p.mass_kg * p.gravity_corr_m_s2
+        return -jeq * p.gravity_corr_m_s2
     if plant == "linearized":
         return -k3 * (ctx.x_dz - p.lumped_mass_stroke_m)
     # the kernel's blocks themselves, elementwise on the sampled masses (numpy, same doubles)

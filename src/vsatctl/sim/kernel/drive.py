@@ -38,9 +38,13 @@ def stall_update(meas, t, last_meas, last_change, stalled_at, stall_s, target):
 
 
 @njit
-def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, curlim, i_lim):
+def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, curlim, i_lim,
+                emf_v):  # fmt: skip
     """Controller output to drive input: stall stop, integer PWM, saturation, one period of
-    delay, current limit.  Returns (u_applied, u_current_limited, u_out for the delay)."""
+    delay, current limit.  The limit acts on the armature current (Kamp u - KM v) / Rm:
+    ``i_lim`` is its PWM at stall, ``emf_v`` the PWM the back-EMF cancels at this speed
+    (KM v / Kamp), so the drive may lie within emf_v +- i_lim.  Returns (u_applied,
+    u_current_limited, u_out for the delay)."""
     u_out = 0.0 if stalled else u_calc
     if integer_pwm:
         u_out = round_half_even(u_out)
@@ -49,5 +53,6 @@ def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, 
     u_apply = u_prev if delay else u_out
     u_i = u_apply
     if curlim:
-        u_i = i_lim if u_apply > i_lim else (-i_lim if u_apply < -i_lim else u_apply)
+        hi, lo = emf_v + i_lim, emf_v - i_lim
+        u_i = hi if u_apply > hi else (lo if u_apply < lo else u_apply)
     return u_apply, u_i, u_out

@@ -29,6 +29,7 @@ def metric_reset(s):
     s[S.M_B_LAST_OUT] = -1.0
     s[S.M_B_HI] = -math.inf
     s[S.M_B_LO] = math.inf
+    s[S.M_I_PEAK] = s[S.M_I2_SUM] = s[S.M_N] = s[S.M_TEMP_C] = s[S.M_TEMP_MAX_C] = 0.0
 
 
 @njit(inline="always")
@@ -130,6 +131,23 @@ def metric_fill(f, s, k0, k1, sig):
     s[S.M_PEAK_UA] = max(s[S.M_PEAK_UA], abs(sig[SIG.U_APPLIED_BITS]))
     s[S.M_Y] = y
     _boresight(f, s, k1, sig[SIG.BEAM_BITS] - target, move, out_abs)
+    _current(f, s, n, sig[SIG.CURRENT_A])
+
+
+@njit(inline="always")
+def _current(f, s, n, i):
+    """Fold ``n`` periods of the armature current ``i`` [A]: its peak, its square's sum, and
+    the winding's rise, T <- T d + g i^2 each period (d = exp(-T / tau), g = Rth Rm (1 - d)),
+    over n periods at once in closed form (the rise is monotone between its two ends)."""
+    i2 = i * i
+    s[S.M_I_PEAK] = max(s[S.M_I_PEAK], abs(i))
+    s[S.M_I2_SUM] += n * i2
+    s[S.M_N] += n
+    d = f[P.TH_DECAY]
+    steady = f[P.TH_GAIN] * i2 / (1.0 - d) if d < 1.0 else 0.0
+    temp = steady + (s[S.M_TEMP_C] - steady) * d**n
+    s[S.M_TEMP_C] = temp
+    s[S.M_TEMP_MAX_C] = max(s[S.M_TEMP_MAX_C], temp)
 
 
 @njit(inline="always")
@@ -203,6 +221,9 @@ def metric_finish(f, s, o):
     o[M.RESIDUAL_DEFLECTION_MM] = s[S.M_DEF_MAX] if flexible else math.nan
     o[M.STALLED_AT_S] = s[S.STALLED_AT_S]
     _boresight_finish(f, s, o, move, tc)
+    o[M.PEAK_CURRENT_A] = s[S.M_I_PEAK]
+    o[M.RMS_CURRENT_A] = math.sqrt(s[S.M_I2_SUM] / s[S.M_N]) if s[S.M_N] > 0 else math.nan
+    o[M.WINDING_TEMP_RISE_C] = s[S.M_TEMP_MAX_C]
 
 
 @njit(inline="always")

@@ -89,7 +89,11 @@ PARAMS = _cols(
     ("u_max_bits", "bits", "PWM saturation"),
     ("delay", "bool", "apply the input one period late"),
     ("current_limit", "bool", "clip the motor current"),
-    ("i_lim_bits", "bits", "current limit in PWM bits"),
+    ("i_lim_bits", "bits", "current limit in PWM bits at stall (Imax Rm / Kamp)"),
+    ("emf_bits_s_per_m", "bits s/m", "the PWM the back-EMF cancels per m/s (KM / Kamp)"),
+    ("amps_per_bit", "A/bit", "armature current per PWM bit at stall (Kamp / Rm)"),
+    ("th_decay", "1", "the winding's thermal decay over one period exp(-T / tau)"),
+    ("th_gain", "C/A^2", "its rise per period per A^2 at steady state: Rth Rm (1 - decay)"),
     ("stall_stop_s", "s", "firmware stall stop (NaN: off)"),
     ("f_bit_n", "N/bit", "force per PWM bit times the correction gain"),
     # plant body
@@ -229,6 +233,9 @@ STATE = _cols(
     # extremes of (beam - target) since the reading last left the band
     ("m_b_max", "BITS", ""), ("m_b_last_out", "1", ""), ("m_b_out_last", "1", ""),
     ("m_b_hi", "BITS", ""), ("m_b_lo", "BITS", ""),
+    # the armature current and the winding's temperature rise (first order, I^2 R)
+    ("m_i_peak", "A", ""), ("m_i2_sum", "A^2", ""), ("m_n", "1", ""),
+    ("m_temp_c", "C", "winding temperature rise now"), ("m_temp_max_c", "C", ""),
 )  # fmt: skip
 #: the state columns that decide the future (a fixed point: these repeat exactly)
 _LAST_DYNAMIC = [c.name for c in STATE].index("pose_cab")
@@ -249,6 +256,7 @@ SIGNALS = _cols(
     ("saturated", "bool", "|u_calculated| > u_max"),
     ("stalled", "bool", "the stall stop zeroes the output"),
     ("beam_bits", "BITS", "where the beam points at the end of the period (plant.body)"),
+    ("current_a", "A", "armature current (Kamp u - KM v) / Rm, limited"),
 )
 #: SimResult's series: the signals plus the elevation (forward kinematics of the stroke)
 RESULT_SERIES = (
@@ -265,6 +273,7 @@ RESULT_SERIES = (
     "stroke_m",
     "beam_bits",
     "boresight_error_deg",
+    "current_a",
 )
 SIGNAL_UNITS = {c.name: c.unit for c in SIGNALS} | {
     "elevation_deg": "deg",
@@ -300,6 +309,9 @@ METRICS = _cols(
     ("boresight_overshoot_deg", "deg", "the beam beyond the target (rigid + feedhorn)"),
     ("boresight_residual_deg", "deg", "peak boresight error after the reading settled"),
     ("boresight_settling_s", "s", "settling time of the boresight into +-band_deg"),
+    ("peak_current_a", "A", "peak |armature current|"),
+    ("rms_current_a", "A", "rms armature current over the run"),
+    ("winding_temp_rise_c", "C", "peak winding temperature rise (first-order I^2 R model)"),
 )
 
 #: Plant models as the kernel's codes.

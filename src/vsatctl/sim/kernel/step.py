@@ -432,6 +432,7 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     u_apply, u_i, s[S.U_PREV] = drive_chain(
         u_calc, stalled, f[P.INTEGER_PWM] != 0, f[P.SATURATION] != 0, f[P.U_MAX_BITS],
         f[P.DELAY] != 0, s[S.U_PREV], f[P.CURRENT_LIMIT] != 0, f[P.I_LIM_BITS],
+        f[P.EMF_BITS_S_PER_M] * v_now,
     )  # fmt: skip
     force = f[P.F_BIT_N] * u_i + f[P.F_STATIC_N]
     external = f[P.F_STATIC_N]  # everything but the drive (for the jack's lock)
@@ -456,6 +457,7 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     sig[SIG.STROKE_M] = x
     sig[SIG.SATURATED] = 1.0 if abs(u_calc) > f[P.U_MAX_BITS] else 0.0
     sig[SIG.STALLED] = 1.0 if stalled else 0.0
+    sig[SIG.CURRENT_A] = (u_i - f[P.EMF_BITS_S_PER_M] * v_now) * f[P.AMPS_PER_BIT]
     return force
 
 

@@ -51,6 +51,9 @@ PARAM_FIELDS: dict[str, tuple[str, str]] = {
     "deadzone_down_bits": ("friction", "deadzone_down_bits"),
     "model_gain_c": ("actuator", "model_gain_c"),
     "model_pole_a_per_s": ("actuator", "model_pole_a_per_s"),
+    "effective_mass_kg": ("actuator", "effective_mass_kg"),
+    "effective_damping_n_s_per_m": ("actuator", "effective_damping_n_s_per_m"),
+    "thrust_constant_n_per_a": ("actuator", "thrust_constant_n_per_a"),
 }
 
 
@@ -266,7 +269,7 @@ def pack_columns(
     x_dep = (grav == 2) | (load > 0) | wind_on | (F0[P.PLANT] == PLANT_CODES["nonlinear"])
     set_column(F, "wind_on", wind_on)
     set_column(F, "x_dep", x_dep)
-    set_column(F, "f_static_n", np.where(x_dep, 0.0, F0[P.G_CONST_N] if grav == 1 else 0.0))
+    set_column(F, "f_static_n", np.where(x_dep, 0.0, F[:, P.G_CONST_N] if grav == 1 else 0.0))
     fext = np.zeros(1)
     if dist.force_n:
         samples = force_samples(dist, T, F[:, P.N_STEPS].max())
@@ -353,6 +356,10 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "x_hi_m": p.stroke_max_m,
         "u_max_bits": p.u_max_bits,
         "i_lim_bits": p.current_max_a / p.amps_per_bit,
+        "amps_per_bit": p.amps_per_bit,
+        "th_decay": math.exp(-T / p.thermal_time_constant_s),
+        "th_gain": -p.thermal_resistance_c_per_w * p.ohm
+        * math.expm1(-T / p.thermal_time_constant_s),  # fmt: skip
         "saturation": fx.saturation,
         "current_limit": fx.current_limit,
         "integer_pwm": fx.integer_pwm,
@@ -361,7 +368,6 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "gravity": GRAVITY_CODES[fx.gravity],
         "stall_stop_s": math.nan if fx.stall_stop_s is None else fx.stall_stop_s,
         "xm0_m": p.lumped_mass_stroke_m,
-        "g_const_n": -p.mass_kg * p.gravity_corr_m_s2,
         "gust_period_s": gust_period_s,
         **ctx.wind,
         "arm_mode": float(moment_arm(ctx, fx) == "thesis-eq-3.18"),

@@ -82,6 +82,9 @@ class SpreadSpec:
     antenna_mass_kg: Param | None = None
     model_gain_c: Param | None = None
     model_pole_a_per_s: Param | None = None
+    effective_mass_kg: Param | None = None
+    effective_damping_n_s_per_m: Param | None = None
+    thrust_constant_n_per_a: Param | None = None
     load_kg: Param = Uniform(0.0, 14.0)
     load_at: tuple[str, ...] = ("reflector",)
     wind_m_s: Param = Uniform(0.0, 15.0)
@@ -173,6 +176,9 @@ class SpreadSpec:
             "antenna_mass_kg": (0.0, math.inf, False),
             "model_gain_c": (0.0, math.inf, False),
             "model_pole_a_per_s": (0.0, math.inf, False),
+            "effective_mass_kg": (0.0, math.inf, False),
+            "effective_damping_n_s_per_m": (0.0, math.inf, False),
+            "thrust_constant_n_per_a": (0.0, math.inf, False),
             "coulomb_n": (0.0, math.inf, True),
             "viscous_n_s_per_m": (0.0, math.inf, True),
             "deadzone_up_bits": (0.0, math.inf, True),

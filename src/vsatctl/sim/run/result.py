@@ -51,6 +51,10 @@ class StepMetrics:
     boresight_overshoot_deg: float = math.nan
     boresight_residual_deg: float = math.nan
     boresight_settling_s: float = math.nan
+    # issue 24: the armature current and the winding's heating
+    peak_current_a: float = math.nan
+    rms_current_a: float = math.nan
+    winding_temp_rise_c: float = math.nan
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -157,6 +161,8 @@ class SimResult:
     boresight_error_deg : ndarray, optional
         The boresight error [deg]: the target's elevation minus the beam's (rigid error +
         feedhorn deflection; positive: the beam below the target).
+    current_a : ndarray, optional
+        The armature current [A]: (Kamp u - KM v) / Rm under the current limit.
     beam : BeamModel, optional
         The dish's beam (the profile's ``[specs]``): the pointing losses in dB of
         :meth:`summary`.
@@ -181,6 +187,7 @@ class SimResult:
     time_optimal_band_s: float = math.nan
     beam_bits: np.ndarray | None = None
     boresight_error_deg: np.ndarray | None = None
+    current_a: np.ndarray | None = None
     beam: BeamModel | None = None
 
     def __repr__(self) -> str:
