@@ -30,7 +30,8 @@ def test_json_keys_and_same_result_twice(capsys):
     # issue 15: the physical specs by default, per spec and "any" (never summed), windup
     # counted apart, the degree metrics with their pointing loss in dB
     f = d["failures"]
-    assert set(f) == {"count", "rate", "by_spec", "specs"}
+    assert set(f) == {"count", "rate", "by_spec", "specs", "rate_ci95", "judged_at"}
+    assert f["judged_at"] == "rigid elevation" and f["rate_ci95"][0] <= f["rate"] <= f["rate_ci95"][1]
     assert set(f["by_spec"]) == {"final_error_deg", "overshoot_deg", "settling_deg", "any"}
     assert f["by_spec"]["any"] == f["count"]
     assert f["specs"]["overshoot_max_deg"] == 0.2 and f["specs"]["max_overshoot_pct"] is None
@@ -58,7 +59,7 @@ def test_table_output_and_plot(capsys, tmp_path):
         "its pointing loss (Tx)",
         "|final pointing error|",
         "settling time (+/-0.05 deg)",
-        "failures:",
+        "failures at the rigid elevation:",
         "windup",
         "final error deg",
         "worst cases",

@@ -79,6 +79,12 @@ METRIC_LABELS = {
     "rise_time_s": ("rise time 10-90 %", "s"),
     "settling_time_s": ("settling time ({band:g} %)", "s"),
     "settling_abs_s": ("settling time (+/-{band_deg:g} deg)", "s"),
+    "boresight_overshoot_deg": ("boresight overshoot (rigid + feedhorn)", "deg"),
+    "boresight_overshoot_db": ("  its pointing loss (Tx)", "dB"),
+    "boresight_residual_deg": ("boresight residual after settling", "deg"),
+    "boresight_residual_db": ("  its pointing loss (Tx)", "dB"),
+    "boresight_settling_s": ("boresight settling (+/-{band_deg:g} deg)", "s"),
+    "boresight_final_error_deg": ("boresight final error", "deg"),
     "settled": ("settled", ""),
     "steady_state_error_bits": ("steady-state error", "BITS"),
     "final_error_bits": ("final error", "BITS"),
@@ -94,9 +100,15 @@ METRIC_LABELS = {
     "residual_oscillation_bits": ("residual oscillation (p-p)", "BITS"),
     "residual_deflection_mm": ("residual feedhorn deflection", "mm"),
     "stalled_at_s": ("stall stop at", "s"),
-    "time_optimal_s": ("time-optimal bound", "s"),
+    "peak_current_a": ("peak armature current", "A"),
+    "rms_current_a": ("rms armature current", "A"),
+    "winding_temp_rise_c": ("winding temperature rise", "C"),
+    "time_optimal_s": ("time-optimal bound (rest to rest)", "s"),
+    "time_optimal_band_s": ("time-optimal bound (+/-{band_deg:g} deg)", "s"),
     "time_ratio": ("settling time / bound", "-"),
 }
+#: the feedhorn's figures: "n/a" on a rigid plant (there is no feedhorn mode)
+FEEDHORN_METRICS = ("feedhorn_residual_mm", "feedhorn_residual_deg", "residual_deflection_mm")
 
 
 def metric_rows(*rows: str | tuple[str, str, str]) -> tuple[tuple[str, str, str], ...]:

@@ -34,7 +34,21 @@ SUMMARY_ROWS = cm.metric_rows(
     "saturated_s",
     "residual_oscillation_bits",
     "peak_speed_bits_s",
+    "boresight_overshoot_deg",
+    "boresight_overshoot_db",
+    "boresight_residual_deg",
+    "boresight_residual_db",
+    "boresight_settling_s",
+    "peak_current_a",
+    "winding_temp_rise_c",
 )
+#: the worst cases' columns OS deg, OS dB, final err deg, settle s: rigid or at the boresight
+WORST_KEYS = {
+    "rigid": ("overshoot_deg", "overshoot_db", "final_error_deg", "settling_abs_s"),
+    "boresight": ("boresight_overshoot_deg", "boresight_overshoot_db",
+                  "boresight_final_error_deg", "boresight_settling_s"),
+}  # fmt: skip
+BORESIGHT_COLUMNS = ("OS deg", "OS dB", "final err deg", "settle s")
 #: spec options -> (FailureSpecs field, help)
 SPEC_OPTIONS = {
     "max_overshoot": ("max_overshoot_pct", "Add the spec: overshoot [% of the move] (off)."),
@@ -207,9 +221,12 @@ def _print_tables(result, profile_name: str, title: str) -> None:
         "peak_u_bits": f"> {cm.fmt(sp['max_peak_u_bits'])} bits",
         "any": "any of the above (each run once)",
     }
+    lo, hi = f["rate_ci95"]
     ft = Table(
-        title=f"failures: {f['count']} of {d['n']} ({100 * f['rate']:.2f} %); windup (peak "
-        f"calculated input > {cm.fmt(sp['windup_u_bits'])} bits, not a failure): {d['windup']}",
+        title=f"failures at the {f['judged_at']}: {f['count']} of {d['n']} "
+        f"({100 * f['rate']:.2f} %, 95 % interval {100 * lo:.2f}..{100 * hi:.2f} %); windup "
+        f"(peak calculated input > {cm.fmt(sp['windup_u_bits'])} bits, not a failure): "
+        f"{d['windup']}",
         header_style="bold",
     )
     ft.add_column("spec")
@@ -221,9 +238,12 @@ def _print_tables(result, profile_name: str, title: str) -> None:
     if not d["worst"]:
         return
     wt = Table(title="worst cases (score: largest metric / limit)", header_style="bold")
+    bs = f["judged_at"] == "boresight"  # the worst cases' figures where they were judged
+    keys = WORST_KEYS["boresight" if bs else "rigid"]
     for col in ("#", "score", "failed", "move [BITS]", "OS deg", "OS dB", "final err deg",
                 "settle s", "peak u"):  # fmt: skip
-        wt.add_column(col, justify="right")
+        wt.add_column(("boresight " if bs and col in BORESIGHT_COLUMNS else "") + col,
+                      justify="right")  # fmt: skip
     pt = Table(title="their parameters", header_style="bold")
     cols = ("#", "Mm kg", "Ra m", "coulomb N", "dz up", "dz down", "load kg", "at", "wind m/s")
     for col in cols:
@@ -235,10 +255,7 @@ def _print_tables(result, profile_name: str, title: str) -> None:
             f"{w['score']:.3g}",
             ", ".join(w["failed"]) or "-",
             f"{p['start_bits']:g} -> {p['target_bits']:g}",
-            cm.fmt(m["overshoot_deg"], 3),
-            cm.fmt(m["overshoot_db"], 3),
-            cm.fmt(m["final_error_deg"], 3),
-            cm.fmt(m["settling_abs_s"], 3),
+            *(cm.fmt(m[k], 3) for k in keys),
             cm.fmt(m["peak_u_bits"], 4),
         )
         pt.add_row(

@@ -143,6 +143,14 @@ def _write_csv(csv: Path | None, results) -> None:
             r.write_csv(csv.with_name(f"{csv.stem}_{i}{csv.suffix}"))
 
 
+def _cell(key: str, s: dict) -> str:
+    if key == "settled":
+        return "yes" if s[key] else "no"
+    if key in cm.FEEDHORN_METRICS and s["plant"] != "flexible":
+        return "n/a"  # a rigid plant has no feedhorn mode
+    return cm.fmt(s[key], 4)
+
+
 def _print_table(summaries, results, scenarios, title: str, profile_name: str,
                  band_pct: float) -> None:
     """The loop (one run) and the metrics table."""
@@ -162,7 +170,6 @@ def _print_table(summaries, results, scenarios, title: str, profile_name: str,
     for key, name, unit in METRIC_ROWS:
         if key == "steady_state_error_bits" and not all(s["settled"] for s in summaries):
             continue  # an unsettled run has a final error, not a steady-state one
-        cells = (("yes" if s[key] else "no") if key == "settled" else cm.fmt(s[key], 4)
-                 for s in summaries)  # fmt: skip
+        cells = (_cell(key, s) for s in summaries)
         t.add_row(name.format(band=band_pct, band_deg=bdeg), *cells, unit)
     cm.stdout.print(t)

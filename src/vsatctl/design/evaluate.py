@@ -33,6 +33,7 @@ from ..sim.montecarlo.sweep import (
     move_time_s,
     sample,
 )
+from ..sim.montecarlo.types import wilson_ci95
 from ..sim.run.batch import simulate_batch
 from ..sim.run.scenario import Scenario
 from .space import BASELINE
@@ -312,14 +313,6 @@ class SampleOutcome:
             "windup": int(np.count_nonzero(self.windup)),
             "summary": self.summary(),
         }
-
-
-def wilson_ci95(failures: int, n: int) -> tuple[float, float]:
-    """Wilson score 95 % interval of a binomial rate (scipy.stats.binomtest)."""
-    from scipy.stats import binomtest
-
-    ci = binomtest(int(failures), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
-    return float(ci.low), float(ci.high)
 
 
 MapFn = Callable[[Callable, list], list]

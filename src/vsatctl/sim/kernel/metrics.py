@@ -163,6 +163,7 @@ def _boresight(f, s, k1, off, move, reading_out):
     if out_b:
         s[S.M_B_LAST_OUT] = k1 - 1
     s[S.M_B_OUT_LAST] = 1.0 if out_b else 0.0
+    s[S.M_B_LAST] = off
     if reading_out:
         s[S.M_B_HI], s[S.M_B_LO] = -math.inf, math.inf
     else:
@@ -249,3 +250,4 @@ def _boresight_finish(f, s, o, move, tc):
     else:
         o[M.BORESIGHT_RESIDUAL_DEG] = math.nan
     o[M.BORESIGHT_SETTLING_S] = _settling_s(s[S.M_B_OUT_LAST], s[S.M_B_LAST_OUT], tc)
+    o[M.BORESIGHT_FINAL_ERROR_DEG] = _crank_deg(f, target) - _crank_deg(f, target + s[S.M_B_LAST])

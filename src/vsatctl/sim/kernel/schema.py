@@ -232,7 +232,7 @@ STATE = _cols(
     # the boresight's: the beam beyond the target, its last period out of the band, and the
     # extremes of (beam - target) since the reading last left the band
     ("m_b_max", "BITS", ""), ("m_b_last_out", "1", ""), ("m_b_out_last", "1", ""),
-    ("m_b_hi", "BITS", ""), ("m_b_lo", "BITS", ""),
+    ("m_b_hi", "BITS", ""), ("m_b_lo", "BITS", ""), ("m_b_last", "BITS", ""),
     # the armature current and the winding's temperature rise (first order, I^2 R)
     ("m_i_peak", "A", ""), ("m_i2_sum", "A^2", ""), ("m_n", "1", ""),
     ("m_temp_c", "C", "winding temperature rise now"), ("m_temp_max_c", "C", ""),
@@ -309,6 +309,7 @@ METRICS = _cols(
     ("boresight_overshoot_deg", "deg", "the beam beyond the target (rigid + feedhorn)"),
     ("boresight_residual_deg", "deg", "peak boresight error after the reading settled"),
     ("boresight_settling_s", "s", "settling time of the boresight into +-band_deg"),
+    ("boresight_final_error_deg", "deg", "the boresight error at the end (target - beam)"),
     ("peak_current_a", "A", "peak |armature current|"),
     ("rms_current_a", "A", "rms armature current over the run"),
     ("winding_temp_rise_c", "C", "peak winding temperature rise (first-order I^2 R model)"),

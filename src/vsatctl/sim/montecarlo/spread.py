@@ -272,6 +272,12 @@ OPTIONAL_SPECS = {
     "steady_state_error_bits": "max_abs_sse_bits",
     "peak_u_bits": "max_peak_u_bits",
 }
+#: the metrics the physical specs judge: the rigid elevation's, or the boresight's (rigid +
+#: feedhorn, on the flexible plant)
+RIGID_KEYS = {"final": "final_error_deg", "overshoot": "overshoot_deg",
+              "settling": "settling_abs_s"}  # fmt: skip
+BORESIGHT_KEYS = {"final": "boresight_final_error_deg", "overshoot": "boresight_overshoot_deg",
+                  "settling": "boresight_settling_s"}  # fmt: skip
 #: the physical limits a profile's ``[specs]`` supplies when they are not given
 _FROM_PROFILE = ("final_error_max_deg", "overshoot_max_deg", "settling_band_deg", "windup_u_bits")
 
@@ -340,11 +346,13 @@ class FailureSpecs:
             )
         return cls(**data)
 
-    def evaluate(self, m: Mapping[str, np.ndarray], band: np.ndarray):
+    def evaluate(self, m: Mapping[str, np.ndarray], band: np.ndarray, *, boresight=False):
         """Failure flags (n x len(:attr:`names`), in that order) and a severity score per run:
         the largest ratio of a metric to its limit (> 1: failed).  ``m`` holds the kernel's
         step metrics (the settling ones into +/- ``settling_band_deg``), ``band`` the percent
-        band in BITS.  Call on resolved specs (:meth:`resolve`)."""
+        band in BITS.  ``boresight`` (the flexible plant): the physical specs judge where the
+        beam points (the boresight's final error, overshoot and settling), not the rigid
+        elevation.  Call on resolved specs (:meth:`resolve`)."""
         if any(getattr(self, n) is None for n in _FROM_PROFILE):
             raise ConfigError("FailureSpecs.evaluate needs resolved specs (call resolve(profile))")
         names = self.names
@@ -358,11 +366,13 @@ class FailureSpecs:
             fails[:, j] = ratio > 1 if failed is None else failed
             score = np.maximum(score, ratio)
 
-        fe = np.abs(m["final_error_deg"])
+        key = BORESIGHT_KEYS if boresight else RIGID_KEYS
+        fe = np.abs(m[key["final"]])
         judge("final_error_deg", fe / self.final_error_max_deg)
         # a move of zero length has no overshoot (NaN): nothing to judge
-        judge("overshoot_deg", np.nan_to_num(m["overshoot_deg"], nan=0.0) / self.overshoot_max_deg)
-        st = m["settling_abs_s"]
+        over = np.nan_to_num(m[key["overshoot"]], nan=0.0)
+        judge("overshoot_deg", over / self.overshoot_max_deg)
+        st = m[key["settling"]]
         unsettled = np.isnan(st)
         r_st = np.zeros(n)
         if self.max_settling_s is not None:

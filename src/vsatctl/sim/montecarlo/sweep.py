@@ -59,6 +59,7 @@ from .spread import (
     param_json,
 )
 from .types import (
+    JUDGED_AT,
     ChunkResult,
     FailureSummary,
     MetricSummary,
@@ -66,6 +67,7 @@ from .types import (
     MonteCarloResult,
     job_profile,
     quantile_summary,
+    wilson_ci95,
 )
 
 BLOCK = 256  # sampling unit: block b draws from SeedSequence([seed, b])
@@ -80,14 +82,17 @@ MC_TRAJECTORY = TrajectorySpec(350.0, 350.0)
 
 #: The random dimensions, in the order of the uniform draws (fixed: adding a fixed value
 #: never changes the others' samples).
+#: plant parameters that became spreadable later draw after the rest (a seed's samples stay)
+LATER_PARAMS = ("effective_mass_kg", "effective_damping_n_s_per_m", "thrust_constant_n_per_a")
 DIMS = (
     "start_bits",
     "target_bits",
-    *PARAM_FIELDS,
+    *(p for p in PARAM_FIELDS if p not in LATER_PARAMS),
     "load_kg",
     "load_at",
     "wind_m_s",
     "gust_m_s",
+    *LATER_PARAMS,
 )
 #: per-scenario values kept for the summary (the rest is reduced inside the chunk)
 KEPT = (
@@ -105,11 +110,20 @@ KEPT = (
     "saturated_s",
     "residual_oscillation_bits",
     "peak_speed_bits_s",
+    "boresight_overshoot_deg",
+    "boresight_overshoot_db",
+    "boresight_residual_deg",
+    "boresight_residual_db",
+    "boresight_settling_s",
+    "peak_current_a",
+    "winding_temp_rise_c",
     "move_bits",
     "windup",
     "score",
 )
 SUMMARY_METRICS = KEPT[:-3]
+#: the pointing losses [dB] a worst case reports beside its metrics
+DB_KEYS = ("overshoot_db", "final_error_db", "boresight_overshoot_db", "boresight_residual_db")
 
 
 # --- chunks ---------------------------------------------------------------------------------
@@ -221,12 +235,14 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
     K.run_rows(table.F, table.S, table.fext, out, np.zeros((1, NSIG, 1)), n_max, False, True)
     m = {name: out[:, j] for j, name in enumerate(METRIC_NAMES)}
     band = np.maximum(job.band_pct / 100.0 * np.abs(move), 0.5)
-    fails, score = specs.evaluate(m, band)
+    fails, score = specs.evaluate(m, band, boresight=job.base.plant == "flexible")
     beam = BeamModel.from_profile(prof)
     derived = {
         "final_error_deg": np.abs(m["final_error_deg"]),
         "overshoot_db": beam.loss_db(m["overshoot_deg"]),
         "final_error_db": beam.loss_db(m["final_error_deg"]),
+        "boresight_overshoot_db": beam.loss_db(m["boresight_overshoot_deg"]),
+        "boresight_residual_db": beam.loss_db(m["boresight_residual_deg"]),
         "steady_state_error_bits": np.abs(m["steady_state_error_bits"]),
         "move_bits": move,
         "windup": specs.windup(m).astype(float),
@@ -260,8 +276,7 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
                         name: bool(m[name][i]) if name == "settled" else float(m[name][i])
                         for name in METRIC_NAMES
                     },
-                    "overshoot_db": float(derived["overshoot_db"][i]),
-                    "final_error_db": float(derived["final_error_db"][i]),
+                    **{k: float(derived[k][i]) for k in DB_KEYS},
                 },
             }
         )
@@ -323,9 +338,12 @@ def _collect_chunks(
     return kept, fails, worst
 
 
-def _failure_summary(fails: np.ndarray, specs: FailureSpecs, n: int) -> FailureSummary:
-    """The failures in all and by spec."""
+def _failure_summary(
+    fails: np.ndarray, specs: FailureSpecs, n: int, boresight: bool = False
+) -> FailureSummary:
+    """The failures in all and by spec (``boresight``: judged where the beam points)."""
     failed = fails.any(axis=1)
+    count = int(np.count_nonzero(failed))
     return FailureSummary(
         count=int(np.count_nonzero(failed)),
         rate=float(np.count_nonzero(failed) / n),
@@ -334,6 +352,8 @@ def _failure_summary(fails: np.ndarray, specs: FailureSpecs, n: int) -> FailureS
             "any": int(np.count_nonzero(failed)),
         },
         specs=specs.to_dict(),
+        rate_ci95=wilson_ci95(count, n) if n else (math.nan, math.nan),
+        judged_at=JUDGED_AT[1] if boresight else JUDGED_AT[0],
     )
 
 
@@ -506,7 +526,7 @@ def run_montecarlo(
         n=n,
         seed=seed,
         summary={name: quantile_summary(values[name]) for name in SUMMARY_METRICS},
-        failures=_failure_summary(fails, specs, n),
+        failures=_failure_summary(fails, specs, n, job.base.plant == "flexible"),
         windup=int(np.count_nonzero(values["windup"])),
         worst=tuple(worst),
         config=_config(job, prof, settle_window_s, band_pct),

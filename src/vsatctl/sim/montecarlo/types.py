@@ -5,6 +5,7 @@ per-metric distributions and failure counts (``to_dict()`` is the CLI's JSON).""
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -103,15 +104,30 @@ class MetricSummary(_Record):
     not_reached: int
 
 
+def wilson_ci95(failures: int, n: int) -> tuple[float, float]:
+    """Wilson score 95 % interval of a binomial rate (scipy.stats.binomtest)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(failures), int(n)).proportion_ci(confidence_level=0.95, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+#: what the physical specs judge: the rigid elevation, or the boresight (the flexible plant)
+JUDGED_AT = ("rigid elevation", "boresight")
+
+
 @dataclass(frozen=True)
 class FailureSummary(_Record):
     """How many runs failed the specs, in all and by spec (with ``any``: a run that breaks
-    several specs counts once there; never a sum), and the specs themselves."""
+    several specs counts once there; never a sum), the specs themselves, the rate's Wilson 95 %
+    interval and where the physical specs were judged (:data:`JUDGED_AT`)."""
 
     count: int
     rate: float
     by_spec: dict[str, int]
     specs: dict
+    rate_ci95: tuple[float, float] = (math.nan, math.nan)
+    judged_at: str = "rigid elevation"
 
 
 @dataclass(frozen=True)

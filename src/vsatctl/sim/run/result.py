@@ -51,6 +51,7 @@ class StepMetrics:
     boresight_overshoot_deg: float = math.nan
     boresight_residual_deg: float = math.nan
     boresight_settling_s: float = math.nan
+    boresight_final_error_deg: float = math.nan
     # issue 24: the armature current and the winding's heating
     peak_current_a: float = math.nan
     rms_current_a: float = math.nan
