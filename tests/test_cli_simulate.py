@@ -172,7 +172,7 @@ def test_scenario_file_runs_onto_one_figure(capsys, tmp_path):
         (["--trajectory", "trapezoid", "--vmax", "0"], "vmax_bits_s must be within"),
         (["--ideal", "--deadzone"], "--ideal"),
         (["--from", "1000", "--from-deg", "20"], "not both"),
-        (["--wind", "-3"], "wind_m_s must be within"),
+        (["--wind", "-61"], "wind_m_s must be within"),
         (["--gravity", "sideways"], "gravity must be"),
         (["--correction", "0"], "correction must be within"),
         (["--scenario", "/nonexistent.toml"], "file not found"),

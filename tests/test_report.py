@@ -289,7 +289,7 @@ def _prose(res) -> str:
 def _sf1200_prose_numbers():
     """Numbers the built-in profile's report prints in its prose that follow from the fields
     the modified profile changes (computed from the SF1200 itself, not copied)."""
-    from vsatctl.plant.params import wind_force_n
+    from vsatctl.plant.wind import wind_force_n
     from vsatctl.report.text import kilo
 
     sf = load_profile()
@@ -301,8 +301,8 @@ def _sf1200_prose_numbers():
         f"{-lk.lock_margin_m * 1000:.1f} mm",
         f"{kilo(sf.actuator.effective_mass_kg)} kg",
         f"{sf.antenna.mass_kg:g} kg antenna",
-        f"{wind_force_n(7.0, sf):.0f} N",
-        f"{wind_force_n(15.0, sf):.0f} N",
+        f"{wind_force_n(7.0, sf):.1f} N",  # 1/2 rho V^2 c_d A: 57.6 N (one wind model)
+        f"{wind_force_n(15.0, sf):.1f} N",
         f"A_F {sf.disturbance.wind_area_m2:g} m^2",
         f"{sf.friction.deadzone_up_bits:+g} / ",
         "(hardware",  # the thesis's measurements on its own antenna
@@ -318,7 +318,7 @@ def test_builtin_report_prose_holds_the_numbers_the_test_looks_for(report):
 
 
 def test_report_of_another_profile_prints_none_of_the_sf1200_numbers(modified_report):
-    from vsatctl.plant.params import wind_force_n
+    from vsatctl.plant.wind import wind_force_n
 
     prof, res = modified_report
     text = _prose(res)
@@ -328,6 +328,6 @@ def test_report_of_another_profile_prints_none_of_the_sf1200_numbers(modified_re
     lk = ElevationLinkage(prof)
     assert f"{lk.lock_stroke_m:.4f} m" in text
     assert "9 500 kg" in text and "48 kg antenna" in text
-    assert f"{wind_force_n(7.0, prof):.0f} N at 7 m/s" in text
+    assert f"{wind_force_n(7.0, prof):.1f} N at 7 m/s" in text
     layout = json.loads(res.report_json.read_text())["figure_layout"]
     assert {k: v for k, v in layout.items() if v} == {}

@@ -77,3 +77,26 @@ def test_bad_wind_input_is_refused(profile):
         wind_force_n(7.0, profile, model="gust")
     with pytest.raises(OutOfRangeError, match="wind_m_s must be a finite number"):
         wind_torque_nm(float("nan"), 10.0, profile)
+
+
+def test_the_simulated_wind_is_signed_from_the_front_or_behind():
+    # issue 24: one wind model, signed: the same wind from behind pushes the dish the other
+    # way (the kernel's force, open loop, no friction to hide it, the jack back-drivable)
+    from vsatctl.plant import Disturbances, HardwareEffects
+    from vsatctl.sim import Scenario, Simulator
+
+    fx = HardwareEffects(deadzone=False, friction=False, gravity="off", back_drivable=True)
+    sim = Simulator()
+
+    def drift(v):
+        sc = Scenario(3000, 3000, plant="nonlinear", effects=fx, duration_s=0.5,
+                      disturbances=Disturbances(wind_m_s=v))  # fmt: skip
+        loop = sim.loop(sc)
+        for _ in range(50):
+            s = loop.step(u_bits=0.0)
+        return s.velocity_bits_s
+
+    front, behind = drift(15.0), drift(-15.0)
+    # opposite, and as strong to the drift's change of pose and the -1/2 M' v^2 term
+    assert front > 0 > behind and behind == pytest.approx(-front, rel=0.03)
+    assert drift(0.0) == 0.0

@@ -11,6 +11,7 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError
+from ..sim.montecarlo.sweep import SUMMARY_METRICS
 from ..sim.run.options import scenario_from_options
 from . import common as cm
 from . import loop_options as lo
@@ -19,29 +20,15 @@ from .mat_option import MatOpt, write_mat_option
 
 #: simulate options that a sweep samples instead of taking them from the loop
 SAMPLED_OPTIONS = {"from", "to", "from_deg", "to_deg", "load_kg", "load_at", "wind", "gust"}
-SUMMARY_ROWS = cm.metric_rows(
-    "overshoot_deg",
-    ("overshoot_db", "  its pointing loss (Tx)", "dB"),
-    ("final_error_deg", "|final pointing error|", "deg"),
-    ("final_error_db", "  its pointing loss (Tx)", "dB"),
-    "settling_abs_s",
-    ("inhibit_s", "time beyond {inhibit_deg:g} deg (Tx inhibited)", "s"),
-    "overshoot_pct",
-    "settling_time_s",
-    ("steady_state_error_bits", "|steady-state error|", "BITS"),
-    "peak_u_bits",
-    "rise_time_s",
-    "saturated_s",
-    "residual_oscillation_bits",
-    "peak_speed_bits_s",
-    "boresight_overshoot_deg",
-    "boresight_overshoot_db",
-    "boresight_residual_deg",
-    "boresight_residual_db",
-    "boresight_settling_s",
-    "peak_current_a",
-    "winding_temp_rise_c",
-)
+#: the summary's rows: the sweep's summary metrics, these with their own labels
+_LABELS = {
+    "overshoot_db": ("overshoot_db", "  its pointing loss (Tx)", "dB"),
+    "final_error_deg": ("final_error_deg", "|final pointing error|", "deg"),
+    "final_error_db": ("final_error_db", "  its pointing loss (Tx)", "dB"),
+    "inhibit_s": ("inhibit_s", "time beyond {inhibit_deg:g} deg (Tx inhibited)", "s"),
+    "steady_state_error_bits": ("steady_state_error_bits", "|steady-state error|", "BITS"),
+}
+SUMMARY_ROWS = cm.metric_rows(*(_LABELS.get(k, k) for k in SUMMARY_METRICS))
 #: the worst cases' columns OS deg, OS dB, final err deg, settle s: rigid or at the boresight
 WORST_KEYS = {
     "rigid": ("overshoot_deg", "overshoot_db", "final_error_deg", "settling_abs_s"),

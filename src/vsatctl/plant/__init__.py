@@ -13,7 +13,8 @@ from .effects import HardwareEffects
 from .flexible import FlexiblePlant
 from .linearized import LinearizedPlant
 from .nonlinear import NonlinearPlant
-from .params import AxisParams, wind_force_n
+from .params import AxisParams
+from .wind import wind_force_n
 
 PLANTS = {
     "actuator": ActuatorPlant,

@@ -26,9 +26,10 @@ class Disturbances:
         Where the load sits; selects the lever arm of the profile's ``[disturbance]`` section
         (an assumption, see the profile).  Default "reflector".
     wind_m_s : float, optional
-        Mean wind speed [m/s] (0..60; default 0; 7 m/s "normal", 15 m/s "strong"), as the
-        flat-plate force F_w = c_d A_F rho V^2 resolved on the actuator as F_w cos(theta'),
-        theta' = 90 - th1 - thA.
+        Mean wind speed [m/s] (-60..60; default 0; 7 m/s "normal", 15 m/s "strong"), signed:
+        > 0 blows onto the reflector's face (from where the dish points), < 0 from behind; the
+        force is :mod:`vsatctl.plant.wind`'s, 1/2 rho V|V| c_d A on the reflector, a torque
+        about the elevation axis.
     gust_m_s : float, optional
         Amplitude of a sinusoidal gust [m/s] (0..60; default 0):
         V(t) = wind + gust sin(2 pi t / period).
@@ -63,7 +64,7 @@ class Disturbances:
     def __post_init__(self):
         _check("onset_s", self.onset_s, 0, 3600, "s")
         _check("load_kg", self.load_kg, 0, 200, "kg")
-        _check("wind_m_s", self.wind_m_s, 0, 60, "m/s")
+        _check("wind_m_s", self.wind_m_s, -60, 60, "m/s")
         _check("gust_m_s", self.gust_m_s, 0, 60, "m/s")
         _check("gust_period_s", self.gust_period_s, 0.05, 3600, "s")
         if self.load_at not in ("reflector", "feedhorn"):
@@ -79,7 +80,7 @@ class Disturbances:
     @property
     def any(self) -> bool:
         """Whether any disturbance is set (a load, wind, a gust or a force series)."""
-        return self.load_kg > 0 or self.wind_m_s > 0 or self.gust_m_s > 0 or len(self.force_n) > 0
+        return self.load_kg > 0 or self.wind_m_s != 0 or self.gust_m_s > 0 or len(self.force_n) > 0
 
     def wind_speed_m_s(self, t_s: float) -> float:
         """The wind speed at a time: the mean plus the gust (``onset_s`` is not applied here).

@@ -129,14 +129,3 @@ def free_speed_bits_s(profile: Profile, correction: float = 1.0) -> float:
     ax = AxisParams.from_profile(profile, ElevationLinkage(profile))
     f_max = ax.newtons_per_bit * correction * ax.u_max_bits
     return f_max / ax.damping_n_s_per_m * ax.bits_per_m
-
-
-def wind_force_n(speed_m_s: float, profile: Profile) -> float:
-    """Flat-plate wind force F_w = c_d A_F rho V^2 (thesis eq. 4.13, SPEC 5).
-
-    SF1200: 7 m/s -> 115 N, 15 m/s -> 529 N (the thesis quotes 130 N and 600 N, which the
-    formula does not give with A_F = 1.5 m^2)."""
-    d = profile.disturbance
-    return (
-        d.wind_drag_coefficient * d.wind_area_m2 * d.air_density_kg_m3 * speed_m_s * abs(speed_m_s)
-    )

@@ -9,7 +9,7 @@ from ..control import ControllerSpec, TrajectorySpec
 from ..control.filters import lowpass_coefficients, notch_coefficients
 from ..figures.sim import plot_deflection, plot_positions, plot_results
 from ..plant import PLANTS, Disturbances, HardwareEffects, make_plant
-from ..plant.params import wind_force_n
+from ..plant.wind import wind_force_n
 from ..sim import SimResult
 from .context import CANDIDATES, CORRECTED, LARGE, SMALL, TRAJECTORY, ReportContext
 from .model import Figure, Section, Table
@@ -355,10 +355,10 @@ def _disturbance_words(ctx: ReportContext, hold_deg, on, normal, strong) -> list
     d = ctx.profile.disturbance
     return [
         f"The PI loop holds {hold_deg:g} deg while a load or the wind is applied at t = "
-        f"{on:g} s (flat plate, c_d {d.wind_drag_coefficient:g}, A_F {d.wind_area_m2:g} m^2: "
-        f"{wind_force_n(normal, ctx.profile):.0f} N at {normal:g} m/s, "
-        f"{wind_force_n(strong, ctx.profile):.0f} N at {strong:g} m/s, resolved along the "
-        "actuator); the gravity case runs the actuator-only model's g_corr without the dead "
+        f"{on:g} s (flat plate, c_d {d.wind_drag_coefficient:g}, A_F {d.wind_area_m2:g} m^2, "
+        f"1/2 rho V^2 c_d A face-on: {wind_force_n(normal, ctx.profile):.1f} N at {normal:g} "
+        f"m/s, {wind_force_n(strong, ctx.profile):.1f} N at {strong:g} m/s, a torque about the "
+        "elevation axis through the centre of pressure); the gravity case runs the actuator-only model's g_corr without the dead "
         "zone (thesis Fig. 4.29).",
         "Whatever stays inside the stiction band (normal wind, the reflector load) is simply "
         "held; strong wind and gusts push the antenna by a few BITS and the integral action "

@@ -265,7 +265,7 @@ def pack_columns(
     set_column(F, "onset_s", onset)
     # what the force depends on
     grav = F0[P.GRAVITY]
-    wind_on = (wind > 0) | (gust > 0)
+    wind_on = (wind != 0) | (gust > 0)  # signed: from the front (> 0) or behind (< 0)
     x_dep = (grav == 2) | (load > 0) | wind_on | (F0[P.PLANT] == PLANT_CODES["nonlinear"])
     set_column(F, "wind_on", wind_on)
     set_column(F, "x_dep", x_dep)

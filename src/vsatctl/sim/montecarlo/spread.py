@@ -184,7 +184,7 @@ class SpreadSpec:
             "deadzone_up_bits": (0.0, math.inf, True),
             "deadzone_down_bits": (-math.inf, 0.0, True),
             "load_kg": (0.0, 200.0, True),
-            "wind_m_s": (0.0, 60.0, True),
+            "wind_m_s": (-60.0, 60.0, True),
             "gust_m_s": (0.0, 60.0, True),
         }
         for name, (low, high, closed) in limits.items():

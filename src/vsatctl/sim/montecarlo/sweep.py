@@ -97,8 +97,8 @@ DIMS = (
 #: per-scenario values kept for the summary (the rest is reduced inside the chunk)
 KEPT = (
     "overshoot_deg",
-    "final_error_deg",
     "overshoot_db",
+    "final_error_deg",
     "final_error_db",
     "settling_abs_s",
     "inhibit_s",

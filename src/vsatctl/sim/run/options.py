@@ -51,7 +51,7 @@ MOVE_OPTIONS: tuple[LoopOption, ...] = (
         {
             "load_kg": ("load_kg", "Added load mass [kg]."),
             "load_at": ("load_at", "reflector | feedhorn."),
-            "wind": ("wind_m_s", "Wind speed [m/s]."),
+            "wind": ("wind_m_s", "Wind speed [m/s], -60..60: > 0 onto the face, < 0 from behind."),
             "gust": ("gust_m_s", "Sinusoidal gust amplitude [m/s]."),
             "gust_period": ("gust_period_s", "Gust period [s]."),
         },
