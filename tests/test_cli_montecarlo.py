@@ -31,7 +31,8 @@ def test_json_keys_and_same_result_twice(capsys):
     # counted apart, the degree metrics with their pointing loss in dB
     f = d["failures"]
     assert set(f) == {"count", "rate", "by_spec", "specs", "rate_ci95", "judged_at"}
-    assert f["judged_at"] == "rigid elevation" and f["rate_ci95"][0] <= f["rate"] <= f["rate_ci95"][1]
+    lo, hi = f["rate_ci95"]
+    assert f["judged_at"] == "rigid elevation" and lo <= f["rate"] <= hi
     assert set(f["by_spec"]) == {"final_error_deg", "overshoot_deg", "settling_deg", "any"}
     assert f["by_spec"]["any"] == f["count"]
     assert f["specs"]["overshoot_max_deg"] == 0.2 and f["specs"]["max_overshoot_pct"] is None
