@@ -221,8 +221,7 @@ DOES_NOT_ACT = {
     ("friction", "coulomb_n"): "KNOWN DEFECT (issue 24, open): the kinetic friction is "
     "max(dead zone, coulomb) and the dead zone's 244 / 122 N exceed 115 N",
     ("dynamics", "holding_force_n"): "the jack's lock holds up to it; SF1200's gravity (<= 790 N) "
-    "never reaches 5560 N (test_holding_force_acts_when_lower: KNOWN DEFECT, the lock lets an "
-    "aiding load move the jack, issue 24 open)",
+    "never reaches 5560 N (tested acting when lower: test_holding_force_acts_when_lower)",
 }
 #: fields with a test of their own below (what they act on needs more than one figure)
 TESTED_APART = {
@@ -279,17 +278,24 @@ def test_stroke_max_acts_when_shorter():
     assert travel_top_m(short) < travel_top_m(PROFILE)
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24 (open): the lock lets an aiding load move the "
-                   "jack (the SF1200 drifts up at 7000 BITS with the drive off)")
 def test_holding_force_acts_when_lower():
-    # drive off at 7000 BITS with friction: the nominal jack holds; a weak lock lets it sink
+    # drive off at 7000 BITS, where the linkage's gravity (+447 N) pushes the jack out: the
+    # nominal lock (5560 N) holds it; a 50 N one lets gravity move the dish
     fx = HardwareEffects(correction=1.5, gravity="linkage")
 
-    def sag(prof):
+    def creep(prof):
         return _open_loop(prof, 0.0, 7000.0, 50, fx=fx)[-1].velocity_bits_s
 
-    assert sag(PROFILE) == 0.0
-    assert sag(PROFILE.replace(dynamics={"holding_force_n": 50.0})) < 0.0
+    assert creep(PROFILE) == 0.0
+    assert creep(PROFILE.replace(dynamics={"holding_force_n": 50.0})) > 0.0
+
+
+@pytest.mark.xfail(strict=True, reason="issue 24 (open): the lock's friction vanishes when the "
+                   "load aids the motion, so the dead zone going up at 7000 BITS is 0")
+def test_the_screw_friction_opposes_an_aided_motion():
+    sc = Scenario(7000, 7100, ControllerSpec("p", kp=3.0), plant="nonlinear", effects=FX,
+                  duration_s=5)  # fmt: skip
+    assert abs(Simulator(PROFILE).run(sc).metrics.final_error_bits) >= 5.0
 
 
 @pytest.mark.xfail(strict=True, reason="issue 24 (open): coulomb_n hidden by the dead zone")
