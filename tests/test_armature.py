@@ -39,7 +39,7 @@ def test_the_circuit_leaves_the_identified_step_response_unchanged():
     # the step of 100 bits after t: c u (t - (1 - e^{-a t}) / a)
     samples = _open_loop(PROFILE, 100.0, 200)
     t = np.array([s.time_s for s in samples]) + 0.01  # the position after each period
-    ca, a = P.model_gain_ca, P.model_pole_a
+    ca, a = P.physical_gain_ca, P.physical_pole_a
     c = ca / a
     want = 1000.0 + c * 100.0 * (t - (1 - np.exp(-a * t)) / a)
     got = np.array([s.position_bits for s in samples[1:]] + [math.nan])

@@ -22,15 +22,16 @@ def free_jack(profile):
 
 
 def test_friction_band_is_the_dead_zone_minus_gravity_at_its_position(jack, profile):
-    # F_bit = c a Jeq / BITS_per_m * 1.5 = 12.217 N; gravity at 2100 BITS -86.45 N (Lagrange):
-    # band = 30 * 12.217 - 86.45 = +280.06 N and -15 * 12.217 - 86.45 = -269.70 N, a nearly
-    # symmetric friction (22.9 / 22.1 bits): the thesis's asymmetry is gravity.
-    assert jack.force_per_bit_n == pytest.approx(12.2169, abs=1e-4)
-    assert jack.band_n == pytest.approx((280.06, -269.70), abs=0.01)
+    # F_bit = KM Kamp / Rm * 1.5 = 556 * 0.0468 / 3.2 * 1.5 = 12.197 N (the armature at stall,
+    # issue 24); gravity at 2100 BITS -86.45 N (Lagrange): band = 30 * 12.197 - 86.45 =
+    # +279.47 N and -15 * 12.197 - 86.45 = -269.40 N, a nearly symmetric friction (22.9 / 22.1
+    # bits): the thesis's asymmetry is gravity.
+    assert jack.force_per_bit_n == pytest.approx(556 * 0.0468 / 3.2 * 1.5, rel=1e-12)
+    assert jack.band_n == pytest.approx((279.47, -269.40), abs=0.01)
     one = JackFriction.from_profile(profile, correction=1.0)
-    assert one.band_n == pytest.approx((157.89, -208.62), abs=0.01)
+    assert one.band_n == pytest.approx((157.50, -208.42), abs=0.01)
     off = JackFriction.from_profile(profile, gravity="off")
-    assert off.band_n == pytest.approx((30 * 12.2169, -15 * 12.2169), abs=0.01)
+    assert off.band_n == pytest.approx((30 * 12.19725, -15 * 12.19725), abs=0.01)
 
 
 @pytest.mark.parametrize("gravity", ["linkage", "constant", "off"])
@@ -45,13 +46,13 @@ def test_dead_zone_at_its_position_is_the_measured_one_in_every_gravity_mode(
 
 def test_elsewhere_the_asymmetry_follows_gravity(free_jack):
     # back-drivable: apparent dead zone = band - G(x); the width stays 45 bits, the centre moves
-    # with gravity (SF1200: at 6000 BITS gravity extends, +247 N: up 2.7, down -42.3 bits).
+    # with gravity (SF1200: at 6000 BITS gravity extends, +247 N: up 2.6, down -42.4 bits).
     xs = np.array([1000, 2100, 4000, 6000, 7500]) / BITS_PER_M
     up, down = free_jack.deadzone_bits(xs)
     np.testing.assert_allclose(up - down, 45.0, rtol=1e-12)
     g = free_jack.gravity_n(xs)
     np.testing.assert_allclose(up, 30.0 - (g - g[1]) / free_jack.force_per_bit_n, rtol=1e-12)
-    assert (up[3], down[3]) == pytest.approx((2.68, -42.32), abs=0.01)
+    assert (up[3], down[3]) == pytest.approx((2.64, -42.36), abs=0.01)
 
 
 def test_the_self_locking_jack_holds_at_118_deg_and_the_back_drivable_one_does_not(

@@ -84,11 +84,12 @@ def _swing(start_deg, period_s=0.01, a_per_s=0.05, plant_dt_s=1e-4, duration_s=4
            load_kg=0.0, load_at="feedhorn"):  # fmt: skip
     """A free swing through the kernel (friction and drive off, gravity through the linkage):
     the energy balance T + U + W_damping at each period, and the potential energy exchanged.
-    The exponential body integrator needs some damping (B = a Jeq + Ba theta1'^2, its work
-    W = int B v^2 dt by the trapezoid rule over the periods)."""
+    The exponential body integrator needs some damping (B = Beq + Ba theta1'^2, Beq = a Jeq;
+    its work W = int B v^2 dt by the trapezoid rule over the periods)."""
+    jeq = PROFILE.actuator.effective_mass_kg
     prof = PROFILE.replace(
-        actuator={"model_pole_a_per_s": a_per_s}, antenna={"feedhorn_zeta": 1e-12},
-        controller={"period_s": period_s},
+        actuator={"model_pole_a_per_s": a_per_s, "effective_damping_n_s_per_m": a_per_s * jeq},
+        antenna={"feedhorn_zeta": 1e-12}, controller={"period_s": period_s},
     )  # fmt: skip
     dyn = NonlinearDynamics(prof)
     fx = HardwareEffects.ideal().replace(gravity="linkage", back_drivable=True)
@@ -242,9 +243,9 @@ def test_wind_is_half_rho_v2_cd_a_through_its_lever_arm():
 
 def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
     # issue 13: the eq.-3.18 plant's worst case fell at -427 710 BITS/s; with the Lagrange arm
-    # and the self-locking jack no sample exceeds the free speed at full PWM (573.75 BITS/s
-    # with correction 1.5).  The issue's 100 000-scenario run is in the report (measured);
-    # 3000 here keep the test short.
+    # and the self-locking jack no sample exceeds the free speed at full PWM (572.8 BITS/s
+    # with correction 1.5: KM Kamp / Rm x 1.5 x 255 / Beq in BITS/s).  The issue's 100 000-
+    # scenario run is in the report (measured); 3000 here keep the test short.
     from vsatctl.plant.params import free_speed_bits_s
     from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
@@ -255,6 +256,6 @@ def test_a_nonlinear_montecarlo_never_exceeds_the_actuators_physical_speed():
         plant="nonlinear", effects=fx, profile=PROFILE,
     ).to_dict()  # fmt: skip
     vmax = free_speed_bits_s(PROFILE, fx.correction)
-    assert vmax == pytest.approx(573.75)
+    assert vmax == pytest.approx(556 * 0.0468 / 3.2 * 1.5 * 255 / 218900 * 40315, rel=1e-4)
     assert r["free_speed_bits_s"] == vmax
     assert 300 < r["summary"]["peak_speed_bits_s"]["max"] <= vmax

@@ -14,10 +14,9 @@ def advance_body(x, v, mass, damping, force, dt, st):
 
 
 def test_actuator_plant_is_30_over_s_s_plus_20(profile):
-    # SPEC 5.1: c a / (s (s + a)) with c = 1.5, a = 20 identified; the plant is the physical
-    # one, c a = KM Kamp Kin Kpot / (Rm Jeq) = 29.95 (within 0.2 % of the identified 30)
+    # SPEC 5.1: c a / (s (s + a)) with c = 1.5, a = 20 identified (the LTI design plant)
     tf = make_plant("actuator", profile).transfer_function()
-    assert tf.num[0][0] == pytest.approx([30.0], rel=0.002)
+    assert tf.num[0][0] == pytest.approx([30.0])
     assert tf.den[0][0] == pytest.approx([1.0, 20.0, 0.0])
 
 
@@ -25,10 +24,12 @@ def test_physical_constants_give_the_same_actuator_within_0_2_percent(profile):
     # SPEC 5.1: c a = KM Kamp Kin Kpot / (Rm Jeq) ~ 30; the model's N/bit vs the electrical 8.13.
     p = AxisParams.from_profile(profile)
     assert p.newtons_per_bit == pytest.approx(8.13, rel=0.002)
-    assert p.model_gain_ca == pytest.approx(30.0, rel=0.002)
-    assert p.model_gain_ca == pytest.approx(
-        556.0 * 0.0468 * 40315.0 / (3.2 * 10945.0), rel=1e-4
-    )  # the electrics and the mass, not the identified c
+    assert p.model_gain_ca == pytest.approx(30.0, rel=1e-12)  # the identified model
+    # the simulated circuit and mass: KM Kamp Kin Kpot / (Rm Jeq), within 0.2 % of it
+    assert p.physical_gain_ca == pytest.approx(30.0, rel=0.002)
+    assert p.physical_gain_ca == pytest.approx(556.0 * 0.0468 * 40315.0 / (3.2 * 10945.0),
+                                               rel=1e-4)  # fmt: skip
+    assert p.physical_pole_a == pytest.approx(20.0, rel=1e-12)
 
 
 def test_actuator_state_space_matches_its_transfer_function(profile):
@@ -88,9 +89,10 @@ def test_unknown_plant_is_refused(profile):
 
 
 def test_wind_force_formula(profile):
-    # SPEC 5: F_w = 1.28 * 1.5 * 1.225 * V^2: 7 m/s -> 115.2 N, 15 m/s -> 529.2 N.
-    assert wind_force_n(7.0, profile) == pytest.approx(115.2, abs=0.1)
-    assert wind_force_n(15.0, profile) == pytest.approx(529.2, abs=0.1)
+    # SPEC 5: F_w = 1/2 rho V^2 c_d A = 0.5 * 1.225 * 1.28 * 1.5 * V^2: 7 m/s -> 57.6 N, 15 m/s
+    # -> 264.6 N (one wind model: plant.wind; the thesis's 1/2-less formula is not kept)
+    assert wind_force_n(7.0, profile) == pytest.approx(57.62, abs=0.01)
+    assert wind_force_n(15.0, profile) == pytest.approx(264.6, abs=0.05)
 
 
 def test_stiction_holds_inside_the_band_and_breaks_away_outside():

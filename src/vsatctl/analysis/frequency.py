@@ -79,7 +79,7 @@ def elevation_plant(
     lk = ElevationLinkage(prof)
     p = AxisParams.from_profile(prof, lk)
     x = float(lk.stroke_m(elevation_deg))
-    nbit = p.newtons_per_bit * correction
+    nbit = p.design_newtons_per_bit * correction
     if plant == "actuator":
         m, b, k, r1 = p.mass_kg, p.damping_n_s_per_m, 0.0, float("nan")
     else:

@@ -17,7 +17,7 @@ class ActuatorPlant(PlantModel):
     def state_space(self) -> control.StateSpace:
         p = self.p
         a = p.model_pole_a
-        gain = p.newtons_per_bit / p.mass_kg  # m/s^2 per bit
+        gain = p.design_newtons_per_bit / p.mass_kg  # m/s^2 per bit
         A = np.array([[0.0, 1.0], [0.0, -a]])
         B = np.array([[0.0], [gain]])
         C = np.array([[p.bits_per_m, 0.0]])

@@ -37,7 +37,7 @@ class FlexiblePlant(PlantModel):
                 [ka / ma, ba / ma, -ka / ma, -ba / ma],
             ]
         )
-        B = np.array([[0.0], [p.newtons_per_bit / j], [0.0], [0.0]])
+        B = np.array([[0.0], [p.design_newtons_per_bit / j], [0.0], [0.0]])
         C = np.array([[p.bits_per_m, 0.0, 0.0, 0.0]])
         return control.ss(A, B, C, 0.0)
 

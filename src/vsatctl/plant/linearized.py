@@ -49,7 +49,7 @@ class LinearizedPlant(PlantModel):
     def state_space(self) -> control.StateSpace:
         c, p = self.coefficients(), self.p
         A = np.array([[0.0, 1.0], [-c.k3_n_per_m / c.k1_kg, -c.k2_n_s_per_m / c.k1_kg]])
-        B = np.array([[0.0], [p.newtons_per_bit / c.k1_kg]])
+        B = np.array([[0.0], [p.design_newtons_per_bit / c.k1_kg]])
         return control.ss(A, B, np.array([[p.bits_per_m, 0.0]]), 0.0)
 
     def mass_damping(self, x: float) -> tuple[float, float]:

@@ -43,5 +43,5 @@ class NonlinearPlant(PlantModel):
             2 * h
         )
         A = np.array([[0.0, 1.0], [-k / m, -b / m]])
-        B = np.array([[0.0], [p.newtons_per_bit / m]])
+        B = np.array([[0.0], [p.design_newtons_per_bit / m]])
         return control.ss(A, B, np.array([[p.bits_per_m, 0.0]]), 0.0)

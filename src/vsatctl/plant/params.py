@@ -1,9 +1,10 @@
 """Physical parameters of the elevation axis, in SI, derived once from a profile.
 
-The identified actuator model c a / (s (s + a)) (BITS/bits, SPEC 5.1) governs the actuator:
-its mass is Jeq, its damping a Jeq, and one PWM bit gives c a Jeq / BITS_per_m newtons
-(SF1200: 8.14 N; the electrical chain KM Kamp / Rm gives 8.13 N, within 0.2 %).  Forces of
-friction, loads and wind are in newtons on that scale.
+The simulated actuator is its armature circuit and its mass (SPEC 5): one PWM bit at stall
+gives KM Kamp / Rm newtons (SF1200: 8.13 N), the moving mass is Jeq and the total damping Beq
+(the back-EMF's KM^2 / Rm of it).  The identified first-order model c a / (s (s + a)) is the
+LTI design plant (``model_gain_ca``, ``model_pole_a``); for the SF1200 the two agree to 0.2 %
+(``physical_gain_ca`` 29.95 against c a = 30).
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ class AxisParams:
     viscous_n_s_per_m: float
     coulomb_n: float
     gravity_corr_m_s2: float
+    # the identified first-order model c a / (s (s + a)) the LTI design uses
+    identified_gain_c: float
+    identified_pole_a_per_s: float
     # the armature circuit and the winding's heating
     emf_v_s_per_m: float  # Ke = KM (SI)
     thermal_resistance_c_per_w: float
@@ -54,11 +58,29 @@ class AxisParams:
 
     @property
     def model_gain_ca(self) -> float:
-        """c a = newtons_per_bit bits_per_m / Jeq  [BITS/(bit s^2)]."""
-        return self.newtons_per_bit * self.bits_per_m / self.mass_kg
+        """The identified model's c a [BITS/(bit s^2)]: the LTI design plant (SPEC 5.1)."""
+        return self.identified_gain_c * self.identified_pole_a_per_s
 
     @property
     def model_pole_a(self) -> float:
+        """The identified model's a [1/s]."""
+        return self.identified_pole_a_per_s
+
+    @property
+    def design_newtons_per_bit(self) -> float:
+        """The identified model's force per bit, c a Jeq / BITS_per_m [N/bit] (SF1200: 8.14 N):
+        the LTI plant objects' input gain, so that they are the identified model exactly."""
+        return self.model_gain_ca * self.mass_kg / self.bits_per_m
+
+    @property
+    def physical_gain_ca(self) -> float:
+        """c a of the armature circuit and the mass the simulator runs, KM Kamp / Rm x
+        BITS_per_m / Jeq [BITS/(bit s^2)] (SF1200: 29.95, the identified 30 to 0.2 %)."""
+        return self.newtons_per_bit * self.bits_per_m / self.mass_kg
+
+    @property
+    def physical_pole_a(self) -> float:
+        """a = Beq / Jeq of the simulated actuator [1/s]."""
         return self.damping_n_s_per_m / self.mass_kg
 
     @property
@@ -96,6 +118,8 @@ class AxisParams:
             viscous_n_s_per_m=fr.viscous_n_s_per_m,
             coulomb_n=fr.coulomb_n,
             gravity_corr_m_s2=act.gravity_corr_m_s2,
+            identified_gain_c=act.model_gain_c,
+            identified_pole_a_per_s=act.model_pole_a_per_s,
             emf_v_s_per_m=act.thrust_constant_n_per_a,
             thermal_resistance_c_per_w=act.winding_thermal_resistance_c_per_w,
             thermal_time_constant_s=act.winding_thermal_time_constant_s,
@@ -123,7 +147,7 @@ class AxisParams:
 def free_speed_bits_s(profile: Profile, correction: float = 1.0) -> float:
     """The actuator's physical maximum speed [BITS/s]: its free speed at full PWM,
     F_bit correction u_max / Beq (the antenna's damping only adds to Beq; the self-locking jack
-    cancels any aiding load while moving).  SF1200: 382.5 BITS/s, 573.75 with correction 1.5."""
+    cancels any aiding load while moving).  SF1200: 381.9 BITS/s, 572.8 with correction 1.5."""
     from ..kinematics import ElevationLinkage
 
     ax = AxisParams.from_profile(profile, ElevationLinkage(profile))

@@ -28,6 +28,7 @@ from __future__ import annotations
 import math
 
 from ..._jit import njit
+from .drive import current_limited
 from .schema import P, S
 from .step import _external_force, _lock, plant_decay, plant_substeps
 
@@ -37,14 +38,12 @@ __all__ = ["bang_bang_row"]
 @njit
 def _drive(f, u, v):
     """The drive [bits] the chain applies for the command ``u`` at stroke speed ``v`` [m/s]:
-    saturated, then within the current limit (the back-EMF shifts it by KM v / Kamp)."""
+    saturated, then through the current limiter (the back-EMF shifts it by KM v / Kamp)."""
     if f[P.SATURATION] != 0:
         u_max = f[P.U_MAX_BITS]
         u = u_max if u > u_max else (-u_max if u < -u_max else u)
     if f[P.CURRENT_LIMIT] != 0:
-        emf = f[P.EMF_BITS_S_PER_M] * v
-        hi, lo = emf + f[P.I_LIM_BITS], emf - f[P.I_LIM_BITS]
-        u = hi if u > hi else (lo if u < lo else u)
+        u = current_limited(u, f[P.EMF_BITS_S_PER_M] * v, f[P.I_LIM_BITS])
     return u
 
 

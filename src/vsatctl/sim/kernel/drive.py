@@ -8,7 +8,7 @@ from __future__ import annotations
 from ..._jit import njit
 from ...control.fixedpoint import round_half_even
 
-__all__ = ["drive_chain", "read_sensor", "stall_update"]
+__all__ = ["current_limited", "drive_chain", "read_sensor", "stall_update"]
 
 
 @njit
@@ -43,8 +43,10 @@ def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, 
     """Controller output to drive input: stall stop, integer PWM, saturation, one period of
     delay, current limit.  The limit acts on the armature current (Kamp u - KM v) / Rm:
     ``i_lim`` is its PWM at stall, ``emf_v`` the PWM the back-EMF cancels at this speed
-    (KM v / Kamp), so the drive may lie within emf_v +- i_lim.  Returns (u_applied,
-    u_current_limited, u_out for the delay)."""
+    (KM v / Kamp).  Like a PWM drive's limiter it only lowers the duty: the drive is pulled
+    towards zero until the current it drives is within the limit (emf_v + i_lim above,
+    emf_v - i_lim below), never past zero (a back-driven motor's own current at zero volts is
+    not the drive's to limit).  Returns (u_applied, u_current_limited, u_out for the delay)."""
     u_out = 0.0 if stalled else u_calc
     if integer_pwm:
         u_out = round_half_even(u_out)
@@ -53,6 +55,16 @@ def drive_chain(u_calc, stalled, integer_pwm, saturation, u_max, delay, u_prev, 
     u_apply = u_prev if delay else u_out
     u_i = u_apply
     if curlim:
-        hi, lo = emf_v + i_lim, emf_v - i_lim
-        u_i = hi if u_apply > hi else (lo if u_apply < lo else u_apply)
+        u_i = current_limited(u_apply, emf_v, i_lim)
     return u_apply, u_i, u_out
+
+
+@njit(inline="always")
+def current_limited(u, emf_v, i_lim):
+    """The drive [bits] a duty-lowering current limiter lets through for the command ``u``
+    (:func:`drive_chain`)."""
+    if u > 0.0:
+        return max(0.0, min(u, emf_v + i_lim))
+    if u < 0.0:
+        return min(0.0, max(u, emf_v - i_lim))
+    return u
