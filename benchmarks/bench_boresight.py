@@ -49,7 +49,7 @@ def run(base: str, sim: Simulator):
     for name, a, b, kind in moves():
         sc = Scenario.from_loop(loop, start_bits=a, target_bits=b)
         r = sim.run_until_settled(sc, band_deg=BAND_DEG)
-        m, s = r.metrics, r.summary()
+        m = r.metrics
         dur = float(r.time_s[-1] + (r.time_s[1] - r.time_s[0]))
         rows.append({
             "move": name, "kind": kind,
