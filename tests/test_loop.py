@@ -88,6 +88,7 @@ SIMULATION_ONLY = {
     "end_stops": "the mechanical end stops: the plant",
     "fixed_point": "the firmware computes in fixed point whatever the simulator does",
     "band_deg": "the metrics' settling band",
+    "noise": "the potentiometer's noise: the sensor, not the controller",
 }
 
 

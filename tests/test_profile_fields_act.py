@@ -110,6 +110,13 @@ def winding_rise(prof):
     return r.metrics.winding_temp_rise_c
 
 
+def reading_spread(prof):
+    """The reading's standard deviation while holding 3000 BITS with the noise on."""
+    fx = FX.replace(noise=True)
+    s = _open_loop(prof, 0.0, 3000.0, 200, fx=fx)
+    return float(np.std([x.position_bits for x in s]))
+
+
 def period(prof):
     r = Simulator(prof).run(Scenario(1000, 1100, ControllerSpec("pi"), duration_s=0.5))
     return float(r.time_s[1] - r.time_s[0])
@@ -188,6 +195,7 @@ ACTS = {
     ("controller", "period_s"): (period, +1, "the loop's sampling period"),
     ("controller", "fixed_point_scale"): (fixed_point_kp, +1, "kp's integer = kp x scale"),
     ("sensor", "counts_per_in"): (elevation_at_4000, -1, "4000 counts, a shorter stroke"),
+    ("sensor", "noise_counts_sigma"): (reading_spread, +1, "the reading's noise"),
     ("disturbance", "reflector_load_lever_m"): (reflector_load_drift, +1, "a longer lever"),
     ("disturbance", "feedhorn_load_lever_m"): (feedhorn_load_drift, +1, "lever < 0: pulls down"),
     ("disturbance", "wind_drag_coefficient"): (wind_drift, +1, "more drag"),

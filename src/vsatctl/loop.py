@@ -312,6 +312,7 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
             "integer_pwm": ("integer_pwm", "Integer PWM counts."),
             "integer_bits": ("integer_bits", "Integer potentiometer counts."),
             "delay": ("delay", "One-period computational delay."),
+            "noise": ("noise", "Potentiometer noise ([sensor] noise_counts_sigma)."),
         },
     ),
 )

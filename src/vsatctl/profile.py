@@ -89,6 +89,7 @@ class Limits(_Section):
 class Sensor(_Section):
     adc_resolution_bits: int = Field(ge=8, le=24)
     counts_per_in: float = Pos
+    noise_counts_sigma: float = Field(0.5, ge=0, le=100, allow_inf_nan=False)
 
 
 class Amplifier(_Section):
@@ -160,8 +161,7 @@ class Dynamics(_Section):
     holding_force_n: float = Field(default=5560.0, gt=0, le=1e6, allow_inf_nan=False)
 
 
-#: the thesis's tuned loop (SPEC 10, thesis 4.3) as ``[loop]`` keys: PI 2.4/5 with the 350/350
-#: trapezoid and none of the beyond-PI blocks (``profile.replace(loop=THESIS_LOOP)``)
+#: the thesis's tuned loop (SPEC 10, thesis 4.3) as ``[loop]`` keys (PI 2.4/5, trapezoid 350)
 THESIS_LOOP: dict[str, Any] = {
     "controller": "pi", "kp": 2.4, "ki": 5.0, "feedforward": 0.0, "anti_windup": None,
     "trajectory": "trapezoid", "vmax_bits_s": 350.0, "accel_bits_s2": 350.0,
@@ -220,6 +220,7 @@ class Loop(_Section):
     integer_pwm: bool = True
     integer_bits: bool = True
     delay: bool = False
+    noise: bool = False
     end_stops: bool = True
     correction: float = Field(default=1.5, allow_inf_nan=False)
     stall_stop_s: float | None = Field(default=None, allow_inf_nan=False)
@@ -309,8 +310,7 @@ class Server(_MovedToLoop):
 class Firmware(_MovedToLoop):
     """``vsatctl firmware``: the generated ATmega64 controller.  ASSUMPTION (the source does
     not say how the 13-bit potentiometer reaches the MCU): an external 13-bit SPI ADC read by
-    the ATmega64's SPI master, one 16-bit frame per period, MSB first, the count in the low 13
-    bits.  The stall stop time is also an assumption (the source names the feature only)."""
+    the ATmega64's SPI master, one 16-bit frame per period, MSB first, 13-bit count."""
 
     sensor_interface: str = Field(default="spi-adc", pattern="^spi-adc$")
     sensor_spi_clock_hz: float = Field(default=1e6, gt=0, le=8e6, allow_inf_nan=False)

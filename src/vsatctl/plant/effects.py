@@ -41,6 +41,12 @@ class HardwareEffects:
     delay : bool, optional
         Apply each control input one controller period late (computational delay).
         Default False.
+    noise : bool, optional
+        The potentiometer's noise on the reading: sigma the profile's
+        ``[sensor].noise_counts_sigma`` [counts], a pure function of ``noise_seed`` and the
+        period (the same run twice reads the same).  Default False.
+    noise_seed : int, optional
+        The noise's seed (0..2^53; default 0; each Monte-Carlo run gets its own).
     end_stops : bool, optional
         The actuator stops at the mechanical end of its stroke (never past the lock).  Always
         on in the simulator (False is refused); kept so that it shows in reports.
@@ -74,6 +80,8 @@ class HardwareEffects:
     integer_pwm: bool = True
     integer_bits: bool = True
     delay: bool = False
+    noise: bool = False
+    noise_seed: int = 0
     end_stops: bool = True
     correction: float = 1.0
     stall_stop_s: float | None = None
@@ -95,6 +103,9 @@ class HardwareEffects:
             )
         if self.back_drivable not in (None, True, False):
             raise ConfigError(f"back_drivable must be true or false; got {self.back_drivable!r}")
+        ns = self.noise_seed
+        if not (isinstance(ns, int) and not isinstance(ns, bool) and 0 <= ns < 2**53):
+            raise ConfigError(f"noise_seed must be an integer within 0..2^53, got {ns!r}")
         if not self.end_stops:
             raise ConfigError("end_stops cannot be turned off: the actuator never passes its lock")
 

@@ -108,6 +108,7 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
     set_column(F, "beq_n_s_per_m", beq)
     set_column(F, "emf_bits_s_per_m", km / p.volts_per_bit)  # Ke = KM (SI)
     set_column(F, "g_const_n", -jeq * p.gravity_corr_m_s2)
+    set_column(F, "noise_bits", prm["noise_counts_sigma"] if fx.noise else np.zeros(n))
     # friction of the actuator body for the effects switched on: the dead zone is the
     # breakaway band (and the kinetic floor in its direction), the coulomb force the floor
     coulomb = prm["coulomb_n"] if fx.friction else np.zeros(n)

@@ -5,16 +5,47 @@ PWM, saturation, one period of delay, current limit).  Compiled with numba; the 
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
+
 from ..._jit import njit
 from ...control.fixedpoint import round_half_even
 
-__all__ = ["current_limited", "drive_chain", "read_sensor", "stall_update"]
+__all__ = ["current_limited", "drive_chain", "gaussian", "read_sensor", "stall_update"]
+
+
+_GOLDEN = 0x9E3779B97F4A7C15
+_M1, _M2 = 0xBF58476D1CE4E5B9, 0x94D049BB133111EB
+
+
+@njit(inline="always")
+def _mix(z):
+    """splitmix64's finaliser (a bijection of 64-bit words that spreads every bit)."""
+    z = (z ^ (z >> np.uint64(30))) * np.uint64(_M1)
+    z = (z ^ (z >> np.uint64(27))) * np.uint64(_M2)
+    return z ^ (z >> np.uint64(31))
 
 
 @njit
-def read_sensor(x, bits_per_m, integer_bits, adc_max):
-    """The potentiometer reading [BITS] of stroke ``x`` (rounded and clipped to the ADC)."""
+def gaussian(seed, k):
+    """A standard normal number that is a pure function of ``seed`` and ``k`` (counter-based:
+    splitmix64 of the pair, two uniforms, Box-Muller), so a run, a chunk or a resumed loop
+    reads the same noise in the same period whatever the order rows run in."""
+    z = _mix(np.uint64(seed) * np.uint64(_GOLDEN) + np.uint64(k))
+    u1 = (float(z >> np.uint64(11)) + 1.0) * 2.0**-53  # (0, 1]
+    u2 = float(_mix(z ^ np.uint64(_GOLDEN)) >> np.uint64(11)) * 2.0**-53
+    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+
+
+@njit
+def read_sensor(x, bits_per_m, integer_bits, adc_max, sigma=0.0, seed=0.0, k=0):
+    """The potentiometer reading [BITS] of stroke ``x``: its noise (``sigma`` counts,
+    :func:`gaussian` of ``seed`` and the period ``k``; 0: none) added, then rounded and
+    clipped to the ADC."""
     meas = x * bits_per_m
+    if sigma != 0.0:
+        meas += sigma * gaussian(int(seed), k)
     if integer_bits:
         meas = min(max(round_half_even(meas), 0.0), adc_max)
     return meas

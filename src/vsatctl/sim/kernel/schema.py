@@ -89,6 +89,8 @@ PARAMS = _cols(
     ("u_max_bits", "bits", "PWM saturation"),
     ("delay", "bool", "apply the input one period late"),
     ("current_limit", "bool", "clip the motor current"),
+    ("noise_bits", "BITS", "potentiometer noise sigma (0: off)"),
+    ("noise_seed", "1", "the noise's seed (a pure function of it and the period)"),
     ("i_lim_bits", "bits", "current limit in PWM bits at stall (Imax Rm / Kamp)"),
     ("emf_bits_s_per_m", "bits s/m", "the PWM the back-EMF cancels per m/s (KM / Kamp)"),
     ("amps_per_bit", "A/bit", "armature current per PWM bit at stall (Kamp / Rm)"),

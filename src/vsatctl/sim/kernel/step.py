@@ -416,7 +416,8 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     target = f[P.TARGET_BITS]
     x = s[S.X]
     v_now = s[S.V]
-    meas = read_sensor(x, f[P.BITS_PER_M], f[P.INTEGER_BITS] != 0, f[P.ADC_MAX_BITS])
+    meas = read_sensor(x, f[P.BITS_PER_M], f[P.INTEGER_BITS] != 0, f[P.ADC_MAX_BITS],
+                       f[P.NOISE_BITS], f[P.NOISE_SEED], k)  # fmt: skip
     desired, vel_d, acc_d = _reference(f, s, target, tc, meas)
     e = desired - meas
     acc0 = s[S.ACC]
@@ -526,6 +527,8 @@ def _at_fixed_point(f, s, prev, k, meas):
         if not _same(s[i], prev[i]):
             return False
     t = k * f[P.PERIOD_S]
+    if f[P.NOISE_BITS] != 0:
+        return False  # a noisy reading never repeats
     if f[P.WIND_ON] != 0 and f[P.GUST_M_S] != 0:
         return False
     if t < f[P.ONSET_S] and (f[P.LOAD_KG] != 0 or f[P.WIND_ON] != 0):

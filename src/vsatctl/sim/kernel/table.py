@@ -54,6 +54,7 @@ PARAM_FIELDS: dict[str, tuple[str, str]] = {
     "effective_mass_kg": ("actuator", "effective_mass_kg"),
     "effective_damping_n_s_per_m": ("actuator", "effective_damping_n_s_per_m"),
     "thrust_constant_n_per_a": ("actuator", "thrust_constant_n_per_a"),
+    "noise_counts_sigma": ("sensor", "noise_counts_sigma"),
 }
 
 
@@ -357,6 +358,7 @@ def _template(ctx: Context, key: tuple) -> np.ndarray:
         "u_max_bits": p.u_max_bits,
         "i_lim_bits": p.current_max_a / p.amps_per_bit,
         "amps_per_bit": p.amps_per_bit,
+        "noise_seed": float(fx.noise_seed),
         "th_decay": math.exp(-T / p.thermal_time_constant_s),
         "th_gain": -p.thermal_resistance_c_per_w * p.ohm
         * math.expm1(-T / p.thermal_time_constant_s),  # fmt: skip

@@ -85,6 +85,7 @@ class SpreadSpec:
     effective_mass_kg: Param | None = None
     effective_damping_n_s_per_m: Param | None = None
     thrust_constant_n_per_a: Param | None = None
+    noise_counts_sigma: Param | None = None
     load_kg: Param = Uniform(0.0, 14.0)
     load_at: tuple[str, ...] = ("reflector",)
     wind_m_s: Param = Uniform(0.0, 15.0)
@@ -179,6 +180,7 @@ class SpreadSpec:
             "effective_mass_kg": (0.0, math.inf, False),
             "effective_damping_n_s_per_m": (0.0, math.inf, False),
             "thrust_constant_n_per_a": (0.0, math.inf, False),
+            "noise_counts_sigma": (0.0, 100.0, True),
             "coulomb_n": (0.0, math.inf, True),
             "viscous_n_s_per_m": (0.0, math.inf, True),
             "deadzone_up_bits": (0.0, math.inf, True),

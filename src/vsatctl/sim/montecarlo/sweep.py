@@ -36,7 +36,7 @@ from ...plant.effects import HardwareEffects
 from ...plant.params import free_speed_bits_s
 from ...profile import Profile, load_profile
 from ..kernel import step as K
-from ..kernel.schema import METRIC_NAMES, NM, NSIG
+from ..kernel.schema import METRIC_NAMES, NM, NSIG, P
 from ..kernel.table import PARAM_FIELDS, context_for, pack_columns
 from ..run.batch import default_workers, set_metric_options, warm_up
 from ..run.result import check_metric_options
@@ -83,7 +83,8 @@ MC_TRAJECTORY = TrajectorySpec(350.0, 350.0)
 #: The random dimensions, in the order of the uniform draws (fixed: adding a fixed value
 #: never changes the others' samples).
 #: plant parameters that became spreadable later draw after the rest (a seed's samples stay)
-LATER_PARAMS = ("effective_mass_kg", "effective_damping_n_s_per_m", "thrust_constant_n_per_a")
+LATER_PARAMS = ("effective_mass_kg", "effective_damping_n_s_per_m", "thrust_constant_n_per_a",
+                "noise_counts_sigma")  # fmt: skip
 DIMS = (
     "start_bits",
     "target_bits",
@@ -230,6 +231,8 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
     )
     specs = job.specs  # resolved: every physical limit set
     set_metric_options(table, job.band_pct, band_deg=specs.settling_band_deg)
+    # each run its own noise (a pure function of the sweep's seed and the run's index)
+    table.F[:, P.NOISE_SEED] = float(job.seed % 2**20) * 2.0**32 + np.arange(a, b)
     out = np.full((b - a, NM), np.nan)
     n_max = int(table.n_steps.max())
     K.run_rows(table.F, table.S, table.fext, out, np.zeros((1, NSIG, 1)), n_max, False, True)

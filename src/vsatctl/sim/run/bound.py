@@ -33,7 +33,7 @@ class MoveBound:
         The switch of the rest-to-rest move [s].
     band_bits : float
         The band's half-width [BITS] (``band_deg`` at the target, plus half a BIT for the
-        reading's rounding).
+        reading's rounding and four sigmas of its noise).
     """
 
     rest_s: float
@@ -72,7 +72,10 @@ def move_bound(
 
     start, target = float(f[P.START_BITS]), float(f[P.TARGET_BITS])
     sgn = 1.0 if target >= start else -1.0
+    # the reading may enter the band half a count (its rounding) and four sigmas of its
+    # noise before the axis does
     band = float(f[P.BAND_ABS_BITS]) + (0.5 if f[P.INTEGER_BITS] != 0 else 0.0)
+    band += 4.0 * float(f[P.NOISE_BITS])
     periods = int(math.ceil(BOUND_HORIZON_S / float(f[P.PERIOD_S])))
     rest, _, switch = bang_bang_row(f, s0.copy(), table.fext, target, target, periods)
     if abs(target - start) <= band:
