@@ -98,6 +98,7 @@ def montecarlo(
     # one resolved loop (issue 28): --loop's base under the study's [loop] and the options
     opts = {**study["loop"], **cli}
     gust_period = opts.pop("gust_period", 4.0)
+    gust_model = opts.pop("gust_model", "sine")
     dur = opts.get("duration")
     base = scenario_from_options(opts, ctx.linkage, base=base_loop)
     t0 = time.perf_counter()
@@ -119,6 +120,7 @@ def montecarlo(
             plant_dt_s=base.plant_dt_s,
             shaper=base.shaper,
             gust_period_s=gust_period,
+            gust_model=gust_model,
             band_pct=band_pct,
             n_worst=worst,
             chunk_size=chunk_size,

@@ -29,7 +29,11 @@ UntunedOpt = Annotated[
 LoadKgOpt = Annotated[F, Opt("--load-kg", help="Added load mass [kg].")]
 LoadAtOpt = Annotated[str | None, Opt("--load-at", help="reflector | feedhorn.")]
 WindOpt = Annotated[F, Opt("--wind", help="Wind speed [m/s].")]
-GustOpt = Annotated[F, Opt("--gust", help="Sinusoidal gust amplitude [m/s].")]
+GustOpt = Annotated[F, Opt("--gust", help="Gust amplitude (sine) or sigma (kaimal) [m/s].")]
+GustModelOpt = Annotated[
+    str | None, Opt("--gust-model", help="sine | kaimal (the Kaimal turbulence spectrum).")
+]
+GustSeedOpt = Annotated[int | None, Opt("--gust-seed", help="The Kaimal gusts' seed.")]
 DurationOpt = Annotated[
     F,
     Opt(
@@ -65,6 +69,8 @@ def simulate(
     load_at: LoadAtOpt = None,
     wind: WindOpt = None,
     gust: GustOpt = None,
+    gust_model: GustModelOpt = None,
+    gust_seed: GustSeedOpt = None,
     duration: DurationOpt = None,
     band_pct: lo.BandPct = 2.0,
     band_deg: BandDegOpt = None,
@@ -86,7 +92,8 @@ def simulate(
         **(loop or {}),
         **lo.given_options(
             ctx.params,
-            ("from_deg", "to_deg", "load_kg", "load_at", "wind", "gust", "duration"),
+            ("from_deg", "to_deg", "load_kg", "load_at", "wind", "gust", "gust_model",
+             "gust_seed", "duration"),
             rename={"from_bits": "from", "to_bits": "to"},
         ),
     }

@@ -323,6 +323,16 @@ def feedhorn_substep(
 
 
 @njit
+def spectral_gust(t, amps, omegas, phases, n):
+    """The spectral gust [m/s] at ``t``: the sum of ``n`` cosines amp cos(w t + phase)
+    (plant/gusts.py, the Kaimal spectrum's representation)."""
+    g = 0.0
+    for i in range(n):
+        g += amps[i] * math.cos(omegas[i] * t + phases[i])
+    return g
+
+
+@njit
 def beam_bits(x, q, bits_per_m):
     """Where the beam points, as the reading [BITS] of a rigid dish that points there: the
     stroke ``x`` [m] plus the feedhorn deflection ``q`` [m, stroke coordinate; the antenna
@@ -370,4 +380,5 @@ __all__ = [
     "wind_pressure",
     "wind_share",
     "wind_speed",
+    "spectral_gust",
 ]

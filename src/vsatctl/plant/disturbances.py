@@ -35,6 +35,12 @@ class Disturbances:
         V(t) = wind + gust sin(2 pi t / period).
     gust_period_s : float, optional
         Its period [s] (0.05..3600; default 4).
+    gust_model : {"sine", "kaimal"}, optional
+        "sine" (default: ``gust_m_s`` the sinusoid's amplitude) or "kaimal": turbulence of
+        standard deviation ``gust_m_s`` from the Kaimal spectrum about the mean wind
+        (:mod:`vsatctl.plant.gusts`), seeded by ``gust_seed``.
+    gust_seed : int, optional
+        The Kaimal gusts' seed (0..2^32; default 0).
     force_time_s : tuple of float, optional
         Times of an external force series on the actuator [s] (strictly increasing; default
         none).
@@ -57,6 +63,8 @@ class Disturbances:
     wind_m_s: float = 0.0
     gust_m_s: float = 0.0
     gust_period_s: float = 4.0
+    gust_model: Literal["sine", "kaimal"] = "sine"
+    gust_seed: int = 0
     force_time_s: tuple[float, ...] = field(default=())
     force_n: tuple[float, ...] = field(default=())
     onset_s: float = 0.0
@@ -67,6 +75,11 @@ class Disturbances:
         _check("wind_m_s", self.wind_m_s, -60, 60, "m/s")
         _check("gust_m_s", self.gust_m_s, 0, 60, "m/s")
         _check("gust_period_s", self.gust_period_s, 0.05, 3600, "s")
+        if self.gust_model not in ("sine", "kaimal"):
+            raise ConfigError(f"gust_model must be sine or kaimal, got {self.gust_model!r}")
+        gs = self.gust_seed
+        if not (isinstance(gs, int) and not isinstance(gs, bool) and 0 <= gs < 2**32):
+            raise ConfigError(f"gust_seed must be an integer within 0..2^32, got {gs!r}")
         if self.load_at not in ("reflector", "feedhorn"):
             raise ConfigError(f"load_at must be reflector or feedhorn, got {self.load_at!r}")
         t, f = np.asarray(self.force_time_s, float), np.asarray(self.force_n, float)
@@ -97,6 +110,12 @@ class Disturbances:
         """
         if self.gust_m_s == 0:
             return self.wind_m_s
+        if self.gust_model == "kaimal":
+            from .gusts import gust_series_m_s
+
+            return self.wind_m_s + float(
+                gust_series_m_s(t_s, self.gust_m_s, self.wind_m_s, self.gust_seed)
+            )
         return self.wind_m_s + self.gust_m_s * math.sin(2 * math.pi * t_s / self.gust_period_s)
 
     def external_force_n(self, t_s: float) -> float:

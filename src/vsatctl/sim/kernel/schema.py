@@ -14,6 +14,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+from ...plant.gusts import N_COMPONENTS as N_GUST
+
 
 @dataclass(frozen=True)
 class Column:
@@ -129,6 +131,10 @@ PARAMS = _cols(
     ("wind_m_s", "m/s", "mean wind"),
     ("gust_m_s", "m/s", "gust amplitude"),
     ("gust_period_s", "s", "gust period"),
+    ("gust_n", "1", "cosines of the spectral gust (0: the sine)"),
+    *((f"gs_amp{i}", "m/s", "spectral gust amplitude") for i in range(N_GUST)),
+    *((f"gs_w{i}", "rad/s", "its angular frequency") for i in range(N_GUST)),
+    *((f"gs_ph{i}", "rad", "its phase") for i in range(N_GUST)),
     ("onset_s", "s", "load and wind act from here on"),
     # Lagrange plant, wind model and the screw jack's lock (plant/lagrange.py, friction.py)
     ("arm_mode", "code", "moment arm: 0 Lagrange dtheta1/dx, 1 thesis eq. 3.18 as printed"),

@@ -60,6 +60,7 @@ from ...plant.body import (
     nonlinear_mass_damping,
     pose,
     pose_arms,
+    spectral_gust,
     wind_cosine,
     wind_pressure,
     wind_share,
@@ -170,7 +171,14 @@ def _external_force(f, s, x, t):
                 )  # fmt: skip
     wind_n = 0.0
     if f[P.WIND_ON] != 0 and acting:
-        spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
+        n_g = int(f[P.GUST_N])
+        if n_g > 0:  # the Kaimal spectrum's gusts about the mean wind
+            spd = f[P.WIND_M_S] + spectral_gust(
+                t, f[P.GS_AMP0 : P.GS_AMP0 + n_g], f[P.GS_W0 : P.GS_W0 + n_g],
+                f[P.GS_PH0 : P.GS_PH0 + n_g], n_g,
+            )  # fmt: skip
+        else:
+            spd = wind_speed(t, f[P.WIND_M_S], f[P.GUST_M_S], f[P.GUST_PERIOD_S])
         wind_n = wind_pressure(f[P.WIND_Q], spd)
     if gravity != 2 and load == 0.0 and wind_n == 0.0:
         return f[P.G_CONST_N] if gravity == 1 else 0.0

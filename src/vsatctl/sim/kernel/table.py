@@ -198,6 +198,7 @@ def pack_columns(
     onset_s=None,
     params: Mapping[str, np.ndarray | float] | None = None,
     check: bool = True,
+    gust_seed=None,
 ) -> BatchTable:
     """Pack ``n`` variants of ``base``: each keyword is a scalar or an array of length ``n``
     replacing that field (``load_at``: "reflector"/"feedhorn" strings); ``params`` replaces
@@ -263,6 +264,9 @@ def pack_columns(
     set_column(F, "lever_m", lever)
     set_column(F, "wind_m_s", wind)
     set_column(F, "gust_m_s", gust)
+    if dist.gust_model == "kaimal":
+        seeds = _broadcast(dist.gust_seed if gust_seed is None else gust_seed, n)
+        _spectral_gusts(F, gust, wind, seeds)
     set_column(F, "onset_s", onset)
     # what the force depends on
     grav = F0[P.GRAVITY]
@@ -277,6 +281,18 @@ def pack_columns(
         fext = samples
         set_column(F, "fext_len", samples.size)
     return BatchTable(F, fext)
+
+
+def _spectral_gusts(F, sigma, wind, seeds) -> None:
+    """Each row's Kaimal gust components (plant/gusts.py) from its sigma, mean wind and seed."""
+    from ...plant.gusts import N_COMPONENTS, gust_components
+
+    a0, w0, p0 = P.GS_AMP0, P.GS_W0, P.GS_PH0
+    for r in range(F.shape[0]):
+        amp, w, ph = gust_components(float(sigma[r]), float(wind[r]), int(seeds[r]))
+        F[r, a0 : a0 + N_COMPONENTS], F[r, w0 : w0 + N_COMPONENTS] = amp, w
+        F[r, p0 : p0 + N_COMPONENTS] = ph
+        F[r, P.GUST_N] = N_COMPONENTS if sigma[r] > 0 else 0
 
 
 def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
@@ -429,7 +445,7 @@ def pack_scenarios(
         d = sc.disturbances
         key = (sc.controller, sc.trajectory, sc.plant, sc.effects, sc.plant_dt_s,
                d.gust_period_s, (d.force_time_s, d.force_n) if d.force_n else None,
-               sc.shaper)  # fmt: skip
+               sc.shaper, d.gust_model)  # fmt: skip
         groups.setdefault(key, []).append(i)
     buffers, offset = [np.zeros(1)], 1
     for idx in groups.values():
@@ -452,6 +468,7 @@ def pack_scenarios(
             onset_s=[s.disturbances.onset_s for s in scs],
             params=cols,
             check=False,
+            gust_seed=[s.disturbances.gust_seed for s in scs],
         )
         if t.F[0, P.FEXT_LEN] > 0:
             t.F[:, P.FEXT_OFF] = offset

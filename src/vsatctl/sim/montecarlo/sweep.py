@@ -228,6 +228,7 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
         params={k: s[k] for k in SAMPLED_PARAMS},
         profile=prof,
         check=False,
+        gust_seed=np.arange(a, b),  # each run its own gusts (Kaimal)
     )
     specs = job.specs  # resolved: every physical limit set
     set_metric_options(table, job.band_pct, band_deg=specs.settling_band_deg)
@@ -398,6 +399,7 @@ def run_montecarlo(
     settle_window_s: float = 10.0,
     plant_dt_s: float | None = None,
     gust_period_s: float = 4.0,
+    gust_model: str = "sine",
     band_pct: float = 2.0,
     n_worst: int = 5,
     chunk_size: int = DEFAULT_CHUNK,
@@ -450,6 +452,9 @@ def run_montecarlo(
         Plant integration step [s] (as :class:`Scenario`; default None: the plant's own).
     gust_period_s : float, optional
         Period of the sampled gusts [s] (0.05..3600; default 4).
+    gust_model : {"sine", "kaimal"}, optional
+        The sampled gusts' model (default "sine"; "kaimal": turbulence of sigma gust_m_s, each
+        run its own seed).
     band_pct : float, optional
         Relative settling band [% of the move] (0..50, exclusive of 0; default 2).
     n_worst : int, optional
@@ -505,7 +510,7 @@ def run_montecarlo(
         effects=effects,
         duration_s=duration_s or 15.0,
         plant_dt_s=plant_dt_s,
-        disturbances=Disturbances(gust_period_s=gust_period_s),
+        disturbances=Disturbances(gust_period_s=gust_period_s, gust_model=gust_model),
         shaper=shaper,
     )
     job = MonteCarloJob(

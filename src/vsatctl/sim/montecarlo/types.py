@@ -200,6 +200,8 @@ class MonteCarloResult:
                 wind_m_s=w["wind_m_s"],
                 gust_m_s=w["gust_m_s"],
                 gust_period_s=base.disturbances.gust_period_s,
+                gust_model=base.disturbances.gust_model,
+                gust_seed=int(self.worst[k]["index"]),
             ),
             label=f"worst {k + 1} (#{self.worst[k]['index']})",
         )

@@ -54,6 +54,8 @@ MOVE_OPTIONS: tuple[LoopOption, ...] = (
             "wind": ("wind_m_s", "Wind speed [m/s], -60..60: > 0 onto the face, < 0 from behind."),
             "gust": ("gust_m_s", "Sinusoidal gust amplitude [m/s]."),
             "gust_period": ("gust_period_s", "Gust period [s]."),
+            "gust_model": ("gust_model", "sine | kaimal (turbulence of sigma --gust)."),
+            "gust_seed": ("gust_seed", "The Kaimal gusts' seed."),
         },
     ),
 )
@@ -93,6 +95,8 @@ def scenario_from_options(
             wind_m_s=o.get("wind", 0.0),
             gust_m_s=o.get("gust", 0.0),
             gust_period_s=o.get("gust_period", 4.0),
+            gust_model=o.get("gust_model", "sine"),
+            gust_seed=o.get("gust_seed", 0),
         ),
         duration_s=o.get("duration", 15.0),
         plant_dt_s=o.get("plant_dt"),
