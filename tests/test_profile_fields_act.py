@@ -46,6 +46,11 @@ def speed_up(prof):
     return _open_loop(prof, 1e6, 2000.0, 50)[-1].velocity_bits_s
 
 
+def speed_up_without_deadzone(prof):
+    """As :func:`speed_up` with the dead-zone effect off (friction = coulomb + viscous)."""
+    return _open_loop(prof, 1e6, 2000.0, 50, fx=FX.replace(deadzone=False))[-1].velocity_bits_s
+
+
 def speed_down(prof):
     """|BITS/s| after 0.5 s of full drive down from 6000 BITS."""
     return -_open_loop(prof, -1e6, 6000.0, 50)[-1].velocity_bits_s
@@ -186,6 +191,7 @@ ACTS = {
     ("friction", "deadzone_up_bits"): (stall_error_up, +1, "stalls farther from the target"),
     ("friction", "deadzone_down_bits"): (speed_down, +1, "a smaller (less negative) band"),
     ("friction", "viscous_n_s_per_m"): (speed_up, -1, "viscous friction"),
+    ("friction", "coulomb_n"): (speed_up_without_deadzone, -1, "coulomb friction"),
     ("antenna", "mass_kg"): (speed_up, -1, "more antenna to move"),
     ("antenna", "moving_mass_kg"): (speed_up, -1, "more mass lifted through the linkage"),
     ("antenna", "radius_m"): (effective_mass_at_2000, +1, "inertia Ma Ra^2"),
@@ -226,8 +232,6 @@ DOES_NOT_ACT = {
     ("sensor", "adc_resolution_bits"): "the ADC's full scale (the reading clips at it); 12 bits "
     "cannot hold the 8-in stroke and is refused, 14 only raises a clip never reached",
     ("controller", "clock_hz"): "the MCU clock: the firmware's timing (`firmware pil`)",
-    ("friction", "coulomb_n"): "KNOWN DEFECT (issue 24, open): the kinetic friction is "
-    "max(dead zone, coulomb) and the dead zone's 244 / 122 N exceed 115 N",
     ("dynamics", "holding_force_n"): "the jack's lock holds up to it; SF1200's gravity (<= 790 N) "
     "never reaches 5560 N (tested acting when lower: test_holding_force_acts_when_lower)",
 }
@@ -306,8 +310,10 @@ def test_the_screw_friction_opposes_an_aided_motion():
     assert abs(Simulator(PROFILE).run(sc).metrics.final_error_bits) >= 5.0
 
 
-@pytest.mark.xfail(strict=True, reason="issue 24 (open): coulomb_n hidden by the dead zone")
-def test_coulomb_friction_acts():
+@pytest.mark.xfail(strict=True, reason="issue 24 (open): with the dead zone on, the kinetic "
+                   "friction is max(dead zone, coulomb) and the dead zone's 366 / 183 N exceed "
+                   "coulomb_n's 115 N, yet the Monte-Carlo spreads coulomb_n +-50 %")
+def test_coulomb_friction_acts_beside_the_dead_zone():
     base = speed_up(PROFILE)
     assert speed_up(_scaled(PROFILE, "friction", "coulomb_n", 1.1)) < base
 
