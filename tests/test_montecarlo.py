@@ -341,7 +341,12 @@ def test_working_memory_is_bounded_by_the_chunk():
     # one-time costs (compiled code, the profile's context) go first, outside the measure
     run_montecarlo(1024, seed=2, duration_s=0.5, workers=2, chunk_size=512)
     small, big = working(1024), working(16384)
-    assert big < 1.2 * small + 200_000, (small, big)
+    # at most one more chunk's tables in flight (which one the two threads hold at the peak
+    # is a matter of timing): its parameter and state rows
+    from vsatctl.sim.kernel.schema import NP, NS
+
+    one_chunk = 512 * (NP + NS) * 8
+    assert big < 1.2 * small + one_chunk, (small, big, one_chunk)
 
 
 def test_progress_and_validation():
