@@ -67,6 +67,7 @@ from ...plant.body import (
     wind_speed,
 )
 from .drive import drive_chain, read_sensor, stall_update
+from .fixed_point import at_fixed_point
 from .metrics import metric_fill, metric_finish, metric_reset, metric_update
 from .schema import N_DYNAMIC, NS, NSIG, SIG, P, S
 
@@ -83,7 +84,6 @@ __all__ = [
     "plant_substeps",
     "read_sensor",
     "reference_reset",
-    "shaper_settled",
     "run_rows",
     "stall_update",
     "step_external",
@@ -291,13 +291,6 @@ def reference_reset(f, s, start, target):
             h[0] = 0.0
         # at rest on its target the shaped reference is constant already (settled)
         s[S.REF_AFTER] = f[P.SH_LEN] + 1.0 if start == target else 0.0
-
-
-@njit(inline="always")
-def shaper_settled(f, s):
-    """The shaped reference is constant from here on (the raw one has been for longer than
-    the shaper's history): always true without a shaper."""
-    return f[P.SH_ON] == 0 or s[S.REF_AFTER] >= f[P.SH_LEN] + 1.0
 
 
 @njit(inline="always")
@@ -520,38 +513,6 @@ def init_rows(F, S_):
         metric_reset(s)
 
 
-@njit(inline="always")
-def _same(a, b):
-    if a != a:
-        return b != b
-    return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
-
-
-@njit(inline="always")
-def _at_fixed_point(f, s, prev, k, meas):
-    """Whether period ``k`` left the row exactly where it found it and nothing ahead depends
-    on time: then every later period repeats it (the rest of the run is filled exactly)."""
-    for i in range(1, N_DYNAMIC):
-        if not _same(s[i], prev[i]):
-            return False
-    t = k * f[P.PERIOD_S]
-    if f[P.NOISE_BITS] != 0:
-        return False  # a noisy reading never repeats
-    if f[P.WIND_ON] != 0 and f[P.GUST_M_S] != 0:
-        return False
-    if t < f[P.ONSET_S] and (f[P.LOAD_KG] != 0 or f[P.WIND_ON] != 0):
-        return False
-    if k < f[P.FEXT_LEN]:
-        return False
-    if (f[P.TRAJECTORY] == 3 and s[S.TRAJ_DONE] == 0) or not shaper_settled(f, s):
-        return False  # the S-curve or the shaper is still moving the reference
-    stall_s = f[P.STALL_STOP_S]
-    stalled = s[S.STALLED_AT_S] == s[S.STALLED_AT_S]
-    if stall_s == stall_s and not stalled and abs(f[P.TARGET_BITS] - meas) >= 1.0:
-        return False  # the stall stop would still fire
-    return True
-
-
 @njit
 def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
     """Advance every row by up to ``n_periods`` periods (never past its ``n_steps``).
@@ -594,7 +555,7 @@ def run_rows(F, S_, fext, out, series, n_periods, want_series, shortcut):
                         prev[i] = s[i]
                 step_period(f, s, fext, sig)
                 if check and s[S.V] == 0.0:
-                    fixed = _at_fixed_point(f, s, prev, k, sig[SIG.POSITION_BITS])
+                    fixed = at_fixed_point(f, s, prev, k, sig[SIG.POSITION_BITS])
             metric_update(f, s, k, sig)
             if want_series:
                 for i in range(NSIG):

@@ -29,6 +29,7 @@ from ...kinematics import ElevationLinkage
 from ...plant import make_plant
 from ...profile import Profile, load_profile
 from ..kernel import step as K
+from ..kernel.fixed_point import shaper_settled
 from ..kernel.schema import METRIC_NAMES, NM, NS, NSIG, SIGNALS, P, S
 from ..kernel.table import context_for, force_samples, pack_scenarios
 from .batch import run_table, warm_up
@@ -126,7 +127,7 @@ class ClosedLoop:
         return (
             self._s[S.V] != 0.0
             or (self.trajectory is not None and not self.trajectory.done)
-            or not K.shaper_settled(self._f, self._s)
+            or not shaper_settled(self._f, self._s)
         )
 
     # --- commands ----------------------------------------------------------------------------
