@@ -68,3 +68,13 @@ def test_bad_seed_is_refused():
 
     with pytest.raises(ConfigError, match="noise_seed must be an integer within 0..2"):
         HardwareEffects(noise_seed=-1)
+
+
+def test_a_noisy_loop_writes_a_valid_profile_loop():
+    # the tuner's [loop] table: the noise switch is a [loop] key, a run's seed is not
+    from vsatctl.design.tune import loop_from_table, loop_table
+
+    loop = resolve_loop(PROFILE, options={"noise": True})
+    table = loop_table(loop)
+    assert table["noise"] is True and "noise_seed" not in table
+    assert loop_from_table(table, PROFILE).effects.noise

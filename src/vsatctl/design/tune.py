@@ -37,7 +37,7 @@ from pathlib import Path
 from ..errors import ConfigError, is_number
 from ..loop import ResolvedLoop, loop_from_section
 from ..plant import PLANTS
-from ..profile import Profile, load_profile
+from ..profile import Loop, Profile, load_profile
 from ..sim.montecarlo.sweep import SpreadSpec
 from .evaluate import (
     REPRESENTATIVE_MOVES_DEG,
@@ -429,7 +429,8 @@ def loop_table(loop: ResolvedLoop) -> dict:
         sh = loop.shaper
         out.update(shaper=sh.kind, shaper_freq_hz=sh.freq_hz, shaper_zeta=sh.zeta)
     out["plant"] = loop.plant
-    out.update(loop.effects.to_dict())
+    # the effects that are [loop] keys (a run's noise seed is the scenario's, not the loop's)
+    out.update({k: v for k, v in loop.effects.to_dict().items() if k in Loop.model_fields})
     return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items() if v is not None}
 
 
