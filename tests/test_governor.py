@@ -159,3 +159,12 @@ def test_the_governed_fixed_point_plan_stays_within_the_s_curves_bound(start, di
         runs.append(np.array(out))
     assert len(runs[0]) == len(runs[1]) and runs[1][-1] == target
     assert np.abs(runs[0] - runs[1]).max() <= FIXED_POINT_BOUND_BITS
+
+
+@pytest.mark.xfail(strict=True, reason="KNOWN DEFECT (found by the randomised CI run, "
+                   "2026-12-25): the governed x100 plan strays 0.0124 BIT from the float one, "
+                   "past the S-curve's 0.01-BIT bound (rare: 0 of 1500 other random moves)")
+def test_the_governed_fixed_point_plan_found_by_the_randomised_run():
+    test_the_governed_fixed_point_plan_stays_within_the_s_curves_bound.hypothesis.inner_test(
+        start=200, dist=3405, seed=100000
+    )
