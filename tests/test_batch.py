@@ -200,6 +200,22 @@ def _matches_oracle(got, ref, plant) -> bool:
     return not oracle_mismatches(got, ref, plant)
 
 
+def test_the_oracle_comparison_fails_on_a_mutated_metric(sim):
+    # the comparison the equality tests rest on must see a one-ulp change and a rigid
+    # plant's feedhorn figure that is not NaN
+    from dataclasses import replace
+
+    sc = Scenario(1000, 1500, PI, TRAP, plant="nonlinear", duration_s=3)
+    got, ref = sim.run(sc).metrics, Oracle().run(sc).metrics
+    assert _matches_oracle(got, ref, sc.plant)
+    assert math.isfinite(got.final_bits)
+    bumped = replace(got, final_bits=math.nextafter(got.final_bits, 1e9))
+    assert oracle_mismatches(bumped, ref, sc.plant) == ["final_bits"]
+    assert oracle_mismatches(replace(got, feedhorn_residual_mm=0.0), ref, sc.plant) == [
+        "feedhorn_residual_mm"
+    ]
+
+
 @pytest.mark.parametrize("plant", PLANTS)
 def test_batch_equals_engine_on_every_configuration(sim, plant):
     scenarios = [make(plant) for _, make, _ in CONFIGS]

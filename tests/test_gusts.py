@@ -49,15 +49,26 @@ def _drift(seed, model="kaimal"):
     return np.array([loop.step(u_bits=0.0).velocity_bits_s for _ in range(300)])
 
 
-def test_the_kernels_wind_is_the_mean_plus_the_spectral_sum():
+def test_the_kernel_runs_the_seeded_components_of_each_scenario():
+    # the kernel's row holds exactly plant.gusts' components (one definition of the sum)
+    from vsatctl.plant.gusts import N_COMPONENTS
+    from vsatctl.sim.kernel.schema import P
+    from vsatctl.sim.kernel.table import pack_scenarios
+
+    dist = Disturbances(wind_m_s=10.0, gust_m_s=2.0, gust_model="kaimal", gust_seed=1)
+    sc = Scenario(3000, 3000, plant="nonlinear", duration_s=1.0, disturbances=dist)
+    f = pack_scenarios([sc], PROFILE).F[0]
+    amp, w, ph = gust_components(2.0, 10.0, 1)
+    assert f[P.GUST_N] == N_COMPONENTS
+    assert np.array_equal(f[P.GS_AMP0 : P.GS_AMP0 + N_COMPONENTS], amp)
+    assert np.array_equal(f[P.GS_W0 : P.GS_W0 + N_COMPONENTS], w)
+    assert np.array_equal(f[P.GS_PH0 : P.GS_PH0 + N_COMPONENTS], ph)
+    # ... and the force follows: seeded, and not the sine
     a, b, c = _drift(1), _drift(1), _drift(2)
     assert np.array_equal(a, b) and not np.array_equal(a, c)
-    # the same run with a steady wind of the model's speed at each instant: the kernel's
-    # force uses V(t) = mean + sum (Disturbances.wind_speed_m_s, the same components)
-    d = Disturbances(wind_m_s=10.0, gust_m_s=2.0, gust_model="kaimal", gust_seed=1)
-    v = [d.wind_speed_m_s(k * 0.01) for k in range(300)]
-    assert np.std(v) > 0.5 and not math.isclose(v[0], v[150])
     assert not np.array_equal(_drift(1, "sine"), a)
+    v = [dist.wind_speed_m_s(k * 0.01) for k in range(300)]
+    assert not math.isclose(v[0], v[150])
 
 
 def test_bad_gust_settings_are_refused():

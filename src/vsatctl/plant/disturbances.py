@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -116,7 +115,9 @@ class Disturbances:
             return self.wind_m_s + float(
                 gust_series_m_s(t_s, self.gust_m_s, self.wind_m_s, self.gust_seed)
             )
-        return self.wind_m_s + self.gust_m_s * math.sin(2 * math.pi * t_s / self.gust_period_s)
+        from .body import wind_speed
+
+        return wind_speed(t_s, self.wind_m_s, self.gust_m_s, self.gust_period_s)
 
     def external_force_n(self, t_s: float) -> float:
         """The external force series at a time (linear interpolation, 0 outside the series).

@@ -54,10 +54,14 @@ def gust_components(sigma_m_s: float, mean_m_s: float, seed: int):
 
 
 def gust_series_m_s(t_s, sigma_m_s: float, mean_m_s: float, seed: int):
-    """The gust [m/s] at the times ``t_s`` (the kernel's sum, vectorised: for plots and tests)."""
+    """The gust [m/s] at the times ``t_s``: the kernel's own sum (``plant.body.spectral_gust``)
+    at each time (for plots, tests and :meth:`Disturbances.wind_speed_m_s`)."""
+    from .body import spectral_gust
+
     amp, w, ph = gust_components(sigma_m_s, mean_m_s, seed)
-    t = np.asarray(t_s, dtype=float)[..., None]
-    return np.sum(amp * np.cos(w * t + ph), axis=-1)
+    t = np.asarray(t_s, dtype=float)
+    out = np.array([spectral_gust(x, amp, w, ph, amp.size) for x in t.ravel()])
+    return float(out[0]) if t.ndim == 0 else out.reshape(t.shape)
 
 
 __all__ = [

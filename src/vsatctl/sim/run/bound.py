@@ -9,6 +9,7 @@ from dataclasses import asdict, dataclass
 
 from ...profile import Profile, load_profile
 from ..kernel.bound import bang_bang_row
+from ..kernel.schema import P
 from ..kernel.table import pack_scenarios
 from .batch import set_metric_options
 from .result import DEFAULT_BAND_DEG
@@ -68,8 +69,6 @@ def move_bound(
     table = pack_scenarios([scenario], prof)
     set_metric_options(table, band_deg=band_deg)
     f, s0 = table.F[0], table.S[0]
-    from ..kernel.schema import P
-
     start, target = float(f[P.START_BITS]), float(f[P.TARGET_BITS])
     sgn = 1.0 if target >= start else -1.0
     # the reading may enter the band half a count (its rounding) and four sigmas of its
