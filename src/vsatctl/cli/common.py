@@ -93,7 +93,7 @@ METRIC_LABELS = {
     "peak_speed_bits_s": ("peak speed", "BITS/s"),
     "end_stop_s": ("time at an end stop", "s"),
     "feedhorn_residual_mm": ("feedhorn residual (tip)", "mm"),
-    "feedhorn_residual_deg": ("feedhorn residual (boresight)", "deg"),
+    "feedhorn_residual_deg": ("feedhorn residual (its angle)", "deg"),
     "peak_u_bits": ("peak calculated input", "bits"),
     "peak_u_applied_bits": ("peak applied input", "bits"),
     "saturated_s": ("time in saturation", "s"),

@@ -3,6 +3,7 @@ accumulated error, control input."""
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -28,7 +29,7 @@ def plot_results(results: Sequence[SimResult], title: str = "", *, linkage=None)
     for i, r in enumerate(results):
         c = f"C{i}"
         lab = r.scenario.label or r.scenario.loop_label()
-        handles.append(Line2D([], [], color=c, lw=2, label=lab))
+        handles.append(Line2D([], [], color=c, lw=2, label=textwrap.fill(lab, 56)))
         ax_p.plot(r.time_s, r.position_bits, color=c)
         if r.scenario.trajectory is not None or i == 0:
             ax_p.plot(r.time_s, r.desired_bits, color=c, ls="--", lw=1)
@@ -36,6 +37,11 @@ def plot_results(results: Sequence[SimResult], title: str = "", *, linkage=None)
         if r.scenario.trajectory is not None:
             ax_v.plot(r.time_s, np.gradient(r.desired_bits, r.time_s), color=c, ls="--", lw=1)
         ax_e.plot(r.time_s, r.error_bits, color=c)
+        if r.scenario.plant == "flexible" and r.beam_bits is not None:
+            # the beam's error (reference - where it points, rigid + feedhorn): the beam at the
+            # end of each period against the next period's reference
+            ax_e.plot(r.time_s[1:], r.desired_bits[1:] - r.beam_bits[:-1], color=c, lw=0.8,
+                      ls=":")  # fmt: skip
         ax_a.plot(r.time_s, r.accumulated_error_bits, color=c)
         ax_u.plot(r.time_s, r.u_calculated_bits, color=c, lw=1, ls=":")
         ax_u.plot(r.time_s, r.u_applied_bits, color=c)
@@ -65,6 +71,9 @@ def plot_results(results: Sequence[SimResult], title: str = "", *, linkage=None)
         Line2D([], [], color="0.3", ls="--", lw=1, label="desired (trajectory or target)"),
         Line2D([], [], color="0.3", ls=":", lw=1, label="calculated input (before saturation)"),
     ]
+    if any(r.scenario.plant == "flexible" for r in results):
+        beam = "error panel, dotted: the beam's (rigid + feedhorn)"
+        styles.append(Line2D([], [], color="0.3", ls=":", lw=0.8, label=beam))
     ax_key.legend(handles=handles + styles, loc="center", fontsize=8.5, frameon=False)
     r0 = results[0]
     fig.suptitle(
