@@ -1,9 +1,10 @@
 """Issue 24: the loop judged where the beam points.  Prints, for the profile's default loop and
 the thesis's, every move the issue names on the flexible plant with every effect (the delay
-included) at the boresight: overshoot, residual after settling, settling to +-0.05 deg and its
-ratio to the gravity-aware bound, time saturated, peak current; then a flexible Monte-Carlo
-judged at the boresight with the 95 % interval of its failure rate; each target with
-PASS/FAIL (printed, never asserted).
+included, and the sensor noise) at the boresight: overshoot, residual after settling, settling
+to +-0.05 deg and its ratio to the gravity-aware bound, time saturated, peak current; the plan's
+speeds against the actuator's top speed along the range; then a flexible Monte-Carlo with
++-20 % actuator gain and pole spread judged at the boresight with the 95 % interval of its
+failure rate; each target with PASS/FAIL (printed, never asserted).
 
     python benchmarks/bench_boresight.py            # 2 000 Monte-Carlo runs
     python benchmarks/bench_boresight.py --n 20000  # the issue's sweep (about 10 min on 2 cores)
@@ -17,6 +18,7 @@ import time
 from vsatctl import load_profile, resolve_loop
 from vsatctl.kinematics import ElevationLinkage
 from vsatctl.sim import Scenario, Simulator
+from vsatctl.sim.montecarlo.spread import Relative, SpreadSpec
 from vsatctl.sim.montecarlo.sweep import run_montecarlo
 
 BAND_DEG = 0.05
@@ -44,7 +46,8 @@ def moves():
 
 
 def run(base: str, sim: Simulator):
-    loop = resolve_loop(PROFILE, base=base, options={"plant": "flexible", "delay": True})
+    opts = {"plant": "flexible", "delay": True, "noise": True}
+    loop = resolve_loop(PROFILE, base=base, options=opts)
     rows = []
     for name, a, b, kind in moves():
         sc = Scenario.from_loop(loop, start_bits=a, target_bits=b)
@@ -101,11 +104,15 @@ def verdicts(rows, thesis_rows):
           f"({bench['i_peak']:.2f} A vs {thesis_bench['i_peak']:.2f} A)")
 
 
+#: the issue's sweep: the default spread plus +-20 % on the actuator's gain and pole
+SPREAD = SpreadSpec(model_gain_c=Relative(20), model_pole_a_per_s=Relative(20))
+
+
 def montecarlo(loop, n):
     t = time.perf_counter()
     r = run_montecarlo(n, seed=1, controller=loop.controller, trajectory=loop.trajectory,
                        shaper=loop.shaper, plant="flexible", effects=loop.effects,
-                       profile=PROFILE)  # fmt: skip
+                       spread=SPREAD, profile=PROFILE)  # fmt: skip
     f = r.failures
     lo, hi = f.rate_ci95
     print(f"\nMonte-Carlo: {n} runs, flexible plant, judged at the {f.judged_at}: "
@@ -113,6 +120,25 @@ def montecarlo(loop, n):
           f" in {time.perf_counter() - t:.0f} s")  # fmt: skip
     print(f"  failures <= 1 % with the 95 % upper bound < 1 %: "
           f"{'PASS' if f.rate <= 0.01 and hi < 0.01 else 'FAIL'}")
+
+
+def planning_margin(loop):
+    """The plan's speeds against the identified model's top speed along the range."""
+    import numpy as np
+
+    from vsatctl.control.feedforward import FeedForwardSpec
+
+    ff = FeedForwardSpec.from_profile(PROFILE, correction=loop.effects.correction,
+                                      gravity=loop.effects.gravity)  # fmt: skip
+    el = np.array([11.6, 20.0, 37.3, 60.0, 90.0, 105.0, 110.0, 118.0])
+    up, down = ff.top_speed_bits_s(LK.bits_from_elevation(el))
+    tr = loop.trajectory
+    v_up, v_down = tr.vmax_bits_s, tr.vmax_down_bits_s or tr.vmax_bits_s
+    print(f"\nplan {v_up:g} BITS/s up, {v_down:g} down against the model's top speed "
+          "c (u_max - |dead zone(x)|):")  # fmt: skip
+    for e, u, d in zip(el, up, down, strict=True):
+        print(f"  {e:6.1f} deg: up {u:5.0f} ({100 * (1 - v_up / u):+5.1f} % margin), "
+              f"down {-d:5.0f} ({100 * (1 - v_down / -d):+5.1f} %)")  # fmt: skip
 
 
 def main(argv=None):
@@ -123,6 +149,7 @@ def main(argv=None):
     loop, rows = run("profile", sim)
     _, thesis_rows = run("thesis", sim)
     report(f"default loop: {loop.label()}", rows)
+    planning_margin(loop)
     report("thesis loop (PI 2.4/5, trapezoid 350/350)", thesis_rows)
     verdicts(rows, thesis_rows)
     montecarlo(loop, args.n)

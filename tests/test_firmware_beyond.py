@@ -50,12 +50,24 @@ def rdiv(num: int, den: int) -> int:
     return m if num >= 0 else -m
 
 
-def exact_ff(bp, v_q: int, a_q: int, scale: int, q: int) -> int:
-    """u_ff = K (v/c + a/(c a) + dz) with the x100 integer coefficients, v and a in q."""
+def exact_dz(table, counts: int) -> int:
+    """The table's dead zone at a reading: linear between breakpoints every 256 counts,
+    rounded half away from zero (Python ints)."""
+    r = min(counts, 256 * (len(table) - 1))
+    i = min(r // 256, len(table) - 2)
+    return table[i] + rdiv((table[i + 1] - table[i]) * (r - 256 * i), 256)
+
+
+def exact_ff(bp, v_q: int, a_q: int, scale: int, q: int, counts: int = 2100) -> int:
+    """u_ff = K (v/c + a/(c a) + dz) with the x100 integer coefficients, v and a in q, dz
+    the dead zone in the direction of motion (from the table at the reading when it has one)."""
     if bp.ff_gain == 0:
         return 0
     d = v_q if v_q != 0 else a_q
-    dz = bp.ff_dz_up if d > 0 else (bp.ff_dz_down if d < 0 else 0)
+    up, down = bp.ff_dz_up, bp.ff_dz_down
+    if bp.ff_dz_up_table:
+        up, down = exact_dz(bp.ff_dz_up_table, counts), exact_dz(bp.ff_dz_down_table, counts)
+    dz = up if d > 0 else (down if d < 0 else 0)
     num = bp.ff_inv_c * v_q + bp.ff_inv_ca * a_q + dz * scale * q
     return rdiv(bp.ff_gain * num, scale * scale * q)
 
@@ -76,18 +88,24 @@ def test_the_firmware_accepts_the_loop_and_derives_its_integers(ff_profile, fl):
     # SF1200: c 1.5 x correction 1.5 = 2.25 -> 1/c = 0.44, 1/(c a) = 1/45 = 0.02, dead zone
     # +30/-15 counts (profile [friction]); |Ki T x| <= 255: x <= floor(255 / 0.1) = 2550
     assert (b.ff_gain, b.ff_inv_c, b.ff_inv_ca, b.ff_dz_up, b.ff_dz_down) == (100, 44, 2, 30, -15)
+    # the dead zone along the travel, whole bits every 256 counts: at 2048 and 2304 counts
+    # around the measuring position 2100 the measured +30/-15 lies between them
+    i = 2100 // 256
+    assert b.ff_dz_up_table[i] >= 30 >= b.ff_dz_up_table[i + 1]
+    assert b.ff_dz_down_table[i] >= -15 >= b.ff_dz_down_table[i + 1]
     assert b.aw_mode == 2 and b.aw_limit_q == 2550 * fl.q
 
 
 def test_feedforward_c_equals_exact_integers(fl, lib):
     rng = np.random.default_rng(5)
     v, a = sil_beyond.feedforward_inputs(20_000, rng, fl.q, fl.rate_hz)
+    counts = sil_beyond.feedforward_readings(len(v), rng)
     for spec in sil_beyond.feedforward_specs(fl).values():
         bp = beyond_params(fl.profile, fl.loop.effects, spec, None, fl.period_s, fl.scale, fl.q)
-        u_c = sil.c_feedforward(lib, bp.flat(), v, a)
-        u_x = [
-            exact_ff(bp, x, y, fl.scale, fl.q) for x, y in zip(v.tolist(), a.tolist(), strict=True)
-        ]
+        assert len(bp.ff_dz_up_table) == 33  # gravity through the linkage: the table is on
+        u_c = sil.c_feedforward(lib, bp.flat(), v, a, counts)
+        rows = zip(v.tolist(), a.tolist(), counts.tolist(), strict=True)
+        u_x = [exact_ff(bp, x, y, fl.scale, fl.q, c) for x, y, c in rows]
         assert u_c.tolist() == u_x
         assert np.count_nonzero(u_c) > len(u_c) // 2  # the vectors exercise the block
 
@@ -115,7 +133,8 @@ def test_sil_of_the_blocks_100k_vectors_each_bit_exact(fl, lib):
         assert vectors >= 100_000, name
         assert mism == 0 and first is None, (name, first)
     halves = {name: h for name, *_, h in rows}
-    assert halves["feed-forward K=0.55"] > 0 and halves["anti-windup back-calculation"] > 0
+    assert sum(h for n, h in halves.items() if n.startswith("feed-forward")) > 0
+    assert halves["anti-windup back-calculation"] > 0
 
 
 def test_sil_reports_a_feedforward_off_by_one(fl, lib, monkeypatch):
@@ -129,6 +148,25 @@ def test_sil_reports_a_feedforward_off_by_one(fl, lib, monkeypatch):
     rows = sil_beyond.compare_feedforward(lib, fl, np.random.default_rng(1), 1000)
     assert all(m == vectors for _, vectors, m, _, _ in rows)
     assert rows[0][3]["u_python"] == rows[0][3]["u_c"] + 1
+
+
+def test_sil_reports_a_dead_zone_table_entry_off_by_one(fl, lib, monkeypatch):
+    """A C table one count off at one breakpoint is found, at the readings around it, moving
+    up (the other direction's entry and the rest of the travel agree)."""
+    from vsatctl.firmware.params import BeyondParams
+
+    real = BeyondParams.flat
+
+    def mutated(self):
+        f = real(self)
+        f[9 + 20] += 1  # the up table at 20 x 256 = 5120 counts
+        return f
+
+    monkeypatch.setattr(BeyondParams, "flat", mutated)
+    rows = sil_beyond.compare_feedforward(lib, fl, np.random.default_rng(2), 20_000)
+    for name, vectors, mism, first, _ in rows:
+        assert 0 < mism < vectors // 10, name
+        assert 4864 < first["reading_bits"] < 5376, name
 
 
 def test_headroom_is_checked():

@@ -27,6 +27,7 @@ float form (each coefficient off by <= 0.005, one rounding):
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -37,6 +38,30 @@ from .fixedpoint import coef_int, div_round, fixed_format, quantize_coefficient,
 
 #: |G (C v_q + CA a_q + 100 dz q)| of the fixed point stays below this (the int64 headroom)
 FF_HEADROOM = 2**62
+
+#: the dead-zone table's breakpoints: every DZ_STEP_BITS counts from 0 to DZ_STEP_BITS x
+#: (DZ_TABLE_N - 1) = 8192, the whole 13-bit reading (a power of two: the firmware's index is
+#: a shift)
+DZ_STEP_BITS = 256
+DZ_TABLE_N = 33
+
+
+@njit(cache=True)
+def deadzone_at(position_bits: float, table, fx) -> float:
+    """The dead zone [bits] at a reference position, linear between the table's breakpoints
+    (every :data:`DZ_STEP_BITS` counts; outside 0..8192 the end values).  Fixed point
+    (``fx[0]`` != 0): the position's whole count (floor) and the table's whole bits, the
+    interpolation rounded to whole bits half away from zero -- the firmware's integers."""
+    top = DZ_STEP_BITS * (DZ_TABLE_N - 1)
+    r = min(max(position_bits, 0.0), float(top))
+    if fx[0] != 0.0:
+        rb = int(math.floor(r))
+        i = min(rb // DZ_STEP_BITS, DZ_TABLE_N - 2)
+        lo = int(table[i])
+        return float(lo + div_round((int(table[i + 1]) - lo) * (rb - i * DZ_STEP_BITS),
+                                    DZ_STEP_BITS))  # fmt: skip
+    i = min(int(r // DZ_STEP_BITS), DZ_TABLE_N - 2)
+    return table[i] + (table[i + 1] - table[i]) * (r - i * DZ_STEP_BITS) / DZ_STEP_BITS
 
 
 @njit(cache=True)
@@ -89,6 +114,10 @@ class FeedForwardSpec:
     deadzone_down_bits: float = -15.0
     deadzone_compensation: bool = True
     fixed_point: bool = False
+    #: the dead zone along the travel (:data:`DZ_TABLE_N` values at every
+    #: :data:`DZ_STEP_BITS` counts), up and down; None: the constants above everywhere
+    deadzone_up_table_bits: tuple[float, ...] | None = None
+    deadzone_down_table_bits: tuple[float, ...] | None = None
 
     def __post_init__(self):
         if not (is_number(self.gain) and 0 <= self.gain <= 10):
@@ -105,12 +134,47 @@ class FeedForwardSpec:
             raise ConfigError(
                 f"deadzone_down_bits must be within -255..0, got {self.deadzone_down_bits!r}"
             )
+        tabs = (self.deadzone_up_table_bits, self.deadzone_down_table_bits)
+        if (tabs[0] is None) != (tabs[1] is None):
+            raise ConfigError("give both dead-zone tables (up and down) or neither")
+        for name, tab, lo, hi in (("up", tabs[0], 0, 255), ("down", tabs[1], -255, 0)):
+            if tab is None:
+                continue
+            vals = tuple(tab)
+            if len(vals) != DZ_TABLE_N or not all(is_number(v) and lo <= v <= hi for v in vals):
+                raise ConfigError(
+                    f"the dead-zone table {name} must hold {DZ_TABLE_N} values within "
+                    f"{lo}..{hi} bits, got {vals!r}"
+                )
+            object.__setattr__(self, f"deadzone_{name}_table_bits", tuple(float(v) for v in vals))
 
     @classmethod
-    def from_profile(cls, profile, *, gain: float = 1.0, correction: float | None = None, **kw):
-        """The profile's identified model; ``correction`` None = the profile's loop correction."""
+    def from_profile(
+        cls,
+        profile,
+        *,
+        gain: float = 1.0,
+        correction: float | None = None,
+        gravity: str | None = None,
+        **kw,
+    ):
+        """The profile's identified model; ``correction`` None = the profile's loop correction.
+
+        ``gravity`` "linkage" (HardwareEffects.gravity): the dead zone along the travel, the
+        breakaway drive of the profile's friction band under the gravity through the linkage
+        at each breakpoint (:meth:`~vsatctl.plant.friction.JackFriction.deadzone_bits`: the
+        measured dead zone at its position, the self-locking screw's rule where gravity aids
+        the motion) -- the gravity feed-forward and the position-dependent dead-zone
+        compensation in one table.  Other modes: the measured constants (gravity is then the
+        same everywhere, so the measured dead zone holds everywhere)."""
         act, fr = profile.actuator, profile.friction
         corr = profile.loop.correction if correction is None else correction
+        if gravity == "linkage":
+            kw.setdefault("deadzone_up_table_bits", None)
+            if kw["deadzone_up_table_bits"] is None:
+                kw["deadzone_up_table_bits"], kw["deadzone_down_table_bits"] = deadzone_tables(
+                    profile, corr
+                )
         return cls(
             gain=gain,
             c_bits_per_bit_s=act.model_gain_c * corr,
@@ -118,6 +182,31 @@ class FeedForwardSpec:
             deadzone_up_bits=fr.deadzone_up_bits,
             deadzone_down_bits=fr.deadzone_down_bits,
             **kw,
+        )
+
+    def tables(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(up, down) as :func:`deadzone_at` takes them (whole bits in fixed point; zeros
+        without dead-zone compensation), or None: the constants of :meth:`coefficients`."""
+        if self.deadzone_up_table_bits is None:
+            return None
+        up = np.asarray(self.deadzone_up_table_bits, float)
+        down = np.asarray(self.deadzone_down_table_bits, float)
+        if not self.deadzone_compensation:
+            return np.zeros(DZ_TABLE_N), np.zeros(DZ_TABLE_N)
+        if self.fixed_point:
+            up, down = np.round(up), np.round(down)
+        return up, down
+
+    def deadzone_bits_at(self, position_bits: float) -> tuple[float, float]:
+        """(up, down) [bits] the feed-forward compensates at a reference position."""
+        tabs = self.tables()
+        if tabs is None:
+            c = self.coefficients()
+            return c[2], c[3]
+        fx = fixed_format(100 if self.fixed_point else 0, 0.01)
+        return (
+            float(deadzone_at(float(position_bits), tabs[0], fx)),
+            float(deadzone_at(float(position_bits), tabs[1], fx)),
         )
 
     def coefficients(self, scale: int = 100) -> tuple[float, float, float, float, float]:
@@ -133,6 +222,19 @@ class FeedForwardSpec:
             inv_c, inv_ca, g = (quantize_coefficient(x, scale) for x in (inv_c, inv_ca, g))
             up, down = float(round(up)), float(round(down))
         return inv_c, inv_ca, up, down, g
+
+    def top_speed_bits_s(self, position_bits, u_max_bits: float = 255.0):
+        """(up, down) [BITS/s, down < 0]: the identified model's steady speed at full drive,
+        c (u_max - |dead zone|), at reference positions (vectorised) -- what a trajectory may
+        ask of the actuator there (issue 24: plan below it, with a margin)."""
+        pos = np.asarray(position_bits, float)
+        dz = np.array([self.deadzone_bits_at(float(r)) for r in pos.ravel()]).reshape(
+            (*pos.shape, 2)
+        )
+        c = self.c_bits_per_bit_s
+        up = c * np.maximum(u_max_bits - dz[..., 0], 0.0)
+        down = -c * np.maximum(u_max_bits + dz[..., 1], 0.0)
+        return (float(up), float(down)) if pos.ndim == 0 else (up, down)
 
     def check_headroom(
         self, vmax_bits_s: float, amax_bits_s2: float, dt_s: float, scale: int = 100
@@ -155,6 +257,23 @@ class FeedForwardSpec:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+
+def deadzone_tables(profile, correction: float) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The dead zone up and down [bits] at the table's breakpoints (0, 256, ..., 8192 counts)
+    under the gravity through the linkage, for the profile's friction band at ``correction``;
+    breakpoints outside the mechanical stroke take its end's value."""
+    from ..plant.friction import JackFriction
+
+    jf = JackFriction.from_profile(profile, gravity="linkage", correction=correction)
+    lo, hi = jf.dynamics.linkage.mechanical_stroke_range_m
+    bpm = jf.dynamics.linkage.units.bits_per_m
+    x = np.clip(np.arange(DZ_TABLE_N) * DZ_STEP_BITS / bpm, lo, hi)
+    up, down = jf.deadzone_bits(x)
+    # a breakaway beyond the whole drive is compensated by the whole drive (it saturates)
+    up = np.clip(np.asarray(up, float), 0.0, 255.0)
+    down = np.clip(np.asarray(down, float), -255.0, 0.0)
+    return tuple(up.tolist()), tuple(down.tolist())
 
 
 class FeedForward:

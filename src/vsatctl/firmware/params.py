@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 from ..control import ControllerSpec, TrajectorySpec
 from ..control.coefficients import CtrlParams, coefficient_int
+from ..control.feedforward import DZ_TABLE_N
 from ..control.fixedpoint import ACC_GUARD_Q, INT64_HEADROOM  # the blocks' own guards
 from ..control.fixedpoint import round_half_away as round_fw
 from ..control.shaper import ShaperSpec
@@ -142,11 +143,21 @@ class BeyondParams:
     aw_mode: int = 0  # control.antiwindup code; 0 here also for clamp-sum (the PI's limit)
     aw_limit_q: int = ACC_GUARD_Q
     aw_kt_ki: int = 0  # Kt/Ki x scale
+    #: the dead zone along the travel (control.feedforward.deadzone_at), whole bits; empty:
+    #: the constants ff_dz_up / ff_dz_down everywhere
+    ff_dz_up_table: tuple[int, ...] = ()
+    ff_dz_down_table: tuple[int, ...] = ()
     source: dict = field(default_factory=dict)
 
     def flat(self) -> list[int]:
+        """As sil_shim.c's beyond_params_from reads it: the feed-forward, the anti-windup,
+        then the table flag and the two tables (zeros without one)."""
+        n = DZ_TABLE_N
+        up = list(self.ff_dz_up_table) or [0] * n
+        down = list(self.ff_dz_down_table) or [0] * n
         return [self.ff_gain, self.ff_inv_c, self.ff_inv_ca, self.ff_dz_up, self.ff_dz_down,
-                self.aw_mode, self.aw_limit_q, self.aw_kt_ki]  # fmt: skip
+                self.aw_mode, self.aw_limit_q, self.aw_kt_ki,
+                1 if self.ff_dz_up_table else 0, *up, *down]  # fmt: skip
 
 
 def beyond_params(profile: Profile, fx: HardwareEffects, spec: ControllerSpec,
@@ -161,7 +172,7 @@ def beyond_params(profile: Profile, fx: HardwareEffects, spec: ControllerSpec,
     kw: dict = {"source": {}}
     if spec.feedforward:
         ff = FeedForwardSpec.from_profile(
-            profile, gain=spec.feedforward, correction=fx.correction,
+            profile, gain=spec.feedforward, correction=fx.correction, gravity=fx.gravity,
             deadzone_compensation=fx.deadzone, fixed_point=True,
         )  # fmt: skip
         if traj is not None:
@@ -174,10 +185,16 @@ def beyond_params(profile: Profile, fx: HardwareEffects, spec: ControllerSpec,
             "ff_dz_up": int(up),
             "ff_dz_down": int(down),
         }
+        tabs = ff.tables()
+        if tabs is not None:
+            kw["ff_dz_up_table"] = tuple(int(v) for v in tabs[0])
+            kw["ff_dz_down_table"] = tuple(int(v) for v in tabs[1])
         kw["source"]["feed-forward"] = (
             f"K = {spec.feedforward:g}, c = {ff.c_bits_per_bit_s:g} (model c x correction "
             f"{fx.correction:g}), a = {ff.a_per_s:g} 1/s, dead zone "
             + (f"+{up:g}/{down:g}" if fx.deadzone else "off")
+            + (" at its measured position; along the travel from the profile's friction band "
+               "and the gravity through the linkage" if tabs is not None and fx.deadzone else "")
         )  # fmt: skip
     if spec.anti_windup in ("conditional", "back-calculation"):
         mode, limit, kt_ki = AntiWindupSpec(spec.anti_windup, kt_per_s=spec.kt).parameters(

@@ -62,7 +62,7 @@ def _compile(tree_key: str, config_h: str) -> ctypes.CDLL:
     so.vsat_sil_shaper.argtypes = [i64p, i32p, u8p, i32p, ctypes.c_size_t]
     so.vsat_sil_shaper.restype = None
     so.vsat_sil_loop.restype = None
-    so.vsat_sil_ff.argtypes = [i64p, i64p, i64p, i64p, ctypes.c_size_t]
+    so.vsat_sil_ff.argtypes = [i64p, i64p, i64p, u16p, i64p, ctypes.c_size_t]
     so.vsat_sil_ff.restype = None
     so.vsat_sil_aw.argtypes = [i64p, ctypes.c_int64, i64p, i64p, i64p, i64p, ctypes.c_size_t]
     so.vsat_sil_aw.restype = None
@@ -165,11 +165,15 @@ def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np
     return out, v, a, done
 
 
-def c_feedforward(lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray) -> np.ndarray:
-    """The C feed-forward [counts] over reference velocities and accelerations in q."""
+def c_feedforward(
+    lib, flat: list[int], v_q: np.ndarray, a_q: np.ndarray, counts: np.ndarray
+) -> np.ndarray:
+    """The C feed-forward [counts] over reference velocities and accelerations in q and
+    sensor readings [counts]."""
     v = _arr(v_q, np.int64)
     u = np.empty(len(v), dtype=np.int64)
-    _call(lib.vsat_sil_ff, _arr(flat, np.int64), v, _arr(a_q, np.int64), u, len(v))
+    _call(lib.vsat_sil_ff, _arr(flat, np.int64), v, _arr(a_q, np.int64), _arr(counts, np.uint16),
+          u, len(v))  # fmt: skip
     return u
 
 

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..control import ControllerSpec
 from ..control.antiwindup import integrator_update
-from ..control.feedforward import feedforward_step
+from ..control.feedforward import DZ_STEP_BITS, DZ_TABLE_N, deadzone_at, feedforward_step
 from ..control.fixedpoint import fixed_format
 from ..control.fixedpoint import round_half_away as round_fw
 from .params import FirmwareLoop, beyond_params
@@ -75,24 +75,41 @@ def feedforward_inputs(n: int, rng: np.random.Generator, q: int, rate: int):
     return np.concatenate(v).astype(np.int64), np.concatenate(a).astype(np.int64)
 
 
+def feedforward_readings(n: int, rng: np.random.Generator) -> np.ndarray:
+    """``n`` sensor readings [counts] for the dead-zone table: its breakpoints and one count
+    either side, 0, the reading's full scale and past the table's end, and any count."""
+    bp = np.arange(DZ_TABLE_N) * DZ_STEP_BITS
+    edges = np.concatenate([bp, bp + 1, bp[1:] - 1, [0, 8191, 8193, 65535]])
+    rest = rng.integers(0, 8192, max(n - len(edges), 0))
+    return rng.permutation(np.concatenate([edges, rest])[:n]).astype(np.uint16)
+
+
 def compare_feedforward(lib, fl: FirmwareLoop, rng: np.random.Generator, n: int):
     """Per gain: (name, vectors, mismatches, first mismatch, exact halves)."""
     dt, q, rate = fl.period_s, fl.q, fl.rate_hz
     v_q, a_q = feedforward_inputs(n, rng, q, rate)
+    counts = feedforward_readings(len(v_q), rng)
     fx = fixed_format(fl.scale, dt)
     out = []
     for name, spec in feedforward_specs(fl).items():
         bp = beyond_params(fl.profile, fl.loop.effects, spec, None, dt, fl.scale, q)
-        c = (bp.ff_inv_c, bp.ff_inv_ca, bp.ff_dz_up, bp.ff_dz_down, bp.ff_gain)
-        coefs = [float(x) / fl.scale for x in c[:2]] + [float(c[2]), float(c[3])]
-        coefs.append(c[4] / fl.scale)
-        u_c = c_feedforward(lib, bp.flat(), v_q, a_q)
-        u_py = np.array([feedforward_step(v / q, a / q, *coefs, fx)
-                         for v, a in zip(v_q.tolist(), a_q.tolist(), strict=True)])  # fmt: skip
+        inv = [float(x) / fl.scale for x in (bp.ff_inv_c, bp.ff_inv_ca)]
+        gain = bp.ff_gain / fl.scale
+        if bp.ff_dz_up_table:
+            tabs = [np.asarray(t, float) for t in (bp.ff_dz_up_table, bp.ff_dz_down_table)]
+            dzs = [np.array([deadzone_at(float(r), t, fx) for r in counts.tolist()]) for t in tabs]
+        else:
+            dzs = [np.full(len(counts), float(bp.ff_dz_up)),
+                   np.full(len(counts), float(bp.ff_dz_down))]
+        u_c = c_feedforward(lib, bp.flat(), v_q, a_q, counts)
+        u_py = np.array([feedforward_step(v / q, a / q, *inv, up, down, gain, fx)
+                         for v, a, up, down in zip(v_q.tolist(), a_q.tolist(), dzs[0].tolist(),
+                                                   dzs[1].tolist(), strict=True)])  # fmt: skip
         bad = np.flatnonzero(u_py != u_c)
-        first = _first(name, bad, v_bits_s=v_q / q, a_bits_s2=a_q / q, u_c=u_c, u_python=u_py)
+        first = _first(name, bad, v_bits_s=v_q / q, a_bits_s2=a_q / q,
+                       reading_bits=counts.astype(float), u_c=u_c, u_python=u_py)  # fmt: skip
         d = np.where(v_q != 0, v_q, a_q)
-        dz = np.where(d > 0, bp.ff_dz_up, np.where(d < 0, bp.ff_dz_down, 0))
+        dz = np.where(d > 0, dzs[0], np.where(d < 0, dzs[1], 0)).astype(np.int64)
         num = bp.ff_gain * (bp.ff_inv_c * v_q + bp.ff_inv_ca * a_q + dz * fl.scale * q)
         out.append((name, len(v_q), len(bad), first, exact_halves(num, fl.scale**2 * q)))
     return out

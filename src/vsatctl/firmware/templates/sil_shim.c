@@ -42,6 +42,11 @@ static void beyond_params_from(const int64_t *f, vsat_loop_params_t *p)
     p->aw.mode = (uint8_t)f[5];
     p->aw.limit_q = f[6];
     p->aw.kt_ki = (int32_t)f[7];
+    p->ff.has_table = (uint8_t)f[8];
+    for (int i = 0; i < VSAT_FF_DZ_N; i++) {
+        p->ff.dz_up_tab[i] = (int16_t)f[9 + i];
+        p->ff.dz_down_tab[i] = (int16_t)f[9 + VSAT_FF_DZ_N + i];
+    }
 }
 
 /* traj_flat: vmax, accel, decel, thesis_rule */
@@ -111,16 +116,16 @@ void vsat_sil_shaper_signal(const int64_t *shaper_flat, const int32_t *x_q, cons
     sil_shaper(shaper_flat, x_q, reset, y_q, n, 1);
 }
 
-/* n feed-forward steps over reference velocities and accelerations (both in q). */
-void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *a_q, int64_t *u,
-                 size_t n)
+/* n feed-forward steps over reference velocities and accelerations (in q) and readings. */
+void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *a_q,
+                 const uint16_t *counts, int64_t *u, size_t n)
 {
     vsat_loop_params_t p;
     size_t k;
 
     beyond_params_from(beyond_flat, &p);
     for (k = 0; k < n; k++) {
-        u[k] = vsat_ff_step(&p.ff, v_q[k], a_q[k]);
+        u[k] = vsat_ff_step(&p.ff, v_q[k], a_q[k], counts[k]);
     }
 }
 

@@ -141,7 +141,26 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
 #define FF_V_FAST (1L << 23)
 #define FF_A_FAST (1L << 25)
 
-int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
+/* the table's dead zone at the reading (counts; the table's end above it), linear between
+ * breakpoints, rounded to whole counts halves away from zero (control.feedforward.deadzone_at);
+ * the step 2^VSAT_FF_DZ_SHIFT makes every division a shift */
+static int16_t ff_dz_at(const int16_t *tab, uint16_t counts)
+{
+    const uint16_t top = (uint16_t)(VSAT_FF_DZ_N - 1) << VSAT_FF_DZ_SHIFT;
+    const uint16_t r = counts > top ? top : counts;
+    uint8_t i = (uint8_t)(r >> VSAT_FF_DZ_SHIFT);
+    int32_t num;
+
+    if (i > VSAT_FF_DZ_N - 2) {
+        i = VSAT_FF_DZ_N - 2;
+    }
+    num = ((int32_t)tab[i + 1] - tab[i]) * (int32_t)(r - ((uint16_t)i << VSAT_FF_DZ_SHIFT));
+    num = (num >= 0) ? (int32_t)(((uint32_t)(2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1))
+                     : -(int32_t)(((uint32_t)(-2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1));
+    return (int16_t)(tab[i] + num);
+}
+
+int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, uint16_t counts)
 {
     int64_t dz = 0;
     int64_t num;
@@ -150,9 +169,9 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q)
         return 0;
     }
     if (v_q > 0 || (v_q == 0 && a_q > 0)) {
-        dz = p->dz_up;
+        dz = p->has_table ? ff_dz_at(p->dz_up_tab, counts) : p->dz_up;
     } else if (v_q < 0 || a_q < 0) {
-        dz = p->dz_down;
+        dz = p->has_table ? ff_dz_at(p->dz_down_tab, counts) : p->dz_down;
     }
     /* K = 1 and the reference within 2^23 q (838 counts/s) and 2^25 q (3355 counts/s^2), the
      * coefficients below 64 and 16 (x VSAT_SCALE): |C v + CA a + dz| < 2^30, the 32-bit path */
@@ -462,7 +481,7 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 
 #if VSAT_WITH_FF
     if (p->ff.gain != 0 && p->has_traj != VSAT_TRAJ_NONE) {
-        u += vsat_ff_step(&p->ff, v_q, a_q);
+        u += vsat_ff_step(&p->ff, v_q, a_q, counts);
     }
 #else
     (void)v_q; /* no feed-forward: the trajectory's velocity and acceleration unused */

@@ -115,12 +115,22 @@ typedef struct {
 /* Feed-forward through the identified actuator model c a / (s (s + a)):
  * u_ff = K (v / c + a_d / (c a) + dz), v in counts/s, a_d in counts/s^2, dz the dead zone in
  * the direction of motion (that of the acceleration at rest before a move, 0 at rest). */
+/* the dead-zone table: VSAT_FF_DZ_N breakpoints every 2^VSAT_FF_DZ_SHIFT counts from 0
+ * (control.feedforward.DZ_TABLE_N, DZ_STEP_BITS) */
+#define VSAT_FF_DZ_N 33
+#define VSAT_FF_DZ_SHIFT 8
+
 typedef struct {
     int32_t gain;   /* K x VSAT_SCALE (0: off) */
     int32_t inv_c;  /* 1/c x VSAT_SCALE */
     int32_t inv_ca; /* 1/(c a) x VSAT_SCALE */
     int16_t dz_up;  /* counts, >= 0 */
     int16_t dz_down; /* counts, <= 0 */
+    /* the dead zone along the travel, every 2^VSAT_FF_DZ_SHIFT counts from 0 (gravity
+     * through the linkage and the screw's lock): used instead of dz_up/dz_down when has_table */
+    uint8_t has_table;
+    int16_t dz_up_tab[VSAT_FF_DZ_N];
+    int16_t dz_down_tab[VSAT_FF_DZ_N];
 } vsat_ff_params_t;
 
 enum vsat_aw {
@@ -242,7 +252,7 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
 
 /* u_ff in counts for the reference velocity v_q (counts/s, in q) and acceleration a_q
  * (counts/s^2, in q). */
-int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q);
+int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, uint16_t counts);
 /* x(k+1) in q from x(k), e(k) (q), the command u_cmd and its saturated value u_sat (counts). */
 int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
                        int64_t u_sat);

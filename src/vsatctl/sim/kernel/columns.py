@@ -50,13 +50,18 @@ def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]
     if controller.feedforward:
         ff = FeedForwardSpec.from_profile(
             ctx.profile, gain=controller.feedforward, correction=fx.correction,
-            deadzone_compensation=fx.deadzone, fixed_point=fixed,
+            gravity=fx.gravity, deadzone_compensation=fx.deadzone, fixed_point=fixed,
         )  # fmt: skip
         if fixed and tr is not None:  # the integer grid's int64 products
             vmax = max(tr.vmax_bits_s, tr.vmax_down_bits_s or 0.0)
             ff.check_headroom(vmax, max(tr.accel_bits_s2, tr.decel), T, ctx.scale)
         names = ("ff_inv_c", "ff_inv_ca", "ff_dz_up", "ff_dz_down", "ff_gain")
         cols |= dict(zip(names, ff.coefficients(ctx.scale), strict=True))
+        tabs = ff.tables()
+        if tabs is not None:
+            cols["ff_dzt_on"] = 1.0
+            for i, (up, down) in enumerate(zip(*tabs, strict=True)):
+                cols[f"ff_dzt_up{i}"], cols[f"ff_dzt_dn{i}"] = float(up), float(down)
     aw = controller.anti_windup
     cols["aw_limit"] = math.inf
     if aw in ("conditional", "back-calculation"):

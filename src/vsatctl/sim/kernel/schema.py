@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from enum import IntEnum
 
+from ...control.feedforward import DZ_STEP_BITS, DZ_TABLE_N
 from ...plant.gusts import N_COMPONENTS as N_GUST
 
 
@@ -67,6 +68,11 @@ PARAMS = _cols(
     ("ff_dz_up", "bits", "dead-zone compensation moving up"),
     ("ff_dz_down", "bits", "dead-zone compensation moving down (<= 0)"),
     ("ff_gain", "1", "feed-forward gain K (0: off)"),
+    ("ff_dzt_on", "bool", "dead-zone compensation from the table along the travel"),
+    *((f"ff_dzt_up{i}", "bits", f"dead zone up at {DZ_STEP_BITS * i} BITS")
+      for i in range(DZ_TABLE_N)),  # fmt: skip
+    *((f"ff_dzt_dn{i}", "bits", f"dead zone down at {DZ_STEP_BITS * i} BITS")
+      for i in range(DZ_TABLE_N)),  # fmt: skip
     ("aw_mode", "code", "control.antiwindup.MODES index"),
     ("aw_limit", "BITS", "anti-windup bound on the accumulated error (inf: none)"),
     ("aw_kt_ki", "1", "back-calculation Kt / Ki"),

@@ -37,7 +37,7 @@ import numpy as np
 
 from ..._jit import HAVE_NUMBA, njit
 from ...control.antiwindup import integrator_update
-from ...control.feedforward import feedforward_step
+from ...control.feedforward import DZ_TABLE_N, deadzone_at, feedforward_step
 from ...control.filters import biquad_step
 from ...control.fixedpoint import fixed_format
 from ...control.pid import lead_step, p_step, pi_step, pid_step
@@ -335,14 +335,18 @@ def _reference(f, s, target, tc, meas):
 
 
 @njit(inline="always")
-def _beyond(f, s, acc0, e, u, vel, acc_d, tc):
+def _beyond(f, s, acc0, e, u, vel, acc_d, tc, meas):
     """Feed-forward of the reference's velocity and acceleration added to the controller
     output, then the anti-windup update of the accumulated error (conditional integration
     or back-calculation against the saturation the controller knows)."""
     fx = fixed_format(f[P.FIXED], tc)  # (scale, rate); scale 0: floating point
     if f[P.FF_GAIN] != 0:
-        u += feedforward_step(vel, acc_d, f[P.FF_INV_C], f[P.FF_INV_CA], f[P.FF_DZ_UP],
-                              f[P.FF_DZ_DOWN], f[P.FF_GAIN], fx)  # fmt: skip
+        dz_up, dz_down = f[P.FF_DZ_UP], f[P.FF_DZ_DOWN]
+        if f[P.FF_DZT_ON] != 0:  # along the travel, at this period's reading
+            dz_up = deadzone_at(meas, f[P.FF_DZT_UP0 : P.FF_DZT_UP0 + DZ_TABLE_N], fx)
+            dz_down = deadzone_at(meas, f[P.FF_DZT_DN0 : P.FF_DZT_DN0 + DZ_TABLE_N], fx)
+        u += feedforward_step(vel, acc_d, f[P.FF_INV_C], f[P.FF_INV_CA], dz_up, dz_down,
+                              f[P.FF_GAIN], fx)  # fmt: skip
     mode = f[P.AW_MODE]
     if mode >= 2:
         u_sat = u
@@ -424,7 +428,7 @@ def begin_period(f, s, fext, sig, u_external=math.nan):
     acc0 = s[S.ACC]
     if u_external != u_external:
         u_calc = _control(f, s, e, tc)
-        u_calc = _beyond(f, s, acc0, e, u_calc, vel_d, acc_d, tc)
+        u_calc = _beyond(f, s, acc0, e, u_calc, vel_d, acc_d, tc, meas)
     else:
         u_calc = u_external  # an external controller's output
     s[S.LAST_MEAS], s[S.LAST_CHANGE_S], s[S.STALLED_AT_S] = stall_update(
