@@ -133,12 +133,15 @@ def planning_margin(loop):
     el = np.array([11.6, 20.0, 37.3, 60.0, 90.0, 105.0, 110.0, 118.0])
     up, down = ff.top_speed_bits_s(LK.bits_from_elevation(el))
     tr = loop.trajectory
-    v_up, v_down = tr.vmax_bits_s, tr.vmax_down_bits_s or tr.vmax_bits_s
-    print(f"\nplan {v_up:g} BITS/s up, {v_down:g} down against the model's top speed "
+    m = tr.speed_margin or 0.0
+    v_up = np.minimum(tr.vmax_bits_s, (1 - m) * up)
+    v_down = np.minimum(tr.vmax_down_bits_s or tr.vmax_bits_s, (1 - m) * -down)
+    print(f"\nplanned speed (vmax {tr.vmax_bits_s:g}/{tr.vmax_down_bits_s:g} BITS/s, "
+          f"{100 * m:g} % below the top speed) against the model's top speed "
           "c (u_max - |dead zone(x)|):")  # fmt: skip
-    for e, u, d in zip(el, up, down, strict=True):
-        print(f"  {e:6.1f} deg: up {u:5.0f} ({100 * (1 - v_up / u):+5.1f} % margin), "
-              f"down {-d:5.0f} ({100 * (1 - v_down / -d):+5.1f} %)")  # fmt: skip
+    for e, u, d, pu, pd in zip(el, up, down, v_up, v_down, strict=True):
+        print(f"  {e:6.1f} deg: up {pu:4.0f} of {u:4.0f} BITS/s ({100 * (1 - pu / u):4.1f} % "
+              f"margin), down {pd:4.0f} of {-d:4.0f} ({100 * (1 - pd / -d):4.1f} %)")  # fmt: skip
 
 
 def main(argv=None):

@@ -1,7 +1,8 @@
-"""The feed-forward's dead zone along the travel (issue 24, item 5): the gravity feed-forward and
-the position-dependent dead-zone compensation in one table, taken from the plant's own friction
-band (plant.friction.JackFriction), its fixed point within its stated bound of the float form,
-and its effect in closed loop where the measured constants were wrong."""
+"""A loop planned within the actuator (issue 24, item 5).  The feed-forward's dead zone along the
+travel: the gravity feed-forward and the position-dependent dead-zone compensation in one table,
+taken from the plant's own friction band (plant.friction.JackFriction), its fixed point within
+its stated bound of the float form, and its effect in closed loop where the measured constants
+were wrong.  The S-curve's speed cap: (1 - margin) x the identified model's top speed there."""
 
 from __future__ import annotations
 
@@ -16,6 +17,8 @@ from vsatctl.control.feedforward import (
     DZ_TABLE_N,
     FeedForwardSpec,
     deadzone_at,
+    speed_cap_coefficient,
+    speed_caps,
 )
 from vsatctl.control.fixedpoint import fixed_format
 from vsatctl.errors import ConfigError
@@ -135,3 +138,49 @@ def test_the_table_fixes_the_small_move_near_the_top_of_the_range(monkeypatch):
     monkeypatch.setattr(FeedForwardSpec, "tables", lambda self: None)
     constants = settling_s()
     assert with_table < 0.6 * constants  # measured: 0.87 s against 2.00 s
+
+
+def test_speed_caps_are_the_top_speed_less_the_margin():
+    """k = (1 - 0.2) x 2.25; at the measuring position up 1.8 x (255 - 30), down 1.8 x (255 -
+    15); never below A T; fixed point in whole 0.01 BITS/s (k x 100 = 180 exactly)."""
+    k = speed_cap_coefficient(2.25, 0.2, False)
+    assert k == pytest.approx(1.8)
+    fx0, fx1 = fixed_format(0, 0.01), fixed_format(100, 0.01)
+    assert speed_caps(k, 255.0, 30.0, -15.0, 20.0, fx0) == pytest.approx((405.0, 432.0))
+    kx = speed_cap_coefficient(2.25, 0.2, True)
+    assert speed_caps(kx, 255.0, 30.0, -15.0, 0.2, fx1) == (405.0, 432.0)
+    assert speed_caps(k, 255.0, 255.0, -255.0, 20.0, fx0) == (20.0, 20.0)
+    # a sign error in the down headroom (u_max - dz_down) would make lowering near the top
+    # (dead zone -78) faster than at the measuring position
+    assert speed_caps(k, 255.0, 0.0, -78.0, 20.0, fx0)[1] < 432.0
+
+
+def _peak_planned_speed(profile, start, target, **opts):
+    loop = resolve_loop(profile, options={"plant": "actuator", **opts})
+    r = Simulator(profile).run_until_settled(
+        Scenario.from_loop(loop, start_bits=start, target_bits=target)
+    )
+    d = np.asarray(r.desired_bits, float)
+    return float(np.max(np.abs(np.diff(d)))) / loop.period_s
+
+
+def test_the_plan_never_asks_more_than_the_capped_top_speed():
+    """Lowering from near 118 deg, where gravity pushes the dish up: the planned speed stays
+    below (1 - margin) x the model's top speed at the start (its fastest point on the way
+    down), well below the uncapped plan's vmax_down."""
+    lk = ElevationLinkage(PROFILE)
+    start, target = int(float(lk.bits_from_elevation(117.0))), 5500
+    margin = PROFILE.loop.speed_margin
+    assert margin is not None
+    capped = _peak_planned_speed(PROFILE, start, target)
+    cap = (1 - margin) * -SPEC.top_speed_bits_s(float(target))[1]
+    assert capped <= cap + 1e-6
+    loose = _peak_planned_speed(load_profile(), start, target, speed_margin=0.0)
+    assert loose > capped + 30.0
+
+
+def test_a_speed_margin_needs_an_s_curve():
+    with pytest.raises(ConfigError, match="speed-margin needs --trajectory scurve"):
+        resolve_loop(PROFILE, options={"trajectory": "trapezoid", "speed_margin": 0.2})
+    with pytest.raises(ConfigError, match="speed_margin must be within 0..0.9"):
+        resolve_loop(PROFILE, options={"speed_margin": 1.5})

@@ -286,6 +286,11 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
                 "governor_decel_bits_s2",
                 "How fast the governor slows the plan [BITS/s^2] (200).",
             ),
+            "speed_margin": (
+                "speed_margin",
+                "S-curve: plan this fraction below the actuator's top speed at the reading, "
+                "c (u_max - |dead zone|) (off).",
+            ),
         },
     ),
     LoopOption(
@@ -322,8 +327,9 @@ EFFECT_SWITCHES = tuple(
     o.key for o in LOOP_OPTIONS if o.owner is HardwareEffects and o.kind == "bool"
 )
 #: the S-curve's own trajectory options (dropped when the user picks another shape)
-_SHAPE_KEYS = frozenset({"jerk", "vmax_down", "governor_bits", "governor_decel"})
-_TRAJ_KEYS = ("vmax", "accel", "decel", "jerk", "vmax_down", "governor_bits", "governor_decel")
+_SHAPE_KEYS = frozenset({"jerk", "vmax_down", "governor_bits", "governor_decel", "speed_margin"})
+_TRAJ_KEYS = ("vmax", "accel", "decel", "jerk", "vmax_down", "governor_bits", "governor_decel",
+              "speed_margin")  # fmt: skip
 
 
 def _section_names() -> dict[str, tuple[str, type]]:
@@ -522,6 +528,7 @@ def _trajectory(o: Mapping[str, Any]) -> TrajectorySpec | None:
         vmax_down_bits_s=o.get("vmax_down"),
         governor_bits=o.get("governor_bits"),
         governor_decel_bits_s2=o.get("governor_decel"),
+        speed_margin=o.get("speed_margin"),
     )
 
 

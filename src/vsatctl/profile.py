@@ -166,7 +166,8 @@ THESIS_LOOP: dict[str, Any] = {
     "controller": "pi", "kp": 2.4, "ki": 5.0, "feedforward": 0.0, "anti_windup": None,
     "trajectory": "trapezoid", "vmax_bits_s": 350.0, "accel_bits_s2": 350.0,
     "jerk_bits_s3": None, "vmax_down_bits_s": None, "governor_bits": None,
-    "governor_decel_bits_s2": None, "shaper": None, "shaper_zeta": None, "shaper_freq_hz": None,
+    "governor_decel_bits_s2": None, "speed_margin": None, "shaper": None, "shaper_zeta": None,
+    "shaper_freq_hz": None,
 }  # fmt: skip
 
 
@@ -203,6 +204,7 @@ class Loop(_Section):
     vmax_down_bits_s: float | None = Field(default=None, allow_inf_nan=False)
     governor_bits: float | None = Field(default=None, allow_inf_nan=False)
     governor_decel_bits_s2: float | None = Field(default=None, allow_inf_nan=False)
+    speed_margin: float | None = Field(default=None, allow_inf_nan=False)
     shaper: Literal["zv", "zvd", "mzv", "ei", "2hump-ei"] | None = None
     shaper_freq_hz: float | None = Field(default=None, allow_inf_nan=False)
     shaper_zeta: float | None = Field(default=None, allow_inf_nan=False)

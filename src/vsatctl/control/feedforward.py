@@ -64,6 +64,28 @@ def deadzone_at(position_bits: float, table, fx) -> float:
     return table[i] + (table[i + 1] - table[i]) * (r - i * DZ_STEP_BITS) / DZ_STEP_BITS
 
 
+def speed_cap_coefficient(c_bits_per_bit_s: float, margin: float, fixed_point: bool) -> float:
+    """k = (1 - margin) c [BITS/s per bit of the drive's headroom] of :func:`speed_caps`; in
+    fixed point rounded down to 0.01 (the firmware's integer k x 100)."""
+    k = (1.0 - margin) * c_bits_per_bit_s
+    return math.floor(k * 100.0 + 1e-9) / 100.0 if fixed_point else k
+
+
+@njit(cache=True)
+def speed_caps(k: float, u_max: float, dz_up: float, dz_down: float, low: float, fx):
+    """The plan's speed caps (up, down) [BITS/s] at a position whose dead zone is ``dz_up`` /
+    ``dz_down`` (<= 0): k (u_max - dz_up) and k (u_max + dz_down) -- the identified model's
+    steady speed at full drive there, times 1 - margin (k from :func:`speed_cap_coefficient`)
+    -- never below ``low`` (the S-curve's A T, so a move always finishes).  Fixed point: the
+    integers k x 100 (u_max - dz) in 0.01 BITS/s, the S-curve's own speed units."""
+    head_up = max(u_max - dz_up, 0.0)
+    head_down = max(u_max + dz_down, 0.0)
+    if fx[0] != 0.0:
+        k100 = math.floor(k * 100.0 + 0.5)
+        return max(k100 * head_up / 100.0, low), max(k100 * head_down / 100.0, low)
+    return max(k * head_up, low), max(k * head_down, low)
+
+
 @njit(cache=True)
 def feedforward_step(
     v_bits_s: float,

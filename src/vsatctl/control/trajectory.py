@@ -186,6 +186,12 @@ class TrajectorySpec:
     governor_decel_bits_s2 : float, optional
         How fast the governor slows the plan [BITS/s^2] (0..1e5, exclusive of 0; needs
         ``governor_bits``).  Default None: 200 when the governor is on.
+    speed_margin : float, optional
+        Plan below the actuator's top speed along the travel: the S-curve's speed is capped
+        each period at (1 - margin) x the identified model's steady speed at full drive at
+        the reading, c (u_max - |dead zone there|) (:meth:`~vsatctl.control.feedforward.
+        FeedForwardSpec.top_speed_bits_s`), within 0..0.9.  Default None: off (the
+        ``vmax`` limits alone).  S-curve only.
 
     Raises
     ------
@@ -206,6 +212,8 @@ class TrajectorySpec:
     #: the S-curve's following-error governor (control.scurve.governed_speeds); None: off
     governor_bits: float | None = None
     governor_decel_bits_s2: float | None = None
+    #: plan (1 - speed_margin) below the actuator's top speed at the reading; None: off
+    speed_margin: float | None = None
 
     def __post_init__(self):
         check_limits(
@@ -231,12 +239,17 @@ class TrajectorySpec:
             from .scurve import GOVERNOR_DECEL_DEFAULT, check_governor
 
             check_governor(self.governor_bits, self.governor_decel_bits_s2)
+            m = self.speed_margin
+            if m is not None and not (is_number(m) and 0 <= m <= 0.9):
+                raise ConfigError(f"speed_margin must be within 0..0.9, got {m!r}")
             if self.governor_bits is not None and self.governor_decel_bits_s2 is None:
                 object.__setattr__(self, "governor_decel_bits_s2", GOVERNOR_DECEL_DEFAULT)
         elif self.jerk_bits_s3 is not None or self.vmax_down_bits_s is not None:
             raise ConfigError("--jerk and --vmax-down need --trajectory scurve")
         elif self.governor_bits is not None or self.governor_decel_bits_s2 is not None:
             raise ConfigError("--governor-bits and --governor-decel need --trajectory scurve")
+        elif self.speed_margin is not None:
+            raise ConfigError("--speed-margin needs --trajectory scurve")
 
     def scurve(self, fixed_point: bool = False):
         """The S-curve generator's spec of an S-curve trajectory.
@@ -281,6 +294,8 @@ class TrajectorySpec:
             if down is not None and down != self.vmax_bits_s:
                 text += f" ({down:g} down)"
             text += f" BITS/s, A {self.accel_bits_s2:g} BITS/s^2, J {self.jerk_bits_s3:g} BITS/s^3"
+            if self.speed_margin is not None:
+                text += f", {100 * self.speed_margin:g} % below the top speed"
             if self.governor_bits is not None:
                 text += (f", governor {self.governor_bits:g} BITS at "
                          f"{self.governor_decel_bits_s2:g} BITS/s^2")  # fmt: skip
@@ -296,7 +311,8 @@ class TrajectorySpec:
         dict
         """
         d = asdict(self)
-        for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits", "governor_decel_bits_s2"):
+        for k in ("jerk_bits_s3", "vmax_down_bits_s", "governor_bits", "governor_decel_bits_s2",
+                  "speed_margin"):
             if d[k] is None:
                 d.pop(k)
         if self.shape == "trapezoid":

@@ -128,6 +128,7 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
             "sc_vmax_up": 0, "sc_vmax_down": 0, "sc_at": 0, "sc_vmax_src": "-",
             "sc_vmax_down_src": "-", "sc_accel_src": "-", "sc_v_fits": 0, "sc_a_fits": 0,
             "sc_m_max": 1, "sc_gov_lead": 0, "sc_gov_step": 0, "sc_gov_src": "off",
+            "sc_cap_k": 0, "sc_cap_src": "speed cap off",
             "sc_gov_decel_src": "-",
         }  # fmt: skip
     src = sc.source
@@ -146,6 +147,10 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
         "sc_a_fits": int(2 * sc.vmax * sc.step * sc.a_num < 2**31),
         "sc_m_max": -(-sc.vmax // sc.at),
         "sc_gov_lead": sc.gov_lead_x100, "sc_gov_step": sc.gov_step,
+        "sc_cap_k": sc.cap_k,
+        "sc_cap_src": "speed cap off" if not sc.cap_k else (
+            f"(1 - speed_margin {src['speed_margin']:g}) x c {src['cap_c']:g} x 100, "
+            "rounded down: the plan's cap per bit of the drive's headroom"),
         "sc_gov_src": "off" if src["governor"] is None else _fmt(src["governor"]),
         "sc_gov_decel_src": "-" if src["governor"] is None else _fmt(src["governor_decel"]),
     }  # fmt: skip

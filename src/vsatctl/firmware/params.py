@@ -76,13 +76,17 @@ class SCurveParams:
     source: dict = field(default_factory=dict)
     gov_lead_x100: int = 0  # the following-error governor: its lead limit, 0.01 count (0: off)
     gov_step: int = 0  # and its speed step, 0.01 counts/s a period
+    #: the plan's speed cap per bit of the drive's headroom, (1 - margin) c x 100
+    #: (control.feedforward.speed_caps; 0: off)
+    cap_k: int = 0
 
     @property
     def vmax(self) -> int:
         return max(self.vmax_up, self.vmax_down)
 
     def flat(self) -> list[int]:
-        return [self.vmax_up, self.vmax_down, self.at, self.gov_lead_x100, self.gov_step]
+        return [self.vmax_up, self.vmax_down, self.at, self.gov_lead_x100, self.gov_step,
+                self.cap_k]
 
 
 def scurve_params(spec: TrajectorySpec, rate_hz: int, dt_s: float, adc_bits: int) -> SCurveParams:
@@ -170,12 +174,13 @@ def beyond_params(profile: Profile, fx: HardwareEffects, spec: ControllerSpec,
     from ..control.feedforward import FeedForwardSpec
 
     kw: dict = {"source": {}}
-    if spec.feedforward:
+    capped = traj is not None and traj.shape == "scurve" and traj.speed_margin is not None
+    if spec.feedforward or capped:  # the S-curve's speed cap reads the dead-zone table too
         ff = FeedForwardSpec.from_profile(
             profile, gain=spec.feedforward, correction=fx.correction, gravity=fx.gravity,
             deadzone_compensation=fx.deadzone, fixed_point=True,
         )  # fmt: skip
-        if traj is not None:
+        if traj is not None and spec.feedforward:
             ff.check_headroom(traj.vmax_bits_s, max(traj.accel_bits_s2, traj.decel), dt_s, scale)
         inv_c, inv_ca, up, down, g = ff.coefficients(scale)
         kw |= {
@@ -324,7 +329,9 @@ def firmware_loop(profile: Profile, loop: ResolvedLoop | None = None) -> Firmwar
         spi_divider=spi[0],
         ctrl=loop.coefficients,
         traj=None if traj is None or traj.shape == "scurve" else traj_params(traj, rate),
-        scurve=(scurve_params(traj, rate, c.period_s, profile.sensor.adc_resolution_bits)
+        scurve=(_speed_capped(scurve_params(traj, rate, c.period_s,
+                                            profile.sensor.adc_resolution_bits),
+                              profile, loop.effects, traj)
                 if traj is not None and traj.shape == "scurve" else None),  # fmt: skip
         beyond=beyond_params(profile, loop.effects, fspec, traj, c.period_s, c.fixed_point_scale,
                              q),  # fmt: skip
@@ -332,6 +339,20 @@ def firmware_loop(profile: Profile, loop: ResolvedLoop | None = None) -> Firmwar
         shaper_taps=taps,
         shaper_amps=amps,
     )
+
+
+def _speed_capped(sc: SCurveParams, profile: Profile, fx: HardwareEffects,
+                  traj: TrajectorySpec) -> SCurveParams:  # fmt: skip
+    """The S-curve's speed cap along the travel (``speed_margin``): k = (1 - margin) c x 100,
+    c the identified model's gain times the correction, as the simulator computes it."""
+    if traj.speed_margin is None:
+        return sc
+    from ..control.feedforward import speed_cap_coefficient
+
+    c = profile.actuator.model_gain_c * fx.correction
+    k = speed_cap_coefficient(c, traj.speed_margin, True)
+    src = {**sc.source, "speed_margin": traj.speed_margin, "cap_c": c}
+    return dataclasses.replace(sc, cap_k=int(round(k * 100.0)), source=src)
 
 
 def _check_shaped_reference(traj: TrajectorySpec, rate: int, scale: int, q: int) -> None:

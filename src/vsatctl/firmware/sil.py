@@ -119,7 +119,7 @@ def c_trajectory(lib, flat: list[int], start: int, target: int, max_steps: int):
 def c_loop(lib, fl: FirmwareLoop, target: int, counts: np.ndarray):
     """The host build of the whole loop over recorded sensor readings: (u, ties) per period
     (ties: a rounding of an exact half or a trajectory decision at an exact equality)."""
-    sc = fl.scurve.flat() if fl.scurve is not None else [0, 0, 0, 0, 0]
+    sc = fl.scurve.flat() if fl.scurve is not None else [0] * 6
     flats = (
         fl.ctrl.flat(),
         fl.traj.flat() if fl.traj else [0, 0, 0, 0],
@@ -160,7 +160,7 @@ def c_scurve(lib, flat: list[int], op: np.ndarray, start: np.ndarray, target: np
     ld = _arr(np.zeros(n) if lead_x100 is None else lead_x100, np.int32)
     out, v, a = (np.empty(n, dtype=np.int32) for _ in range(3))
     done = np.empty(n, dtype=np.uint8)
-    _call(lib.vsat_sil_scurve, _arr([*flat, 0, 0][:5], np.int64), o, _arr(start, np.int32),
+    _call(lib.vsat_sil_scurve, _arr([*flat, 0, 0, 0][:6], np.int64), o, _arr(start, np.int32),
           _arr(target, np.int32), ld, out, v, a, done, n)  # fmt: skip
     return out, v, a, done
 

@@ -58,7 +58,7 @@ static void traj_params_from(const int64_t *f, vsat_traj_params_t *p)
     p->thesis_rule = (uint8_t)f[3];
 }
 
-/* scurve_flat: vmax_up, vmax_down, at, gov_lead_x100, gov_step */
+/* scurve_flat: vmax_up, vmax_down, at, gov_lead_x100, gov_step, cap_k */
 static void scurve_params_from(const int64_t *f, vsat_scurve_params_t *p)
 {
     p->vmax_up = (int32_t)f[0];
@@ -66,6 +66,7 @@ static void scurve_params_from(const int64_t *f, vsat_scurve_params_t *p)
     p->at = (int32_t)f[2];
     p->gov_lead_x100 = (int32_t)f[3];
     p->gov_step = (int32_t)f[4];
+    p->cap_k = (int32_t)f[5];
 }
 
 /* shaper_flat: n_taps, then n_taps delays, then n_taps amplitudes (at most
@@ -125,7 +126,10 @@ void vsat_sil_ff(const int64_t *beyond_flat, const int64_t *v_q, const int64_t *
 
     beyond_params_from(beyond_flat, &p);
     for (k = 0; k < n; k++) {
-        u[k] = vsat_ff_step(&p.ff, v_q[k], a_q[k], counts[k]);
+        int16_t up, down;
+
+        vsat_ff_deadzones(&p.ff, counts[k], &up, &down);
+        u[k] = vsat_ff_step(&p.ff, v_q[k], a_q[k], up, down);
     }
 }
 

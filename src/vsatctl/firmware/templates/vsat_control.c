@@ -137,13 +137,9 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
     return u;
 }
 
-#if VSAT_WITH_FF
-#define FF_V_FAST (1L << 23)
-#define FF_A_FAST (1L << 25)
-
 /* the table's dead zone at the reading (counts; the table's end above it), linear between
  * breakpoints, rounded to whole counts halves away from zero (control.feedforward.deadzone_at);
- * the step 2^VSAT_FF_DZ_SHIFT makes every division a shift */
+ * the step 2^VSAT_FF_DZ_SHIFT makes every division a shift, the products 16 x 16 bits */
 static int16_t ff_dz_at(const int16_t *tab, uint16_t counts)
 {
     const uint16_t top = (uint16_t)(VSAT_FF_DZ_N - 1) << VSAT_FF_DZ_SHIFT;
@@ -154,13 +150,29 @@ static int16_t ff_dz_at(const int16_t *tab, uint16_t counts)
     if (i > VSAT_FF_DZ_N - 2) {
         i = VSAT_FF_DZ_N - 2;
     }
-    num = ((int32_t)tab[i + 1] - tab[i]) * (int32_t)(r - ((uint16_t)i << VSAT_FF_DZ_SHIFT));
+    num = (int32_t)(int16_t)(tab[i + 1] - tab[i]) * (int16_t)(r - ((uint16_t)i << VSAT_FF_DZ_SHIFT));
     num = (num >= 0) ? (int32_t)(((uint32_t)(2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1))
                      : -(int32_t)(((uint32_t)(-2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1));
     return (int16_t)(tab[i] + num);
 }
 
-int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, uint16_t counts)
+void vsat_ff_deadzones(const vsat_ff_params_t *p, uint16_t counts, int16_t *up, int16_t *down)
+{
+    if (p->has_table) {
+        *up = ff_dz_at(p->dz_up_tab, counts);
+        *down = ff_dz_at(p->dz_down_tab, counts);
+    } else {
+        *up = p->dz_up;
+        *down = p->dz_down;
+    }
+}
+
+#if VSAT_WITH_FF
+#define FF_V_FAST (1L << 23)
+#define FF_A_FAST (1L << 25)
+
+int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, int16_t dz_up,
+                     int16_t dz_down)
 {
     int64_t dz = 0;
     int64_t num;
@@ -169,9 +181,9 @@ int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, uint16
         return 0;
     }
     if (v_q > 0 || (v_q == 0 && a_q > 0)) {
-        dz = p->has_table ? ff_dz_at(p->dz_up_tab, counts) : p->dz_up;
+        dz = dz_up;
     } else if (v_q < 0 || a_q < 0) {
-        dz = p->has_table ? ff_dz_at(p->dz_down_tab, counts) : p->dz_down;
+        dz = dz_down;
     }
     /* K = 1 and the reference within 2^23 q (838 counts/s) and 2^25 q (3355 counts/s^2), the
      * coefficients below 64 and 16 (x VSAT_SCALE): |C v + CA a + dz| < 2^30, the 32-bit path */
@@ -442,13 +454,40 @@ uint8_t vsat_loop_stop(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
     return vsat_loop_command(p, l, (int16_t)counts, counts);
 }
 
+#if VSAT_WITH_SCURVE
+/* the S-curve's speed limits capped at cap_k (u_max - |dead zone at the reading|), never below
+ * A T (control.feedforward.speed_caps) */
+static void scurve_cap(vsat_scurve_params_t *sp, int16_t u_max, int16_t dz_up, int16_t dz_down)
+{
+    int16_t head_up = (int16_t)(u_max - dz_up);
+    int16_t head_down = (int16_t)(u_max + dz_down);
+    int32_t up = (int32_t)(int16_t)sp->cap_k * (head_up > 0 ? head_up : 0);
+    int32_t down = (int32_t)(int16_t)sp->cap_k * (head_down > 0 ? head_down : 0);
+
+    if (up < sp->at) {
+        up = sp->at;
+    }
+    if (down < sp->at) {
+        down = sp->at;
+    }
+    if (up < sp->vmax_up) {
+        sp->vmax_up = up;
+    }
+    if (down < sp->vmax_down) {
+        sp->vmax_down = down;
+    }
+}
+#endif
+
 int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t counts)
 {
     const int32_t pos_q = (int32_t)counts * VSAT_Q;
     int32_t desired_q = l->target * VSAT_Q;
     int32_t v_q = 0; /* the reference's velocity [counts/s] and acceleration [counts/s^2] in q */
     int32_t a_q = 0;
+    int16_t dz_up, dz_down; /* the dead zone at this reading (feed-forward and speed cap) */
 
+    vsat_ff_deadzones(&p->ff, counts, &dz_up, &dz_down);
 #if VSAT_WITH_TRAPEZOID
     if (p->has_traj == VSAT_TRAJ_TRAPEZOID) {
         desired_q = vsat_traj_step(&p->traj, &l->traj);
@@ -460,7 +499,13 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
     if (p->has_traj == VSAT_TRAJ_SCURVE) {
         /* the lead of last period's reference over this reading, 0.01 count (exact) */
         const int32_t lead_x100 = (l->desired_q - pos_q) / (VSAT_Q / 100);
-        desired_q = vsat_scurve_step(&p->scurve, &l->sc, lead_x100);
+        if (p->scurve.cap_k != 0) {
+            vsat_scurve_params_t sp = p->scurve;
+            scurve_cap(&sp, p->u_max, dz_up, dz_down);
+            desired_q = vsat_scurve_step(&sp, &l->sc, lead_x100);
+        } else {
+            desired_q = vsat_scurve_step(&p->scurve, &l->sc, lead_x100);
+        }
         v_q = l->sc.velocity_q;
         a_q = l->sc.accel_q;
     }
@@ -481,12 +526,14 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 
 #if VSAT_WITH_FF
     if (p->ff.gain != 0 && p->has_traj != VSAT_TRAJ_NONE) {
-        u += vsat_ff_step(&p->ff, v_q, a_q, counts);
+        u += vsat_ff_step(&p->ff, v_q, a_q, dz_up, dz_down);
     }
 #else
     (void)v_q; /* no feed-forward: the trajectory's velocity and acceleration unused */
     (void)a_q;
 #endif
+    (void)dz_up; /* without a feed-forward or a speed cap */
+    (void)dz_down;
 #if VSAT_WITH_AW
     if (p->aw.mode != VSAT_AW_NONE) {
         /* after the saturation is known: the accumulated error from before this period's

@@ -169,6 +169,10 @@ typedef struct {
      * the inner speed less gov_step (never below A T); gov_lead_x100 0: off */
     int32_t gov_lead_x100;
     int32_t gov_step; /* 0.01 counts/s a period (rounded down) */
+    /* the plan below the actuator's top speed at the reading: the speed cap is cap_k x
+     * (u_max - |dead zone there|) 0.01 counts/s, never below A T; cap_k = (1 - speed_margin)
+     * x c x 100 (0: off) */
+    int32_t cap_k;
 } vsat_scurve_params_t;
 
 typedef struct {
@@ -252,7 +256,10 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
 
 /* u_ff in counts for the reference velocity v_q (counts/s, in q) and acceleration a_q
  * (counts/s^2, in q). */
-int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, uint16_t counts);
+int64_t vsat_ff_step(const vsat_ff_params_t *p, int64_t v_q, int64_t a_q, int16_t dz_up,
+                     int16_t dz_down);
+/* the dead zone (up, down) [counts] at a reading: the table's, or the constants dz_up/dz_down */
+void vsat_ff_deadzones(const vsat_ff_params_t *p, uint16_t counts, int16_t *up, int16_t *down);
 /* x(k+1) in q from x(k), e(k) (q), the command u_cmd and its saturated value u_sat (counts). */
 int64_t vsat_aw_update(const vsat_aw_params_t *p, int64_t acc_q, int64_t e_q, int64_t u_cmd,
                        int64_t u_sat);

@@ -13,7 +13,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ...control.antiwindup import AntiWindupSpec
-from ...control.feedforward import FeedForwardSpec
+from ...control.feedforward import FeedForwardSpec, speed_cap_coefficient
 from ...control.scurve import STATE_HEAD
 from ...control.shaper import ShaperSpec
 from ...errors import ConfigError
@@ -47,16 +47,19 @@ def beyond_columns(ctx: Context, controller, tr, fx, shaper) -> dict[str, float]
     model (the correction and the dead zone of the effects), anti-windup, the S-curve's window
     and the shaper's taps, with the offsets of their memory in the row's state tail."""
     T, fixed, cols = ctx.T, bool(controller.fixed_point), {}
-    if controller.feedforward:
+    margin = tr.speed_margin if tr is not None and tr.shape == "scurve" else None
+    if controller.feedforward or margin is not None:
         ff = FeedForwardSpec.from_profile(
             ctx.profile, gain=controller.feedforward, correction=fx.correction,
             gravity=fx.gravity, deadzone_compensation=fx.deadzone, fixed_point=fixed,
         )  # fmt: skip
-        if fixed and tr is not None:  # the integer grid's int64 products
+        if fixed and tr is not None and controller.feedforward:  # the int64 products
             vmax = max(tr.vmax_bits_s, tr.vmax_down_bits_s or 0.0)
             ff.check_headroom(vmax, max(tr.accel_bits_s2, tr.decel), T, ctx.scale)
         names = ("ff_inv_c", "ff_inv_ca", "ff_dz_up", "ff_dz_down", "ff_gain")
         cols |= dict(zip(names, ff.coefficients(ctx.scale), strict=True))
+        if margin is not None:  # the plan's cap per bit of the drive's headroom
+            cols["sc_cap_k"] = speed_cap_coefficient(ff.c_bits_per_bit_s, margin, fixed)
         tabs = ff.tables()
         if tabs is not None:
             cols["ff_dzt_on"] = 1.0

@@ -80,6 +80,7 @@ PARAMS = _cols(
     ("sc_n", "1", "S-curve averaging window N (periods)"),
     ("sc_gov_bits", "BITS", "S-curve governor: the lead that slows the plan (0: off)"),
     ("sc_gov_decel", "BITS/s^2", "S-curve governor: how fast the plan slows"),
+    ("sc_cap_k", "BITS/(bit s)", "S-curve speed cap (1 - margin) c per bit of headroom (0: off)"),
     ("sc_off", "1", "offset of the S-curve state in the row's state tail"),
     ("sh_on", "bool", "input shaper on the reference"),
     ("sh_n_taps", "1", "shaper taps"),

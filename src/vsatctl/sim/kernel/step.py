@@ -37,7 +37,7 @@ import numpy as np
 
 from ..._jit import HAVE_NUMBA, njit
 from ...control.antiwindup import integrator_update
-from ...control.feedforward import DZ_TABLE_N, deadzone_at, feedforward_step
+from ...control.feedforward import DZ_TABLE_N, deadzone_at, feedforward_step, speed_caps
 from ...control.filters import biquad_step
 from ...control.fixedpoint import fixed_format
 from ...control.pid import lead_step, p_step, pi_step, pid_step
@@ -294,6 +294,28 @@ def reference_reset(f, s, start, target):
 
 
 @njit(inline="always")
+def _deadzones(f, meas, fx):
+    """The feed-forward's dead zone (up, down) [bits] at the reading: the table's, or the
+    measured constants."""
+    if f[P.FF_DZT_ON] != 0:
+        return (deadzone_at(meas, f[P.FF_DZT_UP0 : P.FF_DZT_UP0 + DZ_TABLE_N], fx),
+                deadzone_at(meas, f[P.FF_DZT_DN0 : P.FF_DZT_DN0 + DZ_TABLE_N], fx))  # fmt: skip
+    return f[P.FF_DZ_UP], f[P.FF_DZ_DOWN]
+
+
+@njit(inline="always")
+def _capped_speeds(f, meas, up, down, tc):
+    """The S-curve's speed limits capped at (1 - margin) x the model's top speed at the
+    reading (control.feedforward.speed_caps), never below A T."""
+    fx = fixed_format(f[P.FIXED], tc)
+    dz_up, dz_down = _deadzones(f, meas, fx)
+    amax = f[P.ACCEL_BITS_S2]
+    low = amax * tc if fx[0] == 0.0 else max(1.0, math.floor(amax * tc * 100.0 + 1e-9)) / 100.0
+    cap_up, cap_down = speed_caps(f[P.SC_CAP_K], f[P.U_MAX_BITS], dz_up, dz_down, low, fx)
+    return min(up, cap_up), min(down, cap_down)
+
+
+@njit(inline="always")
 def _reference(f, s, target, tc, meas):
     """The trajectory generator and the input shaper: (p, v, a) of the reference (``meas``,
     this period's reading, feeds the S-curve's following-error governor)."""
@@ -303,9 +325,11 @@ def _reference(f, s, target, tc, meas):
         desired, vel, acc, done = target, 0.0, 0.0, True
     elif traj == 3:
         sc = _scurve_state(f, s)
-        up, down = governed_speeds(sc, f[P.VMAX_BITS_S], f[P.SC_VMAX_DOWN], f[P.ACCEL_BITS_S2],
-                                   tc, s[S.REF_PREV] - meas, f[P.SC_GOV_BITS],
-                                   f[P.SC_GOV_DECEL], fixed)  # fmt: skip
+        up, down = f[P.VMAX_BITS_S], f[P.SC_VMAX_DOWN]
+        if f[P.SC_CAP_K] != 0:  # planned below the actuator's top speed at the reading
+            up, down = _capped_speeds(f, meas, up, down, tc)
+        up, down = governed_speeds(sc, up, down, f[P.ACCEL_BITS_S2], tc, s[S.REF_PREV] - meas,
+                                   f[P.SC_GOV_BITS], f[P.SC_GOV_DECEL], fixed)  # fmt: skip
         desired = scurve_step(sc, up, down, f[P.ACCEL_BITS_S2], tc, fixed)
         vel, acc, done = sc[8], sc[9], sc[10] >= sc[11]
         s[S.TRAJ_POS], s[S.TRAJ_VEL], s[S.TRAJ_ACC] = desired, vel, acc
@@ -341,10 +365,7 @@ def _beyond(f, s, acc0, e, u, vel, acc_d, tc, meas):
     or back-calculation against the saturation the controller knows)."""
     fx = fixed_format(f[P.FIXED], tc)  # (scale, rate); scale 0: floating point
     if f[P.FF_GAIN] != 0:
-        dz_up, dz_down = f[P.FF_DZ_UP], f[P.FF_DZ_DOWN]
-        if f[P.FF_DZT_ON] != 0:  # along the travel, at this period's reading
-            dz_up = deadzone_at(meas, f[P.FF_DZT_UP0 : P.FF_DZT_UP0 + DZ_TABLE_N], fx)
-            dz_down = deadzone_at(meas, f[P.FF_DZT_DN0 : P.FF_DZT_DN0 + DZ_TABLE_N], fx)
+        dz_up, dz_down = _deadzones(f, meas, fx)  # along the travel, at the reading
         u += feedforward_step(vel, acc_d, f[P.FF_INV_C], f[P.FF_INV_CA], dz_up, dz_down,
                               f[P.FF_GAIN], fx)  # fmt: skip
     mode = f[P.AW_MODE]
