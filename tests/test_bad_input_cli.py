@@ -565,16 +565,16 @@ def test_comment_lines_among_the_rows_keep_exact_line_numbers(d):
 def test_an_output_that_fails_after_its_check_is_still_one_line(capsys, d, monkeypatch):
     """A disk that fills up during the run: the OSError at the end becomes one line too."""
     import errno
-    import pathlib
 
-    def full(self, *a, **k):
-        raise OSError(errno.ENOSPC, "No space left on device", str(self))
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(pathlib.Path, "write_text", full)
+    monkeypatch.setattr("vsatctl.fileio.os.fsync", full)
     code = main(["profile", "export", str(d / "late.toml")])
     _, err = capsys.readouterr()
     assert code == 2 and "No space left on device" in err and "late.toml" in err
     assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (d / "late.toml").exists() and not list(d.glob(".late.toml.*"))
 
 
 @pytest.mark.parametrize(

@@ -56,13 +56,12 @@ def _mat_value(v: Any) -> Any:
 def write_mat(path: str | Path, data: Mapping[str, Any]) -> Path:
     """Write ``data`` (name -> array, number, string or nested mapping = struct) to a MATLAB
     v5 .mat file; ``load(path)`` in MATLAB/Octave gives one variable per key."""
-    from scipy.io import savemat
+    from .fileio import savemat_atomic
 
     path = Path(path)
     if path.suffix.lower() != ".mat":
         raise ConfigError(f"--mat {path}: the file name must end in .mat")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    savemat(path, {_mat_name(k): _mat_value(v) for k, v in data.items()}, oned_as="column")
+    savemat_atomic(path, {_mat_name(k): _mat_value(v) for k, v in data.items()}, oned_as="column")
     return path
 
 

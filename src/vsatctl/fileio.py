@@ -3,16 +3,21 @@
 A path on the command line may be anything: a FIFO, ``/dev/zero``, a directory, a file in
 ``/proc``.  Inputs are read only from regular files and only up to a stated size; outputs are
 tried (the file, or a temporary sibling, is created) before any long work, so a run never ends
-on an unwritable path.  Every refusal is a :class:`~vsatctl.errors.VsatctlError` of one line.
+on an unwritable path, and are written atomically (:func:`atomic_output`: a temporary file in
+the same folder, fsynced and renamed over the target).  Every refusal is a
+:class:`~vsatctl.errors.VsatctlError` of one line.
 """
 
 from __future__ import annotations
 
 import os
 import stat
+import tempfile
 import tomllib
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 from .errors import ConfigError, VsatctlError
 
@@ -110,18 +115,42 @@ def read_toml_file(path: str | Path, what: str, keys: str) -> dict[str, Any]:
     return data
 
 
+def _kind(mode: int) -> str:
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a regular file"
+
+
 def check_writable_output(path: str | Path, what: str) -> Path:
     """Make sure ``path`` can be written as a file, before the work that produces it.
 
-    The parent folder is created if needed; then the file itself is opened for appending (an
-    existing file is not truncated) or, when absent, created and removed again.  Any
-    ``OSError`` becomes one :class:`ConfigError` line naming the option and the reason.
+    Refused: an empty path, a folder, and anything that exists but is not a regular file — a
+    FIFO (opening it would block until a reader came), a device (``/dev/null`` and
+    ``/dev/full`` too: an output is written to a temporary file and renamed, which a device
+    cannot be) or a socket.  The parent folder is created if needed; an existing file must be
+    writable (opened for appending, so it is not truncated) and the folder must take the
+    temporary file of :func:`atomic_output`.  Any ``OSError`` becomes one
+    :class:`ConfigError` line naming the option and the reason.
     """
     p = Path(path)
     if str(p) == "":
         raise ConfigError(f"{what}: empty path")
-    if p.is_dir():
+    try:
+        st = os.stat(p)
+    except OSError:
+        st = None
+    if st is not None and stat.S_ISDIR(st.st_mode):
         raise ConfigError(f"{what} {p} is a directory, expected a file path")
+    if st is not None and not stat.S_ISREG(st.st_mode):
+        raise ConfigError(
+            f"{what} {p}: is {_kind(st.st_mode)}, not a regular file; outputs are written to a "
+            "temporary file and renamed, so name a file path (leave the option out to write "
+            "nothing)"
+        )
     parent = p.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -129,18 +158,163 @@ def check_writable_output(path: str | Path, what: str) -> Path:
         raise ConfigError(f"{what} {p}: cannot create {parent} ({_reason(err)})") from None
     if not parent.is_dir():
         raise ConfigError(f"{what} {p}: {parent} is not a directory")
-    existed = p.exists()
     try:
-        with open(p, "ab"):
-            pass
+        if st is not None:
+            with open(p, "ab"):
+                pass
+        fd, probe = tempfile.mkstemp(dir=_real(p).parent, prefix=f".{p.name}.", suffix=".check")
+        os.close(fd)
+        os.unlink(probe)
     except OSError as err:
         raise ConfigError(f"{what} {p}: cannot write ({_reason(err)})") from None
-    if not existed:
+    return p
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one of them does not exist (yet): compare where they would be
+        return os.path.realpath(a) == os.path.realpath(b)
+
+
+def refuse_output_onto_inputs(
+    outputs: dict[str, str | Path], inputs: dict[str, str | Path]
+) -> None:
+    """Refuse an output that is the same file as an input (or as another output): compared
+    by :func:`os.path.samefile` (a symlink or a hard link to the input is the input) or, for a
+    file that does not exist yet, by its resolved path.  Keys are the options' names."""
+    seen: list[tuple[str, Path]] = []
+    for name, out in outputs.items():
+        o = Path(out)
+        for iname, inp in inputs.items():
+            i = Path(inp)
+            if i.is_file() and _same(o, i):
+                raise ConfigError(
+                    f"{name} {o} is the same file as the input {iname} {i}; writing it would "
+                    "destroy the input: name another output file"
+                )
+        for oname, other in seen:
+            if _same(o, other):
+                raise ConfigError(f"{name} {o} is the same file as {oname} {other}; name two files")
+        seen.append((name, o))
+
+
+def _real(p: Path) -> Path:
+    """Where a write to ``p`` lands: through a symlink to its target (the link is kept)."""
+    return Path(os.path.realpath(p)) if p.is_symlink() else p
+
+
+def _mode_for(target: Path) -> int:
+    """An existing file keeps its permission bits; a new one gets 0o666 less the umask."""
+    try:
+        return stat.S_IMODE(os.stat(target).st_mode)
+    except OSError:
+        mask = os.umask(0o022)
+        os.umask(mask)
+        return 0o666 & ~mask
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+@contextmanager
+def atomic_path(path: str | Path) -> Iterator[Path]:
+    """A temporary file beside ``path`` (same folder, same extension) for a writer that takes
+    a file name (matplotlib's ``savefig``, ``scipy.io.savemat``, a compiler's ``-o``).
+
+    When the block ends normally the file is flushed to disk (fsync) and renamed over
+    ``path`` in one step, so a reader — or a ``kill -9`` at any moment — sees the old file or
+    the complete new one, never a torn one.  When the block raises (an error, Ctrl-C, a
+    signal) the temporary file is removed and ``path`` is left as it was.  A symlink at
+    ``path`` is written through (its target replaced, the link kept).
+    """
+    target = _real(Path(path))
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(
+        dir=target.parent, prefix=f".{target.name}.", suffix=f".tmp{target.suffix}"
+    )
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.chmod(tmp, _mode_for(target))
+        fd = os.open(tmp, os.O_RDONLY)
         try:
-            p.unlink()
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, target)
+    except BaseException as err:
+        try:
+            tmp.unlink()
         except OSError:
             pass
+        if isinstance(err, OSError) and err.errno is not None:
+            # the message names the user's file, not the temporary one (disk full, EIO)
+            raise OSError(err.errno, err.strerror, str(path)) from None
+        raise
+    _fsync_dir(target.parent)
+
+
+@contextmanager
+def atomic_output(
+    path: str | Path, mode: str = "w", *, encoding: str | None = "utf-8", newline: str | None = None
+) -> Iterator[IO[Any]]:
+    """An open file (``mode`` ``"w"`` text or ``"wb"`` binary) on :func:`atomic_path`'s
+    temporary file: renamed over ``path`` when the block ends normally, removed otherwise."""
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_output mode must be 'w' or 'wb', got {mode!r}")
+    with atomic_path(path) as tmp:
+        if mode == "wb":
+            fh = open(tmp, "wb")
+        else:
+            fh = open(tmp, "w", encoding=encoding, newline=newline)
+        with fh:
+            yield fh
+            fh.flush()
+
+
+def write_text_atomic(path: str | Path, text: str, encoding: str = "utf-8") -> Path:
+    """Write ``text`` to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path, "w", encoding=encoding) as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def write_bytes_atomic(path: str | Path, data: bytes) -> Path:
+    """Write ``data`` to ``path`` through :func:`atomic_output`."""
+    with atomic_output(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def save_figure_atomic(fig: Any, path: str | Path, **kw: Any) -> Path:
+    """``fig.savefig`` to ``path`` through :func:`atomic_path` (the format from ``path``'s
+    extension, as the temporary file's name does not end in it alone)."""
+    p = Path(path)
+    fmt = p.suffix.lstrip(".").lower() or None
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, format=fmt, **kw)
     return p
+
+
+def savemat_atomic(path: str | Path, data: dict[str, Any], **kw: Any) -> Path:
+    """``scipy.io.savemat`` to ``path`` through :func:`atomic_output` (binary)."""
+    from scipy.io import savemat
+
+    with atomic_output(path, "wb") as fh:
+        savemat(fh, data, **kw)
+    return Path(path)
 
 
 def check_writable_dir(path: str | Path, what: str) -> Path:
@@ -173,10 +347,17 @@ def describe_os_error(err: OSError) -> str:
 
 __all__ = [
     "TOML_MAX_BYTES",
+    "atomic_output",
+    "atomic_path",
     "check_regular_file",
     "check_writable_dir",
     "check_writable_output",
     "describe_os_error",
     "read_bounded_text",
     "read_toml",
+    "refuse_output_onto_inputs",
+    "save_figure_atomic",
+    "savemat_atomic",
+    "write_bytes_atomic",
+    "write_text_atomic",
 ]

@@ -117,11 +117,20 @@ def metric_rows(*rows: str | tuple[str, str, str]) -> tuple[tuple[str, str, str]
     return tuple((r, *METRIC_LABELS[r]) if isinstance(r, str) else r for r in rows)
 
 
+class _Console(Console):
+    """rich's Console, but a closed pipe is a ``BrokenPipeError`` for :mod:`vsatctl.cli.run`
+    to end quietly with exit 0 (rich's own handling exits 1)."""
+
+    def on_broken_pipe(self) -> None:
+        self.quiet = True
+        raise BrokenPipeError
+
+
 def _console(err: bool = False) -> Console:
     """Piped output is not cut to 80 columns: a table keeps every number whole."""
     stream = sys.stderr if err else sys.stdout
-    tty = hasattr(stream, "isatty") and stream.isatty()
-    return Console(stderr=err, highlight=False, width=None if tty else 10_000)
+    tty = stream is not None and hasattr(stream, "isatty") and stream.isatty()
+    return _Console(stderr=err, highlight=False, width=None if tty else 10_000)
 
 
 stdout = _console()

@@ -11,6 +11,7 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError
+from ..fileio import atomic_output
 from ..kinematics import ElevationLinkage, mobility, sweep
 from .common import (
     JsonOpt,
@@ -135,7 +136,7 @@ def table(
         return
     if out is not None:
         check_out_path(out, "--csv/--out")
-        with out.open("w", newline="") as fh:
+        with atomic_output(out, newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=sw.COLUMNS)
             w.writeheader()
             w.writerows(rows)

@@ -137,7 +137,9 @@ class LazyGroup(TyperGroup):
             single.command(name)(obj)
             cmd = typer.main.get_command(single)
         cmd.name = name
-        return cmd
+        from .outputs import guard
+
+        return guard(cmd)
 
     def format_commands(self, ctx: typer.Context, formatter) -> None:
         """List the commands from the table above, without importing their modules."""
@@ -198,7 +200,30 @@ def _root(
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Console-script entry point; a VsatctlError becomes one line on stderr and exit 2."""
+    """Console-script entry point; a VsatctlError becomes one line on stderr and exit 2.
+
+    Also handled here, once for every command (:mod:`vsatctl.cli.run`): SIGINT, SIGTERM and
+    SIGHUP end the command with one line and exit 130/143/129 (an output being written is
+    left as it was); a closed pipe on stdout (``| head -1``) ends it quietly with exit 0; a
+    closed stdout (``>&-``) is refused; stdout and stderr never fail on a character their
+    encoding lacks; figures are always drawn with matplotlib's Agg backend.
+    """
+    from . import run
+
+    code = run.prepare()
+    if code is not None:
+        return code
+    try:
+        with run.signals():
+            code = _main(argv)
+    except run.Escape as esc:
+        code = esc.finish()
+    except KeyboardInterrupt as err:  # a signal between the command and its return
+        code = run.Escape.from_interrupt(err).finish()
+    return run.flush_stdout(code)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         app(args=argv, prog_name="vsatctl", standalone_mode=True)
     except SystemExit as exc:
@@ -206,14 +231,13 @@ def main(argv: list[str] | None = None) -> int:
     except VsatctlError as err:
         print(f"vsatctl: error: {err}", file=sys.stderr)
         return 2
+    except BrokenPipeError:
+        raise
     except OSError as err:  # an output that failed after its checks (disk full, removed folder)
         from ..fileio import describe_os_error
 
         print(f"vsatctl: error: {describe_os_error(err)}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("vsatctl: interrupted", file=sys.stderr)
-        return 130
     return 0
 
 

@@ -9,7 +9,7 @@ import typer
 from rich.table import Table
 
 from ..errors import ConfigError, ProfileError
-from ..fileio import read_bounded_text
+from ..fileio import read_bounded_text, write_text_atomic
 from ..profile import builtin_profile_text
 from .common import JsonOpt, ProfileOpt, check_out_path, emit_json, get_profile, stdout
 
@@ -51,5 +51,5 @@ def export(
     else:
         get_profile(profile)  # validate before copying
         text = read_bounded_text(profile, "profile", error=ProfileError)
-    path.write_text(text, "utf-8")
+    write_text_atomic(path, text)
     typer.echo(f"wrote {path}", err=True)

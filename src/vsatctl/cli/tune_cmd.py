@@ -42,7 +42,12 @@ SettleWindowOpt = Annotated[
 ]
 WriteProfileOpt = Annotated[
     Path | None,
-    Opt("--write-profile", help="Write a copy of the profile with the winning [loop]."),
+    Opt(
+        "--write-profile",
+        help="Write a copy of the profile with the winning [loop] (an existing file needs "
+        "--force).",
+        callback=cm.out_file_callback("--write-profile"),
+    ),
 ]
 
 
@@ -59,6 +64,7 @@ def tune(
     settle_window: SettleWindowOpt = 10.0,
     specs: dict | None = None,
     write_profile: WriteProfileOpt = None,
+    force: cm.ForceOpt = False,
     plot: cm.PlotOpt = None,
     profile: cm.ProfileOpt = None,
     json: cm.JsonOpt = False,
@@ -82,8 +88,6 @@ def tune(
         raise ConfigError(
             f"--max-failure-pct must be within 0..100 (exclusive), got {max_failure_pct:g}"
         )
-    if write_profile is not None:
-        cm.check_out_path(write_profile, "--write-profile")
     t0 = time.perf_counter()
     with cm.progress_bar(json) as update:
         result = run_tune(

@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, is_number
+from ..fileio import write_text_atomic
 from ..loop import ResolvedLoop, loop_from_section
 from ..plant import PLANTS
 from ..profile import Loop, Profile, load_profile
@@ -509,7 +510,7 @@ def write_loop_profile(
     if profile_has_loop():
         profile_from_dict(tomllib.loads(text), source=str(out))
     try:
-        out.write_text(text, "utf-8")
+        write_text_atomic(out, text)
     except OSError as err:
         raise ConfigError(f"--write-profile {out}: cannot write ({err.strerror})") from None
     return out

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..fileio import save_figure_atomic
+
 
 def new_figure(nrows: int = 1, ncols: int = 1, *, figsize=(7.5, 4.5), **kw):
     import matplotlib
@@ -29,6 +31,8 @@ def save(fig, path: str | Path) -> Path:
     fig.set_dpi(DPI)
     finalize(fig)
     record(path.stem, fig)
-    fig.savefig(path, dpi=DPI)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, path, dpi=DPI)
+    finally:
+        plt.close(fig)
     return path

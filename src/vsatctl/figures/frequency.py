@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..fileio import save_figure_atomic
+
 
 def plot_frequency(analysis, path: Path) -> Path:
     import matplotlib
@@ -34,6 +36,8 @@ def plot_frequency(analysis, path: Path) -> Path:
     a3.legend(fontsize=8)
     fig.suptitle(analysis.controller)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, path)
+    finally:
+        plt.close(fig)
     return path

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..fileio import save_figure_atomic
+
 
 def plot_shapers(specs, path: Path, dt_s: float = 0.01) -> Path:
     import matplotlib
@@ -22,6 +24,8 @@ def plot_shapers(specs, path: Path, dt_s: float = 0.01) -> Path:
         f"input shapers at {specs[0].freq_hz:.3g} Hz, zeta {specs[0].zeta:g} (T = {dt_s:g} s)"
     )
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, path)
+    finally:
+        plt.close(fig)
     return path

@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
+from ..fileio import atomic_path
 from .generate import AVR_CFLAGS, AVR_LDFLAGS, generate
 from .params import FirmwareLoop
 from .toolchain import BudgetError, avr_tools, run
@@ -76,12 +77,16 @@ def build(
         )
         warnings += log.count("warning:")
         objs.append(obj)
-    run([tools["avr-gcc"], *mcu, *AVR_LDFLAGS, "-o", "vsat.elf", *objs], "avr-gcc link", cwd=out)
-    run(
-        [tools["avr-objcopy"], "-O", "ihex", "-R", ".eeprom", "vsat.elf", "vsat.hex"],
-        "avr-objcopy",
-        cwd=out,
-    )
+    # the image and its hex are linked to temporary files and renamed (fileio.atomic_path):
+    # an interrupted build leaves the previous vsat.elf/vsat.hex, never a torn one
+    with atomic_path(out / "vsat.elf") as elf:
+        run([tools["avr-gcc"], *mcu, *AVR_LDFLAGS, "-o", str(elf), *objs], "avr-gcc link", cwd=out)
+    with atomic_path(out / "vsat.hex") as hexfile:
+        run(
+            [tools["avr-objcopy"], "-O", "ihex", "-R", ".eeprom", "vsat.elf", str(hexfile)],
+            "avr-objcopy",
+            cwd=out,
+        )
     s = section_sizes(out / "vsat.elf", tools["avr-size"])
     flash = s.get(".text", 0) + s.get(".data", 0)
     ram = s.get(".data", 0) + s.get(".bss", 0) + s.get(".noinit", 0)

@@ -15,6 +15,7 @@ from string import Template
 from ..control.coefficients import KIND_CODES
 from ..control.fixedpoint import OUTPUT_GUARD
 from ..errors import ConfigError
+from ..fileio import write_text_atomic
 from ..kinematics import ElevationLinkage
 from ..loop import loop_label
 from . import kintable, wire
@@ -338,9 +339,9 @@ def generate(
     )
     files = []
     for name in STATIC:
-        (out / name).write_text(template_text(name), encoding="utf-8")
+        write_text_atomic(out / name, template_text(name))
         files.append(name)
     for tmpl, name in RENDERED.items():
-        (out / name).write_text(Template(template_text(tmpl)).substitute(subs), encoding="utf-8")
+        write_text_atomic(out / name, Template(template_text(tmpl)).substitute(subs))
         files.append(name)
     return GeneratedTree(out, tuple(sorted(files)))

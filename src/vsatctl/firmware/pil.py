@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, VsatctlError
+from ..fileio import atomic_output, save_figure_atomic
 from ..loop import ResolvedLoop, loop_label
 from ..profile import Profile
 from .build import BuildResult, build
@@ -330,7 +331,7 @@ class PilResult:
             )
 
     def write_csv(self, path: Path) -> None:
-        with open(path, "w", newline="") as f:
+        with atomic_output(path, newline="") as f:
             w = csv.writer(f)
             w.writerow(
                 [
@@ -538,5 +539,7 @@ def plot_pil(res: PilResult, path: Path) -> None:
     b.set_xlabel("time [s]")
     fig.suptitle(f"PIL: max |diff| {res.max_abs_diff_bits:g} BITS, CPU {res.cpu_load_pct:.2f} %")
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    try:
+        save_figure_atomic(fig, path)
+    finally:
+        plt.close(fig)

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, DataError, VsatctlError
+from ..fileio import atomic_output
 from .wire import BAUD, FIELD_NAMES, FLAGS, FrameDecoder, unwrap_periods
 
 #: CSV columns of a recorded log, in order (units in the names; flags as an integer)
@@ -92,7 +93,7 @@ class Recording:
         return float(t[-1] - t[0]) if len(t) else 0.0
 
     def write_csv(self, path: Path) -> None:
-        with open(path, "w", newline="") as f:
+        with atomic_output(path, newline="") as f:
             w = csv.writer(f)
             w.writerow(COLUMNS)
             cols = [self.columns[c] for c in COLUMNS]

@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, DataError
-from ..fileio import check_regular_file
+from ..fileio import atomic_output, check_regular_file
 
 TIME_COL = "time_s"
 
@@ -525,10 +525,9 @@ def _check_increasing(t, src, time_col, line_of) -> None:
 def write_log(path: str | Path, log: LogData, *, time_col: str = TIME_COL) -> Path:
     """Write a log as CSV (header ``time_s,<columns...>``); integers stay integers."""
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     names = list(log.columns)
     cols = [log.time_s, *(log.columns[n] for n in names)]
-    with p.open("w", newline="") as fh:
+    with atomic_output(p, newline="") as fh:
         w = csv.writer(fh)
         w.writerow([time_col, *names])
         for row in zip(*cols, strict=True):

@@ -17,7 +17,7 @@ from collections.abc import Mapping
 from pathlib import Path
 
 from ..errors import ConfigError, ProfileError
-from ..fileio import read_bounded_text
+from ..fileio import read_bounded_text, write_text_atomic
 from ..profile import Profile, builtin_profile_text, load_profile, profile_from_dict
 
 Updates = Mapping[str, Mapping[str, float]]
@@ -155,6 +155,5 @@ def write_identified_profile(
         profile_from_dict(tomllib.loads(text), source=f"{out} (identified)")
     except ProfileError as err:
         raise ProfileError(f"{err}; the identified profile was not written") from None
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text, "utf-8")
+    write_text_atomic(out, text)
     return load_profile(out)

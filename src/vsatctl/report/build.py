@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..figures import save
 from ..figures.layout import collect_layout
+from ..fileio import write_text_atomic
 from ..jsonable import to_jsonable
 from ..profile import Profile, load_profile
 from . import (
@@ -90,7 +91,7 @@ def build_report(
         progress("writing", len(SECTIONS), len(SECTIONS))
     title = f"{ctx.profile.name} elevation axis — design report"
     index = out / "index.html"
-    index.write_text(render(title, sections, ctx.profile.meta.description), "utf-8")
+    write_text_atomic(index, render(title, sections, ctx.profile.meta.description))
     seconds = time.perf_counter() - t0
     data = {
         "profile": ctx.profile.name,
@@ -101,7 +102,7 @@ def build_report(
         "sections": {s.key: s.to_dict() for s in sections},
     }
     rj = out / "report.json"
-    rj.write_text(json.dumps(to_jsonable(data), indent=1, allow_nan=False), "utf-8")
+    write_text_atomic(rj, json.dumps(to_jsonable(data), indent=1, allow_nan=False))
     return ReportResult(
         out,
         index,

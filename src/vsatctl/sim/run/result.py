@@ -361,10 +361,11 @@ class SimResult:
         Path
             The file written.
         """
+        from ...fileio import atomic_output
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         cols = self.series()
-        with path.open("w", newline="") as fh:
+        with atomic_output(path, newline="") as fh:
             w = csv.writer(fh)
             w.writerow(list(cols))
             for row in zip(*cols.values(), strict=True):
