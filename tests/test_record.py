@@ -82,3 +82,42 @@ def test_record_bad_duration_exit_2(emulated, tmp_path, capsys):
     path, _ = emulated
     code = main(["record", "--port", path, "--out", str(tmp_path / "x.csv"), "--duration", "-1"])
     assert code == 2 and "--duration" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("sig", ["SIGINT", "SIGTERM"])
+def test_an_interrupted_recording_keeps_what_it_recorded(profile, tmp_path_factory, sig):
+    """Ctrl-C (or SIGTERM) part way: the frames so far are written, atomically, over an older
+    log, the one line names them, and the status is 128 + the signal's number."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    signum = getattr(signal, sig)
+    folder = tmp_path_factory.mktemp("rec-int")
+    out = folder / "log.csv"
+    out.write_text("an older log\n")
+    with served(profile, folder / "fw", speed=1.0) as (path, emu):
+        p = subprocess.Popen(
+            [sys.executable, "-m", "vsatctl", "record", "--port", path, "--out", str(out),
+             "--duration", "600"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
+        try:
+            deadline = time.monotonic() + 120  # a cold numba cache compiles first
+            while emu.stats.bytes_in == 0 and p.poll() is None and time.monotonic() < deadline:
+                time.sleep(0.05)  # until the recorder switched the telemetry on (XT1)
+            time.sleep(2.0)
+            assert p.poll() is None, p.communicate()
+            p.send_signal(signum)
+            _, err = p.communicate(timeout=30)
+        finally:
+            p.kill()
+    assert p.returncode == 128 + signum, err
+    assert "Traceback" not in err and len(err.strip().splitlines()) == 1, err
+    assert f"interrupted ({sig}); kept" in err and str(out) in err
+    rows = list(csv.DictReader(open(out)))
+    assert len(rows) > 50  # seconds of frames at 100 Hz
+    per = np.array([int(r["period"]) for r in rows])
+    assert np.all(np.diff(per) >= 1)  # every row whole
+    assert not list(folder.glob(".log.csv.*"))

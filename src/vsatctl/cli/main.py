@@ -122,6 +122,18 @@ COMMANDS: dict[str, tuple[str, str, str, str]] = {
 class LazyGroup(TyperGroup):
     """The root group: subcommands are built from their modules on first use."""
 
+    def invoke(self, ctx: typer.Context):
+        """A signal or a closed pipe while a command's module is imported (seconds for the
+        report's) ends as inside the command (:mod:`vsatctl.cli.run`)."""
+        from .run import Escape
+
+        try:
+            return super().invoke(ctx)
+        except KeyboardInterrupt as err:
+            raise Escape.from_interrupt(err) from None
+        except BrokenPipeError:
+            raise Escape.closed_pipe() from None
+
     def list_commands(self, ctx: typer.Context) -> list[str]:
         return list(COMMANDS)
 
@@ -216,6 +228,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         with run.signals():
             code = _main(argv)
+            if run.pending() is not None:  # its exception was swallowed on the way
+                raise run.Escape.from_interrupt(None)
     except run.Escape as esc:
         code = esc.finish()
     except KeyboardInterrupt as err:  # a signal between the command and its return

@@ -36,7 +36,9 @@ def _paths(value: Any) -> list[Path]:
 
 def _label(param) -> str:
     opts = [o for o in getattr(param, "opts", []) if o.startswith("--")]
-    return "/".join(opts) if opts else str(param.name).upper()
+    if opts:
+        return "/".join(opts)
+    return str(getattr(param, "human_readable_name", None) or param.name).upper()
 
 
 def _context_params(ctx) -> list[tuple[str, str, Any]]:

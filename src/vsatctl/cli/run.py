@@ -41,10 +41,13 @@ class Escape(BaseException):  # noqa: N818 - not an error: the way out of typer
         self.broken_pipe = broken_pipe
 
     @classmethod
-    def from_interrupt(cls, err: BaseException) -> Escape:
-        signum = getattr(err, "signum", signal.SIGINT)
+    def from_interrupt(cls, err: BaseException | None) -> Escape:
+        signum = getattr(err, "signum", None) or pending() or signal.SIGINT
         name = signal.Signals(signum).name
-        return cls(128 + int(signum), f"vsatctl: interrupted ({name})")
+        note = getattr(err, "note", None)  # what the command kept (record's partial log)
+        return cls(
+            128 + int(signum), f"vsatctl: interrupted ({name})" + (f"; {note}" if note else "")
+        )
 
     @classmethod
     def closed_pipe(cls) -> Escape:
@@ -117,8 +120,31 @@ def _is_real(stream) -> bool:
         return False
 
 
+#: the signals received while a command ran (the last one decides the exit status)
+_received: list[int] = []
+
+
+def pending() -> int | None:
+    """The last signal received, or None: an interrupt whose exception was swallowed where
+    Python cannot raise it (a ctypes callback inside numba's compiler, typer's parsing) still
+    ends the command with its status."""
+    return _received[-1] if _received else None
+
+
 def _raise(signum, _frame):
+    _received.append(signum)
     raise Interrupted(signum)
+
+
+def _unraisable(hook):
+    """An :class:`Interrupted` that could not be raised is remembered (:func:`pending`), not
+    printed as 'Exception ignored ...' with its traceback."""
+
+    def quiet(unraisable) -> None:
+        if not isinstance(unraisable.exc_value, Interrupted):
+            hook(unraisable)
+
+    return quiet
 
 
 @contextmanager
@@ -127,6 +153,7 @@ def signals() -> Iterator[None]:
     block runs; a signal the parent ignored (``nohup``, a shell's background
     job) stays ignored."""
     old = {}
+    _received.clear()
     for sig in SIGNALS:
         try:
             current = signal.getsignal(sig)
@@ -138,9 +165,12 @@ def signals() -> Iterator[None]:
             old[sig] = signal.signal(sig, _raise)
         except (ValueError, OSError):  # not the main thread
             continue
+    hook = sys.unraisablehook
+    sys.unraisablehook = _unraisable(hook)
     try:
         yield
     finally:
+        sys.unraisablehook = hook
         for sig, handler in old.items():
             try:
                 signal.signal(sig, handler)

@@ -237,12 +237,14 @@ def _check_tune_args(budget, seed, n, verify_n, max_verifications, max_failure_r
 
 
 def _optuna():
-    """Optuna, quiet (ConfigError when it is missing)."""
+    """Optuna, quiet (ConfigError when it is missing).  Errors only: its "Trial failed"
+    warning carries the traceback of whatever ended the trial — Ctrl-C or SIGTERM too —, and
+    vsatctl reports that itself in one line."""
     try:
         import optuna
     except ImportError:  # pragma: no cover - a dependency of vsatctl
         raise ConfigError("vsatctl tune needs optuna: pip install optuna") from None
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
     return optuna
 
 

@@ -128,11 +128,15 @@ def frames_to_recording(frames: list[tuple], rate_hz: int, bad_frames: int = 0) 
     return Recording(cols, bad_frames, gaps)
 
 
-def collect(link: SerialLink, duration_s: float, rate_hz: int, *, until=None) -> list[tuple]:
+def collect(
+    link: SerialLink, duration_s: float, rate_hz: int, *, until=None, into: list | None = None
+) -> list[tuple]:
     """Frames of ``duration_s`` of firmware time (its period counter), or until ``until(frame)``
-    is true; raises :class:`LinkError` when no frame arrives for :data:`NO_DATA_S`."""
+    is true; raises :class:`LinkError` when no frame arrives for :data:`NO_DATA_S`.  The
+    frames are appended to ``into`` (a new list by default) as they arrive, so a caller
+    interrupted part way still has them."""
     n_want = max(1, round(duration_s * rate_hz)) + 1
-    got: list[tuple] = []
+    got: list[tuple] = [] if into is None else into
     last = time.monotonic()
     first_period = None
     while True:
@@ -156,12 +160,29 @@ def collect(link: SerialLink, duration_s: float, rate_hz: int, *, until=None) ->
 def record(
     port: str, out: Path, *, baud: int = BAUD, duration_s: float = 10.0, rate_hz: int = 100
 ) -> Recording:
-    """``vsatctl record``: telemetry on, ``duration_s`` of frames, telemetry off, the CSV."""
+    """``vsatctl record``: telemetry on, ``duration_s`` of frames, telemetry off, the CSV.
+
+    Interrupted (Ctrl-C, SIGTERM, SIGHUP: a ``KeyboardInterrupt``), the frames recorded so far
+    are written (atomically) before the interrupt goes on, its ``note`` naming them."""
     if not (np.isfinite(duration_s) and 0 < duration_s <= 3600):
         raise ConfigError(f"--duration must be within 0..3600 s, got {duration_s:g}")
-    with SerialLink(port, baud) as link:
-        link.telemetry(True)
-        frames = collect(link, duration_s, rate_hz)
-        rec = frames_to_recording(frames, rate_hz, link.decoder.bad_crc)
+    frames: list[tuple] = []
+    bad = 0
+    try:
+        with SerialLink(port, baud) as link:
+            link.telemetry(True)
+            try:
+                collect(link, duration_s, rate_hz, into=frames)
+            finally:
+                bad = link.decoder.bad_crc
+    except KeyboardInterrupt as err:
+        if frames:
+            part = frames_to_recording(frames, rate_hz, bad)
+            part.write_csv(out)
+            err.note = f"kept {len(frames)} frames ({part.duration_s:.2f} s) in {out}"
+        else:
+            err.note = f"no frame recorded, {out} not written"
+        raise
+    rec = frames_to_recording(frames, rate_hz, bad)
     rec.write_csv(out)
     return rec
