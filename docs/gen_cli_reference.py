@@ -38,6 +38,31 @@ cut a number (`vsatctl kinematics table | cat`). `--mat PATH` beside `--csv` on 
 `montecarlo` and every `identify` command writes the same data for MATLAB/Octave
 (scipy.io.savemat).
 
+**Outputs are atomic.** Every file a command writes (CSV, `.mat`, figures, profiles, the
+report's `index.html`, `report.json` and figures, a recording, the firmware's sources, `vsat.elf`
+and `vsat.hex`) is written to a temporary file in the same folder (`.NAME.XXXX.tmpEXT`), flushed
+to disk and renamed over the target: an interrupted or killed run leaves the old file or the
+complete new one, never a torn one (a `kill -9` may leave the hidden temporary file behind; an
+error or a signal removes it). A symlinked output is written through to its target, the link
+kept. Refused before any work, in one line with exit 2: an output that is a FIFO, a socket or a
+device — `/dev/null` and `/dev/full` too (a device cannot be renamed over; leave the option out
+to write nothing) —, an output that is the same file as an input (`--profile`, `--scenario`,
+`--spread`, `--catalog`, a CSV log; compared as files, so a symlink or a hard link to the input
+counts, and a group's `--profile` too: `kinematics --profile P table --out P`), two outputs
+naming one file, and an existing `--write-profile` file without `--force`. A write that fails
+part way (a full disk) is one line and exit 2, the old file kept. `serve --log` is a stream,
+not a file written at the end: each JSON line is flushed as it is written (a kill loses no
+line already written).
+
+**Signals and streams.** SIGINT (Ctrl-C), SIGTERM and SIGHUP end a command with one line
+(`vsatctl: interrupted (SIGTERM)`) and exit status 130, 143 or 129; `record` first writes the
+frames it has (`...; kept 812 frames (8.11 s) in log.csv`). `serve` is a daemon: the three stop
+it cleanly with exit 0. A signal the parent ignored (`nohup`) stays ignored. A reader of stdout
+that goes away (`vsatctl kinematics table | head -1`) ends the command quietly with exit 0; a
+closed stdout (`>&-`) is refused (exit 2). A character the terminal's encoding lacks
+(`LANG=C`, `PYTHONIOENCODING=ascii`) is written as a backslash escape; figures are always drawn
+with matplotlib's Agg backend, whatever `MPLBACKEND` says.
+
 """
 
 

@@ -58,7 +58,9 @@ def finish(proc, sig):
     return proc.returncode, out, err
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT], ids=["SIGTERM", "SIGINT"])
+@pytest.mark.parametrize(
+    "sig", [signal.SIGTERM, signal.SIGINT, signal.SIGHUP], ids=["SIGTERM", "SIGINT", "SIGHUP"]
+)
 def test_serve_listens_logs_and_stops_cleanly(tmp_path, sig):
     log = tmp_path / "tel.jsonl"
     proc, port, line = start("--speed", "20", "--log", str(log), "--log-rate", "5")
