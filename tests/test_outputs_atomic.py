@@ -78,6 +78,7 @@ KILL_WRITERS = {
     ),  # fmt: skip
     "shaper-plot": (["shaper", "--plot", "{out}"], "shapers.png"),
     "firmware-generate": (["firmware", "generate", "--out", "{outdir}"], "vsat_config.h"),
+    "firmware-build-hex": (["firmware", "build", "--json", "--out", "{outdir}"], "vsat.hex"),
 }
 
 
@@ -146,25 +147,8 @@ def test_a_kill_at_any_moment_leaves_the_old_output_or_the_complete_new_one(
     seen_tmp = False
     for i, moment in enumerate(moments):
         out = folder / f"try{i}" / KILL_WRITERS[name][1]
-        out.parent.mkdir()
-        out.write_bytes(OLD)
-        st = out.stat()
-        p = subprocess.Popen(
-            [*VSATCTL, *_argv(name, out, d)], cwd=d,
-            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-        )  # fmt: skip
-        try:
-            if moment == "mid-write":
-                seen_tmp |= _kill_mid_write(p, out, (st.st_size, st.st_mtime_ns, st.st_ino))
-            else:
-                try:
-                    p.wait(timeout=moment)
-                except subprocess.TimeoutExpired:
-                    p.kill()
-        finally:
-            p.kill()
-            p.wait(timeout=HANG_S)
-        data = out.read_bytes()
+        data, saw = _run_and_kill([*VSATCTL, *_argv(name, out, d)], out, moment, d)
+        seen_tmp |= saw
         assert data == OLD or _is_complete_new(data, ref, out.suffix), (
             f"{name}, kill {moment}: {out} is torn ({len(data)} bytes; old {len(OLD)}, "
             f"new {len(ref)})"
@@ -172,6 +156,47 @@ def test_a_kill_at_any_moment_leaves_the_old_output_or_the_complete_new_one(
         # a kill -9 may leave the temporary file (a dot-file beside the output), never more
         assert len(_temporaries(out)) <= 1
     assert seen_tmp or len(ref) < 100_000, f"{name}: never saw the temporary file"
+
+
+def _run_and_kill(argv, out: Path, moment, cwd) -> tuple[bytes, bool]:
+    """Start ``argv`` over an old ``out``, SIGKILL it at ``moment`` ("mid-write" or a delay in
+    seconds); the output's bytes then, and whether its temporary file was seen."""
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_bytes(OLD)
+    st = out.stat()
+    saw = False
+    p = subprocess.Popen(argv, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        if moment == "mid-write":
+            saw = _kill_mid_write(p, out, (st.st_size, st.st_mtime_ns, st.st_ino))
+        else:
+            try:
+                p.wait(timeout=moment)
+            except subprocess.TimeoutExpired:
+                p.kill()
+    finally:
+        p.kill()
+        p.wait(timeout=HANG_S)
+    return out.read_bytes(), saw
+
+
+#: a writer that truncates its output and writes it in pieces, as vsatctl's did before
+TORN_WRITER = """
+import sys, time
+with open(sys.argv[1], "w") as fh:
+    for i in range(400):
+        fh.write("%06d,%s\\n" % (i, "x" * 4000))
+        fh.flush()
+        time.sleep(0.002)
+"""
+
+
+def test_the_kill_check_catches_a_writer_that_is_not_atomic(tmp_path):
+    """The check above, against a plain truncate-and-write writer, sees a torn file."""
+    out = tmp_path / "torn.csv"
+    data, saw = _run_and_kill([sys.executable, "-c", TORN_WRITER, str(out)], out, "mid-write",
+                              tmp_path)  # fmt: skip
+    assert not saw and data != OLD and len(data) < 400 * 4008  # neither old nor complete
 
 
 def test_a_write_that_fails_part_way_leaves_the_old_output_and_no_temporary(d, tmp_path):
