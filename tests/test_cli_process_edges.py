@@ -103,6 +103,7 @@ SIGNALS = {"SIGINT": signal.SIGINT, "SIGTERM": signal.SIGTERM, "SIGHUP": signal.
 WORK_S = 3.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("signame", list(SIGNALS))
 @pytest.mark.parametrize("name", list(LONG))
 def test_a_signal_ends_the_command_with_one_line_and_128_plus_its_number(name, signame, tmp_path):

@@ -136,6 +136,7 @@ def _kill_mid_write(p: subprocess.Popen, out: Path, old_stat) -> bool:
     return False
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", list(KILL_WRITERS))
 def test_a_kill_at_any_moment_leaves_the_old_output_or_the_complete_new_one(
     name, d, tmp_path_factory
