@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import ConfigError, is_number
+from ..fileio import write_text_atomic
 from ..loop import ResolvedLoop, loop_from_section
 from ..plant import PLANTS
 from ..profile import Loop, Profile, load_profile
@@ -236,12 +237,14 @@ def _check_tune_args(budget, seed, n, verify_n, max_verifications, max_failure_r
 
 
 def _optuna():
-    """Optuna, quiet (ConfigError when it is missing)."""
+    """Optuna, quiet (ConfigError when it is missing).  Errors only: its "Trial failed"
+    warning carries the traceback of whatever ended the trial — Ctrl-C or SIGTERM too —, and
+    vsatctl reports that itself in one line."""
     try:
         import optuna
     except ImportError:  # pragma: no cover - a dependency of vsatctl
         raise ConfigError("vsatctl tune needs optuna: pip install optuna") from None
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    optuna.logging.set_verbosity(optuna.logging.ERROR)
     return optuna
 
 
@@ -509,7 +512,7 @@ def write_loop_profile(
     if profile_has_loop():
         profile_from_dict(tomllib.loads(text), source=str(out))
     try:
-        out.write_text(text, "utf-8")
+        write_text_atomic(out, text)
     except OSError as err:
         raise ConfigError(f"--write-profile {out}: cannot write ({err.strerror})") from None
     return out
