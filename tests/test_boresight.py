@@ -39,9 +39,14 @@ def rigid():
     return _run(4000, 1000, "nonlinear")
 
 
+#: a loop that excites the feedhorn: the default's S-curve without its shaper at jerk 40 000
+#: BITS/s^3 (the default loop itself leaves 0.03 deg at the boresight, tests below)
+RINGING = {"shaper": "none", "jerk": 40000.0}
+
+
 @pytest.fixture(scope="module")
 def flexible():
-    return _run(4000, 1000, "flexible")
+    return _run(4000, 1000, "flexible", **RINGING)
 
 
 def test_on_a_rigid_plant_the_beam_is_the_reflector(rigid):
@@ -60,7 +65,7 @@ def test_on_the_flexible_plant_the_beam_adds_the_feedhorn_deflection(flexible):
         r.beam_bits[:-1], (r.stroke_m[1:] + r.feedhorn_deflection_mm[:-1] / 1000) * BPM,
         rtol=1e-12,
     )  # fmt: skip
-    assert np.max(np.abs(r.feedhorn_deflection_mm)) > 0.3  # the mode is excited (0.69 mm)
+    assert np.max(np.abs(r.feedhorn_deflection_mm)) > 0.3  # the mode is excited (0.42 mm)
 
 
 def test_the_sign_the_accelerated_actuator_leaves_the_antenna_behind():
@@ -105,8 +110,8 @@ def test_the_kernels_boresight_metrics_equal_the_series(fixture, request):
 
 
 def test_the_feedhorn_rings_at_the_boresight_where_the_rigid_figure_is_quiet(flexible):
-    # issue 24's finding (SF1200, the default loop, 4000 -> 1000 with the delay): the rigid
-    # overshoot is ~0.03 deg, the boresight rings ~0.3 deg after the reading has settled
+    # issue 24's finding (SF1200, 4000 -> 1000 with the delay, a loop without its shaper): no
+    # rigid overshoot, the boresight rings 0.22 deg after the reading has settled
     m = flexible.metrics
     assert m.overshoot_deg < 0.05
     assert m.boresight_residual_deg > 5 * m.overshoot_deg
@@ -115,6 +120,12 @@ def test_the_feedhorn_rings_at_the_boresight_where_the_rigid_figure_is_quiet(fle
     assert s["boresight_residual_db"] == pytest.approx(
         flexible.beam.loss_db(m.boresight_residual_deg)
     )
+
+
+def test_the_default_loop_is_quiet_at_the_boresight():
+    # issue 24: planned within the actuator, shaped against the feedhorn (was 0.33 deg)
+    m = _run(4000, 1000, "flexible").metrics
+    assert m.boresight_overshoot_deg < 0.05 and m.boresight_residual_deg < 0.05
 
 
 def test_a_rigid_plant_has_no_feedhorn_figures_but_a_boresight(rigid):

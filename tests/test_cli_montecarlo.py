@@ -256,8 +256,9 @@ def test_the_table_title_names_the_trajectory(capsys):
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1")
     assert code == 0, err
     flat = " ".join(out.split())  # the title wraps
-    assert ("S-curve V 500 (540 down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3, governor 40 "
-            "BITS at 200 BITS/s^2 + MZV shaper (2.55 Hz, zeta 0.05)") in flat  # fmt: skip
+    assert ("S-curve V 500 (540 down) BITS/s, A 2000 BITS/s^2, J 8000 BITS/s^3, 20 % below the "
+            "top speed, governor 3 BITS at 800 BITS/s^2 + MZV shaper (2.55 Hz, zeta 0.05)"
+            ) in flat  # fmt: skip
     assert "peak speed" in out
     thesis = ("--trajectory", "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")
     code, out, err = run(capsys, "montecarlo", "--n", "20", "--seed", "1", *thesis)

@@ -242,16 +242,17 @@ def _sim_json(capsys, *args):
 
 
 def test_issue_13_runs_last_until_the_answer_is_known(capsys):
-    # the 12 -> 117 deg move (7325 BITS) on the profile's loop takes 14.7 s to settle (its
-    # S-curve plans 7325/500 + 0.25 + 0.25 + the shaper's 0.30 = 15.45 s): the default run
-    # (planned move + 5 s) ends settled; cut at 10 s it says it is not settled and gives no
-    # steady-state error, only its final error (2509 BITS short, 43.7 deg by the kinematics)
+    # the 12 -> 117 deg move (7325 BITS) on the profile's loop takes ~17.8 s to settle (its
+    # S-curve, capped 20 % below the top speed along the way, plans ~18.3 s with the shaper's
+    # 0.30 s): the default run (planned move + 5 s) ends settled; cut at 10 s it says it is
+    # not settled and gives no steady-state error, only its final error (3433 BITS short,
+    # 55.6 deg by the kinematics)
     d = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117")
     assert d["settled"] and abs(d["final_error_bits"]) <= 1 and d["settling_time_s"] > 14
     assert abs(d["final_error_deg"]) < 0.05  # the profile's 0.1-deg band
     cut = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--duration", "10")
     assert cut["settled"] is False and cut["steady_state_error_bits"] is None
-    assert cut["final_error_bits"] > 2000 and 42 < cut["final_error_deg"] < 45
+    assert cut["final_error_bits"] > 3000 and 53 < cut["final_error_deg"] < 58
     # the thesis's loop (trapezoid 350/350) is slower still: 21 s to settle
     thesis = _sim_json(capsys, "--from-deg", "12", "--to-deg", "117", "--kp", "2.4", "--ki",
                        "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
@@ -315,11 +316,11 @@ def test_the_label_names_the_whole_loop(capsys):
     # the controller, the trajectory with its governor and the shaper: the loop that ran
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3")
     assert d["label"] == ("PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down) BITS/s, "
-                          "A 2000 BITS/s^2, J 8000 BITS/s^3, governor 40 BITS at 200 BITS/s^2 "
-                          "+ MZV shaper (2.55 Hz, zeta 0.05)")  # fmt: skip
+                          "A 2000 BITS/s^2, J 8000 BITS/s^3, 20 % below the top speed, "
+                          "governor 3 BITS at 800 BITS/s^2 + MZV shaper (2.55 Hz, zeta 0.05)")  # fmt: skip
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3", "--kp", "2.4",
                   "--ki", "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
                   "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip
     assert d["label"] == "PI Kp=2.4 Ki=5, trapezoid V 350 BITS/s, A 350 BITS/s^2"
     code, out, err = run(capsys, "simulate", "--from", "1000", "--to", "1500", "--duration", "3")
-    assert code == 0 and "governor 40 BITS at 200" in " ".join(out.split())  # the caption, wrapped
+    assert code == 0 and "governor 3 BITS at 800" in " ".join(out.split())  # the caption, wrapped

@@ -16,16 +16,17 @@ from vsatctl.sim.run.scenario import Scenario
 
 
 def test_builtin_loop_is_the_beyond_pi_loop(profile):
-    # issue 14: the built-in [loop] is the beyond-PI loop (benchmarks/bench_beyond_pi.py
-    # measures its targets): PI 16/10, feed-forward 1, conditional integration, S-curve
-    # 500 (540 down) / 2000 / 8000 with a 40-BITS following-error governor, MZV at zeta 0.05
+    # issue 14: the built-in [loop] is the beyond-PI loop, planned within the actuator
+    # (issue 24; benchmarks/bench_boresight.py measures its targets): PI 16/10, feed-forward 1,
+    # conditional integration, S-curve 500 (540 down) / 2000 / 8000 capped 20 % below the
+    # top speed at the reading, a 3-BITS following-error governor, MZV at zeta 0.05
     f = resolve_loop(profile).scenario_fields()
     assert f["controller"] == ControllerSpec(
         "pi", kp=16.0, ki=10.0, feedforward=1.0, anti_windup="conditional"
     )
     assert f["trajectory"] == TrajectorySpec(
         500.0, 2000.0, shape="scurve", jerk_bits_s3=8000.0, vmax_down_bits_s=540.0,
-        governor_bits=40.0, governor_decel_bits_s2=200.0,
+        governor_bits=3.0, governor_decel_bits_s2=800.0, speed_margin=0.2,
     )  # fmt: skip
     assert (f["shaper"].kind, f["shaper"].zeta) == ("mzv", 0.05)
     # at the feedhorn's identified 16 rad/s mode

@@ -8,6 +8,7 @@ import dataclasses
 import math
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -15,17 +16,32 @@ from _oracle_compare import oracle_mismatches
 from oracle.engine import Simulator as Oracle
 from vsatctl import ElevationLinkage, load_profile
 from vsatctl.control import ControllerSpec, TrajectorySpec
+from vsatctl.control.feedforward import FeedForwardSpec
 from vsatctl.control.shaper import KINDS as SHAPERS
 from vsatctl.control.shaper import ShaperSpec
 from vsatctl.plant import Disturbances, HardwareEffects
 from vsatctl.sim import Scenario, Simulator
 from vsatctl.sim.kernel.schema import SIGNAL_NAMES
+from vsatctl.sim.kernel.table import context_for
 
 PROFILE = load_profile()
 LK = ElevationLinkage(PROFILE)
 LO, HI = (x * LK.units.bits_per_m for x in LK.operating_stroke_range_m)
 SIM, ORACLE = Simulator(PROFILE), Oracle(PROFILE)
 SERIES = (*SIGNAL_NAMES[1:10], "time_s", "elevation_deg")
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _measured_dead_zone_constants():
+    """The oracle is frozen at its features: its feed-forward compensates the measured dead
+    zone everywhere.  The kernel's dead-zone table along the travel (issue 24) is a newer
+    block, proven by tests/test_deadzone_table.py and bit for bit in SIL/PIL; here the kernel
+    packs the constants, as the oracle does (a fresh context: nothing packed before counts)."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(FeedForwardSpec, "tables", lambda self: None)
+        context_for(PROFILE).templates.clear()
+        yield
+    context_for(PROFILE).templates.clear()
 
 
 def _bits(a) -> np.ndarray:

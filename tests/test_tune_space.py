@@ -137,7 +137,7 @@ def test_the_study_is_seeded_with_the_thesis_and_the_beyond_pi_loop():
     tr, sh = loop.trajectory, loop.shaper
     assert (tr.shape, tr.vmax_bits_s, tr.vmax_down_bits_s, tr.jerk_bits_s3) == (
         "scurve", 500.0, 540.0, 8000.0)  # fmt: skip
-    assert (tr.governor_bits, tr.governor_decel_bits_s2) == (40.0, 200.0)
+    assert (tr.governor_bits, tr.governor_decel_bits_s2, tr.speed_margin) == (3.0, 800.0, 0.2)
     assert (sh.kind, sh.zeta) == ("mzv", 0.05)
     assert sh.freq_hz == pytest.approx(PROF.antenna.feedhorn_wd_rad_s / (2 * math.pi))
     r = tune(budget=2, seed=3, n=256, verify_n=256, workers=2).to_dict()
@@ -162,7 +162,7 @@ def test_a_shaped_s_curve_candidate_runs_on_the_kernel():
     trapezoid = replace(
         no_shaper, trajectory=replace(loop.trajectory, shape="trapezoid", jerk_bits_s3=None,
                                       vmax_down_bits_s=None, governor_bits=None,
-                                      governor_decel_bits_s2=None))  # fmt: skip
+                                      governor_decel_bits_s2=None, speed_margin=None))  # fmt: skip
     d = np.array([300.0, -3000.0])
     t = PROF.controller.period_s
     p_loop, p_plain, p_trap = (plan_s(x, PROF, d) for x in (loop, no_shaper, trapezoid))

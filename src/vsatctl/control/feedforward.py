@@ -247,15 +247,20 @@ class FeedForwardSpec:
 
     def top_speed_bits_s(self, position_bits, u_max_bits: float = 255.0):
         """(up, down) [BITS/s, down < 0]: the identified model's steady speed at full drive,
-        c (u_max - |dead zone|), at reference positions (vectorised) -- what a trajectory may
-        ask of the actuator there (issue 24: plan below it, with a margin)."""
+        c (u_max - |dead zone|), at reference positions (vectorised; the float form's linear
+        interpolation of the table) -- what a trajectory may ask of the actuator there
+        (issue 24: plan below it, with a margin)."""
         pos = np.asarray(position_bits, float)
-        dz = np.array([self.deadzone_bits_at(float(r)) for r in pos.ravel()]).reshape(
-            (*pos.shape, 2)
-        )
+        tabs = self.tables()
+        if tabs is None:
+            c = self.coefficients()
+            dz_up, dz_down = np.full(pos.shape, c[2]), np.full(pos.shape, c[3])
+        else:
+            grid = np.arange(DZ_TABLE_N) * float(DZ_STEP_BITS)
+            dz_up, dz_down = (np.interp(pos, grid, t) for t in tabs)
         c = self.c_bits_per_bit_s
-        up = c * np.maximum(u_max_bits - dz[..., 0], 0.0)
-        down = -c * np.maximum(u_max_bits + dz[..., 1], 0.0)
+        up = c * np.maximum(u_max_bits - dz_up, 0.0)
+        down = -c * np.maximum(u_max_bits + dz_down, 0.0)
         return (float(up), float(down)) if pos.ndim == 0 else (up, down)
 
     def check_headroom(

@@ -90,10 +90,12 @@ def _job(loop: ResolvedLoop, profile: Profile, n: int, seed: int, spread: dict,
     )
 
 
-def plan_s(loop: ResolvedLoop, profile: Profile, distance_bits) -> np.ndarray:
-    """Planned duration of moves under ``loop`` [s] (the sweep's definition)."""
+def plan_s(loop: ResolvedLoop, profile: Profile, distance_bits, start_bits=None) -> np.ndarray:
+    """Planned duration of moves under ``loop`` [s] (the sweep's definition), from
+    ``start_bits`` (default: the middle of the range)."""
     job = _job(loop, profile, 1, 0, {}, 1.0)
-    return np.asarray(move_time_s(job, np.asarray(distance_bits, float), profile), dtype=float)
+    d = np.asarray(distance_bits, float)
+    return np.asarray(move_time_s(job, d, profile, start_bits), dtype=float)
 
 
 def _run(loop: ResolvedLoop, profile: Profile, rows: dict, settle_window_s: float, specs,
@@ -102,7 +104,7 @@ def _run(loop: ResolvedLoop, profile: Profile, rows: dict, settle_window_s: floa
     the sampled plant parameters and disturbances)."""
     start, target = rows["start_bits"], rows["target_bits"]
     n = start.size
-    plan = plan_s(loop, profile, target - start)
+    plan = plan_s(loop, profile, target - start, start)
     dur = np.clip(np.round(plan + settle_window_s, 2), profile.controller.period_s, 3600.0)
     has_params = "coulomb_n" in rows
     scs, prm = [], []

@@ -101,8 +101,10 @@ VMAX_LOW = 150.0
 #: the S-curve's down speed per its up speed: the lowest fraction searched
 VMAX_DOWN_RATIO_LOW = 0.7
 #: the S-curve governor's lead [BITS] and deceleration [BITS/s^2]: the ranges searched
-GOVERNOR_RANGE_BITS = (5.0, 200.0)
+GOVERNOR_RANGE_BITS = (2.0, 200.0)
 GOVERNOR_DECEL_RANGE = (20.0, 2000.0)
+#: the S-curve's speed margin below the actuator's top speed at the reading: the range searched
+SPEED_MARGIN_RANGE = (0.1, 0.4)
 #: the shaper's damping ratio: the range searched (the identified feedhorn's is 0.0133)
 SHAPER_ZETA_RANGE = (0.005, 0.12)
 
@@ -182,6 +184,9 @@ def search_space(profile: Profile | None = None) -> tuple[Dim, ...]:
         Dim("governor_bits", "trajectory", *GOVERNOR_RANGE_BITS, log=True, requires=_SCURVE),
         Dim("governor_decel_bits_s2", "trajectory", *GOVERNOR_DECEL_RANGE, log=True,
             requires=_SCURVE),  # fmt: skip
+        # the plan below the actuator's top speed at the reading (issue 24): a tenth (an
+        # actuator close to nominal) to 0.4 (one 20 % weak under a heavy load)
+        Dim("speed_margin", "trajectory", *SPEED_MARGIN_RANGE, requires=_SCURVE),
         Dim("shaper_zeta", "shaper", *SHAPER_ZETA_RANGE, log=True, requires=_SHAPED, field="zeta"),
     )
 
@@ -338,6 +343,8 @@ BASELINE = loop_from_params(BASELINE_PARAMS)
 #: tune take :func:`beyond_pi_loop`, which prefers the profile's ``[loop]`` when it has these
 #: blocks.
 BEYOND_PI_PARAMS = {
+    # issue 24: planned 20 % below the actuator's top speed at the reading, its governor at a
+    # 3-BITS lead (800 BITS/s^2); the vmax limits are the nominal top speeds
     "controller": "pi",
     "trajectory": "scurve",
     "anti_windup": "conditional",
@@ -349,8 +356,9 @@ BEYOND_PI_PARAMS = {
     "accel_bits_s2": 2000.0,
     "jerk_bits_s3": 8000.0,
     "vmax_down_ratio": 1.08,
-    "governor_bits": 40.0,
-    "governor_decel_bits_s2": 200.0,
+    "governor_bits": 3.0,
+    "governor_decel_bits_s2": 800.0,
+    "speed_margin": 0.2,
     "shaper_zeta": 0.05,
 }
 

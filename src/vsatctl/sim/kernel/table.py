@@ -259,7 +259,8 @@ def pack_columns(
         set_column(F, "thesis_stop_bits", thesis_stop_bits(base.trajectory, start, target, grid))
     for name, v in metric_geometry(ctx, target).items():
         set_column(F, name, v)
-    set_column(F, "plan_end_s", planned_move_s(base.trajectory, start, target, T, base.shaper))
+    set_column(F, "plan_end_s", planned_move_s(base.trajectory, start, target, T, base.shaper,
+                                               planning_top_speed(ctx, base)))  # fmt: skip
     set_column(F, "load_kg", load)
     set_column(F, "lever_m", lever)
     set_column(F, "wind_m_s", wind)
@@ -313,11 +314,16 @@ def metric_geometry(ctx: Context, target_bits) -> dict[str, np.ndarray]:
     }
 
 
-def planned_move_s(trajectory, start_bits, target_bits, dt_s=0.01, shaper=None) -> np.ndarray:
+def planned_move_s(
+    trajectory, start_bits, target_bits, dt_s=0.01, shaper=None, top_speed=None
+) -> np.ndarray:
     """Duration of the planned move [s] per row, the input shaper's length added: the
     trapezoid's D/V + V/2A + V/2D (the triangle when V is not reached); the S-curve's
-    closed form (control.scurve.planned_s, within 2 periods of the generator); 0 without a
-    trajectory (the step is commanded at once, only the shaper spreads it)."""
+    closed form (control.scurve.planned_s, within 2 periods of the generator), at a speed
+    capped along the travel (``speed_margin``; ``top_speed`` the model's top speed at
+    positions, FeedForwardSpec.top_speed_bits_s) the harmonic mean of the capped speed over
+    the move; 0 without a trajectory (the step is commanded at once, only the shaper spreads
+    it)."""
     dist = np.abs(np.asarray(target_bits, float) - np.asarray(start_bits, float))
     extra = 0.0
     if shaper is not None:
@@ -329,11 +335,31 @@ def planned_move_s(trajectory, start_bits, target_bits, dt_s=0.01, shaper=None) 
         sc = trajectory.scurve()
         up = np.asarray(target_bits, float) >= np.asarray(start_bits, float)
         v = np.where(up, sc.vmax_bits_s, sc.vmax_down)
+        if trajectory.speed_margin is not None and top_speed is not None:
+            v = _capped_mean_speed(v, start_bits, target_bits, up, trajectory.speed_margin,
+                                   top_speed)  # fmt: skip
         return scurve_planned_s(dist, v, sc.accel_bits_s2, sc.window(dt_s) * dt_s) + extra
     v, a, d = trajectory.vmax_bits_s, trajectory.accel_bits_s2, trajectory.decel
     full = dist >= v * v / (2 * a) + v * v / (2 * d)
     vp = np.sqrt(2 * dist * a * d / (a + d))
     return np.where(full, dist / v + v / (2 * a) + v / (2 * d), vp / a + vp / d) + extra
+
+
+def _capped_mean_speed(vmax, start_bits, target_bits, up, margin, top_speed, n=33):
+    """The harmonic mean over each move of min(vmax, (1 - margin) x the top speed) [BITS/s]:
+    the constant speed that covers the move in the capped plan's cruising time."""
+    start = np.atleast_1d(np.asarray(start_bits, float))
+    target = np.atleast_1d(np.asarray(target_bits, float))
+    s = np.linspace(0.0, 1.0, n)
+    pos = start[:, None] + (target - start)[:, None] * s[None, :]
+    t_up, t_down = top_speed(pos)
+    up = np.broadcast_to(np.atleast_1d(up), start.shape)[:, None]
+    cap = (1.0 - margin) * np.where(up, t_up, -t_down)
+    v = np.minimum(np.broadcast_to(np.atleast_1d(vmax), start.shape)[:, None], cap)
+    inv = 1.0 / np.maximum(v, 1e-9)
+    mean_inv = 0.5 * (inv[:, 1:] + inv[:, :-1]).mean(axis=1)  # the trapezoidal rule
+    out = 1.0 / mean_inv
+    return out if np.ndim(start_bits) or np.ndim(target_bits) else out[0]
 
 
 def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
@@ -344,6 +370,19 @@ def force_samples(dist, period_s: float, n_max: float) -> np.ndarray:
     tk = np.arange(n) * period_s
     vals = np.interp(tk, t, np.asarray(dist.force_n, float))
     return np.where((tk < t[0]) | (tk > t[-1]), 0.0, vals)
+
+
+def planning_top_speed(ctx: Context, base):
+    """The model's top speed along the travel the loop plans below (None: no speed cap)."""
+    tr = base.trajectory
+    if tr is None or tr.speed_margin is None:
+        return None
+    from ...control.feedforward import FeedForwardSpec
+
+    fx = base.effects
+    ff = FeedForwardSpec.from_profile(ctx.profile, correction=fx.correction, gravity=fx.gravity,
+                                      deadzone_compensation=fx.deadzone)  # fmt: skip
+    return ff.top_speed_bits_s
 
 
 def _template(ctx: Context, key: tuple) -> np.ndarray:

@@ -37,7 +37,13 @@ from ...plant.params import free_speed_bits_s
 from ...profile import Profile, load_profile
 from ..kernel import step as K
 from ..kernel.schema import METRIC_NAMES, NM, NSIG, P
-from ..kernel.table import PARAM_FIELDS, context_for, pack_columns
+from ..kernel.table import (
+    PARAM_FIELDS,
+    context_for,
+    pack_columns,
+    planned_move_s,
+    planning_top_speed,
+)
 from ..run.batch import default_workers, set_metric_options, warm_up
 from ..run.result import check_metric_options
 from ..run.scenario import Scenario
@@ -179,27 +185,28 @@ def _int_range(u: Uniform) -> tuple[float, float]:
     return float(math.ceil(u.low - 1e-9)), float(math.floor(u.high + 1e-9))
 
 
-def move_time_s(job: MonteCarloJob, distance_bits: np.ndarray, profile: Profile) -> np.ndarray:
-    """Planned duration of the moves: the trapezoid's (or, without one, the distance at the
-    actuator's top speed c u_max K)."""
-    d = np.abs(distance_bits)
+def move_time_s(
+    job: MonteCarloJob, distance_bits: np.ndarray, profile: Profile, start_bits=None
+) -> np.ndarray:
+    """Planned duration of the moves: the trajectory's (the kernel's own
+    :func:`~vsatctl.sim.kernel.table.planned_move_s`, an S-curve planned below the top speed
+    along each move from ``start_bits``; without them from the middle of the range) and the
+    shaper's, or, without a trajectory, the distance at the actuator's top speed c u_max K."""
+    d = np.abs(np.asarray(distance_bits, float))
     tr = job.base.trajectory
     if tr is None:
         top = (
             profile.actuator.model_gain_c * profile.limits.u_max_bits * job.base.effects.correction
         )
         return d / top
-    v, a, dd = tr.vmax_bits_s, tr.accel_bits_s2, tr.decel
-    full = v * v / (2 * a) + v * v / (2 * dd)
-    v_peak = np.sqrt(2 * d * a * dd / (a + dd))
-    t = np.where(d >= full, d / v + v / (2 * a) + v / (2 * dd), v_peak / a + v_peak / dd)
-    # issue 14: the S-curve's averaging window and the shaper's last impulse come on top
+    ctx = context_for(profile)
+    if start_bits is None:
+        start_bits = np.full(d.shape, 0.5 * sum(ctx.bits_range))
+    start = np.asarray(start_bits, float)
+    target = start + np.asarray(distance_bits, float)
     period = profile.controller.period_s
-    if tr.shape == "scurve":
-        t = t + tr.scurve().window(period) * period
-    if job.base.shaper is not None:
-        t = t + job.base.shaper.duration_s(period)
-    return t
+    return planned_move_s(tr, start, target, period, job.base.shaper,
+                          planning_top_speed(ctx, job.base))  # fmt: skip
 
 
 def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
@@ -213,7 +220,7 @@ def run_chunk(job: MonteCarloJob, c: int) -> ChunkResult:
     if job.duration_s is not None:
         dur = np.full(b - a, float(job.duration_s))
     else:
-        dur = np.round(move_time_s(job, move, prof) + job.settle_window_s, 2)
+        dur = np.round(move_time_s(job, move, prof, s["start_bits"]) + job.settle_window_s, 2)
         dur = np.clip(dur, ctx.T, 3600.0)
     table = pack_columns(
         job.base,

@@ -14,19 +14,26 @@ MAX_AUTO_DURATION_S = 120.0
 SETTLED_HOLD_S = 2.0
 
 
-def planned_move_s(scenario: Scenario, dt_s: float = 0.01) -> float:
+def planned_move_s(
+    scenario: Scenario, dt_s: float = 0.01, profile: Profile | None = None
+) -> float:
     """Duration of the planned move [s]: the trajectory's and the input shaper's (0 for a
     step with no shaper); ``dt_s`` the controller period (the S-curve's window and the
-    shaper's taps are whole periods)."""
+    shaper's taps are whole periods); ``profile`` the antenna whose top speed an S-curve
+    with a ``speed_margin`` plans below (default: the built-in)."""
+    from ..kernel.table import context_for, planning_top_speed
     from ..kernel.table import planned_move_s as rows
 
     sc = scenario
-    return float(rows(sc.trajectory, sc.start_bits, sc.target_bits, dt_s, sc.shaper))
+    top = planning_top_speed(context_for(profile), sc)
+    return float(rows(sc.trajectory, sc.start_bits, sc.target_bits, dt_s, sc.shaper, top))
 
 
-def auto_duration_s(scenario: Scenario, dt_s: float = 0.01) -> float:
+def auto_duration_s(
+    scenario: Scenario, dt_s: float = 0.01, profile: Profile | None = None
+) -> float:
     """The default duration: the planned move plus the settle window."""
-    return min(planned_move_s(scenario, dt_s) + SETTLE_WINDOW_S, MAX_AUTO_DURATION_S)
+    return min(planned_move_s(scenario, dt_s, profile) + SETTLE_WINDOW_S, MAX_AUTO_DURATION_S)
 
 
 def profile_scenario(profile: Profile, start_bits: float, target_bits: float, **kw) -> Scenario:

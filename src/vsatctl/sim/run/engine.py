@@ -367,7 +367,7 @@ class Simulator:
         """
         from .defaults import MAX_AUTO_DURATION_S, SETTLED_HOLD_S, auto_duration_s
 
-        d = auto_duration_s(scenario, self.profile.controller.period_s)
+        d = auto_duration_s(scenario, self.profile.controller.period_s, self.profile)
         while True:
             res = self.run(scenario.replace(duration_s=d), **kw)
             st = res.metrics.settling_time_s
