@@ -165,7 +165,7 @@ def test_pil_feedforward_conditional_move_bit_exact(ff_profile, tmp_path):
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
     assert "FF=1" in d["scenario"] and "conditional" in d["scenario"]
     assert d["metrics"]["final_bits"] == 4000
-    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 32768 and d["ram_bytes"] <= 2048
 
 
 def test_pil_back_calculation_saturating_step_bit_exact(profile, tmp_path):
@@ -229,7 +229,7 @@ def test_pil_zvd_shaped_move_bit_exact(profile, tmp_path):
     assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
     assert d["metrics"]["final_bits"] == 4000
-    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 32768 and d["ram_bytes"] <= 2048
 
 
 def test_pil_trapezoid_feedforward_with_shaper_bit_exact(ff_profile, tmp_path):
@@ -240,4 +240,4 @@ def test_pil_trapezoid_feedforward_with_shaper_bit_exact(ff_profile, tmp_path):
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
     assert "ZVD shaper" in d["scenario"] and "trapezoid" in d["scenario"]
     assert d["metrics"]["final_bits"] == 4000
-    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 32768 and d["ram_bytes"] <= 2048

@@ -121,8 +121,8 @@ def test_build_budgets_and_json(profile, tmp_path, capsys):
     code, out, _ = cli(["firmware", "build", "--out", str(tmp_path), "--json"], capsys)
     assert code == 0
     d = json.loads(out)
-    # issue 16 done-when: flash <= 16 KiB, RAM <= 1 KiB for the built-in loop
-    assert 0 < d["flash_bytes"] <= 16384 and 0 < d["ram_bytes"] <= 1024
+    # issue 26: the budgets are 32 KiB flash, 2 KiB RAM (issue 16 had 16 KiB, 1 KiB)
+    assert 0 < d["flash_bytes"] <= 32768 and 0 < d["ram_bytes"] <= 2048
     assert d["flash_pct"] == pytest.approx(100 * d["flash_bytes"] / 65536)
     assert d["ram_pct"] == pytest.approx(100 * d["ram_bytes"] / 4096)
     assert d["warnings"] == 0
@@ -147,7 +147,7 @@ def test_build_over_budget_fails_clearly(profile, tmp_path, capsys):
     code, _, _ = cli(["profile", "export", str(toml)], capsys)
     assert code == 0
     toml.write_text(
-        toml.read_text().replace("flash_budget_bytes = 16384", "flash_budget_bytes = 2000")
+        toml.read_text().replace("flash_budget_bytes = 32768", "flash_budget_bytes = 2000")
     )
     code, out, err = cli(
         ["firmware", "build", "--profile", str(toml), "--out", str(tmp_path / "b")], capsys

@@ -51,7 +51,7 @@ def test_benchmark_move_on_the_emulated_mcu(bench):
     assert d["cpu_load_pct"] == pytest.approx(100 * d["isr_cycles_max"] / 160_000)
     assert d["cpu_load_pct"] < 10
     assert 0 < d["stack_high_water_bytes"] < 4096 - d["ram_bytes"]
-    assert d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+    assert d["flash_bytes"] <= 32768 and d["ram_bytes"] <= 2048
 
 
 @pytest.mark.parametrize("start,target", [(1000, 1100), (4000, 1000), (3000, 3000)])

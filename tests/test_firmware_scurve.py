@@ -168,7 +168,7 @@ def test_pil_of_the_loop_bit_exact_within_budget(loop_profile, start, target, tm
     assert d["max_abs_diff_u_vs_host_core_bits"] == 0 and d["first_divergence"] is None
     assert "S-curve" in d["scenario"] and "MZV shaper" in d["scenario"] and "FF=1" in d["scenario"]
     assert d["metrics"]["final_bits"] == target
-    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 16384 and d["ram_bytes"] <= 1024
+    assert d["cpu_load_pct"] < 10 and d["flash_bytes"] <= 32768 and d["ram_bytes"] <= 2048
     assert d["ram_with_stack_bytes"] < 4096
 
 

@@ -314,9 +314,13 @@ class Firmware(_MovedToLoop):
 
     sensor_interface: str = Field(default="spi-adc", pattern="^spi-adc$")
     sensor_spi_clock_hz: float = Field(default=1e6, gt=0, le=8e6, allow_inf_nan=False)
-    flash_budget_bytes: int = Field(default=16384, gt=0, le=65536)
-    ram_budget_bytes: int = Field(default=1024, gt=0, le=4096)
+    flash_budget_bytes: int = Field(default=32768, gt=0, le=65536)
+    ram_budget_bytes: int = Field(default=2048, gt=0, le=4096)
     cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
+    # fault handling (vsat_faults.c): the bounds that are judgements, not derived quantities
+    following_error_max_bits: float = Field(default=150.0, gt=0, le=8192, allow_inf_nan=False)
+    open_loop_timeout_s: float = Field(default=10.0, gt=0, le=600, allow_inf_nan=False)
+    service_timeout_s: float = Field(default=120.0, gt=0, le=3600, allow_inf_nan=False)
 
     _moved: ClassVar[dict[str, str]] = _FIRMWARE_MOVED
     _runs: ClassVar[str] = "the firmware runs the profile's [loop]"

@@ -14,6 +14,7 @@ RAM_BYTES = 4 * 1024
 AVR_SOURCES = (
     "main.c",
     "vsat_board.c",
+    "vsat_faults.c",
     "vsat_control.c",
     "vsat_scurve.c",
     "vsat_params.c",

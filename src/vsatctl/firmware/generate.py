@@ -18,6 +18,7 @@ from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..loop import loop_label
 from . import kintable, wire
+from .faults_params import fault_substitutions
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
@@ -28,6 +29,8 @@ STATIC = (
     "vsat_scurve.c",
     "vsat_board.h",
     "vsat_board.c",
+    "vsat_faults.h",
+    "vsat_faults.c",
     "vsat_kin.h",
     "vsat_kin.c",
     "vsat_proto.h",
@@ -271,6 +274,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         **divisor_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
+    d.update(fault_substitutions(fl))
     return {k: str(v) for k, v in d.items()}
 
 

@@ -6,11 +6,14 @@
  * telemetry frames; between events it sleeps.
  */
 #include <avr/interrupt.h>
+#include <avr/io.h>
 #include <avr/sleep.h>
+#include <avr/wdt.h>
 #include <util/atomic.h>
 #include <util/crc16.h>
 
 #include "vsat_board.h"
+#include "vsat_faults.h"
 #include "vsat_kin.h"
 #include "vsat_proto.h"
 #include "vsat_uart.h"
@@ -20,6 +23,11 @@ static int32_t kp_x100;     /* P control for the next moves (XK), 0: the profile
 static uint8_t telemetry_on; /* XT1 / XT0 */
 static uint16_t telemetry_seen;
 static uint8_t overruns_seen;
+/* The service mode (XS<key>): XK, XP and XT only in it; it ends on XS0, RESET / XR1 or
+ * VSAT_SERVICE_TIMEOUT_PERIODS after its last command, and takes what it set with it. */
+static uint8_t service_on;
+static uint8_t service_drive; /* XP or XK was accepted: a stop is due when the mode ends */
+static uint16_t service_seen;
 
 /* Azimuth: no axis of this controller drives it; a rate-limited model (the profile's
  * [azimuth] max_rate_deg_s, no acceleration limit) holds the commanded azimuth and turns
@@ -78,35 +86,107 @@ static void reply_position(uint8_t what)
     vsat_uart_write((const uint8_t *)out, n);
 }
 
-static void extension(char ext, int32_t v)
+static void service_leave(uint8_t stop)
 {
-    switch (ext) {
-    case 'T':
+    if (stop && service_drive) {
+        post(VSAT_MODE_HOLD, 0, 0);
+    }
+    service_on = 0;
+    service_drive = 0;
+    kp_x100 = 0;
+    telemetry_on = 0;
+}
+
+/* XT, XP, XK: only in the service mode, each renewing it */
+static uint8_t service_command(char ext, int32_t v)
+{
+    if (!service_on) {
+        return 0;
+    }
+    if (ext == 'T') {
         telemetry_on = (uint8_t)v;
         telemetry_seen = vsat_periods();
-        break;
-    case 'P':
-        if (v >= -VSAT_U_MAX && v <= VSAT_U_MAX) {
-            post(VSAT_MODE_OPEN, 0, (int16_t)v);
+    } else if (ext == 'P' && v >= -VSAT_U_MAX && v <= VSAT_U_MAX) {
+        post(VSAT_MODE_OPEN, 0, (int16_t)v);
+        service_drive = 1;
+    } else if (ext == 'K' && v >= 0 && v <= VSAT_KP_MAX_X100) {
+        kp_x100 = v;
+        service_drive = 1;
+    } else {
+        return 0;
+    }
+    service_seen = vsat_periods();
+    return 1;
+}
+
+static void extension(char ext, int32_t v)
+{
+    uint8_t ok = 1;
+
+    switch (ext) {
+    case 'S':
+        if (v == VSAT_SERVICE_KEY) {
+            service_on = 1;
+            service_seen = vsat_periods();
+        } else if (v == 0) {
+            service_leave(1);
         } else {
-            vsat_flag(VSAT_FLAG_REFUSED);
+            ok = 0;
         }
         break;
-    case 'K':
-        if (v >= 0) {
-            kp_x100 = v;
-        } else {
-            vsat_flag(VSAT_FLAG_REFUSED);
-        }
+    case 'R': /* XR1: the explicit reset */
+        service_leave(0);
+        az_target_mdeg = az_mdeg;
+        post(VSAT_MODE_RESET, 0, 0);
         break;
-    default: /* 'G' */
+    case 'G':
         if (v >= VSAT_LIMIT_LO && v <= VSAT_LIMIT_HI) {
             post(VSAT_MODE_MOVE, (int16_t)v, 0);
         } else {
-            vsat_flag(VSAT_FLAG_REFUSED);
+            ok = 0;
         }
         break;
+    default: /* 'T', 'P', 'K' */
+        ok = service_command(ext, v);
+        break;
     }
+    if (!ok) {
+        vsat_flag(VSAT_FLAG_REFUSED);
+    }
+}
+
+/* EasyComm II GS / GE and the vsatctl fault query XF */
+static void reply_status(uint16_t what)
+{
+    char out[24];
+    uint8_t n = 0;
+    uint8_t code = vsat_fault_code();
+
+    if (what & VSAT_REQ_GS) {
+        out[n++] = 'G';
+        out[n++] = 'S';
+        out[n++] = code ? '8' : (vsat_drive_bits() != 0 ? '2' : '1');
+    } else if (what & VSAT_REQ_GE) {
+        out[n++] = 'G';
+        out[n++] = 'E';
+        out[n++] = !code ? '1' : (code <= VSAT_FAULT_RATE ? '2' : '8');
+    } else {
+        uint8_t cause = vsat_reset_cause();
+        out[n++] = 'X';
+        out[n++] = 'F';
+        out[n++] = (char)('0' + code);
+        out[n++] = ' ';
+        out[n++] = 'R';
+        if (cause >= 10u) {
+            out[n++] = (char)('0' + cause / 10u);
+        }
+        out[n++] = (char)('0' + cause % 10u);
+        out[n++] = ' ';
+        out[n++] = 'S';
+        out[n++] = (char)('0' + service_on);
+    }
+    out[n++] = '\n';
+    vsat_uart_write((const uint8_t *)out, n);
 }
 
 static void serve_line(const char *text)
@@ -161,14 +241,18 @@ static void serve_line(const char *text)
             az_target_mdeg = VSAT_AZ_PARK_MDEG;
             post(VSAT_MODE_MOVE, VSAT_EL_PARK_COUNTS, 0);
             break;
-        default: /* 'Z', RESET: stop both axes */
+        default: /* 'Z', RESET: stop both axes, clear a latched fault */
+            service_leave(0);
             az_target_mdeg = az_mdeg;
-            post(VSAT_MODE_HOLD, 0, 0);
+            post(VSAT_MODE_RESET, 0, 0);
             break;
         }
     }
     if (r.what & (VSAT_REQ_AZ_GET | VSAT_REQ_EL_GET)) {
         reply_position(r.what);
+    }
+    if (r.what & (VSAT_REQ_GS | VSAT_REQ_GE | VSAT_REQ_XF)) {
+        reply_status(r.what);
     }
 }
 
@@ -212,8 +296,11 @@ int main(void)
 {
     vsat_telemetry_t t;
     int16_t c;
+    uint8_t cause = MCUCSR; /* the reset cause, before anything clears it */
 
-    vsat_board_init();
+    MCUCSR = 0;
+    wdt_reset();
+    vsat_board_init(cause);
     vsat_uart_init();
     set_sleep_mode(SLEEP_MODE_IDLE);
     sei();
@@ -231,6 +318,10 @@ int main(void)
             vsat_flag(VSAT_FLAG_RX_ERROR);
         }
         azimuth_advance();
+        if (service_on && (uint16_t)(vsat_periods() - service_seen) >= VSAT_SERVICE_TIMEOUT_PERIODS) {
+            service_leave(1);
+        }
+        vsat_main_beat = 1;
         if (vsat_telemetry_take(&t, &telemetry_seen) && telemetry_on) {
             send_telemetry(&t);
         }

@@ -4,9 +4,11 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/pgmspace.h>
+#include <avr/wdt.h>
 #include <util/atomic.h>
 
 #include "vsat_board.h"
+#include "vsat_faults.h"
 
 #define ADC_CS_PORT PORTB
 #define ADC_CS_PIN PB0
@@ -15,6 +17,7 @@
 #define DIR_PIN PB6
 
 vsat_command_t vsat_command;
+volatile uint8_t vsat_main_beat;
 
 static vsat_loop_t loop;
 /* the loop that runs: the profile's (vsat_loop_params, in flash) or its P-control variant
@@ -29,6 +32,12 @@ static volatile uint8_t flags;
 static volatile uint16_t position;
 static volatile uint16_t periods;
 static vsat_telemetry_t telemetry;
+static vsat_faults_t faults;
+static uint16_t open_age;  /* periods since the last XP command */
+static uint8_t main_stale; /* periods since the main loop last ran */
+static uint8_t boot_cause; /* MCUCSR at boot */
+static volatile uint8_t fault_now;
+static volatile int16_t drive_now;
 
 static void spi_init(void)
 {
@@ -68,9 +77,11 @@ static void pwm_init(void)
     TCCR1B = _BV(WGM13) | _BV(WGM12) | _BV(CS10);
 }
 
-/* Signed command: direction pin first, then the duty. */
+/* Signed command: direction pin first, then the duty; 0 disconnects OC1A from the timer
+ * (the pin then holds its PORTB level, low: no fast-PWM glitch at a compare value of 0). */
 static void pwm_write(int16_t u)
 {
+    TCCR1A = (uint8_t)((u != 0 ? _BV(COM1A1) : 0) | _BV(WGM11));
     if (u >= 0) {
         DIR_PORT |= _BV(DIR_PIN);
         OCR1A = (uint16_t)u;
@@ -103,12 +114,22 @@ static void load_params(int32_t kp_x100)
     }
 }
 
-void vsat_board_init(void)
+void vsat_board_init(uint8_t reset_cause)
 {
+    boot_cause = reset_cause;
+    vsat_faults_clear(&faults);
+    /* a watchdog or brown-out reset leaves the drive off until an explicit reset */
+    if (reset_cause & _BV(WDRF)) {
+        (void)vsat_fault_latch(&faults, VSAT_FAULT_WATCHDOG);
+    } else if (reset_cause & _BV(BORF)) {
+        (void)vsat_fault_latch(&faults, VSAT_FAULT_BROWN_OUT);
+    }
+    fault_now = faults.code;
     load_params(0);
     spi_init();
     pwm_init();
     control_timer_init();
+    wdt_enable(WDTO_30MS);
 }
 
 static int32_t sat32(int64_t v)
@@ -151,6 +172,7 @@ static void take_request(uint16_t counts)
         open_loop = 1;
         running = 0;
         open_pwm = vsat_command.pwm_bits;
+        open_age = 0;
         flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
         break;
     default: /* VSAT_MODE_HOLD */
@@ -174,20 +196,18 @@ static int16_t open_loop_step(uint16_t counts)
     return open_pwm;
 }
 
-ISR(TIMER3_COMPA_vect)
+/* This period's command of the control (closed or open loop), before the fault checks. */
+static int16_t control(uint16_t counts)
 {
-    uint16_t counts = sensor_read_counts();
-    uint8_t seq = vsat_command.seq;
     int16_t u = 0;
 
-    if (seq != seen_seq) {
-        seen_seq = seq;
-        take_request(counts);
-    }
     if (open_loop) {
         u = open_loop_step(counts);
         loop.desired_q = (int32_t)counts * VSAT_Q;
         loop.u_calc = u;
+        if (open_age != UINT16_MAX) {
+            open_age++;
+        }
     } else {
         if (!running) { /* no move yet: hold where the antenna is */
             running = vsat_loop_command(&params, &loop, (int16_t)counts, counts);
@@ -196,8 +216,49 @@ ISR(TIMER3_COMPA_vect)
             u = vsat_loop_step(&params, &loop, counts);
         }
     }
-    pwm_write(u);
+    return u;
+}
+
+static uint8_t check_drive(uint16_t counts, int16_t u)
+{
+    vsat_drive_t d;
+
+    d.u = u;
+    d.desired_q = loop.desired_q;
+    d.closed = running && !open_loop;
+    d.has_traj = params.has_traj != VSAT_TRAJ_NONE;
+    d.open_loop = open_loop;
+    d.open_age = open_age;
+    return vsat_fault_drive(&faults, counts, &d);
+}
+
+/* The safe state: no drive, no motion pending; a reset holds the position it finds. */
+static void safe_state(void)
+{
+    running = 0;
+    open_loop = 0;
+    open_pwm = 0;
+}
+
+/* A healthy period feeds the watchdog, while the main loop also runs. */
+static void feed_watchdog(void)
+{
+    if (vsat_main_beat) {
+        vsat_main_beat = 0;
+        main_stale = 0;
+    } else if (main_stale != UINT8_MAX) {
+        main_stale++;
+    }
+    if (main_stale < VSAT_MAIN_STALE_PERIODS) {
+        wdt_reset();
+    }
+}
+
+static void record(uint16_t counts, int16_t u)
+{
     position = counts;
+    drive_now = u;
+    fault_now = faults.code;
     telemetry.period = periods++;
     telemetry.target = open_loop ? (int16_t)counts : (int16_t)loop.target;
     telemetry.counts = counts;
@@ -207,11 +268,48 @@ ISR(TIMER3_COMPA_vect)
     telemetry.u_calc = running || open_loop ? sat16(loop.u_calc) : 0;
     telemetry.u_applied = u;
     telemetry.flags = (uint8_t)((flags & (uint8_t)~(VSAT_FLAG_CLOSED | VSAT_FLAG_OPEN |
-                                                     VSAT_FLAG_STALLED | VSAT_FLAG_P_CONTROL)) |
+                                                     VSAT_FLAG_STALLED | VSAT_FLAG_P_CONTROL |
+                                                     VSAT_FLAG_FAULT)) |
                                 (running ? VSAT_FLAG_CLOSED : 0u) |
                                 (open_loop ? VSAT_FLAG_OPEN : 0u) |
                                 (loop.stalled && running ? VSAT_FLAG_STALLED : 0u) |
-                                (params_kp != 0 ? VSAT_FLAG_P_CONTROL : 0u));
+                                (params_kp != 0 ? VSAT_FLAG_P_CONTROL : 0u) |
+                                (faults.code ? VSAT_FLAG_FAULT : 0u));
+}
+
+ISR(TIMER3_COMPA_vect)
+{
+    uint16_t counts = sensor_read_counts();
+    uint8_t seq = vsat_command.seq;
+    int16_t u = 0;
+    uint8_t fault;
+
+    if (seq != seen_seq && vsat_command.mode == VSAT_MODE_RESET) {
+        seen_seq = seq; /* the explicit reset: clear, stop, hold what the next period finds */
+        vsat_faults_clear(&faults);
+        safe_state();
+        flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
+    }
+    fault = vsat_fault_reading(&faults, counts);
+    if (seq != seen_seq) {
+        seen_seq = seq;
+        if (fault) {
+            flags |= VSAT_FLAG_REFUSED; /* nothing moves until the explicit reset */
+        } else {
+            take_request(counts);
+        }
+    }
+    if (!fault) {
+        u = control(counts);
+        fault = check_drive(counts, u);
+    }
+    if (fault) {
+        u = 0;
+        safe_state();
+    }
+    pwm_write(u);
+    feed_watchdog();
+    record(counts, u);
 }
 
 uint16_t vsat_position_counts(void)
@@ -258,4 +356,25 @@ void vsat_flag(uint8_t flag)
     {
         flags |= flag;
     }
+}
+
+uint8_t vsat_fault_code(void)
+{
+    return fault_now;
+}
+
+uint8_t vsat_reset_cause(void)
+{
+    return boot_cause;
+}
+
+int16_t vsat_drive_bits(void)
+{
+    int16_t v;
+
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        v = drive_now;
+    }
+    return v;
 }

@@ -18,7 +18,8 @@
 enum vsat_mode {
     VSAT_MODE_MOVE = 0, /* closed loop to target_counts (P control with kp_x100 if not 0) */
     VSAT_MODE_HOLD = 1, /* stop: hold the present position (open loop: motor off) */
-    VSAT_MODE_OPEN = 2  /* open-loop PWM pwm_bits, safe stop before the operating limits */
+    VSAT_MODE_OPEN = 2, /* open-loop PWM pwm_bits, safe stop before the operating limits */
+    VSAT_MODE_RESET = 3 /* clear a latched fault and stop: hold the present position */
 };
 
 /* Request mailbox, written by the command interface (or a debugger / the PIL harness): the
@@ -39,6 +40,7 @@ typedef struct {
 #define VSAT_FLAG_REFUSED 0x10u   /* the last request was refused (outside the range) */
 #define VSAT_FLAG_P_CONTROL 0x20u /* P control (XK) instead of the profile's loop */
 #define VSAT_FLAG_RX_ERROR 0x40u  /* a line was dropped or a byte lost since the last frame */
+#define VSAT_FLAG_FAULT 0x80u     /* a fault is latched: drive 0 (its code: XF, GE) */
 
 /* One control period, as the control interrupt saw it. */
 typedef struct {
@@ -54,9 +56,18 @@ typedef struct {
 } vsat_telemetry_t;
 
 extern vsat_command_t vsat_command;
+/* The main loop sets it every pass; the control interrupt feeds the watchdog only while the
+ * main loop ran within VSAT_MAIN_STALE_PERIODS periods. */
+extern volatile uint8_t vsat_main_beat;
 extern const vsat_loop_params_t vsat_loop_params; /* PROGMEM: read with memcpy_P */
 
-void vsat_board_init(void);
+/* reset_cause: MCUCSR as read at boot (a watchdog or brown-out reset latches its fault). */
+void vsat_board_init(uint8_t reset_cause);
+/* The latched fault (enum vsat_fault_code, 0: none) and the reset cause (MCUCSR bits). */
+uint8_t vsat_fault_code(void);
+uint8_t vsat_reset_cause(void);
+/* The drive applied in the last period, PWM counts. */
+int16_t vsat_drive_bits(void);
 /* The last position reading (counts), read atomically. */
 uint16_t vsat_position_counts(void);
 /* Control periods elapsed since reset (wraps), read atomically. */

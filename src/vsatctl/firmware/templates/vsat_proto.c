@@ -155,7 +155,12 @@ static uint8_t token(const char *t, uint8_t n, vsat_request_t *r)
         r->what |= (b == 'A') ? VSAT_REQ_AZ_STOP : VSAT_REQ_EL_STOP;
         return 1;
     }
-    if (a == 'X' && n > 2 && (b == 'T' || b == 'P' || b == 'K' || b == 'G')) {
+    if (n == 2 && ((a == 'G' && (b == 'S' || b == 'E')) || (a == 'X' && b == 'F'))) {
+        r->what |= (a == 'X') ? VSAT_REQ_XF : (b == 'S') ? VSAT_REQ_GS : VSAT_REQ_GE;
+        return 1;
+    }
+    if (a == 'X' && n > 2 &&
+        (b == 'T' || b == 'P' || b == 'K' || b == 'G' || b == 'S' || b == 'R')) {
         if (r->what & VSAT_REQ_EXT) {
             return 0; /* one extension per line */
         }
@@ -163,6 +168,9 @@ static uint8_t token(const char *t, uint8_t n, vsat_request_t *r)
         r->ext = b;
         if (!parse_int(t + 2, n - 2, &r->ext_value)) {
             return 0;
+        }
+        if (b == 'R') {
+            return r->ext_value == 1;
         }
         return (b != 'T' || r->ext_value == 0 || r->ext_value == 1) ? 1u : 0u;
     }

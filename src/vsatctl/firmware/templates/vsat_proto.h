@@ -8,14 +8,23 @@
  *   "AZ EL "          get position                 reply "AZ180.00 EL40.00\n"
  *   "SA SE "          stop azimuth and elevation   no reply
  *   "PARK"            go to the park position      no reply
- *   "RESET"           (rotctl R) taken as a stop of both axes; the MCU is not reset
+ *   "RESET"           (rotctl R) stop both axes, clear a latched fault, leave the service
+ *                     mode; the MCU is not reset
+ *   "GS"              status register: reply "GS<n>\n", 1 idle, 2 moving, 8 error (a fault)
+ *   "GE"              error register: reply "GE<n>\n", 1 none, 2 sensor error, 8 motor error
  *   "MU" "MD" "ML" "MR"  move up / down / left / right (toward the range's end) until a stop
  * vsatctl extensions (not EasyComm; one per line):
+ *   "XF"              fault query: reply "XF<code> R<reset cause> S<service mode>\n"
+ *   "XR1"             clear a latched fault (as RESET)
+ *   "XG<n>"           move the elevation to n counts
+ *   "XS<key>" / "XS0" enter (with VSAT_SERVICE_KEY) / leave the service mode; it ends by
+ *                     itself VSAT_SERVICE_TIMEOUT_PERIODS after the last service command, and
+ *                     what it set ends with it (P control, open loop, telemetry).  Only in it:
  *   "XT1" / "XT0"     telemetry frames on / off
  *   "XP<n>"           open-loop PWM n bits (|n| <= u_max; 0 = motor off), safe stop before
- *                     the operating limits
- *   "XK<n>"           P control with Kp = n / 100 for the next moves (0: the profile's loop)
- *   "XG<n>"           move the elevation to n counts
+ *                     the operating limits, renewed within VSAT_OPEN_TIMEOUT_PERIODS
+ *   "XK<n>"           P control with Kp = n / 100 for the next moves (0: the profile's loop),
+ *                     n <= VSAT_KP_MAX_X100
  * A line longer than VSAT_LINE_MAX, or holding a byte outside printable ASCII, is dropped
  * whole; so is a line with any token that is not one of the above.
  */
@@ -46,14 +55,17 @@ enum vsat_req_bits {
     VSAT_REQ_EL_STOP = 0x20,
     VSAT_REQ_EXT = 0x40,
     VSAT_REQ_BAD = 0x80, /* the line is refused whole */
-    VSAT_REQ_ACTION = 0x100
+    VSAT_REQ_ACTION = 0x100,
+    VSAT_REQ_GS = 0x200, /* EasyComm II status query */
+    VSAT_REQ_GE = 0x400, /* EasyComm II error query */
+    VSAT_REQ_XF = 0x800  /* vsatctl fault query */
 };
 
 typedef struct {
     uint16_t what; /* enum vsat_req_bits */
     int32_t az_mdeg;
     int32_t el_mdeg;
-    char ext; /* 'T', 'P', 'K' or 'G' with VSAT_REQ_EXT */
+    char ext; /* 'T', 'P', 'K', 'G', 'S' or 'R' with VSAT_REQ_EXT */
     int32_t ext_value;
     char action; /* with VSAT_REQ_ACTION: 'U' 'D' 'L' 'R' (move), 'K' (park), 'Z' (reset) */
 } vsat_request_t;
