@@ -24,6 +24,7 @@ from .params import FirmwareLoop
 from .telemetry import LinkError, Recording, SerialLink, frames_to_recording
 from .wire import FLAGS, wire_params
 
+RENEW_S = 2.0  # an open-loop drive (XP) is renewed this often (the firmware's timeout: 10 s)
 IDX = {"period": 0, "target": 1, "counts": 3, "u_applied": 7, "flags": 8}
 
 
@@ -62,16 +63,21 @@ class Session:
                     f"--port {self.link.port}: no telemetry (is the vsatctl firmware on it?)"
                 )
 
-    def frames(self, until, max_s: float) -> list[tuple]:
-        """Frames until ``until(frames)`` is true or ``max_s`` of firmware time."""
+    def frames(self, until, max_s: float, renew: str | None = None) -> list[tuple]:
+        """Frames until ``until(frames)`` is true or ``max_s`` of firmware time; ``renew``: a
+        command sent again every :data:`RENEW_S` of it (an open-loop drive's renewal)."""
         out: list[tuple] = []
         n_max = int(round(max_s * self.rate))
+        every = max(1, round(RENEW_S * self.rate))
         while len(out) < n_max:
             new = self._next_frames()
+            before = len(out)
             out.extend(new)
             self.last = out[-1]
             if until(out):
                 break
+            if renew is not None and before // every != len(out) // every:
+                self.link.send(renew)  # not once the run has ended (a safe stop stays one)
         return out
 
     def position(self) -> int:
@@ -172,7 +178,7 @@ def run_openloop(
             s.wait(0.1)
             fr = s.wait(pre_s)
             link.send(f"XP{a}")
-            fr += s.frames(_safe_stopped, step_s + 0.05)
+            fr += s.frames(_safe_stopped, step_s + 0.05, renew=f"XP{a}")
             link.send("XP0")
             fr += s.wait(0.2)
             link.send("SE")
@@ -195,7 +201,7 @@ def run_impulse(
         s.wait(0.1)
         fr = s.wait(0.5)
         link.send(f"XP{amp}")
-        fr += s.wait(width_s)
+        fr += s.frames(lambda f: False, width_s, renew=f"XP{amp}")
         link.send("XP0")
         fr += s.wait(after_s)
         link.send("SE")

@@ -113,6 +113,14 @@ def _harness() -> ctypes.CDLL:
         fn.restype = ctypes.c_uint32
     so.pil_isr_entry.argtypes = [ctypes.c_void_p]
     so.pil_isr_entry.restype = ctypes.c_uint64
+    so.pil_read.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_char_p, ctypes.c_uint16]
+    so.pil_read.restype = None
+    so.pil_drive.argtypes = [ctypes.c_void_p]
+    so.pil_drive.restype = ctypes.c_int16
+    so.pil_run.argtypes = [ctypes.c_void_p, ctypes.c_uint16, ctypes.c_uint64]
+    so.pil_run.restype = ctypes.c_int64
+    so.pil_reset.argtypes = [ctypes.c_void_p, ctypes.c_uint8]
+    so.pil_reset.restype = None
     so.pil_uart_backlog.argtypes = [ctypes.c_void_p]
     so.pil_uart_backlog.restype = ctypes.c_uint32
     return so
@@ -197,6 +205,33 @@ class EmulatedController:
     def isr_entry_cycle(self) -> int:
         """MCU cycle at which the last control interrupt was entered."""
         return int(self.lib.pil_isr_entry(self.h))
+
+    @property
+    def drive(self) -> int:
+        """The command on the pins now (OCR1A with DIR), PWM counts."""
+        return int(self.lib.pil_drive(self.h))
+
+    def run_cycles(self, counts: int, cycles: int) -> int:
+        """Run ``cycles`` whether or not the control interrupt comes (a hung firmware, a
+        watchdog reset); returns the control interrupts completed."""
+        n = int(self.lib.pil_run(self.h, int(counts), int(cycles)))
+        if n < 0:
+            raise VsatctlError("the emulated MCU stopped (crash or sleep with interrupts off)")
+        return n
+
+    def reset(self, mcucsr: int = 0) -> None:
+        """Reset the MCU with these MCUCSR flags set (0x04: brown-out)."""
+        self.lib.pil_reset(self.h, int(mcucsr))
+
+    def peek(self, addr: int, n: int) -> bytes:
+        """Read ``n`` bytes of the firmware's data space."""
+        buf = ctypes.create_string_buffer(n)
+        self.lib.pil_read(self.h, int(addr), buf, n)
+        return buf.raw
+
+    def poke(self, addr: int, data: bytes) -> None:
+        """Write the firmware's data space (a debugger's write; fault injection)."""
+        self.lib.pil_write(self.h, int(addr), bytes(data), len(data))
 
     @property
     def uart_backlog(self) -> int:

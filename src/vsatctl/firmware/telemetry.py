@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ConfigError, DataError, VsatctlError
+from .faults_params import SERVICE_KEY
 from .wire import BAUD, FIELD_NAMES, FLAGS, FrameDecoder, unwrap_periods
 
 #: CSV columns of a recorded log, in order (units in the names; flags as an integer)
@@ -29,6 +30,7 @@ COLUMNS = (
     "flags",
 )
 NO_DATA_S = 3.0  # wall time without any frame before a recording gives up
+RENEW_S = 30.0  # firmware time between renewals of the service mode (XT1) while recording
 
 
 class LinkError(VsatctlError):
@@ -63,11 +65,15 @@ class SerialLink:
         return new
 
     def telemetry(self, on: bool) -> None:
+        """Telemetry on (entering the firmware's service mode first) or off."""
+        if on:
+            self.send(f"XS{SERVICE_KEY}")
         self.send("XT1" if on else "XT0")
 
     def close(self) -> None:
         try:
             self.telemetry(False)
+            self.send("XS0")  # leave the service mode: nothing it set outlives the session
         finally:
             self.ser.close()
 
@@ -134,10 +140,13 @@ def collect(link: SerialLink, duration_s: float, rate_hz: int, *, until=None) ->
     got: list[tuple] = []
     last = time.monotonic()
     first_period = None
+    renew = max(1, round(RENEW_S * rate_hz))
     while True:
         new = link.poll()
         if new:
             last = time.monotonic()
+            if len(got) // renew != (len(got) + len(new)) // renew:
+                link.send("XT1")  # renews the service mode before its timeout
             for fr in new:
                 if first_period is None:
                     first_period = fr[0]

@@ -34,6 +34,7 @@
 #define ADDR_SPCR 0x2D
 #define ADDR_SPSR 0x2E
 #define ADDR_SPDR 0x2F
+#define ADDR_MCUCSR 0x54
 
 typedef struct {
     avr_t *avr;
@@ -303,6 +304,11 @@ int pil_boot(pil_t *h, uint64_t max_cycles)
     return -1;
 }
 
+void pil_read(const pil_t *h, uint16_t addr, uint8_t *data, uint16_t n)
+{
+    memcpy(data, h->avr->data + addr, n);
+}
+
 void pil_write(pil_t *h, uint16_t addr, const uint8_t *data, uint16_t n)
 {
     memcpy(h->avr->data + addr, data, n);
@@ -332,6 +338,40 @@ int pil_period(pil_t *h, uint16_t counts, int16_t *u, uint32_t *isr_cycles, uint
     *u = (h->avr->data[ADDR_PORTB] & (1u << DIR_BIT)) ? (int16_t)duty : (int16_t)-duty;
     *isr_cycles = h->isr_cycles;
     return 0;
+}
+
+/* The motor command the pins give now (OCR1A, DIR). */
+int16_t pil_drive(const pil_t *h)
+{
+    uint16_t duty = (uint16_t)(h->avr->data[ADDR_OCR1AL] | (h->avr->data[ADDR_OCR1AH] << 8));
+    return (h->avr->data[ADDR_PORTB] & (1u << DIR_BIT)) ? (int16_t)duty : (int16_t)-duty;
+}
+
+/* Run max_cycles with the sensor answering counts, whether or not the control interrupt runs
+ * (a hung firmware, a watchdog reset); returns the control interrupts completed meanwhile,
+ * or -1 if the firmware stopped. */
+int64_t pil_run(pil_t *h, uint16_t counts, uint64_t max_cycles)
+{
+    uint64_t end = h->avr->cycle + max_cycles;
+    uint32_t done = h->isr_done;
+
+    h->counts = counts;
+    while (h->avr->cycle < end) {
+        int state = avr_run(h->avr);
+        track_sp(h);
+        if (state == cpu_Done || state == cpu_Crashed) {
+            return -1;
+        }
+    }
+    return (int64_t)(h->isr_done - done);
+}
+
+/* A reset of the MCU with these MCUCSR flags set (a brown-out: 0x04), as the supply's
+ * supervisor would give it; the firmware boots again and reads them. */
+void pil_reset(pil_t *h, uint8_t mcucsr)
+{
+    avr_reset(h->avr);
+    h->avr->data[ADDR_MCUCSR] |= mcucsr;
 }
 
 uint64_t pil_isr_entry(const pil_t *h)
