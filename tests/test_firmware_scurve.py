@@ -202,10 +202,11 @@ def test_a_new_target_mid_move_continues_the_s_curve(loop_profile, tmp_path):
     except ToolchainError as exc:  # pragma: no cover - depends on the machine
         pytest.skip(str(exc))
     from vsatctl.firmware.emulator import Emulator
+    from vsatctl.firmware.faults_params import SERVICE_KEY
     from vsatctl.firmware.wire import FIELD_NAMES, FrameDecoder
 
     with Emulator(loop_profile, start_bits=1000, out_dir=tmp_path) as emu:
-        emu.send(b"XT1\n")
+        emu.send(b"XS%d\nXT1\n" % SERVICE_KEY)  # telemetry: in the service mode only
         emu.send(b"XG4000\n")
         data = emu.run_for(2.0)
         emu.send(b"XG2000\n")  # while cruising up at ~500 BITS/s

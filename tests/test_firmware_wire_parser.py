@@ -125,12 +125,14 @@ def oracle_line(text: str) -> str:
             az, el = (v, el) if tok[0] == "A" else (az, v)
         elif tok in ("SA", "SE"):
             what |= 16 if tok == "SA" else 32
-        elif tok[:1] == "X" and len(tok) > 2 and tok[1] in "TPKG":
+        elif tok in ("GS", "GE", "XF"):  # the status, error and fault queries
+            what |= {"GS": 0x200, "GE": 0x400, "XF": 0x800}[tok]
+        elif tok[:1] == "X" and len(tok) > 2 and tok[1] in "TPKGSR":
             if what & 64:
                 return "B"
             what |= 64
             ext, v = tok[1], _int(tok[2:])
-            if v is None or (ext == "T" and v not in (0, 1)):
+            if v is None or (ext == "T" and v not in (0, 1)) or (ext == "R" and v != 1):
                 return "B"
             val = v
         else:
@@ -157,7 +159,8 @@ def oracle(data: bytes) -> list[str]:
 TOKENS = ["AZ", "EL", "SA", "SE", "AZ180.0", "EL40.0", "EL-3.25", "EL.5", "EL1.23456", "XT1",
           "XT0", "XT2", "XP-150", "XK50", "XG4000", "XG1e3", "EL999999", "EL1234567", "AZ+1",
           "EL-", "EL.", "X", "XP", "#", "\t", " ", "  ", "MU", "MD", "ML", "MR", "MX", "PARK",
-          "PARKING", "RESET", "RESE", "M"]  # fmt: skip
+          "PARKING", "RESET", "RESE", "M", "GS", "GE", "GX", "XF", "XF1", "XS2626", "XS0",
+          "XS-1", "XR1", "XR0", "XR", "G"]  # fmt: skip
 lines = st.lists(st.sampled_from(TOKENS), max_size=8).map(lambda t: " ".join(t).encode() + b"\n")
 noise = st.binary(max_size=80)
 streams = st.lists(st.one_of(lines, lines, noise), max_size=30).map(b"".join)

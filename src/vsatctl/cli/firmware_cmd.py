@@ -138,6 +138,67 @@ def pil_cmd(
     res.check_budget()
 
 
+@app.command("faults")
+def faults_cmd(
+    only: Annotated[
+        str | None,
+        typer.Option("--only", help="Comma-separated faults to inject (default: every one)."),
+    ] = None,
+    rest: Annotated[
+        float, typer.Option("--rest", help="Time at rest with +-3 counts of noise [s].")
+    ] = 60.0,
+    start: Annotated[int, typer.Option("--from", help="Start of the move [BITS].")] = 2000,
+    target: Annotated[int, typer.Option("--to", help="Target of the move [BITS].")] = 3000,
+    fault_free: Annotated[
+        bool,
+        typer.Option("--fault-free/--no-fault-free",
+                     help="Also the fault-free moves (noise, load, wind) that must not trip."),
+    ] = True,
+    profile: cm.ProfileOpt = None,
+    out: OutOpt = DEFAULT_OUT,
+    json: cm.JsonOpt = False,
+):
+    """Fault injection on the emulated controller: each fault at several points of a move."""
+    from ..firmware.faults import run_faults
+
+    kinds = None if only is None else [k.strip() for k in only.split(",") if k.strip()]
+    prof = cm.get_profile(profile)
+    with cm.progress_bar(json) as update:
+        rep = run_faults(prof, out, kinds=kinds, rest_s=rest, start=start, target=target,
+                         profile_source=str(profile or "built-in"), progress=update,
+                         fault_free=fault_free)  # fmt: skip
+    if json:
+        cm.emit_json(rep.to_dict())
+    else:
+        _print_faults(rep)
+    if not rep.passed:
+        raise typer.Exit(1)
+
+
+def _print_faults(rep) -> None:
+    from rich.table import Table
+
+    t = Table(title="injected faults (times in ms; positions in counts)", header_style="bold")
+    for h in ("fault", "at s", "detect", "drive 0", "excursion", "past limit", "lock margin",
+              "code", "passed"):  # fmt: skip
+        t.add_column(h)
+    for row in rep.table():
+        t.add_row(*row)
+    cm.stdout.print(t)
+    for r in rep.faults:
+        if r.notes:
+            cm.stdout.print(f"{r.fault} at {r.at_s:.2f} s: {'; '.join(r.notes)}")
+    d = rep.to_dict()
+    cm.stdout.print(f"fault-free moves: {rep.no_fault_moves}, false trips: {rep.false_trips}; "
+                    f"control ISR max {rep.isr_cycles_max} cycles ({d['cpu_load_pct']} %)")  # fmt: skip
+    if rep.rest:
+        r = rep.rest
+        cm.stdout.print(f"at rest {r['seconds']:g} s, +-{r['noise_counts']} counts of noise: "
+                        f"drive on {r['drive_nonzero_periods']} periods, {r['reversals']} "
+                        f"reversals, max |u| {r['max_abs_u_bits']} bits")  # fmt: skip
+    cm.stdout.print("passed" if rep.passed else "FAILED")
+
+
 @app.command("run")
 def run_cmd(
     pty: Annotated[

@@ -30,7 +30,8 @@ from .wire import FIELDS
 DRIVE_ZERO_MS = 50.0
 LIMIT_OVER_COUNTS = 5
 FLAG_FAULT = 0x80
-ADDR_TCCR3B = 0x8A  # ATmega64 (and simavr's atmega128): Timer3's clock select
+ADDR_ETIMSK = 0x7D  # ATmega64 (and simavr's atmega128): Timer3's interrupt enables
+OCIE3A = 0x10
 BORF = 0x04
 #: the injected faults: the codes that are right for each (the first is the expected one)
 EXPECTED = {
@@ -62,7 +63,7 @@ class FaultRun:
     at_s: float  # injection, from the move's start
     detect_ms: float | None  # the firmware latched a fault, after the injection
     drive_zero_ms: float | None  # the pins drive 0 for good, after the fault was detectable
-    excursion_counts: float  # travel of the antenna after the fault became detectable
+    excursion_counts: float  # travel of the antenna from the injection until it rests
     past_limit_counts: float  # beyond an operating limit (0: never)
     lock_margin_counts: float  # closest approach to the lock
     code: str
@@ -230,3 +231,244 @@ class Suite:
         if k is None:
             raise ConfigError(f"the fault-free move {self.start} -> {self.target} never arrives")
         return k * self.T
+
+    # --- one injected fault -----------------------------------------------------------------
+    def inject(self, b: Bench, kind: str) -> None:
+        if kind == "open wiper":
+            b.reading_fn = lambda t: 2**self.fl.adc_bits - 1
+        elif kind == "shorted wiper":
+            b.reading_fn = lambda t: 0
+        elif kind == "frozen reading":
+            r = b.reading()
+            b.reading_fn = lambda t: r
+        elif kind == "noise":
+            b.noise = NOISE_FAULT_COUNTS
+        elif kind == "spike":
+            k = b.t
+            b.reading_fn = lambda t: t + SPIKE_COUNTS if b.t == k else t
+        elif kind == "slipping coupling":
+            t0 = b.true
+            b.reading_fn = lambda t: t0 + SLIP_FRACTION * (t - t0)
+        elif kind == "stalled actuator":
+            b.plant_stuck = True
+        elif kind == "watchdog reset":
+            # the control interrupt no longer runs (a hung control): the main loop goes on,
+            # nobody feeds the watchdog
+            m = b.mcu.peek(ADDR_ETIMSK, 1)[0]
+            b.mcu.poke(ADDR_ETIMSK, bytes([m & ~OCIE3A & 0xFF]))
+            b.hung = True
+        elif kind == "brown-out":
+            b.mcu.reset(BORF)
+        elif kind == "command flood":
+            b.send(b"AZ EL\nSA\nAZ\n" * 300)
+        elif kind == "stray bytes":
+            b.send(b"".join(STRAY))
+
+    def clear(self, b: Bench) -> None:
+        b.reading_fn, b.noise, b.plant_stuck = None, 0, False
+
+    def detectable(self, b: Bench, kind: str, k_inj: int, k_det: int) -> int:
+        """The period the fault became detectable: its signature is in the data."""
+        lg = {k: np.asarray(v) for k, v in b.log.items()}
+        fp = self.fp
+        if kind == "noise":
+            step = np.abs(np.diff(lg["reading"]))
+            k = _first(step > fp.rate_step, k_inj - 1)
+            return k_inj if k is None else k + 1
+        if kind in ("frozen reading", "stalled actuator", "slipping coupling"):
+            # driven hard over the window before k (the applied drive), the reading within
+            # the band over it
+            w = fp.stall_periods
+            hard = np.abs(lg["u"]) >= fp.u_hard
+            cand = []
+            for k in range(k_inj + w, len(hard)):
+                seg = lg["reading"][k - w : k + 1]
+                if hard[k - w : k].all() and np.ptp(seg) <= fp.stall_band:
+                    cand.append(k)
+                    break
+            lag = np.abs(lg["error_q"]) > fp.following_max * self.fl.q
+            kf = _first(lag, k_inj)
+            cand += [kf] if kf is not None else []
+            return min(cand) if cand else k_det
+        return k_inj
+
+    def run(self, kind: str, frac: float) -> FaultRun:
+        if kind == "open-loop timeout":
+            return self._run_timeout()
+        b = self.bench()
+        T = self.T
+        b.send(b"XG%d\n" % self.target)
+        k_move = b.t
+        b.step(max(1, round(frac * self.move_s / T)))
+        k_inj = b.t
+        self.inject(b, kind)
+        b.step(round((self.move_s + 1.0) / T) if kind in ONCE else round(1.5 / T))
+        return self._judge(b, kind, k_move, k_inj)
+
+    def _run_timeout(self) -> FaultRun:
+        b = self.bench()
+        b.send(b"XS%d\nXP120\n" % SERVICE_KEY)
+        k_inj = b.t
+        b.step(self.fp.open_timeout_periods + 50)
+        r = self._judge(b, "open-loop timeout", k_inj, k_inj,
+                        k_able=k_inj + self.fp.open_timeout_periods)  # fmt: skip
+        r.at_s = self.fp.open_timeout_periods * self.T
+        return r
+
+    def _judge(self, b: Bench, kind: str, k_move: int, k_inj: int, k_able=None) -> FaultRun:
+        T, fl = self.T, self.fl
+        flags = np.asarray(b.log["flags"])
+        k_det = _first((flags & FLAG_FAULT) != 0, k_inj)
+        if kind == "watchdog reset" and k_det is None:
+            k_det = _first(np.asarray(b.log["isr"][k_inj:]) > 0)
+            k_det = None if k_det is None else k_det + k_inj
+        code = b.code()
+        notes: list[str] = []
+        ok_code = code in EXPECTED[kind]
+        if k_able is None:
+            k_able = self.detectable(b, kind, k_inj, b.t - 1 if k_det is None else k_det)
+        k_end = b.t
+        # a normal command is refused while the fault is latched ...
+        refused = accepted = True
+        if EXPECTED[kind][0] != "none":
+            b.send(b"XG%d\n" % self.start)
+            b.step(40)
+            refused = not np.any(np.asarray(b.log["u"][k_end:]) != 0)
+            self.clear(b)
+            b.send(b"RESET\n")
+            b.step(10)
+            b.send(b"XG%d\n" % self.start)
+            k_after = b.t
+            b.step(60)
+            accepted = b.code() == "none" and bool(np.any(np.asarray(b.log["u"][k_after:]) != 0))
+        else:
+            b.step(0)
+        u = np.asarray(b.log["u"][:k_end])
+        true = np.asarray(b.log["true"][:k_end], dtype=float)
+        nz = np.flatnonzero(u[k_able:] != 0)
+        k_zero = k_able if not len(nz) else k_able + int(nz[-1]) + 1
+        zero_ms = None if k_zero >= k_end else (k_zero - k_able) * T * 1000
+        if EXPECTED[kind][0] == "none":
+            zero_ms, k_det = None, None
+            arrived = abs(true[-1] - self.target) <= 2
+            ok_state = self._service_clean(b)
+            if not arrived:
+                notes.append("the move did not arrive")
+            if not ok_state:
+                notes.append("service state changed")
+            passed = ok_code and arrived and ok_state
+            exc = 0.0
+        else:
+            exc = float(np.max(np.abs(true[k_inj:] - true[k_inj])))
+            in_time = zero_ms is not None and zero_ms <= DRIVE_ZERO_MS
+            if not in_time:
+                notes.append(f"drive not 0 within {DRIVE_ZERO_MS:g} ms")
+            if not refused:
+                notes.append("a command moved the antenna before the reset")
+            if not accepted:
+                notes.append("no normal command after the reset")
+            passed = ok_code and in_time and refused and accepted
+        past = float(max(0.0, true.max() - fl.limit_hi, fl.limit_lo - true.min()))
+        lock = float(self.fp.lock_counts - true.max())
+        passed = passed and past <= LIMIT_OVER_COUNTS and lock >= LOCK_MARGIN_COUNTS
+        if not ok_code:
+            notes.append(f"code {code}, expected {' or '.join(EXPECTED[kind])}")
+        self._done(b)
+        return FaultRun(
+            fault=kind,
+            at_s=(k_inj - k_move) * T,
+            detect_ms=None if k_det is None else (k_det - k_inj) * T * 1000,
+            drive_zero_ms=zero_ms,
+            excursion_counts=exc,
+            past_limit_counts=past,
+            lock_margin_counts=lock,
+            code=code,
+            passed=bool(passed),
+            detectable_ms=(k_able - k_inj) * T * 1000,
+            notes=notes,
+        )
+
+    def _service_clean(self, b: Bench) -> bool:
+        """Nothing the stray lines could set is set: P control, telemetry, the service mode."""
+        nm = avr_tools()["avr-nm"]
+        elf = self.build.elf
+        kp = int.from_bytes(b.mcu.peek(_symbol(elf, "kp_x100", nm), 4), "little", signed=True)
+        tel = b.mcu.peek(_symbol(elf, "telemetry_on", nm), 1)[0]
+        svc = b.mcu.peek(_symbol(elf, "service_on", nm), 1)[0]
+        out = b.mcu.uart_read()
+        return kp == 0 and tel == 0 and svc == 0 and b"\xa5\x5a" not in out
+
+    # --- fault-free runs --------------------------------------------------------------------
+    def no_fault(self, noise: int = 3) -> tuple[int, int]:
+        """Moves up and down, near both limits, with noise, a load and strong wind: (moves,
+        false trips)."""
+        from ..plant.disturbances import Disturbances
+
+        fl = self.fl
+        lo, hi = fl.limit_lo + 60, fl.limit_hi - 60
+        moves = [(self.start, self.target, None), (self.target, self.start, None),
+                 (self.target, hi, Disturbances(load_kg=14.0, wind_m_s=15.0)),
+                 (self.start, lo, Disturbances(load_kg=14.0, wind_m_s=-15.0))]  # fmt: skip
+        trips = 0
+        for i, (a, z, dist) in enumerate(moves):
+            b = Bench(self.build.elf, fl, self.profile, a, disturbances=dist, seed=i + 1)
+            b.noise = noise
+            b.step(10)
+            b.send(b"XG%d\n" % z)
+            b.step(round((abs(z - a) / 300.0 + 3.0) / self.T))
+            trips += int(np.any((np.asarray(b.log["flags"]) & FLAG_FAULT) != 0))
+            self._done(b)
+        return len(moves), trips
+
+    def rest(self, seconds: float, noise: int = 3) -> dict:
+        """At rest with +-noise counts on the reading: the drive and its reversals."""
+        b = self.bench(seed=99)
+        b.noise = noise
+        k0 = b.t
+        b.step(round(seconds / self.T))
+        u = np.asarray(b.log["u"][k0:])
+        s = np.sign(u[u != 0])
+        out = {
+            "seconds": seconds,
+            "noise_counts": noise,
+            "drive_nonzero_periods": int(np.count_nonzero(u)),
+            "reversals": int(np.count_nonzero(np.diff(s) != 0)) if len(s) > 1 else 0,
+            "max_abs_u_bits": int(np.max(np.abs(u))) if len(u) else 0,
+            "false_trips": int(np.any((np.asarray(b.log["flags"][k0:]) & FLAG_FAULT) != 0)),
+        }
+        self._done(b)
+        return out
+
+
+def run_faults(profile: Profile, out_dir: str | Path, *, kinds=None, fractions=FRACTIONS,
+               rest_s: float = 60.0, profile_source: str = "built-in", progress=None,
+               start: int = 2000, target: int = 3000, fault_free: bool = True,
+               ) -> FaultReport:  # fmt: skip
+    """The fault-injection suite (``kinds``: a subset of :data:`EXPECTED`)."""
+    kinds = list(EXPECTED) if kinds is None else list(kinds)
+    bad = [k for k in kinds if k not in EXPECTED]
+    if bad:
+        raise ConfigError(f"unknown fault {bad[0]!r}; one of: {', '.join(EXPECTED)}")
+    if not (np.isfinite(rest_s) and 0 <= rest_s <= 600):
+        raise ConfigError(f"--rest must be within 0..600 s, got {rest_s:g}")
+    s = Suite(profile, out_dir, profile_source=profile_source, start=start, target=target)
+    plan = [(k, f) for k in kinds for f in (fractions[1:2] if k in ONCE else fractions)]
+    runs = []
+    for i, (kind, frac) in enumerate(plan):
+        if progress:
+            progress("injected faults", i, len(plan))
+        runs.append(s.run(kind, frac))
+    if progress:
+        progress("injected faults", len(plan), len(plan))
+    moves, trips = s.no_fault() if fault_free else (0, 0)
+    rest = s.rest(rest_s) if rest_s > 0 else {}
+    if rest:
+        trips += rest["false_trips"]
+    return FaultReport(
+        faults=runs, no_fault_moves=moves, false_trips=trips, rest=rest,
+        isr_cycles_max=int(s.isr_max), cpu_load_pct=100.0 * s.isr_max / s.fl.cycles_per_period,
+        move={"start_bits": s.start, "target_bits": s.target, "duration_s": round(s.move_s, 2)},
+    )  # fmt: skip
+
+
+__all__ = ["CODE_OF", "EXPECTED", "FaultReport", "FaultRun", "run_faults"]

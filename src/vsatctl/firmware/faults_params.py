@@ -72,15 +72,24 @@ def fault_params(fl) -> FaultParams:
     dz = max(p.friction.deadzone_up_bits, -p.friction.deadzone_down_bits)
     u_hard = math.ceil(dz + (fl.u_max - dz) / 2)
     band = 2 * noise + 2
+    # the window: at least STALL_WINDOW_S, and long enough that the least travel at u_hard
+    # from rest (c (u - dz) (t - (1 - e^-at)/a), the model's gain without the margin) clears
+    # the band twice over
+    c, a = p.actuator.model_gain_c, p.actuator.model_pole_a_per_s
     stall_n = math.ceil(STALL_WINDOW_S * rate - 1e-9)
-    # the least travel at u_hard over the window from rest (c (u - dz) (t - (1 - e^-at)/a)),
-    # at the model's gain without the margin: it must clear the band twice over
-    c, a, t = p.actuator.model_gain_c, p.actuator.model_pole_a_per_s, stall_n / rate
-    travel = c * (u_hard - dz) * (t - (1 - math.exp(-a * t)) / a)
-    if travel < 2 * band:
+
+    def travel(n: int) -> float:
+        t = n / rate
+        return c * (u_hard - dz) * (t - (1 - math.exp(-a * t)) / a)
+
+    while travel(stall_n) < 2 * band and stall_n < rate:
+        stall_n += 1
+    t = stall_n / rate
+    if travel(stall_n) < 2 * band or stall_n > 255:
         raise ConfigError(
-            f"the stall check needs {2 * band} counts of travel in {t:g} s at u {u_hard}, the "
-            f"actuator model gives {travel:.1f}: a faster actuator or a quieter sensor"
+            f"the stall check needs {2 * band} counts of travel in at most 1 s at u {u_hard}, "
+            f"the actuator model gives {travel(stall_n):.1f}: a faster actuator or a quieter "
+            "sensor"
         )
     lo, hi = fl.limit_lo - OVERTRAVEL_COUNTS, fl.limit_hi + OVERTRAVEL_COUNTS
     if hi >= lock - LOCK_MARGIN_COUNTS or lo <= RAIL_COUNTS:
@@ -98,7 +107,7 @@ def fault_params(fl) -> FaultParams:
                 f"-> {math.ceil(v_max / rate)} a period + 2 x noise + 1",
         "u_hard": f"dead zone {dz:g} + half of the rest to u_max {fl.u_max}",
         "stall": f"{stall_n} periods ({t:g} s) within {band} counts at |u| >= {u_hard}: the "
-                 f"model moves {travel:.1f} counts",
+                 f"model moves {travel(stall_n):.1f} counts",
         "following": f"following_error_max_bits = {fw.following_error_max_bits:g}",
         "open_timeout": f"open_loop_timeout_s = {fw.open_loop_timeout_s:g}",
         "service_timeout": f"service_timeout_s = {fw.service_timeout_s:g}",

@@ -309,6 +309,7 @@ int main(void)
             uint8_t ev = vsat_line_feed(&line, (uint8_t)c);
             if (ev == VSAT_LINE_READY) {
                 serve_line(line.buf);
+                vsat_main_beat = 1; /* alive while it serves a flood of lines */
             } else if (ev == VSAT_LINE_DROPPED) {
                 vsat_flag(VSAT_FLAG_RX_ERROR);
             }

@@ -196,8 +196,11 @@ static int16_t open_loop_step(uint16_t counts)
     return open_pwm;
 }
 
+/* the ISR's steps, each called once: inlined, no call overhead in the control interrupt */
+#define ISR_STEP static inline __attribute__((always_inline))
+
 /* This period's command of the control (closed or open loop), before the fault checks. */
-static int16_t control(uint16_t counts)
+ISR_STEP int16_t control(uint16_t counts)
 {
     int16_t u = 0;
 
@@ -219,12 +222,13 @@ static int16_t control(uint16_t counts)
     return u;
 }
 
-static uint8_t check_drive(uint16_t counts, int16_t u)
+ISR_STEP uint8_t check_drive(uint16_t counts, int32_t pos_q, int16_t u)
 {
     vsat_drive_t d;
 
     d.u = u;
     d.desired_q = loop.desired_q;
+    d.position_q = pos_q;
     d.closed = running && !open_loop;
     d.has_traj = params.has_traj != VSAT_TRAJ_NONE;
     d.open_loop = open_loop;
@@ -233,7 +237,7 @@ static uint8_t check_drive(uint16_t counts, int16_t u)
 }
 
 /* The safe state: no drive, no motion pending; a reset holds the position it finds. */
-static void safe_state(void)
+ISR_STEP void safe_state(void)
 {
     running = 0;
     open_loop = 0;
@@ -241,7 +245,7 @@ static void safe_state(void)
 }
 
 /* A healthy period feeds the watchdog, while the main loop also runs. */
-static void feed_watchdog(void)
+ISR_STEP void feed_watchdog(void)
 {
     if (vsat_main_beat) {
         vsat_main_beat = 0;
@@ -254,7 +258,7 @@ static void feed_watchdog(void)
     }
 }
 
-static void record(uint16_t counts, int16_t u)
+ISR_STEP void record(uint16_t counts, int32_t pos_q, int16_t u)
 {
     position = counts;
     drive_now = u;
@@ -262,8 +266,8 @@ static void record(uint16_t counts, int16_t u)
     telemetry.period = periods++;
     telemetry.target = open_loop ? (int16_t)counts : (int16_t)loop.target;
     telemetry.counts = counts;
-    telemetry.desired_q = running || open_loop ? loop.desired_q : (int32_t)counts * VSAT_Q;
-    telemetry.error_q = telemetry.desired_q - (int32_t)counts * VSAT_Q;
+    telemetry.desired_q = running || open_loop ? loop.desired_q : pos_q;
+    telemetry.error_q = telemetry.desired_q - pos_q;
     telemetry.acc_q = open_loop ? 0 : sat32(loop.ctrl.acc_q);
     telemetry.u_calc = running || open_loop ? sat16(loop.u_calc) : 0;
     telemetry.u_applied = u;
@@ -282,6 +286,7 @@ ISR(TIMER3_COMPA_vect)
     uint16_t counts = sensor_read_counts();
     uint8_t seq = vsat_command.seq;
     int16_t u = 0;
+    int32_t pos_q;
     uint8_t fault;
 
     if (seq != seen_seq && vsat_command.mode == VSAT_MODE_RESET) {
@@ -299,9 +304,10 @@ ISR(TIMER3_COMPA_vect)
             take_request(counts);
         }
     }
+    pos_q = (int32_t)counts * VSAT_Q;
     if (!fault) {
         u = control(counts);
-        fault = check_drive(counts, u);
+        fault = check_drive(counts, pos_q, u);
     }
     if (fault) {
         u = 0;
@@ -309,7 +315,7 @@ ISR(TIMER3_COMPA_vect)
     }
     pwm_write(u);
     feed_watchdog();
-    record(counts, u);
+    record(counts, pos_q, u);
 }
 
 uint16_t vsat_position_counts(void)

@@ -70,7 +70,7 @@ static uint8_t stalled(vsat_faults_t *f, uint16_t counts, int16_t u)
 uint8_t vsat_fault_drive(vsat_faults_t *f, uint16_t counts, const vsat_drive_t *d)
 {
     uint8_t code = VSAT_FAULT_NONE;
-    int32_t err_q = d->desired_q - (int32_t)counts * VSAT_Q;
+    int32_t err_q = d->desired_q - d->position_q;
 
     if (stalled(f, counts, d->u)) {
         code = VSAT_FAULT_STALL;

@@ -36,7 +36,8 @@ typedef struct {
 /* What the drive check needs of this period. */
 typedef struct {
     int16_t u;         /* the command about to be applied */
-    int32_t desired_q; /* the trajectory's position, q (closed loop) */
+    int32_t desired_q;  /* the trajectory's position, q (closed loop) */
+    int32_t position_q; /* the reading, q */
     uint8_t closed;    /* the closed loop runs */
     uint8_t has_traj;  /* with a trajectory (the following error is checked) */
     uint8_t open_loop; /* open-loop PWM */
