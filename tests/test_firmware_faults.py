@@ -158,12 +158,12 @@ def test_status_queries_fault_latch_and_explicit_reset(suite):
     b = suite.bench()
     try:
         assert _reply(b, b"GS\n") == b"GS1\n" and _reply(b, b"GE\n") == b"GE1\n"
-        assert _reply(b, b"XF\n") == b"XF0 R0 S0\n"  # simavr's power-up sets no MCUCSR flag
+        assert _reply(b, b"XF\n") == b"XF0 R1 S0\n"  # R1: power-on (MCUCSR PORF)
         b.reading_fn = lambda t: 8191  # open wiper
         b.step(3)
         assert b.code() == "sensor" and b.mcu.drive == 0
         assert _reply(b, b"GS\n") == b"GS8\n" and _reply(b, b"GE\n") == b"GE2\n"
-        assert _reply(b, b"XF\n") == b"XF1 R0 S0\n"
+        assert _reply(b, b"XF\n") == b"XF1 R1 S0\n"
         b.reading_fn = None
         b.send(b"XG3000\n")  # refused while latched, even with the wiper back
         b.step(30)
@@ -236,8 +236,9 @@ def test_injected_faults_pass_at_the_middle_of_the_move(suite):
 
 
 def test_the_judgement_fails_on_an_undetectable_fault(suite, monkeypatch):
-    """A 10-count spike is within the rate check's 13: no fault, so the run must fail."""
-    monkeypatch.setattr(fsuite, "SPIKE_COUNTS", 10)
+    """A 4-count spike on a move of 5 counts a period stays within the rate check's 13 counts:
+    no fault, so the run must fail."""
+    monkeypatch.setattr(fsuite, "SPIKE_COUNTS", 4)
     r = suite.run("spike", 0.5)
     assert not r.passed and r.code == "none"
 

@@ -48,6 +48,15 @@ static void post(uint8_t mode, int16_t target, int16_t pwm)
     }
 }
 
+/* The explicit reset: clears a latched fault and stops the elevation (vsat_board.h). */
+static void post_reset(void)
+{
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        vsat_command.reset_seq++;
+    }
+}
+
 static void azimuth_advance(void)
 {
     uint16_t now = vsat_periods();
@@ -137,7 +146,7 @@ static void extension(char ext, int32_t v)
     case 'R': /* XR1: the explicit reset */
         service_leave(0);
         az_target_mdeg = az_mdeg;
-        post(VSAT_MODE_RESET, 0, 0);
+        post_reset();
         break;
     case 'G':
         if (v >= VSAT_LIMIT_LO && v <= VSAT_LIMIT_HI) {
@@ -244,7 +253,7 @@ static void serve_line(const char *text)
         default: /* 'Z', RESET: stop both axes, clear a latched fault */
             service_leave(0);
             az_target_mdeg = az_mdeg;
-            post(VSAT_MODE_RESET, 0, 0);
+            post_reset();
             break;
         }
     }

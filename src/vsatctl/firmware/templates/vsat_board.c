@@ -25,6 +25,7 @@ static vsat_loop_t loop;
 static vsat_loop_params_t params;
 static int32_t params_kp; /* 0: the profile's loop, else P control with this Kp x 100 */
 static uint8_t seen_seq;
+static uint8_t seen_reset;
 static uint8_t running;
 static uint8_t open_loop;
 static int16_t open_pwm;
@@ -289,10 +290,16 @@ ISR(TIMER3_COMPA_vect)
     int32_t pos_q;
     uint8_t fault;
 
-    if (seq != seen_seq && vsat_command.mode == VSAT_MODE_RESET) {
-        seen_seq = seq; /* the explicit reset: clear, stop, hold what the next period finds */
-        vsat_faults_clear(&faults);
-        safe_state();
+    if (vsat_command.reset_seq != seen_reset) { /* the explicit reset */
+        seen_reset = vsat_command.reset_seq;
+        if (faults.code != VSAT_FAULT_NONE) { /* clear; the next period holds what it finds */
+            vsat_faults_clear(&faults);
+            safe_state();
+        } else if (open_loop) { /* no fault: the stop of SE */
+            open_pwm = 0;
+        } else if (running) {
+            running = vsat_loop_stop(&params, &loop, counts);
+        }
         flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
     }
     fault = vsat_fault_reading(&faults, counts);

@@ -18,8 +18,7 @@
 enum vsat_mode {
     VSAT_MODE_MOVE = 0, /* closed loop to target_counts (P control with kp_x100 if not 0) */
     VSAT_MODE_HOLD = 1, /* stop: hold the present position (open loop: motor off) */
-    VSAT_MODE_OPEN = 2, /* open-loop PWM pwm_bits, safe stop before the operating limits */
-    VSAT_MODE_RESET = 3 /* clear a latched fault and stop: hold the present position */
+    VSAT_MODE_OPEN = 2  /* open-loop PWM pwm_bits, safe stop before the operating limits */
 };
 
 /* Request mailbox, written by the command interface (or a debugger / the PIL harness): the
@@ -30,6 +29,9 @@ typedef struct {
     volatile uint8_t mode;
     volatile int16_t pwm_bits;
     volatile int32_t kp_x100;
+    /* the explicit reset (RESET, XR1): a new value clears a latched fault and stops (holds
+     * the present position), before the period's request, which it never overwrites */
+    volatile uint8_t reset_seq;
 } vsat_command_t;
 
 /* Telemetry flags */
