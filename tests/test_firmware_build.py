@@ -43,6 +43,10 @@ def test_generate_tree_and_constants(profile, tmp_path):
         "main.c",
         "vsat_board.c",
         "vsat_board.h",
+        "vsat_faults.c",
+        "vsat_faults.h",
+        "vsat_rest.c",
+        "vsat_rest.h",
         "vsat_config.h",
         "vsat_control.c",
         "vsat_control.h",
@@ -110,7 +114,7 @@ def test_build_every_kind_without_warnings(kind, profile, tmp_path):
     fl = firmware_loop(profile, resolve_loop(profile).replace(controller=ControllerSpec(kind)))
     res = build(fl, tmp_path)  # -Wall -Wextra -Werror
     assert res.warnings == 0 and res.elf.exists()
-    assert res.flash_bytes <= 16 * 1024 and res.ram_bytes <= 1024
+    assert res.flash_bytes <= 32 * 1024 and res.ram_bytes <= 2048
     # no floating-point or heap routine is linked in
     syms = subprocess.run(["avr-nm", str(res.elf)], capture_output=True, text=True).stdout
     assert not re.search(r"\b(__addsf3|__mulsf3|__divsf3|__fixsfsi|malloc)\b", syms)

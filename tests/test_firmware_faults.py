@@ -277,6 +277,13 @@ def test_cli_faults_bad_input_is_one_line(args, tmp_path):
     assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
 
 
+def test_quiet_at_rest_with_noise(suite):
+    """+-3 counts of noise on the reading at rest: the in-position gate parks the drive at 0,
+    no reversal, and a move afterwards runs normally."""
+    r = suite.rest(10.0, noise=3)
+    assert r["drive_nonzero_periods"] == 0 and r["reversals"] == 0 and r["false_trips"] == 0
+
+
 def test_noise_counts_are_bounded(suite):
     b = suite.bench(seed=3)
     b.noise = 3

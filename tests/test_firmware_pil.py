@@ -60,8 +60,11 @@ def test_moves_bit_exact(profile, start, target, tmp_path):
     the simulation period by period, positions and commands."""
     r = run_pil(profile, start, target, out_dir=tmp_path)
     assert r.max_abs_diff_bits == 0
-    assert np.array_equal(r.u_applied_bits, r.sim_u_applied_bits)
+    n = r.compared_periods  # up to the first park of the in-position gate (issue 26)
+    assert n > 0 and np.array_equal(r.u_applied_bits[:n], r.sim_u_applied_bits[:n])
     assert r.first_divergence is None
+    # then quiet at rest: the drive is 0 and the antenna stays on the target
+    assert not np.any(r.u_applied_bits[n:]) and np.ptp(r.position_bits[n:], initial=0) == 0
 
 
 def test_past_the_limit_the_firmware_never_drives_outward(profile, linkage, tmp_path):

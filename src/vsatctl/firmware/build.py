@@ -15,6 +15,7 @@ AVR_SOURCES = (
     "main.c",
     "vsat_board.c",
     "vsat_faults.c",
+    "vsat_rest.c",
     "vsat_control.c",
     "vsat_scurve.c",
     "vsat_params.c",

@@ -53,6 +53,7 @@ ONCE = ("open-loop timeout", "command flood", "stray bytes")  # whole-move or on
 NOISE_FAULT_COUNTS = 20  # the noise fault: +-20 counts (the rate check's 13 a period)
 SPIKE_COUNTS = 300
 SLIP_FRACTION = 0.3  # the slipping coupling passes this fraction of the motion to the pot
+REST_SETTLE_S = 1.0  # at rest: measured from this long after the boot's hold
 STRAY = (b"XK1\n", b"XT1\n", b"XP200\n", b"XK99999\n", b"XS1234\n", b"XS2625\n", b"XP-255\n",
          b"XS 2626\n", b"X\x00K1\n", b"xk1\n", b"XK1 XT1\n", b"\xa5\x5aXT1\n")  # fmt: skip
 
@@ -91,7 +92,9 @@ class FaultReport:
 
     @property
     def passed(self) -> bool:
-        return all(r.passed for r in self.faults) and self.false_trips == 0
+        quiet = not self.rest or (self.rest["drive_nonzero_periods"] == 0
+                                  and self.rest["reversals"] == 0)  # fmt: skip
+        return all(r.passed for r in self.faults) and self.false_trips == 0 and quiet
 
     def to_dict(self) -> dict:
         return {
@@ -424,6 +427,7 @@ class Suite:
         """At rest with +-noise counts on the reading: the drive and its reversals."""
         b = self.bench(seed=99)
         b.noise = noise
+        b.step(round(REST_SETTLE_S / self.T))  # the hold settles and the gate parks
         k0 = b.t
         b.step(round(seconds / self.T))
         u = np.asarray(b.log["u"][k0:])

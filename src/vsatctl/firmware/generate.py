@@ -31,6 +31,8 @@ STATIC = (
     "vsat_board.c",
     "vsat_faults.h",
     "vsat_faults.c",
+    "vsat_rest.h",
+    "vsat_rest.c",
     "vsat_kin.h",
     "vsat_kin.c",
     "vsat_proto.h",

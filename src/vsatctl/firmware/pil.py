@@ -165,6 +165,7 @@ class EmulatedController:
             raise VsatctlError(f"simavr: {err.value.decode()}")
         self.h = ctypes.c_void_p(h)
         self.command_addr = _symbol(elf, "vsat_command", tools["avr-nm"])
+        self.rest_addr = _symbol(elf, "rest", tools["avr-nm"])  # vsat_rest_t, parked first
         if self.lib.pil_boot(self.h, fl.cycles_per_period) != 0:
             raise VsatctlError("the firmware did not reach its idle loop within one period")
         self.seq = 0
@@ -205,6 +206,11 @@ class EmulatedController:
     def isr_entry_cycle(self) -> int:
         """MCU cycle at which the last control interrupt was entered."""
         return int(self.lib.pil_isr_entry(self.h))
+
+    @property
+    def parked(self) -> bool:
+        """The in-position gate holds the drive at 0 (vsat_rest.h)."""
+        return self.peek(self.rest_addr, 1)[0] != 0
 
     @property
     def drive(self) -> int:
@@ -258,6 +264,8 @@ CAUSES = {
     "drives further out (the simulator has no such guard)",
     "unexplained": "a real difference between the firmware and the simulation",
 }
+#: the in-position gate (vsat_rest.c) is outside the compared control law: once it parks the
+#: drive at 0 the comparison ends (the simulation's loop goes on stepping at rest)
 
 
 # --- the comparison ------------------------------------------------------------------------
@@ -278,14 +286,25 @@ class PilResult:
     cpu_budget_pct: float
     wall_s: float
     host_u_applied_bits: np.ndarray | None = None  # the host build of the core, same readings
+    compared_periods: int = 0  # up to the first park of the in-position gate (all: never)
     first_divergence: dict | None = None
     metrics: dict = field(default_factory=dict)
     scenario_label: str = ""
     equivalent_command: str = ""
 
     @property
+    def _n(self) -> int:
+        return self.compared_periods or len(self.time_s)
+
+    @property
+    def parked_at_s(self) -> float | None:
+        """When the in-position gate first parked the drive (None: never)."""
+        return None if self._n >= len(self.time_s) else float(self.time_s[self._n])
+
+    @property
     def max_abs_diff_bits(self) -> float:
-        return float(np.max(np.abs(self.position_bits - self.sim_position_bits)))
+        n = self._n
+        return float(np.max(np.abs(self.position_bits[:n] - self.sim_position_bits[:n])))
 
     @property
     def cpu_load_pct(self) -> float:
@@ -300,11 +319,15 @@ class PilResult:
             "max_abs_diff_bits": self.max_abs_diff_bits,
             "max_abs_diff_deg": self.max_abs_diff_deg,
             "max_abs_diff_u_bits": float(
-                np.max(np.abs(self.u_applied_bits - self.sim_u_applied_bits))
+                np.max(np.abs(self.u_applied_bits - self.sim_u_applied_bits)[: self._n])
             ),
             "max_abs_diff_u_vs_host_core_bits": float(
-                np.max(np.abs(self.u_applied_bits - self.host_u_applied_bits))
+                np.max(np.abs(self.u_applied_bits - self.host_u_applied_bits)[: self._n])
             ),
+            "compared_periods": self._n,
+            "parked_at_s": self.parked_at_s,
+            "max_abs_u_parked_bits": float(np.max(np.abs(self.u_applied_bits[self._n :]),
+                                                  initial=0.0)),  # fmt: skip
             "first_divergence": self.first_divergence,
             "isr_cycles_min": int(self.isr_cycles.min()),
             "isr_cycles_max": int(self.isr_cycles.max()),
@@ -336,7 +359,11 @@ class PilResult:
                 f"compared with: {self.equivalent_command}",
                 f"max |position difference| {d['max_abs_diff_bits']:g} BITS "
                 f"({d['max_abs_diff_deg']:.3g} deg), max |u difference| "
-                f"{d['max_abs_diff_u_bits']:g} bits over {d['periods']} periods",
+                f"{d['max_abs_diff_u_bits']:g} bits over {d['compared_periods']} of "
+                f"{d['periods']} periods"
+                + ("" if d["parked_at_s"] is None else
+                   f" (then at rest: drive parked at 0 from {d['parked_at_s']:.2f} s, "
+                   f"max |u| {d['max_abs_u_parked_bits']:g})"),
                 f"control ISR {d['isr_cycles_min']}..{d['isr_cycles_max']} cycles "
                 f"(max {d['isr_us_max']:.0f} us), CPU load {d['cpu_load_pct']:.2f} % "
                 f"(budget {self.cpu_budget_pct:g} %)",
@@ -440,8 +467,9 @@ def _check_whole_bits(start_bits, target_bits) -> None:
 
 def _first_divergence(fl, ref, pos: np.ndarray, u: np.ndarray, ties) -> dict | None:
     """Where the firmware's run first differs from the simulation's, and why (None: never)."""
-    sim_u = np.asarray(ref.u_applied_bits, dtype=float)
-    bad = np.flatnonzero((u != sim_u) | (pos != np.asarray(ref.position_bits)))
+    n = len(u)  # the compared periods (up to the first park of the in-position gate)
+    sim_u = np.asarray(ref.u_applied_bits, dtype=float)[:n]
+    bad = np.flatnonzero((u != sim_u) | (pos != np.asarray(ref.position_bits)[:n]))
     if not len(bad):
         return None
     k = int(bad[0])
@@ -499,9 +527,12 @@ def run_pil(
         u = np.empty(n)
         cyc = np.empty(n, dtype=np.int64)
         counts = loop.position_bits
+        parked = n
         for k in range(n):
             pos[k] = counts
             u[k], cyc[k] = mcu.period(int(counts))
+            if parked == n and mcu.parked:
+                parked = k
             counts = plant_period(loop, int(u[k]))
         stack = mcu.stack_bytes
         move_metrics = loop.metrics()
@@ -513,7 +544,7 @@ def run_pil(
     from .sil import c_loop, core_library
 
     host_u, ties = c_loop(core_library(fl), fl, int(target_bits), pos.astype(np.uint16))
-    first = _first_divergence(fl, ref, pos, u, ties)
+    first = _first_divergence(fl, ref, pos[:parked], u[:parked], ties)
     to_deg = _elevation(lk)
     # the move's metrics: the simulator's own, over the firmware-driven periods
     metrics = move_metrics.to_dict()
@@ -527,7 +558,9 @@ def run_pil(
         isr_cycles=cyc,
         sim_position_bits=np.asarray(ref.position_bits, dtype=float),
         sim_u_applied_bits=np.asarray(ref.u_applied_bits, dtype=float),
-        max_abs_diff_deg=float(np.max(np.abs(to_deg(pos) - to_deg(ref.position_bits)))),
+        max_abs_diff_deg=float(
+            np.max(np.abs(to_deg(pos[:parked]) - to_deg(ref.position_bits[:parked])))
+        ),
         build=b,
         stack_bytes=stack,
         cycles_per_period=fl.cycles_per_period,
@@ -542,6 +575,7 @@ def run_pil(
         build_period_s=fl.period_s,
         host_u_applied_bits=host_u.astype(float),
         first_divergence=first,
+        compared_periods=parked,
     )
 
 

@@ -9,6 +9,7 @@
 
 #include "vsat_board.h"
 #include "vsat_faults.h"
+#include "vsat_rest.h"
 
 #define ADC_CS_PORT PORTB
 #define ADC_CS_PIN PB0
@@ -34,6 +35,7 @@ static volatile uint16_t position;
 static volatile uint16_t periods;
 static vsat_telemetry_t telemetry;
 static vsat_faults_t faults;
+static vsat_rest_t rest;
 static uint16_t open_age;  /* periods since the last XP command */
 static uint8_t main_stale; /* periods since the main loop last ran */
 static uint8_t boot_cause; /* MCUCSR at boot */
@@ -119,6 +121,7 @@ void vsat_board_init(uint8_t reset_cause)
 {
     boot_cause = reset_cause;
     vsat_faults_clear(&faults);
+    vsat_rest_reset(&rest);
     /* a watchdog or brown-out reset leaves the drive off until an explicit reset */
     if (reset_cause & _BV(WDRF)) {
         (void)vsat_fault_latch(&faults, VSAT_FAULT_WATCHDOG);
@@ -155,7 +158,8 @@ static void take_request(uint16_t counts)
             flags |= VSAT_FLAG_REFUSED; /* the present motion goes on as it is */
             break;
         }
-        /* the same loop already moving: a new target continues the motion (S-curve) */
+        vsat_rest_reset(&rest); /* a request ends a park */
+    /* the same loop already moving: a new target continues the motion (S-curve) */
         same = running && !open_loop && params_kp == vsat_command.kp_x100;
         if (params_kp != vsat_command.kp_x100) {
             load_params(vsat_command.kp_x100);
@@ -200,6 +204,22 @@ static int16_t open_loop_step(uint16_t counts)
 /* the ISR's steps, each called once: inlined, no call overhead in the control interrupt */
 #define ISR_STEP static inline __attribute__((always_inline))
 
+/* The in-position gate (vsat_rest.h) of the profile's loop (P control, XK, is left as it
+ * is: its stall shows the dead zone); 1: parked, drive 0 and the loop not stepped. */
+ISR_STEP uint8_t at_rest(uint16_t counts)
+{
+    uint8_t g;
+
+    if (params_kp != 0) {
+        return 0;
+    }
+    g = vsat_rest_step(&rest, counts, loop.target, loop.desired_q == loop.target * VSAT_Q);
+    if (g == VSAT_REST_RESUME) { /* off the target: the loop starts afresh from here */
+        running = vsat_loop_command(&params, &loop, (int16_t)loop.target, counts);
+    }
+    return g == VSAT_REST_PARKED;
+}
+
 /* This period's command of the control (closed or open loop), before the fault checks. */
 ISR_STEP int16_t control(uint16_t counts)
 {
@@ -217,7 +237,7 @@ ISR_STEP int16_t control(uint16_t counts)
             running = vsat_loop_command(&params, &loop, (int16_t)counts, counts);
         }
         if (running) { /* outside the operating range and no valid command: never drive */
-            u = vsat_loop_step(&params, &loop, counts);
+            u = at_rest(counts) ? 0 : vsat_loop_step(&params, &loop, counts);
         }
     }
     return u;
@@ -243,6 +263,7 @@ ISR_STEP void safe_state(void)
     running = 0;
     open_loop = 0;
     open_pwm = 0;
+    vsat_rest_reset(&rest);
 }
 
 /* A healthy period feeds the watchdog, while the main loop also runs. */
