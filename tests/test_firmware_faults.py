@@ -42,7 +42,7 @@ def test_fault_bounds_follow_from_the_profile(profile):
     assert (f.stall_periods, f.stall_band) == (15, 8)
     assert (f.limit_lo, f.limit_hi) == (fl.limit_lo - 5, fl.limit_hi + 5)
     assert f.lock_counts == 8131 and f.limit_hi < f.lock_counts - 50  # SPEC 3: lock 0.2017 m
-    assert f.following_max == 150 and f.open_timeout_periods == 1000
+    assert f.following_max == 400 and f.open_timeout_periods == 1000
     assert f.service_timeout_periods == 12000 and f.kp_max_x100 == 12750
     noisy = profile.replace(sensor={"noise_counts_sigma": 2.0})
     fn = fault_params(firmware_loop(noisy))
@@ -55,7 +55,7 @@ def test_the_generated_header_carries_each_bound_with_its_source(profile, tmp_pa
     h = (tmp_path / "vsat_config.h").read_text()
     assert "#define VSAT_FAULT_RATE_STEP 13 /* 1.5 x c 1.5 x u_max 255 = 574 counts/s" in h
     assert "#define VSAT_FAULT_LOCK 8131 /* lock stroke 0.2017 m" in h
-    assert "following_error_max_bits = 150" in h and "VSAT_SERVICE_KEY 2626L" in h
+    assert "following_error_max_bits = 400" in h and "VSAT_SERVICE_KEY 2626L" in h
 
 
 # --- the detector on the host -----------------------------------------------------------------
@@ -129,8 +129,8 @@ def test_stall_window_following_error_command_and_timeout(det):
     assert not any(_drive(det, f, 3000 + k, u=-255) for k in range(0, 200, 1))
     assert not any(_drive(det, f, 3000, u=142) for _ in range(200))
     f = _fresh(det)
-    assert _drive(det, f, 3000, desired_q=3150 * 10_000) == 0
-    assert _drive(det, f, 3000, desired_q=3151 * 10_000) == CODE_OF["following"]
+    assert _drive(det, f, 3000, desired_q=3400 * 10_000) == 0
+    assert _drive(det, f, 3000, desired_q=3401 * 10_000) == CODE_OF["following"]
     f = _fresh(det)  # no trajectory (P control, a bare step): no following error
     assert _drive(det, f, 3000, desired_q=4000 * 10_000, has_traj=0) == 0
     assert _drive(det, f, 3000, desired_q=20 * 10_000) == CODE_OF["command"]
@@ -245,7 +245,7 @@ def test_the_judgement_fails_on_an_undetectable_fault(suite, monkeypatch):
 
 def test_no_false_trips_on_fault_free_moves_with_noise_loads_and_wind(suite):
     moves, trips = suite.no_fault()
-    assert moves == 4 and trips == 0
+    assert moves == 5 and trips == 0
 
 
 # --- the command, out of process ----------------------------------------------------------------

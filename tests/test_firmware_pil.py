@@ -64,7 +64,8 @@ def test_moves_bit_exact(profile, start, target, tmp_path):
     assert n > 0 and np.array_equal(r.u_applied_bits[:n], r.sim_u_applied_bits[:n])
     assert r.first_divergence is None
     # then quiet at rest: the drive is 0 and the antenna stays on the target
-    assert not np.any(r.u_applied_bits[n:]) and np.ptp(r.position_bits[n:], initial=0) == 0
+    assert not np.any(r.u_applied_bits[n:])
+    assert n == len(r.position_bits) or np.ptp(r.position_bits[n:]) == 0
 
 
 def test_past_the_limit_the_firmware_never_drives_outward(profile, linkage, tmp_path):

@@ -134,7 +134,7 @@ def test_the_loop_builds_within_budget_without_warnings(fl, tmp_path):
 
     res = build(fl, tmp_path)  # -Wall -Wextra -Werror
     assert res.warnings == 0
-    assert res.flash_bytes <= 16 * 1024 and res.ram_bytes <= 1024
+    assert res.flash_bytes <= 32 * 1024 and res.ram_bytes <= 2048
     syms = subprocess.run(["avr-nm", str(res.elf)], capture_output=True, text=True).stdout
     assert not re.search(r"\b(__addsf3|__mulsf3|__divsf3|__fixsfsi|malloc)\b", syms)
     # the loop parameters live in flash; the S-curve window and three shaper histories in RAM

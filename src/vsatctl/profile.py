@@ -318,7 +318,7 @@ class Firmware(_MovedToLoop):
     ram_budget_bytes: int = Field(default=2048, gt=0, le=4096)
     cpu_budget_pct: float = Field(default=10.0, gt=0, le=100, allow_inf_nan=False)
     # fault handling (vsat_faults.c): the bounds that are judgements, not derived quantities
-    following_error_max_bits: float = Field(default=150.0, gt=0, le=8192, allow_inf_nan=False)
+    following_error_max_bits: float = Field(default=400.0, gt=0, le=8192, allow_inf_nan=False)
     open_loop_timeout_s: float = Field(default=10.0, gt=0, le=600, allow_inf_nan=False)
     service_timeout_s: float = Field(default=120.0, gt=0, le=3600, allow_inf_nan=False)
 

@@ -53,7 +53,7 @@ ONCE = ("open-loop timeout", "command flood", "stray bytes")  # whole-move or on
 NOISE_FAULT_COUNTS = 20  # the noise fault: +-20 counts (the rate check's 13 a period)
 SPIKE_COUNTS = 300
 SLIP_FRACTION = 0.3  # the slipping coupling passes this fraction of the motion to the pot
-REST_SETTLE_S = 1.0  # at rest: measured from this long after the boot's hold
+REST_SETTLE_S = 3.0  # at rest: measured from this long after the boot's hold
 STRAY = (b"XK1\n", b"XT1\n", b"XP200\n", b"XK99999\n", b"XS1234\n", b"XS2625\n", b"XP-255\n",
          b"XS 2626\n", b"X\x00K1\n", b"xk1\n", b"XK1 XT1\n", b"\xa5\x5aXT1\n")  # fmt: skip
 
@@ -123,7 +123,7 @@ class Bench:
     """One emulated controller over the plant: period by period, with the injections."""
 
     def __init__(self, elf: Path, fl, profile: Profile, start: int, *, disturbances=None,
-                 seed: int = 0):  # fmt: skip
+                 seed: int = 0, effects=None):  # fmt: skip
         from ..plant.disturbances import Disturbances
 
         self.fl, self.profile = fl, profile
@@ -131,7 +131,7 @@ class Bench:
         nm = avr_tools()["avr-nm"]
         self.addr_tel = _symbol(elf, "telemetry", nm)
         self.addr_faults = _symbol(elf, "faults", nm)
-        sc = pil_scenario(fl, start, start, 1.0, stall=False)
+        sc = pil_scenario(fl, start, start, 1.0, stall=False, effects=effects)
         sc = dataclasses.replace(sc, disturbances=disturbances or Disturbances())
         self.loop = plant_loop(profile, sc)
         self.rng = np.random.default_rng(seed)
@@ -403,18 +403,23 @@ class Suite:
 
     # --- fault-free runs --------------------------------------------------------------------
     def no_fault(self, noise: int = 3) -> tuple[int, int]:
-        """Moves up and down, near both limits, with noise, a load and strong wind: (moves,
-        false trips)."""
+        """Moves up and down, near both limits, with noise, a load and strong wind, and on the
+        slow identified actuator (correction 1, `firmware run`'s plant): (moves, false
+        trips)."""
         from ..plant.disturbances import Disturbances
 
         fl = self.fl
         lo, hi = fl.limit_lo + 60, fl.limit_hi - 60
-        moves = [(self.start, self.target, None), (self.target, self.start, None),
-                 (self.target, hi, Disturbances(load_kg=14.0, wind_m_s=15.0)),
-                 (self.start, lo, Disturbances(load_kg=14.0, wind_m_s=-15.0))]  # fmt: skip
+        load = Disturbances(load_kg=14.0, wind_m_s=15.0)
+        slow = fl.loop.effects.replace(correction=1.0, stall_stop_s=None)
+        moves = [(self.start, self.target, None, None), (self.target, self.start, None, None),
+                 (self.target, hi, load, None),
+                 (self.start, lo, Disturbances(load_kg=14.0, wind_m_s=-15.0), None),
+                 (hi, lo, load, slow)]  # fmt: skip
         trips = 0
-        for i, (a, z, dist) in enumerate(moves):
-            b = Bench(self.build.elf, fl, self.profile, a, disturbances=dist, seed=i + 1)
+        for i, (a, z, dist, fx) in enumerate(moves):
+            b = Bench(self.build.elf, fl, self.profile, a, disturbances=dist, seed=i + 1,
+                      effects=fx)  # fmt: skip
             b.noise = noise
             b.step(10)
             b.send(b"XG%d\n" % z)

@@ -37,7 +37,8 @@ OVERTRAVEL_COUNTS = 5  # a reading this far past an operating limit is a fault
 LOCK_MARGIN_COUNTS = 50  # the drive must never come within this of the mechanical lock
 NOISE_SIGMAS = 6  # the reading's noise peak: 6 sigma of [sensor] noise_counts_sigma
 STALL_WINDOW_S = 0.15  # driven hard this long with the reading inside the band: a stall
-REST_SETTLE_S = 0.2  # settled this long before the drive is parked at 0
+REST_SETTLE_S = 0.2  # on the target this long before the drive is parked at 0 ...
+REST_SETTLE_WIDE_S = 2.0  # ... or within the noise peak this long (a noisy reading)
 SERVICE_KEY = 2626  # XS<key> enters the service mode (a stray line cannot be this)
 
 
@@ -59,7 +60,8 @@ class FaultParams:
     wdt_ms: int  # the watchdog's timeout (WDTO_30MS)
     rest_in: int  # quiet at rest: parked within this of the target (filtered reading) ...
     rest_out: int  # ... and moving again beyond this
-    rest_settle: int  # periods within rest_in before the park
+    rest_settle: int  # periods within half a count before the park ...
+    rest_settle_wide: int  # ... or within rest_in
     source: dict
 
 
@@ -116,8 +118,9 @@ def fault_params(fl) -> FaultParams:
         "open_timeout": f"open_loop_timeout_s = {fw.open_loop_timeout_s:g}",
         "service_timeout": f"service_timeout_s = {fw.service_timeout_s:g}",
         "kp_max": f"u_max {fl.u_max} / 2 counts of error",
-        "rest": f"parked within the noise peak {noise} counts for {REST_SETTLE_S:g} s, moving "
-                f"again beyond twice it, {2 * noise} counts (the mean of 8 readings)",
+        "rest": f"parked within half a count for {REST_SETTLE_S:g} s or the noise peak {noise} "
+                f"counts for {REST_SETTLE_WIDE_S:g} s, moving again beyond twice it, "
+                f"{2 * noise} counts (the mean of 8 readings)",
     }  # fmt: skip
     return FaultParams(
         rail=RAIL_COUNTS,
@@ -137,6 +140,7 @@ def fault_params(fl) -> FaultParams:
         rest_in=noise,
         rest_out=2 * noise,
         rest_settle=min(255, math.ceil(REST_SETTLE_S * rate - 1e-9)),
+        rest_settle_wide=min(65535, math.ceil(REST_SETTLE_WIDE_S * rate - 1e-9)),
         source=src,
     )
 

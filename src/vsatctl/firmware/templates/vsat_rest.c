@@ -8,6 +8,7 @@ void vsat_rest_reset(vsat_rest_t *r)
     uint8_t i;
 
     r->parked = 0;
+    r->exact = 0;
     r->settled = 0;
     r->head = 0;
     r->filled = 0;
@@ -17,9 +18,16 @@ void vsat_rest_reset(vsat_rest_t *r)
     }
 }
 
+static void unsettle(vsat_rest_t *r)
+{
+    r->parked = 0;
+    r->exact = 0;
+    r->settled = 0;
+}
+
 uint8_t vsat_rest_step(vsat_rest_t *r, uint16_t counts, int32_t target, uint8_t arrived)
 {
-    int32_t err_n; /* (target - mean reading) x VSAT_REST_N */
+    int32_t err_n; /* |target - mean reading| x VSAT_REST_N */
 
     r->sum = r->sum - r->hist[r->head] + counts;
     r->hist[r->head] = counts;
@@ -28,8 +36,7 @@ uint8_t vsat_rest_step(vsat_rest_t *r, uint16_t counts, int32_t target, uint8_t 
         r->filled++;
     }
     if (!arrived || r->filled < VSAT_REST_N) {
-        r->parked = 0;
-        r->settled = 0;
+        unsettle(r);
         return VSAT_REST_RUN;
     }
     err_n = target * VSAT_REST_N - (int32_t)r->sum;
@@ -38,17 +45,26 @@ uint8_t vsat_rest_step(vsat_rest_t *r, uint16_t counts, int32_t target, uint8_t 
     }
     if (r->parked) {
         if (err_n > VSAT_REST_OUT * VSAT_REST_N) {
-            r->parked = 0;
-            r->settled = 0;
+            unsettle(r);
             return VSAT_REST_RESUME;
         }
         return VSAT_REST_PARKED;
     }
     if (err_n > VSAT_REST_IN * VSAT_REST_N) {
-        r->settled = 0;
+        unsettle(r);
         return VSAT_REST_RUN;
     }
-    if (++r->settled >= VSAT_REST_SETTLE) {
+    if (r->settled != UINT16_MAX) {
+        r->settled++;
+    }
+    if (2 * err_n <= VSAT_REST_N) {
+        if (r->exact != UINT8_MAX) {
+            r->exact++;
+        }
+    } else {
+        r->exact = 0;
+    }
+    if (r->exact >= VSAT_REST_SETTLE || r->settled >= VSAT_REST_SETTLE_WIDE) {
         r->parked = 1;
         return VSAT_REST_PARKED;
     }
