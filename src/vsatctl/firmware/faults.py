@@ -53,7 +53,7 @@ ONCE = ("open-loop timeout", "command flood", "stray bytes")  # whole-move or on
 NOISE_FAULT_COUNTS = 20  # the noise fault: +-20 counts (the rate check's 13 a period)
 SPIKE_COUNTS = 300
 SLIP_FRACTION = 0.3  # the slipping coupling passes this fraction of the motion to the pot
-REST_SETTLE_S = 3.0  # at rest: measured from this long after the boot's hold
+REST_SETTLE_S = 12.0  # at rest: measured from this long after the boot's hold
 STRAY = (b"XK1\n", b"XT1\n", b"XP200\n", b"XK99999\n", b"XS1234\n", b"XS2625\n", b"XP-255\n",
          b"XS 2626\n", b"X\x00K1\n", b"xk1\n", b"XK1 XT1\n", b"\xa5\x5aXT1\n")  # fmt: skip
 

@@ -38,7 +38,8 @@ LOCK_MARGIN_COUNTS = 50  # the drive must never come within this of the mechanic
 NOISE_SIGMAS = 6  # the reading's noise peak: 6 sigma of [sensor] noise_counts_sigma
 STALL_WINDOW_S = 0.15  # driven hard this long with the reading inside the band: a stall
 REST_SETTLE_S = 0.2  # on the target this long before the drive is parked at 0 ...
-REST_SETTLE_WIDE_S = 2.0  # ... or within the noise peak this long (a noisy reading)
+REST_SETTLE_WIDE_S = 10.0  # ... or within the noise peak this long (a noisy reading): the
+# integral brings a stalled antenna onto the target within about 6 s (SPEC 10's PI)
 SERVICE_KEY = 2626  # XS<key> enters the service mode (a stray line cannot be this)
 
 
