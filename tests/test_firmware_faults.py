@@ -102,8 +102,15 @@ def _readings(det, seq):
 
 def test_rails_lock_limits_and_rate(det, profile):
     fl = firmware_loop(profile)
-    for bad, code in ((0, "sensor"), (8, "sensor"), (8183, "sensor"), (8191, "sensor"),
-                      (8131, "sensor"), (fl.limit_lo - 6, "limit"), (fl.limit_hi + 6, "limit")):
+    for bad, code in (
+        (0, "sensor"),
+        (8, "sensor"),
+        (8183, "sensor"),
+        (8191, "sensor"),
+        (8131, "sensor"),
+        (fl.limit_lo - 6, "limit"),
+        (fl.limit_hi + 6, "limit"),
+    ):
         got, _ = _readings(det, [bad])
         assert got == [CODE_OF[code]], bad
     ok, _ = _readings(det, [fl.limit_lo - 5, fl.limit_hi + 5])

@@ -151,8 +151,10 @@ def faults_cmd(
     target: Annotated[int, typer.Option("--to", help="Target of the move [BITS].")] = 3000,
     fault_free: Annotated[
         bool,
-        typer.Option("--fault-free/--no-fault-free",
-                     help="Also the fault-free moves (noise, load, wind) that must not trip."),
+        typer.Option(
+            "--fault-free/--no-fault-free",
+            help="Also the fault-free moves (noise, load, wind) that must not trip.",
+        ),
     ] = True,
     profile: cm.ProfileOpt = None,
     out: OutOpt = DEFAULT_OUT,
@@ -189,8 +191,10 @@ def _print_faults(rep) -> None:
         if r.notes:
             cm.stdout.print(f"{r.fault} at {r.at_s:.2f} s: {'; '.join(r.notes)}")
     d = rep.to_dict()
-    cm.stdout.print(f"fault-free moves: {rep.no_fault_moves}, false trips: {rep.false_trips}; "
-                    f"control ISR max {rep.isr_cycles_max} cycles ({d['cpu_load_pct']} %)")  # fmt: skip
+    cm.stdout.print(
+        f"fault-free moves: {rep.no_fault_moves}, false trips: {rep.false_trips}; "
+        f"control ISR max {rep.isr_cycles_max} cycles ({d['cpu_load_pct']} %)"
+    )
     if rep.rest:
         r = rep.rest
         cm.stdout.print(f"at rest {r['seconds']:g} s, +-{r['noise_counts']} counts of noise: "

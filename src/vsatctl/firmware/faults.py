@@ -53,6 +53,8 @@ ONCE = ("open-loop timeout", "command flood", "stray bytes")  # whole-move or on
 NOISE_FAULT_COUNTS = 20  # the noise fault: +-20 counts (the rate check's 13 a period)
 SPIKE_COUNTS = 300
 SLIP_FRACTION = 0.3  # the slipping coupling passes this fraction of the motion to the pot
+POST_S = {"slipping coupling": 3.0}  # observed after the injection (default 1.5 s): the lag
+# of a slipping coupling takes its time to reach the following-error bound
 REST_SETTLE_S = 12.0  # at rest: measured from this long after the boot's hold
 STRAY = (b"XK1\n", b"XT1\n", b"XP200\n", b"XK99999\n", b"XS1234\n", b"XS2625\n", b"XP-255\n",
          b"XS 2626\n", b"X\x00K1\n", b"xk1\n", b"XK1 XT1\n", b"\xa5\x5aXT1\n")  # fmt: skip
@@ -305,7 +307,7 @@ class Suite:
         b.step(max(1, round(frac * self.move_s / T)))
         k_inj = b.t
         self.inject(b, kind)
-        b.step(round((self.move_s + 1.0) / T) if kind in ONCE else round(1.5 / T))
+        b.step(round((self.move_s + 1.0) / T) if kind in ONCE else round(POST_S.get(kind, 1.5) / T))
         return self._judge(b, kind, k_move, k_inj)
 
     def _run_timeout(self) -> FaultRun:

@@ -326,8 +326,9 @@ class PilResult:
             ),
             "compared_periods": self._n,
             "parked_at_s": self.parked_at_s,
-            "max_abs_u_parked_bits": float(np.max(np.abs(self.u_applied_bits[self._n :]),
-                                                  initial=0.0)),  # fmt: skip
+            "max_abs_u_parked_bits": float(
+                np.max(np.abs(self.u_applied_bits[self._n :]), initial=0.0)
+            ),  # fmt: skip
             "first_divergence": self.first_divergence,
             "isr_cycles_min": int(self.isr_cycles.min()),
             "isr_cycles_max": int(self.isr_cycles.max()),
@@ -361,9 +362,12 @@ class PilResult:
                 f"({d['max_abs_diff_deg']:.3g} deg), max |u difference| "
                 f"{d['max_abs_diff_u_bits']:g} bits over {d['compared_periods']} of "
                 f"{d['periods']} periods"
-                + ("" if d["parked_at_s"] is None else
-                   f" (then at rest: drive parked at 0 from {d['parked_at_s']:.2f} s, "
-                   f"max |u| {d['max_abs_u_parked_bits']:g})"),
+                + (
+                    ""
+                    if d["parked_at_s"] is None
+                    else f" (then at rest: drive parked at 0 from {d['parked_at_s']:.2f} s, "
+                    f"max |u| {d['max_abs_u_parked_bits']:g})"
+                ),
                 f"control ISR {d['isr_cycles_min']}..{d['isr_cycles_max']} cycles "
                 f"(max {d['isr_us_max']:.0f} us), CPU load {d['cpu_load_pct']:.2f} % "
                 f"(budget {self.cpu_budget_pct:g} %)",
