@@ -19,6 +19,7 @@ from ..fileio import write_text_atomic
 from ..kinematics import ElevationLinkage
 from ..loop import loop_label
 from . import kintable, wire
+from .faults_params import fault_substitutions
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
@@ -29,6 +30,10 @@ STATIC = (
     "vsat_scurve.c",
     "vsat_board.h",
     "vsat_board.c",
+    "vsat_faults.h",
+    "vsat_faults.c",
+    "vsat_rest.h",
+    "vsat_rest.c",
     "vsat_kin.h",
     "vsat_kin.c",
     "vsat_proto.h",
@@ -280,6 +285,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         **divisor_substitutions(fl),
     }
     d.update(wire_substitutions(fl, lk))
+    d.update(fault_substitutions(fl))
     return {k: str(v) for k, v in d.items()}
 
 

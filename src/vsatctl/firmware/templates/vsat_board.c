@@ -4,9 +4,12 @@
 #include <avr/interrupt.h>
 #include <avr/io.h>
 #include <avr/pgmspace.h>
+#include <avr/wdt.h>
 #include <util/atomic.h>
 
 #include "vsat_board.h"
+#include "vsat_faults.h"
+#include "vsat_rest.h"
 
 #define ADC_CS_PORT PORTB
 #define ADC_CS_PIN PB0
@@ -15,6 +18,7 @@
 #define DIR_PIN PB6
 
 vsat_command_t vsat_command;
+volatile uint8_t vsat_main_beat;
 
 static vsat_loop_t loop;
 /* the loop that runs: the profile's (vsat_loop_params, in flash) or its P-control variant
@@ -22,6 +26,7 @@ static vsat_loop_t loop;
 static vsat_loop_params_t params;
 static int32_t params_kp; /* 0: the profile's loop, else P control with this Kp x 100 */
 static uint8_t seen_seq;
+static uint8_t seen_reset;
 static uint8_t running;
 static uint8_t open_loop;
 static int16_t open_pwm;
@@ -29,6 +34,13 @@ static volatile uint8_t flags;
 static volatile uint16_t position;
 static volatile uint16_t periods;
 static vsat_telemetry_t telemetry;
+static vsat_faults_t faults;
+static vsat_rest_t rest;
+static uint16_t open_age;  /* periods since the last XP command */
+static uint8_t main_stale; /* periods since the main loop last ran */
+static uint8_t boot_cause; /* MCUCSR at boot */
+static volatile uint8_t fault_now;
+static volatile int16_t drive_now;
 
 static void spi_init(void)
 {
@@ -68,9 +80,11 @@ static void pwm_init(void)
     TCCR1B = _BV(WGM13) | _BV(WGM12) | _BV(CS10);
 }
 
-/* Signed command: direction pin first, then the duty. */
+/* Signed command: direction pin first, then the duty; 0 disconnects OC1A from the timer
+ * (the pin then holds its PORTB level, low: no fast-PWM glitch at a compare value of 0). */
 static void pwm_write(int16_t u)
 {
+    TCCR1A = (uint8_t)((u != 0 ? _BV(COM1A1) : 0) | _BV(WGM11));
     if (u >= 0) {
         DIR_PORT |= _BV(DIR_PIN);
         OCR1A = (uint16_t)u;
@@ -103,12 +117,23 @@ static void load_params(int32_t kp_x100)
     }
 }
 
-void vsat_board_init(void)
+void vsat_board_init(uint8_t reset_cause)
 {
+    boot_cause = reset_cause;
+    vsat_faults_clear(&faults);
+    vsat_rest_reset(&rest);
+    /* a watchdog or brown-out reset leaves the drive off until an explicit reset */
+    if (reset_cause & _BV(WDRF)) {
+        (void)vsat_fault_latch(&faults, VSAT_FAULT_WATCHDOG);
+    } else if (reset_cause & _BV(BORF)) {
+        (void)vsat_fault_latch(&faults, VSAT_FAULT_BROWN_OUT);
+    }
+    fault_now = faults.code;
     load_params(0);
     spi_init();
     pwm_init();
     control_timer_init();
+    wdt_enable(WDTO_30MS);
 }
 
 static int32_t sat32(int64_t v)
@@ -133,7 +158,8 @@ static void take_request(uint16_t counts)
             flags |= VSAT_FLAG_REFUSED; /* the present motion goes on as it is */
             break;
         }
-        /* the same loop already moving: a new target continues the motion (S-curve) */
+        vsat_rest_reset(&rest); /* a request ends a park */
+    /* the same loop already moving: a new target continues the motion (S-curve) */
         same = running && !open_loop && params_kp == vsat_command.kp_x100;
         if (params_kp != vsat_command.kp_x100) {
             load_params(vsat_command.kp_x100);
@@ -151,6 +177,7 @@ static void take_request(uint16_t counts)
         open_loop = 1;
         running = 0;
         open_pwm = vsat_command.pwm_bits;
+        open_age = 0;
         flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
         break;
     default: /* VSAT_MODE_HOLD */
@@ -174,44 +201,149 @@ static int16_t open_loop_step(uint16_t counts)
     return open_pwm;
 }
 
-ISR(TIMER3_COMPA_vect)
+/* the ISR's steps, each called once: inlined, no call overhead in the control interrupt */
+#define ISR_STEP static inline __attribute__((always_inline))
+
+/* The in-position gate (vsat_rest.h) of the profile's loop (P control, XK, is left as it
+ * is: its stall shows the dead zone); 1: parked, drive 0 and the loop not stepped. */
+ISR_STEP uint8_t at_rest(uint16_t counts)
 {
-    uint16_t counts = sensor_read_counts();
-    uint8_t seq = vsat_command.seq;
+    uint8_t g;
+
+    if (params_kp != 0) {
+        return 0;
+    }
+    g = vsat_rest_step(&rest, counts, loop.target, loop.desired_q == loop.target * VSAT_Q);
+    if (g == VSAT_REST_RESUME) { /* off the target: the loop starts afresh from here */
+        running = vsat_loop_command(&params, &loop, (int16_t)loop.target, counts);
+    }
+    return g == VSAT_REST_PARKED;
+}
+
+/* This period's command of the control (closed or open loop), before the fault checks. */
+ISR_STEP int16_t control(uint16_t counts)
+{
     int16_t u = 0;
 
-    if (seq != seen_seq) {
-        seen_seq = seq;
-        take_request(counts);
-    }
     if (open_loop) {
         u = open_loop_step(counts);
         loop.desired_q = (int32_t)counts * VSAT_Q;
         loop.u_calc = u;
+        if (open_age != UINT16_MAX) {
+            open_age++;
+        }
     } else {
         if (!running) { /* no move yet: hold where the antenna is */
             running = vsat_loop_command(&params, &loop, (int16_t)counts, counts);
         }
         if (running) { /* outside the operating range and no valid command: never drive */
-            u = vsat_loop_step(&params, &loop, counts);
+            u = at_rest(counts) ? 0 : vsat_loop_step(&params, &loop, counts);
         }
     }
-    pwm_write(u);
+    return u;
+}
+
+ISR_STEP uint8_t check_drive(uint16_t counts, int32_t pos_q, int16_t u)
+{
+    vsat_drive_t d;
+
+    d.u = u;
+    d.desired_q = loop.desired_q;
+    d.position_q = pos_q;
+    d.closed = running && !open_loop;
+    d.has_traj = params.has_traj != VSAT_TRAJ_NONE;
+    d.open_loop = open_loop;
+    d.open_age = open_age;
+    return vsat_fault_drive(&faults, counts, &d);
+}
+
+/* The safe state: no drive, no motion pending; a reset holds the position it finds. */
+ISR_STEP void safe_state(void)
+{
+    running = 0;
+    open_loop = 0;
+    open_pwm = 0;
+    vsat_rest_reset(&rest);
+}
+
+/* A healthy period feeds the watchdog, while the main loop also runs. */
+ISR_STEP void feed_watchdog(void)
+{
+    if (vsat_main_beat) {
+        vsat_main_beat = 0;
+        main_stale = 0;
+    } else if (main_stale != UINT8_MAX) {
+        main_stale++;
+    }
+    if (main_stale < VSAT_MAIN_STALE_PERIODS) {
+        wdt_reset();
+    }
+}
+
+ISR_STEP void record(uint16_t counts, int32_t pos_q, int16_t u)
+{
     position = counts;
+    drive_now = u;
+    fault_now = faults.code;
     telemetry.period = periods++;
     telemetry.target = open_loop ? (int16_t)counts : (int16_t)loop.target;
     telemetry.counts = counts;
-    telemetry.desired_q = running || open_loop ? loop.desired_q : (int32_t)counts * VSAT_Q;
-    telemetry.error_q = telemetry.desired_q - (int32_t)counts * VSAT_Q;
+    telemetry.desired_q = running || open_loop ? loop.desired_q : pos_q;
+    telemetry.error_q = telemetry.desired_q - pos_q;
     telemetry.acc_q = open_loop ? 0 : sat32(loop.ctrl.acc_q);
     telemetry.u_calc = running || open_loop ? sat16(loop.u_calc) : 0;
     telemetry.u_applied = u;
     telemetry.flags = (uint8_t)((flags & (uint8_t)~(VSAT_FLAG_CLOSED | VSAT_FLAG_OPEN |
-                                                     VSAT_FLAG_STALLED | VSAT_FLAG_P_CONTROL)) |
+                                                     VSAT_FLAG_STALLED | VSAT_FLAG_P_CONTROL |
+                                                     VSAT_FLAG_FAULT)) |
                                 (running ? VSAT_FLAG_CLOSED : 0u) |
                                 (open_loop ? VSAT_FLAG_OPEN : 0u) |
                                 (loop.stalled && running ? VSAT_FLAG_STALLED : 0u) |
-                                (params_kp != 0 ? VSAT_FLAG_P_CONTROL : 0u));
+                                (params_kp != 0 ? VSAT_FLAG_P_CONTROL : 0u) |
+                                (faults.code ? VSAT_FLAG_FAULT : 0u));
+}
+
+ISR(TIMER3_COMPA_vect)
+{
+    uint16_t counts = sensor_read_counts();
+    uint8_t seq = vsat_command.seq;
+    int16_t u = 0;
+    int32_t pos_q;
+    uint8_t fault;
+
+    if (vsat_command.reset_seq != seen_reset) { /* the explicit reset */
+        seen_reset = vsat_command.reset_seq;
+        if (faults.code != VSAT_FAULT_NONE) { /* clear; the next period holds what it finds */
+            vsat_faults_clear(&faults);
+            safe_state();
+        } else if (open_loop) { /* no fault: the stop of SE */
+            open_pwm = 0;
+        } else if (running) {
+            running = vsat_loop_stop(&params, &loop, counts);
+        }
+        flags &= (uint8_t)~(VSAT_FLAG_SAFE_STOP | VSAT_FLAG_REFUSED);
+    }
+    fault = vsat_fault_reading(&faults, counts);
+    if (seq != seen_seq) {
+        seen_seq = seq;
+        if (fault) {
+            flags |= VSAT_FLAG_REFUSED; /* nothing moves until the explicit reset */
+        } else {
+            take_request(counts);
+        }
+    }
+    pos_q = (int32_t)counts * VSAT_Q;
+    if (!fault) {
+        u = control(counts);
+        fault = check_drive(counts, pos_q, u);
+    }
+    if (fault) {
+        u = 0;
+        safe_state();
+    }
+    pwm_write(u);
+    feed_watchdog();
+    record(counts, pos_q, u);
 }
 
 uint16_t vsat_position_counts(void)
@@ -258,4 +390,25 @@ void vsat_flag(uint8_t flag)
     {
         flags |= flag;
     }
+}
+
+uint8_t vsat_fault_code(void)
+{
+    return fault_now;
+}
+
+uint8_t vsat_reset_cause(void)
+{
+    return boot_cause;
+}
+
+int16_t vsat_drive_bits(void)
+{
+    int16_t v;
+
+    ATOMIC_BLOCK(ATOMIC_RESTORESTATE)
+    {
+        v = drive_now;
+    }
+    return v;
 }
