@@ -110,7 +110,7 @@ def divisor_substitutions(fl: FirmwareLoop) -> dict:
     n = fl.scurve.n if fl.scurve is not None else 1
     out = {}
     for name, d in (("q", fl.q), ("k", max(1, fl.q // fl.scale)), ("den", fl.scale * fl.q),
-                    ("scout", 100 * n), ("hund", 100)):  # fmt: skip
+                    ("scout", 100 * n), ("hund", 100), ("lead", max(1, fl.q // 100))):  # fmt: skip
         m, sh = magic_divisor(d)
         out[f"magic_{name}"], out[f"shift_{name}"] = f"{m}ULL", sh
     return out
@@ -134,6 +134,8 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
             "sc_vmax_up": 0, "sc_vmax_down": 0, "sc_at": 0, "sc_vmax_src": "-",
             "sc_vmax_down_src": "-", "sc_accel_src": "-", "sc_v_fits": 0, "sc_a_fits": 0,
             "sc_m_max": 1, "sc_gov_lead": 0, "sc_gov_step": 0, "sc_gov_src": "off",
+            "sc_div_n": 3, "sc_div_magic": f"{magic_divisor(2)[0]}UL",
+            "sc_div_shift": str(magic_divisor(2)[1]),
             "sc_cap_k": 0, "sc_cap_src": "speed cap off",
             "sc_gov_decel_src": "-",
         }  # fmt: skip
@@ -152,6 +154,9 @@ def scurve_substitutions(fl: FirmwareLoop) -> dict:
         "sc_v_fits": int(sc.n * sc.vmax * sc.step * sc.v_num < 2**31),
         "sc_a_fits": int(2 * sc.vmax * sc.step * sc.a_num < 2**31),
         "sc_m_max": -(-sc.vmax // sc.at),
+        "sc_div_n": (dn := sc.n + 2 + -(-sc.vmax // sc.at)),
+        "sc_div_magic": ", ".join(f"{magic_divisor(d)[0]}UL" for d in range(2, dn)),
+        "sc_div_shift": ", ".join(str(magic_divisor(d)[1]) for d in range(2, dn)),
         "sc_gov_lead": sc.gov_lead_x100, "sc_gov_step": sc.gov_step,
         "sc_cap_k": sc.cap_k,
         "sc_cap_src": "speed cap off" if not sc.cap_k else (

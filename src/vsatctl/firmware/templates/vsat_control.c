@@ -137,34 +137,36 @@ int64_t vsat_ctrl_step(const vsat_ctrl_params_t *p, vsat_ctrl_state_t *s, int32_
     return u;
 }
 
-/* the table's dead zone at the reading (counts; the table's end above it), linear between
+/* the tables' dead zones at the reading (counts; the tables' ends above it), linear between
  * breakpoints, rounded to whole counts halves away from zero (control.feedforward.deadzone_at);
  * the step 2^VSAT_FF_DZ_SHIFT makes every division a shift, the products 16 x 16 bits */
-static int16_t ff_dz_at(const int16_t *tab, uint16_t counts)
+static int16_t ff_dz_lerp(int16_t lo, int16_t hi, int16_t frac)
 {
-    const uint16_t top = (uint16_t)(VSAT_FF_DZ_N - 1) << VSAT_FF_DZ_SHIFT;
-    const uint16_t r = counts > top ? top : counts;
-    uint8_t i = (uint8_t)(r >> VSAT_FF_DZ_SHIFT);
-    int32_t num;
+    const int32_t num = (int32_t)(int16_t)(hi - lo) * frac;
+    const int32_t half = 1L << VSAT_FF_DZ_SHIFT;
 
-    if (i > VSAT_FF_DZ_N - 2) {
-        i = VSAT_FF_DZ_N - 2;
-    }
-    num = (int32_t)(int16_t)(tab[i + 1] - tab[i]) * (int16_t)(r - ((uint16_t)i << VSAT_FF_DZ_SHIFT));
-    num = (num >= 0) ? (int32_t)(((uint32_t)(2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1))
-                     : -(int32_t)(((uint32_t)(-2 * num + (1L << VSAT_FF_DZ_SHIFT))) >> (VSAT_FF_DZ_SHIFT + 1));
-    return (int16_t)(tab[i] + num);
+    return (int16_t)(lo + ((num >= 0) ? (int16_t)((uint32_t)(2 * num + half) >> (VSAT_FF_DZ_SHIFT + 1))
+                                      : -(int16_t)((uint32_t)(half - 2 * num) >> (VSAT_FF_DZ_SHIFT + 1))));
 }
 
 void vsat_ff_deadzones(const vsat_ff_params_t *p, uint16_t counts, int16_t *up, int16_t *down)
 {
-    if (p->has_table) {
-        *up = ff_dz_at(p->dz_up_tab, counts);
-        *down = ff_dz_at(p->dz_down_tab, counts);
-    } else {
+    const uint16_t top = (uint16_t)(VSAT_FF_DZ_N - 1) << VSAT_FF_DZ_SHIFT;
+    const uint16_t r = counts > top ? top : counts;
+    uint8_t i = (uint8_t)(r >> VSAT_FF_DZ_SHIFT);
+    int16_t frac;
+
+    if (!p->has_table) {
         *up = p->dz_up;
         *down = p->dz_down;
+        return;
     }
+    if (i > VSAT_FF_DZ_N - 2) {
+        i = VSAT_FF_DZ_N - 2;
+    }
+    frac = (int16_t)(r - ((uint16_t)i << VSAT_FF_DZ_SHIFT));
+    *up = ff_dz_lerp(p->dz_up_tab[i], p->dz_up_tab[i + 1], frac);
+    *down = ff_dz_lerp(p->dz_down_tab[i], p->dz_down_tab[i + 1], frac);
 }
 
 #if VSAT_WITH_FF
@@ -498,7 +500,12 @@ int16_t vsat_loop_step(const vsat_loop_params_t *p, vsat_loop_t *l, uint16_t cou
 #if VSAT_WITH_SCURVE
     if (p->has_traj == VSAT_TRAJ_SCURVE) {
         /* the lead of last period's reference over this reading, 0.01 count (exact) */
-        const int32_t lead_x100 = (l->desired_q - pos_q) / (VSAT_Q / 100);
+        /* (truncated toward zero as C's division; a multiply, not the library's signed
+         * 32-bit division) */
+        const int32_t lag_q = l->desired_q - pos_q;
+        const int32_t lead_x100 =
+            (lag_q >= 0) ? (int32_t)VSAT_UDIV(lag_q, VSAT_MAGIC_LEAD, VSAT_SHIFT_LEAD)
+                         : -(int32_t)VSAT_UDIV(-lag_q, VSAT_MAGIC_LEAD, VSAT_SHIFT_LEAD);
         if (p->scurve.cap_k != 0) {
             vsat_scurve_params_t sp = p->scurve;
             scurve_cap(&sp, p->u_max, dz_up, dz_down);

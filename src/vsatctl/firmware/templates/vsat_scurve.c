@@ -78,6 +78,21 @@ static int32_t sc_stop_units(int32_t v, int32_t at)
 #endif
 }
 
+static const uint32_t sc_div_magic[VSAT_SC_DIV_N - 2] = VSAT_SC_DIV_MAGIC;
+static const uint8_t sc_div_shift[VSAT_SC_DIV_N - 2] = VSAT_SC_DIV_SHIFT;
+
+/* x / d of x >= 0, d >= 1: a multiply for the divisors of this generator, else the division */
+static int32_t sc_div(int32_t x, int32_t d)
+{
+    if (d == 1) {
+        return x;
+    }
+    if (d < VSAT_SC_DIV_N) {
+        return (int32_t)VSAT_UDIV(x, sc_div_magic[d - 2], sc_div_shift[d - 2]);
+    }
+    return x / d;
+}
+
 /* The largest v in [lo, hi] with periods v + E(v) <= lim (lo if none), in closed form: the
  * largest break point k A T with k (k + 2 periods - 1) <= 2 lim / A T (integer square root,
  * corrected by +-1; or summed up to it when there are at most VSAT_SC_LOOP_MAX), then the
@@ -116,7 +131,7 @@ static int32_t sc_largest(int32_t lo, int32_t hi, int32_t e_hi, int32_t periods,
         k--;
     }
 #endif
-    v = (lim + at * ((k * (k + 1)) / 2)) / (periods + k);
+    v = sc_div(lim + at * ((k * (k + 1)) / 2), periods + k);
     return (v > lo) ? v : lo;
 }
 
