@@ -29,7 +29,8 @@ RANK = {
     "__main__": 12, "__init__": 12,
 }  # fmt: skip
 #: modules of one layer unit
-UNIT = {"kinematics_results": "kinematics", "kinematics_sweep": "kinematics"}
+UNIT = {"kinematics_results": "kinematics", "kinematics_sweep": "kinematics",
+        "profile_rules": "profile"}
 
 
 def _unit(dotted: str) -> str:

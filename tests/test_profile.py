@@ -72,7 +72,8 @@ def _write(tmp_path, mutate):
         for k, v in fields.items():
             lines.append(f"{k} = {v!r}".replace("'", '"') if isinstance(v, str) else f"{k} = {v}")
     p = tmp_path / "p.toml"
-    p.write_text("\n".join(lines).replace("= True", "= true").replace("= False", "= false"))
+    text = "\n".join(lines).replace("= True", "= true").replace("= False", "= false")
+    p.write_text(text + "\n")
     return p
 
 

@@ -316,6 +316,7 @@ def test_the_profile_sections_are_validated_by_dotted_name(profile):
 
 
 def test_a_profile_without_the_server_sections_gets_the_documented_defaults(tmp_path):
+    # issue 30: a file states every section unless it names those taking their defaults
     import tomllib
 
     from vsatctl import load_profile
@@ -324,7 +325,7 @@ def test_a_profile_without_the_server_sections_gets_the_documented_defaults(tmp_
     data = tomllib.loads(builtin_profile_text())
     for section in ("azimuth", "park", "server"):
         del data[section]
-    lines = []
+    lines = ['defaults = ["azimuth", "park", "server"]']
     for section, fields in data.items():
         lines.append(f"[{section}]")
         lines += [f"{k} = {v!r}".replace("'", '"') for k, v in fields.items()]
@@ -333,6 +334,9 @@ def test_a_profile_without_the_server_sections_gets_the_documented_defaults(tmp_
     path.write_text(text.replace("= True", "= true").replace("= False", "= false"))
     old, new = load_profile(path), load_profile()
     assert (old.azimuth, old.park, old.server) == (new.azimuth, new.park, new.server)
+    path.write_text(path.read_text().split("\n", 1)[1])  # without defaults: refused
+    with pytest.raises(ProfileError, match=r"missing sections \[azimuth\], \[park\], \[server\]"):
+        load_profile(path)
 
 
 def test_another_azimuth_range_is_advertised_and_enforced(profile):

@@ -81,10 +81,44 @@ def read_toml(
 ) -> dict[str, Any]:
     """Parse a bounded TOML file (see :func:`read_bounded_text`)."""
     text = read_bounded_text(path, what, max_bytes=max_bytes, error=error)
+    return loads_toml(text, f"{what} {path}", error=error)
+
+
+#: Deepest nesting of tables and arrays read from a TOML file (a profile has 2 levels, a
+#: scenario or spread file 3 or 4): a file nested a thousand levels deep overflows the parser.
+TOML_MAX_DEPTH = 16
+
+
+def _depth(value: Any) -> int:
+    """How deeply ``value`` nests dicts and lists (iteratively: it may be deep)."""
+    deepest, stack = 0, [(value, 0)]
+    while stack:
+        v, d = stack.pop()
+        deepest = max(deepest, d)
+        if deepest > TOML_MAX_DEPTH:
+            break
+        if isinstance(v, dict):
+            stack.extend((x, d + 1) for x in v.values())
+        elif isinstance(v, list):
+            stack.extend((x, d + 1) for x in v)
+    return deepest
+
+
+def loads_toml(text: str, name: str, *, error: type[VsatctlError] = ConfigError) -> dict[str, Any]:
+    """Parse TOML ``text`` (``name``: the file, for the message), refusing invalid TOML and
+    tables or arrays nested deeper than :data:`TOML_MAX_DEPTH`."""
     try:
-        return tomllib.loads(text)
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise error(f"{what} {path}: invalid TOML ({err})") from None
+        raise error(f"{name}: invalid TOML ({err})") from None
+    except RecursionError:
+        data = None
+    if data is None or _depth(data) > TOML_MAX_DEPTH:
+        raise error(
+            f"{name}: tables or arrays nested more than {TOML_MAX_DEPTH} levels deep; "
+            "a vsatctl file nests a few"
+        )
+    return data
 
 
 def read_toml_file(path: str | Path, what: str, keys: str) -> dict[str, Any]:
@@ -173,10 +207,12 @@ def describe_os_error(err: OSError) -> str:
 
 __all__ = [
     "TOML_MAX_BYTES",
+    "TOML_MAX_DEPTH",
     "check_regular_file",
     "check_writable_dir",
     "check_writable_output",
     "describe_os_error",
+    "loads_toml",
     "read_bounded_text",
     "read_toml",
 ]

@@ -8,18 +8,17 @@ range and that range must stay clear of the mechanical lock (SPEC section 2 and 
 from __future__ import annotations
 
 import math
-import tomllib
 from importlib import resources
 from pathlib import Path
 from typing import Any, ClassVar, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from . import linkage_math as lm
+from . import profile_rules as rules
 from .errors import ProfileError
 from .linkage_math import LinkageGeometry
-
-BUILTIN_PROFILE = "sf1200.toml"
+from .profile_rules import BUILTIN_PROFILE, format_validation_error
 
 _FROZEN = ConfigDict(frozen=True, extra="forbid", strict=False)
 
@@ -60,8 +59,11 @@ class _Section(BaseModel):
 
 
 class Meta(_Section):
-    name: str = Field(min_length=1)
+    name: str = Field(min_length=1)  # plain text: it reaches the C, the Makefile, the daemon
     description: str = ""
+
+    _name = field_validator("name")(rules.check_name)
+    _description = field_validator("description")(rules.check_description)
 
 
 class Linkage(_Section):
@@ -129,9 +131,11 @@ class Controller(_Section):
     # 0.1 ms .. 1 s: far beyond any MCU loop at the fast end, and a simulation of the default
     # 15 s stays within memory (a 1e-12 s period would ask for petabytes)
     period_s: float = Field(ge=1e-4, le=1, allow_inf_nan=False)
-    mcu: str = ""
+    mcu: str = "ATmega64"  # an avr-gcc -mmcu name (profile_rules.AVR_MCUS)
     clock_hz: float = Pos
     fixed_point_scale: int = Field(gt=0)
+
+    _mcu = field_validator("mcu")(rules.check_mcu)
 
 
 class Disturbance(_Section):
@@ -536,32 +540,12 @@ def _check_deadzone_position(p: Profile) -> None:
         )
 
 
-def _format_validation_error(err: ValidationError, source: str) -> str:
-    first = err.errors()[0]
-    loc = ".".join(str(x) for x in first["loc"])
-    msg = first["msg"]
-    if msg.startswith("Value error, "):
-        msg = msg[len("Value error, ") :]
-    typ = first["type"]
-    if typ == "missing":
-        return f"profile {source}: missing field {loc}"
-    if typ == "extra_forbidden":
-        return f"profile {source}: unknown field {loc} (compare with the built-in profile)"
-    value = first.get("input")
-    if msg.startswith("@") and ": " in msg:  # a field named by a section's own validator
-        field, rest = msg[1:].split(": ", 1)
-        return f"profile {source}: {loc}.{field} {rest}"
-    shown = "" if isinstance(value, dict) or not loc else f" = {value!r}"
-    where = f"{loc}{shown}: " if loc else ""
-    return f"profile {source}: {where}{msg}"
-
-
 def profile_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Profile:
     """Validate a nested dict (as read from TOML) into a :class:`Profile`."""
     try:
         return Profile.model_validate(data)
     except ValidationError as err:
-        raise ProfileError(_format_validation_error(err, source)) from None
+        raise ProfileError(format_validation_error(err, source)) from None
 
 
 def builtin_profile_text() -> str:
@@ -593,8 +577,7 @@ def load_profile(path: str | Path | None = None) -> Profile:
 
         source = str(Path(path))
         text = read_bounded_text(path, "profile", error=ProfileError)
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise ProfileError(f"profile {source}: invalid TOML ({err})") from None
+    data = rules.loads_profile_toml(text, source)
+    if path is not None:  # a file states every section (the built-in one does)
+        data = rules.check_stated(text, data, source)
     return profile_from_dict(data, source=source)

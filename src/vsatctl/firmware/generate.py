@@ -18,6 +18,7 @@ from ..errors import ConfigError
 from ..kinematics import ElevationLinkage
 from ..loop import loop_label
 from . import kintable, wire
+from .escape import comment_text
 from .kintable import FRAC, c_array, kin_tables
 from .params import ACC_GUARD_Q, PRESCALERS, SPI_DIVIDERS, FirmwareLoop
 
@@ -225,9 +226,10 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
     lk = ElevationLinkage(p)
     lo_b, hi_b = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
     d = {
-        "profile_name": p.name,
-        "profile_source": profile_source,
-        "mcu": p.controller.mcu or "ATmega64",
+        # profile text: escaped for the comments it is written in (firmware/escape.py)
+        "profile_name": comment_text(p.name),
+        "profile_source": comment_text(profile_source),
+        "mcu": comment_text(p.controller.mcu),
         "mcu_gcc": "atmega64",
         "cflags": " ".join(AVR_CFLAGS),
         "ldflags": " ".join(AVR_LDFLAGS),
@@ -243,7 +245,7 @@ def substitutions(fl: FirmwareLoop, profile_source: str) -> dict[str, str]:
         "adc_bits": fl.adc_bits,
         "adc_max": 2**fl.adc_bits - 1,
         "counts_per_in": _fmt(p.sensor.counts_per_in),
-        "sensor_interface": p.firmware.sensor_interface,
+        "sensor_interface": comment_text(p.firmware.sensor_interface),
         "spi_divider": fl.spi_divider,
         "spi_hz": fl.clock_hz // fl.spi_divider,
         "spi_limit_hz": _fmt(p.firmware.sensor_spi_clock_hz),

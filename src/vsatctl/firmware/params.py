@@ -249,6 +249,11 @@ def firmware_loop(profile: Profile, loop: ResolvedLoop | None = None) -> Firmwar
             f"the loop's period {loop.period_s:g} s and scale x{loop.scale} are not the "
             f"profile's ({c.period_s:g} s, x{c.fixed_point_scale}): resolve it from this profile"
         )
+    if c.mcu.lower() != "atmega64":
+        raise ConfigError(
+            f"[controller] mcu = {c.mcu!r}: the generated firmware is for the ATmega64 only "
+            '(avr-gcc -mmcu=atmega64); set mcu = "ATmega64"'
+        )
     rate = round(1.0 / c.period_s)
     if abs(rate * c.period_s - 1.0) > 1e-9 or not 1 <= rate <= 500:
         raise ConfigError(

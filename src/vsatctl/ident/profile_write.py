@@ -47,13 +47,19 @@ def _toml_value(v) -> str:
         return toml_float(v)
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list | tuple):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise ConfigError(f"cannot write {v!r} into a profile")
 
 
 def dump_toml(data: Mapping[str, Mapping[str, object]], header: str = "") -> str:
     """Clean TOML for a two-level profile dict (sections of scalars)."""
     out = [header.rstrip("\n")] if header else []
+    # top-level keys (a profile's defaults = [...]) come before the first table
+    out.extend(f"{k} = {_toml_value(v)}" for k, v in data.items() if not isinstance(v, Mapping))
     for section, fields in data.items():
+        if not isinstance(fields, Mapping):
+            continue
         out.append(f"\n[{section}]")
         out.extend(f"{k} = {_toml_value(v)}" for k, v in fields.items())
     return "\n".join(out).lstrip("\n") + "\n"
