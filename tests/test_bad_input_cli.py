@@ -417,7 +417,7 @@ def _cases():
         (
             "profile-unknown-section",
             ["profile", "show", "--profile", "{d}/section_int.toml"],
-            "missing field controller",
+            "unknown section [controllerx]; missing section [controller]",
         )
     )
     for name, frag in SCENARIO_MSG.items():

@@ -153,7 +153,14 @@ def check_stated(text: str, data: dict[str, Any], source: str) -> dict[str, Any]
             f"profile {source}: defaults names unknown section(s) {', '.join(unknown)}; "
             f"the sections are {', '.join(known)}"
         )
+    strange = [f"[{s}]" for s in data if s not in known]
     sections = [f"[{s}]" for s in known if s not in data and s not in defaults]
+    if strange:  # a misspelt section: name it (and what it leaves missing)
+        also = f"; missing {_listing(sections, 'section')}" if sections else ""
+        raise ProfileError(
+            f"profile {source}: unknown {_listing(strange, 'section')}{also} (the sections "
+            f"are {', '.join(known)})"
+        )
     fields = [
         f"{s}.{k}"
         for s, keys in known.items()

@@ -14,6 +14,7 @@ is a :class:`~vsatctl.errors.DataError` naming the file, the line and the column
 from __future__ import annotations
 
 import csv
+from array import array
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,12 +107,20 @@ MAX_ABS_VALUE = 1e12
 #: 1e10 s is 317 years, so POSIX timestamps in seconds still pass).
 MAX_TIME_S = 1e10
 _BLOCK_BYTES = 2 << 20  # pyarrow's block; larger than a line, small for memory
+#: Largest log read [bytes], checked before reading: about 16 million rows of three columns,
+#: whose arrays stay well below 1 GB (a sparse or runaway file is refused at once).
+MAX_LOG_BYTES = 256 << 20
+#: Shortest time step admitted [s] after ``time_scale`` (a shorter one is not a sample
+#: interval: 1e-300 s would divide by zero in every fit).
+MIN_STEP_S = 1e-9
 
 Progress = Callable[[int, int], None]
 
 
 #: a chunk holding any of these may hold a comment or blank line: it is filtered line by line
 _MARKERS = (b"#", b"\n\n", b"\n\r\n", b"\n ", b"\n\t", b"\n,", b"\n\r")
+#: the bytes bytes.strip() removes (ASCII whitespace)
+_SPACE = np.frombuffer(b" \t\n\r\x0b\x0c", dtype=np.uint8)
 
 
 class _FilteredReader:
@@ -127,29 +136,63 @@ class _FilteredReader:
         self.fh, self.progress, self.total = fh, progress, total
         self.done = start
         self.line = line  # file lines consumed so far (the header's)
-        self.removed: list[int] = []
+        # the removed lines as runs (first line, count): 50 MB of blank lines is one run
+        self.run_start: array[int] = array("q")
+        self.run_len: array[int] = array("q")
         self._tail = b""
         self._out = bytearray()
         self._eof = False
         self.closed = False
+        self.bare_cr_line = 0  # > 0: a carriage return without a line feed, near this line
+
+    def _removed(self, lines: np.ndarray) -> None:
+        """Record the (increasing) file lines ``lines`` as removed, merged into runs."""
+        if lines.size == 0:
+            return
+        cut = np.flatnonzero(np.diff(lines) != 1) + 1
+        starts = lines[np.r_[0, cut]]
+        lens = np.diff(np.r_[0, cut, lines.size])
+        if self.run_start and self.run_start[-1] + self.run_len[-1] == starts[0]:
+            self.run_len[-1] += int(lens[0])
+            starts, lens = starts[1:], lens[1:]
+        self.run_start.extend(starts.tolist())
+        self.run_len.extend(lens.tolist())
 
     def _filter(self, data: bytes) -> bytes:
         if not any(m in data for m in _MARKERS) and not data.startswith((b"\n", b"\r", b" ")):
             self.line += data.count(b"\n")
             return data
-        keep = []
-        for raw in data.splitlines(keepends=True):
-            self.line += 1
-            body = raw.strip()
-            if body == b"" or body.startswith(b"#") or body.strip(b", \t") == b"":
-                self.removed.append(self.line)
-            else:
-                keep.append(raw if raw.endswith(b"\n") else raw + b"\n")
-        return b"".join(keep)
+        if not data.endswith(b"\n"):
+            data += b"\n"  # the last line of a file without a final line break
+        # vectorised (a chunk may hold a million blank lines): a line is dropped when its
+        # first non-space byte is '#' or it holds nothing but spaces and commas
+        a = np.frombuffer(data, dtype=np.uint8)
+        ends = np.flatnonzero(a == 10)
+        starts = np.r_[0, ends[:-1] + 1]
+        space = np.isin(a, _SPACE)
+        solid = np.flatnonzero(~space)
+        first = np.searchsorted(solid, starts)
+        has_solid = first < np.searchsorted(solid, ends)
+        first_byte = a[solid[np.minimum(first, max(solid.size - 1, 0))]] if solid.size else a[:0]
+        comment = has_solid & (first_byte == ord("#")) if solid.size else has_solid
+        real = np.flatnonzero(~(space | (a == ord(","))))
+        has_real = np.searchsorted(real, starts) < np.searchsorted(real, ends)
+        drop = comment | ~has_real
+        self._removed(self.line + 1 + np.flatnonzero(drop))
+        self.line += int(ends.size)
+        if not drop.any():
+            return data
+        keep_byte = np.repeat(~drop, np.diff(np.r_[0, ends + 1]))
+        return a[keep_byte].tobytes()
 
     def _fill(self, n: int) -> None:
         while len(self._out) < n and not self._eof:
             data = self.fh.read(_BLOCK_BYTES)
+            if data and data.count(b"\r") != data.count(b"\r\n"):
+                # a bare CR (old Mac line endings): pyarrow would cut lines the line count
+                # does not see; end the stream here and let read_log refuse the file
+                self.bare_cr_line = self.line + self._tail.count(b"\n") + 1
+                data = b""
             if data:
                 self.done += len(data)
                 if self.progress is not None:
@@ -182,11 +225,16 @@ class _FilteredReader:
 
     def line_numbers(self, first_line: int, n_rows: int) -> np.ndarray | None:
         """The file line of every data row, or None when they follow each other."""
-        if not self.removed:
+        if not self.run_start:
             return None
-        removed = np.asarray(self.removed, dtype=np.int64)
-        every = np.arange(first_line, first_line + n_rows + removed.size, dtype=np.int64)
-        return every[~np.isin(every, removed)][:n_rows]
+        starts = np.frombuffer(self.run_start, dtype=np.int64)
+        lens = np.frombuffer(self.run_len, dtype=np.int64)
+        before = np.r_[0, np.cumsum(lens)[:-1]]  # lines removed before each run
+        at_row = starts - first_line - before  # the data row each run comes before
+        shift = np.zeros(n_rows + 1, dtype=np.int64)
+        ok = at_row <= n_rows
+        np.add.at(shift, at_row[ok], lens[ok])
+        return first_line + np.arange(n_rows, dtype=np.int64) + np.cumsum(shift)[:n_rows]
 
 
 class _Columns:
@@ -247,10 +295,22 @@ def _header(fh, src: str) -> tuple[int, list[str], int]:
             text = raw.decode("utf-8-sig" if ln == 1 else "utf-8")
         except UnicodeDecodeError:
             raise DataError(f"{src}: line {ln} is not UTF-8 text: not a CSV log") from None
-        fields = next(csv.reader([text]), [])
+        if "\r" in text.rstrip("\r\n"):
+            raise DataError(_bare_cr(src, ln))
+        try:
+            fields = next(csv.reader([text]), [])
+        except csv.Error as err:  # a header cell beyond the csv module's 128 KiB field limit
+            raise DataError(f"{src}: line {ln}: not a CSV header ({_one_line(err)})") from None
         if not fields or all(f.strip() == "" for f in fields) or fields[0].lstrip().startswith("#"):
             continue
         return ln, [h.strip() for h in fields], offset
+
+
+def _bare_cr(src: str, line: int) -> str:
+    return (
+        f"{src}: line {line} holds a carriage return without a line feed (old Mac line "
+        "endings?): a log's lines end with LF or CR LF; convert the file"
+    )
 
 
 def _skip_lines(fh, n: int) -> int:
@@ -390,6 +450,11 @@ def read_log(
     ):
         raise ConfigError(f"time_scale must be within 1e-12..1e6 s per unit, got {time_scale!r}")
     st = check_regular_file(p, "", DataError, expected="CSV log")
+    if st.st_size > MAX_LOG_BYTES:
+        raise DataError(
+            f"{src}: {st.st_size / 2**20:.0f} MiB, larger than the {MAX_LOG_BYTES >> 20} MiB "
+            "read for a log (about 16 million rows); cut it into shorter logs"
+        )
     import pyarrow as pa
     from pyarrow import csv as pacsv
 
@@ -407,6 +472,7 @@ def read_log(
 
         reader = _FilteredReader(fh, progress, st.st_size, offset, header_line)
         cols = _Columns(use, st.st_size - offset)
+        stream = None
         try:
             stream = pacsv.open_csv(
                 reader,
@@ -442,6 +508,11 @@ def read_log(
             ) from None
         except OSError as err:
             raise DataError(f"{src}: cannot read ({err.strerror or err})") from None
+        finally:
+            if stream is not None:  # stop pyarrow's read-ahead before the file closes
+                stream.close()
+    if reader.bare_cr_line:
+        raise DataError(_bare_cr(src, reader.bare_cr_line))
     n_rows = cols.n
     pa.default_memory_pool().release_unused()  # give the blocks back before the maths
     if n_rows < min_samples:
@@ -511,8 +582,18 @@ def _check_cells(arr, name, is_time, time_scale, src, line_of, diagnose) -> None
 
 
 def _check_increasing(t, src, time_col, line_of) -> None:
-    """The time axis [s] increases strictly."""
-    nonpos = np.diff(t) <= 0
+    """The time axis [s] increases strictly, by steps of at least :data:`MIN_STEP_S`."""
+    d = np.diff(t)
+    nonpos = d <= 0
+    tiny = d < MIN_STEP_S
+    if np.any(tiny) and not np.any(nonpos):
+        i = int(np.argmax(tiny))
+        raise DataError(
+            f"{src}: line {line_of(i + 1)}, column {time_col!r}: a time step of {d[i]:.3g} s "
+            f"after line {line_of(i)}, below {MIN_STEP_S:g} s; is the column in seconds? (set "
+            "the unit with --time-scale, e.g. 0.001 for milliseconds)"
+        )
+    del d, tiny
     if np.any(nonpos):
         i = int(np.argmax(nonpos))
         raise DataError(
