@@ -225,6 +225,16 @@ SCRIPT = [
     b"P 0x10 20\n",
     b"P 1e 20\n",
     b"P 15 20;p\n",
+    # issue 30: number forms of other languages, as rotctld's sscanf reads them
+    b"P 0x 20\n",
+    b"P -0X 20\n",
+    b"P 0xg 20\n",
+    b"P 0x. 20\n",
+    b"P 1_0 20\n",
+    b"P 0b101 20\n",
+    b"P 1e+ 20\n",
+    b"P 1.5e 20\n",
+    b"P 15 0x\n",
     # empty lines, CRLF, comments
     b"\n",
     b"\r\n",

@@ -6,6 +6,7 @@ import functools
 import inspect
 import json
 import math
+import re
 import sys
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
@@ -174,10 +175,48 @@ def kv_table(title: str, rows: list[tuple[str, Any, str]], digits: int = 5) -> T
     return t
 
 
+#: a number as typed on a command line: ASCII digits, an optional point and exponent (Python's
+#: float() also reads full-width and other scripts' digits and "1_0")
+_PLAIN_NUMBER = re.compile(r"[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?|[+-]?(inf|infinity|nan)", re.I)
+
+
+def plain_float(text: str) -> float:
+    """``float(text)`` for a plain ASCII number only (ValueError otherwise): ``"４５"``, ``"٤٥"``
+    and ``"1_0"`` are not another site's 45 and 10."""
+    t = text.strip()
+    if not t.isascii() or not _PLAIN_NUMBER.fullmatch(t):
+        raise ValueError(f"not a plain number: {text!r}")
+    return float(t)
+
+
+#: one label of a host name (RFC 1123): 1..63 letters, digits and hyphens, no hyphen at an end
+_HOST_LABEL = re.compile(r"(?!-)[A-Za-z0-9-]{1,63}(?<!-)")
+
+
+def check_host(flag: str, host: str) -> str:
+    """An IP address or a host name of ASCII labels (1..63 characters each, 253 in all;
+    an international name in its xn-- form): anything else is one line naming ``flag``."""
+    import ipaddress
+
+    try:
+        ipaddress.ip_address(host[1:-1] if host[:1] + host[-1:] == "[]" else host)
+        return host
+    except ValueError:
+        pass
+    name = host[:-1] if host.endswith(".") else host
+    if not (0 < len(name) <= 253 and all(_HOST_LABEL.fullmatch(x) for x in name.split("."))):
+        shown = host if len(host) <= 80 else host[:77] + "..."
+        raise ConfigError(
+            f"{flag} must be an IP address or a host name of labels of 1..63 letters, digits "
+            f"or '-' (253 characters at most; an international name as xn--...), got {shown!r}"
+        )
+    return host
+
+
 def parse_floats(name: str, text: str, count: tuple[int, ...]) -> list[float]:
     """Parse 'A,B,C' into floats, checking the count and finiteness."""
     try:
-        vals = [float(p.strip()) for p in text.split(",")]
+        vals = [plain_float(p) for p in text.split(",")]
     except ValueError:
         vals = None
     if vals is None or len(vals) not in count:

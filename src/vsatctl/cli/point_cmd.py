@@ -38,6 +38,7 @@ from .common import (
     option,
     option_group,
     parse_floats,
+    plain_float,
     stdout,
 )
 
@@ -190,7 +191,7 @@ def _coordinate(text: str, hemispheres: str, flag: str) -> float:
         if t.startswith(("-", "+")):
             t = "?"  # "-42N" is ambiguous
     try:
-        v = float(t)
+        v = plain_float(t)
     except ValueError:
         raise ConfigError(
             f"{flag} must be LAT,LON[,H_M] in degrees (42.03,-93.63 or 42.03N,93.63W), got {text!r}"

@@ -14,7 +14,7 @@ import typer
 
 from ..errors import ConfigError
 from . import loop_options as lo
-from .common import ProfileOpt, check_out_path, get_profile
+from .common import ProfileOpt, check_host, check_out_path, get_profile
 
 Opt = typer.Option
 
@@ -138,6 +138,7 @@ def serve(
         raise ConfigError(f"--speed must be within 0..1000 (exclusive of 0), got {speed:g}")
     if not 0 <= port <= 65535:
         raise ConfigError(f"--port must be within 0..65535, got {port}")
+    check_host("--host", host)
     if max_clients is not None and not 1 <= max_clients <= 1024:
         raise ConfigError(f"--max-clients must be within 1..1024, got {max_clients}")
     for flag, value, top in (

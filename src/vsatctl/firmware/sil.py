@@ -26,6 +26,7 @@ import numpy as np
 from ..control import ControllerSpec, TrajectorySpec, TrapezoidTrajectory, build_controller
 from ..control.coefficients import ctrl_params
 from ..control.pid import KINDS
+from ..errors import ConfigError
 from ..profile import Profile
 from .generate import CORE_HEADERS, CORE_SOURCES, generate, template_text
 from .params import FirmwareLoop, firmware_loop, traj_params
@@ -389,6 +390,8 @@ def run_sil(profile: Profile, *, n: int = 100_000, seed: int = 1) -> SilResult:
     and the feed-forward (four gains) and anti-windup (conditional, back-calculation) over
     ``n`` inputs each, every input shaper kind over ``n`` references and the S-curves (the
     profile's and two more) over ``n`` periods each, C against Python."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2**63:
+        raise ConfigError(f"seed must be an integer within 0..2^63-1, got {seed!r}")
     fl = firmware_loop(profile)
     lib = core_library(fl)
     rng = np.random.default_rng(seed)

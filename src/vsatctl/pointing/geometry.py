@@ -97,6 +97,8 @@ def parse_longitude_deg(text: str, name: str = "--sat") -> float:
         t = t[:-1].strip()
         if t.startswith(("-", "+")):
             t = "?"  # "-101W" is ambiguous
+    if not t.isascii() or "_" in t:
+        t = "?"  # float() reads full-width and other scripts' digits, and "1_0"
     try:
         value = float(t)
     except ValueError:

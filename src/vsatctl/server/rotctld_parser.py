@@ -250,6 +250,9 @@ _FLOAT_RE = re.compile(
     r"|[iI][nN][fF](?:[iI][nN][iI][tT][yY])?|[nN][aA][nN](?:\([0-9A-Za-z_]*\))?))"
 )
 _INT_RE = re.compile(r"[ \t\n\v\f\r]*([+-]?[0-9]+)")
+#: "0x" with no hex digit or point after it: sscanf("%f") has read the prefix of a hex float
+#: and fails (rotctld: RPRT -1; "0x.", "1e", "1_0" -> 1 and "0b101" -> 0 are read, as there)
+_HEX_PREFIX_ONLY = re.compile(r"[ \t\n\v\f\r]*[+-]?0[xX](?![0-9a-fA-F.])")
 INT_MIN, INT_MAX = -(2**31), 2**31 - 1
 
 
@@ -270,7 +273,7 @@ def scan_double(text: str) -> float:
     arguments longer than :data:`MAX_NUMBER_CHARS`.
     """
     m = _FLOAT_RE.match(_check_length(text))
-    if m is None:
+    if m is None or _HEX_PREFIX_ONLY.match(text):
         raise ArgumentError(f"not a number: {text!r}")
     s = m.group(1)
     body = s.lstrip("+-").lower()
