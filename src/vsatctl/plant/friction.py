@@ -28,6 +28,7 @@ row), the lock :func:`~vsatctl.plant.body.lock_band` (the step applies it each p
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -61,6 +62,35 @@ def stays_at_rest(drive_n, external_n, up_n, down_n, holding_n, self_locking):
     up, down = effective_band(external_n, up_n, down_n, holding_n, self_locking)
     net = drive_n + external_n
     return down <= net <= up
+
+
+def deadzone_straddle_message(
+    up_bits: float,
+    down_bits: float,
+    force_per_bit_n: float,
+    gravity_n: float,
+    position_bits: float,
+    gravity_mode: str,
+    correction: float,
+    where: str,
+) -> str:
+    """Why the dead zone measured at ``position_bits`` cannot be the friction there (the
+    gravity there exceeds it): ``where`` names the plant (a profile, a Monte-Carlo sample and
+    its parameters), and the message the field to change and a value that would pass."""
+    lift = -gravity_n / force_per_bit_n  # the drive [bits] that only holds the load there
+    if up_bits <= lift:  # holding the load there takes more drive than the upward dead zone
+        key, rel, fix = "deadzone_up_bits", "above", math.floor(lift) + 1
+    else:  # the load pushes the jack down with less drive than the downward dead zone
+        key, rel, fix = "deadzone_down_bits", "below", math.ceil(lift) - 1
+    return (
+        f"{where}: the dead zone {up_bits:g} / {down_bits:g} bits ({up_bits * force_per_bit_n:.1f}"
+        f" / {down_bits * force_per_bit_n:.1f} N at {correction:g} x the force per bit) measured "
+        f"at {position_bits:g} BITS does not straddle the gravity there ({gravity_n:.1f} N, "
+        f"gravity {gravity_mode!r}, {lift:+.1f} bits of drive to hold it): the friction would be "
+        f"negative; [friction] {key} must lie {rel} {lift:.1f} bits here (e.g. {fix}), or "
+        "[dynamics] deadzone_position_bits name where it was measured, or the antenna's masses "
+        "be lighter"
+    )
 
 
 @dataclass(frozen=True)
@@ -113,10 +143,11 @@ class JackFriction:
         up, down = deadzone_band(fr.deadzone_up_bits, fr.deadzone_down_bits, f_bit, g_dz)
         if not (up > 0 > down):
             raise ConfigError(
-                f"the dead zone {fr.deadzone_up_bits:g} / {fr.deadzone_down_bits:g} bits "
-                f"({fr.deadzone_up_bits * f_bit:.1f} / {fr.deadzone_down_bits * f_bit:.1f} N) "
-                f"measured at {profile.dynamics.deadzone_position_bits:g} BITS does not straddle "
-                f"the gravity there ({-g_dz:.1f} N): friction would be negative"
+                deadzone_straddle_message(
+                    fr.deadzone_up_bits, fr.deadzone_down_bits, f_bit, g_dz,
+                    profile.dynamics.deadzone_position_bits, gravity, corr,
+                    f"profile {profile.name}",
+                )  # fmt: skip
             )
         object.__setattr__(out, "friction_up_n", up)
         object.__setattr__(out, "friction_down_n", down)

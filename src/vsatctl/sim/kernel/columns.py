@@ -25,6 +25,7 @@ from ...plant.body import (
     lumped_terms,
     pose_arms,
 )
+from ...plant.friction import deadzone_straddle_message
 from .schema import P
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -127,11 +128,7 @@ def param_columns(ctx: Context, F, fx, plant: str, prm: dict) -> None:
         )
         bad = ~((up > 0) & (down < 0))
         if bad.any():
-            raise ConfigError(
-                f"the dead zone ({fx.correction:g} x the force per bit) measured at "
-                f"{ctx.profile.dynamics.deadzone_position_bits:g} BITS does not straddle the "
-                f"gravity there in gravity mode {fx.gravity!r}: the friction would be negative"
-            )
+            raise ConfigError(_straddle_message(ctx, fx, prm, f_bit, g_dz, bad))
         cup = np.where(up >= coulomb, up, coulomb)
         cdown = np.where(-down >= coulomb, -down, coulomb)
         sticky = (up > 0) | (down < 0) | (cup > 0) | (cdown != 0)
@@ -174,6 +171,28 @@ def moment_arm(ctx: Context, fx) -> str:
 
 def _back_drivable(ctx: Context, fx) -> bool:
     return ctx.profile.dynamics.back_drivable if fx.back_drivable is None else fx.back_drivable
+
+
+#: the sampled parameters a dead zone's straddle depends on (named in its message)
+_STRADDLE_KEYS = ("deadzone_up_bits", "deadzone_down_bits", "antenna_mass_kg", "moving_mass_kg",
+                  "antenna_radius_m", "thrust_constant_n_per_a", "model_gain_c",
+                  "model_pole_a_per_s")  # fmt: skip
+
+
+def _straddle_message(ctx: Context, fx, prm: dict, f_bit, g_dz, bad) -> str:
+    """The first sample whose dead zone does not straddle the gravity, with its parameters."""
+    i = int(np.argmax(bad))
+    n = bad.size
+
+    def at(v) -> float:
+        return float(np.broadcast_to(np.asarray(v, dtype=float), (n,))[i])
+
+    values = ", ".join(f"{k} {at(prm[k]):.4g}" for k in _STRADDLE_KEYS if k in prm)
+    return deadzone_straddle_message(
+        at(prm["deadzone_up_bits"]), at(prm["deadzone_down_bits"]), at(f_bit), at(g_dz),
+        ctx.profile.dynamics.deadzone_position_bits, fx.gravity, fx.correction,
+        f"sample {i} of {n} ({values})" if n > 1 else f"profile {ctx.profile.name} ({values})",
+    )  # fmt: skip
 
 
 def _gravity_at_deadzone(ctx: Context, fx, plant: str, ma, mm, ra, k3, jeq):
