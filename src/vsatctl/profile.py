@@ -568,7 +568,8 @@ def load_profile(path: str | Path | None = None) -> Profile:
     Raises
     ------
     ProfileError
-        The file is missing, is not valid TOML, or a field is invalid (named by its dotted path).
+        The file is missing, is not valid TOML, leaves out a section or field of the built-in
+        profile (:func:`profile_from_toml`), or a field is invalid (named by its dotted path).
     """
     if path is None:
         text, source = builtin_profile_text(), "SF1200 (built-in)"
@@ -577,7 +578,14 @@ def load_profile(path: str | Path | None = None) -> Profile:
 
         source = str(Path(path))
         text = read_bounded_text(path, "profile", error=ProfileError)
-    data = rules.loads_profile_toml(text, source)
-    if path is not None:  # a file states every section (the built-in one does)
-        data = rules.check_stated(text, data, source)
+    if path is None:
+        return profile_from_dict(rules.loads_profile_toml(text, source), source=source)
+    return profile_from_toml(text, source=source)
+
+
+def profile_from_toml(text: str, *, source: str = "<text>") -> Profile:
+    """Validate the text of a profile file, as :func:`load_profile` does a file: it states
+    every section and field of the built-in profile (or names those taking their defaults in
+    ``defaults = [...]``) and ends with a line break (:mod:`vsatctl.profile_rules`)."""
+    data = rules.check_stated(text, rules.loads_profile_toml(text, source), source)
     return profile_from_dict(data, source=source)

@@ -138,7 +138,6 @@ def serve(
         raise ConfigError(f"--speed must be within 0..1000 (exclusive of 0), got {speed:g}")
     if not 0 <= port <= 65535:
         raise ConfigError(f"--port must be within 0..65535, got {port}")
-    check_host("--host", host)
     if max_clients is not None and not 1 <= max_clients <= 1024:
         raise ConfigError(f"--max-clients must be within 1..1024, got {max_clients}")
     for flag, value, top in (
@@ -159,6 +158,7 @@ def serve(
             "--host must not be empty: give 127.0.0.1 (this machine only), or 0.0.0.0 / :: to "
             "listen on every interface"
         )
+    check_host("--host", host)
     if not is_loopback(host):
         _say(
             f"warning: listening on {host} exposes the antenna to the network: anyone who can "

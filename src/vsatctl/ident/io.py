@@ -107,6 +107,7 @@ MAX_ABS_VALUE = 1e12
 #: 1e10 s is 317 years, so POSIX timestamps in seconds still pass).
 MAX_TIME_S = 1e10
 _BLOCK_BYTES = 2 << 20  # pyarrow's block; larger than a line, small for memory
+_CHUNK_BYTES = 16 << 20  # the lines handed to pyarrow at once (parsed in 2 MiB blocks)
 #: Largest log read [bytes], checked before reading: about 16 million rows of three columns,
 #: whose arrays stay well below 1 GB (a sparse or runaway file is refused at once).
 MAX_LOG_BYTES = 256 << 20
@@ -124,7 +125,8 @@ _SPACE = np.frombuffer(b" \t\n\r\x0b\x0c", dtype=np.uint8)
 
 
 class _FilteredReader:
-    """The log's body as a binary stream for pyarrow, without its comment and blank lines.
+    """The log's body in chunks of whole lines for pyarrow, without its comment and blank
+    lines (read here, on the calling thread: pyarrow never calls back into Python).
 
     Chunks are cut at line breaks; a chunk with no sign of a comment or blank line (the
     usual case: a ``bytes.find`` per marker) passes untouched, any other is filtered line by
@@ -142,7 +144,6 @@ class _FilteredReader:
         self._tail = b""
         self._out = bytearray()
         self._eof = False
-        self.closed = False
         self.bare_cr_line = 0  # > 0: a carriage return without a line feed, near this line
 
     def _removed(self, lines: np.ndarray) -> None:
@@ -207,21 +208,13 @@ class _FilteredReader:
                     self._out += self._filter(self._tail)
                     self._tail = b""
 
-    def read(self, n: int = -1) -> bytes:
-        self._fill(n if n is not None and n >= 0 else 1 << 62)
-        k = len(self._out) if n is None or n < 0 else min(n, len(self._out))
-        data = bytes(self._out[:k])
-        del self._out[:k]
+    def chunk(self, n: int) -> bytes:
+        """The next whole lines of the body, at least ``n`` bytes of them unless at the end
+        (b"" at the end)."""
+        self._fill(n)
+        data = bytes(self._out)
+        self._out.clear()
         return data
-
-    def readable(self) -> bool:
-        return True
-
-    def seekable(self) -> bool:
-        return False
-
-    def close(self) -> None:
-        self.closed = True
 
     def line_numbers(self, first_line: int, n_rows: int) -> np.ndarray | None:
         """The file line of every data row, or None when they follow each other."""
@@ -402,7 +395,7 @@ def read_log(
 ) -> LogData:
     """Read a CSV log and check the columns that will be used.
 
-    The file is streamed by pyarrow's CSV reader (multi-threaded, in 2 MiB blocks) and only
+    The file is read in 16 MiB chunks parsed by pyarrow (multi-threaded, in 2 MiB blocks); only
     the used columns are converted, so memory is about 8 bytes per used cell: a 9-million-row
     log reads in about a second.  A row the fast reader refuses is then located by a
     line-by-line pass for the message.
@@ -467,40 +460,37 @@ def read_log(
         use, names = _select_columns(src, header_line, header, [time_col, *columns], optional,
                                      time_col)  # fmt: skip
 
-        def on_bad_row(row) -> str:
-            return "error"  # comments and blank lines are filtered before: a ragged row
-
         reader = _FilteredReader(fh, progress, st.st_size, offset, header_line)
         cols = _Columns(use, st.st_size - offset)
-        stream = None
+        # each chunk of whole lines parsed from memory: no Python file object, callback or
+        # buffer is handed to pyarrow, whose threads would call back into Python (one doing so
+        # as the interpreter exits aborts it: "terminate called without an active exception")
+        read_options = pacsv.ReadOptions(
+            column_names=names, block_size=_BLOCK_BYTES, use_threads=False
+        )  # one parsing thread: as fast on a small machine, and no pool left at exit
+        parse_options = pacsv.ParseOptions(newlines_in_values=False)
+        convert_options = pacsv.ConvertOptions(
+            include_columns=use,
+            column_types={n: pa.float64() for n in use},
+            null_values=[""],
+            strings_can_be_null=False,
+        )
         try:
-            stream = pacsv.open_csv(
-                reader,
-                read_options=pacsv.ReadOptions(
-                    column_names=names, block_size=_BLOCK_BYTES, use_threads=True
-                ),
-                parse_options=pacsv.ParseOptions(
-                    invalid_row_handler=on_bad_row, newlines_in_values=False
-                ),
-                convert_options=pacsv.ConvertOptions(
-                    include_columns=use,
-                    column_types={n: pa.float64() for n in use},
-                    null_values=[""],
-                    strings_can_be_null=False,
-                ),
-            )
-            for batch in stream:
-                if any(batch.column(j).null_count for j in range(len(use))):
-                    raise pa.ArrowInvalid("empty cell")
-                cols.append(batch, reader.done - offset)
-        except pa.ArrowInvalid as err:
-            if reader.done == offset or "Empty CSV" in str(err):
-                cols.n = 0  # a header and nothing else
-            else:
-                _diagnose(p, src, header_line, header, use, header_line + 1 + cols.n)
-                raise DataError(
-                    f"{src}: unreadable CSV after line {header_line} ({_one_line(err)})"
-                ) from None
+            while chunk := reader.chunk(_CHUNK_BYTES):
+                # copied into memory Arrow owns: a buffer over Python bytes would be released
+                # on an Arrow thread, which must take the GIL, fatally if Python is exiting
+                buf = pa.allocate_buffer(len(chunk))
+                np.frombuffer(buf, dtype=np.uint8)[:] = np.frombuffer(chunk, dtype=np.uint8)
+                table = pacsv.read_csv(
+                    pa.BufferReader(buf), read_options=read_options,
+                    parse_options=parse_options, convert_options=convert_options,
+                )  # fmt: skip
+                del chunk, buf
+                for batch in table.to_batches():
+                    if any(batch.column(j).null_count for j in range(len(use))):
+                        raise pa.ArrowInvalid("empty cell")
+                    cols.append(batch, reader.done - offset)
+                table = batch = None  # no Arrow object outlives the read in this frame
         except (pa.ArrowException, csv.Error, UnicodeDecodeError) as err:
             _diagnose(p, src, header_line, header, use, header_line + 1 + cols.n)
             raise DataError(
@@ -508,9 +498,6 @@ def read_log(
             ) from None
         except OSError as err:
             raise DataError(f"{src}: cannot read ({err.strerror or err})") from None
-        finally:
-            if stream is not None:  # stop pyarrow's read-ahead before the file closes
-                stream.close()
     if reader.bare_cr_line:
         raise DataError(_bare_cr(src, reader.bare_cr_line))
     n_rows = cols.n
