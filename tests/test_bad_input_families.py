@@ -347,6 +347,12 @@ def test_serve_refuses_a_bad_host_at_once(host):
     refused("serve", "--host", host, "--port", "0", fragment="--host must be")
 
 
+def test_a_scheduler_host_with_a_64_character_label_is_one_line():
+    pytest.importorskip("distributed", reason="--scheduler needs Dask's distributed")
+    refused("montecarlo", "--n", "2", "--scheduler", f"tcp://{'a' * 64}.example:8786",
+            fragment="expected tcp://HOST:PORT")  # fmt: skip
+
+
 @pytest.mark.parametrize("seed", ["-1", "-9999999999", str(2**64)])
 def test_firmware_sil_refuses_a_negative_or_huge_seed(seed):
     refused("firmware", "sil", "--n", "1", "--seed", seed, fragment="seed must be")

@@ -168,7 +168,8 @@ def test_the_profile_module_imports_nothing_above_it():
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom) and node.level:
             own.add((node.module or "").split(".")[0])
-    assert own <= {"errors", "linkage_math", "fileio", ""}, own  # pure helpers, no layer
+    # pure helpers, no layer (profile_rules: the profile's own file rules, issue 30)
+    assert own <= {"errors", "linkage_math", "fileio", "profile_rules", ""}, own
 
 
 def test_the_loop_is_a_frozen_value():
