@@ -35,6 +35,7 @@ from .common import (
     get_profile,
     out_dir_callback,
     parse_floats,
+    plain_float,
     stdout,
 )
 from .common import option as _opt
@@ -70,7 +71,7 @@ def _number(flag: str, text: str | float | None, *, minimum: float | None = 0.0)
     if text is None:
         return None
     try:
-        v = float(text)
+        v = plain_float(text) if isinstance(text, str) else float(text)
     except ValueError:
         raise ConfigError(f"{flag} must be a number, got {text!r}") from None
     if not math.isfinite(v):
