@@ -376,3 +376,38 @@ def test_the_daemon_reads_numbers_as_rotctld(text, value):
             scan_float(text)
     else:
         assert scan_float(text) == value
+
+
+# --- a heavier dish: the dead zone's message names the sample and the fix --------------------
+
+
+def _heavy_text() -> str:
+    text = BUILTIN.replace("mass_kg = 36.0 ", "mass_kg = 85.0 ", 1)
+    return text.replace("wind_area_m2 = 1.5 ", "wind_area_m2 = 2.6 ", 1)
+
+
+def test_a_heavier_dish_names_the_sample_the_field_and_a_value_that_passes(tmp_path):
+    import re
+
+    p = tmp_path / "heavy.toml"
+    p.write_text(_heavy_text())
+    line = refused("montecarlo", "--n", "20", "--profile", str(p), fragment="sample ", timeout=60)
+    assert "antenna_mass_kg 85" in line and "deadzone_up_bits" in line, line
+    m = re.search(r"\[friction\] (deadzone_\w+) must lie (above|below) (-?[\d.]+) bits here "
+                  r"\(e\.g\. (-?\d+)\)", line)  # fmt: skip
+    assert m, line
+
+
+def test_the_value_the_message_suggests_passes():
+    import re
+
+    from vsatctl.plant.friction import JackFriction
+
+    heavy = profile_from_toml(_heavy_text(), source="heavy")
+    light = heavy.replace(friction={"deadzone_up_bits": 15.0})
+    with pytest.raises(ConfigError) as info:
+        JackFriction.from_profile(light)
+    m = re.search(r"\[friction\] deadzone_up_bits must lie above [\d.]+ bits here \(e\.g\. (\d+)\)",
+                  str(info.value))  # fmt: skip
+    assert m and str(info.value).startswith("profile SF1200: "), str(info.value)
+    JackFriction.from_profile(light.replace(friction={"deadzone_up_bits": float(m.group(1))}))
