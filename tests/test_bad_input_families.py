@@ -411,3 +411,15 @@ def test_the_value_the_message_suggests_passes():
                   str(info.value))  # fmt: skip
     assert m and str(info.value).startswith("profile SF1200: "), str(info.value)
     JackFriction.from_profile(light.replace(friction={"deadzone_up_bits": float(m.group(1))}))
+
+
+def test_a_written_copy_of_a_profile_with_stated_defaults_loads(tmp_path):
+    from vsatctl.ident.profile_write import write_identified_profile
+
+    base = tmp_path / "base.toml"
+    base.write_text('defaults = ["specs"]\n' + BUILTIN[: BUILTIN.index("\n[specs]") + 1])
+    for updates in ({"friction": {"deadzone_up_bits": 31.0}}, {"specs": {"dish_diameter_m": 1.3}}):
+        out = tmp_path / f"out_{len(list(tmp_path.iterdir()))}.toml"
+        p = write_identified_profile(out, updates, base=base, note="test")
+        section, fields = next(iter(updates.items()))
+        assert getattr(p, section).model_dump().items() >= fields.items()

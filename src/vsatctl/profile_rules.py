@@ -9,11 +9,11 @@ plain: ``name`` is 1..64 printable characters (no control character, no line bre
 firmware generator escapes them again where it writes them (``firmware/escape.py``).
 
 **Completeness.**  A profile file names every section and every field the built-in profile
-names: a file cut short (a copy that stopped, a truncated download) would otherwise load, its
-missing sections silently taking defaults.  A top-level ``defaults = ["server", ...]`` names the
-sections whose unstated fields take their defaults (``vsatctl profile show`` prints them), and
-the file's last line must end with a line break (a cut inside the last value would otherwise
-still read as a number).
+names (but those whose default is None, "unset"): a file cut short (a copy that stopped, a
+truncated download) would otherwise load, its missing sections silently taking defaults.  A
+top-level ``defaults = ["server", ...]`` names the sections whose unstated fields take their
+defaults (``vsatctl profile show`` prints them), and the file's last line must end with a
+line break (a cut inside the last value would otherwise still read as a number).
 """
 
 from __future__ import annotations
@@ -99,6 +99,19 @@ def builtin_keys() -> dict[str, tuple[str, ...]]:
     return {s: tuple(fields) for s, fields in tomllib.loads(text).items()}
 
 
+@cache
+def required_keys() -> dict[str, tuple[str, ...]]:
+    """Section -> the fields a profile file must state: the built-in profile's, but those
+    whose default is None (unset, "off": TOML cannot state None, e.g. a loop without shaper)."""
+    from .profile import Profile  # the model is built by then (profile imports this module)
+
+    out = {}
+    for section, keys in builtin_keys().items():
+        fields = Profile.model_fields[section].annotation.model_fields
+        out[section] = tuple(k for k in keys if fields[k].default is not None)
+    return out
+
+
 def loads_profile_toml(text: str, source: str) -> dict[str, Any]:
     """The TOML of a profile (invalid or too deeply nested TOML: one line naming ``source``)."""
     return loads_toml(text, f"profile {source}", error=ProfileError)
@@ -142,7 +155,7 @@ def check_stated(text: str, data: dict[str, Any], source: str) -> dict[str, Any]
     """
     data = dict(data)
     defaults = data.pop("defaults", [])
-    known = builtin_keys()
+    known = required_keys()
     if not isinstance(defaults, list) or not all(isinstance(s, str) for s in defaults):
         raise ProfileError(
             f"profile {source}: defaults must be a list of section names, got {defaults!r:.60}"
@@ -188,4 +201,5 @@ def check_stated(text: str, data: dict[str, Any], source: str) -> dict[str, Any]
 
 
 __all__ = ["AVR_MCUS", "builtin_keys", "check_description", "check_mcu", "check_name",
-           "check_stated", "format_validation_error", "loads_profile_toml"]  # fmt: skip
+           "check_stated", "format_validation_error", "loads_profile_toml",
+           "required_keys"]  # fmt: skip

@@ -479,11 +479,10 @@ def write_loop_profile(
     """Write a copy of the profile (``source``, default the built-in one) with ``loop`` as its
     ``[loop]`` table (:func:`loop_table`), comments kept (tomlkit).  When the profile model has
     a ``[loop]`` section the copy is validated as a profile before it is written."""
-    import tomllib
-
     import tomlkit
 
-    from ..profile import builtin_profile_text, profile_from_dict
+    from ..profile import builtin_profile_text, profile_from_toml
+    from ..profile_rules import required_keys
 
     text = builtin_profile_text() if source is None else Path(source).read_text("utf-8")
     doc = tomlkit.parse(text)
@@ -499,6 +498,13 @@ def write_loop_profile(
             tbl.add(key, sub)
         else:
             tbl.add(key, value)
+    # a profile file states every [loop] key the built-in one does (issue 30): the metrics'
+    # band is kept from the source, a key the loop leaves at its default is written so
+    old = doc["loop"] if "loop" in doc else {}
+    for key in required_keys().get("loop", ()):
+        if key not in data:
+            tbl.add(key, old[key] if key == "band_deg" and key in old
+                    else Loop.model_fields[key].default)  # fmt: skip
     if "loop" in doc:
         doc["loop"] = tbl
     else:
@@ -507,7 +513,7 @@ def write_loop_profile(
     out = Path(path)
     text = tomlkit.dumps(doc)
     if profile_has_loop():
-        profile_from_dict(tomllib.loads(text), source=str(out))
+        profile_from_toml(text, source=str(out))
     try:
         out.write_text(text, "utf-8")
     except OSError as err:

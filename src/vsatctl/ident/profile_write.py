@@ -18,7 +18,7 @@ from pathlib import Path
 
 from ..errors import ConfigError, ProfileError
 from ..fileio import read_bounded_text
-from ..profile import Profile, builtin_profile_text, load_profile, profile_from_dict
+from ..profile import Profile, builtin_profile_text, load_profile, profile_from_toml
 
 Updates = Mapping[str, Mapping[str, float]]
 
@@ -158,7 +158,7 @@ def write_identified_profile(
     else:
         text = header + text
     try:
-        profile_from_dict(tomllib.loads(text), source=f"{out} (identified)")
+        profile_from_toml(text, source=f"{out} (identified)")
     except ProfileError as err:
         raise ProfileError(f"{err}; the identified profile was not written") from None
     out.parent.mkdir(parents=True, exist_ok=True)
