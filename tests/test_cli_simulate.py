@@ -317,7 +317,8 @@ def test_the_label_names_the_whole_loop(capsys):
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3")
     assert d["label"] == ("PI Kp=16 Ki=10 conditional FF=1, S-curve V 500 (540 down) BITS/s, "
                           "A 2000 BITS/s^2, J 8000 BITS/s^3, 20 % below the top speed, "
-                          "governor 3 BITS at 800 BITS/s^2 + MZV shaper (2.55 Hz, zeta 0.05)")  # fmt: skip
+                          "governor 3 BITS at 800 BITS/s^2 "
+                          "+ MZV shaper (2.55 Hz, zeta 0.05)")  # fmt: skip
     d = _sim_json(capsys, "--from", "1000", "--to", "1500", "--duration", "3", "--kp", "2.4",
                   "--ki", "5", "--feedforward", "0", "--anti-windup", "none", "--trajectory",
                   "trapezoid", "--vmax", "350", "--accel", "350", "--shaper", "none")  # fmt: skip

@@ -14,7 +14,7 @@ import typer
 
 from ..errors import ConfigError
 from . import loop_options as lo
-from .common import ProfileOpt, check_out_path, get_profile
+from .common import ProfileOpt, check_host, check_out_path, get_profile
 
 Opt = typer.Option
 
@@ -158,6 +158,7 @@ def serve(
             "--host must not be empty: give 127.0.0.1 (this machine only), or 0.0.0.0 / :: to "
             "listen on every interface"
         )
+    check_host("--host", host)
     if not is_loopback(host):
         _say(
             f"warning: listening on {host} exposes the antenna to the network: anyone who can "
