@@ -75,10 +75,13 @@ def test_generate_tree_and_constants(profile, tmp_path):
     b_lo, b_hi = (s * lk.units.bits_per_m for s in lk.operating_stroke_range_m)
     assert b_lo <= lo < b_lo + 1 and b_hi - 1 < hi <= b_hi
     p = (tmp_path / "vsat_params.c").read_text()
-    # the built-in [loop]: PI 16/10, the S-curve 500 (540 down) with its 40-BITS governor
+    # the built-in [loop]: PI 16/10, the S-curve 500 (540 down) capped 20 % below the top
+    # speed ((1 - 0.2) x 2.25 x 100 = 180 per bit of headroom) with its 3-BITS governor
     assert ".kp = 1600, /* Kp = 16 */" in p and ".kit = 10, /* Ki T = 0.1 */" in p
     assert ".vmax_up = 50000" in p and ".vmax_down = 54000" in p
-    assert ".gov_lead_x100 = 4000" in p and ".gov_step = 200" in p
+    assert ".gov_lead_x100 = 300" in p and ".gov_step = 800" in p and ".cap_k = 180" in p
+    # the dead zone along the travel: +30 / -15 bits at 2100 BITS between its breakpoints
+    assert ".has_table = 1" in p and ".dz_up_tab = { 47," in p
     src = "".join((tmp_path / f).read_text() for f in tree.files if f.endswith((".c", ".h")))
     src = re.sub(r"/\*.*?\*/", "", src, flags=re.S)  # code, not comments
     assert not re.search(r"\b(float|double|malloc|free)\b", src)

@@ -183,11 +183,17 @@ def test_pil_with_the_governor_firing_bit_exact(loop_profile, tmp_path):
         pytest.skip(str(exc))
     from vsatctl.firmware.pil import run_pil
 
-    tight = loop_profile.replace(loop={"governor_bits": 0.5, "governor_decel_bits_s2": 5000.0})
+    # planned past the top speed (560 BITS/s, no margin) the drive lags the plan: the
+    # governor fires
+    fast = {"vmax_bits_s": 560.0, "speed_margin": None}
+    tight = loop_profile.replace(loop={"governor_bits": 0.5, "governor_decel_bits_s2": 5000.0,
+                                       **fast})  # fmt: skip
     d = run_pil(tight, 1000, 4000, out_dir=tmp_path / "tight").to_dict()
     assert d["max_abs_diff_bits"] == 0 and d["max_abs_diff_u_bits"] == 0
     assert d["first_divergence"] is None and d["metrics"]["final_bits"] == 4000
-    free = run_pil(loop_profile, 1000, 4000, out_dir=tmp_path / "free").to_dict()
+    loose = loop_profile.replace(loop={"governor_bits": 200.0, "governor_decel_bits_s2": 200.0,
+                                       **fast})  # fmt: skip
+    free = run_pil(loose, 1000, 4000, out_dir=tmp_path / "free").to_dict()
     assert d["metrics"]["settling_time_s"] != free["metrics"]["settling_time_s"]
     assert d["cpu_load_pct"] < 10
 

@@ -142,9 +142,9 @@ def test_sil_every_kind_100k_vectors_bit_exact(sil_result):
     assert {"shaper zv", "shaper zvd", "shaper mzv", "shaper ei", "shaper 2hump-ei"} <= kinds
     assert "shaper mzv (velocity/acceleration)" in kinds
     # the S-curves, each with the profile's governor, and one governed at a 0.5-BIT lead
-    for sc in ("S-curve V=500/540 A=2000 J=8000 governor 40/200",
-               "S-curve V=500/460 A=2000 J=8000 governor 40/200",
-               "S-curve V=350/350 A=350 J=3500 governor 40/200",
+    for sc in ("S-curve V=500/540 A=2000 J=8000 governor 3/800",
+               "S-curve V=500/460 A=2000 J=8000 governor 3/800",
+               "S-curve V=350/350 A=350 J=3500 governor 3/800",
                "S-curve V=500/540 A=2000 J=8000 governor 0.5/5000"):  # fmt: skip
         assert any(k.startswith(sc) for k in kinds), (sc, kinds)
     for k, v in d["per_kind"].items():
