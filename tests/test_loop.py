@@ -42,7 +42,8 @@ def _code(fl, out: Path) -> str:
 #: need another structure (a PID's Kd, the lead, a notch, back-calculation, clamp-sum) are
 #: changed within that structure.
 TRAPEZOID = {"trajectory": "trapezoid", "jerk_bits_s3": None, "vmax_down_bits_s": None,
-             "governor_bits": None, "governor_decel_bits_s2": None}  # fmt: skip
+             "governor_bits": None, "governor_decel_bits_s2": None,
+             "speed_margin": None}  # fmt: skip
 LEAD = {"controller": "lead", "kp": None, "ki": None, "feedforward": 0.0, "anti_windup": None}
 FIRMWARE_KEYS = {
     "controller": ({}, {"controller": "pid", "kd": 0.2}),
@@ -63,6 +64,9 @@ FIRMWARE_KEYS = {
     "vmax_down_bits_s": ({}, {"vmax_down_bits_s": 450.0}),
     "governor_bits": ({}, {"governor_bits": 60.0}),
     "governor_decel_bits_s2": ({}, {"governor_decel_bits_s2": 300.0}),
+    "speed_margin": ({}, {"speed_margin": 0.3}),
+    # gravity through the linkage: the feed-forward's dead-zone table along the travel
+    "gravity": ({}, {"gravity": "constant"}),
     "shaper": ({}, {"shaper": "zvd"}),
     "shaper_freq_hz": ({}, {"shaper_freq_hz": 2.2}),
     "shaper_zeta": ({}, {"shaper_zeta": 0.08}),
@@ -81,7 +85,6 @@ SIMULATION_ONLY = {
     "saturation": "the amplifier's clip: the firmware always limits u to +/- u_max",
     "current_limit": "the motor's current limit: hardware",
     "friction": "the actuator's friction: the plant",
-    "gravity": "the linkage's gravity: the plant",
     "integer_pwm": "the firmware's PWM is an integer by construction",
     "integer_bits": "the firmware reads whole counts by construction",
     "delay": "the simulated computational delay (the firmware has the real one)",

@@ -11,7 +11,7 @@ import pytest
 import vsatctl
 from vsatctl.sim.run.batch import BatchResult
 
-MAX_REPR = 330  # a Monte-Carlo sweep names its whole loop (~150 characters)
+MAX_REPR = 360  # a Monte-Carlo sweep names its whole loop (~180 characters with its speed cap)
 
 
 def _short(text: str) -> str:

@@ -286,11 +286,7 @@ LOOP_OPTIONS: tuple[LoopOption, ...] = (
                 "governor_decel_bits_s2",
                 "How fast the governor slows the plan [BITS/s^2] (200).",
             ),
-            "speed_margin": (
-                "speed_margin",
-                "S-curve: plan this fraction below the actuator's top speed at the reading, "
-                "c (u_max - |dead zone|) (off).",
-            ),
+            "speed_margin": ("speed_margin", "S-curve: plan this fraction below the top speed."),
         },
     ),
     LoopOption(

@@ -128,7 +128,7 @@ def pil_cmd(
     if csv is not None:
         res.write_csv(csv)
     if plot is not None:
-        from ..firmware.pil import plot_pil
+        from ..firmware.pil_plot import plot_pil
 
         plot_pil(res, plot)
     if json:
