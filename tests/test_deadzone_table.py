@@ -15,6 +15,7 @@ from vsatctl import load_profile, resolve_loop
 from vsatctl.control.feedforward import (
     DZ_STEP_BITS,
     DZ_TABLE_N,
+    FeedForward,
     FeedForwardSpec,
     deadzone_at,
     speed_cap_coefficient,
@@ -166,8 +167,8 @@ def _peak_planned_speed(profile, start, target, **opts):
 
 def test_the_plan_never_asks_more_than_the_capped_top_speed():
     """Lowering from near 118 deg, where gravity pushes the dish up: the planned speed stays
-    below (1 - margin) x the model's top speed at the start (its fastest point on the way
-    down), well below the uncapped plan's vmax_down."""
+    below (1 - margin) x the model's top speed at the target (the fastest point of the way
+    down: the top speed down grows as the dish comes down), well below the uncapped plan's."""
     lk = ElevationLinkage(PROFILE)
     start, target = int(float(lk.bits_from_elevation(117.0))), 5500
     margin = PROFILE.loop.speed_margin
@@ -184,3 +185,13 @@ def test_a_speed_margin_needs_an_s_curve():
         resolve_loop(PROFILE, options={"trajectory": "trapezoid", "speed_margin": 0.2})
     with pytest.raises(ConfigError, match="speed_margin must be within 0..0.9"):
         resolve_loop(PROFILE, options={"speed_margin": 1.5})
+
+
+def test_the_stateful_block_takes_the_reading_when_the_spec_has_a_table():
+    ff = FeedForward(FIXED)
+    with pytest.raises(ConfigError, match="give position_bits"):
+        ff.step(100.0, 0.0)
+    # moving up at 7000 BITS the screw holds the aiding load: no dead-zone term (0 bits)
+    up_high = ff.step(100.0, 0.0, position_bits=7000.0)
+    up_low = ff.step(100.0, 0.0, position_bits=500.0)
+    assert up_low - up_high == pytest.approx(FIXED.deadzone_bits_at(500.0)[0], abs=1.0)

@@ -11,6 +11,7 @@ import subprocess
 import numpy as np
 import pytest
 
+from vsatctl import load_profile
 from vsatctl.errors import ConfigError
 from vsatctl.firmware import sil, sil_beyond
 from vsatctl.firmware.params import firmware_loop
@@ -249,3 +250,28 @@ def test_pil_s_compared_with_command_is_the_same_scenario(loop_profile):
             if n != "shaper" and getattr(cli, n) != getattr(pil, n)}  # fmt: skip
     assert not diff
     assert dataclasses.replace(cli.shaper, fixed_point=True) == pil.shaper
+
+
+def test_pil_finds_a_speed_cap_one_unit_off(tmp_path, monkeypatch):
+    """The comparison can fail: the C's cap coefficient one 0.01 below the simulator's (the
+    profile's own capped loop, 4000 -> 1000) diverges within the move (measured: period 27,
+    17 BITS apart)."""
+    _needs_avr()
+    try:
+        simavr_flags()
+    except ToolchainError as exc:  # pragma: no cover - depends on the machine
+        pytest.skip(str(exc))
+    import dataclasses
+
+    import vsatctl.firmware.params as params
+    from vsatctl.firmware.pil import run_pil
+
+    real = params._speed_capped
+
+    def off(sc, *args):
+        out = real(sc, *args)
+        return dataclasses.replace(out, cap_k=out.cap_k - 1)
+
+    monkeypatch.setattr(params, "_speed_capped", off)
+    d = run_pil(load_profile(), 4000, 1000, out_dir=tmp_path).to_dict()
+    assert d["max_abs_diff_bits"] > 0 and d["first_divergence"] is not None

@@ -322,8 +322,15 @@ class FeedForward:
     def reset(self) -> None:
         pass
 
-    def step(self, v_bits_s: float, a_bits_s2: float) -> float:
-        return float(feedforward_step(float(v_bits_s), float(a_bits_s2), *self._c, self._fx))
+    def step(self, v_bits_s: float, a_bits_s2: float, position_bits: float | None = None) -> float:
+        """u_ff [bits]; ``position_bits`` (the reading) where the spec has a dead-zone table
+        along the travel (required then: the table, not the constants, is the model)."""
+        c = list(self._c)
+        if self.spec.deadzone_up_table_bits is not None:
+            if position_bits is None:
+                raise ConfigError("this feed-forward has a dead-zone table: give position_bits")
+            c[2], c[3] = self.spec.deadzone_bits_at(float(position_bits))
+        return float(feedforward_step(float(v_bits_s), float(a_bits_s2), *c, self._fx))
 
 
 def feedforward_bits(v_bits_s, a_bits_s2, spec: FeedForwardSpec, *, dt_s: float = 0.01):
